@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(spir VERSION 0.1.0 DESCRIPTION "GPU-free SPIR compositing engine" LANGUAGES CXX)
+
+option(SPIR_BUILD_TESTS "Build the GoogleTest suites (CTest)" ON)
+option(SPIR_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(SPIR_BUILD_SAMPLES "Build the sample programs" ON)
+option(SPIR_WERROR "Treat compiler warnings as errors" OFF)
+set(SPIR_SANITIZE "" CACHE STRING "Sanitizers for every target: address, undefined, address,undefined or thread")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(SpirWarnings)
+include(SpirSanitizers)
+spir_enable_sanitizers("${SPIR_SANITIZE}")
+
+# Public dependencies (their types appear in public headers).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+find_package(Threads REQUIRED)
+# Private dependencies.
+find_package(yaml-cpp REQUIRED)
+find_package(libjpeg-turbo REQUIRED)
+
+add_subdirectory(raster)
+add_subdirectory(engine)
+
+if(SPIR_BUILD_SAMPLES)
+  add_subdirectory(samples)
+endif()
+
+if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH)
+  enable_testing()
+endif()
+if(SPIR_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(SPIR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+include(SpirPackage)

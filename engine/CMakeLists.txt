@@ -1,0 +1,18 @@
+add_library(spir_engine
+  src/config.cpp
+  src/image_cache.cpp
+  src/jpeg.cpp
+  src/pose.cpp
+  src/pose_history.cpp
+  src/record_store.cpp
+)
+add_library(spir::engine ALIAS spir_engine)
+set_target_properties(spir_engine PROPERTIES EXPORT_NAME engine OUTPUT_NAME spir_engine)
+target_include_directories(spir_engine PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(spir_engine
+  PUBLIC spir::raster Eigen3::Eigen opencv_core Threads::Threads
+  PRIVATE yaml-cpp libjpeg-turbo::turbojpeg)
+target_compile_features(spir_engine PUBLIC cxx_std_20)
+spir_set_warnings(spir_engine)

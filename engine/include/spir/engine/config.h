@@ -1,0 +1,101 @@
+#pragma once
+// Configuration files: ROS camera_info YAML and the robot description YAML.
+//
+// Every loader throws ConfigError on bad input; its message names the file
+// (or source) and the key, e.g.
+//   "robot.yaml: kinematics.wheelbase: must be a positive number (got -1)".
+// Loaders are pure functions of their input and thread-safe.
+
+#include "spir/engine/pose.h"
+#include "spir/raster/camera.h"
+
+#include <Eigen/Geometry>
+
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace spir {
+
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(std::string source, std::string key, const std::string& problem);
+  const std::string& source() const { return source_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string source_;
+  std::string key_;
+};
+
+// --- camera_info --------------------------------------------------------------
+
+/// Parses the ROS camera_info YAML layout (image_width, image_height,
+/// camera_matrix, distortion_model, distortion_coefficients,
+/// rectification_matrix, projection_matrix). distortion_model must be
+/// "plumb_bob" (5 coefficients; fewer are zero-filled) or empty/"none" with no
+/// coefficients. `source` names the input in errors.
+CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source);
+CameraModel loadCameraInfo(const std::filesystem::path& path);
+/// camera_info YAML for a model (identity rectification, P = [K | 0]).
+std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camera_name);
+void saveCameraInfo(const std::filesystem::path& path, const CameraModel& camera,
+                    const std::string& camera_name);
+
+// --- robot description --------------------------------------------------------
+
+enum class DriveType {
+  kAckermann,  ///< steered front wheels; centre of rotation from the steering angle
+  kSkidSteer,  ///< centre of rotation from (speed, yaw rate)
+};
+
+struct Kinematics {
+  DriveType type = DriveType::kAckermann;
+  double wheelbase = 1.0;     ///< m, rear to front axle (Ackermann); axle spacing (skid-steer)
+  double track = 0.6;         ///< m, between left and right wheel centres
+  double max_steering = 0.6;  ///< rad, bicycle-model limit (Ackermann only)
+};
+
+/// What the engine knows of the robot. Frame R: origin at the rear-axle
+/// centre on the ground, x forward, y left, z up; metres and radians.
+struct RobotDescription {
+  std::string name = "robot";
+  /// The body's bounding box in R. Its top (max z) is the robot height h of
+  /// the zoom (SPEC §5), measured from the ground.
+  Eigen::AlignedBox3d body{Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7)};
+  Kinematics kinematics;
+  double wheel_radius = 0.2;  ///< m
+  /// Camera mount, optical frame C to R.
+  Pose3 robot_T_camera = Pose3::Identity();
+  /// Optional intrinsics of the onboard camera.
+  std::optional<CameraModel> camera;
+  /// Optional visual model; absolute paths once loaded. Empty: the built-in model.
+  std::filesystem::path mesh;
+  std::filesystem::path urdf;
+
+  double height() const { return body.max().z(); }
+};
+
+/// The small built-in UGV the demo and the simulator use when no file is given.
+RobotDescription defaultRobotDescription();
+
+/// Parses a robot description. Relative mesh, urdf and camera_info paths are
+/// resolved against base_dir. Layout:
+///
+///   name: ugv
+///   body: {min: [-0.3, -0.35, 0.0], max: [1.3, 0.35, 0.7]}
+///   kinematics: {type: ackermann, wheelbase: 1.0, track: 0.6, max_steering: 0.6}
+///   wheel_radius: 0.2
+///   camera_mount: {xyz: [1.0, 0.0, 1.1], rpy: [0.0, 0.2, 0.0]}
+///   camera_info: camera.yaml        # optional
+///   mesh: ugv.stl                   # optional, or  urdf: robot.urdf
+///
+/// camera_mount gives the camera *body* frame (x forward, y left, z up, as in
+/// ROS/URDF) in R with URDF roll-pitch-yaw (positive pitch looks down); the
+/// optical frame follows by bodyToOptical().
+RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
+                                       const std::filesystem::path& base_dir);
+RobotDescription loadRobotDescription(const std::filesystem::path& path);
+
+}  // namespace spir

@@ -1,0 +1,100 @@
+#pragma once
+// PoseHistory: the robot's recent states on the robot clock (SPEC §2, §3).
+//
+// Samples arrive over a delayed, lossy link: late, out of order, duplicated,
+// sometimes garbage. The history keeps a bounded time span of them sorted by
+// stamp, rejects what it cannot trust with a reason, counts every rejection,
+// and answers queries inside the span by SE(3) interpolation. A query outside
+// the held span returns an explicit out-of-range status, never an
+// extrapolation.
+//
+// Thread safety: every member function is safe to call concurrently (a
+// reader-writer lock inside; readers do not block each other).
+
+#include "spir/engine/pose.h"
+#include "spir/engine/time.h"
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <shared_mutex>
+
+namespace spir {
+
+/// One sample of the robot's state.
+struct RobotState {
+  RobotTime stamp;                         ///< robot clock
+  Pose3 world_T_robot = Pose3::Identity();  ///< R to W
+  double speed = 0.0;     ///< m/s along robot x (negative when reversing)
+  double steering = 0.0;  ///< rad, bicycle-model front wheel angle, left positive
+  double yaw_rate = 0.0;  ///< rad/s about robot z (skid-steer robots report this)
+};
+
+/// Why a sample was not stored. kStored is success.
+enum class StateInsert {
+  kStored,
+  kDuplicate,       ///< same stamp and same values as a stored sample: dropped
+  kConflict,        ///< same stamp as a stored sample but different values
+  kTooOld,          ///< older than (newest stamp - span)
+  kNonFiniteStamp,  ///< stamp is NaN or infinite
+  kNonFinitePose,   ///< pose has a NaN or infinity
+  kNonUnitRotation, ///< rotation not orthonormal (or bad homogeneous row)
+  kNonFiniteValue,  ///< speed, steering or yaw rate is NaN or infinite
+};
+inline constexpr std::size_t kStateInsertCount = 8;
+const char* toString(StateInsert outcome);
+
+/// Status of a query.
+enum class StateLookup {
+  kOk,
+  kEmpty,         ///< nothing stored
+  kBeforeOldest,  ///< earlier than the oldest stored sample
+  kAfterNewest,   ///< later than the newest stored sample (would need extrapolation)
+};
+const char* toString(StateLookup status);
+
+struct StateQuery {
+  StateLookup status = StateLookup::kEmpty;
+  RobotState state;  ///< valid only when ok()
+  bool ok() const { return status == StateLookup::kOk; }
+};
+
+class PoseHistory {
+ public:
+  struct Options {
+    /// Samples older than (newest - span) are dropped and refused.
+    Seconds span{60.0};
+  };
+
+  PoseHistory();
+  explicit PoseHistory(const Options& options);
+
+  /// Validates and stores a sample in stamp order. Returns why it was not
+  /// stored, if it was not; the history is then unchanged.
+  StateInsert insert(const RobotState& state);
+
+  /// The state at `stamp`: SE(3) (screw) interpolation of the pose between the
+  /// two neighbouring samples, linear interpolation of speed, steering and yaw
+  /// rate. Exact at sample stamps and at the ends of the span.
+  StateQuery at(RobotTime stamp) const;
+
+  std::optional<RobotState> newest() const;
+  std::optional<RobotState> oldest() const;
+  std::size_t size() const;
+
+  /// How many inserts ended with each outcome (kStored included).
+  std::uint64_t count(StateInsert outcome) const;
+  /// Total of all rejections (every outcome except kStored).
+  std::uint64_t rejected() const;
+
+ private:
+  Options options_;
+  mutable std::shared_mutex mutex_;
+  std::deque<RobotState> samples_;  // sorted by stamp, unique stamps
+  std::array<std::atomic<std::uint64_t>, kStateInsertCount> counts_{};
+};
+
+}  // namespace spir

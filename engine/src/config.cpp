@@ -1,0 +1,282 @@
+#include "spir/engine/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+namespace spir {
+namespace {
+
+// A YAML node with the dotted key path that reached it, so that every error
+// can say where it is.
+struct Field {
+  const std::string& source;
+  YAML::Node node;
+  std::string key;
+
+  [[noreturn]] void fail(const std::string& problem) const {
+    throw ConfigError(source, key, problem);
+  }
+
+  bool has(const std::string& name) const { return node.IsMap() && node[name].IsDefined(); }
+
+  Field child(const std::string& name) const {
+    const std::string path = key.empty() ? name : key + "." + name;
+    if (!node.IsMap()) fail("expected a mapping");
+    const YAML::Node value = node[name];
+    if (!value.IsDefined() || value.IsNull()) throw ConfigError(source, path, "missing");
+    return {source, value, path};
+  }
+
+  double number() const {
+    if (!node.IsScalar()) fail("expected a number");
+    double value = 0.0;
+    try {
+      value = node.as<double>();
+    } catch (const YAML::Exception&) {
+      fail("expected a number, got '" + node.Scalar() + "'");
+    }
+    if (!std::isfinite(value)) fail("must be finite");
+    return value;
+  }
+
+  double positive() const {
+    const double value = number();
+    if (!(value > 0.0)) fail("must be a positive number (got " + node.Scalar() + ")");
+    return value;
+  }
+
+  int positiveInt() const {
+    if (!node.IsScalar()) fail("expected an integer");
+    int value = 0;
+    try {
+      value = node.as<int>();
+    } catch (const YAML::Exception&) {
+      fail("expected an integer, got '" + node.Scalar() + "'");
+    }
+    if (value <= 0) fail("must be a positive integer (got " + node.Scalar() + ")");
+    return value;
+  }
+
+  std::string text() const {
+    if (!node.IsScalar()) fail("expected a string");
+    return node.Scalar();
+  }
+
+  std::vector<double> numbers(std::size_t min_size, std::size_t max_size) const {
+    if (!node.IsSequence()) fail("expected a list of numbers");
+    if (node.size() < min_size || node.size() > max_size) {
+      fail("expected " +
+           (min_size == max_size ? std::to_string(min_size)
+                                 : std::to_string(min_size) + " to " + std::to_string(max_size)) +
+           " numbers, got " + std::to_string(node.size()));
+    }
+    std::vector<double> values;
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      values.push_back(Field{source, node[i], key + "[" + std::to_string(i) + "]"}.number());
+    }
+    return values;
+  }
+
+  Eigen::Vector3d vector3() const {
+    const std::vector<double> v = numbers(3, 3);
+    return {v[0], v[1], v[2]};
+  }
+
+  // A ROS matrix: {rows, cols, data}.
+  std::vector<double> matrix(int rows, int cols) const {
+    if (child("rows").positiveInt() != rows || child("cols").positiveInt() != cols) {
+      fail("expected a " + std::to_string(rows) + "x" + std::to_string(cols) + " matrix");
+    }
+    const std::size_t n = static_cast<std::size_t>(rows * cols);
+    return child("data").numbers(n, n);
+  }
+};
+
+YAML::Node parseYaml(const std::string& text, const std::string& source) {
+  try {
+    YAML::Node root = YAML::Load(text);
+    if (!root.IsMap()) throw ConfigError(source, "", "expected a YAML mapping at the top level");
+    return root;
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source, "",
+                      "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+std::string readFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path.string(), "", "cannot open file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void writeFile(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) throw ConfigError(path.string(), "", "cannot write file");
+}
+
+std::string joinNumbers(const std::vector<double>& values) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "[";
+  for (std::size_t i = 0; i < values.size(); ++i) out << (i ? ", " : "") << values[i];
+  out << "]";
+  return out.str();
+}
+
+}  // namespace
+
+ConfigError::ConfigError(std::string source, std::string key, const std::string& problem)
+    : std::runtime_error(source + ": " + (key.empty() ? "" : key + ": ") + problem),
+      source_(std::move(source)), key_(std::move(key)) {}
+
+CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source) {
+  const Field root{source, parseYaml(yaml_text, source), ""};
+  const int width = root.child("image_width").positiveInt();
+  const int height = root.child("image_height").positiveInt();
+  const Field k_field = root.child("camera_matrix");
+  const std::vector<double> k = k_field.matrix(3, 3);
+  if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
+    k_field.fail("expected [fx 0 cx; 0 fy cy; 0 0 1] (no skew)");
+  }
+  if (!(k[0] > 0.0 && k[4] > 0.0)) k_field.fail("focal lengths must be positive");
+
+  Distortion distortion;
+  std::string model = root.has("distortion_model") ? root.child("distortion_model").text() : "";
+  if (root.has("distortion_coefficients")) {
+    const Field d_field = root.child("distortion_coefficients");
+    const std::vector<double> d = d_field.child("data").numbers(0, 5);
+    if (model == "plumb_bob") {
+      const std::vector<double> padded = [&] {
+        std::vector<double> v = d;
+        v.resize(5, 0.0);
+        return v;
+      }();
+      distortion = {padded[0], padded[1], padded[2], padded[3], padded[4]};
+    } else if ((model.empty() || model == "none") &&
+               std::all_of(d.begin(), d.end(), [](double v) { return v == 0.0; })) {
+      // No distortion.
+    } else {
+      root.child("distortion_model")
+          .fail("unsupported distortion model '" + model + "' (supported: plumb_bob)");
+    }
+  } else if (!model.empty() && model != "none" && model != "plumb_bob") {
+    root.child("distortion_model").fail("unsupported distortion model '" + model + "'");
+  }
+  if (root.has("rectification_matrix")) root.child("rectification_matrix").matrix(3, 3);
+  if (root.has("projection_matrix")) root.child("projection_matrix").matrix(3, 4);
+  return CameraModel(width, height, k[0], k[4], k[2], k[5], distortion);
+}
+
+CameraModel loadCameraInfo(const std::filesystem::path& path) {
+  return parseCameraInfo(readFile(path), path.string());
+}
+
+std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camera_name) {
+  const Distortion& d = camera.distortion();
+  std::ostringstream out;
+  out << "image_width: " << camera.width() << "\n"
+      << "image_height: " << camera.height() << "\n"
+      << "camera_name: " << camera_name << "\n"
+      << "camera_matrix:\n  rows: 3\n  cols: 3\n  data: "
+      << joinNumbers({camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1}) << "\n"
+      << "distortion_model: plumb_bob\n"
+      << "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: "
+      << joinNumbers({d.k1, d.k2, d.p1, d.p2, d.k3}) << "\n"
+      << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: "
+      << joinNumbers({1, 0, 0, 0, 1, 0, 0, 0, 1}) << "\n"
+      << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: "
+      << joinNumbers({camera.fx(), 0, camera.cx(), 0, 0, camera.fy(), camera.cy(), 0, 0, 0, 1, 0})
+      << "\n";
+  return out.str();
+}
+
+void saveCameraInfo(const std::filesystem::path& path, const CameraModel& camera,
+                    const std::string& camera_name) {
+  writeFile(path, toCameraInfoYaml(camera, camera_name));
+}
+
+RobotDescription defaultRobotDescription() {
+  RobotDescription robot;
+  robot.name = "spir-ugv";
+  // A 1.6 m x 0.7 m x 0.7 m UGV, rear axle 0.3 m ahead of its rear face.
+  robot.body = Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.35, 0.0),
+                                   Eigen::Vector3d(1.3, 0.35, 0.7));
+  robot.kinematics = {DriveType::kAckermann, 1.0, 0.6, 0.6};
+  robot.wheel_radius = 0.2;
+  // A mast camera above the front axle, 1.1 m up, looking 0.2 rad down.
+  robot.robot_T_camera =
+      poseFromXyzRpy(Eigen::Vector3d(1.0, 0.0, 1.1), Eigen::Vector3d(0.0, 0.2, 0.0)) *
+      bodyToOptical();
+  return robot;
+}
+
+RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
+                                       const std::filesystem::path& base_dir) {
+  const Field root{source, parseYaml(yaml_text, source), ""};
+  RobotDescription robot;
+  robot.name = root.child("name").text();
+
+  const Field body = root.child("body");
+  const Eigen::Vector3d min = body.child("min").vector3();
+  const Eigen::Vector3d max = body.child("max").vector3();
+  if (!(max.array() > min.array()).all()) body.fail("max must exceed min on every axis");
+  if (!(max.z() > 0.0)) body.child("max").fail("the body top (z) must be above the ground");
+  robot.body = Eigen::AlignedBox3d(min, max);
+
+  const Field kinematics = root.child("kinematics");
+  const std::string type = kinematics.child("type").text();
+  if (type == "ackermann") {
+    robot.kinematics.type = DriveType::kAckermann;
+    robot.kinematics.wheelbase = kinematics.child("wheelbase").positive();
+    robot.kinematics.max_steering = kinematics.child("max_steering").positive();
+    if (robot.kinematics.max_steering >= M_PI / 2) {
+      kinematics.child("max_steering").fail("must be below pi/2 rad");
+    }
+  } else if (type == "skid_steer") {
+    robot.kinematics.type = DriveType::kSkidSteer;
+    robot.kinematics.wheelbase =
+        kinematics.has("wheelbase") ? kinematics.child("wheelbase").positive() : 0.0;
+    robot.kinematics.max_steering = 0.0;
+  } else {
+    kinematics.child("type").fail("expected 'ackermann' or 'skid_steer', got '" + type + "'");
+  }
+  robot.kinematics.track = kinematics.child("track").positive();
+  robot.wheel_radius = root.child("wheel_radius").positive();
+
+  const Field mount = root.child("camera_mount");
+  robot.robot_T_camera =
+      poseFromXyzRpy(mount.child("xyz").vector3(), mount.child("rpy").vector3()) * bodyToOptical();
+
+  const auto resolve = [&](const std::string& key) {
+    std::filesystem::path path = root.child(key).text();
+    if (path.is_relative()) path = base_dir / path;
+    return path.lexically_normal();
+  };
+  if (root.has("camera_info")) {
+    const std::filesystem::path path = resolve("camera_info");
+    try {
+      robot.camera = loadCameraInfo(path);
+    } catch (const ConfigError& e) {
+      root.child("camera_info").fail(e.what());
+    }
+  }
+  if (root.has("mesh") && root.has("urdf")) root.fail("give either 'mesh' or 'urdf', not both");
+  if (root.has("mesh")) robot.mesh = resolve("mesh");
+  if (root.has("urdf")) robot.urdf = resolve("urdf");
+  return robot;
+}
+
+RobotDescription loadRobotDescription(const std::filesystem::path& path) {
+  return parseRobotDescription(readFile(path), path.string(), path.parent_path());
+}
+
+}  // namespace spir

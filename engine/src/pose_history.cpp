@@ -1,0 +1,128 @@
+#include "spir/engine/pose_history.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+namespace spir {
+namespace {
+
+bool sameValues(const RobotState& a, const RobotState& b) {
+  return a.world_T_robot.matrix() == b.world_T_robot.matrix() && a.speed == b.speed &&
+         a.steering == b.steering && a.yaw_rate == b.yaw_rate;
+}
+
+StateInsert validate(const RobotState& s) {
+  if (!isFinite(s.stamp)) return StateInsert::kNonFiniteStamp;
+  switch (checkPose(s.world_T_robot)) {
+    case PoseDefect::kNone: break;
+    case PoseDefect::kNonFinite: return StateInsert::kNonFinitePose;
+    case PoseDefect::kNonUnitRotation:
+    case PoseDefect::kBadBottomRow: return StateInsert::kNonUnitRotation;
+  }
+  if (!std::isfinite(s.speed) || !std::isfinite(s.steering) || !std::isfinite(s.yaw_rate)) {
+    return StateInsert::kNonFiniteValue;
+  }
+  return StateInsert::kStored;
+}
+
+}  // namespace
+
+const char* toString(StateInsert outcome) {
+  switch (outcome) {
+    case StateInsert::kStored: return "stored";
+    case StateInsert::kDuplicate: return "duplicate sample (same stamp and values)";
+    case StateInsert::kConflict: return "conflicting sample (same stamp, other values)";
+    case StateInsert::kTooOld: return "sample older than the held span";
+    case StateInsert::kNonFiniteStamp: return "stamp is NaN or infinite";
+    case StateInsert::kNonFinitePose: return "pose has a NaN or infinite value";
+    case StateInsert::kNonUnitRotation: return "pose rotation is not a unit rotation";
+    case StateInsert::kNonFiniteValue: return "speed, steering or yaw rate is not finite";
+  }
+  return "unknown";
+}
+
+const char* toString(StateLookup status) {
+  switch (status) {
+    case StateLookup::kOk: return "ok";
+    case StateLookup::kEmpty: return "no pose samples";
+    case StateLookup::kBeforeOldest: return "before the oldest pose sample";
+    case StateLookup::kAfterNewest: return "after the newest pose sample";
+  }
+  return "unknown";
+}
+
+PoseHistory::PoseHistory() : PoseHistory(Options{}) {}
+PoseHistory::PoseHistory(const Options& options) : options_(options) {}
+
+StateInsert PoseHistory::insert(const RobotState& state) {
+  StateInsert outcome = validate(state);
+  if (outcome == StateInsert::kStored) {
+    std::unique_lock lock(mutex_);
+    if (!samples_.empty() && state.stamp < samples_.back().stamp - options_.span) {
+      outcome = StateInsert::kTooOld;
+    } else {
+      auto it = std::lower_bound(
+          samples_.begin(), samples_.end(), state.stamp,
+          [](const RobotState& s, RobotTime t) { return s.stamp < t; });
+      if (it != samples_.end() && it->stamp == state.stamp) {
+        outcome = sameValues(*it, state) ? StateInsert::kDuplicate : StateInsert::kConflict;
+      } else {
+        samples_.insert(it, state);
+        const RobotTime cutoff = samples_.back().stamp - options_.span;
+        while (samples_.front().stamp < cutoff) samples_.pop_front();
+      }
+    }
+  }
+  counts_[static_cast<std::size_t>(outcome)].fetch_add(1, std::memory_order_relaxed);
+  return outcome;
+}
+
+StateQuery PoseHistory::at(RobotTime stamp) const {
+  std::shared_lock lock(mutex_);
+  if (samples_.empty()) return {StateLookup::kEmpty, {}};
+  if (!(stamp >= samples_.front().stamp)) return {StateLookup::kBeforeOldest, {}};
+  if (stamp > samples_.back().stamp) return {StateLookup::kAfterNewest, {}};
+  auto hi = std::lower_bound(samples_.begin(), samples_.end(), stamp,
+                             [](const RobotState& s, RobotTime t) { return s.stamp < t; });
+  if (hi->stamp == stamp) return {StateLookup::kOk, *hi};
+  const RobotState& b = *hi;
+  const RobotState& a = *(hi - 1);
+  const double alpha = (stamp - a.stamp) / (b.stamp - a.stamp);
+  RobotState s;
+  s.stamp = stamp;
+  s.world_T_robot = interpolate(a.world_T_robot, b.world_T_robot, alpha);
+  s.speed = a.speed + alpha * (b.speed - a.speed);
+  s.steering = a.steering + alpha * (b.steering - a.steering);
+  s.yaw_rate = a.yaw_rate + alpha * (b.yaw_rate - a.yaw_rate);
+  return {StateLookup::kOk, s};
+}
+
+std::optional<RobotState> PoseHistory::newest() const {
+  std::shared_lock lock(mutex_);
+  if (samples_.empty()) return std::nullopt;
+  return samples_.back();
+}
+
+std::optional<RobotState> PoseHistory::oldest() const {
+  std::shared_lock lock(mutex_);
+  if (samples_.empty()) return std::nullopt;
+  return samples_.front();
+}
+
+std::size_t PoseHistory::size() const {
+  std::shared_lock lock(mutex_);
+  return samples_.size();
+}
+
+std::uint64_t PoseHistory::count(StateInsert outcome) const {
+  return counts_[static_cast<std::size_t>(outcome)].load(std::memory_order_relaxed);
+}
+
+std::uint64_t PoseHistory::rejected() const {
+  std::uint64_t total = 0;
+  for (std::size_t i = 1; i < kStateInsertCount; ++i) total += counts_[i].load();
+  return total;
+}
+
+}  // namespace spir

@@ -1,0 +1,101 @@
+#pragma once
+// Pinhole camera with OpenCV "plumb_bob" distortion.
+//
+// Conventions (see SPEC §2):
+//  * Camera frame C: x right, y down, z forward (OpenCV optical frame), metres.
+//  * Pixels: (0, 0) is the *centre* of the top-left pixel; the image spans
+//    [-0.5, width - 0.5] x [-0.5, height - 0.5] in continuous coordinates.
+//  * Distortion acts on normalised coordinates (x/z, y/z) before K, exactly as
+//    cv::projectPoints does, so a crop or a scale of the image only changes K.
+//
+// CameraModel is an immutable value type: copy it freely and share it between
+// threads; every member function is const and thread-safe.
+
+#include <Eigen/Core>
+
+#include <optional>
+
+namespace spir {
+
+/// OpenCV plumb_bob (Brown-Conrady) coefficients, in OpenCV's order.
+struct Distortion {
+  double k1 = 0.0;
+  double k2 = 0.0;
+  double p1 = 0.0;
+  double p2 = 0.0;
+  double k3 = 0.0;
+
+  bool isZero() const { return k1 == 0.0 && k2 == 0.0 && p1 == 0.0 && p2 == 0.0 && k3 == 0.0; }
+  friend bool operator==(const Distortion&, const Distortion&) = default;
+};
+
+/// Axis-aligned rectangle in continuous pixel coordinates: x, y is the outer
+/// top-left corner (so the full image of a W x H camera is {-0.5, -0.5, W, H}).
+struct PixelRect {
+  double x = 0.0;
+  double y = 0.0;
+  double width = 0.0;
+  double height = 0.0;
+
+  friend bool operator==(const PixelRect&, const PixelRect&) = default;
+};
+
+class CameraModel {
+ public:
+  /// Intrinsics in pixels for an image of width x height pixels.
+  /// Throws std::invalid_argument when a size or focal length is not positive
+  /// or any value is not finite.
+  CameraModel(int width, int height, double fx, double fy, double cx, double cy,
+              const Distortion& distortion = {});
+
+  /// Undistorted camera with square pixels, principal point at the image
+  /// centre and the given vertical field of view (radians, in (0, pi)).
+  static CameraModel fromVerticalFov(int width, int height, double vertical_fov);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  double fx() const { return fx_; }
+  double fy() const { return fy_; }
+  double cx() const { return cx_; }
+  double cy() const { return cy_; }
+  const Distortion& distortion() const { return distortion_; }
+  Eigen::Matrix3d K() const;
+
+  /// Vertical field of view theta0 = 2 atan(H / (2 fy)), radians (SPEC §5).
+  double verticalFov() const;
+
+  /// Projects a point given in C to pixels. Empty when the point is not in
+  /// front of the camera (z <= min_depth, metres). The pixel may lie outside
+  /// the image; use contains() to test.
+  std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& point_C,
+                                         double min_depth = 1e-6) const;
+
+  /// The unit-length ray direction in C through a pixel (inverse of project).
+  Eigen::Vector3d unproject(const Eigen::Vector2d& pixel) const;
+
+  /// Normalised coordinates (x/z, y/z) to distorted normalised coordinates.
+  Eigen::Vector2d distort(const Eigen::Vector2d& normalised) const;
+  /// Inverse of distort(), by Newton iteration (exact for no distortion).
+  Eigen::Vector2d undistort(const Eigen::Vector2d& distorted) const;
+
+  /// True when the pixel lies within the image, shrunk by margin pixels.
+  bool contains(const Eigen::Vector2d& pixel, double margin = 0.0) const;
+
+  /// The camera that sees the crop `crop` of this camera's image resampled to
+  /// out_width x out_height: focal lengths scaled, principal point shifted,
+  /// distortion unchanged. Throws std::invalid_argument for an empty crop.
+  CameraModel cropped(const PixelRect& crop, int out_width, int out_height) const;
+
+  friend bool operator==(const CameraModel&, const CameraModel&) = default;
+
+ private:
+  int width_;
+  int height_;
+  double fx_;
+  double fy_;
+  double cx_;
+  double cy_;
+  Distortion distortion_;
+};
+
+}  // namespace spir

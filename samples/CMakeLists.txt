@@ -1,0 +1,1 @@
+# Samples land with issue 5.
