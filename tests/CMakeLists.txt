@@ -1,1 +1,38 @@
+find_package(GTest REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+include(GoogleTest)
 
+# Real data lives beside the repository (../shared/data); tests that need it
+# skip, saying so, when it is absent.
+set(SPIR_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the shared real data (husky/, kitti06/)")
+
+add_library(spir_test_support INTERFACE)
+target_include_directories(spir_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(spir_test_support INTERFACE
+  SPIR_SHARED_DATA_DIR="${SPIR_SHARED_DATA_DIR}")
+target_link_libraries(spir_test_support INTERFACE GTest::gtest_main opencv_imgcodecs opencv_calib3d)
+
+function(spir_add_test_suite name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE spir_test_support ${SPIR_TEST_LIBS})
+  spir_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+set(SPIR_TEST_LIBS spir::raster)
+spir_add_test_suite(spir_raster_tests
+  raster/camera_test.cpp
+)
+
+set(SPIR_TEST_LIBS spir::engine)
+spir_add_test_suite(spir_engine_tests
+  engine/config_test.cpp
+  engine/jpeg_test.cpp
+  engine/pose_history_test.cpp
+  engine/pose_test.cpp
+  engine/record_store_test.cpp
+  engine/time_test.cpp
+)
+
+add_subdirectory(package_consumer)

@@ -35,7 +35,7 @@ const char* toString(JpegError error) {
     case JpegError::kEmpty: return "empty image data";
     case JpegError::kNotJpeg: return "not a JPEG (no SOI marker)";
     case JpegError::kBadHeader: return "unreadable JPEG header";
-    case JpegError::kDimensionsTooLarge: return "JPEG dimensions zero or beyond the limit";
+    case JpegError::kDimensionsTooLarge: return "JPEG dimensions beyond the limit";
     case JpegError::kCorruptData: return "corrupt or truncated JPEG data";
   }
   return "unknown";
@@ -64,7 +64,10 @@ JpegHeaderResult readJpegHeader(std::span<const std::uint8_t> bytes, const JpegL
     return result;
   }
   result.header = {width, height, colorspace == TJCS_GRAY};
-  if (width <= 0 || height <= 0 || width > limits.max_width || height > limits.max_height) {
+  if (width <= 0 || height <= 0) {
+    result.error = JpegError::kBadHeader;
+    result.detail = "header declares no image size";
+  } else if (width > limits.max_width || height > limits.max_height) {
     result.error = JpegError::kDimensionsTooLarge;
     result.detail = "declared " + std::to_string(width) + "x" + std::to_string(height) +
                     ", limit " + std::to_string(limits.max_width) + "x" +

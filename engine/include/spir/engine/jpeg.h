@@ -27,8 +27,8 @@ enum class JpegError {
   kNone,
   kEmpty,               ///< no bytes
   kNotJpeg,             ///< does not start with the JPEG SOI marker FF D8 FF
-  kBadHeader,           ///< the header cannot be parsed
-  kDimensionsTooLarge,  ///< header declares a size beyond JpegLimits (or zero)
+  kBadHeader,           ///< the header cannot be parsed, or declares no size
+  kDimensionsTooLarge,  ///< header declares a size beyond JpegLimits
   kCorruptData,         ///< decoding failed or libjpeg warned (truncated, corrupt)
 };
 const char* toString(JpegError error);

@@ -1,0 +1,193 @@
+#include "spir/engine/config.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace spir {
+namespace {
+
+// A camera_info file as ROS's camera_calibration writes it.
+constexpr const char* kCameraInfo = R"(image_width: 640
+image_height: 480
+camera_name: front
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [520.5, 0, 318.25, 0, 515.75, 242.5, 0, 0, 1]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.28, 0.09, 0.0012, -0.0008, 0.0]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [520.5, 0, 318.25, 0, 0, 515.75, 242.5, 0, 0, 0, 1, 0]
+)";
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(CameraInfo, ParsesTheRosLayout) {
+  const CameraModel camera = parseCameraInfo(kCameraInfo, "front.yaml");
+  EXPECT_EQ(camera.width(), 640);
+  EXPECT_EQ(camera.height(), 480);
+  EXPECT_DOUBLE_EQ(camera.fx(), 520.5);
+  EXPECT_DOUBLE_EQ(camera.fy(), 515.75);
+  EXPECT_DOUBLE_EQ(camera.cx(), 318.25);
+  EXPECT_DOUBLE_EQ(camera.cy(), 242.5);
+  EXPECT_DOUBLE_EQ(camera.distortion().k1, -0.28);
+  EXPECT_DOUBLE_EQ(camera.distortion().p2, -0.0008);
+}
+
+TEST(CameraInfo, SaveLoadRoundTripIsExact) {
+  const CameraModel camera(1226, 370, 707.0912, 707.0912, 601.8873, 183.1104,
+                           {0.1, -0.2, 1e-3, -2e-3, 0.05});
+  const auto path = std::filesystem::temp_directory_path() / "spir_camera_info_test.yaml";
+  saveCameraInfo(path, camera, "kitti_cam0");
+  EXPECT_EQ(loadCameraInfo(path), camera);
+  EXPECT_EQ(parseCameraInfo(toCameraInfoYaml(camera, "x"), "mem"), camera);
+  std::filesystem::remove(path);
+}
+
+TEST(CameraInfo, ErrorsNameTheFileAndTheKey) {
+  EXPECT_EQ(errorOf([] { loadCameraInfo("/nonexistent/cam.yaml"); }),
+            "/nonexistent/cam.yaml: cannot open file");
+  EXPECT_EQ(errorOf([] {
+              parseCameraInfo(replaced(kCameraInfo, "image_width: 640", "image_width: -3"),
+                              "cam.yaml");
+            }),
+            "cam.yaml: image_width: must be a positive integer (got -3)");
+  EXPECT_EQ(errorOf([] {
+              parseCameraInfo(replaced(kCameraInfo, "image_height: 480\n", ""), "cam.yaml");
+            }),
+            "cam.yaml: image_height: missing");
+  EXPECT_EQ(errorOf([] {
+              parseCameraInfo(replaced(kCameraInfo, "[520.5, 0, 318.25, 0, 515.75, 242.5, 0, 0, 1]",
+                                       "[520.5, 0, 318.25, 0, 515.75, 242.5, 0, 0]"),
+                              "cam.yaml");
+            }),
+            "cam.yaml: camera_matrix.data: expected 9 numbers, got 8");
+  EXPECT_EQ(errorOf([] {
+              parseCameraInfo(replaced(kCameraInfo, "318.25, 0, 515.75", "318.25, 0, abc"),
+                              "cam.yaml");
+            }),
+            "cam.yaml: camera_matrix.data[4]: expected a number, got 'abc'");
+  EXPECT_EQ(errorOf([] {
+              parseCameraInfo(replaced(kCameraInfo, "plumb_bob", "equidistant"), "cam.yaml");
+            }),
+            "cam.yaml: distortion_model: unsupported distortion model 'equidistant' (supported: "
+            "plumb_bob)");
+  EXPECT_NE(errorOf([] { parseCameraInfo("image_width: [1, 2\n", "cam.yaml"); })
+                .find("cam.yaml: YAML syntax error at line"),
+            std::string::npos);
+}
+
+constexpr const char* kRobot = R"(name: test-ugv
+body: {min: [-0.3, -0.35, 0.0], max: [1.3, 0.35, 0.9]}
+kinematics: {type: ackermann, wheelbase: 1.1, track: 0.62, max_steering: 0.55}
+wheel_radius: 0.21
+camera_mount: {xyz: [1.0, 0.0, 1.2], rpy: [0.0, 0.25, 0.0]}
+mesh: meshes/ugv.stl
+)";
+
+TEST(RobotDescription, ParsesAndResolvesPaths) {
+  const RobotDescription robot = parseRobotDescription(kRobot, "robot.yaml", "/opt/robots");
+  EXPECT_EQ(robot.name, "test-ugv");
+  EXPECT_DOUBLE_EQ(robot.height(), 0.9);
+  EXPECT_EQ(robot.kinematics.type, DriveType::kAckermann);
+  EXPECT_DOUBLE_EQ(robot.kinematics.wheelbase, 1.1);
+  EXPECT_DOUBLE_EQ(robot.kinematics.track, 0.62);
+  EXPECT_DOUBLE_EQ(robot.kinematics.max_steering, 0.55);
+  EXPECT_DOUBLE_EQ(robot.wheel_radius, 0.21);
+  EXPECT_EQ(robot.mesh, std::filesystem::path("/opt/robots/meshes/ugv.stl"));
+  // The optical axis looks forward and 0.25 rad down from 1.2 m up.
+  const Eigen::Vector3d forward = robot.robot_T_camera.linear() * Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(forward.x(), std::cos(0.25), 1e-12);
+  EXPECT_NEAR(forward.z(), -std::sin(0.25), 1e-12);
+  EXPECT_NEAR(robot.robot_T_camera.translation().z(), 1.2, 1e-12);
+  // Image right is the robot's right (-y).
+  EXPECT_NEAR((robot.robot_T_camera.linear() * Eigen::Vector3d::UnitX()).y(), -1.0, 1e-12);
+}
+
+TEST(RobotDescription, SkidSteerAndCameraInfoFromFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "spir_robot_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "cam.yaml") << kCameraInfo;
+  std::ofstream(dir / "robot.yaml")
+      << "name: husky\nbody: {min: [-0.5, -0.34, 0], max: [0.5, 0.34, 0.4]}\n"
+         "kinematics: {type: skid_steer, track: 0.5708, wheelbase: 0.512}\n"
+         "wheel_radius: 0.1651\ncamera_mount: {xyz: [0.4, 0, 0.5], rpy: [0, 0, 0]}\n"
+         "camera_info: cam.yaml\n";
+  const RobotDescription robot = loadRobotDescription(dir / "robot.yaml");
+  EXPECT_EQ(robot.kinematics.type, DriveType::kSkidSteer);
+  ASSERT_TRUE(robot.camera.has_value());
+  EXPECT_EQ(robot.camera->width(), 640);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(replaced(kRobot, "wheelbase: 1.1", "wheelbase: -1"),
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: kinematics.wheelbase: must be a positive number (got -1)");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(replaced(kRobot, "type: ackermann", "type: hovercraft"),
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: kinematics.type: expected 'ackermann' or 'skid_steer', got 'hovercraft'");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(replaced(kRobot, "xyz: [1.0, 0.0, 1.2]", "xyz: [1.0, 0.0]"),
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: camera_mount.xyz: expected 3 numbers, got 2");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(replaced(kRobot, "max: [1.3, 0.35, 0.9]", "max: [1.3, 0.35, -1]"),
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: body: max must exceed min on every axis");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(replaced(kRobot, "wheel_radius: 0.21\n", ""), "robot.yaml",
+                                    ".");
+            }),
+            "robot.yaml: wheel_radius: missing");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(std::string(kRobot) + "camera_info: missing.yaml\n",
+                                    "robot.yaml", "/nowhere");
+            }),
+            "robot.yaml: camera_info: /nowhere/missing.yaml: cannot open file");
+  EXPECT_EQ(errorOf([] { parseRobotDescription("- a\n- b\n", "robot.yaml", "."); }),
+            "robot.yaml: expected a YAML mapping at the top level");
+}
+
+TEST(RobotDescription, DefaultRobotIsUsable) {
+  const RobotDescription robot = defaultRobotDescription();
+  EXPECT_GT(robot.height(), 0.0);
+  EXPECT_EQ(checkPose(robot.robot_T_camera), PoseDefect::kNone);
+  EXPECT_GT(robot.kinematics.wheelbase, 0.0);
+  EXPECT_TRUE(robot.mesh.empty());
+}
+
+}  // namespace
+}  // namespace spir

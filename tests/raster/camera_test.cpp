@@ -1,0 +1,149 @@
+#include "spir/raster/camera.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
+#include <cmath>
+#include <random>
+
+namespace spir {
+namespace {
+
+// A real-world-like camera: the KITTI-sized intrinsics with moderate
+// plumb_bob distortion (k1 -0.28, typical of a wide automotive lens).
+CameraModel distortedCamera() {
+  return CameraModel(640, 480, 520.0, 515.0, 318.5, 242.25, {-0.28, 0.09, 0.0012, -0.0008, -0.01});
+}
+
+TEST(CameraModel, ProjectMatchesOpenCvProjectPoints) {
+  const CameraModel camera = distortedCamera();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> lateral(-0.6, 0.6);
+  std::uniform_real_distribution<double> depth(0.5, 30.0);
+  std::vector<cv::Point3d> points;
+  for (int i = 0; i < 500; ++i) {
+    const double z = depth(rng);
+    points.emplace_back(lateral(rng) * z, lateral(rng) * z * 0.75, z);
+  }
+  const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
+  const Distortion& d = camera.distortion();
+  const std::vector<double> coefficients{d.k1, d.k2, d.p1, d.p2, d.k3};
+  std::vector<cv::Point2d> expected;
+  cv::projectPoints(points, cv::Vec3d::zeros(), cv::Vec3d::zeros(), k, coefficients, expected);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto pixel = camera.project({points[i].x, points[i].y, points[i].z});
+    ASSERT_TRUE(pixel.has_value());
+    EXPECT_NEAR(pixel->x(), expected[i].x, 1e-9) << "point " << i;
+    EXPECT_NEAR(pixel->y(), expected[i].y, 1e-9) << "point " << i;
+  }
+}
+
+TEST(CameraModel, UnprojectInvertsProjectAcrossTheImage) {
+  const CameraModel camera = distortedCamera();
+  for (double v = 0.0; v < camera.height(); v += 23.0) {
+    for (double u = 0.0; u < camera.width(); u += 29.0) {
+      const Eigen::Vector3d ray = camera.unproject({u, v});
+      EXPECT_NEAR(ray.norm(), 1.0, 1e-12);
+      const auto pixel = camera.project(ray * 7.0);
+      ASSERT_TRUE(pixel.has_value());
+      EXPECT_NEAR(pixel->x(), u, 1e-6) << "at " << u << "," << v;
+      EXPECT_NEAR(pixel->y(), v, 1e-6) << "at " << u << "," << v;
+    }
+  }
+}
+
+TEST(CameraModel, UndistortMatchesOpenCv) {
+  const CameraModel camera = distortedCamera();
+  const cv::Matx33d k = cv::Matx33d(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0,
+                                    0, 1);
+  const Distortion& d = camera.distortion();
+  const std::vector<double> coefficients{d.k1, d.k2, d.p1, d.p2, d.k3};
+  const std::vector<cv::Point2d> pixels{{10, 12}, {320, 240}, {600, 50}, {630, 470}, {100, 400}};
+  std::vector<cv::Point2d> normalised;
+  // Many iterations so that OpenCV's fixed-point loop converges fully.
+  cv::undistortPoints(pixels, normalised, k, coefficients, cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-14));
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    const Eigen::Vector3d ray = camera.unproject({pixels[i].x, pixels[i].y});
+    EXPECT_NEAR(ray.x() / ray.z(), normalised[i].x, 1e-8);
+    EXPECT_NEAR(ray.y() / ray.z(), normalised[i].y, 1e-8);
+  }
+}
+
+TEST(CameraModel, PointsBehindOrOnTheCameraPlaneDoNotProject) {
+  const CameraModel camera = distortedCamera();
+  EXPECT_FALSE(camera.project({0.1, 0.1, -1.0}).has_value());
+  EXPECT_FALSE(camera.project({0.1, 0.1, 0.0}).has_value());
+  EXPECT_FALSE(camera.project({0.0, 0.0, std::nan("")}).has_value());
+  EXPECT_FALSE(camera.project({0.0, 0.0, 0.5}, 1.0).has_value());
+  EXPECT_TRUE(camera.project({0.0, 0.0, 1.5}, 1.0).has_value());
+}
+
+TEST(CameraModel, VerticalFovRoundTrips) {
+  const double fov = 60.0 * M_PI / 180.0;
+  const CameraModel camera = CameraModel::fromVerticalFov(640, 480, fov);
+  EXPECT_NEAR(camera.verticalFov(), fov, 1e-12);
+  EXPECT_NEAR(camera.fy(), 240.0 / std::tan(fov / 2), 1e-9);
+  EXPECT_DOUBLE_EQ(camera.cx(), 319.5);
+  EXPECT_DOUBLE_EQ(camera.cy(), 239.5);
+  // The optical axis hits the image centre.
+  EXPECT_NEAR(camera.project({0, 0, 3})->x(), 319.5, 1e-12);
+  EXPECT_THROW(CameraModel::fromVerticalFov(640, 480, 0.0), std::invalid_argument);
+  EXPECT_THROW(CameraModel::fromVerticalFov(640, 480, M_PI), std::invalid_argument);
+}
+
+TEST(CameraModel, FullImageCropAtSameSizeIsTheSameCamera) {
+  const CameraModel camera = distortedCamera();
+  EXPECT_EQ(camera.cropped({-0.5, -0.5, 640, 480}, 640, 480), camera);
+}
+
+// A crop of (x, y, w, h) resampled to W x H maps a pixel u of the source to
+// u' = (u - x) * W / w - 0.5 (edges to edges); the cropped camera must project
+// every point exactly there.
+TEST(CameraModel, CroppedCameraProjectsWhereTheResampledCropShowsThePoint) {
+  const CameraModel camera = distortedCamera();
+  const PixelRect crop{150.25, 90.5, 320.0, 240.0};
+  const CameraModel zoomed = camera.cropped(crop, 1280, 720);
+  EXPECT_EQ(zoomed.width(), 1280);
+  EXPECT_EQ(zoomed.height(), 720);
+  EXPECT_EQ(zoomed.distortion(), camera.distortion());
+  const double sx = 1280 / crop.width;
+  const double sy = 720 / crop.height;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> lateral(-0.5, 0.5);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d p(lateral(rng) * 4, lateral(rng) * 3, 4.0 + i * 0.05);
+    const Eigen::Vector2d source = *camera.project(p);
+    const Eigen::Vector2d output = *zoomed.project(p);
+    EXPECT_NEAR(output.x(), (source.x() - crop.x) * sx - 0.5, 1e-9);
+    EXPECT_NEAR(output.y(), (source.y() - crop.y) * sy - 0.5, 1e-9);
+  }
+  // The crop's outer corners land on the output image's outer corners.
+  const Eigen::Vector3d corner_ray = camera.unproject({crop.x, crop.y});
+  EXPECT_NEAR(zoomed.project(corner_ray)->x(), -0.5, 1e-6);
+  EXPECT_NEAR(zoomed.project(corner_ray)->y(), -0.5, 1e-6);
+}
+
+TEST(CameraModel, ContainsUsesPixelEdges) {
+  const CameraModel camera(4, 3, 1, 1, 1.5, 1);
+  EXPECT_TRUE(camera.contains({-0.5, -0.5}));
+  EXPECT_TRUE(camera.contains({3.5, 2.5}));
+  EXPECT_FALSE(camera.contains({3.51, 1}));
+  EXPECT_FALSE(camera.contains({1, -0.51}));
+  EXPECT_FALSE(camera.contains({0, 0}, 1.0));
+  EXPECT_TRUE(camera.contains({1.5, 1}, 1.0));
+}
+
+TEST(CameraModel, RejectsInvalidIntrinsics) {
+  EXPECT_THROW(CameraModel(0, 480, 500, 500, 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, -1, 500, 500, 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 0, 500, 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 500, std::nan(""), 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, 240, {INFINITY, 0, 0, 0, 0}),
+               std::invalid_argument);
+  EXPECT_THROW(distortedCamera().cropped({0, 0, 0, 10}, 640, 480), std::invalid_argument);
+  EXPECT_THROW(distortedCamera().cropped({0, 0, 10, 10}, 0, 480), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace spir
