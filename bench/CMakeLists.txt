@@ -1,1 +1,16 @@
+find_package(benchmark REQUIRED)
 
+# spir_add_benchmark(<name> sources...): a Google Benchmark program, also
+# registered as a tiny CTest smoke run so it keeps compiling and running.
+# Real figures: run the binary itself (see bench/README.md).
+function(spir_add_benchmark name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${SPIR_BENCH_LIBS})
+  spir_set_warnings(${name})
+  add_test(NAME Bench.${name}.Smoke
+           COMMAND ${name} --benchmark_min_time=0.001 --benchmark_repetitions=1)
+  set_tests_properties(Bench.${name}.Smoke PROPERTIES TIMEOUT 300 LABELS bench)
+endfunction()
+
+set(SPIR_BENCH_LIBS spir::engine opencv_imgproc)
+spir_add_benchmark(spir_engine_bench engine/ingest_bench.cpp)

@@ -1,1 +1,2 @@
-# Samples land with issue 5.
+# One folder per program; each uses only the public headers.
+add_subdirectory(spir_ingest)

@@ -104,8 +104,8 @@ YAML::Node parseYaml(const std::string& text, const std::string& source) {
     if (!root.IsMap()) throw ConfigError(source, "", "expected a YAML mapping at the top level");
     return root;
   } catch (const YAML::Exception& e) {
-    throw ConfigError(source, "",
-                      "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    throw ConfigError(
+        source, "", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
 }
 
@@ -136,7 +136,8 @@ std::string joinNumbers(const std::vector<double>& values) {
 
 ConfigError::ConfigError(std::string source, std::string key, const std::string& problem)
     : std::runtime_error(source + ": " + (key.empty() ? "" : key + ": ") + problem),
-      source_(std::move(source)), key_(std::move(key)) {}
+      source_(std::move(source)),
+      key_(std::move(key)) {}
 
 CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source) {
   const Field root{source, parseYaml(yaml_text, source), ""};
@@ -208,8 +209,8 @@ RobotDescription defaultRobotDescription() {
   RobotDescription robot;
   robot.name = "spir-ugv";
   // A 1.6 m x 0.7 m x 0.7 m UGV, rear axle 0.3 m ahead of its rear face.
-  robot.body = Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.35, 0.0),
-                                   Eigen::Vector3d(1.3, 0.35, 0.7));
+  robot.body =
+      Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7));
   robot.kinematics = {DriveType::kAckermann, 1.0, 0.6, 0.6};
   robot.wheel_radius = 0.2;
   // A mast camera above the front axle, 1.1 m up, looking 0.2 rad down.

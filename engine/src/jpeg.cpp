@@ -31,12 +31,18 @@ tjhandle compressor() {
 
 const char* toString(JpegError error) {
   switch (error) {
-    case JpegError::kNone: return "ok";
-    case JpegError::kEmpty: return "empty image data";
-    case JpegError::kNotJpeg: return "not a JPEG (no SOI marker)";
-    case JpegError::kBadHeader: return "unreadable JPEG header";
-    case JpegError::kDimensionsTooLarge: return "JPEG dimensions beyond the limit";
-    case JpegError::kCorruptData: return "corrupt or truncated JPEG data";
+    case JpegError::kNone:
+      return "ok";
+    case JpegError::kEmpty:
+      return "empty image data";
+    case JpegError::kNotJpeg:
+      return "not a JPEG (no SOI marker)";
+    case JpegError::kBadHeader:
+      return "unreadable JPEG header";
+    case JpegError::kDimensionsTooLarge:
+      return "JPEG dimensions beyond the limit";
+    case JpegError::kCorruptData:
+      return "corrupt or truncated JPEG data";
   }
   return "unknown";
 }

@@ -20,7 +20,9 @@ Pose3 planarPose(double x, double y, double yaw) {
   return pose;
 }
 
-Pose3 planarPose(const PlanarPose& p) { return planarPose(p.x, p.y, p.yaw); }
+Pose3 planarPose(const PlanarPose& p) {
+  return planarPose(p.x, p.y, p.yaw);
+}
 
 double yawOf(const Pose3& pose) {
   const Eigen::Vector3d x_axis = pose.linear().col(0);
@@ -125,10 +127,14 @@ PoseDefect checkPose(const Pose3& pose, double tolerance) {
 
 const char* toString(PoseDefect defect) {
   switch (defect) {
-    case PoseDefect::kNone: return "ok";
-    case PoseDefect::kNonFinite: return "pose has a NaN or infinite value";
-    case PoseDefect::kNonUnitRotation: return "rotation is not orthonormal with det +1";
-    case PoseDefect::kBadBottomRow: return "homogeneous row is not [0 0 0 1]";
+    case PoseDefect::kNone:
+      return "ok";
+    case PoseDefect::kNonFinite:
+      return "pose has a NaN or infinite value";
+    case PoseDefect::kNonUnitRotation:
+      return "rotation is not orthonormal with det +1";
+    case PoseDefect::kBadBottomRow:
+      return "homogeneous row is not [0 0 0 1]";
   }
   return "unknown pose defect";
 }

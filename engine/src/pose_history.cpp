@@ -15,10 +15,13 @@ bool sameValues(const RobotState& a, const RobotState& b) {
 StateInsert validate(const RobotState& s) {
   if (!isFinite(s.stamp)) return StateInsert::kNonFiniteStamp;
   switch (checkPose(s.world_T_robot)) {
-    case PoseDefect::kNone: break;
-    case PoseDefect::kNonFinite: return StateInsert::kNonFinitePose;
+    case PoseDefect::kNone:
+      break;
+    case PoseDefect::kNonFinite:
+      return StateInsert::kNonFinitePose;
     case PoseDefect::kNonUnitRotation:
-    case PoseDefect::kBadBottomRow: return StateInsert::kNonUnitRotation;
+    case PoseDefect::kBadBottomRow:
+      return StateInsert::kNonUnitRotation;
   }
   if (!std::isfinite(s.speed) || !std::isfinite(s.steering) || !std::isfinite(s.yaw_rate)) {
     return StateInsert::kNonFiniteValue;
@@ -30,24 +33,36 @@ StateInsert validate(const RobotState& s) {
 
 const char* toString(StateInsert outcome) {
   switch (outcome) {
-    case StateInsert::kStored: return "stored";
-    case StateInsert::kDuplicate: return "duplicate sample (same stamp and values)";
-    case StateInsert::kConflict: return "conflicting sample (same stamp, other values)";
-    case StateInsert::kTooOld: return "sample older than the held span";
-    case StateInsert::kNonFiniteStamp: return "stamp is NaN or infinite";
-    case StateInsert::kNonFinitePose: return "pose has a NaN or infinite value";
-    case StateInsert::kNonUnitRotation: return "pose rotation is not a unit rotation";
-    case StateInsert::kNonFiniteValue: return "speed, steering or yaw rate is not finite";
+    case StateInsert::kStored:
+      return "stored";
+    case StateInsert::kDuplicate:
+      return "duplicate sample (same stamp and values)";
+    case StateInsert::kConflict:
+      return "conflicting sample (same stamp, other values)";
+    case StateInsert::kTooOld:
+      return "sample older than the held span";
+    case StateInsert::kNonFiniteStamp:
+      return "stamp is NaN or infinite";
+    case StateInsert::kNonFinitePose:
+      return "pose has a NaN or infinite value";
+    case StateInsert::kNonUnitRotation:
+      return "pose rotation is not a unit rotation";
+    case StateInsert::kNonFiniteValue:
+      return "speed, steering or yaw rate is not finite";
   }
   return "unknown";
 }
 
 const char* toString(StateLookup status) {
   switch (status) {
-    case StateLookup::kOk: return "ok";
-    case StateLookup::kEmpty: return "no pose samples";
-    case StateLookup::kBeforeOldest: return "before the oldest pose sample";
-    case StateLookup::kAfterNewest: return "after the newest pose sample";
+    case StateLookup::kOk:
+      return "ok";
+    case StateLookup::kEmpty:
+      return "no pose samples";
+    case StateLookup::kBeforeOldest:
+      return "before the oldest pose sample";
+    case StateLookup::kAfterNewest:
+      return "after the newest pose sample";
   }
   return "unknown";
 }
@@ -62,9 +77,8 @@ StateInsert PoseHistory::insert(const RobotState& state) {
     if (!samples_.empty() && state.stamp < samples_.back().stamp - options_.span) {
       outcome = StateInsert::kTooOld;
     } else {
-      auto it = std::lower_bound(
-          samples_.begin(), samples_.end(), state.stamp,
-          [](const RobotState& s, RobotTime t) { return s.stamp < t; });
+      auto it = std::lower_bound(samples_.begin(), samples_.end(), state.stamp,
+                                 [](const RobotState& s, RobotTime t) { return s.stamp < t; });
       if (it != samples_.end() && it->stamp == state.stamp) {
         outcome = sameValues(*it, state) ? StateInsert::kDuplicate : StateInsert::kConflict;
       } else {

@@ -7,22 +7,31 @@ namespace {
 
 RecordInsert fromJpeg(JpegError error) {
   switch (error) {
-    case JpegError::kNone: return RecordInsert::kStored;
-    case JpegError::kEmpty: return RecordInsert::kEmptyImage;
-    case JpegError::kNotJpeg: return RecordInsert::kNotJpeg;
-    case JpegError::kBadHeader: return RecordInsert::kBadHeader;
-    case JpegError::kDimensionsTooLarge: return RecordInsert::kDimensionsTooLarge;
-    case JpegError::kCorruptData: return RecordInsert::kCorruptData;
+    case JpegError::kNone:
+      return RecordInsert::kStored;
+    case JpegError::kEmpty:
+      return RecordInsert::kEmptyImage;
+    case JpegError::kNotJpeg:
+      return RecordInsert::kNotJpeg;
+    case JpegError::kBadHeader:
+      return RecordInsert::kBadHeader;
+    case JpegError::kDimensionsTooLarge:
+      return RecordInsert::kDimensionsTooLarge;
+    case JpegError::kCorruptData:
+      return RecordInsert::kCorruptData;
   }
   return RecordInsert::kCorruptData;
 }
 
 RecordInsert fromPose(PoseDefect defect) {
   switch (defect) {
-    case PoseDefect::kNone: return RecordInsert::kStored;
-    case PoseDefect::kNonFinite: return RecordInsert::kNonFinitePose;
+    case PoseDefect::kNone:
+      return RecordInsert::kStored;
+    case PoseDefect::kNonFinite:
+      return RecordInsert::kNonFinitePose;
     case PoseDefect::kNonUnitRotation:
-    case PoseDefect::kBadBottomRow: return RecordInsert::kNonUnitRotation;
+    case PoseDefect::kBadBottomRow:
+      return RecordInsert::kNonUnitRotation;
   }
   return RecordInsert::kNonUnitRotation;
 }
@@ -31,21 +40,36 @@ RecordInsert fromPose(PoseDefect defect) {
 
 const char* toString(RecordInsert outcome) {
   switch (outcome) {
-    case RecordInsert::kStored: return "stored";
-    case RecordInsert::kEmptyImage: return "empty image";
-    case RecordInsert::kNotJpeg: return "not a JPEG";
-    case RecordInsert::kBadHeader: return "unreadable JPEG header";
-    case RecordInsert::kDimensionsTooLarge: return "JPEG dimensions beyond the limit";
-    case RecordInsert::kCorruptData: return "corrupt or truncated JPEG";
-    case RecordInsert::kCameraSizeMismatch: return "camera model size differs from the image";
-    case RecordInsert::kNonFiniteStamp: return "stamp is NaN or infinite";
-    case RecordInsert::kNonFinitePose: return "pose has a NaN or infinite value";
-    case RecordInsert::kNonUnitRotation: return "pose rotation is not a unit rotation";
-    case RecordInsert::kNoPose: return "no robot pose at the capture stamp";
-    case RecordInsert::kDuplicate: return "duplicate image (same stamp and bytes)";
-    case RecordInsert::kConflict: return "conflicting image (same stamp, other bytes)";
-    case RecordInsert::kTooLarge: return "image larger than the store's byte budget";
-    case RecordInsert::kOlderThanStore: return "store full and the image older than all records";
+    case RecordInsert::kStored:
+      return "stored";
+    case RecordInsert::kEmptyImage:
+      return "empty image";
+    case RecordInsert::kNotJpeg:
+      return "not a JPEG";
+    case RecordInsert::kBadHeader:
+      return "unreadable JPEG header";
+    case RecordInsert::kDimensionsTooLarge:
+      return "JPEG dimensions beyond the limit";
+    case RecordInsert::kCorruptData:
+      return "corrupt or truncated JPEG";
+    case RecordInsert::kCameraSizeMismatch:
+      return "camera model size differs from the image";
+    case RecordInsert::kNonFiniteStamp:
+      return "stamp is NaN or infinite";
+    case RecordInsert::kNonFinitePose:
+      return "pose has a NaN or infinite value";
+    case RecordInsert::kNonUnitRotation:
+      return "pose rotation is not a unit rotation";
+    case RecordInsert::kNoPose:
+      return "no robot pose at the capture stamp";
+    case RecordInsert::kDuplicate:
+      return "duplicate image (same stamp and bytes)";
+    case RecordInsert::kConflict:
+      return "conflicting image (same stamp, other bytes)";
+    case RecordInsert::kTooLarge:
+      return "image larger than the store's byte budget";
+    case RecordInsert::kOlderThanStore:
+      return "store full and the image older than all records";
   }
   return "unknown";
 }
@@ -75,8 +99,7 @@ RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHi
     }
     world_T_robot = *message.world_T_robot;
   } else {
-    const StateQuery query =
-        poses ? poses->at(message.stamp) : StateQuery{StateLookup::kEmpty, {}};
+    const StateQuery query = poses ? poses->at(message.stamp) : StateQuery{StateLookup::kEmpty, {}};
     if (!query.ok()) {
       return finish({RecordInsert::kNoPose, 0,
                      std::string("no pose at the capture stamp: ") + toString(query.status)});
@@ -119,9 +142,9 @@ RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHi
     }
   }
 
-  auto record = std::make_shared<PastImageRecord>(PastImageRecord{
-      next_id_++, message.stamp, std::move(message.jpeg), decoded.header, message.camera,
-      message.robot_T_camera, world_T_robot});
+  auto record = std::make_shared<PastImageRecord>(
+      PastImageRecord{next_id_++, message.stamp, std::move(message.jpeg), decoded.header,
+                      message.camera, message.robot_T_camera, world_T_robot});
   const RecordId id = record->id;
   bytes_ += record->bytes();
   by_stamp_.emplace(record->stamp, record);

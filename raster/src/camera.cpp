@@ -20,8 +20,7 @@ bool allFinite(std::initializer_list<double> values) {
 
 CameraModel::CameraModel(int width, int height, double fx, double fy, double cx, double cy,
                          const Distortion& distortion)
-    : width_(width), height_(height), fx_(fx), fy_(fy), cx_(cx), cy_(cy),
-      distortion_(distortion) {
+    : width_(width), height_(height), fx_(fx), fy_(fy), cx_(cx), cy_(cy), distortion_(distortion) {
   if (width <= 0 || height <= 0) {
     throw std::invalid_argument("CameraModel: image size must be positive, got " +
                                 std::to_string(width) + "x" + std::to_string(height));
@@ -50,7 +49,9 @@ Eigen::Matrix3d CameraModel::K() const {
   return k;
 }
 
-double CameraModel::verticalFov() const { return 2.0 * std::atan(height_ / (2.0 * fy_)); }
+double CameraModel::verticalFov() const {
+  return 2.0 * std::atan(height_ / (2.0 * fy_));
+}
 
 Eigen::Vector2d CameraModel::distort(const Eigen::Vector2d& n) const {
   const Distortion& d = distortion_;

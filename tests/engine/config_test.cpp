@@ -98,8 +98,9 @@ TEST(CameraInfo, ErrorsNameTheFileAndTheKey) {
             }),
             "cam.yaml: distortion_model: unsupported distortion model 'equidistant' (supported: "
             "plumb_bob)");
-  EXPECT_NE(errorOf([] { parseCameraInfo("image_width: [1, 2\n", "cam.yaml"); })
-                .find("cam.yaml: YAML syntax error at line"),
+  EXPECT_NE(errorOf([] {
+              parseCameraInfo("image_width: [1, 2\n", "cam.yaml");
+            }).find("cam.yaml: YAML syntax error at line"),
             std::string::npos);
 }
 
@@ -163,8 +164,9 @@ TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
             }),
             "robot.yaml: camera_mount.xyz: expected 3 numbers, got 2");
   EXPECT_EQ(errorOf([] {
-              parseRobotDescription(replaced(kRobot, "max: [1.3, 0.35, 0.9]", "max: [1.3, 0.35, -1]"),
-                                    "robot.yaml", ".");
+              parseRobotDescription(
+                  replaced(kRobot, "max: [1.3, 0.35, 0.9]", "max: [1.3, 0.35, -1]"), "robot.yaml",
+                  ".");
             }),
             "robot.yaml: body: max must exceed min on every axis");
   EXPECT_EQ(errorOf([] {

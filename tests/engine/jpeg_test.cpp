@@ -29,7 +29,9 @@ std::size_t markerOffset(const std::vector<std::uint8_t>& jpeg, std::uint8_t mar
   return 0;
 }
 
-double psnr(const cv::Mat& a, const cv::Mat& b) { return cv::PSNR(a, b); }
+double psnr(const cv::Mat& a, const cv::Mat& b) {
+  return cv::PSNR(a, b);
+}
 
 TEST(Jpeg, RoundTripKeepsSizeAndContent) {
   const cv::Mat card = test::testCard(320, 240);
@@ -105,8 +107,8 @@ TEST(Jpeg, TruncatedStreamsAreRejectedNotGreyFilled) {
   int rejected = 0;
   int tried = 0;
   // Cut inside the headers, inside the scan and just before EOI.
-  for (std::size_t keep : {std::size_t{3}, std::size_t{20}, scan - 5, scan + 10,
-                           jpeg.size() / 2, jpeg.size() - 10, jpeg.size() - 2}) {
+  for (std::size_t keep : {std::size_t{3}, std::size_t{20}, scan - 5, scan + 10, jpeg.size() / 2,
+                           jpeg.size() - 10, jpeg.size() - 2}) {
     std::vector<std::uint8_t> cut(jpeg.begin(), jpeg.begin() + keep);
     const JpegDecodeResult r = decodeJpeg(cut, {});
     ++tried;
@@ -177,8 +179,8 @@ TEST(Jpeg, EncoderRejectsBadInput) {
 // SPIR quality setting and back.
 TEST(Jpeg, RealKittiFrameRoundTrip) {
   SPIR_REQUIRE_SHARED_DATA("kitti06/image_l/000000.png");
-  const cv::Mat frame =
-      cv::imread((test::sharedData() / "kitti06/image_l/000000.png").string(), cv::IMREAD_GRAYSCALE);
+  const cv::Mat frame = cv::imread((test::sharedData() / "kitti06/image_l/000000.png").string(),
+                                   cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(frame.empty());
   const std::vector<std::uint8_t> jpeg = encodeJpeg(frame, 50);
   const JpegDecodeResult r = decodeJpeg(jpeg, {});

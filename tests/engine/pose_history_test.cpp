@@ -26,15 +26,16 @@ RobotState circleState(double t, double v = 1.0, double w = 0.4) {
 
 TEST(PoseHistory, InterpolatesClosedFormCircularMotion) {
   PoseHistory history;
-  for (int i = 0; i <= 50; ++i) ASSERT_EQ(history.insert(circleState(i * 0.2)), StateInsert::kStored);
+  for (int i = 0; i <= 50; ++i)
+    ASSERT_EQ(history.insert(circleState(i * 0.2)), StateInsert::kStored);
   // 50 Hz would be the live rate; 5 Hz samples still reproduce the arc exactly.
   double worst = 0.0;
   for (double t = 0.0; t <= 10.0; t += 0.013) {
     const StateQuery q = history.at(robotTime(t));
     ASSERT_TRUE(q.ok()) << "t=" << t;
     const RobotState truth = circleState(t);
-    worst = std::max(worst, (q.state.world_T_robot.translation() -
-                             truth.world_T_robot.translation()).norm());
+    worst = std::max(
+        worst, (q.state.world_T_robot.translation() - truth.world_T_robot.translation()).norm());
     EXPECT_NEAR(wrapAngle(yawOf(q.state.world_T_robot) - yawOf(truth.world_T_robot)), 0.0, 1e-9);
     EXPECT_NEAR(q.state.steering, truth.steering, 1e-12);
     EXPECT_DOUBLE_EQ(toSeconds(q.state.stamp), t);
@@ -68,8 +69,9 @@ TEST(PoseHistory, OutOfOrderSamplesAreInsertedInPlace) {
   // Interpolation is as good as for in-order arrival.
   const StateQuery q = history.at(robotTime(1.234));
   ASSERT_TRUE(q.ok());
-  EXPECT_LT((q.state.world_T_robot.translation() -
-             circleState(1.234).world_T_robot.translation()).norm(), 1e-9);
+  EXPECT_LT(
+      (q.state.world_T_robot.translation() - circleState(1.234).world_T_robot.translation()).norm(),
+      1e-9);
 }
 
 TEST(PoseHistory, DuplicatesAreDroppedAndConflictsRejected) {
@@ -161,8 +163,9 @@ TEST(PoseHistory, ConcurrentInsertsAndQueriesStayConsistent) {
       const StateQuery q = history.at(robotTime(t));
       if (q.ok()) {
         // Every answer lies on the true circle.
-        ASSERT_LT((q.state.world_T_robot.translation() -
-                   circleState(t).world_T_robot.translation()).norm(), 1e-9);
+        ASSERT_LT((q.state.world_T_robot.translation() - circleState(t).world_T_robot.translation())
+                      .norm(),
+                  1e-9);
         answered.fetch_add(1);
       }
     }

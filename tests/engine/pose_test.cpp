@@ -9,8 +9,9 @@ namespace spir {
 namespace {
 
 void expectPoseNear(const Pose3& a, const Pose3& b, double tolerance) {
-  EXPECT_LE((a.matrix() - b.matrix()).cwiseAbs().maxCoeff(), tolerance)
-      << "a =\n" << a.matrix() << "\nb =\n" << b.matrix();
+  EXPECT_LE((a.matrix() - b.matrix()).cwiseAbs().maxCoeff(), tolerance) << "a =\n"
+                                                                        << a.matrix() << "\nb =\n"
+                                                                        << b.matrix();
 }
 
 TEST(Pose, PlanarPoseAndBack) {

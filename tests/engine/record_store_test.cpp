@@ -14,7 +14,9 @@ namespace {
 constexpr int kWidth = 160;
 constexpr int kHeight = 120;
 
-CameraModel testCamera() { return CameraModel::fromVerticalFov(kWidth, kHeight, 1.0); }
+CameraModel testCamera() {
+  return CameraModel::fromVerticalFov(kWidth, kHeight, 1.0);
+}
 
 const std::vector<std::uint8_t>& jpegBytes(unsigned seed = 1) {
   static std::map<unsigned, std::vector<std::uint8_t>> cache;
@@ -136,8 +138,8 @@ TEST(RecordStore, RejectionsAreSpecificCountedAndLeaveTheStoreAsItWas) {
 
   for (auto& [m, expected] : cases) {
     const auto result = store.insert(m);
-    EXPECT_EQ(result.outcome, expected) << "got '" << toString(result.outcome) << "': "
-                                        << result.detail;
+    EXPECT_EQ(result.outcome, expected)
+        << "got '" << toString(result.outcome) << "': " << result.detail;
     EXPECT_FALSE(result.detail.empty());
     EXPECT_EQ(store.count(expected), 1u) << toString(expected);
   }
@@ -250,7 +252,8 @@ TEST(RecordStore, ConcurrentInsertAndReadStayConsistent) {
         if (image) {
           ASSERT_EQ(image->cols, kWidth);
         }
-        ASSERT_EQ(r->jpeg.size(), jpegBytes(1 + static_cast<unsigned>(toSeconds(r->stamp)) % 3).size());
+        ASSERT_EQ(r->jpeg.size(),
+                  jpegBytes(1 + static_cast<unsigned>(toSeconds(r->stamp)) % 3).size());
         if (const RecordPtr newest = store.newest()) store.setOnScreen(newest->id);
       }
       reads.fetch_add(1);

@@ -54,15 +54,16 @@ TEST(CameraModel, UnprojectInvertsProjectAcrossTheImage) {
 
 TEST(CameraModel, UndistortMatchesOpenCv) {
   const CameraModel camera = distortedCamera();
-  const cv::Matx33d k = cv::Matx33d(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0,
-                                    0, 1);
+  const cv::Matx33d k =
+      cv::Matx33d(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
   const Distortion& d = camera.distortion();
   const std::vector<double> coefficients{d.k1, d.k2, d.p1, d.p2, d.k3};
   const std::vector<cv::Point2d> pixels{{10, 12}, {320, 240}, {600, 50}, {630, 470}, {100, 400}};
   std::vector<cv::Point2d> normalised;
   // Many iterations so that OpenCV's fixed-point loop converges fully.
-  cv::undistortPoints(pixels, normalised, k, coefficients, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-14));
+  cv::undistortPoints(
+      pixels, normalised, k, coefficients, cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-14));
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     const Eigen::Vector3d ray = camera.unproject({pixels[i].x, pixels[i].y});
     EXPECT_NEAR(ray.x() / ray.z(), normalised[i].x, 1e-8);

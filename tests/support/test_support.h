@@ -17,13 +17,13 @@ inline std::filesystem::path sharedData() {
 }
 
 /// Skips the calling test, saying what is missing, when shared data is absent.
-#define SPIR_REQUIRE_SHARED_DATA(relative)                                                   \
-  do {                                                                                       \
-    if (::spir::test::sharedData().empty() ||                                                \
-        !std::filesystem::exists(::spir::test::sharedData() / (relative))) {                 \
-      GTEST_SKIP() << "shared data '" << (relative) << "' is absent (looked in "             \
-                   << SPIR_SHARED_DATA_DIR << "); this real-data test is skipped";          \
-    }                                                                                        \
+#define SPIR_REQUIRE_SHARED_DATA(relative)                                         \
+  do {                                                                             \
+    if (::spir::test::sharedData().empty() ||                                      \
+        !std::filesystem::exists(::spir::test::sharedData() / (relative))) {       \
+      GTEST_SKIP() << "shared data '" << (relative) << "' is absent (looked in "   \
+                   << SPIR_SHARED_DATA_DIR << "); this real-data test is skipped"; \
+    }                                                                              \
   } while (0)
 
 /// A deterministic BGR test card: gradients, a grid and seeded noise, so that
@@ -33,10 +33,10 @@ inline cv::Mat testCard(int width, int height, unsigned seed = 1) {
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       const bool grid = (x % 32 < 2) || (y % 32 < 2);
-      image.at<cv::Vec3b>(y, x) = grid ? cv::Vec3b(20, 20, 20)
-                                       : cv::Vec3b(static_cast<uchar>(255 * x / width),
-                                                   static_cast<uchar>(255 * y / height),
-                                                   static_cast<uchar>((x + y) % 256));
+      image.at<cv::Vec3b>(y, x) =
+          grid ? cv::Vec3b(20, 20, 20)
+               : cv::Vec3b(static_cast<uchar>(255 * x / width),
+                           static_cast<uchar>(255 * y / height), static_cast<uchar>((x + y) % 256));
     }
   }
   cv::Mat noise(height, width, CV_8UC3);

@@ -26,23 +26,23 @@ namespace spir {
 
 /// One sample of the robot's state.
 struct RobotState {
-  RobotTime stamp;                         ///< robot clock
+  RobotTime stamp;                          ///< robot clock
   Pose3 world_T_robot = Pose3::Identity();  ///< R to W
-  double speed = 0.0;     ///< m/s along robot x (negative when reversing)
-  double steering = 0.0;  ///< rad, bicycle-model front wheel angle, left positive
-  double yaw_rate = 0.0;  ///< rad/s about robot z (skid-steer robots report this)
+  double speed = 0.0;                       ///< m/s along robot x (negative when reversing)
+  double steering = 0.0;                    ///< rad, bicycle-model front wheel angle, left positive
+  double yaw_rate = 0.0;                    ///< rad/s about robot z (skid-steer robots report this)
 };
 
 /// Why a sample was not stored. kStored is success.
 enum class StateInsert {
   kStored,
-  kDuplicate,       ///< same stamp and same values as a stored sample: dropped
-  kConflict,        ///< same stamp as a stored sample but different values
-  kTooOld,          ///< older than (newest stamp - span)
-  kNonFiniteStamp,  ///< stamp is NaN or infinite
-  kNonFinitePose,   ///< pose has a NaN or infinity
-  kNonUnitRotation, ///< rotation not orthonormal (or bad homogeneous row)
-  kNonFiniteValue,  ///< speed, steering or yaw rate is NaN or infinite
+  kDuplicate,        ///< same stamp and same values as a stored sample: dropped
+  kConflict,         ///< same stamp as a stored sample but different values
+  kTooOld,           ///< older than (newest stamp - span)
+  kNonFiniteStamp,   ///< stamp is NaN or infinite
+  kNonFinitePose,    ///< pose has a NaN or infinity
+  kNonUnitRotation,  ///< rotation not orthonormal (or bad homogeneous row)
+  kNonFiniteValue,   ///< speed, steering or yaw rate is NaN or infinite
 };
 inline constexpr std::size_t kStateInsertCount = 8;
 const char* toString(StateInsert outcome);

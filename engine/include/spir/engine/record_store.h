@@ -45,12 +45,12 @@ using RecordId = std::uint64_t;
 
 struct PastImageRecord {
   RecordId id = 0;
-  RobotTime stamp;                     ///< capture time, robot clock
-  std::vector<std::uint8_t> jpeg;      ///< the bytes as received
-  JpegHeader header;                   ///< size read from the JPEG
-  CameraModel camera;                  ///< intrinsics for header.width x height
-  Pose3 robot_T_camera;                ///< camera mount (C to R)
-  Pose3 world_T_robot;                 ///< robot pose at `stamp` (R to W)
+  RobotTime stamp;                 ///< capture time, robot clock
+  std::vector<std::uint8_t> jpeg;  ///< the bytes as received
+  JpegHeader header;               ///< size read from the JPEG
+  CameraModel camera;              ///< intrinsics for header.width x height
+  Pose3 robot_T_camera;            ///< camera mount (C to R)
+  Pose3 world_T_robot;             ///< robot pose at `stamp` (R to W)
 
   Pose3 world_T_camera() const { return world_T_robot * robot_T_camera; }
   std::size_t bytes() const { return jpeg.size(); }
@@ -79,13 +79,13 @@ enum class RecordInsert {
   kCorruptData,         ///< truncated or corrupt JPEG stream
   kCameraSizeMismatch,  ///< camera model size differs from the JPEG's
   kNonFiniteStamp,
-  kNonFinitePose,       ///< world_T_robot or robot_T_camera has NaN/inf
-  kNonUnitRotation,     ///< world_T_robot or robot_T_camera not a rigid motion
-  kNoPose,              ///< no pose given and none in the history at the stamp
-  kDuplicate,           ///< same stamp and same bytes as a stored record: dropped
-  kConflict,            ///< same stamp as a stored record, different bytes
-  kTooLarge,            ///< the image alone exceeds the byte budget
-  kOlderThanStore,      ///< store full and the image older than all it could evict
+  kNonFinitePose,    ///< world_T_robot or robot_T_camera has NaN/inf
+  kNonUnitRotation,  ///< world_T_robot or robot_T_camera not a rigid motion
+  kNoPose,           ///< no pose given and none in the history at the stamp
+  kDuplicate,        ///< same stamp and same bytes as a stored record: dropped
+  kConflict,         ///< same stamp as a stored record, different bytes
+  kTooLarge,         ///< the image alone exceeds the byte budget
+  kOlderThanStore,   ///< store full and the image older than all it could evict
 };
 inline constexpr std::size_t kRecordInsertCount = 15;
 const char* toString(RecordInsert outcome);
@@ -94,7 +94,7 @@ class RecordStore {
  public:
   struct Options {
     std::size_t max_records = 2000;
-    std::size_t max_bytes = std::size_t{256} << 20;          ///< JPEG bytes kept
+    std::size_t max_bytes = std::size_t{256} << 20;           ///< JPEG bytes kept
     std::size_t decoded_cache_bytes = std::size_t{96} << 20;  ///< decoded pixels kept
     JpegLimits jpeg;
   };

@@ -46,9 +46,13 @@ using RobotTime = RobotClock::time_point;
 using StationTime = StationClock::time_point;
 
 /// A robot-clock stamp from seconds since the robot's epoch.
-constexpr RobotTime robotTime(double seconds) { return RobotTime(Seconds(seconds)); }
+constexpr RobotTime robotTime(double seconds) {
+  return RobotTime(Seconds(seconds));
+}
 /// A station-clock time from seconds since the station clock's epoch.
-constexpr StationTime stationTime(double seconds) { return StationTime(Seconds(seconds)); }
+constexpr StationTime stationTime(double seconds) {
+  return StationTime(Seconds(seconds));
+}
 /// Seconds since the clock's epoch.
 template <class Clock>
 constexpr double toSeconds(std::chrono::time_point<Clock, Seconds> t) {
