@@ -20,6 +20,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(SpirWarnings)
 include(SpirSanitizers)
+set(SPIR_TEST_ENVIRONMENT "")
 spir_enable_sanitizers("${SPIR_SANITIZE}")
 
 # Public dependencies (their types appear in public headers).

@@ -9,7 +9,8 @@ function(spir_add_benchmark name)
   spir_set_warnings(${name})
   add_test(NAME Bench.${name}.Smoke
            COMMAND ${name} --benchmark_min_time=0.001 --benchmark_repetitions=1)
-  set_tests_properties(Bench.${name}.Smoke PROPERTIES TIMEOUT 300 LABELS bench)
+  set_tests_properties(Bench.${name}.Smoke PROPERTIES TIMEOUT 300 LABELS bench
+                       ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endfunction()
 
 set(SPIR_BENCH_LIBS spir::engine opencv_imgproc)

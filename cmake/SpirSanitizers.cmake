@@ -20,5 +20,15 @@ function(spir_enable_sanitizers sanitizers)
   endif()
   add_compile_options(${flags})
   add_link_options(-fsanitize=${sanitizers})
+  # Run-time options for every CTest test: one variable, since a list does not
+  # survive gtest_discover_tests' PROPERTIES. UBSan is fatal anyway through
+  # -fno-sanitize-recover; this only adds stack traces.
+  if("thread" IN_LIST items)
+    set(environment
+        "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=${CMAKE_CURRENT_FUNCTION_LIST_DIR}/tsan.supp")
+  else()
+    set(environment "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+  endif()
+  set(SPIR_TEST_ENVIRONMENT "${environment}" PARENT_SCOPE)
   message(STATUS "spir: sanitizers enabled: ${sanitizers}")
 endfunction()

@@ -17,7 +17,8 @@ function(spir_add_test_suite name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE spir_test_support ${SPIR_TEST_LIBS})
   spir_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 300 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endfunction()
 
 set(SPIR_TEST_LIBS spir::raster)

@@ -1,6 +1,9 @@
 #include "spir/engine/record_store.h"
 
+#include <algorithm>
+#include <cmath>
 #include <mutex>
+#include <stdexcept>
 
 namespace spir {
 namespace {
@@ -77,7 +80,11 @@ const char* toString(RecordInsert outcome) {
 RecordStore::RecordStore() : RecordStore(Options{}) {}
 
 RecordStore::RecordStore(const Options& options)
-    : options_(options), cache_(options.decoded_cache_bytes) {}
+    : options_(options), cache_(options.decoded_cache_bytes) {
+  if (!(options.index_cell_size > 0.0) || !std::isfinite(options.index_cell_size)) {
+    throw std::invalid_argument("RecordStore: index_cell_size must be a positive number");
+  }
+}
 
 RecordStore::InsertResult RecordStore::finish(InsertResult result) {
   counts_[static_cast<std::size_t>(result.outcome)].fetch_add(1, std::memory_order_relaxed);
@@ -148,6 +155,7 @@ RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHi
   const RecordId id = record->id;
   bytes_ += record->bytes();
   by_stamp_.emplace(record->stamp, record);
+  indexLocked(record);
   by_id_.emplace(id, std::move(record));
   evictOverBudgetLocked();
   lock.unlock();
@@ -182,6 +190,7 @@ void RecordStore::evictOverBudgetLocked() {
     usage.records -= 1;
     usage.bytes -= it->second->bytes();
     bytes_ -= it->second->bytes();
+    unindexLocked(it->second);
     by_id_.erase(id);
     it = by_stamp_.erase(it);
     cache_.erase(id);
@@ -206,6 +215,72 @@ std::vector<RecordPtr> RecordStore::snapshot() const {
   records.reserve(by_stamp_.size());
   for (const auto& [stamp, record] : by_stamp_) records.push_back(record);
   return records;
+}
+
+namespace {
+
+Eigen::Vector2d groundPosition(const PastImageRecord& record) {
+  return record.world_T_camera().translation().head<2>();
+}
+
+std::int64_t packCell(std::int64_t ix, std::int64_t iy) {
+  return (ix << 32) ^ (iy & 0xFFFFFFFF);
+}
+
+}  // namespace
+
+std::int64_t RecordStore::cellKey(const Eigen::Vector2d& point_W) const {
+  const double c = options_.index_cell_size;
+  return packCell(static_cast<std::int64_t>(std::floor(point_W.x() / c)),
+                  static_cast<std::int64_t>(std::floor(point_W.y() / c)));
+}
+
+void RecordStore::indexLocked(const RecordPtr& record) {
+  std::vector<RecordPtr>& cell = grid_[cellKey(groundPosition(*record))];
+  // Records mostly arrive in stamp order: this is usually a push_back.
+  const auto at = std::upper_bound(
+      cell.begin(), cell.end(), record->stamp,
+      [](RobotTime t, const RecordPtr& r) { return t < r->stamp; });
+  cell.insert(at, record);
+}
+
+void RecordStore::unindexLocked(const RecordPtr& record) {
+  const auto cell_it = grid_.find(cellKey(groundPosition(*record)));
+  std::vector<RecordPtr>& cell = cell_it->second;
+  cell.erase(std::find(cell.begin(), cell.end(), record));
+  if (cell.empty()) grid_.erase(cell_it);
+}
+
+std::vector<RecordPtr> RecordStore::near(const Eigen::Vector2d& point_W, double radius,
+                                         std::size_t newest_per_cell) const {
+  std::vector<RecordPtr> found;
+  if (!(radius >= 0.0) || !point_W.allFinite()) return found;
+  const double c = options_.index_cell_size;
+  const auto lo = ((point_W.array() - radius) / c).floor().cast<std::int64_t>().eval();
+  const auto hi = ((point_W.array() + radius) / c).floor().cast<std::int64_t>().eval();
+  const double radius2 = radius * radius;
+  const auto take = [&](const std::vector<RecordPtr>& cell) {
+    std::size_t taken = 0;
+    for (auto it = cell.rbegin(); it != cell.rend() && taken < newest_per_cell; ++it) {
+      if ((groundPosition(**it) - point_W).squaredNorm() <= radius2) {
+        found.push_back(*it);
+        ++taken;
+      }
+    }
+  };
+  std::shared_lock lock(mutex_);
+  const double cells = static_cast<double>(hi.x() - lo.x() + 1) * (hi.y() - lo.y() + 1);
+  if (cells > static_cast<double>(grid_.size())) {
+    for (const auto& [key, cell] : grid_) take(cell);  // a disc larger than the data
+  } else {
+    for (std::int64_t iy = lo.y(); iy <= hi.y(); ++iy) {
+      for (std::int64_t ix = lo.x(); ix <= hi.x(); ++ix) {
+        const auto cell_it = grid_.find(packCell(ix, iy));
+        if (cell_it != grid_.end()) take(cell_it->second);
+      }
+    }
+  }
+  return found;
 }
 
 std::size_t RecordStore::size() const {

@@ -97,6 +97,8 @@ class RecordStore {
     std::size_t max_bytes = std::size_t{256} << 20;           ///< JPEG bytes kept
     std::size_t decoded_cache_bytes = std::size_t{96} << 20;  ///< decoded pixels kept
     JpegLimits jpeg;
+    /// Cell size (metres) of the ground grid that indexes camera positions.
+    double index_cell_size = 4.0;
   };
 
   struct InsertResult {
@@ -107,6 +109,7 @@ class RecordStore {
   };
 
   RecordStore();
+  /// Throws std::invalid_argument for a non-positive index_cell_size.
   explicit RecordStore(const Options& options);
 
   /// Validates the message (JPEG fully decoded, poses checked, pose looked up
@@ -119,6 +122,14 @@ class RecordStore {
   RecordPtr newest() const;
   /// All records in stamp order (a consistent copy of the pointers).
   std::vector<RecordPtr> snapshot() const;
+
+  /// Records whose camera centre lies within `radius` metres of `point_W` in
+  /// the ground plane (world x, y), found through the grid index without
+  /// scanning the store. From each grid cell at most `newest_per_cell` records
+  /// are returned, the newest first; the order of the result is deterministic
+  /// (cells by row, then newest first).
+  std::vector<RecordPtr> near(const Eigen::Vector2d& point_W, double radius,
+                              std::size_t newest_per_cell) const;
   std::size_t size() const;
   /// Total JPEG bytes held.
   std::size_t bytes() const;
@@ -154,6 +165,11 @@ class RecordStore {
   mutable std::shared_mutex mutex_;
   std::map<RobotTime, RecordPtr> by_stamp_;
   std::unordered_map<RecordId, RecordPtr> by_id_;
+  // Ground grid over camera centres; each cell holds its records in stamp order.
+  std::unordered_map<std::int64_t, std::vector<RecordPtr>> grid_;
+  std::int64_t cellKey(const Eigen::Vector2d& point_W) const;
+  void indexLocked(const RecordPtr& record);
+  void unindexLocked(const RecordPtr& record);
   std::size_t bytes_ = 0;
   RecordId next_id_ = 1;
   std::optional<RecordId> on_screen_;
