@@ -1,10 +1,14 @@
 add_library(spir_engine
   src/config.cpp
+  src/guide_lines.cpp
   src/image_cache.cpp
   src/jpeg.cpp
+  src/link_model.cpp
   src/pose.cpp
   src/pose_history.cpp
   src/record_store.cpp
+  src/selection.cpp
+  src/zoom.cpp
 )
 add_library(spir::engine ALIAS spir_engine)
 set_target_properties(spir_engine PROPERTIES EXPORT_NAME engine OUTPUT_NAME spir_engine)

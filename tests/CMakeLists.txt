@@ -29,11 +29,15 @@ spir_add_test_suite(spir_raster_tests
 set(SPIR_TEST_LIBS spir::engine)
 spir_add_test_suite(spir_engine_tests
   engine/config_test.cpp
+  engine/guide_lines_test.cpp
   engine/jpeg_test.cpp
+  engine/link_model_test.cpp
   engine/pose_history_test.cpp
   engine/pose_test.cpp
   engine/record_store_test.cpp
+  engine/selection_test.cpp
   engine/time_test.cpp
+  engine/zoom_test.cpp
 )
 
 add_subdirectory(package_consumer)

@@ -238,9 +238,8 @@ std::int64_t RecordStore::cellKey(const Eigen::Vector2d& point_W) const {
 void RecordStore::indexLocked(const RecordPtr& record) {
   std::vector<RecordPtr>& cell = grid_[cellKey(groundPosition(*record))];
   // Records mostly arrive in stamp order: this is usually a push_back.
-  const auto at = std::upper_bound(
-      cell.begin(), cell.end(), record->stamp,
-      [](RobotTime t, const RecordPtr& r) { return t < r->stamp; });
+  const auto at = std::upper_bound(cell.begin(), cell.end(), record->stamp,
+                                   [](RobotTime t, const RecordPtr& r) { return t < r->stamp; });
   cell.insert(at, record);
 }
 

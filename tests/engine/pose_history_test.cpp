@@ -154,9 +154,13 @@ TEST(PoseHistory, QueriesOutsideTheSpanAreExplicit) {
 TEST(PoseHistory, ConcurrentInsertsAndQueriesStayConsistent) {
   PoseHistory history(PoseHistory::Options{Seconds(5.0)});
   std::atomic<bool> done{false};
+  std::atomic<bool> reading{false};
   std::atomic<int> answered{0};
+  // The reader keeps checking until the writers are done and it has answered
+  // enough queries; the writers start only once it runs, so the two overlap.
   std::thread reader([&] {
-    while (!done.load()) {
+    while (!done.load() || answered.load() < 200) {
+      reading = true;
       const auto newest = history.newest();
       if (!newest) continue;
       const double t = toSeconds(newest->stamp) - 0.05;
@@ -170,6 +174,7 @@ TEST(PoseHistory, ConcurrentInsertsAndQueriesStayConsistent) {
       }
     }
   });
+  while (!reading.load()) std::this_thread::yield();
   std::thread writer_a([&] {
     for (int i = 0; i < 2000; i += 2) history.insert(circleState(i * 0.02));
   });
@@ -180,7 +185,7 @@ TEST(PoseHistory, ConcurrentInsertsAndQueriesStayConsistent) {
   writer_b.join();
   done = true;
   reader.join();
-  EXPECT_GT(answered.load(), 0);
+  EXPECT_GE(answered.load(), 200);
   EXPECT_EQ(history.count(StateInsert::kStored) + history.rejected(), 2000u);
   EXPECT_DOUBLE_EQ(toSeconds(history.newest()->stamp), 1999 * 0.02);
 }

@@ -239,7 +239,7 @@ TEST(RecordStore, ConcurrentInsertAndReadStayConsistent) {
   std::atomic<bool> done{false};
   std::atomic<int> reads{0};
   auto reader = [&] {
-    while (!done.load()) {
+    while (!done.load() || reads.load() < 50) {
       const std::vector<RecordPtr> records = store.snapshot();
       for (std::size_t i = 1; i < records.size(); ++i) {
         ASSERT_LT(records[i - 1]->stamp, records[i]->stamp);
@@ -262,6 +262,7 @@ TEST(RecordStore, ConcurrentInsertAndReadStayConsistent) {
   for (unsigned s = 1; s <= 3; ++s) jpegBytes(s);  // build the shared inputs first
   std::thread r1(reader);
   std::thread r2(reader);
+  while (reads.load() == 0) std::this_thread::yield();  // readers run before writers start
   std::thread w1([&] {
     for (int i = 0; i < 300; i += 2) store.insert(message(i, 1 + i % 3));
   });
@@ -273,7 +274,7 @@ TEST(RecordStore, ConcurrentInsertAndReadStayConsistent) {
   done = true;
   r1.join();
   r2.join();
-  EXPECT_GT(reads.load(), 0);
+  EXPECT_GE(reads.load(), 50);
   EXPECT_EQ(store.count(RecordInsert::kStored) + store.rejected(), 300u);
   EXPECT_EQ(store.count(RecordInsert::kStored) - store.evicted(), store.size());
   std::size_t total = 0;

@@ -111,6 +111,9 @@ class RecordStore {
   RecordStore();
   /// Throws std::invalid_argument for a non-positive index_cell_size.
   explicit RecordStore(const Options& options);
+  /// A store is shared by reference between threads; it neither copies nor moves.
+  RecordStore(const RecordStore&) = delete;
+  RecordStore& operator=(const RecordStore&) = delete;
 
   /// Validates the message (JPEG fully decoded, poses checked, pose looked up
   /// in `poses` when the message has none) and stores it. The decoded image

@@ -1,0 +1,88 @@
+#pragma once
+// The zoom that keeps the robot's on-screen size constant (SPEC §5).
+//
+// d is the robot's distance from the background's viewpoint: the distance at
+// which the view's vertical extent H = 2 d tan(theta / 2) is measured. With k
+// the wanted ratio h / H,
+//
+//     theta = 2 atan(h / (2 d k)),    s = tan(theta0 / 2) / tan(theta / 2),
+//
+// where theta0 is the vertical field of view of the unzoomed view. The view is
+// a crop of the background image (the unzoomed view divided by s) resampled to
+// the output size; the output camera follows from the crop. s is clamped to
+// [1, s_max].
+//
+// The unzoomed view is the largest centred crop of the background image with
+// the output's aspect ratio (the whole image when the aspects agree).
+//
+// How d is measured (ZoomDistance): the paper treats the robot as an upright
+// object of height h at depth d. That holds far away; up close, a camera that
+// looks down sees the robot's top as well, and its image grows faster than
+// 1 / depth (measured: 27 % taller after a switch from 9.6 m to 2.7 m). The
+// default, kApparent, takes d as the depth at which an upright h-tall object
+// would look as tall as the robot's projected body box does; it equals the
+// depth for a distant robot and keeps the on-screen height at k of the view
+// at any distance. kDepth is the paper's literal depth of the body centre.
+//
+// All functions are pure and thread-safe.
+
+#include "spir/engine/pose.h"
+#include "spir/raster/camera.h"
+
+#include <Eigen/Geometry>
+
+#include <optional>
+
+namespace spir {
+
+enum class ZoomMode {
+  kOff,           ///< existing SPIR: the unzoomed view
+  kPaper,         ///< crop about the image centre (the paper)
+  kRobotCentred,  ///< crop centred on the robot's projection
+};
+const char* toString(ZoomMode mode);
+
+enum class ZoomDistance {
+  kApparent,  ///< d from the robot's projected height (default)
+  kDepth,     ///< d = depth of the body-box centre along the optical axis
+};
+
+struct ZoomSettings {
+  ZoomMode mode = ZoomMode::kPaper;
+  double k = 0.25;     ///< wanted robot height / view height, in (0, 1)
+  double s_max = 4.0;  ///< the largest zoom factor (>= 1)
+  /// Robot-centred only: keep the crop inside the image (true) or let it run
+  /// past the edges (false; the compositor pads with a border colour).
+  bool clamp_to_image = true;
+  ZoomDistance distance = ZoomDistance::kApparent;
+};
+
+struct Zoom {
+  double d = 0.0;        ///< m, the distance used in the formula (0 if behind)
+  double depth = 0.0;    ///< m, depth of the body-box centre (0 if behind)
+  double theta = 0.0;    ///< rad, vertical field of view of the output
+  double theta0 = 0.0;   ///< rad, vertical field of view unzoomed
+  double s = 1.0;        ///< zoom factor after clamping
+  bool clamped = false;  ///< s was limited to [1, s_max], or the robot is behind
+  PixelRect crop;        ///< in background-image pixels (edge coordinates)
+  CameraModel output;    ///< the camera of the output image
+};
+
+/// The zoom for one display frame. background: the camera of the background
+/// image; camera_T_robot: the current robot pose seen from the background
+/// camera (camera_T_robot = world_T_camera^-1 * world_T_robot); body and
+/// robot_height in metres (robot_height > 0). When the robot is behind the
+/// camera, s = 1 (flagged clamped) and the crop is centred; when only part of
+/// its box is in front, d falls back to the depth.
+/// Throws std::invalid_argument for k outside (0, 1), s_max < 1, an output
+/// size below 1 or robot_height <= 0.
+Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
+                 const Eigen::AlignedBox3d& body, double robot_height, const ZoomSettings& settings,
+                 int out_width, int out_height);
+
+/// theta = 2 atan(h / (2 d k)) (SPEC §5), radians.
+double zoomFieldOfView(double robot_height, double d, double k);
+/// s = tan(theta0 / 2) / tan(theta / 2), unclamped.
+double zoomFactor(double theta0, double theta);
+
+}  // namespace spir

@@ -1,0 +1,154 @@
+#include "spir/engine/guide_lines.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace spir {
+
+CentreOfRotation ackermannCentre(double wheelbase, double steering) {
+  CentreOfRotation c;
+  const double t = std::tan(steering);
+  if (std::abs(t) < 1e-9) return c;
+  c.straight = false;
+  c.radius = wheelbase / t;
+  c.point_R = {0.0, c.radius};
+  return c;
+}
+
+CentreOfRotation skidSteerCentre(double speed, double yaw_rate) {
+  CentreOfRotation c;
+  if (std::abs(yaw_rate) < 1e-9) return c;
+  const double radius = speed / yaw_rate;
+  if (std::abs(radius) > 1e6) return c;
+  c.straight = false;
+  c.radius = radius;
+  c.point_R = {0.0, radius};
+  return c;
+}
+
+CentreOfRotation centreOfRotation(const Kinematics& kinematics, const RobotState& state) {
+  if (kinematics.type == DriveType::kSkidSteer) {
+    return skidSteerCentre(state.speed, state.yaw_rate);
+  }
+  const double limit = kinematics.max_steering;
+  return ackermannCentre(kinematics.wheelbase, std::clamp(state.steering, -limit, limit));
+}
+
+Eigen::Vector2d wheelPosition(const Kinematics& kinematics, Wheel wheel) {
+  const bool front = wheel == Wheel::kFrontLeft || wheel == Wheel::kFrontRight;
+  const bool left = wheel == Wheel::kFrontLeft || wheel == Wheel::kRearLeft;
+  const double y = (left ? 0.5 : -0.5) * kinematics.track;
+  if (kinematics.type == DriveType::kSkidSteer) {
+    return {(front ? 0.5 : -0.5) * kinematics.wheelbase, y};
+  }
+  return {front ? kinematics.wheelbase : 0.0, y};
+}
+
+namespace {
+
+Eigen::Vector3d ground(const Eigen::Vector2d& p) {
+  return {p.x(), p.y(), 0.0};
+}
+
+// A straight segment from a to b, split so no piece exceeds max_segment.
+std::vector<Eigen::Vector3d> sampleSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                           const GuideLineSettings& settings) {
+  const double length = (b - a).norm();
+  const std::size_t pieces =
+      std::clamp<std::size_t>(static_cast<std::size_t>(std::ceil(length / settings.max_segment)), 1,
+                              settings.max_points - 1);
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(pieces + 1);
+  for (std::size_t i = 0; i <= pieces; ++i) {
+    points.push_back(ground(a + (b - a) * (static_cast<double>(i) / pieces)));
+  }
+  return points;
+}
+
+// The arc traced by p rotating about c by `angle` (radians, CCW positive).
+std::vector<Eigen::Vector3d> sampleArc(const Eigen::Vector2d& p, const Eigen::Vector2d& c,
+                                       double angle, const GuideLineSettings& settings) {
+  const double r = (p - c).norm();
+  if (r < 1e-12) return {ground(p), ground(p)};
+  // Sagitta r (1 - cos(step / 2)) <= tolerance, and arc step r * step <= max_segment.
+  const double by_tolerance =
+      settings.tolerance >= 2.0 * r ? M_PI : 2.0 * std::acos(1.0 - settings.tolerance / r);
+  const double step = std::min(by_tolerance, settings.max_segment / r);
+  const std::size_t pieces = std::clamp<std::size_t>(
+      static_cast<std::size_t>(std::ceil(std::abs(angle) / step)), 1, settings.max_points - 1);
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(pieces + 1);
+  for (std::size_t i = 0; i <= pieces; ++i) {
+    const double phi = angle * static_cast<double>(i) / pieces;
+    points.push_back(ground(c + Eigen::Rotation2Dd(phi) * (p - c)));
+  }
+  return points;
+}
+
+}  // namespace
+
+GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& state,
+                             const GuideLineSettings& settings) {
+  if (settings.max_points < 2 || !(settings.tolerance > 0.0) || !(settings.max_segment > 0.0) ||
+      !(settings.min_length >= 0.0) || !(settings.horizon_metres >= 0.0) ||
+      !(settings.max_axle_length > 0.0) || !(settings.straight_axle_length > 0.0)) {
+    throw std::invalid_argument("computeGuideLines: inconsistent settings");
+  }
+  GuideLines out;
+  out.centre = centreOfRotation(kinematics, state);
+  out.reversing = state.speed < 0.0;
+  const double direction = out.reversing ? -1.0 : 1.0;
+  const double horizon =
+      std::max(settings.horizon_seconds > 0.0 ? settings.horizon_seconds * std::abs(state.speed)
+                                              : settings.horizon_metres,
+               settings.min_length);
+
+  // (a) Front-axle extensions: from just outside the wheel, along the axle, to
+  // the centre of rotation (or a fixed length outwards when straight).
+  for (Wheel wheel : {Wheel::kFrontLeft, Wheel::kFrontRight}) {
+    const Eigen::Vector2d p = wheelPosition(kinematics, wheel);
+    Eigen::Vector2d towards;
+    double length;
+    if (out.centre.straight) {
+      towards = Eigen::Vector2d(0.0, wheel == Wheel::kFrontLeft ? 1.0 : -1.0);
+      length = settings.straight_axle_length;
+    } else {
+      const Eigen::Vector2d to_centre = out.centre.point_R - p;
+      towards = to_centre.normalized();
+      length = std::min(to_centre.norm(), settings.max_axle_length);
+    }
+    // A straight axle line points outwards: its overhang lies inside, by the wheel.
+    out.lines.push_back(
+        {GuideKind::kAxleExtension, wheel,
+         sampleSegment(p - settings.axle_overhang * towards, p + length * towards, settings)});
+  }
+
+  // (b) Wheel paths over the horizon, measured along R's origin path (on the
+  // spot, along the wheels' own track).
+  std::vector<Wheel> path_wheels{Wheel::kFrontLeft, Wheel::kFrontRight};
+  if (settings.rear_wheel_paths) {
+    path_wheels.push_back(Wheel::kRearLeft);
+    path_wheels.push_back(Wheel::kRearRight);
+  }
+  for (Wheel wheel : path_wheels) {
+    const Eigen::Vector2d p = wheelPosition(kinematics, wheel);
+    std::vector<Eigen::Vector3d> points;
+    if (out.centre.straight) {
+      points = sampleSegment(p, p + Eigen::Vector2d(direction * horizon, 0.0), settings);
+    } else {
+      const double lever = std::max(std::abs(out.centre.radius), 0.5 * kinematics.track);
+      double angle = direction * horizon / lever;
+      if (out.centre.radius < 0.0) angle = -angle;
+      if (out.centre.radius == 0.0 && state.yaw_rate < 0.0) angle = -angle;
+      angle = std::clamp(angle, -2.0 * M_PI, 2.0 * M_PI);
+      points = sampleArc(p, out.centre.point_R, angle, settings);
+    }
+    out.lines.push_back({GuideKind::kWheelPath, wheel, std::move(points)});
+  }
+  return out;
+}
+
+}  // namespace spir

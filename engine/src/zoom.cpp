@@ -1,0 +1,104 @@
+#include "spir/engine/zoom.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace spir {
+
+const char* toString(ZoomMode mode) {
+  switch (mode) {
+    case ZoomMode::kOff:
+      return "off";
+    case ZoomMode::kPaper:
+      return "paper";
+    case ZoomMode::kRobotCentred:
+      return "robot-centred";
+  }
+  return "unknown";
+}
+
+double zoomFieldOfView(double robot_height, double d, double k) {
+  return 2.0 * std::atan(robot_height / (2.0 * d * k));
+}
+
+double zoomFactor(double theta0, double theta) {
+  return std::tan(0.5 * theta0) / std::tan(0.5 * theta);
+}
+
+Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
+                 const Eigen::AlignedBox3d& body, double robot_height, const ZoomSettings& settings,
+                 int out_width, int out_height) {
+  if (!(settings.k > 0.0 && settings.k < 1.0)) {
+    throw std::invalid_argument("computeZoom: k must be in (0, 1)");
+  }
+  if (!(settings.s_max >= 1.0) || !std::isfinite(settings.s_max)) {
+    throw std::invalid_argument("computeZoom: s_max must be a finite number >= 1");
+  }
+  if (out_width < 1 || out_height < 1 || !(robot_height > 0.0)) {
+    throw std::invalid_argument("computeZoom: need an output size >= 1 and robot_height > 0");
+  }
+  // The unzoomed view: the largest centred crop with the output's aspect.
+  const double W = background.width();
+  const double H = background.height();
+  const double aspect = static_cast<double>(out_width) / out_height;
+  const double base_h = std::min(H, W / aspect);
+  const double base_w = base_h * aspect;
+
+  Zoom zoom{0.0, 0.0, 0.0, 0.0, 1.0, false, {}, background};
+  zoom.theta0 = 2.0 * std::atan(base_h / (2.0 * background.fy()));
+  const Eigen::Vector3d centre_C = camera_T_robot * body.center();
+  zoom.depth = centre_C.z() > 0.0 ? centre_C.z() : 0.0;
+  zoom.d = zoom.depth;
+  if (settings.distance == ZoomDistance::kApparent && zoom.depth > 0.0) {
+    double top = std::numeric_limits<double>::infinity();
+    double bottom = -top;
+    bool all_in_front = true;
+    for (int i = 0; i < 8 && all_in_front; ++i) {
+      const auto pixel = background.project(
+          camera_T_robot * body.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)));
+      if (!pixel) {
+        all_in_front = false;
+      } else {
+        top = std::min(top, pixel->y());
+        bottom = std::max(bottom, pixel->y());
+      }
+    }
+    // The depth at which an upright robot_height-tall object spans as many rows.
+    if (all_in_front && bottom > top) zoom.d = robot_height * background.fy() / (bottom - top);
+  }
+
+  double s = 1.0;
+  if (settings.mode != ZoomMode::kOff) {
+    if (zoom.d > 0.0) {
+      zoom.theta = zoomFieldOfView(robot_height, zoom.d, settings.k);
+      s = zoomFactor(zoom.theta0, zoom.theta);
+      if (s < 1.0 || s > settings.s_max) {
+        zoom.clamped = true;
+        s = std::clamp(s, 1.0, settings.s_max);
+      }
+    } else {
+      zoom.clamped = true;
+    }
+  }
+  zoom.s = s;
+  zoom.theta = 2.0 * std::atan(std::tan(0.5 * zoom.theta0) / s);
+
+  const double crop_w = base_w / s;
+  const double crop_h = base_h / s;
+  // Centre of the crop in pixel coordinates; the image centre is (W-1)/2, (H-1)/2.
+  Eigen::Vector2d centre(0.5 * (W - 1.0), 0.5 * (H - 1.0));
+  if (settings.mode == ZoomMode::kRobotCentred && zoom.d > 0.0) {
+    if (const auto pixel = background.project(centre_C)) centre = *pixel;
+    if (settings.clamp_to_image) {
+      centre.x() = std::clamp(centre.x(), -0.5 + 0.5 * crop_w, W - 0.5 - 0.5 * crop_w);
+      centre.y() = std::clamp(centre.y(), -0.5 + 0.5 * crop_h, H - 0.5 - 0.5 * crop_h);
+    }
+  }
+  zoom.crop = {centre.x() - 0.5 * crop_w, centre.y() - 0.5 * crop_h, crop_w, crop_h};
+  zoom.output = background.cropped(zoom.crop, out_width, out_height);
+  return zoom;
+}
+
+}  // namespace spir
