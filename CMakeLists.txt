@@ -31,16 +31,20 @@ find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(libjpeg-turbo REQUIRED)
 
+if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH)
+  enable_testing()
+endif()
+
 add_subdirectory(raster)
 add_subdirectory(engine)
 
+if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH)
+  add_subdirectory(samples/common)
+endif()
 if(SPIR_BUILD_SAMPLES)
   add_subdirectory(samples)
 endif()
 
-if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH)
-  enable_testing()
-endif()
 if(SPIR_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

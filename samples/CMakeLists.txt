@@ -1,2 +1,3 @@
 # One folder per program; each uses only the public headers.
 add_subdirectory(spir_ingest)
+add_subdirectory(spir_narrowband)

@@ -49,9 +49,8 @@ void BM_IngestJpeg(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(jpeg.size()));
   state.counters["jpeg_bytes"] = static_cast<double>(jpeg.size());
   // Headroom against the 1.5 ms target: > 1 means faster than the target.
-  state.counters["target_headroom"] =
-      benchmark::Counter(1.5e-3 * static_cast<double>(state.iterations()),
-                         benchmark::Counter::kIsRate);
+  state.counters["target_headroom"] = benchmark::Counter(
+      1.5e-3 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_IngestJpeg)
     ->Args({640, 480, 50})

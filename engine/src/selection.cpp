@@ -116,11 +116,9 @@ Selection InViewPolicy::select(const SelectionRequest& request) const {
   const Eigen::Vector2d ideal =
       robot - options_.target_distance * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
   // A disc of twice the target distance around the ideal point holds every
-  // camera within the target distance of the robot, whatever its direction;
-  // cameras farther out cost more than the distance error they would fix.
-  const std::vector<RecordPtr> candidates =
-      request.store.near(ideal, 2.0 * options_.target_distance, options_.newest_per_cell);
-
+  // camera within the target distance of the robot, whatever its direction.
+  // Only if none of those qualifies (a tight corner, say) is the search
+  // widened to every camera within max_distance of the robot.
   RecordPtr best;
   double best_cost = 0.0;
   const auto better = [&](const RecordPtr& r, double c) {
@@ -129,11 +127,17 @@ Selection InViewPolicy::select(const SelectionRequest& request) const {
     if (r->stamp != best->stamp) return r->stamp > best->stamp;  // newer wins ties
     return r->id > best->id;
   };
-  for (const RecordPtr& r : candidates) {
-    if (const auto c = cost(*r, request.world_T_robot, request.now); c && better(r, *c)) {
-      best = r;
-      best_cost = *c;
+  const auto consider = [&](const std::vector<RecordPtr>& candidates) {
+    for (const RecordPtr& r : candidates) {
+      if (const auto c = cost(*r, request.world_T_robot, request.now); c && better(r, *c)) {
+        best = r;
+        best_cost = *c;
+      }
     }
+  };
+  consider(request.store.near(ideal, 2.0 * options_.target_distance, options_.newest_per_cell));
+  if (!best && options_.max_distance > options_.target_distance) {
+    consider(request.store.near(robot, options_.max_distance, options_.newest_per_cell));
   }
   if (request.current) {
     if (const RecordPtr current = request.store.find(*request.current)) {

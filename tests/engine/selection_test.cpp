@@ -156,6 +156,22 @@ TEST(Selection, InViewHysteresisAvoidsFlicker) {
   EXPECT_GT(eager_switches, 2 * switches);
 }
 
+// Cameras up to max_distance qualify even when they lie outside the first,
+// narrower search around the ideal viewpoint.
+TEST(Selection, FarCamerasQualifyWhenNothingNearerDoes) {
+  RecordStore store;
+  add(store, 1.0, planarPose(0.0, 0, 0));      // camera at x = 1
+  const Pose3 robot = planarPose(20.0, 0, 0);  // 19 m ahead of that camera
+  const InViewPolicy policy(kBody);            // target 6 m, max 20 m
+  const Selection s = policy.select({store, robot, robotTime(20), std::nullopt});
+  EXPECT_EQ(s.kind, SelectionKind::kSwitched);
+  ASSERT_TRUE(s.record);
+  EXPECT_NEAR(robotInView(*s.record, robot, kBody, 0).ground_distance, 19.0, 1e-9);
+  // Beyond max_distance it does not qualify: fallback.
+  const Selection far = policy.select({store, planarPose(22.5, 0, 0), robotTime(22), std::nullopt});
+  EXPECT_EQ(far.kind, SelectionKind::kFallback);
+}
+
 TEST(Selection, TiesGoToTheNewerRecordDeterministically) {
   RecordStore store;
   // Two laps over the same spot: identical geometry, different stamps.

@@ -84,7 +84,8 @@ class DistanceThresholdPolicy final : public SelectionPolicy {
 /// margin, with the camera nearest a target distance behind it, preferring
 /// newer records; keeps the current background while it qualifies and is not
 /// worse than the best by more than the hysteresis. Candidates come from the
-/// store's grid index around the ideal viewpoint, never from a full scan.
+/// store's grid index around the ideal viewpoint (widened to max_distance
+/// around the robot when none there qualifies), never from a full scan.
 class InViewPolicy final : public SelectionPolicy {
  public:
   struct Options {

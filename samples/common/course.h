@@ -1,0 +1,57 @@
+#pragma once
+// The driving-school course of the samples (SPEC §7): a closed road lap of
+// about 250 m inside a 120 m x 80 m area, and a scripted driver for it.
+// Frames: world W, z up, metres, radians.
+
+#include <spir/engine/config.h>
+#include <spir/engine/pose_history.h>
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace spir::samples {
+
+class Course {
+ public:
+  /// A rounded rectangle, 85 m x 50 m with 10 m corner radii: a 252.8 m lap
+  /// centred on the origin of the 120 m x 80 m area, driven counter-clockwise
+  /// from the start of the bottom straight (-32.5, -25) heading +x. The centre
+  /// line is sampled every ~0.1 m.
+  static Course drivingSchool();
+
+  double length() const { return length_; }
+  /// The centre line as a closed polyline (last point != first).
+  const std::vector<Eigen::Vector2d>& centreLine() const { return points_; }
+  /// The pose on the centre line at arc length s (wrapped to the lap).
+  Pose3 poseAt(double s) const;
+  /// Shortest distance from p to the centre line (the paper's position
+  /// error), searched within 10 m of the arc length `hint` (keep the last
+  /// answer of nearestArcLength as the hint while following the lap).
+  double distanceTo(const Eigen::Vector2d& p, double hint) const;
+  /// Arc length of the centre-line point nearest p, searched near `hint`.
+  double nearestArcLength(const Eigen::Vector2d& p, double hint) const;
+
+ private:
+  std::vector<Eigen::Vector2d> points_;
+  std::vector<double> headings_;
+  double spacing_ = 0.1;
+  double length_ = 0.0;
+};
+
+/// A deterministic pure-pursuit driver with Ackermann kinematics.
+class Driver {
+ public:
+  Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead);
+  /// The state after dt seconds (integrates the bicycle model).
+  RobotState step(const RobotState& state, double dt);
+
+ private:
+  const Course& course_;
+  Kinematics kinematics_;
+  double speed_;
+  double lookahead_;
+  double arc_ = 0.0;
+};
+
+}  // namespace spir::samples
