@@ -24,6 +24,7 @@ endfunction()
 set(SPIR_TEST_LIBS spir::raster)
 spir_add_test_suite(spir_raster_tests
   raster/camera_test.cpp
+  raster/mesh_test.cpp
 )
 
 set(SPIR_TEST_LIBS spir::engine)

@@ -1,0 +1,59 @@
+#pragma once
+// The compositor: the zoomed crop of the background resampled to the output,
+// then the guide lines and the robot ordered per pixel by depth (the robot
+// hides a line behind it; a line in front of it stays on top), then the HUD.
+//
+// Output goes into a caller-provided buffer: CV_8UC3 BGR, or CV_8UC4 BGRA
+// (alpha 255). compose() allocates only when the buffer or its own scratch
+// has the wrong size, so a display loop that reuses its buffers makes no
+// per-frame heap allocation here apart from the HUD's text.
+//
+// Thread safety: one Compositor per thread (it keeps scratch buffers).
+
+#include "spir/raster/camera.h"
+#include "spir/raster/lines.h"
+#include "spir/raster/ray_caster.h"
+
+#include <opencv2/core/mat.hpp>
+
+#include <string>
+
+namespace spir {
+
+/// What the HUD shows. Ages in seconds.
+struct HudInfo {
+  double background_age = 0.0;  ///< display time minus the background's capture stamp
+  double pose_age = 0.0;        ///< display time minus the drawn pose's stamp
+  double zoom = 1.0;            ///< the zoom factor s
+  std::string link;             ///< e.g. "paper-spir, 12 images, 0 rejected"
+  bool fallback = false;        ///< the selection found no record with the robot in view
+};
+
+struct CompositorSettings {
+  cv::Vec3b border{48, 48, 48};  ///< where the crop runs past the image (BGR)
+  double stale_after = 3.0;      ///< s: a background or pose older than this is STALE
+  bool show_hud = true;
+};
+
+class Compositor {
+ public:
+  explicit Compositor(CompositorSettings settings = {}) : settings_(settings) {}
+
+  /// background: the full background image (CV_8UC3 BGR); crop: the zoom's
+  /// crop in its pixels; robot and lines may be null; hud may be null.
+  /// out must be CV_8UC3 or CV_8UC4 of the output size (it is created as
+  /// CV_8UC3 when empty); the layers must match that size.
+  void compose(const cv::Mat& background, const PixelRect& crop, const RobotLayer* robot,
+               const LineLayer* lines, const HudInfo* hud, cv::Mat& out);
+
+  /// True when the HUD would show STALE for these ages.
+  bool stale(const HudInfo& hud) const {
+    return hud.background_age > settings_.stale_after || hud.pose_age > settings_.stale_after;
+  }
+
+ private:
+  CompositorSettings settings_;
+  cv::Mat bgr_;  // scratch for BGRA output
+};
+
+}  // namespace spir

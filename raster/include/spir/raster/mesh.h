@@ -1,0 +1,68 @@
+#pragma once
+// Triangle meshes: loaded from files with Assimp, or built from primitives.
+//
+// Units are metres after loading (times MeshLoadOptions::unit_scale); frames
+// are the file's own, kept Z-up for Collada (Assimp's Y-up rotation is
+// switched off, so ROS meshes keep x forward, z up). Colours are linear
+// RGB in [0, 1]. A mesh is a plain value: copy it, share it read-only between
+// threads.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core/mat.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace spir {
+
+/// A file could not be turned into a mesh: missing, unreadable, corrupt,
+/// empty, or in a format Assimp does not know. The message names the file.
+class MeshError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Material {
+  Eigen::Vector3f diffuse{0.7f, 0.7f, 0.7f};  ///< linear RGB
+  int texture = -1;                           ///< index into TriangleMesh::textures, or -1
+};
+
+struct TriangleMesh {
+  std::vector<Eigen::Vector3f> positions;   ///< metres
+  std::vector<Eigen::Vector3i> triangles;   ///< indices into positions, counter-clockwise
+  std::vector<Eigen::Vector2f> uvs;         ///< per vertex; empty if none
+  std::vector<std::uint32_t> material_ids;  ///< per triangle, into materials
+  std::vector<Material> materials;          ///< at least one
+  std::vector<cv::Mat> textures;            ///< CV_8UC3 BGR base-colour images
+
+  std::size_t triangleCount() const { return triangles.size(); }
+  Eigen::AlignedBox3f bounds() const;
+  /// Appends another mesh, transformed by `transform` (materials and textures
+  /// are appended too).
+  void append(const TriangleMesh& other, const Eigen::Affine3f& transform);
+  /// Checks indices, material ids and finiteness; throws MeshError naming `what`.
+  void validate(const std::string& what) const;
+};
+
+struct MeshLoadOptions {
+  double unit_scale = 1.0;  ///< multiplies every position (e.g. 0.001 for millimetres)
+};
+
+/// Loads OBJ, STL, PLY, Collada (.dae), glTF 2.0 (.gltf, .glb) and what else
+/// Assimp reads, flattening the node hierarchy into one mesh, with diffuse
+/// or base colours and base-colour textures (files beside the mesh, or
+/// embedded). Throws MeshError for a missing, corrupt or empty file.
+TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
+
+/// An axis-aligned box centred on the origin with the given full sizes.
+TriangleMesh boxMesh(const Eigen::Vector3f& size, const Eigen::Vector3f& colour);
+/// A closed cylinder along the y axis (a wheel), centred on the origin.
+TriangleMesh cylinderMesh(float radius, float length, int segments, const Eigen::Vector3f& colour);
+/// A UV sphere centred on the origin.
+TriangleMesh sphereMesh(float radius, int segments, const Eigen::Vector3f& colour);
+
+}  // namespace spir

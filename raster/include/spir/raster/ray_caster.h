@@ -1,0 +1,92 @@
+#pragma once
+// Ray casting a robot model with Embree 3 (SPEC §4).
+//
+// The BVHs are built once, in the robot frame R, when the caster is made: one
+// per mesh, instanced once per part. Per frame only the part transforms (the
+// steered wheels) change, which re-commits the small top-level scene, and
+// the rays are transformed into R: the mesh is never touched.
+//
+// Rays are cast only inside the screen bounds of the model, in 4x4 packets,
+// tiles in parallel (TBB; the library never sets the thread count). With
+// anti-aliasing on, each pixel first gets one ray at its centre; pixels where
+// the surface (part, material) or the silhouette changes within their 3x3
+// neighbourhood are then re-cast with 16 stratified samples.
+//
+// Embree is hidden: no Embree type appears here. Embree errors surface as
+// RasterError.
+//
+// Thread safety: render() may run on several threads at once on one caster
+// (each with its own RobotLayer); setPartTransforms() must not overlap any
+// render().
+
+#include "spir/raster/camera.h"
+#include "spir/raster/robot_model.h"
+
+#include <Eigen/Geometry>
+#include <opencv2/core/mat.hpp>
+
+#include <cstddef>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+namespace spir {
+
+class RasterError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ShadingSettings {
+  Eigen::Vector3d light_R =
+      Eigen::Vector3d(0.4, 0.5, 1.0).normalized();  ///< towards the light, in R
+  float ambient = 0.35f;  ///< share of light that ignores orientation, [0, 1]
+  float opacity = 1.0f;   ///< < 1 draws a "ghost" robot
+  bool antialias = true;
+  /// Test reference: 16 samples in every pixel (slow; what AA approximates).
+  bool supersample_everything = false;
+};
+
+/// What render() writes, at the camera's size. Owned by the caller and reused
+/// frame after frame: render() allocates only when the size changes.
+struct RobotLayer {
+  cv::Mat colour;   ///< CV_8UC3 BGR (sRGB), valid where alpha > 0
+  cv::Mat alpha;    ///< CV_32FC1 coverage x opacity, [0, 1]
+  cv::Mat depth;    ///< CV_32FC1 camera depth z (m) of the nearest hit, +inf where none
+  cv::Mat id;       ///< CV_32SC1 part index + 1 at the pixel centre, 0 where none
+  cv::Mat key;      ///< CV_32SC1 scratch: surface key (part, material) for edge detection
+  cv::Rect bounds;  ///< the pixels render() wrote; everything outside is empty
+};
+
+struct RenderStats {
+  std::size_t primary_rays = 0;
+  std::size_t refined_pixels = 0;
+  std::size_t extra_rays = 0;
+  cv::Rect bounds;
+};
+
+class RayCaster {
+ public:
+  /// Builds the BVHs. Throws RasterError (Embree failure) or MeshError
+  /// (invalid mesh).
+  explicit RayCaster(RobotModel model);
+  ~RayCaster();
+  RayCaster(RayCaster&&) noexcept;
+  RayCaster& operator=(RayCaster&&) noexcept;
+
+  const RobotModel& model() const;
+
+  /// robot_T_part for every part, in part order (see steeredPartTransforms).
+  void setPartTransforms(const std::vector<Eigen::Isometry3d>& robot_T_parts);
+
+  /// Renders the model as seen by `camera`, placed in R by robot_T_camera
+  /// (camera frame C to R). Clears what the previous frame wrote in `out`.
+  RenderStats render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
+                     const ShadingSettings& shading, RobotLayer& out) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace spir

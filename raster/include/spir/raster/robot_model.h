@@ -1,0 +1,79 @@
+#pragma once
+// A robot's visual model: meshes placed as parts in the robot frame R.
+//
+// Each part is one mesh (shared between parts: the Husky's four wheels are
+// one mesh) at a rest pose robot_T_part. Wheel parts carry a role so that a
+// renderer can steer them per frame without touching the mesh. Frame R:
+// origin on the ground (rear-axle centre, or a skid-steer base's centre), x
+// forward, y left, z up; metres. Plain values, read-only after loading.
+
+#include "spir/raster/mesh.h"
+
+#include <Eigen/Geometry>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace spir {
+
+enum class PartRole { kBody, kFrontLeftWheel, kFrontRightWheel, kRearLeftWheel, kRearRightWheel };
+
+struct RobotPart {
+  std::string name;
+  std::size_t mesh = 0;  ///< index into RobotModel::meshes
+  Eigen::Isometry3d robot_T_part = Eigen::Isometry3d::Identity();
+  PartRole role = PartRole::kBody;
+  std::optional<Eigen::Vector3f> colour;  ///< overrides the mesh's materials (linear RGB)
+};
+
+struct RobotModel {
+  std::string name;
+  std::vector<TriangleMesh> meshes;
+  std::vector<RobotPart> parts;
+
+  /// Triangles as drawn (a mesh used by four parts counts four times).
+  std::size_t triangleCount() const;
+  /// Bounds of all parts at rest, in R.
+  Eigen::AlignedBox3d bounds() const;
+};
+
+/// The shape of the built-in UGV (matches the engine's default description).
+struct UgvShape {
+  Eigen::AlignedBox3d body{Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7)};
+  double wheelbase = 1.0;
+  double track = 0.6;
+  double wheel_radius = 0.2;
+  double wheel_width = 0.14;
+};
+
+/// A procedural UGV needing no file: a chassis above the wheels, a cabin, a
+/// camera mast and four wheels (front wheels steerable).
+RobotModel defaultRobotModel(const UgvShape& shape = {});
+
+/// A one-part model from a mesh (frame R = the mesh's frame).
+RobotModel meshRobotModel(TriangleMesh mesh, const std::string& name);
+
+struct UrdfOptions {
+  /// package://NAME/ resolves to the folder given for NAME.
+  std::vector<std::pair<std::string, std::filesystem::path>> packages;
+  /// The link whose frame is R; empty: base_footprint if present, else the root.
+  std::string frame_link;
+  MeshLoadOptions mesh;
+};
+
+/// Assembles a robot from a URDF's visual elements at zero joint positions:
+/// meshes (each file loaded once, scaled as the URDF says) and boxes,
+/// cylinders and spheres, with their origins and material colours. Links
+/// named like "front_left_wheel" become steerable wheel parts. Throws
+/// MeshError naming the file (and link) on any problem.
+RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options = {});
+
+/// Part transforms for one frame: every part at rest, front wheels turned
+/// about their vertical axes by the given angles (radians, left positive).
+std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,
+                                                     double front_right);
+
+}  // namespace spir

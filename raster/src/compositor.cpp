@@ -1,0 +1,103 @@
+#include "spir/raster/compositor.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <stdexcept>
+
+namespace spir {
+
+namespace {
+
+inline cv::Vec3b over(const cv::Vec3b& top, float alpha, const cv::Vec3b& under) {
+  const float keep = 1.0f - alpha;
+  return cv::Vec3b(static_cast<uchar>(top[0] * alpha + under[0] * keep + 0.5f),
+                   static_cast<uchar>(top[1] * alpha + under[1] * keep + 0.5f),
+                   static_cast<uchar>(top[2] * alpha + under[2] * keep + 0.5f));
+}
+
+void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
+  const double scale = std::max(0.4, image.rows / 900.0);
+  const int thickness = std::max(1, static_cast<int>(scale * 1.5));
+  const int line = static_cast<int>(26 * scale);
+  char text[160];
+  std::snprintf(text, sizeof text, "background %.1f s old   pose %.2f s old   zoom %.2fx",
+                hud.background_age, hud.pose_age, hud.zoom);
+  const cv::Rect box(0, 0, image.cols, line * (hud.link.empty() ? 1 : 2) + line / 3);
+  cv::Mat band = image(box);
+  band *= 0.45;  // darken behind the text
+  cv::putText(image, text, {line / 3, line}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale,
+              cv::Scalar(255, 255, 255), thickness, cv::LINE_AA);
+  if (!hud.link.empty()) {
+    cv::putText(image, hud.link, {line / 3, 2 * line}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale,
+                cv::Scalar(220, 220, 220), thickness, cv::LINE_AA);
+  }
+  int y = image.rows - line / 2;
+  if (stale) {
+    cv::putText(image, "STALE", {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX, 1.6 * scale,
+                cv::Scalar(0, 0, 255), thickness * 3, cv::LINE_AA);
+    y -= static_cast<int>(2 * line);
+  }
+  if (hud.fallback) {
+    cv::putText(image, "robot may be out of view", {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX,
+                0.8 * scale, cv::Scalar(0, 200, 255), thickness, cv::LINE_AA);
+  }
+}
+
+}  // namespace
+
+void Compositor::compose(const cv::Mat& background, const PixelRect& crop, const RobotLayer* robot,
+                         const LineLayer* lines, const HudInfo* hud, cv::Mat& out) {
+  if (background.empty() || background.type() != CV_8UC3) {
+    throw std::invalid_argument("Compositor: the background must be a CV_8UC3 image");
+  }
+  if (out.empty()) throw std::invalid_argument("Compositor: give the output size (a sized buffer)");
+  if (out.type() != CV_8UC3 && out.type() != CV_8UC4) {
+    throw std::invalid_argument("Compositor: the output must be CV_8UC3 or CV_8UC4");
+  }
+  const cv::Size size = out.size();
+  if ((robot && robot->alpha.size() != size) || (lines && lines->alpha.size() != size)) {
+    throw std::invalid_argument("Compositor: the layers must have the output's size");
+  }
+  cv::Mat& target = out.type() == CV_8UC3 ? out : bgr_;
+  target.create(size, CV_8UC3);
+
+  // Output pixel x' shows source point crop.x + (x' + 0.5) * crop.width / W.
+  const double sx = crop.width / size.width;
+  const double sy = crop.height / size.height;
+  const cv::Matx23d output_to_source(sx, 0, crop.x + 0.5 * sx, 0, sy, crop.y + 0.5 * sy);
+  cv::warpAffine(background, target, output_to_source, size,
+                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
+                 cv::Scalar(settings_.border));
+
+  cv::Rect region;
+  if (robot) region |= robot->bounds;
+  if (lines) region |= lines->bounds;
+  region &= cv::Rect(0, 0, size.width, size.height);
+  for (int y = region.y; y < region.y + region.height; ++y) {
+    cv::Vec3b* pixel = target.ptr<cv::Vec3b>(y);
+    const float* ra = robot ? robot->alpha.ptr<float>(y) : nullptr;
+    const float* rd = robot ? robot->depth.ptr<float>(y) : nullptr;
+    const cv::Vec3b* rc = robot ? robot->colour.ptr<cv::Vec3b>(y) : nullptr;
+    const float* la = lines ? lines->alpha.ptr<float>(y) : nullptr;
+    const float* ld = lines ? lines->depth.ptr<float>(y) : nullptr;
+    const cv::Vec3b* lc = lines ? lines->colour.ptr<cv::Vec3b>(y) : nullptr;
+    for (int x = region.x; x < region.x + region.width; ++x) {
+      const float robot_alpha = ra ? ra[x] : 0.0f;
+      const float line_alpha = la ? la[x] : 0.0f;
+      if (robot_alpha <= 0.0f && line_alpha <= 0.0f) continue;
+      cv::Vec3b c = pixel[x];
+      if (line_alpha > 0.0f && robot_alpha > 0.0f && ld[x] < rd[x]) {
+        c = over(lc[x], line_alpha, over(rc[x], robot_alpha, c));  // line in front
+      } else {
+        if (line_alpha > 0.0f) c = over(lc[x], line_alpha, c);
+        if (robot_alpha > 0.0f) c = over(rc[x], robot_alpha, c);
+      }
+      pixel[x] = c;
+    }
+  }
+  if (hud && settings_.show_hud) drawHud(target, *hud, stale(*hud));
+  if (out.type() == CV_8UC4) cv::cvtColor(target, out, cv::COLOR_BGR2BGRA);
+}
+
+}  // namespace spir

@@ -1,0 +1,251 @@
+#include "spir/raster/mesh.h"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <assimp/Importer.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+namespace spir {
+
+Eigen::AlignedBox3f TriangleMesh::bounds() const {
+  Eigen::AlignedBox3f box;
+  for (const Eigen::Vector3f& p : positions) box.extend(p);
+  return box;
+}
+
+void TriangleMesh::append(const TriangleMesh& other, const Eigen::Affine3f& transform) {
+  const int base = static_cast<int>(positions.size());
+  const auto material_base = static_cast<std::uint32_t>(materials.size());
+  const int texture_base = static_cast<int>(textures.size());
+  for (const Eigen::Vector3f& p : other.positions) positions.push_back(transform * p);
+  for (const Eigen::Vector3i& t : other.triangles) triangles.push_back(t.array() + base);
+  if (!uvs.empty() || !other.uvs.empty()) {  // keep one coordinate per vertex
+    uvs.resize(base, Eigen::Vector2f::Zero());
+    if (other.uvs.empty()) {
+      uvs.resize(positions.size(), Eigen::Vector2f::Zero());
+    } else {
+      uvs.insert(uvs.end(), other.uvs.begin(), other.uvs.end());
+    }
+  }
+  for (std::uint32_t m : other.material_ids) material_ids.push_back(m + material_base);
+  for (Material m : other.materials) {
+    if (m.texture >= 0) m.texture += texture_base;
+    materials.push_back(m);
+  }
+  textures.insert(textures.end(), other.textures.begin(), other.textures.end());
+}
+
+void TriangleMesh::validate(const std::string& what) const {
+  if (triangles.empty()) throw MeshError(what + ": the mesh has no triangles");
+  if (material_ids.size() != triangles.size()) {
+    throw MeshError(what + ": one material id per triangle is required");
+  }
+  if (!uvs.empty() && uvs.size() != positions.size()) {
+    throw MeshError(what + ": one texture coordinate per vertex is required");
+  }
+  const int n = static_cast<int>(positions.size());
+  for (const Eigen::Vector3i& t : triangles) {
+    if ((t.array() < 0).any() || (t.array() >= n).any()) {
+      throw MeshError(what + ": a triangle indexes a missing vertex");
+    }
+  }
+  for (const Eigen::Vector3f& p : positions) {
+    if (!p.allFinite()) throw MeshError(what + ": a vertex is NaN or infinite");
+  }
+  for (std::uint32_t m : material_ids) {
+    if (m >= materials.size()) throw MeshError(what + ": a triangle names a missing material");
+  }
+  for (const Material& m : materials) {
+    if (m.texture >= static_cast<int>(textures.size())) {
+      throw MeshError(what + ": a material names a missing texture");
+    }
+  }
+}
+
+namespace {
+
+Eigen::Vector3f linearFromSrgb(const Eigen::Vector3f& c) {
+  // Mesh files store display (sRGB-ish) colours; shading is linear.
+  return c.array().max(0.0f).min(1.0f).pow(2.2f).matrix();
+}
+
+cv::Mat loadTexture(const aiScene* scene, const aiString& name,
+                    const std::filesystem::path& directory) {
+  if (const aiTexture* embedded = scene->GetEmbeddedTexture(name.C_Str())) {
+    if (embedded->mHeight == 0) {  // compressed (PNG, JPEG) bytes
+      const cv::Mat bytes(1, static_cast<int>(embedded->mWidth), CV_8UC1,
+                          const_cast<aiTexel*>(embedded->pcData));
+      return cv::imdecode(bytes, cv::IMREAD_COLOR);
+    }
+    cv::Mat bgra(static_cast<int>(embedded->mHeight), static_cast<int>(embedded->mWidth), CV_8UC4,
+                 const_cast<aiTexel*>(embedded->pcData));
+    cv::Mat bgr;
+    cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
+    return bgr;
+  }
+  return cv::imread((directory / name.C_Str()).string(), cv::IMREAD_COLOR);
+}
+
+}  // namespace
+
+TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+  const std::string what = path.string();
+  if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
+  if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
+    throw MeshError(what + ": unit scale must be a positive number");
+  }
+  Assimp::Importer importer;
+  // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene =
+      importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                           aiProcess_SortByPType | aiProcess_PreTransformVertices |
+                                           aiProcess_ValidateDataStructure);
+  if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
+    throw MeshError(what + ": cannot read mesh: " + importer.GetErrorString());
+  }
+
+  TriangleMesh mesh;
+  const std::filesystem::path directory = path.parent_path();
+  for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
+    const aiMaterial* source = scene->mMaterials[i];
+    Material material;
+    aiColor4D colour;
+    if (source->Get(AI_MATKEY_BASE_COLOR, colour) == AI_SUCCESS ||
+        source->Get(AI_MATKEY_COLOR_DIFFUSE, colour) == AI_SUCCESS) {
+      material.diffuse = linearFromSrgb({colour.r, colour.g, colour.b});
+    }
+    aiString texture;
+    if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
+        source->GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
+      cv::Mat image = loadTexture(scene, texture, directory);
+      if (!image.empty()) {
+        material.texture = static_cast<int>(mesh.textures.size());
+        mesh.textures.push_back(image);
+        material.diffuse = Eigen::Vector3f::Ones();  // the texture carries the colour
+      }
+    }
+    mesh.materials.push_back(material);
+  }
+  if (mesh.materials.empty()) mesh.materials.push_back({});
+
+  const float scale = static_cast<float>(options.unit_scale);
+  bool any_uvs = false;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m)
+    any_uvs |= scene->mMeshes[m]->HasTextureCoords(0);
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* source = scene->mMeshes[m];
+    if (!(source->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    const int base = static_cast<int>(mesh.positions.size());
+    for (unsigned v = 0; v < source->mNumVertices; ++v) {
+      const aiVector3D& p = source->mVertices[v];
+      mesh.positions.emplace_back(p.x * scale, p.y * scale, p.z * scale);
+      if (any_uvs) {
+        mesh.uvs.push_back(
+            source->HasTextureCoords(0)
+                ? Eigen::Vector2f(source->mTextureCoords[0][v].x, source->mTextureCoords[0][v].y)
+                : Eigen::Vector2f::Zero());
+      }
+    }
+    const std::uint32_t material =
+        source->mMaterialIndex < mesh.materials.size() ? source->mMaterialIndex : 0;
+    for (unsigned f = 0; f < source->mNumFaces; ++f) {
+      const aiFace& face = source->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      mesh.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
+                                  base + static_cast<int>(face.mIndices[1]),
+                                  base + static_cast<int>(face.mIndices[2]));
+      mesh.material_ids.push_back(material);
+    }
+  }
+  mesh.validate(what);
+  return mesh;
+}
+
+namespace {
+
+TriangleMesh withColour(const Eigen::Vector3f& colour) {
+  TriangleMesh mesh;
+  mesh.materials.push_back({colour, -1});
+  return mesh;
+}
+
+void addTriangle(TriangleMesh& mesh, int a, int b, int c) {
+  mesh.triangles.emplace_back(a, b, c);
+  mesh.material_ids.push_back(0);
+}
+
+}  // namespace
+
+TriangleMesh boxMesh(const Eigen::Vector3f& size, const Eigen::Vector3f& colour) {
+  TriangleMesh mesh = withColour(colour);
+  const Eigen::Vector3f h = 0.5f * size;
+  for (int i = 0; i < 8; ++i) {
+    mesh.positions.emplace_back(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(),
+                                i & 4 ? h.z() : -h.z());
+  }
+  // Two triangles a face, counter-clockwise seen from outside.
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    addTriangle(mesh, f[0], f[1], f[2]);
+    addTriangle(mesh, f[0], f[2], f[3]);
+  }
+  return mesh;
+}
+
+TriangleMesh cylinderMesh(float radius, float length, int segments, const Eigen::Vector3f& colour) {
+  TriangleMesh mesh = withColour(colour);
+  segments = std::max(segments, 3);
+  for (int side = 0; side < 2; ++side) {
+    const float y = side ? 0.5f * length : -0.5f * length;
+    for (int i = 0; i < segments; ++i) {
+      const float a = 2.0f * static_cast<float>(M_PI) * i / segments;
+      mesh.positions.emplace_back(radius * std::cos(a), y, radius * std::sin(a));
+    }
+  }
+  const int centre_left = static_cast<int>(mesh.positions.size());
+  mesh.positions.emplace_back(0.0f, -0.5f * length, 0.0f);
+  mesh.positions.emplace_back(0.0f, 0.5f * length, 0.0f);
+  for (int i = 0; i < segments; ++i) {
+    const int j = (i + 1) % segments;
+    addTriangle(mesh, i, j, segments + j);
+    addTriangle(mesh, i, segments + j, segments + i);
+    addTriangle(mesh, centre_left, j, i);
+    addTriangle(mesh, centre_left + 1, segments + i, segments + j);
+  }
+  return mesh;
+}
+
+TriangleMesh sphereMesh(float radius, int segments, const Eigen::Vector3f& colour) {
+  TriangleMesh mesh = withColour(colour);
+  segments = std::max(segments, 4);
+  const int rings = segments / 2;
+  for (int r = 0; r <= rings; ++r) {
+    const float polar = static_cast<float>(M_PI) * r / rings;
+    for (int s = 0; s < segments; ++s) {
+      const float azimuth = 2.0f * static_cast<float>(M_PI) * s / segments;
+      mesh.positions.emplace_back(radius * std::sin(polar) * std::cos(azimuth),
+                                  radius * std::sin(polar) * std::sin(azimuth),
+                                  radius * std::cos(polar));
+    }
+  }
+  for (int r = 0; r < rings; ++r) {
+    for (int s = 0; s < segments; ++s) {
+      const int a = r * segments + s;
+      const int b = r * segments + (s + 1) % segments;
+      addTriangle(mesh, a, a + segments, b + segments);
+      addTriangle(mesh, a, b + segments, b);
+    }
+  }
+  return mesh;
+}
+
+}  // namespace spir

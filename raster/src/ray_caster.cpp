@@ -1,0 +1,415 @@
+// All Embree calls of the project live in this file.
+#include "spir/raster/ray_caster.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <string>
+
+namespace spir {
+
+struct RayCaster::Impl {
+  RobotModel model;
+  RTCDevice device = nullptr;
+  RTCScene top = nullptr;
+  std::vector<RTCScene> mesh_scenes;
+  std::vector<RTCGeometry> instances;
+  std::vector<std::vector<float>> vertices;  // padded copies Embree reads in place
+  std::vector<std::vector<unsigned>> indices;
+  std::vector<Eigen::Matrix3f> part_rotation;  // R_part, for normals
+  Eigen::AlignedBox3d bounds;                  // all parts, current transforms
+  std::array<float, 256> srgb_to_linear{};
+  std::array<std::uint8_t, 4096> linear_to_srgb{};
+  std::mutex error_mutex;
+  std::string error;
+
+  static void onError(void* user, RTCError code, const char* message) {
+    auto* self = static_cast<Impl*>(user);
+    std::lock_guard lock(self->error_mutex);
+    if (self->error.empty()) {
+      self->error = "Embree error " + std::to_string(static_cast<int>(code)) + ": " +
+                    (message ? message : "(no message)");
+    }
+  }
+
+  void throwIfError(const char* during) {
+    std::lock_guard lock(error_mutex);
+    if (!error.empty()) {
+      const std::string message = std::string(during) + ": " + error;
+      error.clear();
+      throw RasterError(message);
+    }
+  }
+
+  ~Impl() {
+    for (RTCGeometry g : instances) rtcReleaseGeometry(g);
+    if (top) rtcReleaseScene(top);
+    for (RTCScene s : mesh_scenes) rtcReleaseScene(s);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+namespace {
+
+void setTransform(RTCGeometry instance, const Eigen::Isometry3d& t) {
+  float m[12];  // float3x4, column major: the three rotation columns, then translation
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) m[c * 3 + r] = static_cast<float>(t.linear()(r, c));
+  }
+  for (int r = 0; r < 3; ++r) m[9 + r] = static_cast<float>(t.translation()(r));
+  rtcSetGeometryTransform(instance, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m);
+  rtcCommitGeometry(instance);
+}
+
+}  // namespace
+
+RayCaster::RayCaster(RobotModel model) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.model = std::move(model);
+  if (m.model.parts.empty()) throw RasterError("RayCaster: the model has no parts");
+  for (std::size_t i = 0; i < m.model.meshes.size(); ++i) {
+    m.model.meshes[i].validate(m.model.name + " mesh " + std::to_string(i));
+  }
+  for (int i = 0; i < 256; ++i) m.srgb_to_linear[i] = std::pow(i / 255.0f, 2.2f);
+  for (int i = 0; i < 4096; ++i) {
+    m.linear_to_srgb[i] =
+        static_cast<std::uint8_t>(std::lround(255.0 * std::pow(i / 4095.0, 1.0 / 2.2)));
+  }
+
+  m.device = rtcNewDevice(nullptr);
+  if (!m.device) {
+    throw RasterError("Embree: cannot create a device (error " +
+                      std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+  }
+  // Registered the moment the device exists, so no error goes unseen.
+  rtcSetDeviceErrorFunction(m.device, &Impl::onError, &m);
+
+  for (const TriangleMesh& mesh : m.model.meshes) {
+    RTCScene scene = rtcNewScene(m.device);
+    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+    RTCGeometry geometry = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    std::vector<float>& v = m.vertices.emplace_back(mesh.positions.size() * 3 + 1, 0.0f);
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+      for (int k = 0; k < 3; ++k) v[i * 3 + k] = mesh.positions[i][k];
+    }
+    std::vector<unsigned>& idx = m.indices.emplace_back(mesh.triangles.size() * 3 + 1, 0u);
+    for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) idx[i * 3 + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+    }
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, v.data(), 0,
+                               3 * sizeof(float), mesh.positions.size());
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, idx.data(), 0,
+                               3 * sizeof(unsigned), mesh.triangles.size());
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometryByID(scene, geometry, 0);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(scene);
+    m.mesh_scenes.push_back(scene);
+  }
+  m.throwIfError("building the mesh BVHs");
+
+  m.top = rtcNewScene(m.device);
+  rtcSetSceneFlags(m.top, RTC_SCENE_FLAG_DYNAMIC);
+  rtcSetSceneBuildQuality(m.top, RTC_BUILD_QUALITY_LOW);
+  for (std::size_t p = 0; p < m.model.parts.size(); ++p) {
+    RTCGeometry instance = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(instance, m.mesh_scenes[m.model.parts[p].mesh]);
+    rtcSetGeometryTimeStepCount(instance, 1);
+    rtcAttachGeometryByID(m.top, instance, static_cast<unsigned>(p));
+    m.instances.push_back(instance);
+  }
+  std::vector<Eigen::Isometry3d> rest;
+  for (const RobotPart& part : m.model.parts) rest.push_back(part.robot_T_part);
+  setPartTransforms(rest);
+}
+
+RayCaster::~RayCaster() = default;
+RayCaster::RayCaster(RayCaster&&) noexcept = default;
+RayCaster& RayCaster::operator=(RayCaster&&) noexcept = default;
+
+const RobotModel& RayCaster::model() const {
+  return impl_->model;
+}
+
+void RayCaster::setPartTransforms(const std::vector<Eigen::Isometry3d>& robot_T_parts) {
+  Impl& m = *impl_;
+  if (robot_T_parts.size() != m.model.parts.size()) {
+    throw RasterError("RayCaster::setPartTransforms: one transform per part is required");
+  }
+  m.part_rotation.clear();
+  m.bounds.setEmpty();
+  for (std::size_t p = 0; p < robot_T_parts.size(); ++p) {
+    setTransform(m.instances[p], robot_T_parts[p]);
+    m.part_rotation.push_back(robot_T_parts[p].linear().cast<float>());
+    const Eigen::AlignedBox3f b = m.model.meshes[m.model.parts[p].mesh].bounds();
+    for (int i = 0; i < 8; ++i) {
+      m.bounds.extend(robot_T_parts[p] *
+                      b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(i)).cast<double>());
+    }
+  }
+  rtcCommitScene(m.top);  // the top level only: a handful of instances
+  m.throwIfError("updating the part transforms");
+}
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// One shaded sample: linear colour, camera depth and the surface key.
+struct Sample {
+  Eigen::Vector3f colour = Eigen::Vector3f::Zero();
+  float depth = kInf;
+  int key = 0;  // 0: no hit; else (part + 1) << 16 | material
+  int part = -1;
+};
+
+void ensure(cv::Mat& mat, int rows, int cols, int type, const cv::Scalar& value) {
+  if (mat.rows != rows || mat.cols != cols || mat.type() != type) {
+    mat.create(rows, cols, type);
+    mat.setTo(value);
+  }
+}
+
+}  // namespace
+
+RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
+                              const ShadingSettings& shading, RobotLayer& out) const {
+  const Impl& m = *impl_;
+  const int W = camera.width();
+  const int H = camera.height();
+  const bool resized = out.alpha.rows != H || out.alpha.cols != W;
+  ensure(out.colour, H, W, CV_8UC3, cv::Scalar::all(0));
+  ensure(out.alpha, H, W, CV_32FC1, cv::Scalar::all(0));
+  ensure(out.depth, H, W, CV_32FC1, cv::Scalar::all(kInf));
+  ensure(out.id, H, W, CV_32SC1, cv::Scalar::all(0));
+  ensure(out.key, H, W, CV_32SC1, cv::Scalar::all(0));
+  if (!resized && out.bounds.area() > 0) {  // clear only what the last frame wrote
+    out.alpha(out.bounds).setTo(0);
+    out.depth(out.bounds).setTo(kInf);
+    out.id(out.bounds).setTo(0);
+    out.key(out.bounds).setTo(0);
+  }
+  out.bounds = cv::Rect();
+
+  // Screen bounds of the model: its box's corners projected, or the whole
+  // image when a corner is behind the camera.
+  RenderStats stats;
+  const Eigen::Isometry3d camera_T_robot = robot_T_camera.inverse();
+  cv::Rect region(0, 0, W, H);
+  {
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    bool all_front = true;
+    bool any_front = false;
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d p =
+          camera_T_robot * m.bounds.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
+      const auto pixel = camera.project(p, 1e-3);
+      if (!pixel) {
+        all_front = false;
+        continue;
+      }
+      any_front = true;
+      x0 = std::min(x0, pixel->x());
+      y0 = std::min(y0, pixel->y());
+      x1 = std::max(x1, pixel->x());
+      y1 = std::max(y1, pixel->y());
+    }
+    if (!any_front) return stats;
+    if (all_front) {
+      // A margin for lens distortion bending the box's edges outwards.
+      const double margin =
+          camera.distortion().isZero() ? 2.0 : 0.05 * std::max(x1 - x0, y1 - y0) + 2;
+      const int ix0 = static_cast<int>(std::floor(std::max(0.0, x0 - margin)));
+      const int iy0 = static_cast<int>(std::floor(std::max(0.0, y0 - margin)));
+      const int ix1 = static_cast<int>(std::ceil(std::min(W - 1.0, x1 + margin)));
+      const int iy1 = static_cast<int>(std::ceil(std::min(H - 1.0, y1 + margin)));
+      if (ix1 < ix0 || iy1 < iy0) return stats;
+      region = cv::Rect(ix0, iy0, ix1 - ix0 + 1, iy1 - iy0 + 1);
+    }
+  }
+  out.bounds = region;
+  stats.bounds = region;
+
+  const Eigen::Matrix3f rotation = robot_T_camera.linear().cast<float>();
+  const Eigen::Vector3f origin = robot_T_camera.translation().cast<float>();
+  const Eigen::Vector3f light = shading.light_R.normalized().cast<float>();
+  const bool undistorted = camera.distortion().isZero();
+  const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
+  const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
+  // Ray direction in C with z = 1, so that the hit distance is the depth.
+  const auto directionC = [&](float u, float v) -> Eigen::Vector3f {
+    if (undistorted) return {(u - cx) / fx, (v - cy) / fy, 1.0f};
+    const Eigen::Vector3d d = camera.unproject({u, v});
+    return (d / d.z()).cast<float>();
+  };
+
+  const auto shade = [&](const RTCRayHit16& rh, int lane, const Eigen::Vector3f& dir) {
+    Sample s;
+    if (rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return s;
+    const int part_index = static_cast<int>(rh.hit.instID[0][lane]);
+    const RobotPart& part = m.model.parts[static_cast<std::size_t>(part_index)];
+    const TriangleMesh& mesh = m.model.meshes[part.mesh];
+    const unsigned prim = rh.hit.primID[lane];
+    const std::uint32_t material_id = mesh.material_ids[prim];
+    const Material& material = mesh.materials[material_id];
+    Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
+    if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
+      const Eigen::Vector3i& t = mesh.triangles[prim];
+      const float u = rh.hit.u[lane];
+      const float v = rh.hit.v[lane];
+      const Eigen::Vector2f uv =
+          (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
+      const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
+      const float tx = (uv.x() - std::floor(uv.x())) * (tex.cols - 1);
+      const float ty = (1.0f - (uv.y() - std::floor(uv.y()))) * (tex.rows - 1);
+      const cv::Vec3b& texel = tex.at<cv::Vec3b>(static_cast<int>(ty), static_cast<int>(tx));
+      albedo = albedo.cwiseProduct(Eigen::Vector3f(
+          m.srgb_to_linear[texel[2]], m.srgb_to_linear[texel[1]], m.srgb_to_linear[texel[0]]));
+    }
+    Eigen::Vector3f n = m.part_rotation[static_cast<std::size_t>(part_index)] *
+                        Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
+    n.normalize();
+    if (n.dot(rotation * dir) > 0.0f) n = -n;  // two-sided
+    const float lambert = std::max(0.0f, n.dot(light));
+    s.colour = albedo * (shading.ambient + (1.0f - shading.ambient) * lambert);
+    s.depth = rh.ray.tfar[lane];
+    s.key = ((part_index + 1) << 16) | static_cast<int>(material_id & 0xFFFF);
+    s.part = part_index;
+    return s;
+  };
+
+  const auto toSrgb = [&](const Eigen::Vector3f& c) {
+    const auto q = [&](float x) {
+      return m.linear_to_srgb[static_cast<std::size_t>(std::clamp(x, 0.0f, 1.0f) * 4095.0f + 0.5f)];
+    };
+    return cv::Vec3b(q(c.z()), q(c.y()), q(c.x()));
+  };
+
+  // Casts up to 16 rays (pixel-space sample positions) in one packet.
+  const auto cast16 = [&](const std::array<Eigen::Vector2f, 16>& at, int count,
+                          std::array<Eigen::Vector3f, 16>& dirs, RTCRayHit16& rh) {
+    alignas(64) int valid[16];
+    for (int i = 0; i < 16; ++i) {
+      valid[i] = i < count ? -1 : 0;
+      const Eigen::Vector3f d =
+          i < count ? directionC(at[i].x(), at[i].y()) : Eigen::Vector3f(0, 0, 1);
+      dirs[i] = d;
+      const Eigen::Vector3f dr = rotation * d;
+      rh.ray.org_x[i] = origin.x();
+      rh.ray.org_y[i] = origin.y();
+      rh.ray.org_z[i] = origin.z();
+      rh.ray.dir_x[i] = dr.x();
+      rh.ray.dir_y[i] = dr.y();
+      rh.ray.dir_z[i] = dr.z();
+      rh.ray.tnear[i] = 1e-3f;
+      rh.ray.tfar[i] = kInf;
+      rh.ray.time[i] = 0.0f;
+      rh.ray.mask[i] = 0xFFFFFFFFu;
+      rh.ray.id[i] = static_cast<unsigned>(i);
+      rh.ray.flags[i] = 0;
+      rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect16(valid, m.top, &context, &rh);
+  };
+
+  std::atomic<std::size_t> primary{0};
+  std::atomic<std::size_t> refined{0};
+  const tbb::blocked_range2d<int> tiles(region.y, region.y + region.height, 16, region.x,
+                                        region.x + region.width, 16);
+
+  // Pass 1: one ray per pixel centre, in 4x4 packets.
+  tbb::parallel_for(tiles, [&](const tbb::blocked_range2d<int>& r) {
+    alignas(64) RTCRayHit16 rh;
+    std::array<Eigen::Vector2f, 16> at;
+    std::array<Eigen::Vector3f, 16> dirs;
+    std::array<cv::Point, 16> pixel;
+    std::size_t rays = 0;
+    for (int by = r.rows().begin(); by < r.rows().end(); by += 4) {
+      for (int bx = r.cols().begin(); bx < r.cols().end(); bx += 4) {
+        int n = 0;
+        for (int y = by; y < std::min(by + 4, r.rows().end()); ++y) {
+          for (int x = bx; x < std::min(bx + 4, r.cols().end()); ++x) {
+            at[n] = {static_cast<float>(x), static_cast<float>(y)};
+            pixel[n++] = {x, y};
+          }
+        }
+        cast16(at, n, dirs, rh);
+        rays += static_cast<std::size_t>(n);
+        for (int i = 0; i < n; ++i) {
+          const Sample s = shade(rh, i, dirs[i]);
+          const cv::Point p = pixel[i];
+          out.key.at<int>(p) = s.key;
+          out.id.at<int>(p) = s.part + 1;
+          if (s.key != 0) {
+            out.colour.at<cv::Vec3b>(p) = toSrgb(s.colour);
+            out.alpha.at<float>(p) = shading.opacity;
+            out.depth.at<float>(p) = s.depth;
+          }
+        }
+      }
+    }
+    primary += rays;
+  });
+
+  // Pass 2: 16 stratified samples where the surface changes nearby.
+  if (shading.antialias || shading.supersample_everything) {
+    tbb::parallel_for(tiles, [&](const tbb::blocked_range2d<int>& r) {
+      alignas(64) RTCRayHit16 rh;
+      std::array<Eigen::Vector2f, 16> at;
+      std::array<Eigen::Vector3f, 16> dirs;
+      std::size_t count = 0;
+      for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+        for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
+          const int key = out.key.at<int>(y, x);
+          bool edge = shading.supersample_everything;
+          for (int dy = -1; dy <= 1 && !edge; ++dy) {
+            for (int dx = -1; dx <= 1 && !edge; ++dx) {
+              const int nx = x + dx;
+              const int ny = y + dy;
+              // Outside the bounds there is no robot.
+              const int other = region.contains({nx, ny}) ? out.key.at<int>(ny, nx) : 0;
+              edge = other != key;
+            }
+          }
+          if (!edge) continue;
+          for (int i = 0; i < 16; ++i) {
+            at[i] = {x + ((i % 4) + 0.5f) / 4.0f - 0.5f, y + ((i / 4) + 0.5f) / 4.0f - 0.5f};
+          }
+          cast16(at, 16, dirs, rh);
+          Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+          int hits = 0;
+          float depth = kInf;
+          for (int i = 0; i < 16; ++i) {
+            const Sample s = shade(rh, i, dirs[i]);
+            if (s.key == 0) continue;
+            sum += s.colour;
+            depth = std::min(depth, s.depth);
+            ++hits;
+          }
+          out.alpha.at<float>(y, x) = shading.opacity * static_cast<float>(hits) / 16.0f;
+          out.depth.at<float>(y, x) = depth;
+          if (hits > 0) out.colour.at<cv::Vec3b>(y, x) = toSrgb(sum / static_cast<float>(hits));
+          ++count;
+        }
+      }
+      refined += count;
+    });
+  }
+  stats.primary_rays = primary.load();
+  stats.refined_pixels = refined.load();
+  stats.extra_rays = 16 * stats.refined_pixels;
+  return stats;
+}
+
+}  // namespace spir

@@ -1,0 +1,235 @@
+#include "spir/raster/robot_model.h"
+
+#include <urdf_parser/urdf_parser.h>
+
+#include <map>
+
+namespace spir {
+
+std::size_t RobotModel::triangleCount() const {
+  std::size_t count = 0;
+  for (const RobotPart& part : parts) count += meshes[part.mesh].triangleCount();
+  return count;
+}
+
+Eigen::AlignedBox3d RobotModel::bounds() const {
+  Eigen::AlignedBox3d box;
+  for (const RobotPart& part : parts) {
+    const Eigen::AlignedBox3f b = meshes[part.mesh].bounds();
+    for (int i = 0; i < 8; ++i) {
+      box.extend(part.robot_T_part *
+                 b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(i)).cast<double>());
+    }
+  }
+  return box;
+}
+
+RobotModel defaultRobotModel(const UgvShape& shape) {
+  RobotModel model;
+  model.name = "spir-ugv";
+  const Eigen::Vector3f body_colour(0.75f, 0.42f, 0.05f);  // safety orange, linear
+  const Eigen::Vector3f dark(0.03f, 0.03f, 0.03f);
+  const Eigen::Vector3f grey(0.25f, 0.25f, 0.27f);
+  const Eigen::Vector3d lo = shape.body.min();
+  const Eigen::Vector3d hi = shape.body.max();
+  const double r = shape.wheel_radius;
+  const auto add = [&](TriangleMesh mesh, const std::string& name, const Eigen::Vector3d& at,
+                       PartRole role) {
+    model.meshes.push_back(std::move(mesh));
+    RobotPart part;
+    part.name = name;
+    part.mesh = model.meshes.size() - 1;
+    part.robot_T_part.translation() = at;
+    part.role = role;
+    model.parts.push_back(part);
+  };
+  // Chassis from just above the wheel centres to 60 % of the height; a cabin on
+  // its rear half; a mast carrying the camera above the front axle.
+  const double chassis_top = lo.z() + 0.6 * (hi.z() - lo.z());
+  const Eigen::Vector3d chassis_size(hi.x() - lo.x(), hi.y() - lo.y() - 2 * shape.wheel_width,
+                                     chassis_top - r);
+  add(boxMesh(chassis_size.cast<float>(), body_colour), "chassis",
+      {0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), r + 0.5 * chassis_size.z()},
+      PartRole::kBody);
+  const Eigen::Vector3d cabin_size(0.45 * (hi.x() - lo.x()), chassis_size.y() * 0.9,
+                                   hi.z() - chassis_top);
+  add(boxMesh(cabin_size.cast<float>(), grey), "cabin",
+      {lo.x() + 0.5 * cabin_size.x() + 0.05, 0.0, chassis_top + 0.5 * cabin_size.z()},
+      PartRole::kBody);
+  const auto wheel =
+      cylinderMesh(static_cast<float>(r), static_cast<float>(shape.wheel_width), 24, dark);
+  const double y = 0.5 * shape.track;
+  add(wheel, "front_left_wheel", {shape.wheelbase, y, r}, PartRole::kFrontLeftWheel);
+  add(wheel, "front_right_wheel", {shape.wheelbase, -y, r}, PartRole::kFrontRightWheel);
+  add(wheel, "rear_left_wheel", {0.0, y, r}, PartRole::kRearLeftWheel);
+  add(wheel, "rear_right_wheel", {0.0, -y, r}, PartRole::kRearRightWheel);
+  return model;
+}
+
+RobotModel meshRobotModel(TriangleMesh mesh, const std::string& name) {
+  RobotModel model;
+  model.name = name;
+  model.meshes.push_back(std::move(mesh));
+  RobotPart part;
+  part.name = name;
+  model.parts.push_back(part);
+  return model;
+}
+
+namespace {
+
+Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+          .normalized()
+          .toRotationMatrix();
+  t.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return t;
+}
+
+PartRole roleOf(const std::string& link) {
+  const auto has = [&](const char* s) { return link.find(s) != std::string::npos; };
+  if (!has("wheel")) return PartRole::kBody;
+  if (has("front_left")) return PartRole::kFrontLeftWheel;
+  if (has("front_right")) return PartRole::kFrontRightWheel;
+  if (has("rear_left")) return PartRole::kRearLeftWheel;
+  if (has("rear_right")) return PartRole::kRearRightWheel;
+  return PartRole::kBody;
+}
+
+}  // namespace
+
+RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options) {
+  const std::string what = path.string();
+  if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
+  const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDFFile(path.string());
+  if (!urdf_model || !urdf_model->getRoot()) throw MeshError(what + ": not a valid URDF");
+
+  // Every link's pose in the root frame at zero joint positions.
+  std::map<std::string, Eigen::Isometry3d> root_T_link;
+  std::vector<urdf::LinkConstSharedPtr> order{urdf_model->getRoot()};
+  root_T_link[order.front()->name] = Eigen::Isometry3d::Identity();
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    for (const urdf::LinkSharedPtr& child : order[i]->child_links) {
+      root_T_link[child->name] = root_T_link[order[i]->name] *
+                                 toIsometry(child->parent_joint->parent_to_joint_origin_transform);
+      order.push_back(child);
+    }
+  }
+  std::string frame = options.frame_link;
+  if (frame.empty())
+    frame = root_T_link.count("base_footprint") ? "base_footprint" : order.front()->name;
+  if (!root_T_link.count(frame)) throw MeshError(what + ": no link named '" + frame + "'");
+  const Eigen::Isometry3d robot_T_root = root_T_link[frame].inverse();
+
+  const auto resolve = [&](const std::string& filename, const std::string& link) {
+    const std::string scheme = "package://";
+    if (filename.rfind(scheme, 0) == 0) {
+      const std::string rest = filename.substr(scheme.size());
+      const std::string package = rest.substr(0, rest.find('/'));
+      for (const auto& [name, dir] : options.packages) {
+        if (name == package) return dir / rest.substr(rest.find('/') + 1);
+      }
+      throw MeshError(what + ": link '" + link + "': package '" + package +
+                      "' is not in the search path");
+    }
+    if (filename.rfind("file://", 0) == 0) return std::filesystem::path(filename.substr(7));
+    std::filesystem::path p(filename);
+    return p.is_relative() ? path.parent_path() / p : p;
+  };
+
+  RobotModel model;
+  model.name = urdf_model->getName();
+  std::map<std::string, std::size_t> loaded;  // mesh file + scale -> mesh index
+  for (const urdf::LinkConstSharedPtr& link : order) {
+    for (const urdf::VisualSharedPtr& visual : link->visual_array) {
+      if (!visual || !visual->geometry) continue;
+      RobotPart part;
+      part.name = link->name;
+      part.role = roleOf(link->name);
+      part.robot_T_part = robot_T_root * root_T_link[link->name] * toIsometry(visual->origin);
+      urdf::MaterialSharedPtr material = visual->material;
+      if (!material && !visual->material_name.empty()) {
+        material = urdf_model->getMaterial(visual->material_name);
+      }
+      if (material) {
+        const Eigen::Vector3f c(material->color.r, material->color.g, material->color.b);
+        part.colour = c.array().max(0.0f).min(1.0f).pow(2.2f).matrix();
+      }
+      const urdf::Geometry& geometry = *visual->geometry;
+      std::string key;
+      TriangleMesh mesh;
+      switch (geometry.type) {
+        case urdf::Geometry::MESH: {
+          const auto& m = static_cast<const urdf::Mesh&>(geometry);
+          const std::filesystem::path file = resolve(m.filename, link->name);
+          key = file.string() + "@" + std::to_string(m.scale.x) + "," + std::to_string(m.scale.y) +
+                "," + std::to_string(m.scale.z);
+          if (!loaded.count(key)) {
+            try {
+              mesh = loadMesh(file, options.mesh);
+            } catch (const MeshError& e) {
+              throw MeshError(what + ": link '" + link->name + "': " + e.what());
+            }
+            for (auto& p : mesh.positions) {
+              p = p.cwiseProduct(Eigen::Vector3f(m.scale.x, m.scale.y, m.scale.z));
+            }
+          }
+          break;
+        }
+        case urdf::Geometry::BOX: {
+          const auto& b = static_cast<const urdf::Box&>(geometry);
+          mesh = boxMesh(Eigen::Vector3f(b.dim.x, b.dim.y, b.dim.z), {0.5f, 0.5f, 0.5f});
+          break;
+        }
+        case urdf::Geometry::CYLINDER: {
+          // URDF cylinders run along z; cylinderMesh runs along y.
+          const auto& c = static_cast<const urdf::Cylinder&>(geometry);
+          TriangleMesh along_y = cylinderMesh(c.radius, c.length, 32, {0.5f, 0.5f, 0.5f});
+          mesh.materials = along_y.materials;
+          mesh.append(along_y,
+                      Eigen::Affine3f(Eigen::AngleAxisf(M_PI / 2, Eigen::Vector3f::UnitX())));
+          mesh.materials.resize(1);
+          break;
+        }
+        case urdf::Geometry::SPHERE: {
+          const auto& s = static_cast<const urdf::Sphere&>(geometry);
+          mesh = sphereMesh(s.radius, 24, {0.5f, 0.5f, 0.5f});
+          break;
+        }
+      }
+      if (key.empty() || !loaded.count(key)) {
+        model.meshes.push_back(std::move(mesh));
+        if (!key.empty()) loaded[key] = model.meshes.size() - 1;
+        part.mesh = model.meshes.size() - 1;
+      } else {
+        part.mesh = loaded[key];
+      }
+      model.parts.push_back(part);
+    }
+  }
+  if (model.parts.empty()) throw MeshError(what + ": the URDF has no visual elements");
+  return model;
+}
+
+std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,
+                                                     double front_right) {
+  std::vector<Eigen::Isometry3d> transforms;
+  transforms.reserve(model.parts.size());
+  for (const RobotPart& part : model.parts) {
+    Eigen::Isometry3d t = part.robot_T_part;
+    const double angle = part.role == PartRole::kFrontLeftWheel    ? front_left
+                         : part.role == PartRole::kFrontRightWheel ? front_right
+                                                                   : 0.0;
+    if (angle != 0.0) {
+      // Turn about the robot's vertical axis through the part's origin.
+      t.linear() =
+          Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix() * t.linear();
+    }
+    transforms.push_back(t);
+  }
+  return transforms;
+}
+
+}  // namespace spir

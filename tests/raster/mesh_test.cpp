@@ -1,0 +1,224 @@
+#include "spir/raster/mesh.h"
+#include "spir/raster/robot_model.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+
+namespace spir {
+namespace {
+
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "spir_mesh_test";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+std::filesystem::path writeFile(const std::string& name, const std::string& text) {
+  const auto path = scratch(name);
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const MeshError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// A unit square in z = 0 as two triangles, with a red material.
+constexpr const char* kObj =
+    "mtllib square.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+    "usemtl red\nf 1 2 3\nf 1 3 4\n";
+constexpr const char* kMtl = "newmtl red\nKd 1.0 0.0 0.0\n";
+
+TEST(Mesh, PrimitivesAreClosedAndSized) {
+  const TriangleMesh box = boxMesh({2, 1, 0.5f}, {1, 0, 0});
+  EXPECT_EQ(box.triangleCount(), 12u);
+  EXPECT_TRUE(box.bounds().min().isApprox(Eigen::Vector3f(-1, -0.5f, -0.25f)));
+  EXPECT_TRUE(box.bounds().max().isApprox(Eigen::Vector3f(1, 0.5f, 0.25f)));
+  const TriangleMesh wheel = cylinderMesh(0.2f, 0.1f, 24, {0, 0, 0});
+  EXPECT_EQ(wheel.triangleCount(), 96u);
+  EXPECT_NEAR(wheel.bounds().max().y(), 0.05f, 1e-6);
+  EXPECT_NEAR(wheel.bounds().max().x(), 0.2f, 1e-6);
+  // Every box face points outwards: the signed volume is positive.
+  double volume = 0.0;
+  for (const auto& t : box.triangles) {
+    volume += box.positions[t[0]].cast<double>().dot(
+                  box.positions[t[1]].cast<double>().cross(box.positions[t[2]].cast<double>())) /
+              6.0;
+  }
+  EXPECT_NEAR(volume, 1.0, 1e-6);
+  box.validate("box");
+}
+
+TEST(Mesh, LoadsObjWithMaterialsAndUnitScale) {
+  writeFile("square.mtl", kMtl);
+  const auto path = writeFile("square.obj", kObj);
+  const TriangleMesh mesh = loadMesh(path);
+  EXPECT_EQ(mesh.triangleCount(), 2u);
+  ASSERT_FALSE(mesh.materials.empty());
+  EXPECT_NEAR(mesh.materials[mesh.material_ids[0]].diffuse.x(), 1.0f, 1e-6);
+  EXPECT_NEAR(mesh.materials[mesh.material_ids[0]].diffuse.y(), 0.0f, 1e-6);
+  const TriangleMesh mm = loadMesh(path, {0.001});
+  EXPECT_NEAR(mm.bounds().max().x(), 0.001f, 1e-9);
+}
+
+TEST(Mesh, LoadsStlAndPly) {
+  const auto stl = writeFile("tri.stl",
+                             "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 2 0 0\n"
+                             "vertex 0 3 0\nendloop\nendfacet\nendsolid t\n");
+  const TriangleMesh a = loadMesh(stl);
+  EXPECT_EQ(a.triangleCount(), 1u);
+  EXPECT_NEAR(a.bounds().max().y(), 3.0f, 1e-6);
+  const auto ply = writeFile("tri.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                             "property float y\nproperty float z\nelement face 1\n"
+                             "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n"
+                             "0 1 1\n3 0 1 2\n");
+  EXPECT_EQ(loadMesh(ply).triangleCount(), 1u);
+}
+
+// A minimal glTF 2.0 file: one triangle, its buffer embedded as base64.
+TEST(Mesh, LoadsGltfWithBaseColour) {
+  // 3 float3 positions (36 bytes) then 3 uint16 indices (6 bytes, padded to 8).
+  const std::string buffer_b64 = "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA=";
+  const std::string gltf = R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+ "nodes":[{"mesh":0}],
+ "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,"material":0}]}],
+ "materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.0,1.0,0.0,1.0]}}],
+ "buffers":[{"byteLength":44,"uri":"data:application/octet-stream;base64,)" +
+                           buffer_b64 + R"("}],
+ "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":6}],
+ "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+              {"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})";
+  const TriangleMesh mesh = loadMesh(writeFile("tri.gltf", gltf));
+  EXPECT_EQ(mesh.triangleCount(), 1u);
+  const Material& m = mesh.materials[mesh.material_ids[0]];
+  EXPECT_NEAR(m.diffuse.y(), 1.0f, 1e-6);
+  EXPECT_NEAR(m.diffuse.x(), 0.0f, 1e-6);
+}
+
+TEST(Mesh, BadFilesGiveClearErrors) {
+  EXPECT_EQ(errorOf([] { loadMesh("/nonexistent/robot.stl"); }),
+            "/nonexistent/robot.stl: no such file");
+  const auto empty = writeFile("empty.obj", "");
+  EXPECT_NE(errorOf([&] { loadMesh(empty); }).find(empty.string() + ": "), std::string::npos);
+  const auto garbage = writeFile("garbage.stl", std::string("\x01\x02\x03\xff\xfe solid?", 12));
+  const std::string g = errorOf([&] { loadMesh(garbage); });
+  EXPECT_NE(g.find(garbage.string()), std::string::npos) << g;
+  const auto points = writeFile("points.obj", "v 0 0 0\nv 1 0 0\n");
+  EXPECT_NE(errorOf([&] { loadMesh(points); }).find(points.string()), std::string::npos);
+  const auto unknown = writeFile("robot.xyz123", "hello");
+  EXPECT_NE(errorOf([&] { loadMesh(unknown); }).find("cannot read mesh"), std::string::npos);
+  const auto bad_index = writeFile("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  EXPECT_NE(errorOf([&] { loadMesh(bad_index); }).find(bad_index.string()), std::string::npos);
+  EXPECT_NE(errorOf([&] { loadMesh(writeFile("square.obj", kObj), {-1.0}); }).find("unit scale"),
+            std::string::npos);
+}
+
+TEST(RobotModel, DefaultUgvHasFourWheelsAndSteersOnlyTheFront) {
+  const RobotModel model = defaultRobotModel();
+  int wheels = 0;
+  for (const RobotPart& part : model.parts) wheels += part.role != PartRole::kBody;
+  EXPECT_EQ(wheels, 4);
+  const Eigen::AlignedBox3d b = model.bounds();
+  EXPECT_NEAR(b.min().z(), 0.0, 1e-6);  // wheels on the ground
+  EXPECT_NEAR(b.max().z(), 0.7, 1e-6);
+  const auto rest = steeredPartTransforms(model, 0.0, 0.0);
+  const auto steered = steeredPartTransforms(model, 0.3, 0.25);
+  for (std::size_t i = 0; i < model.parts.size(); ++i) {
+    const bool front = model.parts[i].role == PartRole::kFrontLeftWheel ||
+                       model.parts[i].role == PartRole::kFrontRightWheel;
+    EXPECT_EQ(rest[i].isApprox(steered[i]), !front) << model.parts[i].name;
+    EXPECT_TRUE(steered[i].translation().isApprox(rest[i].translation()));
+  }
+}
+
+TEST(RobotModel, HuskyUrdfLoadsWholeWithTheRightGeometry) {
+  SPIR_REQUIRE_SHARED_DATA("husky/urdf/husky.urdf");
+  const auto husky = test::sharedData() / "husky";
+  UrdfOptions options;
+  options.packages = {{"husky_description", husky}};
+  const RobotModel model = loadUrdfModel(husky / "urdf/husky.urdf", options);
+  // The data README: base_link 7,260, top_chassis 16,208, wheel 25,104 (x4),
+  // user_rail 7,844, bumper 2,050, top_plate 28: about 134k in all.
+  std::size_t expected = 0;
+  for (const RobotPart& part : model.parts) expected += model.meshes[part.mesh].triangleCount();
+  EXPECT_EQ(model.triangleCount(), expected);
+  EXPECT_GT(model.triangleCount(), 130000u);
+  EXPECT_LT(model.triangleCount(), 140000u);
+  std::size_t wheel_triangles = 0;
+  int wheels = 0;
+  for (const RobotPart& part : model.parts) {
+    if (part.role == PartRole::kBody) continue;
+    ++wheels;
+    wheel_triangles = model.meshes[part.mesh].triangleCount();
+    // Wheel joints at (+-0.256, +-0.2854) and, in base_footprint, at the wheel radius.
+    EXPECT_NEAR(std::abs(part.robot_T_part.translation().x()), 0.256, 1e-6) << part.name;
+    EXPECT_NEAR(std::abs(part.robot_T_part.translation().y()), 0.2854, 1e-6) << part.name;
+    EXPECT_NEAR(part.robot_T_part.translation().z(), 0.1651, 1e-5) << part.name;
+  }
+  EXPECT_EQ(wheels, 4);
+  EXPECT_EQ(wheel_triangles, 25104u);
+  // Meshes are loaded once: the wheel mesh is shared by the four wheels.
+  EXPECT_LT(model.meshes.size(), model.parts.size());
+  // Per-mesh counts from the data README. The bumper is listed at 2,050; Assimp
+  // reads 2,028 (it drops degenerate faces while triangulating).
+  const std::map<std::string, std::size_t> counts{{"base_link", 7260},
+                                                  {"top_chassis_link", 16208},
+                                                  {"user_rail_link", 7844},
+                                                  {"top_plate_link", 28},
+                                                  {"front_bumper_link", 2028}};
+  for (const RobotPart& part : model.parts) {
+    if (counts.count(part.name)) {
+      EXPECT_EQ(model.meshes[part.mesh].triangleCount(), counts.at(part.name)) << part.name;
+    }
+  }
+  // Z-up kept (no Y-up rotation): the robot stands on the ground, about 0.4 m
+  // tall. The tyre mesh is 0.356 m across against the nominal 0.1651 m radius,
+  // so its tread reaches 1.27 cm below base_footprint (measured).
+  const Eigen::AlignedBox3d b = model.bounds();
+  EXPECT_NEAR(b.min().z(), -0.0127, 0.002);
+  EXPECT_GT(b.max().z(), 0.35);
+  EXPECT_LT(b.max().z(), 0.6);
+  EXPECT_GT(b.sizes().x(), b.sizes().z());
+}
+
+TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
+  const auto urdf = writeFile("broken.urdf",
+                              "<robot name='r'><link name='base'><visual><geometry>"
+                              "<mesh filename='package://nowhere/m.stl'/></geometry></visual>"
+                              "</link></robot>");
+  EXPECT_NE(errorOf([&] { loadUrdfModel(urdf); }).find("link 'base': package 'nowhere'"),
+            std::string::npos);
+  const auto missing = writeFile("missing.urdf",
+                                 "<robot name='r'><link name='base'><visual><geometry>"
+                                 "<mesh filename='no_such_mesh.stl'/></geometry></visual>"
+                                 "</link></robot>");
+  EXPECT_NE(errorOf([&] { loadUrdfModel(missing); }).find("no_such_mesh.stl: no such file"),
+            std::string::npos);
+  const auto malformed = writeFile("malformed.urdf", "<robot name='r'><link name=");
+  EXPECT_NE(errorOf([&] { loadUrdfModel(malformed); }).find("not a valid URDF"), std::string::npos);
+  const auto primitives = writeFile("primitives.urdf",
+                                    "<robot name='r'><link name='base'><visual><geometry>"
+                                    "<box size='1 2 3'/></geometry></visual><visual>"
+                                    "<origin xyz='0 0 1'/><geometry><cylinder radius='0.5' "
+                                    "length='2'/></geometry></visual></link></robot>");
+  const RobotModel model = loadUrdfModel(primitives);
+  ASSERT_EQ(model.parts.size(), 2u);
+  // The cylinder runs along z, as URDF says: 2 m tall around z = 1.
+  const Eigen::AlignedBox3f c = model.meshes[model.parts[1].mesh].bounds();
+  EXPECT_NEAR(c.sizes().z(), 2.0f, 1e-5);
+  EXPECT_NEAR(c.sizes().x(), 1.0f, 1e-5);
+}
+
+}  // namespace
+}  // namespace spir
