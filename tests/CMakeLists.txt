@@ -10,7 +10,8 @@ set(SPIR_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 add_library(spir_test_support INTERFACE)
 target_include_directories(spir_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(spir_test_support INTERFACE
-  SPIR_SHARED_DATA_DIR="${SPIR_SHARED_DATA_DIR}")
+  SPIR_SHARED_DATA_DIR="${SPIR_SHARED_DATA_DIR}"
+  SPIR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(spir_test_support INTERFACE GTest::gtest_main opencv_imgcodecs opencv_calib3d)
 
 function(spir_add_test_suite name)
@@ -24,7 +25,10 @@ endfunction()
 set(SPIR_TEST_LIBS spir::raster)
 spir_add_test_suite(spir_raster_tests
   raster/camera_test.cpp
+  raster/compositor_test.cpp
+  raster/lines_test.cpp
   raster/mesh_test.cpp
+  raster/ray_caster_test.cpp
 )
 
 set(SPIR_TEST_LIBS spir::engine)

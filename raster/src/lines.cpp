@@ -35,8 +35,10 @@ bool clipToBox(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double x0, do
 }
 
 // Draws one thick anti-aliased segment with depths za, zb at its ends.
+// Round caps join a polyline's pieces without gaps and make dots; butt caps
+// end a dash where the paint ends.
 std::size_t drawSegment(Eigen::Vector2d a, Eigen::Vector2d b, double za, double zb,
-                        const LineStyle& style, LineLayer& layer) {
+                        const LineStyle& style, bool round_caps, LineLayer& layer) {
   const int W = layer.alpha.cols;
   const int H = layer.alpha.rows;
   const double half = 0.5 * style.width_px;
@@ -62,6 +64,7 @@ std::size_t drawSegment(Eigen::Vector2d a, Eigen::Vector2d b, double za, double 
   if (x1 < x0 || y1 < y0) return 0;
   const Eigen::Vector2d ab = b - a;
   const double length2 = ab.squaredNorm();
+  const double length = std::sqrt(length2);
   std::size_t written = 0;
   for (int y = y0; y <= y1; ++y) {
     float* alpha = layer.alpha.ptr<float>(y);
@@ -69,11 +72,18 @@ std::size_t drawSegment(Eigen::Vector2d a, Eigen::Vector2d b, double za, double 
     cv::Vec3b* colour = layer.colour.ptr<cv::Vec3b>(y);
     for (int x = x0; x <= x1; ++x) {
       const Eigen::Vector2d p(x, y);
-      const double t = length2 > 0.0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
-      const double distance = (p - (a + t * ab)).norm();
-      // Box-filtered coverage of a pixel by the thick line.
-      const float coverage =
-          static_cast<float>(std::clamp(half + 0.5 - distance, 0.0, 1.0)) * style.opacity;
+      const double along = length2 > 0.0 ? (p - a).dot(ab) / length2 : 0.0;
+      const double t = std::clamp(along, 0.0, 1.0);
+      double cover;
+      if (round_caps || length2 == 0.0) {
+        // Box-filtered coverage of a pixel by the thick line, round ends.
+        cover = std::clamp(half + 0.5 - (p - (a + t * ab)).norm(), 0.0, 1.0);
+      } else {
+        const double across = std::abs((p - a).x() * ab.y() - (p - a).y() * ab.x()) / length;
+        const double inside = std::min(along, 1.0 - along) * length;  // pixels from the nearer end
+        cover = std::clamp(half + 0.5 - across, 0.0, 1.0) * std::clamp(inside + 0.5, 0.0, 1.0);
+      }
+      const float coverage = static_cast<float>(cover) * style.opacity;
       if (coverage <= alpha[x]) continue;
       alpha[x] = coverage;
       depth[x] = static_cast<float>(1.0 / ((1.0 - t) / za + t / zb));
@@ -114,6 +124,10 @@ LineStats drawLines(const CameraModel& camera, const Eigen::Isometry3d& camera_T
       Eigen::Vector3d p0 = camera_T_frame * line.points[i - 1];
       Eigen::Vector3d p1 = camera_T_frame * line.points[i];
       const double length = (p1 - p0).norm();
+      if (!p0.allFinite() || !p1.allFinite()) {
+        ++stats.segments_invalid;
+        continue;
+      }
       double s0 = s;
       double s1 = s + length;
       s = s1;
@@ -138,13 +152,14 @@ LineStats drawLines(const CameraModel& camera, const Eigen::Isometry3d& camera_T
         const double t = s1 > s0 ? (at - s0) / (s1 - s0) : 0.0;
         return Eigen::Vector3d(p0 + t * (p1 - p0));
       };
+      const bool round_caps = style.pattern != LinePattern::kDashed;
       const auto piece = [&](double from, double to) {
         const Eigen::Vector3d a = pointAt(from);
         const Eigen::Vector3d b = pointAt(to);
         const auto pa = camera.project(a, 0.5 * near_m);
         const auto pb = camera.project(b, 0.5 * near_m);
         if (!pa || !pb) return;
-        stats.pixels += drawSegment(*pa, *pb, a.z(), b.z(), style, layer);
+        stats.pixels += drawSegment(*pa, *pb, a.z(), b.z(), style, round_caps, layer);
         ++stats.segments_drawn;
       };
       switch (style.pattern) {

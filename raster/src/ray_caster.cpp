@@ -162,6 +162,23 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
+// 16 sample offsets in a pixel, stratified in a 4x4 grid and N-rooks at once
+// (16 distinct x and 16 distinct y): a near-vertical or near-horizontal edge,
+// common on robots, gets 16 coverage levels instead of a grid's 4.
+struct SamplePattern {
+  float offsets[16][2];
+  constexpr SamplePattern() : offsets{} {
+    for (int j = 0; j < 4; ++j) {
+      for (int i = 0; i < 4; ++i) {
+        offsets[4 * j + i][0] = (i + (j + 0.5f) / 4.0f) / 4.0f - 0.5f;
+        offsets[4 * j + i][1] = (j + (i + 0.5f) / 4.0f) / 4.0f - 0.5f;
+      }
+    }
+  }
+  const float* operator[](int k) const { return offsets[k]; }
+};
+constexpr SamplePattern kSamples;
+
 // One shaded sample: linear colour, camera depth and the surface key.
 struct Sample {
   Eigen::Vector3f colour = Eigen::Vector3f::Zero();
@@ -383,9 +400,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
             }
           }
           if (!edge) continue;
-          for (int i = 0; i < 16; ++i) {
-            at[i] = {x + ((i % 4) + 0.5f) / 4.0f - 0.5f, y + ((i / 4) + 0.5f) / 4.0f - 0.5f};
-          }
+          for (int k = 0; k < 16; ++k) at[k] = {x + kSamples[k][0], y + kSamples[k][1]};
           cast16(at, 16, dirs, rh);
           Eigen::Vector3f sum = Eigen::Vector3f::Zero();
           int hits = 0;

@@ -49,6 +49,7 @@ struct LineLayer {
 struct LineStats {
   std::size_t segments_drawn = 0;
   std::size_t segments_clipped = 0;  ///< cut or dropped at the near plane
+  std::size_t segments_invalid = 0;  ///< skipped: a NaN or infinite point
   std::size_t pixels = 0;
 };
 

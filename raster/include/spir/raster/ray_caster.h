@@ -10,7 +10,7 @@
 // tiles in parallel (TBB; the library never sets the thread count). With
 // anti-aliasing on, each pixel first gets one ray at its centre; pixels where
 // the surface (part, material) or the silhouette changes within their 3x3
-// neighbourhood are then re-cast with 16 stratified samples.
+// neighbourhood are then re-cast with 16 samples, stratified and N-rooks.
 //
 // Embree is hidden: no Embree type appears here. Embree errors surface as
 // RasterError.

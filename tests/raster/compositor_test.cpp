@@ -1,0 +1,208 @@
+#include "spir/raster/compositor.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdlib>
+
+namespace spir {
+namespace {
+
+const CameraModel kBase = CameraModel::fromVerticalFov(640, 480, 60.0 * M_PI / 180.0);
+
+// A grey background with a Gaussian blob (sigma 2 px) centred at (u, v).
+cv::Mat blobImage(double u, double v) {
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(40, 40, 40));
+  for (int y = 0; y < 480; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      const double g = std::exp(-((x - u) * (x - u) + (y - v) * (y - v)) / (2 * 4.0));
+      if (g > 1e-4) image.at<cv::Vec3b>(y, x) = cv::Vec3b::all(static_cast<uchar>(40 + 200 * g));
+    }
+  }
+  return image;
+}
+
+Eigen::Vector2d blobCentre(const cv::Mat& image) {
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  cv::Mat signal;
+  cv::subtract(grey, cv::Scalar(40), signal);
+  const cv::Moments m = cv::moments(signal, false);
+  return {m.m10 / m.m00, m.m01 / m.m00};
+}
+
+TEST(Compositor, ZoomedBackgroundAgreesWithTheCroppedCamera) {
+  const Eigen::Vector3d point(0.4, -0.25, 5.0);  // a point in the camera frame
+  const Eigen::Vector2d source = *kBase.project(point);
+  const cv::Mat background = blobImage(source.x(), source.y());
+  const PixelRect crop{200.3, 120.7, 640 / 2.5, 480 / 2.5};
+  const CameraModel zoomed = kBase.cropped(crop, 640, 480);
+  cv::Mat out(480, 640, CV_8UC3);
+  Compositor compositor;
+  compositor.compose(background, crop, nullptr, nullptr, nullptr, out);
+  const Eigen::Vector2d expected = *zoomed.project(point);
+  EXPECT_LT((blobCentre(out) - expected).norm(), 0.15)
+      << blobCentre(out).transpose() << " vs " << expected.transpose();
+}
+
+TEST(Compositor, CropsPastTheImageArePaddedWithTheBorderColour) {
+  const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(200, 100, 50));
+  cv::Mat out(240, 320, CV_8UC3);
+  CompositorSettings settings;
+  settings.border = {1, 2, 3};
+  Compositor compositor(settings);
+  compositor.compose(background, {400.0, -0.5, 480.0, 360.0}, nullptr, nullptr, nullptr, out);
+  EXPECT_EQ(out.at<cv::Vec3b>(100, 10), cv::Vec3b(200, 100, 50));
+  EXPECT_EQ(out.at<cv::Vec3b>(100, 310), cv::Vec3b(1, 2, 3));
+}
+
+TEST(Compositor, TheRobotHidesLinesBehindItAndNotThoseInFront) {
+  const cv::Mat background(100, 100, CV_8UC3, cv::Scalar(0, 0, 0));
+  RobotLayer robot;
+  robot.colour = cv::Mat(100, 100, CV_8UC3, cv::Scalar(0, 0, 255));
+  robot.alpha = cv::Mat(100, 100, CV_32FC1, cv::Scalar(0));
+  robot.depth = cv::Mat(100, 100, CV_32FC1, cv::Scalar(INFINITY));
+  robot.alpha(cv::Rect(20, 20, 60, 60)).setTo(1.0f);
+  robot.depth(cv::Rect(20, 20, 60, 60)).setTo(5.0f);
+  robot.bounds = cv::Rect(20, 20, 60, 60);
+  LineLayer lines;
+  lines.clear(100, 100);
+  lines.colour.setTo(cv::Scalar(0, 255, 0));
+  lines.alpha(cv::Rect(0, 30, 100, 5)).setTo(1.0f);  // behind the robot
+  lines.depth(cv::Rect(0, 30, 100, 5)).setTo(6.0f);
+  lines.alpha(cv::Rect(0, 60, 100, 5)).setTo(1.0f);  // in front of it
+  lines.depth(cv::Rect(0, 60, 100, 5)).setTo(4.0f);
+  lines.bounds = cv::Rect(0, 30, 100, 35);
+  cv::Mat out(100, 100, CV_8UC3);
+  Compositor compositor;
+  compositor.compose(background, {-0.5, -0.5, 100, 100}, &robot, &lines, nullptr, out);
+  EXPECT_EQ(out.at<cv::Vec3b>(32, 50), cv::Vec3b(0, 0, 255));  // robot over the far line
+  EXPECT_EQ(out.at<cv::Vec3b>(32, 10), cv::Vec3b(0, 255, 0));  // the line beside the robot
+  EXPECT_EQ(out.at<cv::Vec3b>(62, 50), cv::Vec3b(0, 255, 0));  // the near line over the robot
+  EXPECT_EQ(out.at<cv::Vec3b>(50, 50), cv::Vec3b(0, 0, 255));
+  EXPECT_EQ(out.at<cv::Vec3b>(5, 5), cv::Vec3b(0, 0, 0));
+}
+
+TEST(Compositor, WritesIntoTheCallersBufferBgrOrBgra) {
+  const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(10, 20, 30));
+  Compositor compositor;
+  cv::Mat bgr(240, 320, CV_8UC3);
+  const uchar* data = bgr.data;
+  for (int i = 0; i < 3; ++i)
+    compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, nullptr, bgr);
+  EXPECT_EQ(bgr.data, data);
+  cv::Mat bgra(240, 320, CV_8UC4);
+  const uchar* data4 = bgra.data;
+  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, nullptr, bgra);
+  EXPECT_EQ(bgra.data, data4);
+  EXPECT_EQ(bgra.at<cv::Vec4b>(100, 100), cv::Vec4b(10, 20, 30, 255));
+  cv::Mat wrong(240, 320, CV_32FC3);
+  EXPECT_THROW(
+      compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, nullptr, wrong),
+      std::invalid_argument);
+}
+
+TEST(Compositor, StaleDataIsFlaggedOnScreen) {
+  const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
+  Compositor compositor;
+  HudInfo fresh{0.5, 0.4, 1.8, "paper-spir", false};
+  HudInfo old = fresh;
+  old.background_age = 7.5;
+  EXPECT_FALSE(compositor.stale(fresh));
+  EXPECT_TRUE(compositor.stale(old));
+  cv::Mat a(480, 640, CV_8UC3);
+  cv::Mat b(480, 640, CV_8UC3);
+  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &fresh, a);
+  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &old, b);
+  const auto red = [](const cv::Mat& image) {
+    cv::Mat mask;
+    cv::inRange(image, cv::Scalar(0, 0, 200), cv::Scalar(60, 60, 255), mask);
+    return cv::countNonZero(mask);
+  };
+  EXPECT_EQ(red(a), 0);
+  EXPECT_GT(red(b), 200);  // the red STALE banner
+}
+
+// The whole raster path on a fixed scene: textured ground, the built-in UGV
+// with its front wheels steered, solid axle lines and dashed paths, the HUD.
+// Compared with tests/data/golden/ugv_composite.png: mean absolute difference
+// below 0.5 / 255 and fewer than 0.1 % of pixels off by more than 24 (room for
+// Embree's CPU-specific code paths at silhouette pixels).
+// SPIR_UPDATE_GOLDEN=1 rewrites the file.
+TEST(Compositor, GoldenUgvComposite) {
+  cv::Mat background(480, 640, CV_8UC3);
+  for (int y = 0; y < 480; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      const bool sky = y < 170;
+      const bool check = ((x / 40) + (y / 40)) % 2 == 0;
+      background.at<cv::Vec3b>(y, x) =
+          sky ? cv::Vec3b(230, 190, 150) : (check ? cv::Vec3b(90, 110, 95) : cv::Vec3b(70, 85, 75));
+    }
+  }
+  RayCaster caster(defaultRobotModel());
+  caster.setPartTransforms(steeredPartTransforms(caster.model(), 0.3, 0.24));
+  // Camera 4 m behind and 1.6 m above the robot, looking at it.
+  const Eigen::Vector3d eye(-4.0, 0.8, 1.6);
+  const Eigen::Vector3d f = (Eigen::Vector3d(0.8, 0.0, 0.3) - eye).normalized();
+  const Eigen::Vector3d r = f.cross(Eigen::Vector3d::UnitZ()).normalized();
+  Eigen::Isometry3d robot_T_camera = Eigen::Isometry3d::Identity();
+  robot_T_camera.linear() << r, f.cross(r), f;
+  robot_T_camera.translation() = eye;
+  const PixelRect crop{80, 60, 480, 360};
+  const CameraModel camera = kBase.cropped(crop, 640, 480);
+  RobotLayer robot;
+  caster.render(camera, robot_T_camera, {}, robot);
+  LineLayer lines;
+  lines.clear(640, 480);
+  LineStyle axle;
+  axle.colour = {0, 220, 255};
+  LineStyle path;
+  path.colour = {255, 200, 0};
+  path.pattern = LinePattern::kDashed;
+  // The guide-line construction for a left turn about the centre (0, 3.2):
+  // each front wheel's axle line runs to the centre, its path is an arc about it.
+  const Eigen::Vector3d centre(0.0, 3.2, 0.0);
+  std::vector<Polyline3> polylines;
+  for (double side : {0.3, -0.3}) {
+    const Eigen::Vector3d wheel(1.0, side, 0.0);
+    const Eigen::Vector3d towards = (centre - wheel).normalized();
+    polylines.push_back({{wheel - 0.4 * towards, centre}, axle});
+    Polyline3 arc{{}, path};
+    for (int i = 0; i <= 40; ++i) {
+      arc.points.push_back(centre + Eigen::AngleAxisd(0.03 * i, Eigen::Vector3d::UnitZ()) *
+                                        (wheel - centre));
+    }
+    polylines.push_back(arc);
+  }
+  drawLines(camera, robot_T_camera.inverse(), polylines, lines);
+  HudInfo hud{1.9, 0.5, 1.33, "paper-spir  images 12  rejected 0", false};
+  cv::Mat out(480, 640, CV_8UC3);
+  Compositor compositor;
+  compositor.compose(background, crop, &robot, &lines, &hud, out);
+
+  const std::filesystem::path golden =
+      std::filesystem::path(SPIR_TEST_DATA_DIR) / "golden" / "ugv_composite.png";
+  if (std::getenv("SPIR_UPDATE_GOLDEN")) cv::imwrite(golden.string(), out);
+  const cv::Mat expected = cv::imread(golden.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(expected.empty()) << golden
+                                 << " is missing; run this test with SPIR_UPDATE_GOLDEN=1";
+  cv::Mat diff;
+  cv::absdiff(out, expected, diff);
+  const double mean = cv::mean(diff)[0];
+  cv::Mat grey;
+  cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
+  const int off = cv::countNonZero(grey > 24);
+  if (mean >= 0.5 || off >= 307) {
+    cv::imwrite((std::filesystem::temp_directory_path() / "ugv_composite_actual.png").string(),
+                out);
+  }
+  EXPECT_LT(mean, 0.5) << "actual image written to /tmp/ugv_composite_actual.png";
+  EXPECT_LT(off, 307);  // 0.1 % of 640 x 480
+}
+
+}  // namespace
+}  // namespace spir

@@ -1,0 +1,170 @@
+#include "spir/raster/lines.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include <cmath>
+
+namespace spir {
+namespace {
+
+const CameraModel kCamera = CameraModel::fromVerticalFov(320, 240, 60.0 * M_PI / 180.0);
+
+// Lines given directly in the camera frame C.
+const Eigen::Isometry3d kIdentity = Eigen::Isometry3d::Identity();
+
+Polyline3 line(std::vector<Eigen::Vector3d> points, LineStyle style = {}) {
+  return {std::move(points), style};
+}
+
+TEST(Lines, PixelsLieOnTheAnalyticProjection) {
+  LineLayer layer;
+  layer.clear(320, 240);
+  // A ground line 1 m below the camera, from 2 m to 20 m ahead, 0.5 m right.
+  LineStyle style;
+  style.width_px = 3.0f;
+  const Eigen::Vector3d a(0.5, 1.0, 2.0);
+  const Eigen::Vector3d b(0.5, 1.0, 20.0);
+  drawLines(kCamera, kIdentity, {line({a, b}, style)}, layer);
+  const Eigen::Vector2d pa = *kCamera.project(a);
+  const Eigen::Vector2d pb = *kCamera.project(b);
+  // Row by row, the coverage-weighted centre matches the projected segment.
+  int rows = 0;
+  for (int y = static_cast<int>(std::ceil(pb.y())) + 2; y < std::min(239.0, pa.y() - 2); ++y) {
+    double sum = 0.0;
+    double weighted = 0.0;
+    for (int x = 0; x < 320; ++x) {
+      sum += layer.alpha.at<float>(y, x);
+      weighted += layer.alpha.at<float>(y, x) * x;
+    }
+    ASSERT_GT(sum, 0.0) << "row " << y;
+    const double t = (y - pa.y()) / (pb.y() - pa.y());
+    const double expected_x = pa.x() + t * (pb.x() - pa.x());
+    EXPECT_NEAR(weighted / sum, expected_x, 0.15) << "row " << y;
+    ++rows;
+  }
+  EXPECT_GT(rows, 40);
+  // Nothing far from the line.
+  for (int y = 0; y < 240; ++y) {
+    for (int x = 0; x < 320; ++x) {
+      if (layer.alpha.at<float>(y, x) == 0.0f) continue;
+      const Eigen::Vector2d p(x, y);
+      const Eigen::Vector2d ab = pb - pa;
+      const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      ASSERT_LT((p - (pa + t * ab)).norm(), 0.5 * style.width_px + 1.0) << x << "," << y;
+    }
+  }
+}
+
+TEST(Lines, DepthIsPerspectiveCorrect) {
+  LineLayer layer;
+  layer.clear(320, 240);
+  const Eigen::Vector3d a(0.0, 1.0, 2.0);
+  const Eigen::Vector3d b(0.0, 1.0, 30.0);
+  drawLines(kCamera, kIdentity, {line({a, b})}, layer);
+  // On the ground plane y = 1: the row v sees depth z = fy * 1 / (v - cy).
+  for (int v = 130; v < 230; v += 10) {
+    const int u = 160;
+    if (layer.alpha.at<float>(v, u) < 0.99f) continue;
+    const double expected = kCamera.fy() * 1.0 / (v - kCamera.cy());
+    EXPECT_NEAR(layer.depth.at<float>(v, u), expected, 1e-3 * expected) << "row " << v;
+  }
+}
+
+// A path from behind the camera to in front: only the visible part is drawn,
+// on its own side of the screen; nothing wraps around.
+TEST(Lines, APathCrossingTheNearPlaneDoesNotWrap) {
+  LineLayer layer;
+  layer.clear(320, 240);
+  const Eigen::Vector3d behind(-2.0, 1.0, -3.0);  // left, behind the camera
+  const Eigen::Vector3d ahead(2.0, 1.0, 6.0);     // right, in front
+  const LineStats stats = drawLines(kCamera, kIdentity, {line({behind, ahead})}, layer, 0.1);
+  EXPECT_EQ(stats.segments_clipped, 1u);
+  EXPECT_GT(stats.pixels, 0u);
+  // The visible part runs from the near-plane cut (far off to the left and
+  // below) towards the right; the projection of the hidden part would be on the
+  // right. Every drawn pixel lies near the visible segment's projection.
+  const double t = (0.1 - behind.z()) / (ahead.z() - behind.z());
+  const Eigen::Vector3d cut = behind + t * (ahead - behind);
+  const Eigen::Vector2d pc = *kCamera.project(cut, 0.05);
+  const Eigen::Vector2d pa = *kCamera.project(ahead);
+  for (int y = 0; y < 240; ++y) {
+    for (int x = 0; x < 320; ++x) {
+      if (layer.alpha.at<float>(y, x) == 0.0f) continue;
+      const Eigen::Vector2d p(x, y);
+      const Eigen::Vector2d ab = pa - pc;
+      const double s = std::clamp((p - pc).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      ASSERT_LT((p - (pc + s * ab)).norm(), 3.0) << x << "," << y;
+    }
+  }
+  // Entirely behind: nothing.
+  LineLayer empty;
+  empty.clear(320, 240);
+  const LineStats none =
+      drawLines(kCamera, kIdentity, {line({{0, 1, -1}, {1, 1, -5}})}, empty, 0.1);
+  EXPECT_EQ(none.pixels, 0u);
+  EXPECT_EQ(cv::countNonZero(empty.alpha > 0), 0);
+}
+
+TEST(Lines, FarOutOfRangeCoordinatesAreClippedNotLooped) {
+  LineLayer layer;
+  layer.clear(320, 240);
+  // Endpoints that project millions of pixels away; the segment crosses the image.
+  const Eigen::Vector3d a(-1e6, 0.0, 1.0);
+  const Eigen::Vector3d b(1e6, 0.1, 1.0);
+  const LineStats stats = drawLines(kCamera, kIdentity, {line({a, b})}, layer);
+  EXPECT_GT(stats.pixels, 300u);
+  EXPECT_LT(stats.pixels, 320u * 10);  // a thin line across, not a filled screen
+  EXPECT_LE(layer.bounds.width, 320);
+  // A NaN point is skipped and counted, and nothing is drawn for it.
+  LineLayer other;
+  other.clear(320, 240);
+  const LineStats bad = drawLines(
+      kCamera, kIdentity, {line({{0, 0, 2}, {std::nan(""), 0, 3}, {0.2, 0, INFINITY}})}, other);
+  EXPECT_EQ(bad.segments_invalid, 2u);
+  EXPECT_EQ(bad.pixels, 0u);
+  EXPECT_EQ(cv::countNonZero(other.alpha > 0), 0);
+}
+
+TEST(Lines, DashesFollowTheGroundInMetres) {
+  LineStyle dashed;
+  dashed.pattern = LinePattern::kDashed;
+  dashed.dash_m = 0.5f;
+  dashed.gap_m = 0.5f;
+  // A line across the view at constant depth: screen length is proportional to metres.
+  LineLayer layer;
+  layer.clear(320, 240);
+  drawLines(kCamera, kIdentity, {line({{-1.5, 0, 5}, {1.5, 0, 5}}, dashed)}, layer);
+  int painted = 0;
+  int total = 0;
+  const int row = static_cast<int>(std::lround(kCamera.cy()));
+  const int u0 = static_cast<int>(std::ceil(kCamera.project({-1.5, 0, 5})->x()));
+  const int u1 = static_cast<int>(std::floor(kCamera.project({1.5, 0, 5})->x()));
+  for (int u = u0 + 3; u <= u1 - 3; ++u) {
+    ++total;
+    painted += layer.alpha.at<float>(row, u) > 0.5f;
+  }
+  EXPECT_NEAR(static_cast<double>(painted) / total, 0.5, 0.05);
+  LineStyle dotted = dashed;
+  dotted.pattern = LinePattern::kDotted;
+  dotted.dash_m = 0.25f;
+  LineLayer dots;
+  dots.clear(320, 240);
+  const LineStats s =
+      drawLines(kCamera, kIdentity, {line({{-1.5, 0, 5}, {1.5, 0, 5}}, dotted)}, dots);
+  EXPECT_EQ(s.segments_drawn, 13u);  // dots at -1.5, -1.25, ..., 1.5
+}
+
+TEST(Lines, ClearEmptiesOnlyWhatWasDrawnAndKeepsBuffers) {
+  LineLayer layer;
+  layer.clear(320, 240);
+  const float* data = layer.alpha.ptr<float>();
+  drawLines(kCamera, kIdentity, {line({{0, 0.5, 2}, {0.5, 0.5, 4}})}, layer);
+  EXPECT_GT(cv::countNonZero(layer.alpha > 0), 0);
+  layer.clear(320, 240);
+  EXPECT_EQ(cv::countNonZero(layer.alpha > 0), 0);
+  EXPECT_EQ(layer.alpha.ptr<float>(), data);  // no reallocation
+}
+
+}  // namespace
+}  // namespace spir
