@@ -1,4 +1,5 @@
 find_package(benchmark REQUIRED)
+find_package(TBB REQUIRED)
 
 # spir_add_benchmark(<name> sources...): a Google Benchmark program, also
 # registered as a tiny CTest smoke run so it keeps compiling and running.
@@ -17,3 +18,8 @@ set(SPIR_BENCH_LIBS spir::engine opencv_imgproc)
 spir_add_benchmark(spir_engine_bench engine/ingest_bench.cpp)
 set(SPIR_BENCH_LIBS spir::engine spir_sample_common)
 spir_add_benchmark(spir_selection_bench engine/selection_bench.cpp)
+
+set(SPIR_BENCH_LIBS spir::raster TBB::tbb)
+spir_add_benchmark(spir_raster_bench raster/render_bench.cpp)
+target_compile_definitions(spir_raster_bench PRIVATE
+  SPIR_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
