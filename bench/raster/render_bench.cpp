@@ -9,8 +9,8 @@
 #include <spir/raster/compositor.h>
 
 #include <benchmark/benchmark.h>
-#include <opencv2/core.hpp>
 #include <tbb/global_control.h>
+#include <opencv2/core.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -29,7 +29,9 @@ const spir::RayCaster* caster(Model which) {
   if (auto it = casters.find(which); it != casters.end()) return it->second.get();
   std::optional<spir::RobotModel> model;
   switch (which) {
-    case kUgv: model = spir::defaultRobotModel(); break;
+    case kUgv:
+      model = spir::defaultRobotModel();
+      break;
     case kHusky: {
       const auto urdf = kShared / "husky/urdf/husky.urdf";
       if (!std::filesystem::exists(urdf)) return nullptr;
@@ -41,7 +43,8 @@ const spir::RayCaster* caster(Model which) {
     case kSynthetic: {
       // A 448-segment sphere (200,704 triangles) squashed to a robot-like box.
       spir::TriangleMesh mesh = spir::sphereMesh(0.5f, 448, {0.6f, 0.6f, 0.2f});
-      for (auto& p : mesh.positions) p = p.cwiseProduct(Eigen::Vector3f(1.6f, 0.7f, 0.7f)) + Eigen::Vector3f(0.5f, 0, 0.35f);
+      for (auto& p : mesh.positions)
+        p = p.cwiseProduct(Eigen::Vector3f(1.6f, 0.7f, 0.7f)) + Eigen::Vector3f(0.5f, 0, 0.35f);
       model = spir::meshRobotModel(std::move(mesh), "synthetic-200k");
       break;
     }
@@ -62,7 +65,8 @@ View view(const spir::RayCaster& c, int width, int height) {
   const double h = box.sizes().z();
   const double distance = h / (2 * 0.25 * std::tan(M_PI / 6));
   const Eigen::Vector3d target = box.center();
-  const Eigen::Vector3d eye = target + Eigen::Vector3d(-distance * 0.94, 0.3 * distance * 0.2, distance * 0.34);
+  const Eigen::Vector3d eye =
+      target + Eigen::Vector3d(-distance * 0.94, 0.3 * distance * 0.2, distance * 0.34);
   const Eigen::Vector3d f = (target - eye).normalized();
   const Eigen::Vector3d r = f.cross(Eigen::Vector3d::UnitZ()).normalized();
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
@@ -75,10 +79,10 @@ View view(const spir::RayCaster& c, int width, int height) {
 void frameCounters(benchmark::State& state) {
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["headroom_30"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) / 30.0, benchmark::Counter::kIsRate);
-  state.counters["headroom_60"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) / 60.0, benchmark::Counter::kIsRate);
+  state.counters["headroom_30"] = benchmark::Counter(static_cast<double>(state.iterations()) / 30.0,
+                                                     benchmark::Counter::kIsRate);
+  state.counters["headroom_60"] = benchmark::Counter(static_cast<double>(state.iterations()) / 60.0,
+                                                     benchmark::Counter::kIsRate);
 }
 
 // Args: model, width, height, antialias, threads.
@@ -119,9 +123,31 @@ void renderArgs(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_RenderRobot)->Apply(renderArgs)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The built-in UGV through a camera with real lens distortion (plumb_bob,
+// k1 = -0.28), as a robot's camera_info gives it.
+void BM_RenderDistorted(benchmark::State& state) {
+  const spir::RayCaster* c = caster(kUgv);
+  View v = view(*c, static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const spir::CameraModel& k = v.camera;
+  v.camera = spir::CameraModel(k.width(), k.height(), k.fx(), k.fy(), k.cx(), k.cy(),
+                               {-0.28, 0.09, 0.0012, -0.0008, -0.01});
+  spir::RobotLayer layer;
+  for (auto _ : state) {
+    c->render(v.camera, v.robot_T_camera, {}, layer);
+    benchmark::DoNotOptimize(layer.alpha.data);
+  }
+  frameCounters(state);
+}
+BENCHMARK(BM_RenderDistorted)
+    ->Args({640, 480})
+    ->Args({1280, 720})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 // Guide lines: 2 axle lines and 2 dashed 6 m paths of 0.5 m segments.
 void BM_Lines(benchmark::State& state) {
-  const View v = view(*caster(kUgv), static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const View v =
+      view(*caster(kUgv), static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   std::vector<spir::Polyline3> lines;
   spir::LineStyle dashed;
   dashed.pattern = spir::LinePattern::kDashed;
@@ -143,7 +169,11 @@ void BM_Lines(benchmark::State& state) {
   }
   frameCounters(state);
 }
-BENCHMARK(BM_Lines)->Args({640, 480})->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Lines)
+    ->Args({640, 480})
+    ->Args({1280, 720})
+    ->Args({1920, 1080})
+    ->Unit(benchmark::kMicrosecond);
 
 // Compose: resample a 640x480 background crop to the output, blend the
 // robot and line layers, draw the HUD.
@@ -166,7 +196,11 @@ void BM_Compose(benchmark::State& state) {
   }
   frameCounters(state);
 }
-BENCHMARK(BM_Compose)->Args({640, 480})->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Compose)
+    ->Args({640, 480})
+    ->Args({1280, 720})
+    ->Args({1920, 1080})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -260,11 +260,46 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   const bool undistorted = camera.distortion().isZero();
   const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
   const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
+  // A distorted camera: undistort exactly on a grid every kStep pixels over
+  // the region (one pixel of margin for the sub-samples) and interpolate.
+  // The plumb-bob map is smooth, so the grid's error is far below a pixel.
+  constexpr int kStep = 8;
+  const bool use_grid = !undistorted && !shading.exact_distortion;
+  const int gx0 = -1;  // the grid spans the whole image (and a pixel beyond), allocated
+  const int gy0 = -1;  // once per size; only the cells the region needs are filled
+  if (use_grid) {
+    const int nx = (W + 2 + kStep - 1) / kStep + 1;
+    const int ny = (H + 2 + kStep - 1) / kStep + 1;
+    if (out.rays.rows != ny || out.rays.cols != nx) out.rays.create(ny, nx, CV_32FC2);
+    const int i0 = (region.x - 1 - gx0) / kStep;
+    const int j0 = (region.y - 1 - gy0) / kStep;
+    const int i1 = std::min(nx - 1, (region.x + region.width + 1 - gx0) / kStep + 1);
+    const int j1 = std::min(ny - 1, (region.y + region.height + 1 - gy0) / kStep + 1);
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const Eigen::Vector3d d = camera.unproject({gx0 + i * kStep, gy0 + j * kStep});
+        out.rays.at<cv::Vec2f>(j, i) =
+            cv::Vec2f(static_cast<float>(d.x() / d.z()), static_cast<float>(d.y() / d.z()));
+      }
+    }
+  }
   // Ray direction in C with z = 1, so that the hit distance is the depth.
   const auto directionC = [&](float u, float v) -> Eigen::Vector3f {
     if (undistorted) return {(u - cx) / fx, (v - cy) / fy, 1.0f};
-    const Eigen::Vector3d d = camera.unproject({u, v});
-    return (d / d.z()).cast<float>();
+    if (!use_grid) {
+      const Eigen::Vector3d d = camera.unproject({u, v});
+      return (d / d.z()).cast<float>();
+    }
+    const float gx = (u - gx0) / kStep;
+    const float gy = (v - gy0) / kStep;
+    const int i = std::clamp(static_cast<int>(gx), 0, out.rays.cols - 2);
+    const int j = std::clamp(static_cast<int>(gy), 0, out.rays.rows - 2);
+    const float a = gx - i;
+    const float b = gy - j;
+    const cv::Vec2f d =
+        (1 - b) * ((1 - a) * out.rays.at<cv::Vec2f>(j, i) + a * out.rays.at<cv::Vec2f>(j, i + 1)) +
+        b * ((1 - a) * out.rays.at<cv::Vec2f>(j + 1, i) + a * out.rays.at<cv::Vec2f>(j + 1, i + 1));
+    return {d[0], d[1], 1.0f};
   };
 
   const auto shade = [&](const RTCRayHit16& rh, int lane, const Eigen::Vector3f& dir) {

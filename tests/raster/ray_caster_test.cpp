@@ -150,6 +150,31 @@ TEST(RayCaster, ProjectsWithinATenthOfAPixelThroughZoomedIntrinsics) {
   }
 }
 
+// A real lens: the interpolated undistortion grid agrees with undistorting
+// every ray exactly.
+TEST(RayCaster, DistortedCamerasMatchExactUndistortion) {
+  RayCaster caster(defaultRobotModel());
+  const CameraModel lens(640, 480, 520.0, 515.0, 318.5, 242.25,
+                         {-0.28, 0.09, 0.0012, -0.0008, -0.01});
+  const Eigen::Isometry3d robot_T_camera = lookAt({-3.0, 1.5, 1.6}, {0.6, 0.0, 0.3});
+  RobotLayer grid;
+  RobotLayer exact;
+  caster.render(lens, robot_T_camera, {}, grid);
+  ShadingSettings reference;
+  reference.exact_distortion = true;
+  caster.render(lens, robot_T_camera, reference, exact);
+  cv::Mat diff;
+  cv::absdiff(grid.alpha, exact.alpha, diff);
+  double worst = 0.0;
+  cv::minMaxLoc(diff, nullptr, &worst);
+  const double mean = cv::mean(diff)[0];
+  std::printf("distortion grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d\n", mean,
+              worst, cv::countNonZero(exact.alpha > 0));
+  EXPECT_GT(cv::countNonZero(exact.alpha > 0.5f), 5000);
+  EXPECT_LT(mean, 1e-4);
+  EXPECT_LE(worst, 0.13);  // at most two of 16 samples flip at an edge
+}
+
 TEST(RayCaster, DepthIsTheCameraZOfTheHit) {
   RayCaster caster(meshRobotModel(boxMesh({1, 1, 1}, {1, 1, 1}), "box"));
   // Looking along +x from x = -5: the front face is at x = -0.5, depth 4.5.

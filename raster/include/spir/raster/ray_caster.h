@@ -45,6 +45,9 @@ struct ShadingSettings {
   bool antialias = true;
   /// Test reference: 16 samples in every pixel (slow; what AA approximates).
   bool supersample_everything = false;
+  /// Test reference: undistort every ray by Newton iteration instead of
+  /// interpolating an exactly undistorted 8-pixel grid (slow).
+  bool exact_distortion = false;
 };
 
 /// What render() writes, at the camera's size. Owned by the caller and reused
@@ -55,6 +58,7 @@ struct RobotLayer {
   cv::Mat depth;    ///< CV_32FC1 camera depth z (m) of the nearest hit, +inf where none
   cv::Mat id;       ///< CV_32SC1 part index + 1 at the pixel centre, 0 where none
   cv::Mat key;      ///< CV_32SC1 scratch: surface key (part, material) for edge detection
+  cv::Mat rays;     ///< CV_32FC2 scratch: undistortion grid for distorted cameras
   cv::Rect bounds;  ///< the pixels render() wrote; everything outside is empty
 };
 
