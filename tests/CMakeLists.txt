@@ -34,6 +34,7 @@ spir_add_test_suite(spir_raster_tests
 set(SPIR_TEST_LIBS spir::engine)
 spir_add_test_suite(spir_engine_tests
   engine/config_test.cpp
+  engine/engine_test.cpp
   engine/guide_lines_test.cpp
   engine/jpeg_test.cpp
   engine/link_model_test.cpp

@@ -189,7 +189,7 @@ void BM_Compose(benchmark::State& state) {
   cv::randu(background, cv::Scalar::all(0), cv::Scalar::all(255));
   cv::Mat out(h, w, CV_8UC3);
   spir::Compositor compositor;
-  const spir::HudInfo hud{1.9, 0.5, 1.6, "paper-spir", false};
+  const spir::HudInfo hud{1.9, 0.5, 1.9, 1.6, "paper-spir", false};
   for (auto _ : state) {
     compositor.compose(background, {100.0, 80.0, 400.0, 400.0 * h / w}, &robot, &lines, &hud, out);
     benchmark::DoNotOptimize(out.data);

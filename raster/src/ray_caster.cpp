@@ -3,7 +3,7 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
-#include <tbb/parallel_for.h>
+#include "parallel.h"
 
 #include <algorithm>
 #include <array>
@@ -83,7 +83,14 @@ RayCaster::RayCaster(RobotModel model) : impl_(std::make_unique<Impl>()) {
         static_cast<std::uint8_t>(std::lround(255.0 * std::pow(i / 4095.0, 1.0 / 2.2)));
   }
 
+#if defined(__SANITIZE_THREAD__)
+  // Embree's TBB workers take up work the creating thread set up, through the
+  // uninstrumented libtbb; under TSan Embree works on the calling thread (see
+  // parallel.h for spir's own loops).
+  m.device = rtcNewDevice("threads=1");
+#else
   m.device = rtcNewDevice(nullptr);
+#endif
   if (!m.device) {
     throw RasterError("Embree: cannot create a device (error " +
                       std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
@@ -381,7 +388,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
                                         region.x + region.width, 16);
 
   // Pass 1: one ray per pixel centre, in 4x4 packets.
-  tbb::parallel_for(tiles, [&](const tbb::blocked_range2d<int>& r) {
+  detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
     alignas(64) RTCRayHit16 rh;
     std::array<Eigen::Vector2f, 16> at;
     std::array<Eigen::Vector3f, 16> dirs;
@@ -416,7 +423,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
 
   // Pass 2: 16 stratified samples where the surface changes nearby.
   if (shading.antialias || shading.supersample_everything) {
-    tbb::parallel_for(tiles, [&](const tbb::blocked_range2d<int>& r) {
+    detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
       alignas(64) RTCRayHit16 rh;
       std::array<Eigen::Vector2f, 16> at;
       std::array<Eigen::Vector3f, 16> dirs;

@@ -109,11 +109,14 @@ TEST(Compositor, WritesIntoTheCallersBufferBgrOrBgra) {
 TEST(Compositor, StaleDataIsFlaggedOnScreen) {
   const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
   Compositor compositor;
-  HudInfo fresh{0.5, 0.4, 1.8, "paper-spir", false};
+  HudInfo fresh{5.5, 0.4, 2.0, 1.8, "paper-spir", false};  // an old background is normal
   HudInfo old = fresh;
-  old.background_age = 7.5;
+  old.newest_image_age = 7.5;  // but no image for 7.5 s is not
+  HudInfo frozen = fresh;
+  frozen.pose_age = 2.0;
   EXPECT_FALSE(compositor.stale(fresh));
   EXPECT_TRUE(compositor.stale(old));
+  EXPECT_TRUE(compositor.stale(frozen));
   cv::Mat a(480, 640, CV_8UC3);
   cv::Mat b(480, 640, CV_8UC3);
   compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &fresh, a);
@@ -179,7 +182,7 @@ TEST(Compositor, GoldenUgvComposite) {
     polylines.push_back(arc);
   }
   drawLines(camera, robot_T_camera.inverse(), polylines, lines);
-  HudInfo hud{1.9, 0.5, 1.33, "paper-spir  images 12  rejected 0", false};
+  HudInfo hud{1.9, 0.5, 1.9, 1.33, "paper-spir  images 12  rejected 0", false};
   cv::Mat out(480, 640, CV_8UC3);
   Compositor compositor;
   compositor.compose(background, crop, &robot, &lines, &hud, out);

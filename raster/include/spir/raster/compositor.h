@@ -22,16 +22,22 @@ namespace spir {
 
 /// What the HUD shows. Ages in seconds.
 struct HudInfo {
-  double background_age = 0.0;  ///< display time minus the background's capture stamp
-  double pose_age = 0.0;        ///< display time minus the drawn pose's stamp
-  double zoom = 1.0;            ///< the zoom factor s
-  std::string link;             ///< e.g. "paper-spir, 12 images, 0 rejected"
-  bool fallback = false;        ///< the selection found no record with the robot in view
+  double background_age = 0.0;    ///< display time minus the background's capture stamp
+  double pose_age = 0.0;          ///< display time minus the drawn pose's stamp
+  double newest_image_age = 0.0;  ///< display time minus the newest received image's stamp
+  double zoom = 1.0;              ///< the zoom factor s
+  std::string link;               ///< e.g. "paper-spir, 12 images, 0 rejected"
+  bool fallback = false;          ///< the selection found no record with the robot in view
 };
 
+/// STALE means the data stopped coming, not that the background is old: SPIR
+/// shows old backgrounds on purpose (over the paper's link they are 2-3 s old
+/// on arrival and kept for metres). The robot's pose and the newest image are
+/// what must keep arriving.
 struct CompositorSettings {
-  cv::Vec3b border{48, 48, 48};  ///< where the crop runs past the image (BGR)
-  double stale_after = 3.0;      ///< s: a background or pose older than this is STALE
+  cv::Vec3b border{48, 48, 48};    ///< where the crop runs past the image (BGR)
+  double pose_stale_after = 1.5;   ///< s; the paper's poses come every 0.02 s, 0.5 s late
+  double image_stale_after = 6.0;  ///< s; the paper's images come every 1.4 s, 1.9 s late
   bool show_hud = true;
 };
 
@@ -48,7 +54,8 @@ class Compositor {
 
   /// True when the HUD would show STALE for these ages.
   bool stale(const HudInfo& hud) const {
-    return hud.background_age > settings_.stale_after || hud.pose_age > settings_.stale_after;
+    return hud.pose_age > settings_.pose_stale_after ||
+           hud.newest_image_age > settings_.image_stale_after;
   }
 
  private:

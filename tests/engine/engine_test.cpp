@@ -1,0 +1,195 @@
+#include "spir/engine/engine.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+namespace spir {
+namespace {
+
+const CameraModel kCamera = CameraModel::fromVerticalFov(640, 480, 60.0 * M_PI / 180.0);
+
+const std::vector<std::uint8_t>& frameJpeg() {
+  static const std::vector<std::uint8_t> jpeg = encodeJpeg(test::testCard(640, 480), 50);
+  return jpeg;
+}
+
+// Straight along +x at 1 m/s.
+RobotState stateAt(double t, double steering = 0.0) {
+  RobotState s;
+  s.stamp = robotTime(t);
+  s.world_T_robot = planarPose(t, 0.0, 0.0);
+  s.speed = 1.0;
+  s.steering = steering;
+  return s;
+}
+
+EngineSettings settings(ZoomMode zoom) {
+  EngineSettings s;
+  s.zoom.mode = zoom;
+  s.zoom.s_max = 6.0;
+  s.distance_threshold = 100.0;  // keep the first background
+  return s;
+}
+
+TEST(Engine, SaysWhatItIsWaitingFor) {
+  Engine engine(settings(ZoomMode::kPaper), defaultRobotModel());
+  cv::Mat out(480, 640, CV_8UC3);
+  FrameInfo info = engine.renderFrame(stationTime(0.0), out);
+  EXPECT_FALSE(info.has_background);
+  EXPECT_TRUE(info.stale);
+  EXPECT_GT(cv::countNonZero(out.reshape(1) > 100), 100);  // the message is drawn
+  engine.pushState(stateAt(0.0));
+  info = engine.renderFrame(stationTime(0.1), out);
+  EXPECT_FALSE(info.has_background);
+}
+
+TEST(Engine, DrawsTheRobotWhereThePastCameraSeesIt) {
+  Engine engine(settings(ZoomMode::kPaper), defaultRobotModel());
+  for (int i = 0; i <= 300; ++i) engine.pushState(stateAt(i * 0.02));  // 0 .. 6 s
+  const RobotDescription& robot = engine.settings().robot;
+  ASSERT_TRUE(
+      engine.pushImage({robotTime(1.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt})
+          .ok());
+  cv::Mat out(480, 640, CV_8UC3);
+  const FrameInfo info = engine.renderFrame(stationTime(6.0), out);
+  ASSERT_TRUE(info.has_background);
+  EXPECT_DOUBLE_EQ(toSeconds(info.record_stamp), 1.0);
+  EXPECT_DOUBLE_EQ(toSeconds(info.pose_stamp), 6.0);
+  EXPECT_NEAR(info.world_T_robot.translation().x(), 6.0, 1e-12);
+
+  // Independently: R's origin through the background camera, then the crop.
+  const Pose3 world_T_camera = planarPose(1.0, 0.0, 0.0) * robot.robot_T_camera;
+  const Eigen::Vector3d origin_C = world_T_camera.inverse() * Eigen::Vector3d(6.0, 0.0, 0.0);
+  const Eigen::Vector2d in_background = *kCamera.project(origin_C);
+  ASSERT_TRUE(info.zoom);
+  const PixelRect& crop = info.zoom->crop;
+  const Eigen::Vector2d expected((in_background.x() - crop.x) * 640 / crop.width - 0.5,
+                                 (in_background.y() - crop.y) * 480 / crop.height - 0.5);
+  ASSERT_TRUE(info.origin_px);
+  EXPECT_LT((*info.origin_px - expected).norm(), 1e-6);
+  EXPECT_GT(info.robot_pixels, 500);
+  EXPECT_TRUE(info.robot_bbox.contains(
+      cv::Point(static_cast<int>(expected.x()), static_cast<int>(expected.y()) - 2)));
+  EXPECT_GT(info.zoom->s, 1.0);
+  // A 5 s old background is SPIR working; the newest image being 5 s old
+  // is within the 6 s limit, and the pose is current: not stale.
+  EXPECT_FALSE(info.stale);
+  EXPECT_TRUE(engine.renderFrame(stationTime(7.6), out).stale);  // pose 1.6 s old
+}
+
+// The paper's zoom through the whole engine: as the robot drives away from a
+// fixed background, its drawn height stays put with zoom and shrinks without.
+TEST(Engine, ZoomKeepsTheDrawnRobotHeight) {
+  for (ZoomMode mode : {ZoomMode::kPaper, ZoomMode::kOff}) {
+    EngineSettings s = settings(mode);
+    s.zoom.k = 0.2;
+    Engine engine(s, defaultRobotModel());
+    const RobotDescription& robot = engine.settings().robot;
+    engine.pushState(stateAt(0.0));
+    ASSERT_TRUE(engine
+                    .pushImage({robotTime(0.0), frameJpeg(), kCamera, robot.robot_T_camera,
+                                planarPose(0.0, 0.0, 0.0)})
+                    .ok());
+    cv::Mat out(480, 640, CV_8UC3);
+    std::vector<int> heights;
+    for (double x : {5.0, 8.0, 12.0}) {
+      engine.pushState(stateAt(x));
+      const FrameInfo info = engine.renderFrame(stationTime(x), out);
+      ASSERT_TRUE(info.has_background);
+      ASSERT_FALSE(info.zoom->clamped) << "x = " << x;
+      heights.push_back(info.robot_bbox.height);
+    }
+    const double change = std::abs(heights.back() - heights.front()) / double(heights.front());
+    std::printf("%s: drawn robot height %d, %d, %d px\n", toString(mode), heights[0], heights[1],
+                heights[2]);
+    // The zoom holds the body box's projected height at k exactly (zoom
+    // tests); the built-in model does not fill its box (the cabin covers the
+    // rear half), so its drawn silhouette still drifts with the viewing angle:
+    // measured 81, 85, 89 px with zoom against 75, 43, 27 px without.
+    if (mode == ZoomMode::kPaper) {
+      EXPECT_LT(change, 0.12);
+      EXPECT_NEAR(heights[1], 0.2 * 480, 0.15 * 0.2 * 480);
+    } else {
+      EXPECT_GT(change, 0.4);
+    }
+  }
+}
+
+TEST(Engine, BadInputIsRefusedAndTheLastGoodStateKept) {
+  Engine engine(settings(ZoomMode::kPaper), defaultRobotModel());
+  const RobotDescription& robot = engine.settings().robot;
+  for (int i = 0; i <= 100; ++i) engine.pushState(stateAt(i * 0.05));
+  ASSERT_TRUE(
+      engine.pushImage({robotTime(1.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt})
+          .ok());
+  cv::Mat out(480, 640, CV_8UC3);
+  const FrameInfo before = engine.renderFrame(stationTime(5.0), out);
+  std::vector<std::uint8_t> truncated(frameJpeg().begin(), frameJpeg().begin() + 2000);
+  EXPECT_EQ(
+      engine.pushImage({robotTime(2.0), truncated, kCamera, robot.robot_T_camera, std::nullopt})
+          .outcome,
+      RecordInsert::kCorruptData);
+  RobotState nan_state = stateAt(5.1);
+  nan_state.world_T_robot.translation().y() = std::nan("");
+  EXPECT_EQ(engine.pushState(nan_state), StateInsert::kNonFinitePose);
+  RobotState old = stateAt(-100.0);
+  EXPECT_EQ(engine.pushState(old), StateInsert::kTooOld);
+  const FrameInfo after = engine.renderFrame(stationTime(5.2), out);
+  EXPECT_EQ(after.record_id, before.record_id);
+  EXPECT_EQ(after.world_T_robot.matrix(), before.world_T_robot.matrix());
+  EXPECT_EQ(engine.records().rejected(), 1u);
+  EXPECT_EQ(engine.poses().rejected(), 2u);
+}
+
+// Producers push from their own threads while the render thread draws. Run
+// under the TSan build too.
+TEST(Engine, ProducersAndTheRenderThreadRunTogether) {
+  EngineSettings s = settings(ZoomMode::kRobotCentred);
+  s.selection = SelectionRule::kInView;
+  Engine engine(s, defaultRobotModel());
+  const RobotDescription& robot = engine.settings().robot;
+  std::atomic<bool> done{false};
+  std::thread poses([&] {
+    for (int i = 0; i <= 500; ++i) engine.pushState(stateAt(i * 0.02));
+  });
+  std::thread images([&] {
+    for (int i = 0; i <= 50; ++i) {
+      engine.pushImage({robotTime(i * 0.2), frameJpeg(), kCamera, robot.robot_T_camera,
+                        planarPose(i * 0.2, 0, 0)});
+    }
+  });
+  cv::Mat out(240, 320, CV_8UC3);
+  int drawn = 0;
+  for (int f = 0; f < 400 && !(done && drawn > 5); ++f) {
+    const FrameInfo info = engine.renderFrame(stationTime(f * 0.033), out);
+    drawn += info.has_background;
+    if (f == 40) done = true;
+  }
+  poses.join();
+  images.join();
+  const FrameInfo last = engine.renderFrame(stationTime(20.0), out);
+  EXPECT_TRUE(last.has_background);
+  EXPECT_GT(drawn, 0);
+  EXPECT_EQ(engine.poses().size(), 501u);
+  EXPECT_EQ(engine.records().count(RecordInsert::kStored), 51u);
+}
+
+TEST(Engine, AckermannWheelAnglesMeetAtTheCentre) {
+  const Kinematics k{DriveType::kAckermann, 1.0, 0.6, 0.6};
+  const auto [left, right] = ackermannWheelAngles(k, 0.3);
+  EXPECT_GT(left, 0.3);  // the inner wheel turns more
+  EXPECT_LT(right, 0.3);
+  // Ackermann: cot(outer) - cot(inner) = track / wheelbase.
+  EXPECT_NEAR(1 / std::tan(right) - 1 / std::tan(left), 0.6, 1e-12);
+  EXPECT_EQ(ackermannWheelAngles(k, 0.0), std::make_pair(0.0, 0.0));
+  EXPECT_EQ(ackermannWheelAngles({DriveType::kSkidSteer, 0.5, 0.57, 0}, 0.3),
+            std::make_pair(0.0, 0.0));
+}
+
+}  // namespace
+}  // namespace spir
