@@ -123,37 +123,34 @@ TEST(Selection, InViewPrefersTheTargetDistanceBehindTheRobot) {
   EXPECT_NEAR(s.record->world_T_robot.translation().x(), 18.0, 0.25 + 1e-9);
 }
 
+// Drives from x = 15 to 28 in 5 cm steps, feeding each selection back as the
+// current background, and counts the switches.
+int countSwitches(const SelectionPolicy& policy, const RecordStore& store) {
+  std::optional<RecordId> current;
+  int switches = 0;
+  for (double x = 15.0; x <= 28.0; x += 0.05) {
+    const Selection s = policy.select({store, planarPose(x, 0, 0), robotTime(30), current});
+    EXPECT_TRUE(s.record);
+    if (!s.record) return switches;
+    if (s.kind == SelectionKind::kSwitched) ++switches;
+    current = s.record->id;
+  }
+  return switches;
+}
+
 TEST(Selection, InViewHysteresisAvoidsFlicker) {
   RecordStore store;
   straightDrive(store, 30.0, 0.5);
   InViewPolicy::Options options;
   options.age_weight = 0.0;
   options.hysteresis = 0.2;
-  const InViewPolicy policy(kBody, options);
-  // Drive forward in small steps, feeding the selection back as the current
-  // background; count switches. Without hysteresis every 0.5 m would switch.
-  std::optional<RecordId> current;
-  int switches = 0;
-  for (double x = 15.0; x <= 28.0; x += 0.05) {
-    const Selection s = policy.select({store, planarPose(x, 0, 0), robotTime(30), current});
-    ASSERT_TRUE(s.record);
-    if (s.kind == SelectionKind::kSwitched) ++switches;
-    current = s.record->id;
-  }
-  // 13 m of travel with a 0.2 relative-cost band (1.2 m at 6 m) => about 13 / 1.2.
+  // 13 m of travel with a 0.2 relative-cost band (1.2 m at 6 m): about 13 / 1.2
+  // switches. Without hysteresis every 0.5 m record would take over.
+  const int switches = countSwitches(InViewPolicy(kBody, options), store);
   EXPECT_LE(switches, 13);
   EXPECT_GE(switches, 5);
-  InViewPolicy::Options eager = options;
-  eager.hysteresis = 0.0;
-  const InViewPolicy no_hysteresis(kBody, eager);
-  int eager_switches = 0;
-  current.reset();
-  for (double x = 15.0; x <= 28.0; x += 0.05) {
-    const Selection s = no_hysteresis.select({store, planarPose(x, 0, 0), robotTime(30), current});
-    if (s.kind == SelectionKind::kSwitched) ++eager_switches;
-    current = s.record->id;
-  }
-  EXPECT_GT(eager_switches, 2 * switches);
+  options.hysteresis = 0.0;
+  EXPECT_GT(countSwitches(InViewPolicy(kBody, options), store), 2 * switches);
 }
 
 // Cameras up to max_distance qualify even when they lie outside the first,

@@ -17,6 +17,20 @@ Polyline3 line(std::vector<Eigen::Vector3d> points, LineStyle style = {}) {
   return {std::move(points), style};
 }
 
+// Asserts that every drawn pixel lies within `limit` pixels of segment a-b.
+void expectAllPixelsNear(const LineLayer& layer, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                         double limit) {
+  const Eigen::Vector2d ab = b - a;
+  for (int y = 0; y < layer.alpha.rows; ++y) {
+    for (int x = 0; x < layer.alpha.cols; ++x) {
+      if (layer.alpha.at<float>(y, x) == 0.0f) continue;
+      const Eigen::Vector2d p(x, y);
+      const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      ASSERT_LT((p - (a + t * ab)).norm(), limit) << "pixel " << x << "," << y;
+    }
+  }
+}
+
 TEST(Lines, PixelsLieOnTheAnalyticProjection) {
   LineLayer layer;
   layer.clear(320, 240);
@@ -45,15 +59,7 @@ TEST(Lines, PixelsLieOnTheAnalyticProjection) {
   }
   EXPECT_GT(rows, 40);
   // Nothing far from the line.
-  for (int y = 0; y < 240; ++y) {
-    for (int x = 0; x < 320; ++x) {
-      if (layer.alpha.at<float>(y, x) == 0.0f) continue;
-      const Eigen::Vector2d p(x, y);
-      const Eigen::Vector2d ab = pb - pa;
-      const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-      ASSERT_LT((p - (pa + t * ab)).norm(), 0.5 * style.width_px + 1.0) << x << "," << y;
-    }
-  }
+  expectAllPixelsNear(layer, pa, pb, 0.5 * style.width_px + 1.0);
 }
 
 TEST(Lines, DepthIsPerspectiveCorrect) {
@@ -88,15 +94,7 @@ TEST(Lines, APathCrossingTheNearPlaneDoesNotWrap) {
   const Eigen::Vector3d cut = behind + t * (ahead - behind);
   const Eigen::Vector2d pc = *kCamera.project(cut, 0.05);
   const Eigen::Vector2d pa = *kCamera.project(ahead);
-  for (int y = 0; y < 240; ++y) {
-    for (int x = 0; x < 320; ++x) {
-      if (layer.alpha.at<float>(y, x) == 0.0f) continue;
-      const Eigen::Vector2d p(x, y);
-      const Eigen::Vector2d ab = pa - pc;
-      const double s = std::clamp((p - pc).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-      ASSERT_LT((p - (pc + s * ab)).norm(), 3.0) << x << "," << y;
-    }
-  }
+  expectAllPixelsNear(layer, pc, pa, 3.0);
   // Entirely behind: nothing.
   LineLayer empty;
   empty.clear(320, 240);
