@@ -21,7 +21,7 @@ run(${CMAKE_COMMAND} -S "${PROJECT_DIR}" -B "${WORK_DIR}/build" -G "${GENERATOR}
     "-DCMAKE_EXE_LINKER_FLAGS=${LINK_FLAGS}")
 run(${CMAKE_COMMAND} --build "${WORK_DIR}/build")
 run("${WORK_DIR}/build/spir_consumer")
-if(NOT last_output MATCHES "spir consumer: record 1 at x=0.550")
+if(NOT last_output MATCHES "spir consumer: record 1 at x=0.550, frame with [1-9][0-9]* robot pixels")
   message(FATAL_ERROR "unexpected consumer output: ${last_output}")
 endif()
 message(STATUS "${last_output}")

@@ -1,30 +1,31 @@
-// Uses the installed headers and libraries the way an embedding GUI would.
-#include <spir/engine/pose_history.h>
-#include <spir/engine/record_store.h>
-#include <spir/raster/camera.h>
+// Uses the installed headers and libraries the way an embedding GUI would:
+// the README's Engine snippet, then a check of what it drew.
+#include <spir/engine/engine.h>
 
 #include <cstdio>
 
 int main() {
-  spir::PoseHistory poses;
-  for (int i = 0; i <= 10; ++i) {
-    spir::RobotState s;
-    s.stamp = spir::robotTime(0.1 * i);
-    s.world_T_robot = spir::planarPose(0.1 * i, 0.0, 0.0);
-    poses.insert(s);
+  spir::Engine engine(spir::EngineSettings{}, spir::defaultRobotModel());
+  const spir::RobotDescription& robot = engine.settings().robot;
+  for (int i = 0; i <= 300; ++i) {
+    spir::RobotState state;
+    state.stamp = spir::robotTime(0.02 * i);
+    state.world_T_robot = spir::planarPose(0.02 * i, 0.0, 0.0);
+    state.speed = 1.0;
+    engine.pushState(state);
   }
   const spir::CameraModel camera = spir::CameraModel::fromVerticalFov(64, 48, 1.0);
-  cv::Mat image(48, 64, CV_8UC3, cv::Scalar(40, 90, 200));
-  spir::RecordStore store;
-  const auto result = store.insert(
-      {spir::robotTime(0.55), spir::encodeJpeg(image, 50), camera, spir::Pose3::Identity(), {}},
-      &poses);
+  const cv::Mat image(48, 64, CV_8UC3, cv::Scalar(40, 90, 200));
+  const auto result = engine.pushImage(
+      {spir::robotTime(0.55), spir::encodeJpeg(image, 50), camera, robot.robot_T_camera, {}});
   if (!result.ok()) {
     std::printf("insert failed: %s\n", result.detail.c_str());
     return 1;
   }
-  const double x = store.find(result.id)->world_T_robot.translation().x();
-  std::printf("spir consumer: record %llu at x=%.3f, %zu record(s)\n",
-              static_cast<unsigned long long>(result.id), x, store.size());
-  return (x > 0.549 && x < 0.551) ? 0 : 1;
+  const double x = engine.records().find(result.id)->world_T_robot.translation().x();
+  cv::Mat frame(240, 320, CV_8UC3);
+  const spir::FrameInfo info = engine.renderFrame(spir::stationTime(6.0), frame);
+  std::printf("spir consumer: record %llu at x=%.3f, frame with %d robot pixels\n",
+              static_cast<unsigned long long>(result.id), x, info.robot_pixels);
+  return (x > 0.549 && x < 0.551 && info.has_background && info.robot_pixels > 0) ? 0 : 1;
 }
