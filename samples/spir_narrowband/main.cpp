@@ -12,26 +12,37 @@
 //   paper-spir     the same backgrounds with zoom and guide lines     (C)
 //   in-view        spir's in-view selection, robot-centred zoom, lines
 //
-//   spir_narrowband [seconds=253] [--threshold D=8] [--check]
+//   spir_narrowband [seconds=253] [--threshold D=8] [--check] [--stills DIR]
 //
 // D is the distance threshold (m) of the existing and paper conditions. With
 // --check it exits 1 unless the on-screen height's CV drops below 0.6 of
 // existing SPIR's with the paper's zoom and below 0.25 of it with in-view
 // selection (measured over one lap: 0.51, 0.25 and 0.045).
+//
+// With --stills the camera frames are rendered from the driving-school world
+// (by the same ray caster that draws the robot), and at a quarter, half and
+// three quarters of the drive each condition's SPIR view is rendered by a
+// spir::Engine and written to DIR, with the three side by side.
 
 #include "course.h"
+#include "world.h"
+
+#include <spir/engine/engine.h>
 
 #include <spir/engine/guide_lines.h>
 #include <spir/engine/link_model.h>
 #include <spir/engine/selection.h>
 #include <spir/engine/zoom.h>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -86,16 +97,21 @@ int main(int argc, char** argv) {
   double duration = 253.0;  // one lap at 1 m/s
   double threshold = 8.0;
   bool check = false;
+  std::filesystem::path stills;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--check") == 0) {
       check = true;
+    } else if (std::strcmp(argv[i], "--stills") == 0 && i + 1 < argc) {
+      stills = argv[++i];
     } else if (std::strcmp(argv[i], "--threshold") == 0 && i + 1 < argc &&
                std::atof(argv[i + 1]) > 0.0) {
       threshold = std::atof(argv[++i]);
     } else if (std::atof(argv[i]) > 0.0) {
       duration = std::atof(argv[i]);
     } else {
-      std::fprintf(stderr, "usage: spir_narrowband [seconds > 0] [--threshold D > 0] [--check]\n");
+      std::fprintf(stderr,
+                   "usage: spir_narrowband [seconds > 0] [--threshold D > 0] [--check] "
+                   "[--stills DIR]\n");
       return 2;
     }
   }
@@ -138,6 +154,18 @@ int main(int argc, char** argv) {
   cv::Mat frame(480, 640, CV_8UC3, cv::Scalar(120, 130, 110));
   cv::rectangle(frame, {0, 240}, {640, 480}, cv::Scalar(60, 60, 60), cv::FILLED);
 
+  // With stills, camera frames show the world, rendered once per sent image.
+  std::unique_ptr<spir::RayCaster> world;
+  std::map<std::size_t, std::vector<std::uint8_t>> rendered;
+  spir::RobotLayer world_scratch;
+  cv::Mat world_frame;
+  const std::vector<double> still_times{duration / 4, duration / 2, 3 * duration / 4};
+  std::map<double, std::vector<cv::Mat>> still_frames;
+  if (!stills.empty()) {
+    std::filesystem::create_directories(stills);
+    world = std::make_unique<spir::RayCaster>(spir::samples::drivingSchoolWorld(course));
+  }
+
   const Condition conditions[] = {{"existing-spir", spir::ZoomMode::kOff, false, false},
                                   {"paper-spir", spir::ZoomMode::kPaper, true, false},
                                   {"in-view", spir::ZoomMode::kRobotCentred, true, true}};
@@ -147,7 +175,19 @@ int main(int argc, char** argv) {
   for (const Condition& condition : conditions) {
     // Step 2: the link, seeded, and the operator side's engine state.
     spir::LinkModel link(spir::linkPreset("paper-spir"), 7);
-    const std::vector<std::uint8_t> jpeg = link.encodeImage(frame);
+    const std::vector<std::uint8_t> flat_jpeg = link.encodeImage(frame);
+    const auto jpegOf = [&](std::size_t image) -> const std::vector<std::uint8_t>& {
+      if (!world) return flat_jpeg;
+      auto it = rendered.find(image);
+      if (it == rendered.end()) {
+        const spir::RobotState& at = truth[image * 5];
+        spir::samples::renderWorld(*world, camera, at.world_T_robot * robot.robot_T_camera,
+                                   world_scratch, world_frame);
+        it = rendered.emplace(image, link.encodeImage(world_frame)).first;
+      }
+      return it->second;
+    };
+    const std::vector<std::uint8_t>& jpeg = flat_jpeg;
     const std::vector<spir::Arrival> arrivals =
         spir::simulateLink(link, pose_stamps, image_stamps,
                            std::vector<std::size_t>(image_stamps.size(), jpeg.size()));
@@ -161,6 +201,20 @@ int main(int argc, char** argv) {
     }
     spir::ZoomSettings zoom_settings;
     zoom_settings.mode = condition.zoom;
+    // The same condition as an embeddable engine, for the stills.
+    std::unique_ptr<spir::Engine> engine;
+    if (world) {
+      spir::EngineSettings es;
+      es.robot = robot;
+      es.selection = condition.in_view ? spir::SelectionRule::kInView
+                                       : spir::SelectionRule::kDistanceThreshold;
+      es.distance_threshold = threshold;
+      es.zoom = zoom_settings;
+      es.guide_lines = condition.lines;
+      es.link_label = std::string(condition.name) + "   link paper-spir";
+      engine = std::make_unique<spir::Engine>(es, spir::defaultRobotModel());
+    }
+    std::size_t next_still = 0;
 
     // Step 3: display frames at 30 Hz on the station clock.
     Result r;
@@ -173,10 +227,28 @@ int main(int argc, char** argv) {
         const spir::Arrival& a = arrivals[next];
         if (a.stream == spir::Stream::kPoses) {
           history.insert(truth[a.index]);
+          if (engine) engine->pushState(truth[a.index]);
         } else {
           store.insert({image_stamps[a.index], jpeg, camera, robot.robot_T_camera, std::nullopt},
                        &history);
+          if (engine) {
+            engine->pushImage({image_stamps[a.index], jpegOf(a.index), camera,
+                               robot.robot_T_camera, std::nullopt});
+          }
         }
+      }
+      if (engine && next_still < still_times.size() && f / 30.0 >= still_times[next_still]) {
+        cv::Mat view(480, 640, CV_8UC3);
+        engine->renderFrame(now, view);
+        char name[96];
+        std::snprintf(name, sizeof name, "%s_t%03d.png", condition.name,
+                      static_cast<int>(still_times[next_still]));
+        if (!cv::imwrite((stills / name).string(), view)) {
+          std::fprintf(stderr, "cannot write %s\n", (stills / name).string().c_str());
+          return 1;
+        }
+        still_frames[still_times[next_still]].push_back(view);
+        ++next_still;
       }
       const auto latest = history.newest();
       if (!latest) continue;
@@ -233,6 +305,21 @@ int main(int argc, char** argv) {
       "drawn pose vs true pose (the 0.5 s pose delay the guide lines help with).\n"
       "Guide-line points per frame: %zu (paper-spir).\n",
       results[1].line_points / std::max(1, results[1].frames));
+  for (const auto& [t, views] : still_frames) {
+    cv::Mat row;
+    cv::hconcat(views, row);
+    char name[64];
+    std::snprintf(name, sizeof name, "side_by_side_t%03d.png", static_cast<int>(t));
+    if (!cv::imwrite((stills / name).string(), row)) {
+      std::fprintf(stderr, "cannot write %s\n", (stills / name).string().c_str());
+      return 1;
+    }
+  }
+  if (!stills.empty()) {
+    std::printf("\nstills: %zu camera frames rendered from the world; SPIR views in %s\n"
+                "(side_by_side_*.png: existing-spir | paper-spir | in-view)\n",
+                rendered.size(), stills.string().c_str());
+  }
   if (check &&
       !(results[1].cv() < 0.6 * results[0].cv() && results[2].cv() < 0.25 * results[0].cv())) {
     std::fprintf(stderr, "check failed: zoom did not steady the robot's on-screen height\n");
