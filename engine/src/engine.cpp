@@ -95,7 +95,8 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   info.origin_px = camera.project(camera_T_robot.translation());
 
   const auto [left, right] = ackermannWheelAngles(robot.kinematics, latest->steering);
-  caster_.setPartTransforms(steeredPartTransforms(caster_.model(), left, right));
+  steeredPartTransforms(caster_.model(), left, right, part_transforms_);
+  caster_.setPartTransforms(part_transforms_);  // re-commits only on a change
   caster_.render(camera, camera_T_robot.inverse(), settings_.shading, robot_layer_);
 
   line_layer_.clear(W, H);

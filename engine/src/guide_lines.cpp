@@ -53,51 +53,50 @@ Eigen::Vector3d ground(const Eigen::Vector2d& p) {
   return {p.x(), p.y(), 0.0};
 }
 
-// A straight segment from a to b, split so no piece exceeds max_segment.
-std::vector<Eigen::Vector3d> sampleSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                                           const GuideLineSettings& settings) {
+// A straight segment from a to b, split so no piece exceeds max_segment,
+// into `points` (its storage reused).
+void sampleSegment(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                   const GuideLineSettings& settings, std::vector<Eigen::Vector3d>& points) {
   const double length = (b - a).norm();
   const std::size_t pieces =
       std::clamp<std::size_t>(static_cast<std::size_t>(std::ceil(length / settings.max_segment)), 1,
                               settings.max_points - 1);
-  std::vector<Eigen::Vector3d> points;
-  points.reserve(pieces + 1);
+  points.clear();
   for (std::size_t i = 0; i <= pieces; ++i) {
     points.push_back(ground(a + (b - a) * (static_cast<double>(i) / pieces)));
   }
-  return points;
 }
 
 // The arc traced by p rotating about c by `angle` (radians, CCW positive).
-std::vector<Eigen::Vector3d> sampleArc(const Eigen::Vector2d& p, const Eigen::Vector2d& c,
-                                       double angle, const GuideLineSettings& settings) {
+void sampleArc(const Eigen::Vector2d& p, const Eigen::Vector2d& c, double angle,
+               const GuideLineSettings& settings, std::vector<Eigen::Vector3d>& points) {
+  points.clear();
   const double r = (p - c).norm();
-  if (r < 1e-12) return {ground(p), ground(p)};
+  if (r < 1e-12) {
+    points.assign(2, ground(p));
+    return;
+  }
   // Sagitta r (1 - cos(step / 2)) <= tolerance, and arc step r * step <= max_segment.
   const double by_tolerance =
       settings.tolerance >= 2.0 * r ? M_PI : 2.0 * std::acos(1.0 - settings.tolerance / r);
   const double step = std::min(by_tolerance, settings.max_segment / r);
   const std::size_t pieces = std::clamp<std::size_t>(
       static_cast<std::size_t>(std::ceil(std::abs(angle) / step)), 1, settings.max_points - 1);
-  std::vector<Eigen::Vector3d> points;
-  points.reserve(pieces + 1);
   for (std::size_t i = 0; i <= pieces; ++i) {
     const double phi = angle * static_cast<double>(i) / pieces;
     points.push_back(ground(c + Eigen::Rotation2Dd(phi) * (p - c)));
   }
-  return points;
 }
 
 }  // namespace
 
-GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& state,
-                             const GuideLineSettings& settings) {
+void computeGuideLines(const Kinematics& kinematics, const RobotState& state,
+                       const GuideLineSettings& settings, GuideLines& out) {
   if (settings.max_points < 2 || !(settings.tolerance > 0.0) || !(settings.max_segment > 0.0) ||
       !(settings.min_length >= 0.0) || !(settings.horizon_metres >= 0.0) ||
       !(settings.max_axle_length > 0.0) || !(settings.straight_axle_length > 0.0)) {
     throw std::invalid_argument("computeGuideLines: inconsistent settings");
   }
-  GuideLines out;
   out.centre = centreOfRotation(kinematics, state);
   out.reversing = state.speed < 0.0;
   const double direction = out.reversing ? -1.0 : 1.0;
@@ -105,10 +104,16 @@ GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& sta
       std::max(settings.horizon_seconds > 0.0 ? settings.horizon_seconds * std::abs(state.speed)
                                               : settings.horizon_metres,
                settings.min_length);
+  // Two axle lines, then two or four wheel paths; existing storage is reused.
+  constexpr Wheel kPathWheels[4] = {Wheel::kFrontLeft, Wheel::kFrontRight, Wheel::kRearLeft,
+                                    Wheel::kRearRight};
+  const std::size_t paths = settings.rear_wheel_paths ? 4 : 2;
+  out.lines.resize(2 + paths);
 
   // (a) Front-axle extensions: from just outside the wheel, along the axle, to
   // the centre of rotation (or a fixed length outwards when straight).
-  for (Wheel wheel : {Wheel::kFrontLeft, Wheel::kFrontRight}) {
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Wheel wheel = kPathWheels[i];
     const Eigen::Vector2d p = wheelPosition(kinematics, wheel);
     Eigen::Vector2d towards;
     double length;
@@ -121,33 +126,38 @@ GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& sta
       length = std::min(to_centre.norm(), settings.max_axle_length);
     }
     // A straight axle line points outwards: its overhang lies inside, by the wheel.
-    out.lines.push_back(
-        {GuideKind::kAxleExtension, wheel,
-         sampleSegment(p - settings.axle_overhang * towards, p + length * towards, settings)});
+    GuideLine& line = out.lines[i];
+    line.kind = GuideKind::kAxleExtension;
+    line.wheel = wheel;
+    sampleSegment(p - settings.axle_overhang * towards, p + length * towards, settings,
+                  line.points_R);
   }
 
   // (b) Wheel paths over the horizon, measured along R's origin path (on the
   // spot, along the wheels' own track).
-  std::vector<Wheel> path_wheels{Wheel::kFrontLeft, Wheel::kFrontRight};
-  if (settings.rear_wheel_paths) {
-    path_wheels.push_back(Wheel::kRearLeft);
-    path_wheels.push_back(Wheel::kRearRight);
-  }
-  for (Wheel wheel : path_wheels) {
+  for (std::size_t i = 0; i < paths; ++i) {
+    const Wheel wheel = kPathWheels[i];
     const Eigen::Vector2d p = wheelPosition(kinematics, wheel);
-    std::vector<Eigen::Vector3d> points;
+    GuideLine& line = out.lines[2 + i];
+    line.kind = GuideKind::kWheelPath;
+    line.wheel = wheel;
     if (out.centre.straight) {
-      points = sampleSegment(p, p + Eigen::Vector2d(direction * horizon, 0.0), settings);
+      sampleSegment(p, p + Eigen::Vector2d(direction * horizon, 0.0), settings, line.points_R);
     } else {
       const double lever = std::max(std::abs(out.centre.radius), 0.5 * kinematics.track);
       double angle = direction * horizon / lever;
       if (out.centre.radius < 0.0) angle = -angle;
       if (out.centre.radius == 0.0 && state.yaw_rate < 0.0) angle = -angle;
       angle = std::clamp(angle, -2.0 * M_PI, 2.0 * M_PI);
-      points = sampleArc(p, out.centre.point_R, angle, settings);
+      sampleArc(p, out.centre.point_R, angle, settings, line.points_R);
     }
-    out.lines.push_back({GuideKind::kWheelPath, wheel, std::move(points)});
   }
+}
+
+GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& state,
+                             const GuideLineSettings& settings) {
+  GuideLines out;
+  computeGuideLines(kinematics, state, settings, out);
   return out;
 }
 

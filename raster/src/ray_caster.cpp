@@ -24,6 +24,7 @@ struct RayCaster::Impl {
   std::vector<std::vector<float>> vertices;  // padded copies Embree reads in place
   std::vector<std::vector<unsigned>> indices;
   std::vector<Eigen::Matrix3f> part_rotation;  // R_part, for normals
+  std::vector<Eigen::Isometry3d> part_transforms;  // as last committed
   Eigen::AlignedBox3d bounds;                  // all parts, current transforms
   std::array<float, 256> srgb_to_linear{};
   std::array<std::uint8_t, 4096> linear_to_srgb{};
@@ -150,11 +151,20 @@ void RayCaster::setPartTransforms(const std::vector<Eigen::Isometry3d>& robot_T_
   if (robot_T_parts.size() != m.model.parts.size()) {
     throw RasterError("RayCaster::setPartTransforms: one transform per part is required");
   }
-  m.part_rotation.clear();
+  // An unchanged frame (no steering change) costs nothing: no re-commit.
+  if (robot_T_parts.size() == m.part_transforms.size() &&
+      std::equal(robot_T_parts.begin(), robot_T_parts.end(), m.part_transforms.begin(),
+                 [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+                   return a.matrix() == b.matrix();
+                 })) {
+    return;
+  }
+  m.part_transforms = robot_T_parts;
+  m.part_rotation.resize(robot_T_parts.size());
   m.bounds.setEmpty();
   for (std::size_t p = 0; p < robot_T_parts.size(); ++p) {
     setTransform(m.instances[p], robot_T_parts[p]);
-    m.part_rotation.push_back(robot_T_parts[p].linear().cast<float>());
+    m.part_rotation[p] = robot_T_parts[p].linear().cast<float>();
     const Eigen::AlignedBox3f b = m.model.meshes[m.model.parts[p].mesh].bounds();
     for (int i = 0; i < 8; ++i) {
       m.bounds.extend(robot_T_parts[p] *

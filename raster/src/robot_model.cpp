@@ -213,12 +213,13 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
   return model;
 }
 
-std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,
-                                                     double front_right) {
-  std::vector<Eigen::Isometry3d> transforms;
-  transforms.reserve(model.parts.size());
-  for (const RobotPart& part : model.parts) {
-    Eigen::Isometry3d t = part.robot_T_part;
+void steeredPartTransforms(const RobotModel& model, double front_left, double front_right,
+                           std::vector<Eigen::Isometry3d>& out) {
+  out.resize(model.parts.size());
+  for (std::size_t i = 0; i < model.parts.size(); ++i) {
+    const RobotPart& part = model.parts[i];
+    Eigen::Isometry3d& t = out[i];
+    t = part.robot_T_part;
     const double angle = part.role == PartRole::kFrontLeftWheel    ? front_left
                          : part.role == PartRole::kFrontRightWheel ? front_right
                                                                    : 0.0;
@@ -227,8 +228,13 @@ std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, do
       t.linear() =
           Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix() * t.linear();
     }
-    transforms.push_back(t);
   }
+}
+
+std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,
+                                                     double front_right) {
+  std::vector<Eigen::Isometry3d> transforms;
+  steeredPartTransforms(model, front_left, front_right, transforms);
   return transforms;
 }
 

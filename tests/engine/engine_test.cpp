@@ -153,28 +153,29 @@ TEST(Engine, ProducersAndTheRenderThreadRunTogether) {
   s.selection = SelectionRule::kInView;
   Engine engine(s, defaultRobotModel());
   const RobotDescription& robot = engine.settings().robot;
-  std::atomic<bool> done{false};
+  std::atomic<int> producers_done{0};
   std::thread poses([&] {
     for (int i = 0; i <= 500; ++i) engine.pushState(stateAt(i * 0.02));
+    ++producers_done;
   });
   std::thread images([&] {
     for (int i = 0; i <= 50; ++i) {
       engine.pushImage({robotTime(i * 0.2), frameJpeg(), kCamera, robot.robot_T_camera,
                         planarPose(i * 0.2, 0, 0)});
     }
+    ++producers_done;
   });
+  // Render until both producers are done and a few frames had a background.
   cv::Mat out(240, 320, CV_8UC3);
   int drawn = 0;
-  for (int f = 0; f < 400 && !(done && drawn > 5); ++f) {
-    const FrameInfo info = engine.renderFrame(stationTime(f * 0.033), out);
-    drawn += info.has_background;
-    if (f == 40) done = true;
+  for (int f = 0; (producers_done.load() < 2 || drawn < 5) && f < 200000; ++f) {
+    drawn += engine.renderFrame(stationTime(f * 0.033), out).has_background;
   }
   poses.join();
   images.join();
   const FrameInfo last = engine.renderFrame(stationTime(20.0), out);
   EXPECT_TRUE(last.has_background);
-  EXPECT_GT(drawn, 0);
+  EXPECT_GE(drawn, 5);
   EXPECT_EQ(engine.poses().size(), 501u);
   EXPECT_EQ(engine.records().count(RecordInsert::kStored), 51u);
 }

@@ -107,6 +107,8 @@ class Engine {
   std::optional<RecordId> current_;
   RobotLayer robot_layer_;
   LineLayer line_layer_;
+  std::vector<Eigen::Isometry3d> part_transforms_;
+  GuideLines guide_lines_;
   std::vector<Polyline3> polylines_;
 };
 

@@ -82,5 +82,8 @@ Eigen::Vector2d wheelPosition(const Kinematics& kinematics, Wheel wheel);
 /// Throws std::invalid_argument for inconsistent settings.
 GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& state,
                              const GuideLineSettings& settings);
+/// The same into `out`, reusing its lines' storage (no allocation once sized).
+void computeGuideLines(const Kinematics& kinematics, const RobotState& state,
+                       const GuideLineSettings& settings, GuideLines& out);
 
 }  // namespace spir

@@ -75,5 +75,8 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
 /// about their vertical axes by the given angles (radians, left positive).
 std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,
                                                      double front_right);
+/// The same into `out`, reusing its storage (no allocation once sized).
+void steeredPartTransforms(const RobotModel& model, double front_left, double front_right,
+                           std::vector<Eigen::Isometry3d>& out);
 
 }  // namespace spir
