@@ -156,11 +156,8 @@ CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& sou
     const Field d_field = root.child("distortion_coefficients");
     const std::vector<double> d = d_field.child("data").numbers(0, 5);
     if (model == "plumb_bob") {
-      const std::vector<double> padded = [&] {
-        std::vector<double> v = d;
-        v.resize(5, 0.0);
-        return v;
-      }();
+      std::vector<double> padded = d;  // fewer than 5 coefficients: the rest are 0
+      padded.resize(5, 0.0);
       distortion = {padded[0], padded[1], padded[2], padded[3], padded[4]};
     } else if ((model.empty() || model == "none") &&
                std::all_of(d.begin(), d.end(), [](double v) { return v == 0.0; })) {

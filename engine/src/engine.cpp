@@ -77,8 +77,11 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
     return info;
   }
   const PastImageRecord& record = *selection.record;
-  current_ = record.id;
-  records_.setOnScreen(record.id);
+  if (current_ != record.id) {
+    // Only a change of background takes the store's writer lock.
+    current_ = record.id;
+    records_.setOnScreen(record.id);
+  }
   info.has_background = true;
   info.record_id = record.id;
   info.record_stamp = record.stamp;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 namespace spir {
 
@@ -48,14 +49,9 @@ std::size_t drawSegment(Eigen::Vector2d a, Eigen::Vector2d b, double za, double 
   if (!clipToBox(a, b, -pad, -pad, W - 1 + pad, H - 1 + pad, t0, t1)) return 0;
   // Depth along the screen segment is perspective-correct in 1/z.
   const auto depthAt = [&](double t) { return 1.0 / ((1.0 - t) / za + t / zb); };
-  const double z0 = depthAt(t0);
-  const double z1 = depthAt(t1);
-  const Eigen::Vector2d ca = a + t0 * (b - a);
-  const Eigen::Vector2d cb = a + t1 * (b - a);
-  a = ca;
-  b = cb;
-  za = z0;
-  zb = z1;
+  std::tie(a, b, za, zb) =
+      std::make_tuple(Eigen::Vector2d(a + t0 * (b - a)), Eigen::Vector2d(a + t1 * (b - a)),
+                      depthAt(t0), depthAt(t1));
 
   const int x0 = std::max(0, static_cast<int>(std::floor(std::min(a.x(), b.x()) - pad)));
   const int y0 = std::max(0, static_cast<int>(std::floor(std::min(a.y(), b.y()) - pad)));

@@ -30,7 +30,6 @@
 #include <opencv2/core/mat.hpp>
 
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 
