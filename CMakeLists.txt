@@ -38,7 +38,10 @@ endif()
 add_subdirectory(raster)
 add_subdirectory(engine)
 
-if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH)
+if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS)
+  # The samples' own dependencies (not the libraries'): command lines, JSON.
+  find_package(CLI11 CONFIG REQUIRED)
+  find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_subdirectory(samples/common)
 endif()
 if(SPIR_BUILD_SAMPLES)

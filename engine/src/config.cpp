@@ -277,4 +277,45 @@ RobotDescription loadRobotDescription(const std::filesystem::path& path) {
   return parseRobotDescription(readFile(path), path.string(), path.parent_path());
 }
 
+std::string toRobotDescriptionYaml(const RobotDescription& robot,
+                                   const std::filesystem::path& camera_info) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(15);
+  const auto vec = [&out](const Eigen::Vector3d& v) {
+    out << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
+  };
+  out << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value << robot.name;
+  out << YAML::Key << "body" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "min" << YAML::Value;
+  vec(robot.body.min());
+  out << YAML::Key << "max" << YAML::Value;
+  vec(robot.body.max());
+  out << YAML::EndMap;
+  const Kinematics& k = robot.kinematics;
+  out << YAML::Key << "kinematics" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "type" << YAML::Value
+      << (k.type == DriveType::kAckermann ? "ackermann" : "skid_steer");
+  if (k.wheelbase > 0.0) out << YAML::Key << "wheelbase" << YAML::Value << k.wheelbase;
+  out << YAML::Key << "track" << YAML::Value << k.track;
+  if (k.type == DriveType::kAckermann) {
+    out << YAML::Key << "max_steering" << YAML::Value << k.max_steering;
+  }
+  out << YAML::EndMap;
+  out << YAML::Key << "wheel_radius" << YAML::Value << robot.wheel_radius;
+  // The mount as the camera body frame in R (the optical frame is implied).
+  const Pose3 robot_T_body = robot.robot_T_camera * bodyToOptical().inverse();
+  out << YAML::Key << "camera_mount" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "xyz" << YAML::Value;
+  vec(robot_T_body.translation());
+  out << YAML::Key << "rpy" << YAML::Value;
+  vec(rpyOf(robot_T_body.linear()));
+  out << YAML::EndMap;
+  if (!camera_info.empty()) out << YAML::Key << "camera_info" << YAML::Value << camera_info.string();
+  if (!robot.mesh.empty()) out << YAML::Key << "mesh" << YAML::Value << robot.mesh.string();
+  if (!robot.urdf.empty()) out << YAML::Key << "urdf" << YAML::Value << robot.urdf.string();
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
 }  // namespace spir

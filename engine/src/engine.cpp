@@ -2,7 +2,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <fstream>
+#include <iterator>
 #include <cmath>
 #include <stdexcept>
 
@@ -17,6 +20,37 @@ std::pair<double, double> ackermannWheelAngles(const Kinematics& kinematics, dou
   const double half = 0.5 * kinematics.track;
   return {std::atan(kinematics.wheelbase / (c.radius - half)),
           std::atan(kinematics.wheelbase / (c.radius + half))};
+}
+
+RobotModel robotModelFor(const RobotDescription& robot) {
+  if (!robot.urdf.empty()) {
+    std::ifstream in(robot.urdf);
+    if (!in) throw MeshError(robot.urdf.string() + ": cannot open the URDF");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    UrdfOptions options;
+    const std::filesystem::path package_root = robot.urdf.parent_path().parent_path();
+    const std::string marker = "package://";
+    for (std::size_t at = text.find(marker); at != std::string::npos;
+         at = text.find(marker, at + 1)) {
+      const std::size_t begin = at + marker.size();
+      const std::size_t end = text.find('/', begin);
+      if (end == std::string::npos) break;
+      const std::string name = text.substr(begin, end - begin);
+      const bool known = std::any_of(options.packages.begin(), options.packages.end(),
+                                     [&](const auto& p) { return p.first == name; });
+      if (!known) options.packages.emplace_back(name, package_root);
+    }
+    return loadUrdfModel(robot.urdf, options);
+  }
+  if (!robot.mesh.empty()) return meshRobotModel(loadMesh(robot.mesh), robot.name);
+  UgvShape shape;
+  shape.body = robot.body;
+  shape.wheelbase = robot.kinematics.wheelbase > 0.0 ? robot.kinematics.wheelbase
+                                                     : 0.6 * robot.body.sizes().x();
+  shape.track = robot.kinematics.track;
+  shape.wheel_radius = robot.wheel_radius;
+  shape.wheel_width = std::clamp(shape.track * (0.14 / 0.6), 0.05, 0.3);  // the default UGV's ratio
+  return defaultRobotModel(shape);
 }
 
 namespace {

@@ -1,5 +1,7 @@
 #include "course.h"
 
+#include <random>
+
 #include <algorithm>
 #include <cmath>
 
@@ -99,13 +101,27 @@ double Course::distanceTo(const Eigen::Vector2d& p, double hint) const {
   return std::sqrt(best);
 }
 
-Driver::Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead)
-    : course_(course), kinematics_(kinematics), speed_(speed), lookahead_(lookahead) {}
+Driver::Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead,
+               std::uint64_t seed)
+    : course_(course), kinematics_(kinematics), speed_(speed), lookahead_(lookahead) {
+  if (seed != 0) {
+    std::mt19937_64 rng(seed);
+    const auto unit = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+    wander_amplitude_ = 0.15 + 0.15 * unit();
+    wander_wavelength_ = 32.0 + 16.0 * unit();
+    wander_phase_ = 2.0 * M_PI * unit();
+  }
+}
 
 RobotState Driver::step(const RobotState& state, double dt) {
   const PlanarPose p = toPlanar(state.world_T_robot);
   arc_ = course_.nearestArcLength({p.x, p.y}, arc_);
-  const Eigen::Vector3d target = course_.poseAt(arc_ + lookahead_).translation();
+  const Pose3 ahead = course_.poseAt(arc_ + lookahead_);
+  const double offset =
+      wander_amplitude_ *
+      std::sin(2.0 * M_PI * (arc_ + lookahead_) / wander_wavelength_ + wander_phase_);
+  const Eigen::Vector3d target =
+      ahead.translation() + offset * (ahead.linear() * Eigen::Vector3d::UnitY());
   const double alpha = wrapAngle(std::atan2(target.y() - p.y, target.x() - p.x) - p.yaw);
   const double limit = kinematics_.max_steering;
   const double steering = std::clamp(

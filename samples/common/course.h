@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <vector>
 
 namespace spir::samples {
@@ -39,10 +40,13 @@ class Course {
   double length_ = 0.0;
 };
 
-/// A deterministic pure-pursuit driver with Ackermann kinematics.
+/// A deterministic pure-pursuit driver with Ackermann kinematics. With a
+/// non-zero seed it wanders like a person would: its target drifts up to
+/// 0.3 m off the centre line, in a seeded sinusoid of ~40 m wavelength.
 class Driver {
  public:
-  Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead);
+  Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead,
+         std::uint64_t seed = 0);
   /// The state after dt seconds (integrates the bicycle model).
   RobotState step(const RobotState& state, double dt);
 
@@ -52,6 +56,9 @@ class Driver {
   double speed_;
   double lookahead_;
   double arc_ = 0.0;
+  double wander_amplitude_ = 0.0;  // m
+  double wander_wavelength_ = 40.0;  // m
+  double wander_phase_ = 0.0;  // rad
 };
 
 }  // namespace spir::samples

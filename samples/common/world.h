@@ -1,7 +1,9 @@
 #pragma once
 // The driving-school world as meshes, drawn by the raster library's one ray
-// caster (the same that draws the robot): grass, a 4 m asphalt road along the
-// course's centre line, dashed centre markings and cones at the road edge.
+// caster (the same that draws the robot): a 120 m x 80 m textured grass area,
+// a 4 m textured asphalt road along the course's centre line with solid edge
+// and dashed centre markings, cones and posts beside the road and a few
+// buildings, for depth cues.
 // World frame W: z up, metres.
 
 #include "course.h"

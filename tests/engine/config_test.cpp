@@ -191,5 +191,35 @@ TEST(RobotDescription, DefaultRobotIsUsable) {
   EXPECT_TRUE(robot.mesh.empty());
 }
 
+TEST(RobotDescription, YamlRoundTripKeepsEveryValue) {
+  RobotDescription robot = defaultRobotDescription();
+  robot.name = "car";
+  robot.robot_T_camera =
+      poseFromXyzRpy(Eigen::Vector3d(1.6, -0.1, 1.65), Eigen::Vector3d(0.01, 0.05, -0.02)) *
+      bodyToOptical();
+  robot.mesh = "/abs/car.stl";
+  const RobotDescription back =
+      parseRobotDescription(toRobotDescriptionYaml(robot), "round-trip", "/tmp");
+  EXPECT_EQ(back.name, "car");
+  EXPECT_TRUE(back.body.min().isApprox(robot.body.min(), 1e-12));
+  EXPECT_TRUE(back.body.max().isApprox(robot.body.max(), 1e-12));
+  EXPECT_EQ(back.kinematics.type, robot.kinematics.type);
+  EXPECT_DOUBLE_EQ(back.kinematics.wheelbase, robot.kinematics.wheelbase);
+  EXPECT_DOUBLE_EQ(back.kinematics.track, robot.kinematics.track);
+  EXPECT_DOUBLE_EQ(back.kinematics.max_steering, robot.kinematics.max_steering);
+  EXPECT_DOUBLE_EQ(back.wheel_radius, robot.wheel_radius);
+  EXPECT_TRUE(back.robot_T_camera.matrix().isApprox(robot.robot_T_camera.matrix(), 1e-12));
+  EXPECT_EQ(back.mesh, robot.mesh);
+
+  RobotDescription skid = robot;
+  skid.kinematics = {DriveType::kSkidSteer, 0.512, 0.5708, 0.0};
+  skid.mesh.clear();
+  const RobotDescription skid_back =
+      parseRobotDescription(toRobotDescriptionYaml(skid), "round-trip", "/tmp");
+  EXPECT_EQ(skid_back.kinematics.type, DriveType::kSkidSteer);
+  EXPECT_DOUBLE_EQ(skid_back.kinematics.track, 0.5708);
+  EXPECT_TRUE(skid_back.mesh.empty());
+}
+
 }  // namespace
 }  // namespace spir

@@ -98,4 +98,11 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
                                        const std::filesystem::path& base_dir);
 RobotDescription loadRobotDescription(const std::filesystem::path& path);
 
+/// The YAML layout above for `robot`, which parseRobotDescription reads back
+/// to the same values (to 1e-12). The camera intrinsics are not inlined: pass
+/// the camera_info file name to reference (relative to the YAML's folder), or
+/// an empty path for none. Mesh and URDF paths are written as given.
+std::string toRobotDescriptionYaml(const RobotDescription& robot,
+                                   const std::filesystem::path& camera_info = {});
+
 }  // namespace spir

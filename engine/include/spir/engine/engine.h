@@ -94,6 +94,10 @@ class Engine {
   const PoseHistory& poses() const { return poses_; }
   const RecordStore& records() const { return records_; }
   const EngineSettings& settings() const { return settings_; }
+  /// The robot layer of the last frame (output-image pixels; alpha, depth and
+  /// part ids), e.g. for picking or masks. Valid until the next renderFrame();
+  /// read it from the rendering thread only.
+  const RobotLayer& robotLayer() const { return robot_layer_; }
 
  private:
   EngineSettings settings_;
@@ -110,6 +114,12 @@ class Engine {
   GuideLines guide_lines_;
   std::vector<Polyline3> polylines_;
 };
+
+/// The visual model a description names: its URDF (package://NAME/ resolved
+/// to the folder above the URDF's own folder, ROS's package layout), its mesh
+/// file, or else the built-in UGV sized to its body box, wheelbase, track and
+/// wheel radius. Throws MeshError naming the file.
+RobotModel robotModelFor(const RobotDescription& robot);
 
 /// Per-wheel steering angles (left, right) of an Ackermann robot for a
 /// bicycle-model angle: atan(L / (R -+ track / 2)); zero when straight or

@@ -1,0 +1,312 @@
+#include "log.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace spir::samples {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kImagesHeader = "id,stamp,file,x,y,z,roll,pitch,yaw";
+constexpr const char* kPosesHeader = "stamp,x,y,z,roll,pitch,yaw,speed,steering,yaw_rate";
+constexpr const char* kCentreHeader = "x,y";
+
+std::string where(const fs::path& file, int line) {
+  return line > 0 ? file.string() + ":" + std::to_string(line) : file.string();
+}
+
+// One CSV file read line by line; every error names the file and line.
+class CsvReader {
+ public:
+  CsvReader(fs::path path, const char* header) : path_(std::move(path)), in_(path_) {
+    if (!in_) throw LogError(path_, 0, "cannot open (missing?)");
+    std::string first;
+    if (!std::getline(in_, first)) fail("empty file; expected the header '" + std::string(header) + "'");
+    line_ = 1;
+    strip(first);
+    if (first != header) {
+      fail("header is '" + first + "', expected '" + std::string(header) + "'");
+    }
+    names_ = split(first);
+  }
+
+  // The next non-empty row's fields, or false at the end.
+  bool next() {
+    std::string text;
+    while (std::getline(in_, text)) {
+      ++line_;
+      strip(text);
+      if (text.empty()) continue;
+      fields_ = split(text);
+      if (fields_.size() != names_.size()) {
+        fail("expected " + std::to_string(names_.size()) + " columns, got " +
+             std::to_string(fields_.size()));
+      }
+      return true;
+    }
+    return false;
+  }
+
+  double number(std::size_t column) const {
+    const std::string& s = fields_[column];
+    double value = 0.0;
+    const auto [end, error] = std::from_chars(s.data(), s.data() + s.size(), value);
+    if (error != std::errc() || end != s.data() + s.size()) {
+      fail("column '" + names_[column] + "': expected a number, got '" + s + "'");
+    }
+    if (!std::isfinite(value)) fail("column '" + names_[column] + "': must be finite");
+    return value;
+  }
+
+  std::uint64_t integer(std::size_t column) const {
+    const std::string& s = fields_[column];
+    std::uint64_t value = 0;
+    const auto [end, error] = std::from_chars(s.data(), s.data() + s.size(), value);
+    if (error != std::errc() || end != s.data() + s.size()) {
+      fail("column '" + names_[column] + "': expected a non-negative integer, got '" + s + "'");
+    }
+    return value;
+  }
+
+  const std::string& text(std::size_t column) const { return fields_[column]; }
+
+  [[noreturn]] void fail(const std::string& problem) const { throw LogError(path_, line_, problem); }
+
+ private:
+  static void strip(std::string& s) {
+    while (!s.empty() && (s.back() == '\r' || s.back() == ' ')) s.pop_back();
+  }
+  static std::vector<std::string> split(const std::string& s) {
+    std::vector<std::string> out;
+    std::string field;
+    std::istringstream in(s);
+    while (std::getline(in, field, ',')) out.push_back(field);
+    if (!s.empty() && s.back() == ',') out.emplace_back();
+    return out;
+  }
+
+  fs::path path_;
+  std::ifstream in_;
+  int line_ = 0;
+  std::vector<std::string> names_;
+  std::vector<std::string> fields_;
+};
+
+Pose3 poseFrom(const CsvReader& csv, std::size_t first) {
+  return poseFromXyzRpy({csv.number(first), csv.number(first + 1), csv.number(first + 2)},
+                        {csv.number(first + 3), csv.number(first + 4), csv.number(first + 5)});
+}
+
+void writePose(std::ostream& out, const Pose3& pose) {
+  const Eigen::Vector3d t = pose.translation();
+  const Eigen::Vector3d rpy = rpyOf(pose.linear());
+  char text[160];
+  std::snprintf(text, sizeof text, "%.12g,%.12g,%.12g,%.12g,%.12g,%.12g", t.x(), t.y(), t.z(),
+                rpy.x(), rpy.y(), rpy.z());
+  out << text;
+}
+
+std::string stampText(RobotTime stamp) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.6f", toSeconds(stamp));
+  return text;
+}
+
+// The manifest's value for `key`, a string; errors name the manifest.
+std::string manifestString(const YAML::Node& root, const fs::path& file, const char* key) {
+  const YAML::Node node = root[key];
+  if (!node.IsDefined() || node.IsNull()) throw LogError(file, 0, std::string("missing key '") + key + "'");
+  if (!node.IsScalar()) throw LogError(file, node.Mark().line + 1, std::string("'") + key + "' must be a string");
+  return node.Scalar();
+}
+
+}  // namespace
+
+LogError::LogError(fs::path file, int line, const std::string& problem)
+    : std::runtime_error(where(file, line) + ": " + problem), file_(std::move(file)), line_(line) {}
+
+Log readLog(const fs::path& dir) {
+  Log log;
+  log.dir = dir;
+  const fs::path manifest_path = dir / "manifest.yaml";
+  if (!fs::is_regular_file(manifest_path)) {
+    throw LogError(manifest_path, 0, "not found: is '" + dir.string() + "' a spir log?");
+  }
+  YAML::Node manifest;
+  try {
+    manifest = YAML::LoadFile(manifest_path.string());
+  } catch (const YAML::Exception& e) {
+    throw LogError(manifest_path, e.mark.line + 1, e.msg);
+  }
+  if (!manifest.IsMap()) throw LogError(manifest_path, 1, "expected a mapping");
+  if (manifestString(manifest, manifest_path, "format") != "spir-log") {
+    throw LogError(manifest_path, manifest["format"].Mark().line + 1, "format must be 'spir-log'");
+  }
+  {
+    const std::string version = manifestString(manifest, manifest_path, "version");
+    const int line = manifest["version"].Mark().line + 1;
+    if (version != std::to_string(kLogFormatVersion)) {
+      throw LogError(manifest_path, line,
+                     "unknown version '" + version + "' (this reader knows version " +
+                         std::to_string(kLogFormatVersion) + ")");
+    }
+  }
+  if (manifest["source"].IsDefined()) log.source = manifestString(manifest, manifest_path, "source");
+
+  const fs::path robot_path = dir / manifestString(manifest, manifest_path, "robot");
+  try {
+    log.robot = loadRobotDescription(robot_path);
+  } catch (const ConfigError& e) {
+    throw LogError(robot_path, 0, e.what());
+  }
+  const fs::path camera_path = dir / manifestString(manifest, manifest_path, "camera");
+  try {
+    log.camera = loadCameraInfo(camera_path);
+  } catch (const ConfigError& e) {
+    throw LogError(camera_path, 0, e.what());
+  }
+
+  {
+    CsvReader csv(dir / manifestString(manifest, manifest_path, "images"), kImagesHeader);
+    while (csv.next()) {
+      LogImage image;
+      image.id = csv.integer(0);
+      image.stamp = robotTime(csv.number(1));
+      const fs::path relative = csv.text(2);
+      if (relative.empty() || relative.is_absolute()) {
+        csv.fail("column 'file': expected a path relative to the log, got '" + csv.text(2) + "'");
+      }
+      image.file = dir / relative;
+      if (!fs::is_regular_file(image.file)) csv.fail("image '" + csv.text(2) + "' is missing");
+      image.world_T_robot = poseFrom(csv, 3);
+      if (!log.images.empty()) {
+        if (image.id <= log.images.back().id) csv.fail("id must increase");
+        if (image.stamp <= log.images.back().stamp) csv.fail("stamp must increase");
+      }
+      log.images.push_back(std::move(image));
+    }
+  }
+  {
+    CsvReader csv(dir / manifestString(manifest, manifest_path, "poses"), kPosesHeader);
+    while (csv.next()) {
+      RobotState state;
+      state.stamp = robotTime(csv.number(0));
+      state.world_T_robot = poseFrom(csv, 1);
+      state.speed = csv.number(7);
+      state.steering = csv.number(8);
+      state.yaw_rate = csv.number(9);
+      if (!log.poses.empty() && state.stamp <= log.poses.back().stamp) {
+        csv.fail("stamp must increase");
+      }
+      log.poses.push_back(state);
+    }
+    if (log.poses.empty()) csv.fail("no pose rows");
+  }
+  if (manifest["centre_line"].IsDefined()) {
+    CsvReader csv(dir / manifestString(manifest, manifest_path, "centre_line"), kCentreHeader);
+    while (csv.next()) log.centre_line.emplace_back(csv.number(0), csv.number(1));
+    if (log.centre_line.size() < 2) csv.fail("a centre line needs at least 2 points");
+  }
+  return log;
+}
+
+std::vector<std::uint8_t> readImageBytes(const LogImage& image) {
+  std::ifstream in(image.file, std::ios::binary);
+  if (!in) throw LogError(image.file, 0, "cannot open");
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.empty()) throw LogError(image.file, 0, "empty file");
+  return bytes;
+}
+
+LogWriter::LogWriter(const fs::path& dir, const RobotDescription& robot, const CameraModel& camera,
+                     const std::string& source, bool with_centre_line)
+    : dir_(dir), with_centre_line_(with_centre_line) {
+  fs::create_directories(dir_ / "images");
+  {
+    std::ofstream out(dir_ / "robot.yaml");
+    out << toRobotDescriptionYaml(robot, "camera.yaml");
+    if (!out) throw LogError(dir_ / "robot.yaml", 0, "cannot write");
+  }
+  saveCameraInfo(dir_ / "camera.yaml", camera, "onboard");
+  {
+    YAML::Emitter yaml;
+    yaml << YAML::BeginMap << YAML::Key << "format" << YAML::Value << "spir-log" << YAML::Key
+         << "version" << YAML::Value << kLogFormatVersion << YAML::Key << "source" << YAML::Value
+         << source << YAML::Key << "robot" << YAML::Value << "robot.yaml" << YAML::Key << "camera"
+         << YAML::Value << "camera.yaml" << YAML::Key << "images" << YAML::Value << "images.csv"
+         << YAML::Key << "poses" << YAML::Value << "poses.csv";
+    if (with_centre_line) yaml << YAML::Key << "centre_line" << YAML::Value << "centre_line.csv";
+    yaml << YAML::EndMap;
+    std::ofstream out(dir_ / "manifest.yaml");
+    out << yaml.c_str() << "\n";
+    if (!out) throw LogError(dir_ / "manifest.yaml", 0, "cannot write");
+  }
+  images_.open(dir_ / "images.csv");
+  poses_.open(dir_ / "poses.csv");
+  if (!images_ || !poses_) throw LogError(dir_, 0, "cannot create the CSV files");
+  images_ << kImagesHeader << "\n";
+  poses_ << kPosesHeader << "\n";
+}
+
+LogWriter::~LogWriter() {
+  try {
+    close();
+  } catch (const std::exception&) {
+    // Destructors must not throw; an explicit close() reports the problem.
+  }
+}
+
+std::uint64_t LogWriter::addImage(RobotTime stamp, const std::vector<std::uint8_t>& jpeg,
+                                  const Pose3& world_T_robot) {
+  const std::uint64_t id = next_id_++;
+  char name[32];
+  std::snprintf(name, sizeof name, "images/%06" PRIu64 ".jpg", id);
+  std::ofstream out(dir_ / name, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+  if (!out) throw LogError(dir_ / name, 0, "cannot write");
+  images_ << id << ',' << stampText(stamp) << ',' << name << ',';
+  writePose(images_, world_T_robot);
+  images_ << '\n';
+  return id;
+}
+
+void LogWriter::addPose(const RobotState& state) {
+  poses_ << stampText(state.stamp) << ',';
+  writePose(poses_, state.world_T_robot);
+  char text[96];
+  std::snprintf(text, sizeof text, ",%.9g,%.9g,%.9g\n", state.speed, state.steering, state.yaw_rate);
+  poses_ << text;
+}
+
+void LogWriter::setCentreLine(const std::vector<Eigen::Vector2d>& points) {
+  if (!with_centre_line_) throw std::logic_error("LogWriter: constructed without a centre line");
+  std::ofstream out(dir_ / "centre_line.csv");
+  out << kCentreHeader << "\n";
+  char text[64];
+  for (const Eigen::Vector2d& p : points) {
+    std::snprintf(text, sizeof text, "%.6f,%.6f\n", p.x(), p.y());
+    out << text;
+  }
+  if (!out) throw LogError(dir_ / "centre_line.csv", 0, "cannot write");
+  wrote_centre_line_ = true;
+}
+
+void LogWriter::close() {
+  if (images_.is_open()) {
+    images_.close();
+    poses_.close();
+    if (images_.fail() || poses_.fail()) throw LogError(dir_, 0, "cannot finish the CSV files");
+    if (with_centre_line_ && !wrote_centre_line_) {
+      throw LogError(dir_ / "centre_line.csv", 0, "the manifest names a centre line; none was set");
+    }
+  }
+}
+
+}  // namespace spir::samples

@@ -1,0 +1,101 @@
+#pragma once
+// The drive log of the samples (docs/log-format.md): a directory holding
+//
+//   manifest.yaml     format: spir-log, version, source, and the file names
+//   robot.yaml        robot description (config.h layout)
+//   camera.yaml       onboard camera, ROS camera_info
+//   images.csv        id,stamp,file,x,y,z,roll,pitch,yaw      (pose at capture)
+//   images/NNNNNN.jpg the camera frames
+//   poses.csv         stamp,x,y,z,roll,pitch,yaw,speed,steering,yaw_rate
+//   centre_line.csv   x,y  (optional: the course's target path)
+//
+// Stamps are robot time in seconds; poses are world_T_robot (world W z up,
+// robot R at the rear axle on the ground) in metres and URDF roll-pitch-yaw
+// radians. readLog() validates everything and throws LogError naming the file
+// and line of the first problem. Plain values; no shared state.
+
+#include <spir/engine/config.h>
+#include <spir/engine/pose_history.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace spir::samples {
+
+inline constexpr int kLogFormatVersion = 1;
+
+/// A log that cannot be read: "DIR/images.csv:12: column 'stamp': ...".
+/// line() is 0 when the problem is not on one line (a missing file).
+class LogError : public std::runtime_error {
+ public:
+  LogError(std::filesystem::path file, int line, const std::string& problem);
+  const std::filesystem::path& file() const { return file_; }
+  int line() const { return line_; }
+
+ private:
+  std::filesystem::path file_;
+  int line_;
+};
+
+struct LogImage {
+  std::uint64_t id = 0;
+  RobotTime stamp;
+  std::filesystem::path file;  ///< absolute (the log dir joined with the CSV's relative name)
+  Pose3 world_T_robot = Pose3::Identity();
+};
+
+struct Log {
+  std::filesystem::path dir;
+  int version = kLogFormatVersion;
+  std::string source;  ///< who wrote it, free text
+  RobotDescription robot;
+  CameraModel camera = CameraModel::fromVerticalFov(640, 480, 0.8);  ///< replaced on read
+  std::vector<LogImage> images;               ///< by strictly increasing stamp and id
+  std::vector<RobotState> poses;              ///< by strictly increasing stamp
+  std::vector<Eigen::Vector2d> centre_line;   ///< closed polyline in W; empty if none
+};
+
+/// Reads and validates a log: known version, exact CSV headers, finite
+/// numbers, strictly increasing stamps and ids, every image file present.
+Log readLog(const std::filesystem::path& dir);
+
+/// The bytes of one image file (throws LogError when unreadable).
+std::vector<std::uint8_t> readImageBytes(const LogImage& image);
+
+/// Writes a log as it is produced. The constructor creates the directory and
+/// writes the manifest, robot.yaml and camera.yaml; rows go out as they are
+/// added; close() (or the destructor) flushes. Not thread-safe.
+class LogWriter {
+ public:
+  LogWriter(const std::filesystem::path& dir, const RobotDescription& robot,
+            const CameraModel& camera, const std::string& source, bool with_centre_line = false);
+  ~LogWriter();
+  LogWriter(const LogWriter&) = delete;
+  LogWriter& operator=(const LogWriter&) = delete;
+
+  /// Stores images/NNNNNN.jpg and its row; returns its id (0, 1, ...).
+  std::uint64_t addImage(RobotTime stamp, const std::vector<std::uint8_t>& jpeg,
+                         const Pose3& world_T_robot);
+  void addPose(const RobotState& state);
+  /// Only when constructed with_centre_line.
+  void setCentreLine(const std::vector<Eigen::Vector2d>& points);
+  void close();
+
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::ofstream images_;
+  std::ofstream poses_;
+  std::uint64_t next_id_ = 0;
+  bool with_centre_line_;
+  bool wrote_centre_line_ = false;
+};
+
+}  // namespace spir::samples
