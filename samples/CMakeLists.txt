@@ -2,3 +2,5 @@
 add_subdirectory(spir_ingest)
 add_subdirectory(spir_narrowband)
 add_subdirectory(spir_sim)
+add_subdirectory(spir_import_kitti)
+add_subdirectory(spir_replay)

@@ -46,4 +46,14 @@ spir_add_test_suite(spir_engine_tests
   engine/zoom_test.cpp
 )
 
+
+# The samples' own logic (log format, simulator, importer, replay) against
+# ground truth and real data.
+set(SPIR_TEST_LIBS spir_sample_common)
+spir_add_test_suite(spir_sample_tests
+  samples/kitti_test.cpp
+  samples/log_test.cpp
+  samples/replay_test.cpp
+)
+
 add_subdirectory(package_consumer)

@@ -1,0 +1,504 @@
+#include "replay.h"
+
+#include <spir/engine/jpeg.h>
+#include <spir/engine/link_model.h>
+#include <spir/raster/compositor.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+namespace spir::samples {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* const kFramesCsvHeader =
+    "frame,t,record_id,record_stamp,pose_stamp,robot_x,robot_y,robot_yaw,d,theta,zoom,crop_x,"
+    "crop_y,crop_w,crop_h,origin_u,origin_v,bbox_u0,bbox_v0,bbox_u1,bbox_v1,robot_px,frame_ms";
+
+std::vector<std::string> replayPresets() {
+  return {"paper-spir", "existing-spir", "paper-front", "ideal"};
+}
+
+double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const Eigen::Vector2d& a = line[i];
+    const Eigen::Vector2d& b = line[(i + 1) % line.size()];
+    const double length2 = (b - a).squaredNorm();
+    const double t = length2 > 0.0 ? std::clamp((p - a).dot(b - a) / length2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (a + t * (b - a) - p).squaredNorm());
+  }
+  return std::sqrt(best);
+}
+
+namespace {
+
+struct Condition {
+  std::string name;
+  std::string link;  // link preset
+  bool front = false;
+  SelectionRule selection = SelectionRule::kInView;
+  ZoomMode zoom = ZoomMode::kRobotCentred;
+  bool lines = true;
+  std::string label;  // HUD
+};
+
+Condition conditionFor(const std::string& name, const ReplayOptions& o) {
+  Condition c;
+  c.name = name;
+  if (name == "paper-front") {
+    c.link = "paper-front";
+    c.front = true;
+    c.label = "A front camera | link paper-front";
+  } else if (name == "existing-spir") {
+    c.link = "paper-spir";
+    c.selection = SelectionRule::kDistanceThreshold;
+    c.zoom = ZoomMode::kOff;
+    c.lines = false;
+    c.label = "B existing SPIR | link paper-spir";
+  } else if (name == "paper-spir" || name == "ideal") {
+    c.link = name;
+    c.selection = o.selection.value_or(SelectionRule::kInView);
+    c.zoom = o.zoom.value_or(ZoomMode::kRobotCentred);
+    c.label = name == "ideal" ? "C SPIR | ideal link" : "C SPIR | link paper-spir";
+  } else {
+    std::string known;
+    for (const std::string& p : replayPresets()) known += (known.empty() ? "" : ", ") + p;
+    throw std::invalid_argument("unknown preset '" + name + "' (known: " + known + ")");
+  }
+  return c;
+}
+
+std::string num(double value, int decimals) {
+  char text[48];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return text;
+}
+
+// p in [0, 1] of sorted values, nearest rank.
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const std::size_t rank =
+      static_cast<std::size_t>(std::ceil(p * static_cast<double>(values.size())));
+  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
+}
+
+// One condition: its link, its engine (or the front view), its frames.csv.
+class Run {
+ public:
+  Run(const Condition& condition, const Log& log, const RobotDescription& robot,
+      const ReplayOptions& options, const fs::path& out_dir)
+      : condition_(condition),
+        log_(log),
+        robot_(robot),
+        options_(options),
+        link_(linkPreset(condition.link), options.seed) {
+    fs::create_directories(out_dir);
+    csv_path_ = out_dir / "frames.csv";
+    summary_path_ = out_dir / "summary.json";
+    csv_.open(csv_path_);
+    if (!csv_) throw std::runtime_error("cannot write " + csv_path_.string());
+    csv_ << kFramesCsvHeader << '\n';
+
+    // What the link delivers, and when.
+    std::vector<RobotTime> pose_stamps;
+    for (const RobotState& s : log.poses) pose_stamps.push_back(s.stamp);
+    std::vector<RobotTime> image_stamps;
+    std::vector<std::size_t> image_bytes;
+    const bool sized = link_.settings().images.bit_rate > 0.0;
+    for (const LogImage& image : log.images) {
+      image_stamps.push_back(image.stamp);
+      // With a bit rate the re-encoded size matters; else the logged size will do.
+      image_bytes.push_back(sized ? jpegAtLinkQuality(image).size()
+                                  : static_cast<std::size_t>(fs::file_size(image.file)));
+    }
+    arrivals_ = simulateLink(link_, pose_stamps, image_stamps, image_bytes);
+
+    if (!condition.front) {
+      EngineSettings settings;
+      settings.robot = robot;
+      settings.selection = condition.selection;
+      settings.distance_threshold = options.distance_threshold;
+      settings.zoom.mode = condition.zoom;
+      settings.guide_lines = condition.lines;
+      settings.link_label = condition.label;
+      settings.clock = link_.settings().clock;
+      engine_ = std::make_unique<Engine>(settings, robotModelFor(robot));
+    }
+  }
+
+  const std::string& name() const { return condition_.name; }
+  ClockOffset clock() const { return link_.settings().clock; }
+
+  // Everything that has arrived by `now` goes in.
+  void receive(StationTime now) {
+    for (; next_ < arrivals_.size() && arrivals_[next_].at <= now; ++next_) {
+      const Arrival& a = arrivals_[next_];
+      if (a.stream == Stream::kPoses) {
+        ++poses_received_;
+        const RobotState& state = log_.poses[a.index];
+        if (engine_) {
+          if (engine_->pushState(state) != StateInsert::kStored) ++poses_rejected_;
+        } else if (!newest_pose_ || newest_pose_->stamp < state.stamp) {
+          newest_pose_ = state;
+        }
+        continue;
+      }
+      ++images_received_;
+      const LogImage& image = log_.images[a.index];
+      std::vector<std::uint8_t> jpeg = jpegAtLinkQuality(image);
+      if (jpeg.empty()) {
+        ++images_unreadable_;
+        continue;
+      }
+      if (engine_) {
+        const RecordStore::InsertResult r = engine_->pushImage(
+            {image.stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera, image.world_T_robot});
+        if (!r.ok()) ++rejected_[toString(r.outcome)];
+      } else if (!front_ || front_stamp_ < image.stamp) {
+        const JpegDecodeResult decoded = decodeJpeg(jpeg, JpegLimits{});
+        if (decoded.error != JpegError::kNone) {
+          ++rejected_[toString(decoded.error)];
+          continue;
+        }
+        front_image_ = decoded.image;
+        front_ = image.id;
+        front_stamp_ = image.stamp;
+      }
+    }
+  }
+
+  // Renders the frame at `now` into `out` and writes its row.
+  void render(int frame, StationTime now, cv::Mat& out,
+              const std::function<void(const ReplayFrame&)>& on_frame) {
+    ReplayFrame rf;
+    rf.condition = condition_.name;
+    rf.frame = frame;
+    rf.image = &out;
+    std::string row = std::to_string(frame) + "," + num(toSeconds(now), 4) + ",";
+    double ms = 0.0;
+    if (engine_) {
+      const FrameInfo info = engine_->renderFrame(now, out);
+      ms = info.render_ms;
+      rf.info = &info;
+      rf.engine = engine_.get();
+      if (info.has_background) {
+        rf.image_id = imageIdAt(info.record_stamp);
+        if (last_record_ && *last_record_ != info.record_id) ++switches_;
+        last_record_ = info.record_id;
+        age_sum_ += toSeconds(info.pose_stamp) - toSeconds(info.record_stamp);
+        ++shown_;
+        if (info.selection == SelectionKind::kFallback) ++fallbacks_;
+        const Zoom& z = *info.zoom;
+        const Eigen::Vector3d p = info.world_T_robot.translation();
+        row += (rf.image_id ? std::to_string(*rf.image_id) : "") + "," +
+               num(toSeconds(info.record_stamp), 4) + "," + num(toSeconds(info.pose_stamp), 4) +
+               "," + num(p.x(), 4) + "," + num(p.y(), 4) + "," + num(yawOf(info.world_T_robot), 5) +
+               "," + num(z.d, 4) + "," + num(z.theta, 6) + "," + num(z.s, 4) + "," +
+               num(z.crop.x, 3) + "," + num(z.crop.y, 3) + "," + num(z.crop.width, 3) + "," +
+               num(z.crop.height, 3) + ",";
+        row += info.origin_px ? num(info.origin_px->x(), 3) + "," + num(info.origin_px->y(), 3)
+                              : std::string(",");
+        row += ",";
+        if (info.robot_pixels > 0) {
+          const cv::Rect& b = info.robot_bbox;
+          row += std::to_string(b.x) + "," + std::to_string(b.y) + "," +
+                 std::to_string(b.x + b.width - 1) + "," + std::to_string(b.y + b.height - 1) + ",";
+          const bool inside =
+              b.x > 0 && b.y > 0 && b.x + b.width < out.cols && b.y + b.height < out.rows;
+          if (inside) heights_.push_back(b.height);
+        } else {
+          row += ",,,,";
+        }
+        row += std::to_string(info.robot_pixels) + ",";
+      } else {
+        row += ",,,,,,,,,,,,,,,,,,,0,";
+      }
+    } else {
+      const auto started = std::chrono::steady_clock::now();
+      renderFront(now, out);
+      ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
+               .count();
+      if (front_) {
+        rf.image_id = front_;
+        ++shown_;
+        if (last_record_ && *last_record_ != *front_) ++switches_;
+        last_record_ = *front_;
+        const RobotTime shown_at = clock().toRobot(now);
+        age_sum_ += toSeconds(shown_at) - toSeconds(front_stamp_);
+        row += std::to_string(*front_) + "," + num(toSeconds(front_stamp_), 4) + ",";
+        if (newest_pose_) {
+          const Eigen::Vector3d p = newest_pose_->world_T_robot.translation();
+          row += num(toSeconds(newest_pose_->stamp), 4) + "," + num(p.x(), 4) + "," +
+                 num(p.y(), 4) + "," + num(yawOf(newest_pose_->world_T_robot), 5) + ",";
+        } else {
+          row += ",,,,";
+        }
+        // The whole image, unzoomed; no CG robot is drawn.
+        row += "," + num(2.0 * std::atan(0.5 * log_.camera.height() / log_.camera.fy()), 6) +
+               ",1.0000," + num(front_crop_.x, 3) + "," + num(front_crop_.y, 3) + "," +
+               num(front_crop_.width, 3) + "," + num(front_crop_.height, 3) + ",,,,,,,0,";
+      } else {
+        row += ",,,,,,,,,,,,,,,,,,,0,";
+      }
+    }
+    row += num(ms, 3);
+    csv_ << row << '\n';
+    frame_ms_.push_back(ms);
+    ++frames_;
+    if (on_frame) on_frame(rf);
+  }
+
+  json summary(const fs::path& log_dir) {
+    csv_.close();
+    if (!csv_) throw std::runtime_error("cannot finish " + csv_path_.string());
+    json s;
+    s["condition"] = condition_.name;
+    s["link"] = condition_.link;
+    s["log"] = fs::absolute(log_dir).lexically_normal().string();
+    s["frames"] = frames_;
+    s["frames_with_background"] = shown_;
+    s["dropped_frames"] = 0;  // an offline replay renders every frame
+    json rejected = json::object();
+    std::uint64_t rejected_total = 0;
+    for (const auto& [reason, count] : rejected_) {
+      rejected[reason] = count;
+      rejected_total += count;
+    }
+    s["records"] = {{"received", images_received_},
+                    {"rejected", rejected_total},
+                    {"rejected_by_reason", rejected},
+                    {"unreadable_in_log", images_unreadable_}};
+    s["poses"] = {{"received", poses_received_}, {"rejected", poses_rejected_}};
+    double total = 0.0;
+    for (double v : frame_ms_) total += v;
+    s["frame_ms"] = {{"p50", percentile(frame_ms_, 0.50)},
+                     {"p95", percentile(frame_ms_, 0.95)},
+                     {"p99", percentile(frame_ms_, 0.99)},
+                     {"max", percentile(frame_ms_, 1.0)},
+                     {"mean", frame_ms_.empty() ? 0.0 : total / static_cast<double>(frame_ms_.size())}};
+    double sum = 0.0, sq = 0.0;
+    for (double h : heights_) {
+      sum += h;
+      sq += h * h;
+    }
+    const double n = static_cast<double>(heights_.size());
+    const double mean = n > 0 ? sum / n : 0.0;
+    const double cv = n > 1 && mean > 0 ? std::sqrt(std::max(0.0, sq / n - mean * mean)) / mean : 0.0;
+    s["robot_height"] = {{"cv", cv}, {"mean_px", mean}, {"frames", heights_.size()},
+                         {"note", "bbox height over frames where the robot is drawn and not cut by the border"}};
+    s["background"] = {{"switches", switches_},
+                       {"fallback_frames", fallbacks_},
+                       {"mean_age_s", shown_ > 0 ? age_sum_ / static_cast<double>(shown_) : 0.0}};
+    s["drive"] = driveMetrics();
+    std::ofstream out(summary_path_);
+    out << s.dump(2) << '\n';
+    if (!out) throw std::runtime_error("cannot write " + summary_path_.string());
+    return s;
+  }
+
+ private:
+  // The logged image re-encoded at the link's quality; empty when unreadable.
+  std::vector<std::uint8_t> jpegAtLinkQuality(const LogImage& image) const {
+    const cv::Mat decoded = cv::imread(image.file.string(), cv::IMREAD_COLOR);
+    if (decoded.empty()) return {};
+    return link_.encodeImage(decoded);
+  }
+
+  std::optional<std::uint64_t> imageIdAt(RobotTime stamp) const {
+    const auto it = std::lower_bound(log_.images.begin(), log_.images.end(), stamp,
+                                     [](const LogImage& i, RobotTime t) { return i.stamp < t; });
+    if (it == log_.images.end() || it->stamp != stamp) return std::nullopt;
+    return it->id;
+  }
+
+  void renderFront(StationTime now, cv::Mat& out) {
+    if (out.empty()) out.create(options_.height, options_.width, CV_8UC3);
+    if (front_image_.empty()) {
+      out.setTo(cv::Scalar::all(40));
+      cv::putText(out, "waiting for the front camera", {out.cols / 20, out.rows / 2},
+                  cv::FONT_HERSHEY_SIMPLEX, std::max(0.5, out.rows / 700.0),
+                  cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
+      return;
+    }
+    // The whole image, letterboxed to the output's aspect.
+    const double W = front_image_.cols;
+    const double H = front_image_.rows;
+    const double aspect = static_cast<double>(out.cols) / out.rows;
+    front_crop_ = W / H > aspect ? PixelRect{-0.5, -0.5 + 0.5 * (H - W / aspect), W, W / aspect}
+                                 : PixelRect{-0.5 + 0.5 * (W - H * aspect), -0.5, H * aspect, H};
+    const RobotTime robot_now = clock().toRobot(now);
+    HudInfo hud;
+    hud.background_age = toSeconds(robot_now) - toSeconds(front_stamp_);
+    hud.newest_image_age = hud.background_age;
+    hud.pose_age = newest_pose_ ? toSeconds(robot_now) - toSeconds(newest_pose_->stamp) : 1e9;
+    hud.zoom = 1.0;
+    hud.link = condition_.label;
+    compositor_.compose(front_image_, front_crop_, nullptr, nullptr, &hud, out);
+  }
+
+  json driveMetrics() const {
+    json d;
+    double length = 0.0;
+    for (std::size_t i = 1; i < log_.poses.size(); ++i) {
+      length += (log_.poses[i].world_T_robot.translation() -
+                 log_.poses[i - 1].world_T_robot.translation()).head<2>().norm();
+    }
+    const double duration = toSeconds(log_.poses.back().stamp) - toSeconds(log_.poses.front().stamp);
+    d["duration_s"] = duration;
+    d["length_m"] = length;
+    d["average_speed_mps"] = duration > 0 ? length / duration : 0.0;
+    if (log_.centre_line.size() >= 2) {
+      double sum = 0.0;
+      for (const RobotState& s : log_.poses) {
+        sum += distanceToPolyline(log_.centre_line, s.world_T_robot.translation().head<2>());
+      }
+      d["position_error"] = {{"sum_m", sum},
+                             {"mean_m", sum / static_cast<double>(log_.poses.size())},
+                             {"samples", log_.poses.size()}};
+    } else {
+      d["position_error"] = nullptr;  // the log has no centre line
+    }
+    return d;
+  }
+
+  Condition condition_;
+  const Log& log_;
+  RobotDescription robot_;
+  const ReplayOptions& options_;
+  LinkModel link_;
+  std::vector<Arrival> arrivals_;
+  std::size_t next_ = 0;
+  std::unique_ptr<Engine> engine_;
+  // The front-camera condition's state.
+  Compositor compositor_;
+  cv::Mat front_image_;
+  std::optional<std::uint64_t> front_;
+  RobotTime front_stamp_;
+  PixelRect front_crop_;
+  std::optional<RobotState> newest_pose_;
+  // frames.csv and the metrics.
+  fs::path csv_path_;
+  fs::path summary_path_;
+  std::ofstream csv_;
+  std::uint64_t frames_ = 0;
+  std::uint64_t shown_ = 0;
+  std::uint64_t switches_ = 0;
+  std::uint64_t fallbacks_ = 0;
+  double age_sum_ = 0.0;
+  std::optional<std::uint64_t> last_record_;
+  std::vector<double> frame_ms_;
+  std::vector<double> heights_;
+  std::uint64_t images_received_ = 0;
+  std::uint64_t images_unreadable_ = 0;
+  std::uint64_t poses_received_ = 0;
+  std::uint64_t poses_rejected_ = 0;
+  std::map<std::string, std::uint64_t> rejected_;
+};
+
+}  // namespace
+
+json runReplay(const ReplayOptions& options,
+               const std::function<void(const ReplayFrame&)>& on_frame) {
+  if (options.width < 16 || options.height < 16) throw std::invalid_argument("--size: at least 16x16");
+  if (!(options.fps > 0.0)) throw std::invalid_argument("--fps must be positive");
+  if (options.stills_every < 0) throw std::invalid_argument("--stills must be >= 0");
+  const Log log = readLog(options.log);
+  RobotDescription robot = log.robot;
+  if (!options.robot.empty()) {
+    try {
+      robot = loadRobotDescription(options.robot);
+    } catch (const ConfigError& e) {
+      throw std::runtime_error(std::string("--robot: ") + e.what());
+    }
+  }
+
+  std::vector<std::string> names;
+  if (options.side_by_side) {
+    names = {"paper-front", "existing-spir", "paper-spir"};
+  } else {
+    names = {options.preset};
+  }
+  std::vector<std::unique_ptr<Run>> runs;
+  for (const std::string& name : names) {
+    const Condition condition = conditionFor(name, options);
+    runs.push_back(std::make_unique<Run>(condition, log, robot, options,
+                                         options.side_by_side ? options.out / name : options.out));
+  }
+
+  const int W = options.width;
+  const int H = options.height;
+  const cv::Size video_size(W * static_cast<int>(runs.size()), H);
+  cv::VideoWriter video;
+  if (!options.video.empty()) {
+    if (options.video.has_parent_path()) fs::create_directories(options.video.parent_path());
+    video.open(options.video.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), options.fps,
+               video_size);
+    if (!video.isOpened()) {
+      throw std::runtime_error("cannot open a video writer for " + options.video.string() +
+                               " (mp4v through OpenCV's FFmpeg backend)");
+    }
+  }
+  const fs::path stills = options.out / "stills";
+  if (options.stills_every > 0) fs::create_directories(stills);
+
+  // Display frames on the station clock, from the first to the last log stamp.
+  const ClockOffset clock = runs.front()->clock();
+  const double begin = toSeconds(clock.toStation(log.poses.front().stamp));
+  const double end = toSeconds(clock.toStation(log.poses.back().stamp));
+  const int frames = static_cast<int>(std::floor((end - begin) * options.fps)) + 1;
+  std::vector<cv::Mat> views(runs.size());
+  for (cv::Mat& v : views) v.create(H, W, CV_8UC3);
+  cv::Mat row(H, video_size.width, CV_8UC3);
+  auto last_progress = std::chrono::steady_clock::now();
+  for (int f = 0; f < frames; ++f) {
+    const StationTime now = stationTime(begin + f / options.fps);
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      runs[r]->receive(now);
+      runs[r]->render(f, now, views[r], on_frame);
+      views[r].copyTo(row(cv::Rect(static_cast<int>(r) * W, 0, W, H)));
+    }
+    if (video.isOpened()) video.write(row);
+    if (options.stills_every > 0 && f % options.stills_every == 0) {
+      char name[64];
+      std::snprintf(name, sizeof name, "%s_%06d.png",
+                    options.side_by_side ? "side_by_side" : runs.front()->name().c_str(), f);
+      if (!cv::imwrite((stills / name).string(), row)) {
+        throw std::runtime_error("cannot write " + (stills / name).string());
+      }
+    }
+    if (options.progress &&
+        std::chrono::steady_clock::now() - last_progress > std::chrono::seconds(2)) {
+      last_progress = std::chrono::steady_clock::now();
+      std::fprintf(stderr, "\rspir_replay: frame %d of %d (%.0f %%)", f + 1, frames,
+                   100.0 * (f + 1) / frames);
+    }
+  }
+  if (options.progress) std::fprintf(stderr, "\rspir_replay: %d frames done%20s\n", frames, "");
+
+  json summary;
+  if (options.side_by_side) {
+    summary["conditions"] = json::object();
+    for (auto& run : runs) summary["conditions"][run->name()] = run->summary(options.log);
+    std::ofstream out(options.out / "summary.json");
+    out << summary.dump(2) << '\n';
+    if (!out) throw std::runtime_error("cannot write " + (options.out / "summary.json").string());
+  } else {
+    summary = runs.front()->summary(options.log);
+  }
+  return summary;
+}
+
+}  // namespace spir::samples

@@ -1,0 +1,77 @@
+#pragma once
+// The replay behind spir_replay: a log through the link model into a
+// spir::Engine (or, for the front-camera condition, straight to the screen),
+// display frames at a fixed rate of log time, and what each frame showed.
+//
+// Conditions (the paper's A, B, C, plus a perfect link):
+//   paper-front    A: the delayed live front-camera image (link paper-front)
+//   existing-spir  B: SPIR, distance-threshold backgrounds, no zoom, no lines
+//   paper-spir     C: SPIR with zoom and guide lines (link paper-spir)
+//   ideal          C over a link that delivers everything at once
+// C selects in-view backgrounds with robot-centred zoom unless told
+// otherwise (the paper's literal rule: selection distance, zoom paper).
+//
+// Outputs in ReplayOptions::out: frames.csv, summary.json, stills/ and the
+// video; with side_by_side one folder per condition for the CSV and summary,
+// and A | B | C in one video and in the stills.
+
+#include "log.h"
+
+#include <spir/engine/engine.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core/mat.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace spir::samples {
+
+struct ReplayOptions {
+  std::filesystem::path log;
+  std::filesystem::path out;
+  std::string preset = "paper-spir";
+  bool side_by_side = false;         ///< paper-front | existing-spir | paper-spir
+  std::filesystem::path video;       ///< MP4 to write; empty: none
+  int stills_every = 0;              ///< a PNG every N frames; 0: none
+  int width = 1280;
+  int height = 720;
+  double fps = 30.0;                 ///< display frames per second of log time
+  std::filesystem::path robot;       ///< robot description overriding the log's
+  std::optional<SelectionRule> selection;  ///< overrides SPIR's rule (not existing-spir's)
+  std::optional<ZoomMode> zoom;            ///< overrides SPIR's zoom (not existing-spir's)
+  double distance_threshold = 8.0;   ///< m, the distance rule's D
+  std::uint64_t seed = 7;            ///< of the link model
+  bool progress = false;             ///< a progress line on stderr
+};
+
+/// One display frame as frames.csv has it, for the callback.
+struct ReplayFrame {
+  std::string condition;
+  int frame = 0;
+  const FrameInfo* info = nullptr;   ///< SPIR conditions; null for paper-front
+  const Engine* engine = nullptr;    ///< SPIR conditions: robotLayer() is this frame's
+  const cv::Mat* image = nullptr;    ///< the rendered frame (BGR, the output size)
+  std::optional<std::uint64_t> image_id;  ///< the log id of the shown image
+};
+
+/// Runs the replay and writes the outputs; returns summary.json's contents.
+/// `on_frame` (optional) sees every frame as it is made. Throws LogError for a
+/// broken log and std::runtime_error / std::invalid_argument for bad options
+/// or an output that cannot be written.
+nlohmann::json runReplay(const ReplayOptions& options,
+                         const std::function<void(const ReplayFrame&)>& on_frame = {});
+
+/// The condition names runReplay knows.
+std::vector<std::string> replayPresets();
+
+/// frames.csv's header, exactly.
+extern const char* const kFramesCsvHeader;
+
+/// The shortest distance from p to a closed polyline.
+double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p);
+
+}  // namespace spir::samples

@@ -1,0 +1,122 @@
+// spir_replay: the main job. Plays a log (docs/log-format.md) through the
+// link model and the SPIR engine and records what the operator would see.
+//
+//   spir_replay --log DIR --out DIR [--preset paper-spir|existing-spir|paper-front|ideal]
+//               [--side-by-side] [--video FILE.mp4] [--stills N] [--size WxH] [--fps N]
+//               [--robot FILE] [--selection in-view|distance] [--zoom robot-centred|paper|off]
+//               [--threshold D] [--seed N]
+//
+// Without --log it replays the embedded default scenario: it simulates one
+// lap of the driving-school course into DIR/log first.
+//
+// Writes frames.csv (one row per display frame), summary.json (frame times,
+// records received and rejected, the robot's on-screen height CV, average
+// speed, position error), PNG stills every N frames and the video.
+
+#include "replay.h"
+#include "simulator.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <sstream>
+
+namespace {
+
+bool parseSize(const std::string& text, int& width, int& height) {
+  char x = 0;
+  std::istringstream in(text);
+  return static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF &&
+         width > 0 && height > 0;
+}
+
+void printSummary(const std::string& name, const nlohmann::json& s) {
+  const auto& ms = s["frame_ms"];
+  std::printf("%-14s frames %6d  frame ms p50 %6.2f p95 %6.2f p99 %6.2f max %6.2f  "
+              "height CV %.3f (%d frames)  records %d received, %d rejected\n",
+              name.c_str(), s["frames"].get<int>(), ms["p50"].get<double>(),
+              ms["p95"].get<double>(), ms["p99"].get<double>(), ms["max"].get<double>(),
+              s["robot_height"]["cv"].get<double>(), s["robot_height"]["frames"].get<int>(),
+              s["records"]["received"].get<int>(), s["records"]["rejected"].get<int>());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spir_replay: a log through the link model and the SPIR engine"};
+  spir::samples::ReplayOptions o;
+  std::string log;
+  std::string out;
+  std::string size = "1280x720";
+  std::string selection;
+  std::string zoom;
+  std::string video;
+  std::string robot;
+  app.add_option("--log", log, "log directory (default: simulate one lap into OUT/log)");
+  app.add_option("--out", out, "output directory")->required();
+  app.add_option("--preset", o.preset, "paper-spir, existing-spir, paper-front or ideal")
+      ->capture_default_str()
+      ->check(CLI::IsMember(spir::samples::replayPresets()));
+  app.add_flag("--side-by-side", o.side_by_side,
+               "paper-front | existing-spir | paper-spir in one video");
+  app.add_option("--video", video, "MP4 file to write");
+  app.add_option("--stills", o.stills_every, "a PNG still every N frames (0: none)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--size", size, "output size WxH")->capture_default_str();
+  app.add_option("--fps", o.fps, "display frames per second of log time")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--robot", robot, "robot description YAML overriding the log's");
+  app.add_option("--selection", selection, "SPIR's background rule: in-view or distance")
+      ->check(CLI::IsMember({"in-view", "distance"}));
+  app.add_option("--zoom", zoom, "SPIR's zoom: robot-centred, paper or off")
+      ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
+  app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  if (!parseSize(size, o.width, o.height)) {
+    std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", size.c_str());
+    return 2;
+  }
+  if (!selection.empty()) {
+    o.selection = selection == "distance" ? spir::SelectionRule::kDistanceThreshold
+                                          : spir::SelectionRule::kInView;
+  }
+  if (!zoom.empty()) {
+    o.zoom = zoom == "paper" ? spir::ZoomMode::kPaper
+             : zoom == "off" ? spir::ZoomMode::kOff
+                             : spir::ZoomMode::kRobotCentred;
+  }
+  o.out = out;
+  o.video = video;
+  o.robot = robot;
+  o.progress = true;
+  try {
+    if (log.empty()) {
+      o.log = o.out / "log";
+      std::fprintf(stderr, "spir_replay: no --log; simulating one lap into %s\n",
+                   o.log.string().c_str());
+      spir::samples::Simulator sim{spir::samples::SimSettings{}};
+      sim.writeLog(o.log);
+    } else {
+      o.log = log;
+    }
+    const nlohmann::json summary = spir::samples::runReplay(o);
+    if (o.side_by_side) {
+      for (const char* name : {"paper-front", "existing-spir", "paper-spir"}) {
+        printSummary(name, summary["conditions"][name]);
+      }
+    } else {
+      printSummary(o.preset, summary);
+    }
+    std::printf("outputs in %s: frames.csv and summary.json%s%s%s\n", out.c_str(),
+                o.side_by_side ? " per condition" : "", o.stills_every > 0 ? ", stills/" : "",
+                video.empty() ? "" : (", video " + video).c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "spir_replay: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,110 @@
+// Real data: KITTI odometry sequence 06 (frames 0-50) through the importer.
+
+#include "kitti.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace spir::samples {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path importSequence() {
+  const fs::path out = fs::path(testing::TempDir()) / "spir_kitti06_log";
+  fs::remove_all(out);
+  importKitti(test::sharedData() / "kitti06", out, kittiCar());
+  return out;
+}
+
+TEST(Kitti, ImportedPosesReproducePosesTxt) {
+  SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
+  const Log log = readLog(importSequence());
+  // poses.txt read here independently, as plain numbers.
+  std::ifstream in(test::sharedData() / "kitti06" / "poses.txt");
+  std::vector<Eigen::Matrix<double, 3, 4>> expected;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream row(line);
+    Eigen::Matrix<double, 3, 4> m;
+    for (int i = 0; i < 12; ++i) row >> m(i / 4, i % 4);
+    expected.push_back(m);
+  }
+  ASSERT_EQ(log.poses.size(), 51u);
+  ASSERT_EQ(expected.size(), 51u);
+  ASSERT_EQ(log.images.size(), 51u);
+  const Pose3 robot_T_camera = log.robot.robot_T_camera;
+  double worst_t = 0.0, worst_r = 0.0;
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    // Back to KITTI's frame: camera 0 at frame 0, y down.
+    const Pose3 kitti_T_camera =
+        robot_T_camera.inverse() * log.poses[i].world_T_robot * robot_T_camera;
+    worst_t = std::max(worst_t, (kitti_T_camera.translation() - expected[i].col(3)).norm());
+    worst_r = std::max(worst_r, (kitti_T_camera.linear() - expected[i].leftCols<3>()).cwiseAbs().maxCoeff());
+    EXPECT_TRUE(log.images[i].world_T_robot.isApprox(log.poses[i].world_T_robot, 1e-12));
+  }
+  EXPECT_LT(worst_t, 1e-5) << "m";
+  EXPECT_LT(worst_r, 1e-5);
+  // The z-up world: the car drives ~60 m along +x. It ends 1.2 m higher: a
+  // 2 % grade, or a camera pitched ~1.1 deg down that the default level
+  // mount does not model; either way it stays near the ground plane.
+  const Eigen::Vector3d end = log.poses.back().world_T_robot.translation();
+  EXPECT_NEAR(end.x(), 59.8, 1.0);
+  EXPECT_LT(std::abs(end.y()), 3.0);
+  EXPECT_LT(std::abs(end.z()), 2.0);
+  EXPECT_NEAR(log.poses[25].speed, 11.5, 1.0);
+  EXPECT_NEAR(toSeconds(log.poses.back().stamp), 5.196, 0.01);
+  EXPECT_NEAR(log.camera.fx(), 707.0912, 1e-9);
+  EXPECT_EQ(log.camera.width(), 1226);
+}
+
+TEST(Kitti, LaterRobotOriginsFallOnTheRoadAhead) {
+  SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
+  const Log log = readLog(importSequence());
+  const CameraModel& camera = log.camera;
+  int checked = 0;
+  for (std::size_t i = 0; i + 20 < log.images.size(); i += 10) {
+    const Pose3 camera_T_world = (log.images[i].world_T_robot * log.robot.robot_T_camera).inverse();
+    double last_v = 1e9;
+    // At 11.5 m/s the ground enters this camera's view ~6 m ahead: 8 frames on.
+    for (std::size_t j = i + 8; j <= i + 20; ++j) {
+      const Eigen::Vector3d p = camera_T_world * log.poses[j].world_T_robot.translation();
+      const auto px = camera.project(p);
+      ASSERT_TRUE(px && camera.contains(*px)) << "frame " << j << " in image " << i;
+      EXPECT_GT(px->y(), camera.cy() + 5.0) << "below the horizon: on the ground";
+      EXPECT_LT(std::abs(px->x() - camera.cx()), 0.15 * camera.width()) << "ahead, on the road";
+      EXPECT_LT(px->y(), last_v) << "farther frames lie higher, towards the horizon";
+      last_v = px->y();
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 4 * 13);
+}
+
+TEST(Kitti, BrokenSequenceNamesTheFileAndLine) {
+  SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
+  const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_broken";
+  fs::remove_all(seq);
+  fs::create_directories(seq / "image_l");
+  fs::copy(test::sharedData() / "kitti06" / "calib.txt", seq / "calib.txt");
+  std::ofstream(seq / "poses.txt") << "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1\n";
+  try {
+    readKittiPoses(seq / "poses.txt");
+    ADD_FAILURE() << "a short pose line was accepted";
+  } catch (const LogError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (seq / "poses.txt").string() + ":2: expected 12 numbers (a 3x4 pose), got 11");
+  }
+  try {
+    importKitti(seq, fs::path(testing::TempDir()) / "spir_kitti_broken_out", kittiCar());
+    ADD_FAILURE() << "a sequence without images was imported";
+  } catch (const LogError& e) {
+    EXPECT_NE(std::string(e.what()).find("poses.txt:2"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace spir::samples

@@ -1,0 +1,146 @@
+#include "log.h"
+
+#include <spir/engine/jpeg.h>
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+
+namespace spir::samples {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::path(testing::TempDir()) / ("spir_log_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+// A three-image log with known values.
+fs::path writeSmallLog(const std::string& name) {
+  const fs::path dir = freshDir(name);
+  const CameraModel camera = CameraModel::fromVerticalFov(64, 48, 0.8);
+  LogWriter log(dir, defaultRobotDescription(), camera, "unit test", true);
+  const std::vector<std::uint8_t> jpeg = encodeJpeg(test::testCard(64, 48), 80);
+  for (int i = 0; i < 3; ++i) {
+    RobotState s;
+    s.stamp = robotTime(0.1 * i);
+    s.world_T_robot = poseFromXyzRpy({1.0 + i, -2.0, 0.05}, {0.01, -0.02, 0.3 * i});
+    s.speed = 1.0;
+    s.steering = 0.1 * i;
+    s.yaw_rate = -0.2 * i;
+    log.addPose(s);
+    log.addImage(s.stamp, jpeg, s.world_T_robot);
+  }
+  log.setCentreLine({{0, 0}, {10, 0}, {10, 10}});
+  log.close();
+  return dir;
+}
+
+void replaceLine(const fs::path& file, int line, const std::string& text) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  lines.at(static_cast<std::size_t>(line - 1)) = text;
+  std::ofstream out(file);
+  for (const auto& l : lines) out << l << '\n';
+}
+
+// The error, with its file and line, when reading `dir` fails.
+std::string readError(const fs::path& dir) {
+  try {
+    readLog(dir);
+  } catch (const LogError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Log, RoundTripKeepsEveryValue) {
+  const fs::path dir = writeSmallLog("round_trip");
+  const Log log = readLog(dir);
+  EXPECT_EQ(log.version, kLogFormatVersion);
+  EXPECT_EQ(log.source, "unit test");
+  ASSERT_EQ(log.images.size(), 3u);
+  ASSERT_EQ(log.poses.size(), 3u);
+  ASSERT_EQ(log.centre_line.size(), 3u);
+  EXPECT_EQ(log.camera.width(), 64);
+  EXPECT_EQ(log.robot.name, defaultRobotDescription().name);
+  EXPECT_TRUE(log.robot.robot_T_camera.isApprox(defaultRobotDescription().robot_T_camera, 1e-12));
+  for (int i = 0; i < 3; ++i) {
+    const Pose3 expected = poseFromXyzRpy({1.0 + i, -2.0, 0.05}, {0.01, -0.02, 0.3 * i});
+    EXPECT_EQ(log.images[i].id, static_cast<std::uint64_t>(i));
+    EXPECT_NEAR(toSeconds(log.images[i].stamp), 0.1 * i, 1e-9);
+    EXPECT_TRUE(log.images[i].world_T_robot.isApprox(expected, 1e-10));
+    EXPECT_TRUE(log.poses[i].world_T_robot.isApprox(expected, 1e-10));
+    EXPECT_NEAR(log.poses[i].steering, 0.1 * i, 1e-9);
+    EXPECT_NEAR(log.poses[i].yaw_rate, -0.2 * i, 1e-9);
+    EXPECT_TRUE(fs::is_regular_file(log.images[i].file));
+    EXPECT_GT(readImageBytes(log.images[i]).size(), 100u);
+  }
+  EXPECT_EQ(log.centre_line[2], Eigen::Vector2d(10, 10));
+}
+
+TEST(Log, MissingImageNamesTheCsvLine) {
+  const fs::path dir = writeSmallLog("missing_image");
+  fs::remove(dir / "images" / "000001.jpg");
+  EXPECT_EQ(readError(dir), (dir / "images.csv").string() + ":3: image 'images/000001.jpg' is missing");
+}
+
+TEST(Log, BadRowsNameTheFileLineAndColumn) {
+  {
+    const fs::path dir = writeSmallLog("bad_number");
+    replaceLine(dir / "poses.csv", 3, "0.02,1,2,x,0,0,0,1,0,0");
+    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() +
+                                  ":3: column 'z': expected a number, got 'x'");
+  }
+  {
+    const fs::path dir = writeSmallLog("short_row");
+    replaceLine(dir / "poses.csv", 2, "0.0,1,2");
+    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ":2: expected 10 columns, got 3");
+  }
+  {
+    const fs::path dir = writeSmallLog("nan_pose");
+    replaceLine(dir / "poses.csv", 4, "0.2,nan,0,0,0,0,0,1,0,0");
+    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ":4: column 'x': must be finite");
+  }
+  {
+    const fs::path dir = writeSmallLog("out_of_order");
+    replaceLine(dir / "images.csv", 4, "2,0.05,images/000002.jpg,0,0,0,0,0,0");
+    EXPECT_EQ(readError(dir), (dir / "images.csv").string() + ":4: stamp must increase");
+  }
+  {
+    const fs::path dir = writeSmallLog("bad_header");
+    replaceLine(dir / "images.csv", 1, "id,time,file,x,y,z,roll,pitch,yaw");
+    EXPECT_NE(readError(dir).find("images.csv:1: header is 'id,time,"), std::string::npos);
+  }
+}
+
+TEST(Log, UnknownVersionAndMissingPartsAreRefused) {
+  {
+    const fs::path dir = writeSmallLog("version");
+    replaceLine(dir / "manifest.yaml", 2, "version: 7");
+    EXPECT_EQ(readError(dir), (dir / "manifest.yaml").string() +
+                                  ":2: unknown version '7' (this reader knows version 1)");
+  }
+  {
+    const fs::path dir = writeSmallLog("no_poses");
+    fs::remove(dir / "poses.csv");
+    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ": cannot open (missing?)");
+  }
+  {
+    const fs::path dir = writeSmallLog("bad_robot");
+    std::ofstream(dir / "robot.yaml") << "name: x\n";
+    EXPECT_NE(readError(dir).find("robot.yaml"), std::string::npos);
+    EXPECT_NE(readError(dir).find("body"), std::string::npos);
+  }
+  EXPECT_NE(readError(freshDir("nothing")).find("manifest.yaml: not found"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace spir::samples

@@ -1,0 +1,196 @@
+// Ground truth for the whole chain: a simulated drive, written as a log,
+// replayed through the link and the engine, checked against what the
+// simulator knows (where the robot really was, and what a camera there sees).
+
+#include "replay.h"
+#include "simulator.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace spir::samples {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One simulated drive shared by the tests: 60 s from the start of the lap.
+class Replay : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SimSettings settings;
+    settings.duration = 60.0;
+    sim_ = new Simulator(settings);
+    log_dir_ = fs::path(testing::TempDir()) / "spir_replay_test_log";
+    fs::remove_all(log_dir_);
+    sim_->writeLog(log_dir_);
+  }
+  static void TearDownTestSuite() {
+    delete sim_;
+    sim_ = nullptr;
+  }
+
+  static ReplayOptions options(const std::string& preset) {
+    ReplayOptions o;
+    o.log = log_dir_;
+    o.out = fs::path(testing::TempDir()) / ("spir_replay_test_" + preset);
+    fs::remove_all(o.out);
+    o.preset = preset;
+    o.width = 640;
+    o.height = 480;
+    o.fps = 10.0;
+    return o;
+  }
+
+  static Simulator* sim_;
+  static fs::path log_dir_;
+};
+Simulator* Replay::sim_ = nullptr;
+fs::path Replay::log_dir_;
+
+// frames.csv as rows of named fields.
+std::vector<std::map<std::string, std::string>> readFrames(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, kFramesCsvHeader);
+  std::vector<std::string> names;
+  {
+    std::istringstream header(line);
+    for (std::string n; std::getline(header, n, ',');) names.push_back(n);
+  }
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::istringstream row(line);
+    for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+    if (!line.empty() && line.back() == ',') fields.emplace_back();
+    EXPECT_EQ(fields.size(), names.size()) << line;
+    std::map<std::string, std::string> r;
+    for (std::size_t i = 0; i < std::min(names.size(), fields.size()); ++i) r[names[i]] = fields[i];
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
+  const ReplayOptions o = options("ideal");
+  runReplay(o);
+  const std::vector<std::map<std::string, std::string>> rows = readFrames(o.out / "frames.csv");
+  ASSERT_GT(rows.size(), 500u);
+  const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
+  const CameraModel& camera = sim_->camera();
+  int checked = 0;
+  double worst = 0.0;
+  for (const auto& r : rows) {
+    if (r.at("record_id").empty() || r.at("origin_u").empty()) continue;
+    // Where the background camera really was, and where the robot really is.
+    const RobotState at_capture = sim_->truthAt(robotTime(std::stod(r.at("record_stamp"))));
+    const RobotState now = sim_->truthAt(robotTime(std::stod(r.at("pose_stamp"))));
+    const Pose3 camera_T_robot =
+        (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
+    // OpenCV's projection with the crop as a change of pixel coordinates.
+    const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
+    const double sx = o.width / std::stod(r.at("crop_w")), sy = o.height / std::stod(r.at("crop_h"));
+    const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
+                        (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
+    const Eigen::Vector3d t = camera_T_robot.translation();
+    std::vector<cv::Point2d> projected;
+    cv::projectPoints(std::vector<cv::Point3d>{{t.x(), t.y(), t.z()}}, cv::Vec3d(0, 0, 0),
+                      cv::Vec3d(0, 0, 0), K, cv::noArray(), projected);
+    const double du = projected[0].x - std::stod(r.at("origin_u"));
+    const double dv = projected[0].y - std::stod(r.at("origin_v"));
+    worst = std::max(worst, std::hypot(du, dv));
+    ++checked;
+  }
+  EXPECT_GT(checked, 400);
+  EXPECT_LT(worst, 0.5) << "px, worst over " << checked << " frames";
+  std::printf("origin vs the true robot's projection: worst %.4f px over %d frames\n", worst, checked);
+}
+
+TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
+  ReplayOptions o = options("ideal");
+  o.fps = 2.0;
+  int compared = 0;
+  double worst = 1.0;
+  cv::Mat truth_image, truth_mask;
+  const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
+  runReplay(o, [&](const ReplayFrame& f) {
+    if (!f.info || !f.info->has_background || f.info->robot_pixels < 400) return;
+    // The simulator's view of the real robot from the same past camera.
+    const Pose3 world_T_camera =
+        sim_->truthAt(f.info->record_stamp).world_T_robot * robot_T_camera;
+    sim_->renderThirdPerson(f.info->zoom->output, world_T_camera,
+                            sim_->truthAt(f.info->pose_stamp), truth_image, &truth_mask);
+    const cv::Mat drawn = f.engine->robotLayer().alpha > 0.5f;
+    const double inter = cv::countNonZero(drawn & truth_mask);
+    const double uni = cv::countNonZero(drawn | truth_mask);
+    worst = std::min(worst, inter / uni);
+    ++compared;
+  });
+  EXPECT_GT(compared, 50);
+  EXPECT_GE(worst, 0.95) << "IoU, worst over " << compared << " frames";
+  std::printf("robot mask IoU against the true third-person render: worst %.4f over %d frames\n",
+              worst, compared);
+}
+
+TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {
+  ReplayOptions o = options("side_by_side");
+  o.side_by_side = true;
+  o.fps = 10.0;
+  const nlohmann::json summary = runReplay(o);
+  const double existing = summary["conditions"]["existing-spir"]["robot_height"]["cv"];
+  const double spir = summary["conditions"]["paper-spir"]["robot_height"]["cv"];
+  std::printf("on-screen height CV: existing-spir %.3f, paper-spir %.3f\n", existing, spir);
+  EXPECT_GT(summary["conditions"]["paper-spir"]["robot_height"]["frames"].get<int>(), 300);
+  EXPECT_LT(spir, 0.5 * existing);
+  // Every condition wrote its own CSV; paper-front shows images but no robot.
+  for (const char* name : {"paper-front", "existing-spir", "paper-spir"}) {
+    EXPECT_TRUE(fs::is_regular_file(o.out / name / "frames.csv")) << name;
+    EXPECT_TRUE(fs::is_regular_file(o.out / name / "summary.json")) << name;
+  }
+  const auto front = readFrames(o.out / "paper-front" / "frames.csv");
+  ASSERT_FALSE(front.empty());
+  EXPECT_FALSE(front.back().at("record_id").empty());
+  EXPECT_EQ(front.back().at("robot_px"), "0");
+  EXPECT_GT(summary["conditions"]["paper-front"]["records"]["received"].get<int>(),
+            summary["conditions"]["paper-spir"]["records"]["received"].get<int>());
+}
+
+TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
+  ReplayOptions o = options("paper-spir");
+  o.stills_every = 200;
+  const nlohmann::json s = runReplay(o);
+  EXPECT_EQ(s["frames"].get<int>(), 601);
+  EXPECT_NEAR(s["drive"]["average_speed_mps"].get<double>(), 1.0, 0.01);
+  EXPECT_LT(s["drive"]["position_error"]["mean_m"].get<double>(), 0.3);
+  EXPECT_GT(s["drive"]["position_error"]["sum_m"].get<double>(), 0.0);
+  EXPECT_GT(s["records"]["received"].get<int>(), 30);
+  EXPECT_EQ(s["records"]["rejected"].get<int>(), 0);
+  EXPECT_LE(s["frame_ms"]["p50"].get<double>(), s["frame_ms"]["p99"].get<double>());
+  EXPECT_TRUE(fs::is_regular_file(o.out / "stills" / "paper-spir_000200.png"));
+}
+
+TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
+  const fs::path dir = fs::path(testing::TempDir()) / "spir_replay_test_broken";
+  fs::remove_all(dir);
+  fs::copy(log_dir_, dir, fs::copy_options::recursive);
+  fs::remove(dir / "images" / "000005.jpg");
+  ReplayOptions o = options("paper-spir");
+  o.log = dir;
+  try {
+    runReplay(o);
+    ADD_FAILURE() << "a log with a missing image replayed";
+  } catch (const LogError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "images.csv").string() + ":7: image 'images/000005.jpg' is missing");
+  }
+}
+
+}  // namespace
+}  // namespace spir::samples
