@@ -57,3 +57,17 @@ spir_add_test_suite(spir_sample_tests
 )
 
 add_subdirectory(package_consumer)
+
+# spir_view under a virtual X server, driven by keys, checked by screenshots.
+if(SPIR_BUILD_SAMPLES)
+  find_package(X11 REQUIRED)
+  add_executable(x11_screenshot support/x11_screenshot.cpp)
+  target_link_libraries(x11_screenshot PRIVATE X11::X11 opencv_imgcodecs)
+  spir_set_warnings(x11_screenshot)
+  add_test(NAME Sample.View.DrivesUnderXvfb
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/samples/spir_view_xvfb.sh
+                   $<TARGET_FILE:spir_view> $<TARGET_FILE:x11_screenshot>
+                   ${CMAKE_CURRENT_BINARY_DIR}/spir_view_xvfb)
+  set_tests_properties(Sample.View.DrivesUnderXvfb PROPERTIES
+    TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS: spir_view" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+endif()

@@ -1,0 +1,265 @@
+// spir_view: drive the simulated robot yourself and watch it through SPIR.
+//
+// An OpenCV HighGUI window shows what the operator station would show while
+// the robot drives the driving-school course under your keys, its camera
+// frames and poses crossing the paper's narrow link in real time.
+//
+//   w / s      faster / slower (top speed 1.0 m/s, reverse to -0.5 m/s)
+//   a / d      steer left / right;  space: stop and straighten
+//   c          condition: C SPIR -> A front camera -> B existing SPIR -> C
+//   z / l      C only: zoom on/off, guide lines on/off
+//   q / Esc    quit (prints what happened)
+//
+//   spir_view [--size WxH] [--link paper-spir|ideal] [--max-seconds S] [--autopilot]
+//
+// --autopilot drives the course with the scripted driver (keys still switch
+// views); --max-seconds ends the session by itself (for tests and demos).
+
+#include "simulator.h"
+
+#include <spir/engine/engine.h>
+#include <spir/engine/jpeg.h>
+#include <spir/engine/link_model.h>
+#include <spir/raster/compositor.h>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+namespace {
+
+using spir::RobotState;
+using spir::StationTime;
+
+constexpr const char* kWindow = "spir_view";
+
+// Messages in flight on one link, delivered when their arrival time comes.
+template <class Message>
+struct InFlight {
+  std::deque<std::pair<StationTime, Message>> queue;  // kept sorted by arrival
+
+  void add(StationTime at, Message m) {
+    auto it = std::upper_bound(queue.begin(), queue.end(), at,
+                               [](StationTime t, const auto& e) { return t < e.first; });
+    queue.insert(it, {at, std::move(m)});
+  }
+  template <class F>
+  void deliver(StationTime now, F&& f) {
+    while (!queue.empty() && queue.front().first <= now) {
+      f(queue.front().second);
+      queue.pop_front();
+    }
+  }
+};
+
+// One link (its channels and what is on the way) feeding some engines.
+struct Link {
+  spir::LinkModel model;
+  InFlight<RobotState> poses;
+  InFlight<spir::ImageMessage> images;
+
+  Link(const std::string& preset, std::uint64_t seed) : model(spir::linkPreset(preset), seed) {}
+
+  void offerPose(const RobotState& s) {
+    for (const spir::Delivery& d : model.channel(spir::Stream::kPoses).offer(s.stamp, 64)) {
+      poses.add(d.arrival, s);
+    }
+  }
+  void offerImage(const cv::Mat& frame, const RobotState& s, const spir::CameraModel& camera,
+                  const spir::Pose3& robot_T_camera) {
+    std::vector<std::uint8_t> jpeg = model.encodeImage(frame);
+    for (const spir::Delivery& d : model.channel(spir::Stream::kImages).offer(s.stamp, jpeg.size())) {
+      images.add(d.arrival, {s.stamp, jpeg, camera, robot_T_camera, s.world_T_robot});
+    }
+  }
+};
+
+bool parseSize(const std::string& text, int& width, int& height) {
+  char x = 0;
+  std::istringstream in(text);
+  return static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF &&
+         width > 0 && height > 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spir_view: drive the simulated robot through the narrow link, live"};
+  std::string size = "960x720";
+  std::string link_preset = "paper-spir";
+  double max_seconds = 0.0;
+  bool autopilot = false;
+  app.add_option("--size", size, "window size WxH")->capture_default_str();
+  app.add_option("--link", link_preset, "the SPIR link: paper-spir or ideal")
+      ->capture_default_str()->check(CLI::IsMember({"paper-spir", "ideal"}));
+  app.add_option("--max-seconds", max_seconds, "quit after this many seconds (0: never)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--autopilot", autopilot, "the scripted driver drives");
+  CLI11_PARSE(app, argc, argv);
+  int W = 0, H = 0;
+  if (!parseSize(size, W, H)) {
+    std::fprintf(stderr, "spir_view: --size must look like 960x720\n");
+    return 2;
+  }
+
+  try {
+    spir::samples::SimSettings sim_settings;
+    sim_settings.duration = 1.0;  // the scripted drive is not used; we drive live
+    spir::samples::Simulator sim(sim_settings);
+    const spir::RobotDescription& robot = sim.robot();
+    spir::samples::Driver driver(sim.course(), robot.kinematics, 1.0, 4.0, 1);
+
+    // The three conditions; C in its four zoom x lines variants.
+    const auto makeEngine = [&](spir::SelectionRule rule, bool zoom, bool lines,
+                                const std::string& label) {
+      spir::EngineSettings s;
+      s.robot = robot;
+      s.selection = rule;
+      s.zoom.mode = zoom ? spir::ZoomMode::kRobotCentred : spir::ZoomMode::kOff;
+      s.guide_lines = lines;
+      s.link_label = label;
+      return std::make_unique<spir::Engine>(s, spir::robotModelFor(robot));
+    };
+    std::map<std::pair<bool, bool>, std::unique_ptr<spir::Engine>> spir_c;
+    for (bool zoom : {false, true}) {
+      for (bool lines : {false, true}) {
+        spir_c[{zoom, lines}] =
+            makeEngine(spir::SelectionRule::kInView, zoom, lines,
+                       std::string("C SPIR") + (zoom ? "" : " zoom off") +
+                           (lines ? "" : " lines off") + " | link " + link_preset);
+      }
+    }
+    std::unique_ptr<spir::Engine> existing =
+        makeEngine(spir::SelectionRule::kDistanceThreshold, false, false,
+                   "B existing SPIR | link " + link_preset);
+    Link spir_link(link_preset, 7);
+    Link front_link("paper-front", 8);
+    spir::Compositor front_compositor;
+    cv::Mat front_image;
+    spir::RobotTime front_stamp;
+
+    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
+    cv::Mat view(H, W, CV_8UC3);
+    cv::Mat camera_frame;
+    RobotState state;
+    state.stamp = spir::robotTime(0.0);
+    state.world_T_robot = sim.course().poseAt(0.0);
+    double speed = 0.0, steering = 0.0;
+    char condition = 'C';
+    bool zoom = true, lines = true;
+    std::map<char, int> keys;
+    int frames = 0;
+    double drawn_ms = 0.0;
+
+    const auto start = std::chrono::steady_clock::now();
+    double next_pose = 0.0, next_image = 0.0;
+    for (bool running = true; running;) {
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (max_seconds > 0.0 && t >= max_seconds) break;
+      // The robot side: integrate at 50 Hz, send poses, and images at 10 Hz.
+      while (next_pose <= t) {
+        if (autopilot) {
+          state = driver.step(state, 0.02);
+        } else {
+          const spir::PlanarPose p = spir::toPlanar(state.world_T_robot);
+          state.stamp += spir::Seconds(0.02);
+          state.speed = speed;
+          state.steering = steering;
+          state.yaw_rate = speed / robot.kinematics.wheelbase * std::tan(steering);
+          state.world_T_robot = spir::planarPose(p.x + speed * std::cos(p.yaw) * 0.02,
+                                                 p.y + speed * std::sin(p.yaw) * 0.02,
+                                                 spir::wrapAngle(p.yaw + state.yaw_rate * 0.02));
+        }
+        next_pose += 0.02;
+        spir_link.offerPose(state);
+        front_link.offerPose(state);
+        if (next_pose > next_image) {
+          next_image += 0.1;
+          sim.renderOnboard(state, camera_frame);
+          spir_link.offerImage(camera_frame, state, sim.camera(), robot.robot_T_camera);
+          front_link.offerImage(camera_frame, state, sim.camera(), robot.robot_T_camera);
+        }
+      }
+      // The station side: what arrived goes into every engine of its link.
+      const StationTime now = spir::stationTime(t);
+      spir_link.poses.deliver(now, [&](const RobotState& s) {
+        existing->pushState(s);
+        for (auto& [k, e] : spir_c) e->pushState(s);
+      });
+      spir_link.images.deliver(now, [&](const spir::ImageMessage& m) {
+        existing->pushImage(m);
+        for (auto& [k, e] : spir_c) e->pushImage(m);
+      });
+      front_link.poses.deliver(now, [](const RobotState&) {});
+      front_link.images.deliver(now, [&](const spir::ImageMessage& m) {
+        const spir::JpegDecodeResult d = spir::decodeJpeg(m.jpeg, spir::JpegLimits{});
+        if (d.ok() && (front_image.empty() || m.stamp > front_stamp)) {
+          front_image = d.image;
+          front_stamp = m.stamp;
+        }
+      });
+
+      const auto drawn = std::chrono::steady_clock::now();
+      if (condition == 'A') {
+        if (front_image.empty()) {
+          view.setTo(cv::Scalar::all(40));
+        } else {
+          spir::HudInfo hud;
+          hud.background_age = toSeconds(spir::robotTime(t)) - toSeconds(front_stamp);
+          hud.newest_image_age = hud.background_age;
+          hud.link = "A front camera | link paper-front";
+          const double aspect = static_cast<double>(W) / H;
+          const double w = front_image.cols, h = front_image.rows;
+          const spir::PixelRect crop =
+              w / h > aspect ? spir::PixelRect{-0.5, -0.5 + 0.5 * (h - w / aspect), w, w / aspect}
+                             : spir::PixelRect{-0.5 + 0.5 * (w - h * aspect), -0.5, h * aspect, h};
+          front_compositor.compose(front_image, crop, nullptr, nullptr, &hud, view);
+        }
+      } else {
+        spir::Engine& engine = condition == 'B' ? *existing : *spir_c[{zoom, lines}];
+        engine.renderFrame(now, view);
+      }
+      drawn_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - drawn).count();
+      ++frames;
+      cv::imshow(kWindow, view);
+      const int key = cv::waitKey(std::max(1, 33 - static_cast<int>(drawn_ms / frames)));
+      if (key < 0) continue;
+      const char c = static_cast<char>(key & 0xff);
+      ++keys[c];
+      switch (c) {
+        case 'w': speed = std::min(1.0, speed + 0.25); break;
+        case 's': speed = std::max(-0.5, speed - 0.25); break;
+        case 'a': steering = std::min(robot.kinematics.max_steering, steering + 0.1); break;
+        case 'd': steering = std::max(-robot.kinematics.max_steering, steering - 0.1); break;
+        case ' ': speed = 0.0; steering = 0.0; break;
+        case 'c': condition = condition == 'C' ? 'A' : condition == 'A' ? 'B' : 'C'; break;
+        case 'z': zoom = !zoom; break;
+        case 'l': lines = !lines; break;
+        case 'q': case 27: running = false; break;
+        default: break;
+      }
+      std::printf("key '%c': condition %c, zoom %s, lines %s, speed %.2f m/s, steering %.2f rad\n",
+                  c == 27 ? 'E' : c, condition, zoom ? "on" : "off", lines ? "on" : "off", speed,
+                  steering);
+      std::fflush(stdout);
+    }
+    const spir::PlanarPose end = spir::toPlanar(state.world_T_robot);
+    std::printf("spir_view: %d frames (%.2f ms each to draw), the robot at (%.2f, %.2f), "
+                "records in C: %zu\n",
+                frames, frames ? drawn_ms / frames : 0.0, end.x, end.y,
+                spir_c[{true, true}]->records().size());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "spir_view: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

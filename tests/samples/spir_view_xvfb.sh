@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Runs spir_view under a virtual X server, drives it with keys and checks
+# screenshots: the SPIR view is drawn, and the condition key changes it.
+#   spir_view_xvfb.sh SPIR_VIEW X11_SCREENSHOT OUT_DIR
+set -euo pipefail
+view=$1 shot=$2 out=$3
+for tool in Xvfb xdotool; do
+  command -v "$tool" >/dev/null || { echo "FAIL: $tool is missing (scripts/install-deps installs it)"; exit 1; }
+done
+rm -rf "$out" && mkdir -p "$out"
+display=":$((100 + $$ % 400))"
+Xvfb "$display" -screen 0 1024x768x24 -nolisten tcp >"$out/xvfb.log" 2>&1 &
+xvfb=$!
+viewer=
+trap 'kill $viewer $xvfb 2>/dev/null || true' EXIT
+export DISPLAY=$display
+for _ in $(seq 50); do xdotool getmouselocation >/dev/null 2>&1 && break; sleep 0.1; done
+
+"$view" --size 640x480 --autopilot --max-seconds 60 >"$out/view.log" 2>&1 &
+viewer=$!
+window=$(timeout 20 xdotool search --sync --name '^spir_view$' | head -1)
+[[ -n $window ]] || { echo "FAIL: no spir_view window"; cat "$out/view.log"; exit 1; }
+xdotool windowmove "$window" 0 0 windowfocus --sync "$window" || true
+sleep 6  # the first images cross the link (1.9 s late) and the view settles
+
+press() { xdotool key --delay 50 "$@"; sleep 0.8; }
+"$shot" "$out/spir.png" | tee "$out/stats.txt"
+press c   # C -> A, the front camera
+"$shot" "$out/front.png" | tee -a "$out/stats.txt"
+press c c # A -> B -> C
+press l z # C without lines and zoom
+"$shot" "$out/plain.png" | tee -a "$out/stats.txt"
+press q
+wait "$viewer"; viewer=
+cat "$out/view.log"
+
+grep -q "key 'c': condition A" "$out/view.log" || { echo "FAIL: 'c' did not reach spir_view"; exit 1; }
+grep -q "key 'z': condition C, zoom off, lines off" "$out/view.log" || { echo "FAIL: z/l toggles"; exit 1; }
+grep -q "^spir_view: [0-9]* frames" "$out/view.log" || { echo "FAIL: no exit summary"; exit 1; }
+# A drawn scene, not a blank window: the 640x480 window on a black screen.
+stddev=$(awk '/spir.png/ {print $NF}' "$out/stats.txt")
+awk -v s="$stddev" 'BEGIN {exit !(s > 30)}' || { echo "FAIL: screenshot stddev $stddev"; exit 1; }
+for pair in "spir.png front.png" "spir.png plain.png"; do
+  set -- $pair
+  diff=$("$shot" --diff "$out/$1" "$out/$2" | awk '{print $NF}')
+  echo "$1 vs $2: mean abs diff $diff"
+  awk -v d="$diff" 'BEGIN {exit !(d > 2)}' || { echo "FAIL: $2 looks like $1"; exit 1; }
+done
+echo "PASS: spir_view drew the SPIR view and followed c, l, z and q"
