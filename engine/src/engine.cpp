@@ -1,5 +1,7 @@
 #include "spir/engine/engine.h"
 
+#include "frame_work.h"
+
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -70,7 +72,8 @@ Engine::Engine(EngineSettings settings, RobotModel model)
       records_(settings_.store),
       policy_(makePolicy(settings_)),
       caster_(std::move(model)),
-      compositor_(settings_.compositor) {}
+      compositor_(settings_.compositor),
+      work_(std::make_unique<FrameWork>()) {}
 
 Engine::~Engine() = default;
 
@@ -82,13 +85,30 @@ StateInsert Engine::pushState(const RobotState& state) {
   return poses_.insert(state);
 }
 
+const RobotLayer& Engine::robotLayer() const { return work_->robot_layer; }
+
 FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
-  const auto started = std::chrono::steady_clock::now();
   if (out.empty()) out.create(720, 1280, CV_8UC3);
-  FrameInfo info;
-  info.t = now;
-  const int W = out.cols;
-  const int H = out.rows;
+  if (out.type() != CV_8UC3 && out.type() != CV_8UC4) {
+    throw std::invalid_argument("Engine::renderFrame: the output must be CV_8UC3 or CV_8UC4");
+  }
+  FrameWork& work = *work_;
+  work.target = &out;
+  plan(now, work);
+  prepare(work);
+  cast(work);
+  finish(work);
+  work.target = nullptr;
+  return work.info;
+}
+
+void Engine::plan(StationTime now, FrameWork& work) {
+  work.started = std::chrono::steady_clock::now();
+  work.info = FrameInfo{};
+  work.info.t = now;
+  work.record.reset();
+  work.background.reset();
+  work.waiting = nullptr;
   const RobotTime robot_now = settings_.clock.toRobot(now);
 
   const std::optional<RobotState> latest = poses_.newest();
@@ -96,26 +116,19 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   if (latest) {
     selection = policy_->select({records_, latest->world_T_robot, latest->stamp, current_});
   }
-  const DecodedImage background =
-      selection.record ? records_.decoded(selection.record->id) : nullptr;
-  if (!latest || !selection.record || !background) {
-    // Nothing to show yet: a plain screen that says what is missing.
-    out.setTo(cv::Scalar::all(40));
-    cv::putText(out, !latest ? "waiting for robot state" : "waiting for images", {W / 20, H / 2},
-                cv::FONT_HERSHEY_SIMPLEX, std::max(0.5, H / 700.0), cv::Scalar(220, 220, 220), 2,
-                cv::LINE_AA);
-    info.stale = true;
-    info.render_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
-            .count();
-    return info;
+  if (!latest || !selection.record) {
+    work.waiting = !latest ? "waiting for robot state" : "waiting for images";
+    return;
   }
+  work.record = selection.record;
+  work.latest = *latest;
   const PastImageRecord& record = *selection.record;
   if (current_ != record.id) {
     // Only a change of background takes the store's writer lock.
     current_ = record.id;
     records_.setOnScreen(record.id);
   }
+  FrameInfo& info = work.info;
   info.has_background = true;
   info.record_id = record.id;
   info.record_stamp = record.stamp;
@@ -124,31 +137,16 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   info.selection = selection.kind;
 
   // The past camera sees the robot at its current pose.
-  const Pose3 camera_T_robot = record.world_T_camera().inverse() * latest->world_T_robot;
+  work.camera_T_robot = record.world_T_camera().inverse() * latest->world_T_robot;
   const RobotDescription& robot = settings_.robot;
-  info.zoom =
-      computeZoom(record.camera, camera_T_robot, robot.body, robot.height(), settings_.zoom, W, H);
-  const CameraModel& camera = info.zoom->output;
-  info.origin_px = camera.project(camera_T_robot.translation());
+  const int W = work.width();
+  const int H = work.height();
+  info.zoom = computeZoom(record.camera, work.camera_T_robot, robot.body, robot.height(),
+                          settings_.zoom, W, H);
+  info.origin_px = info.zoom->output.project(work.camera_T_robot.translation());
 
-  const auto [left, right] = ackermannWheelAngles(robot.kinematics, latest->steering);
-  steeredPartTransforms(caster_.model(), left, right, part_transforms_);
-  caster_.setPartTransforms(part_transforms_);  // re-commits only on a change
-  caster_.render(camera, camera_T_robot.inverse(), settings_.shading, robot_layer_);
-
-  line_layer_.clear(W, H);
-  if (settings_.guide_lines) {
-    polylines_.clear();
-    for (const GuideLine& line :
-         computeGuideLines(robot.kinematics, *latest, settings_.lines).lines) {
-      polylines_.push_back({line.points_R, line.kind == GuideKind::kAxleExtension
-                                               ? settings_.axle_style
-                                               : settings_.path_style});
-    }
-    drawLines(camera, camera_T_robot, polylines_, line_layer_);
-  }
-
-  HudInfo hud;
+  HudInfo& hud = work.hud;
+  hud = HudInfo{};
   hud.background_age = (robot_now - record.stamp).count();
   hud.pose_age = (robot_now - latest->stamp).count();
   if (const RecordPtr newest = records_.newest())
@@ -157,28 +155,81 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   hud.link = settings_.link_label;
   hud.fallback = selection.fallback();
   info.stale = compositor_.stale(hud);
-  compositor_.compose(*background, info.zoom->crop, &robot_layer_, &line_layer_, &hud, out);
+}
 
-  // The robot's drawn pixels, for metrics.
-  const cv::Rect b = robot_layer_.bounds;
-  if (b.area() > 0) {
-    int x0 = b.x + b.width, y0 = b.y + b.height, x1 = -1, y1 = -1;
-    for (int y = b.y; y < b.y + b.height; ++y) {
-      const float* a = robot_layer_.alpha.ptr<float>(y);
-      for (int x = b.x; x < b.x + b.width; ++x) {
-        if (a[x] <= 0.5f) continue;
-        ++info.robot_pixels;
-        x0 = std::min(x0, x);
-        y0 = std::min(y0, y);
-        x1 = std::max(x1, x);
-        y1 = std::max(y1, y);
+void Engine::prepare(FrameWork& work) const {
+  cv::Mat& frame = work.bgr();
+  if (!work.waiting) {
+    // A decode on a cache miss happens here, off the serial stages.
+    work.background = records_.decoded(work.info.record_id);
+    if (!work.background) work.waiting = "waiting for images";
+  }
+  if (work.waiting) {
+    // Nothing to show yet: a plain screen that says what is missing.
+    work.info.has_background = false;
+    work.info.zoom.reset();
+    work.info.origin_px.reset();
+    work.info.stale = true;
+    frame.setTo(cv::Scalar::all(40));
+    cv::putText(frame, work.waiting, {frame.cols / 20, frame.rows / 2}, cv::FONT_HERSHEY_SIMPLEX,
+                std::max(0.5, frame.rows / 700.0), cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
+    return;
+  }
+  compositor_.resample(*work.background, work.info.zoom->crop, frame);
+}
+
+void Engine::cast(FrameWork& work) {
+  if (work.waiting) return;
+  const auto [left, right] = ackermannWheelAngles(settings_.robot.kinematics, work.latest.steering);
+  steeredPartTransforms(caster_.model(), left, right, part_transforms_);
+  caster_.setPartTransforms(part_transforms_);  // re-commits only on a change
+  caster_.render(work.info.zoom->output, work.camera_T_robot.inverse(), settings_.shading,
+                 work.robot_layer);
+}
+
+void Engine::finish(FrameWork& work) const {
+  FrameInfo& info = work.info;
+  cv::Mat& frame = work.bgr();
+  if (!work.waiting) {
+    const CameraModel& camera = info.zoom->output;
+    work.line_layer.clear(frame.cols, frame.rows);
+    if (settings_.guide_lines) {
+      work.polylines.clear();
+      computeGuideLines(settings_.robot.kinematics, work.latest, settings_.lines, work.guide_lines);
+      for (const GuideLine& line : work.guide_lines.lines) {
+        work.polylines.push_back({line.points_R, line.kind == GuideKind::kAxleExtension
+                                                     ? settings_.axle_style
+                                                     : settings_.path_style});
       }
+      drawLines(camera, work.camera_T_robot, work.polylines, work.line_layer);
     }
-    if (info.robot_pixels > 0) info.robot_bbox = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+    compositor_.overlay(&work.robot_layer, &work.line_layer, &work.hud, frame);
+
+    // The robot's drawn pixels, for metrics.
+    const RobotLayer& layer = work.robot_layer;
+    const cv::Rect b = layer.bounds;
+    if (b.area() > 0) {
+      int x0 = b.x + b.width, y0 = b.y + b.height, x1 = -1, y1 = -1;
+      for (int y = b.y; y < b.y + b.height; ++y) {
+        const float* a = layer.alpha.ptr<float>(y);
+        for (int x = b.x; x < b.x + b.width; ++x) {
+          if (a[x] <= 0.5f) continue;
+          ++info.robot_pixels;
+          x0 = std::min(x0, x);
+          y0 = std::min(y0, y);
+          x1 = std::max(x1, x);
+          y1 = std::max(y1, y);
+        }
+      }
+      if (info.robot_pixels > 0) info.robot_bbox = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+    }
+  }
+  if (work.target && work.target->type() == CV_8UC4) {
+    cv::cvtColor(frame, *work.target, cv::COLOR_BGR2BGRA);
   }
   info.render_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-  return info;
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - work.started)
+          .count();
 }
 
 }  // namespace spir

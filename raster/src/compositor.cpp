@@ -48,34 +48,48 @@ void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
 
 void Compositor::compose(const cv::Mat& background, const PixelRect& crop, const RobotLayer* robot,
                          const LineLayer* lines, const HudInfo* hud, cv::Mat& out) {
-  if (background.empty() || background.type() != CV_8UC3) {
-    throw std::invalid_argument("Compositor: the background must be a CV_8UC3 image");
-  }
   if (out.empty()) throw std::invalid_argument("Compositor: give the output size (a sized buffer)");
   if (out.type() != CV_8UC3 && out.type() != CV_8UC4) {
     throw std::invalid_argument("Compositor: the output must be CV_8UC3 or CV_8UC4");
+  }
+  cv::Mat& target = out.type() == CV_8UC3 ? out : bgr_;
+  target.create(out.size(), CV_8UC3);
+  resample(background, crop, target);
+  overlay(robot, lines, hud, target);
+  if (out.type() == CV_8UC4) cv::cvtColor(target, out, cv::COLOR_BGR2BGRA);
+}
+
+void Compositor::resample(const cv::Mat& background, const PixelRect& crop, cv::Mat& out) const {
+  if (background.empty() || background.type() != CV_8UC3) {
+    throw std::invalid_argument("Compositor: the background must be a CV_8UC3 image");
+  }
+  if (out.empty() || out.type() != CV_8UC3) {
+    throw std::invalid_argument("Compositor: resample needs a sized CV_8UC3 output");
+  }
+  const cv::Size size = out.size();
+  // Output pixel x' shows source point crop.x + (x' + 0.5) * crop.width / W.
+  const double sx = crop.width / size.width;
+  const double sy = crop.height / size.height;
+  const cv::Matx23d output_to_source(sx, 0, crop.x + 0.5 * sx, 0, sy, crop.y + 0.5 * sy);
+  cv::warpAffine(background, out, output_to_source, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar(settings_.border));
+}
+
+void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const HudInfo* hud,
+                         cv::Mat& out) const {
+  if (out.empty() || out.type() != CV_8UC3) {
+    throw std::invalid_argument("Compositor: overlay needs a CV_8UC3 image");
   }
   const cv::Size size = out.size();
   if ((robot && robot->alpha.size() != size) || (lines && lines->alpha.size() != size)) {
     throw std::invalid_argument("Compositor: the layers must have the output's size");
   }
-  cv::Mat& target = out.type() == CV_8UC3 ? out : bgr_;
-  target.create(size, CV_8UC3);
-
-  // Output pixel x' shows source point crop.x + (x' + 0.5) * crop.width / W.
-  const double sx = crop.width / size.width;
-  const double sy = crop.height / size.height;
-  const cv::Matx23d output_to_source(sx, 0, crop.x + 0.5 * sx, 0, sy, crop.y + 0.5 * sy);
-  cv::warpAffine(background, target, output_to_source, size,
-                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
-                 cv::Scalar(settings_.border));
-
   cv::Rect region;
   if (robot) region |= robot->bounds;
   if (lines) region |= lines->bounds;
   region &= cv::Rect(0, 0, size.width, size.height);
   for (int y = region.y; y < region.y + region.height; ++y) {
-    cv::Vec3b* pixel = target.ptr<cv::Vec3b>(y);
+    cv::Vec3b* pixel = out.ptr<cv::Vec3b>(y);
     const float* ra = robot ? robot->alpha.ptr<float>(y) : nullptr;
     const float* rd = robot ? robot->depth.ptr<float>(y) : nullptr;
     const cv::Vec3b* rc = robot ? robot->colour.ptr<cv::Vec3b>(y) : nullptr;
@@ -96,8 +110,7 @@ void Compositor::compose(const cv::Mat& background, const PixelRect& crop, const
       pixel[x] = c;
     }
   }
-  if (hud && settings_.show_hud) drawHud(target, *hud, stale(*hud));
-  if (out.type() == CV_8UC4) cv::cvtColor(target, out, cv::COLOR_BGR2BGRA);
+  if (hud && settings_.show_hud) drawHud(out, *hud, stale(*hud));
 }
 
 }  // namespace spir

@@ -1,3 +1,21 @@
 add_executable(spir_replay main.cpp)
 target_link_libraries(spir_replay PRIVATE spir_sample_common CLI11::CLI11)
 spir_set_warnings(spir_replay)
+if(SPIR_BUILD_TESTS)
+  # The command lines, end to end: a short simulated log, replayed with video.
+  set(log ${CMAKE_CURRENT_BINARY_DIR}/cli_log)
+  add_test(NAME Sample.Sim.WritesLog COMMAND spir_sim --out ${log} --duration 8)
+  set_tests_properties(Sample.Sim.WritesLog PROPERTIES FIXTURES_SETUP sim_log
+    PASS_REGULAR_EXPRESSION "401 poses, 81 images")
+  add_test(NAME Sample.Replay.WritesVideoCsvAndSummary
+           COMMAND spir_replay --log ${log} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_replay
+                   --preset paper-front --size 320x240 --video ${CMAKE_CURRENT_BINARY_DIR}/cli_replay/a.mp4
+                   --stills 100)
+  set_tests_properties(Sample.Replay.WritesVideoCsvAndSummary PROPERTIES FIXTURES_REQUIRED sim_log
+    PASS_REGULAR_EXPRESSION "paper-front +frames +241 .*outputs in .*video")
+  add_test(NAME Sample.Replay.MissingLogNamesTheFile
+           COMMAND spir_replay --log ${CMAKE_CURRENT_BINARY_DIR}/no_such_log
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_none)
+  set_tests_properties(Sample.Replay.MissingLogNamesTheFile PROPERTIES
+    PASS_REGULAR_EXPRESSION "no_such_log/manifest.yaml: not found")
+endif()

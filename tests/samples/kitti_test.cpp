@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -15,7 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path importSequence() {
-  const fs::path out = fs::path(testing::TempDir()) / "spir_kitti06_log";
+  const fs::path out =
+      fs::path(testing::TempDir()) / ("spir_kitti06_log_" + std::to_string(getpid()));
   fs::remove_all(out);
   importKitti(test::sharedData() / "kitti06", out, kittiCar());
   return out;

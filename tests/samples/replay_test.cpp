@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -26,11 +28,13 @@ class Replay : public testing::Test {
     SimSettings settings;
     settings.duration = 60.0;
     sim_ = new Simulator(settings);
-    log_dir_ = fs::path(testing::TempDir()) / "spir_replay_test_log";
+    // Per process: CTest runs each test case as its own process, in parallel.
+    log_dir_ = fs::path(testing::TempDir()) / ("spir_replay_test_log_" + std::to_string(getpid()));
     fs::remove_all(log_dir_);
     sim_->writeLog(log_dir_);
   }
   static void TearDownTestSuite() {
+    fs::remove_all(log_dir_);
     delete sim_;
     sim_ = nullptr;
   }
@@ -38,7 +42,8 @@ class Replay : public testing::Test {
   static ReplayOptions options(const std::string& preset) {
     ReplayOptions o;
     o.log = log_dir_;
-    o.out = fs::path(testing::TempDir()) / ("spir_replay_test_" + preset);
+    o.out = fs::path(testing::TempDir()) /
+            ("spir_replay_test_" + preset + "_" + std::to_string(getpid()));
     fs::remove_all(o.out);
     o.preset = preset;
     o.width = 640;
@@ -177,7 +182,8 @@ TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
 }
 
 TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
-  const fs::path dir = fs::path(testing::TempDir()) / "spir_replay_test_broken";
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("spir_replay_test_broken_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
   fs::remove(dir / "images" / "000005.jpg");

@@ -10,7 +10,8 @@
 // Thread safety: pushImage() and pushState() may be called from any threads
 // at any time, also while a frame renders (the stores are internally
 // synchronised; JPEG validation runs outside their locks). renderFrame() must
-// be called from one thread at a time (it owns the frame buffers).
+// be called from one thread at a time, and not while a FrameSource
+// (frame_source.h) runs this engine: both drive the same frame stages.
 //
 // Ownership: the engine owns its stores, the ray caster and its scratch
 // buffers; the caller owns the output image it passes to renderFrame().
@@ -72,6 +73,8 @@ struct FrameInfo {
   double render_ms = 0.0;
 };
 
+struct FrameWork;  // one frame in flight: its plan and scratch (engine.cpp)
+
 class Engine {
  public:
   /// Builds the robot's BVHs (once). Throws RasterError / MeshError for a
@@ -97,22 +100,30 @@ class Engine {
   /// The robot layer of the last frame (output-image pixels; alpha, depth and
   /// part ids), e.g. for picking or masks. Valid until the next renderFrame();
   /// read it from the rendering thread only.
-  const RobotLayer& robotLayer() const { return robot_layer_; }
+  const RobotLayer& robotLayer() const;
 
  private:
+  friend class FrameSource;
+  // The frame in four stages; FrameSource runs them as a TBB pipeline, and
+  // renderFrame() one after the other. plan() and cast() are serial (they
+  // touch the on-screen record and the caster's part transforms); prepare()
+  // and finish() only read the engine and may run on frames concurrently.
+  void plan(StationTime now, FrameWork& work);
+  void prepare(FrameWork& work) const;
+  void cast(FrameWork& work);
+  void finish(FrameWork& work) const;
+
   EngineSettings settings_;
   PoseHistory poses_;
   RecordStore records_;
   std::unique_ptr<SelectionPolicy> policy_;
   RayCaster caster_;
   Compositor compositor_;
-  // Render-thread state and scratch, reused frame after frame.
+  // Serial-stage state.
   std::optional<RecordId> current_;
-  RobotLayer robot_layer_;
-  LineLayer line_layer_;
   std::vector<Eigen::Isometry3d> part_transforms_;
-  GuideLines guide_lines_;
-  std::vector<Polyline3> polylines_;
+  // renderFrame()'s own frame in flight, reused frame after frame.
+  std::unique_ptr<FrameWork> work_;
 };
 
 /// The visual model a description names: its URDF (package://NAME/ resolved

@@ -52,6 +52,16 @@ class Compositor {
   void compose(const cv::Mat& background, const PixelRect& crop, const RobotLayer* robot,
                const LineLayer* lines, const HudInfo* hud, cv::Mat& out);
 
+  /// compose() in two steps, for a pipeline that runs them as separate
+  /// stages. Both are const and may run on several threads at once (each
+  /// with its own `out`). resample(): the crop of the background into `out`
+  /// (CV_8UC3 of the output size; created when empty).
+  void resample(const cv::Mat& background, const PixelRect& crop, cv::Mat& out) const;
+  /// overlay(): robot and lines over `out` (CV_8UC3) ordered by depth, then
+  /// the HUD. Layers may be null and must have out's size.
+  void overlay(const RobotLayer* robot, const LineLayer* lines, const HudInfo* hud,
+               cv::Mat& out) const;
+
   /// True when the HUD would show STALE for these ages.
   bool stale(const HudInfo& hud) const {
     return hud.pose_age > settings_.pose_stale_after ||
