@@ -1,6 +1,8 @@
+find_package(TBB REQUIRED)
 add_library(spir_engine
   src/config.cpp
   src/engine.cpp
+  src/frame_source.cpp
   src/guide_lines.cpp
   src/image_cache.cpp
   src/jpeg.cpp
@@ -18,6 +20,6 @@ target_include_directories(spir_engine PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spir_engine
   PUBLIC spir::raster Eigen3::Eigen opencv_core Threads::Threads
-  PRIVATE yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc)
+  PRIVATE yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc TBB::tbb)
 target_compile_features(spir_engine PUBLIC cxx_std_20)
 spir_set_warnings(spir_engine)

@@ -35,6 +35,7 @@ set(SPIR_TEST_LIBS spir::engine)
 spir_add_test_suite(spir_engine_tests
   engine/config_test.cpp
   engine/engine_test.cpp
+  engine/frame_source_test.cpp
   engine/guide_lines_test.cpp
   engine/jpeg_test.cpp
   engine/link_model_test.cpp

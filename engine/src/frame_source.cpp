@@ -1,0 +1,249 @@
+#include "spir/engine/frame_source.h"
+
+#include "frame_work.h"
+
+#include <tbb/parallel_pipeline.h>
+
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <stdexcept>
+
+namespace spir {
+
+struct FrameSource::Token {
+  std::uint64_t index = 0;
+  cv::Mat frame;
+  FrameWork work;
+};
+
+namespace {
+
+FrameSourceSettings checked(FrameSourceSettings s) {
+  if (!(s.rate > 0.0) || !std::isfinite(s.rate)) {
+    throw std::invalid_argument("FrameSource: rate must be a positive number of Hz");
+  }
+  if (s.width < 1 || s.height < 1) throw std::invalid_argument("FrameSource: empty output size");
+  if (s.type != CV_8UC3 && s.type != CV_8UC4) {
+    throw std::invalid_argument("FrameSource: type must be CV_8UC3 or CV_8UC4");
+  }
+  if (s.max_live_frames < 1) throw std::invalid_argument("FrameSource: max_live_frames must be >= 1");
+  if (!s.clock) s.clock = [] { return StationClock::now(); };
+  return s;
+}
+
+}  // namespace
+
+FrameSource::FrameSource(Engine& engine, FrameSourceSettings settings, Sink sink)
+    : engine_(engine), settings_(checked(std::move(settings))), sink_(std::move(sink)) {
+  if (!sink_) throw std::invalid_argument("FrameSource: the sink is empty");
+  tokens_ = std::make_unique<Token[]>(settings_.max_live_frames);
+  for (std::size_t i = 0; i < settings_.max_live_frames; ++i) {
+    tokens_[i].frame.create(settings_.height, settings_.width, settings_.type);
+  }
+}
+
+FrameSource::~FrameSource() {
+  try {
+    stop();
+  } catch (const std::exception&) {
+    // A destructor cannot report it; stop() called explicitly would have.
+  }
+}
+
+FrameSourceStats FrameSource::stats() const {
+  return {started_.load(), delivered_.load(), dropped_.load()};
+}
+
+void FrameSource::start() {
+  if (running_.exchange(true)) throw std::logic_error("FrameSource: already running");
+  if (thread_.joinable()) thread_.join();  // a previous start() that ended by itself
+  stop_ = false;
+  thread_ = std::thread([this] {
+    try {
+      loop(0);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      error_ = std::current_exception();
+    }
+    running_ = false;
+  });
+}
+
+void FrameSource::stop() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  std::exception_ptr error;
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    std::swap(error, error_);
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+void FrameSource::run(std::uint64_t frames) {
+  if (running_.exchange(true)) throw std::logic_error("FrameSource: already running");
+  stop_ = false;
+  try {
+    loop(frames == 0 ? 0 : started_.load() + frames);
+  } catch (...) {
+    running_ = false;
+    throw;
+  }
+  running_ = false;
+}
+
+void FrameSource::loop(std::uint64_t limit) {
+  have_tick_ = false;
+#if defined(__SANITIZE_THREAD__)
+  runThreads(limit);
+#else
+  runTbb(limit);
+#endif
+}
+
+FrameSource::Token* FrameSource::admit(std::uint64_t limit) {
+  if (stop_.load() || (limit != 0 && started_.load() >= limit)) return nullptr;
+  StationTime now = settings_.clock();
+  if (settings_.paced) {
+    const Seconds period(1.0 / settings_.rate);
+    if (!have_tick_) {
+      next_tick_ = now;
+      have_tick_ = true;
+    }
+    if (now < next_tick_) {
+      std::this_thread::sleep_for(next_tick_ - now);
+      now = settings_.clock();
+    }
+    // Ticks missed while the pipeline or the sink was behind are skipped.
+    const double late = (now - next_tick_) / period;
+    if (late >= 1.0) {
+      const double missed = std::floor(late);
+      dropped_ += static_cast<std::uint64_t>(missed);
+      next_tick_ += missed * period;
+    }
+    next_tick_ += period;
+    if (stop_.load()) return nullptr;
+  }
+  const std::uint64_t index = started_++;
+  // Frames leave in order and at most max_live_frames are in flight, so this
+  // slot's previous frame is through.
+  Token& token = tokens_[index % settings_.max_live_frames];
+  token.index = index;
+  token.work.target = &token.frame;
+  engine_.plan(now, token.work);
+  return &token;
+}
+
+void FrameSource::deliver(Token& token) {
+  // Latest wins: an old frame is not shown when a newer one is already done.
+  const bool superseded = settings_.paced && newest_finished_.load() > token.index + 1 &&
+                          settings_.clock() - token.work.info.t > Seconds(1.0 / settings_.rate);
+  if (superseded) {
+    ++dropped_;
+    return;
+  }
+  sink_(token.frame, token.work.info);
+  ++delivered_;
+}
+
+void FrameSource::runTbb(std::uint64_t limit) {
+  const auto finished = [this](const Token& t) {
+    std::uint64_t seen = newest_finished_.load();
+    while (seen < t.index + 1 && !newest_finished_.compare_exchange_weak(seen, t.index + 1)) {
+    }
+  };
+  tbb::parallel_pipeline(
+      settings_.max_live_frames,
+      tbb::make_filter<void, Token*>(tbb::filter_mode::serial_in_order,
+                                     [this, limit](tbb::flow_control& control) -> Token* {
+                                       Token* token = admit(limit);
+                                       if (!token) control.stop();
+                                       return token;
+                                     }) &
+          tbb::make_filter<Token*, Token*>(tbb::filter_mode::parallel,
+                                           [this](Token* t) {
+                                             engine_.prepare(t->work);
+                                             return t;
+                                           }) &
+          tbb::make_filter<Token*, Token*>(tbb::filter_mode::serial_in_order,
+                                           [this](Token* t) {
+                                             engine_.cast(t->work);
+                                             return t;
+                                           }) &
+          tbb::make_filter<Token*, Token*>(tbb::filter_mode::parallel,
+                                           [this, finished](Token* t) {
+                                             engine_.finish(t->work);
+                                             finished(*t);
+                                             return t;
+                                           }) &
+          tbb::make_filter<Token*, void>(tbb::filter_mode::serial_in_order,
+                                         [this](Token* t) { deliver(*t); }));
+}
+
+void FrameSource::runThreads(std::uint64_t limit) {
+  // Two stages on two threads, handing tokens over a bounded queue: snapshot,
+  // prepare and cast here; finish and the sink on the helper.
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Token*> ready;
+  std::size_t in_flight = 0;
+  bool done = false;
+  std::exception_ptr helper_error;
+  std::thread helper([&] {
+    try {
+      for (;;) {
+        Token* t = nullptr;
+        {
+          std::unique_lock<std::mutex> lock(mutex);
+          changed.wait(lock, [&] { return !ready.empty() || done; });
+          if (ready.empty()) return;
+          t = ready.front();
+          ready.pop_front();
+        }
+        engine_.finish(t->work);
+        newest_finished_ = t->index + 1;
+        deliver(*t);
+        std::lock_guard<std::mutex> lock(mutex);
+        --in_flight;
+        changed.notify_all();
+      }
+    } catch (...) {
+      helper_error = std::current_exception();
+      stop_ = true;
+      std::lock_guard<std::mutex> lock(mutex);
+      in_flight = 0;
+      ready.clear();
+      changed.notify_all();
+    }
+  });
+  std::exception_ptr error;
+  try {
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        changed.wait(lock, [&] { return in_flight < settings_.max_live_frames; });
+      }
+      Token* t = admit(limit);
+      if (!t) break;
+      engine_.prepare(t->work);
+      engine_.cast(t->work);
+      std::lock_guard<std::mutex> lock(mutex);
+      ++in_flight;
+      ready.push_back(t);
+      changed.notify_all();
+    }
+  } catch (...) {
+    error = std::current_exception();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    done = true;
+    changed.notify_all();
+  }
+  helper.join();
+  if (error) std::rethrow_exception(error);
+  if (helper_error) std::rethrow_exception(helper_error);
+}
+
+}  // namespace spir
