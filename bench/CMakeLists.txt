@@ -24,7 +24,7 @@ spir_add_benchmark(spir_raster_bench raster/render_bench.cpp)
 target_compile_definitions(spir_raster_bench PRIVATE
   SPIR_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
-set(SPIR_BENCH_LIBS spir::engine opencv_imgproc)
+set(SPIR_BENCH_LIBS spir::engine opencv_imgproc TBB::tbb)
 spir_add_benchmark(spir_frame_bench engine/frame_bench.cpp)
 target_compile_definitions(spir_frame_bench PRIVATE
   SPIR_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

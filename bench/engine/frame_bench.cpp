@@ -1,12 +1,21 @@
-// One whole display frame through spir::Engine::renderFrame: selection, zoom,
-// steered wheels, ray casting with AA, guide lines, compositing and HUD, for
-// the built-in UGV and the Husky (../shared/data; an error when absent).
-// Single-threaded caller, the library's TBB tiles inside (2 cores).
+// End to end through spir::Engine: selection, zoom, steered wheels, ray
+// casting, guide lines, compositing and HUD, for the built-in UGV, the Husky
+// (../shared/data; an error when absent) and a synthetic 200k-triangle mesh,
+// AA on and off, on 1 and 2 threads.
+//
+//   BM_EngineFrame   one frame after another through renderFrame() (latency)
+//   BM_Pipeline      frames through FrameSource's TBB pipeline, unpaced
+//                    (throughput: stages of consecutive frames overlap)
+//
+// Counters: fps, and headroom against 30 and 60 fps (target period / frame
+// time; >= 1 meets the target).
 
 #include <spir/engine/engine.h>
+#include <spir/engine/frame_source.h>
 
 #include <benchmark/benchmark.h>
 #include <opencv2/imgproc.hpp>
+#include <tbb/global_control.h>
 
 #include <filesystem>
 #include <memory>
@@ -17,6 +26,13 @@ const std::filesystem::path kShared = SPIR_SHARED_DATA_DIR;
 
 std::optional<spir::RobotModel> model(int which) {
   if (which == 0) return spir::defaultRobotModel();
+  if (which == 2) {
+    // A 448-segment sphere (200,704 triangles) in the UGV's body box.
+    spir::TriangleMesh mesh = spir::sphereMesh(0.5f, 448, {0.6f, 0.6f, 0.2f});
+    for (auto& p : mesh.positions)
+      p = p.cwiseProduct(Eigen::Vector3f(1.6f, 0.7f, 0.7f)) + Eigen::Vector3f(0.5f, 0, 0.35f);
+    return spir::meshRobotModel(std::move(mesh), "synthetic-200k");
+  }
   const auto urdf = kShared / "husky/urdf/husky.urdf";
   if (!std::filesystem::exists(urdf)) return std::nullopt;
   spir::UrdfOptions options;
@@ -24,19 +40,20 @@ std::optional<spir::RobotModel> model(int which) {
   return spir::loadUrdfModel(urdf, options);
 }
 
-// Args: model (0 UGV, 1 Husky), width, height.
-void BM_EngineFrame(benchmark::State& state) {
-  std::optional<spir::RobotModel> robot_model = model(static_cast<int>(state.range(0)));
+// An engine on a gentle left curve at 1 m/s: states at 50 Hz for 20 s,
+// 640x480 images at 10 Hz. Null (and the benchmark skipped) without the model.
+std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, bool antialias) {
+  std::optional<spir::RobotModel> robot_model = model(which);
   if (!robot_model) {
     state.SkipWithError("../shared/data/husky is absent: Husky benchmark skipped");
-    return;
+    return nullptr;
   }
   spir::EngineSettings settings;
   settings.zoom.mode = spir::ZoomMode::kRobotCentred;
   settings.selection = spir::SelectionRule::kInView;
-  spir::Engine engine(settings, std::move(*robot_model));
-  const spir::RobotDescription& robot = engine.settings().robot;
-  // A gentle left curve at 1 m/s, states at 50 Hz, 640x480 images at 10 Hz.
+  settings.shading.antialias = antialias;
+  auto engine = std::make_unique<spir::Engine>(settings, std::move(*robot_model));
+  const spir::RobotDescription& robot = engine->settings().robot;
   const auto pose = [](double t) {
     const double w = 0.1;
     return spir::planarPose(std::sin(w * t) / w, (1 - std::cos(w * t)) / w, w * t);
@@ -53,27 +70,78 @@ void BM_EngineFrame(benchmark::State& state) {
     s.world_T_robot = pose(0.02 * i);
     s.speed = 1.0;
     s.steering = 0.1;
-    engine.pushState(s);
-    if (i % 5 == 0) engine.pushImage({s.stamp, jpeg, camera, robot.robot_T_camera, s.world_T_robot});
+    engine->pushState(s);
+    if (i % 5 == 0) engine->pushImage({s.stamp, jpeg, camera, robot.robot_T_camera, s.world_T_robot});
   }
+  return engine;
+}
+
+void rateCounters(benchmark::State& state, double frames) {
+  state.counters["fps"] = benchmark::Counter(frames, benchmark::Counter::kIsRate);
+  state.counters["headroom30"] = benchmark::Counter(frames / 30.0, benchmark::Counter::kIsRate);
+  state.counters["headroom60"] = benchmark::Counter(frames / 60.0, benchmark::Counter::kIsRate);
+}
+
+// Args: model (0 UGV, 1 Husky, 2 synthetic 200k), width, height, AA, threads.
+void BM_EngineFrame(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(4)));
+  const std::unique_ptr<spir::Engine> engine =
+      drivingEngine(state, static_cast<int>(state.range(0)), state.range(3) != 0);
+  if (!engine) return;
   cv::Mat out(static_cast<int>(state.range(2)), static_cast<int>(state.range(1)), CV_8UC3);
   spir::FrameInfo info;
   for (auto _ : state) {
-    info = engine.renderFrame(spir::stationTime(20.0), out);
+    info = engine->renderFrame(spir::stationTime(20.0), out);
     benchmark::DoNotOptimize(out.data);
   }
   if (!info.has_background) state.SkipWithError("no background selected");
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                             benchmark::Counter::kIsRate);
+  rateCounters(state, static_cast<double>(state.iterations()));
   state.counters["robot_px"] = info.robot_pixels;
 }
 BENCHMARK(BM_EngineFrame)
-    ->Args({0, 640, 480})
-    ->Args({0, 1280, 720})
-    ->Args({1, 640, 480})
-    ->Args({1, 1280, 720})
-    ->Args({1, 1920, 1080})
-    ->ArgNames({"model", "w", "h"})
+    ->ArgsProduct({{0, 1, 2}, {640}, {480}, {0, 1}, {1, 2}})
+    ->ArgsProduct({{0, 1, 2}, {1280}, {720}, {0, 1}, {1, 2}})
+    ->ArgsProduct({{0, 1, 2}, {1920}, {1080}, {0, 1}, {1, 2}})
+    ->ArgNames({"model", "w", "h", "aa", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Args: model, width, height, AA, threads. 30 frames per iteration through
+// the pipeline, unpaced; the display clock advances 1/30 s a frame, so every
+// frame moves the robot and re-steers the wheels.
+void BM_Pipeline(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(4)));
+  const std::unique_ptr<spir::Engine> engine =
+      drivingEngine(state, static_cast<int>(state.range(0)), state.range(3) != 0);
+  if (!engine) return;
+  spir::FrameSourceSettings settings;
+  settings.width = static_cast<int>(state.range(1));
+  settings.height = static_cast<int>(state.range(2));
+  settings.paced = false;
+  int tick = 0;
+  settings.clock = [&tick] { return spir::stationTime(15.0 + (tick++ % 150) / 30.0); };
+  std::uint64_t with_background = 0;
+  spir::FrameSource source(*engine, settings,
+                           [&](const cv::Mat& frame, const spir::FrameInfo& info) {
+                             benchmark::DoNotOptimize(frame.data);
+                             with_background += info.has_background;
+                           });
+  constexpr int kFrames = 30;
+  for (auto _ : state) source.run(kFrames);
+  if (with_background != source.stats().delivered) state.SkipWithError("frames without background");
+  rateCounters(state, static_cast<double>(state.iterations()) * kFrames);
+  state.counters["dropped"] = static_cast<double>(source.stats().dropped);
+}
+BENCHMARK(BM_Pipeline)
+    ->ArgsProduct({{0, 1, 2}, {640}, {480}, {1}, {1, 2}})
+    ->ArgsProduct({{0, 1, 2}, {1280}, {720}, {1}, {1, 2}})
+    ->ArgsProduct({{0, 1, 2}, {1920}, {1080}, {1}, {1, 2}})
+    ->Args({1, 640, 480, 0, 2})
+    ->Args({1, 1280, 720, 0, 2})
+    ->Args({1, 1920, 1080, 0, 2})
+    ->ArgNames({"model", "w", "h", "aa", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

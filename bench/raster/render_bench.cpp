@@ -202,6 +202,40 @@ BENCHMARK(BM_Compose)
     ->Args({1920, 1080})
     ->Unit(benchmark::kMicrosecond);
 
+// The compose stages one at a time (the pipeline runs them apart). Arg 2:
+// 0 resample the crop only, 1 robot and lines over it only, 2 the HUD only.
+void BM_ComposeStage(benchmark::State& state) {
+  const int w = static_cast<int>(state.range(0));
+  const int h = static_cast<int>(state.range(1));
+  const View v = view(*caster(kUgv), w, h);
+  spir::RobotLayer robot;
+  caster(kUgv)->render(v.camera, v.robot_T_camera, {}, robot);
+  spir::LineLayer lines;
+  lines.clear(w, h);
+  cv::Mat background(480, 640, CV_8UC3);
+  cv::randu(background, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::Mat out(h, w, CV_8UC3);
+  const spir::Compositor compositor;
+  const spir::HudInfo hud{1.9, 0.5, 1.9, 1.6, "paper-spir", false};
+  const spir::PixelRect crop{100.0, 80.0, 400.0, 400.0 * h / w};
+  compositor.resample(background, crop, out);
+  for (auto _ : state) {
+    switch (state.range(2)) {
+      case 0: compositor.resample(background, crop, out); break;
+      case 1: compositor.overlay(&robot, &lines, nullptr, out); break;
+      default: compositor.overlay(nullptr, nullptr, &hud, out); break;
+    }
+    benchmark::DoNotOptimize(out.data);
+  }
+  frameCounters(state);
+}
+BENCHMARK(BM_ComposeStage)
+    ->ArgsProduct({{640}, {480}, {0, 1, 2}})
+    ->ArgsProduct({{1280}, {720}, {0, 1, 2}})
+    ->ArgsProduct({{1920}, {1080}, {0, 1, 2}})
+    ->ArgNames({"w", "h", "stage"})
+    ->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -423,6 +423,10 @@ json runReplay(const ReplayOptions& options,
     } catch (const ConfigError& e) {
       throw std::runtime_error(std::string("--robot: ") + e.what());
     }
+    // The images were taken where the log's camera was: only the drawn
+    // robot (model, body, kinematics) changes.
+    robot.robot_T_camera = log.robot.robot_T_camera;
+    robot.camera = log.robot.camera;
   }
 
   std::vector<std::string> names;

@@ -40,7 +40,9 @@ struct ReplayOptions {
   int width = 1280;
   int height = 720;
   double fps = 30.0;                 ///< display frames per second of log time
-  std::filesystem::path robot;       ///< robot description overriding the log's
+  /// A robot description to draw instead of the log's (model, body box,
+  /// kinematics); the camera mount stays the log's, where the images were taken.
+  std::filesystem::path robot;
   std::optional<SelectionRule> selection;  ///< overrides SPIR's rule (not existing-spir's)
   std::optional<ZoomMode> zoom;            ///< overrides SPIR's zoom (not existing-spir's)
   double distance_threshold = 8.0;   ///< m, the distance rule's D
