@@ -1,5 +1,7 @@
 #include "replay.h"
 
+#include "front_view.h"
+
 #include <spir/engine/jpeg.h>
 #include <spir/engine/link_model.h>
 #include <spir/raster/compositor.h>
@@ -333,12 +335,7 @@ class Run {
                   cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
       return;
     }
-    // The whole image, letterboxed to the output's aspect.
-    const double W = front_image_.cols;
-    const double H = front_image_.rows;
-    const double aspect = static_cast<double>(out.cols) / out.rows;
-    front_crop_ = W / H > aspect ? PixelRect{-0.5, -0.5 + 0.5 * (H - W / aspect), W, W / aspect}
-                                 : PixelRect{-0.5 + 0.5 * (W - H * aspect), -0.5, H * aspect, H};
+    front_crop_ = letterboxCrop(front_image_.size(), out.size());
     const RobotTime robot_now = clock().toRobot(now);
     HudInfo hud;
     hud.background_age = toSeconds(robot_now) - toSeconds(front_stamp_);
@@ -346,7 +343,7 @@ class Run {
     hud.pose_age = newest_pose_ ? toSeconds(robot_now) - toSeconds(newest_pose_->stamp) : 1e9;
     hud.zoom = 1.0;
     hud.link = condition_.label;
-    compositor_.compose(front_image_, front_crop_, nullptr, nullptr, &hud, out);
+    drawFrontView(compositor_, front_image_, hud, out);
   }
 
   json driveMetrics() const {

@@ -14,22 +14,15 @@
 // speed, position error), PNG stills every N frames and the video.
 
 #include "replay.h"
+#include "front_view.h"
 #include "simulator.h"
 
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <exception>
-#include <sstream>
 
 namespace {
-
-bool parseSize(const std::string& text, int& width, int& height) {
-  char x = 0;
-  std::istringstream in(text);
-  return static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF &&
-         width > 0 && height > 0;
-}
 
 void printSummary(const std::string& name, const nlohmann::json& s) {
   const auto& ms = s["frame_ms"];
@@ -76,7 +69,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  if (!parseSize(size, o.width, o.height)) {
+  if (!spir::samples::parseSize(size, o.width, o.height)) {
     std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", size.c_str());
     return 2;
   }

@@ -10,6 +10,7 @@
 // robot at time T, seen by a camera of the onboard intrinsics whose *body*
 // frame (x forward, z up, as in URDF) is at the given world pose.
 
+#include "front_view.h"
 #include "simulator.h"
 
 #include <spir/engine/pose.h>
@@ -19,18 +20,6 @@
 
 #include <cstdio>
 #include <exception>
-#include <sstream>
-
-namespace {
-
-bool parseSize(const std::string& text, int& width, int& height) {
-  char x = 0;
-  std::istringstream in(text);
-  return static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF &&
-         width > 0 && height > 0;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"spir_sim: a synthetic drive around the driving-school course, written as a log"};
@@ -59,7 +48,7 @@ int main(int argc, char** argv) {
   app.add_option("--at", at, "robot time of the third-person view, s")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  if (!parseSize(size, settings.width, settings.height)) {
+  if (!spir::samples::parseSize(size, settings.width, settings.height)) {
     std::fprintf(stderr, "spir_sim: --size must look like 640x480, got '%s'\n", size.c_str());
     return 2;
   }

@@ -15,6 +15,7 @@
 // --autopilot drives the course with the scripted driver (keys still switch
 // views); --max-seconds ends the session by itself (for tests and demos).
 
+#include "front_view.h"
 #include "simulator.h"
 
 #include <spir/engine/engine.h>
@@ -32,7 +33,6 @@
 #include <deque>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <thread>
 
 namespace {
@@ -83,13 +83,6 @@ struct Link {
   }
 };
 
-bool parseSize(const std::string& text, int& width, int& height) {
-  char x = 0;
-  std::istringstream in(text);
-  return static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF &&
-         width > 0 && height > 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -106,7 +99,7 @@ int main(int argc, char** argv) {
   app.add_flag("--autopilot", autopilot, "the scripted driver drives");
   CLI11_PARSE(app, argc, argv);
   int W = 0, H = 0;
-  if (!parseSize(size, W, H)) {
+  if (!spir::samples::parseSize(size, W, H)) {
     std::fprintf(stderr, "spir_view: --size must look like 960x720\n");
     return 2;
   }
@@ -217,12 +210,7 @@ int main(int argc, char** argv) {
           hud.background_age = toSeconds(spir::robotTime(t)) - toSeconds(front_stamp);
           hud.newest_image_age = hud.background_age;
           hud.link = "A front camera | link paper-front";
-          const double aspect = static_cast<double>(W) / H;
-          const double w = front_image.cols, h = front_image.rows;
-          const spir::PixelRect crop =
-              w / h > aspect ? spir::PixelRect{-0.5, -0.5 + 0.5 * (h - w / aspect), w, w / aspect}
-                             : spir::PixelRect{-0.5 + 0.5 * (w - h * aspect), -0.5, h * aspect, h};
-          front_compositor.compose(front_image, crop, nullptr, nullptr, &hud, view);
+          spir::samples::drawFrontView(front_compositor, front_image, hud, view);
         }
       } else {
         spir::Engine& engine = condition == 'B' ? *existing : *spir_c[{zoom, lines}];
