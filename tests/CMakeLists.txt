@@ -49,15 +49,20 @@ spir_add_test_suite(spir_engine_tests
 
 
 # The samples' own logic (log format, simulator, importer, replay) against
-# ground truth and real data.
-set(SPIR_TEST_LIBS spir_sample_common)
-spir_add_test_suite(spir_sample_tests
-  samples/kitti_test.cpp
-  samples/log_test.cpp
-  samples/replay_test.cpp
-)
-
-add_subdirectory(package_consumer)
+# ground truth and real data. The replay tests share one simulated drive,
+# written once by a CTest fixture (each test case runs as its own process).
+set(SPIR_SAMPLE_TEST_LOG ${CMAKE_CURRENT_BINARY_DIR}/sample_tests_log)
+add_executable(spir_sample_tests samples/kitti_test.cpp samples/log_test.cpp samples/replay_test.cpp)
+target_link_libraries(spir_sample_tests PRIVATE spir_test_support spir_sample_common)
+target_compile_definitions(spir_sample_tests PRIVATE SPIR_SAMPLE_TEST_LOG="${SPIR_SAMPLE_TEST_LOG}")
+spir_set_warnings(spir_sample_tests)
+add_test(NAME Sample.Tests.SimulateSharedLog
+         COMMAND spir_sample_tests --gtest_filter=Replay.WritesTheSharedLog)
+set_tests_properties(Sample.Tests.SimulateSharedLog PROPERTIES
+  FIXTURES_SETUP sample_log TIMEOUT 600 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED sample_log
+                                ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 
 # spir_view under a virtual X server, driven by keys, checked by screenshots.
 if(SPIR_BUILD_SAMPLES)
@@ -70,5 +75,5 @@ if(SPIR_BUILD_SAMPLES)
                    $<TARGET_FILE:spir_view> $<TARGET_FILE:x11_screenshot>
                    ${CMAKE_CURRENT_BINARY_DIR}/spir_view_xvfb)
   set_tests_properties(Sample.View.DrivesUnderXvfb PROPERTIES
-    TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS: spir_view" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+    TIMEOUT 200 PASS_REGULAR_EXPRESSION "PASS: spir_view" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()

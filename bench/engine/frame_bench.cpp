@@ -18,13 +18,14 @@
 #include <tbb/global_control.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 
 namespace {
 
 const std::filesystem::path kShared = SPIR_SHARED_DATA_DIR;
 
-std::optional<spir::RobotModel> model(int which) {
+std::optional<spir::RobotModel> loadModel(int which) {
   if (which == 0) return spir::defaultRobotModel();
   if (which == 2) {
     // A 448-segment sphere (200,704 triangles) in the UGV's body box.
@@ -38,6 +39,15 @@ std::optional<spir::RobotModel> model(int which) {
   spir::UrdfOptions options;
   options.packages = {{"husky_description", kShared / "husky"}};
   return spir::loadUrdfModel(urdf, options);
+}
+
+// Each model is loaded once per process (the Husky's Collada files take a
+// while), then copied for each benchmark's engine.
+std::optional<spir::RobotModel> model(int which) {
+  static std::map<int, std::optional<spir::RobotModel>> loaded;
+  auto it = loaded.find(which);
+  if (it == loaded.end()) it = loaded.emplace(which, loadModel(which)).first;
+  return it->second;
 }
 
 // An engine on a gentle left curve at 1 m/s: states at 50 Hz for 20 s,
@@ -107,7 +117,7 @@ BENCHMARK(BM_EngineFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Args: model, width, height, AA, threads. 30 frames per iteration through
+// Args: model, width, height, AA, threads. 10 frames per iteration through
 // the pipeline, unpaced; the display clock advances 1/30 s a frame, so every
 // frame moves the robot and re-steers the wheels.
 void BM_Pipeline(benchmark::State& state) {
@@ -128,7 +138,7 @@ void BM_Pipeline(benchmark::State& state) {
                              benchmark::DoNotOptimize(frame.data);
                              with_background += info.has_background;
                            });
-  constexpr int kFrames = 30;
+  constexpr int kFrames = 10;
   for (auto _ : state) source.run(kFrames);
   if (with_background != source.stats().delivered) state.SkipWithError("frames without background");
   rateCounters(state, static_cast<double>(state.iterations()) * kFrames);

@@ -152,6 +152,7 @@ int main(int argc, char** argv) {
     std::map<char, int> keys;
     int frames = 0;
     double drawn_ms = 0.0;
+    bool announced = false;
 
     const auto start = std::chrono::steady_clock::now();
     double next_pose = 0.0, next_image = 0.0;
@@ -214,7 +215,13 @@ int main(int argc, char** argv) {
         }
       } else {
         spir::Engine& engine = condition == 'B' ? *existing : *spir_c[{zoom, lines}];
-        engine.renderFrame(now, view);
+        const spir::FrameInfo info = engine.renderFrame(now, view);
+        if (info.has_background && !announced) {
+          // Said once, for whoever drives this from a script: the view is live.
+          std::printf("ready: first SPIR frame with a background at %.2f s\n", t);
+          std::fflush(stdout);
+          announced = true;
+        }
       }
       drawn_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - drawn).count();
       ++frames;

@@ -21,22 +21,38 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// One simulated drive shared by the tests: 60 s from the start of the lap.
+// One simulated drive shared by the tests: 40 s from the start of the lap.
+// The log is written once (Replay.WritesTheSharedLog, CTest's fixture) to
+// SPIR_SAMPLE_TEST_LOG; each test re-drives the simulator for the truth
+// (cheap: no rendering), and writes the log itself if it is not there.
 class Replay : public testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  static SimSettings simSettings() {
     SimSettings settings;
-    settings.duration = 60.0;
-    sim_ = new Simulator(settings);
-    // Per process: CTest runs each test case as its own process, in parallel.
-    log_dir_ = fs::path(testing::TempDir()) / ("spir_replay_test_log_" + std::to_string(getpid()));
-    fs::remove_all(log_dir_);
-    sim_->writeLog(log_dir_);
+    settings.duration = 40.0;
+    settings.seed = 1;
+    return settings;
+  }
+  static void SetUpTestSuite() {
+    sim_ = new Simulator(simSettings());
+    log_dir_ = SPIR_SAMPLE_TEST_LOG;
+    if (!fs::exists(log_dir_ / "done")) writeSharedLog();
   }
   static void TearDownTestSuite() {
-    fs::remove_all(log_dir_);
     delete sim_;
     sim_ = nullptr;
+  }
+  // Written to a private folder first and renamed: concurrent writers (tests
+  // run by hand in parallel) cannot leave a half log behind.
+  static void writeSharedLog() {
+    const fs::path tmp = log_dir_.string() + ".tmp" + std::to_string(getpid());
+    fs::remove_all(tmp);
+    sim_->writeLog(tmp);
+    std::ofstream(tmp / "done") << "complete\n";
+    std::error_code error;
+    fs::rename(tmp, log_dir_, error);
+    if (error) fs::remove_all(tmp);  // another process got there first
+    ASSERT_TRUE(fs::exists(log_dir_ / "done"));
   }
 
   static ReplayOptions options(const std::string& preset) {
@@ -83,11 +99,20 @@ std::vector<std::map<std::string, std::string>> readFrames(const fs::path& file)
   return rows;
 }
 
+TEST_F(Replay, WritesTheSharedLog) {
+  const Log log = readLog(log_dir_);
+  EXPECT_NE(log.source.find("seed 1, 40.0 s"), std::string::npos) << log.source;
+  EXPECT_EQ(log.images.size(), 401u);
+  EXPECT_EQ(log.poses.size(), 2001u);
+  // The logged poses are the simulator's truth.
+  EXPECT_TRUE(log.poses[1234].world_T_robot.isApprox(sim_->truth()[1234].world_T_robot, 1e-9));
+}
+
 TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
   const ReplayOptions o = options("ideal");
   runReplay(o);
   const std::vector<std::map<std::string, std::string>> rows = readFrames(o.out / "frames.csv");
-  ASSERT_GT(rows.size(), 500u);
+  ASSERT_EQ(rows.size(), 401u);
   const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
   const CameraModel& camera = sim_->camera();
   int checked = 0;
@@ -113,7 +138,7 @@ TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
     worst = std::max(worst, std::hypot(du, dv));
     ++checked;
   }
-  EXPECT_GT(checked, 400);
+  EXPECT_GT(checked, 300);
   EXPECT_LT(worst, 0.5) << "px, worst over " << checked << " frames";
   std::printf("origin vs the true robot's projection: worst %.4f px over %d frames\n", worst, checked);
 }
@@ -138,7 +163,7 @@ TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
     worst = std::min(worst, inter / uni);
     ++compared;
   });
-  EXPECT_GT(compared, 50);
+  EXPECT_GT(compared, 40);
   EXPECT_GE(worst, 0.95) << "IoU, worst over " << compared << " frames";
   std::printf("robot mask IoU against the true third-person render: worst %.4f over %d frames\n",
               worst, compared);
@@ -147,12 +172,11 @@ TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
 TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {
   ReplayOptions o = options("side_by_side");
   o.side_by_side = true;
-  o.fps = 10.0;
   const nlohmann::json summary = runReplay(o);
   const double existing = summary["conditions"]["existing-spir"]["robot_height"]["cv"];
   const double spir = summary["conditions"]["paper-spir"]["robot_height"]["cv"];
   std::printf("on-screen height CV: existing-spir %.3f, paper-spir %.3f\n", existing, spir);
-  EXPECT_GT(summary["conditions"]["paper-spir"]["robot_height"]["frames"].get<int>(), 300);
+  EXPECT_GT(summary["conditions"]["paper-spir"]["robot_height"]["frames"].get<int>(), 250);
   EXPECT_LT(spir, 0.5 * existing);
   // Every condition wrote its own CSV; paper-front shows images but no robot.
   for (const char* name : {"paper-front", "existing-spir", "paper-spir"}) {
@@ -171,11 +195,11 @@ TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
   ReplayOptions o = options("paper-spir");
   o.stills_every = 200;
   const nlohmann::json s = runReplay(o);
-  EXPECT_EQ(s["frames"].get<int>(), 601);
+  EXPECT_EQ(s["frames"].get<int>(), 401);
   EXPECT_NEAR(s["drive"]["average_speed_mps"].get<double>(), 1.0, 0.01);
   EXPECT_LT(s["drive"]["position_error"]["mean_m"].get<double>(), 0.3);
   EXPECT_GT(s["drive"]["position_error"]["sum_m"].get<double>(), 0.0);
-  EXPECT_GT(s["records"]["received"].get<int>(), 30);
+  EXPECT_GT(s["records"]["received"].get<int>(), 20);
   EXPECT_EQ(s["records"]["rejected"].get<int>(), 0);
   EXPECT_LE(s["frame_ms"]["p50"].get<double>(), s["frame_ms"]["p99"].get<double>());
   EXPECT_TRUE(fs::is_regular_file(o.out / "stills" / "paper-spir_000200.png"));

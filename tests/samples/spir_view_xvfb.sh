@@ -14,16 +14,36 @@ xvfb=$!
 viewer=
 trap 'kill $viewer $xvfb 2>/dev/null || true' EXIT
 export DISPLAY=$display
+# Under ASan: the GUI libraries' own exit-time allocations are not spir's.
+export LSAN_OPTIONS="suppressions=$(cd "$(dirname "$0")" && pwd)/lsan_gui.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+
 for _ in $(seq 50); do xdotool getmouselocation >/dev/null 2>&1 && break; sleep 0.1; done
 
-"$view" --size 640x480 --autopilot --max-seconds 60 >"$out/view.log" 2>&1 &
+"$view" --size 640x480 --autopilot --max-seconds 100 >"$out/view.log" 2>&1 &
 viewer=$!
-window=$(timeout 20 xdotool search --sync --name '^spir_view$' | head -1)
+window=$(timeout 60 xdotool search --sync --name '^spir_view$' | head -1)
 [[ -n $window ]] || { echo "FAIL: no spir_view window"; cat "$out/view.log"; exit 1; }
 xdotool windowmove "$window" 0 0 windowfocus --sync "$window" || true
-sleep 6  # the first images cross the link (1.9 s late) and the view settles
 
-press() { xdotool key --delay 50 "$@"; sleep 0.8; }
+# Waits until view.log has N lines matching a pattern (slow builds: up to 60 s).
+await() {
+  local pattern=$1 count=$2
+  for _ in $(seq 600); do
+    (( $(grep -c -- "$pattern" "$out/view.log" || true) >= count )) && { sleep 0.5; return 0; }
+    kill -0 "$viewer" 2>/dev/null || { echo "FAIL: spir_view exited"; cat "$out/view.log"; exit 1; }
+    sleep 0.1
+  done
+  echo "FAIL: spir_view never said '$pattern'"; cat "$out/view.log"; exit 1
+}
+keys=0
+press() {  # one key at a time, each acknowledged before the next
+  for key in "$@"; do
+    xdotool key "$key"
+    keys=$((keys + 1))
+    await "^key '" "$keys"
+  done
+}
+await "^ready: first SPIR frame" 1  # the first images crossed the link (1.9 s late)
 "$shot" "$out/spir.png" | tee "$out/stats.txt"
 press c   # C -> A, the front camera
 "$shot" "$out/front.png" | tee -a "$out/stats.txt"
