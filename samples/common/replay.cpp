@@ -191,8 +191,9 @@ class Run {
     rf.image = &out;
     std::string row = std::to_string(frame) + "," + num(toSeconds(now), 4) + ",";
     double ms = 0.0;
+    FrameInfo info;  // outlives the callback below, which sees it through rf.info
     if (engine_) {
-      const FrameInfo info = engine_->renderFrame(now, out);
+      info = engine_->renderFrame(now, out);
       ms = info.render_ms;
       rf.info = &info;
       rf.engine = engine_.get();

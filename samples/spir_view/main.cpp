@@ -176,12 +176,14 @@ int main(int argc, char** argv) {
         next_pose += 0.02;
         spir_link.offerPose(state);
         front_link.offerPose(state);
-        if (next_pose > next_image) {
-          next_image += 0.1;
+        // A camera frame is due; when this machine renders the world slower
+        // than real time, the camera drops frames: at most one a display frame.
+        if (next_pose > next_image && next_image + 0.1 > t) {
           sim.renderOnboard(state, camera_frame);
           spir_link.offerImage(camera_frame, state, sim.camera(), robot.robot_T_camera);
           front_link.offerImage(camera_frame, state, sim.camera(), robot.robot_T_camera);
         }
+        while (next_image < next_pose) next_image += 0.1;
       }
       // The station side: what arrived goes into every engine of its link.
       const StationTime now = spir::stationTime(t);
