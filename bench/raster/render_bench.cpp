@@ -175,24 +175,34 @@ BENCHMARK(BM_Lines)
     ->Args({1920, 1080})
     ->Unit(benchmark::kMicrosecond);
 
+// What the compose benchmarks blend: the UGV's layer, empty lines, a noise
+// background and a HUD, at the output size.
+struct ComposeScene {
+  spir::RobotLayer robot;
+  spir::LineLayer lines;
+  cv::Mat background;
+  cv::Mat out;
+  spir::HudInfo hud{1.9, 0.5, 1.9, 1.6, "paper-spir", false};
+  spir::PixelRect crop;
+
+  ComposeScene(int w, int h)
+      : background(480, 640, CV_8UC3), out(h, w, CV_8UC3), crop{100.0, 80.0, 400.0, 400.0 * h / w} {
+    const View v = view(*caster(kUgv), w, h);
+    caster(kUgv)->render(v.camera, v.robot_T_camera, {}, robot);
+    lines.clear(w, h);
+    cv::randu(background, cv::Scalar::all(0), cv::Scalar::all(255));
+  }
+};
+
 // Compose: resample a 640x480 background crop to the output, blend the
 // robot and line layers, draw the HUD.
 void BM_Compose(benchmark::State& state) {
-  const int w = static_cast<int>(state.range(0));
-  const int h = static_cast<int>(state.range(1));
-  const View v = view(*caster(kUgv), w, h);
-  spir::RobotLayer robot;
-  caster(kUgv)->render(v.camera, v.robot_T_camera, {}, robot);
-  spir::LineLayer lines;
-  lines.clear(w, h);
-  cv::Mat background(480, 640, CV_8UC3);
-  cv::randu(background, cv::Scalar::all(0), cv::Scalar::all(255));
-  cv::Mat out(h, w, CV_8UC3);
+  ComposeScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   spir::Compositor compositor;
-  const spir::HudInfo hud{1.9, 0.5, 1.9, 1.6, "paper-spir", false};
   for (auto _ : state) {
-    compositor.compose(background, {100.0, 80.0, 400.0, 400.0 * h / w}, &robot, &lines, &hud, out);
-    benchmark::DoNotOptimize(out.data);
+    compositor.compose(scene.background, scene.crop, &scene.robot, &scene.lines, &scene.hud,
+                       scene.out);
+    benchmark::DoNotOptimize(scene.out.data);
   }
   frameCounters(state);
 }
@@ -205,27 +215,16 @@ BENCHMARK(BM_Compose)
 // The compose stages one at a time (the pipeline runs them apart). Arg 2:
 // 0 resample the crop only, 1 robot and lines over it only, 2 the HUD only.
 void BM_ComposeStage(benchmark::State& state) {
-  const int w = static_cast<int>(state.range(0));
-  const int h = static_cast<int>(state.range(1));
-  const View v = view(*caster(kUgv), w, h);
-  spir::RobotLayer robot;
-  caster(kUgv)->render(v.camera, v.robot_T_camera, {}, robot);
-  spir::LineLayer lines;
-  lines.clear(w, h);
-  cv::Mat background(480, 640, CV_8UC3);
-  cv::randu(background, cv::Scalar::all(0), cv::Scalar::all(255));
-  cv::Mat out(h, w, CV_8UC3);
+  ComposeScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const spir::Compositor compositor;
-  const spir::HudInfo hud{1.9, 0.5, 1.9, 1.6, "paper-spir", false};
-  const spir::PixelRect crop{100.0, 80.0, 400.0, 400.0 * h / w};
-  compositor.resample(background, crop, out);
+  compositor.resample(scene.background, scene.crop, scene.out);
   for (auto _ : state) {
     switch (state.range(2)) {
-      case 0: compositor.resample(background, crop, out); break;
-      case 1: compositor.overlay(&robot, &lines, nullptr, out); break;
-      default: compositor.overlay(nullptr, nullptr, &hud, out); break;
+      case 0: compositor.resample(scene.background, scene.crop, scene.out); break;
+      case 1: compositor.overlay(&scene.robot, &scene.lines, nullptr, scene.out); break;
+      default: compositor.overlay(nullptr, nullptr, &scene.hud, scene.out); break;
     }
-    benchmark::DoNotOptimize(out.data);
+    benchmark::DoNotOptimize(scene.out.data);
   }
   frameCounters(state);
 }
