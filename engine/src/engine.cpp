@@ -146,13 +146,14 @@ void Engine::plan(StationTime now, FrameWork& work) {
   info.origin_px = info.zoom->output.project(work.camera_T_robot.translation());
 
   HudInfo& hud = work.hud;
-  hud = HudInfo{};
+  // Field by field, not `hud = HudInfo{}`: the label's string keeps its
+  // buffer from frame to frame instead of reallocating it.
   hud.background_age = (robot_now - record.stamp).count();
   hud.pose_age = (robot_now - latest->stamp).count();
-  if (const RecordPtr newest = records_.newest())
-    hud.newest_image_age = (robot_now - newest->stamp).count();
+  const RecordPtr newest = records_.newest();
+  hud.newest_image_age = newest ? (robot_now - newest->stamp).count() : 0.0;
   hud.zoom = info.zoom->s;
-  hud.link = settings_.link_label;
+  hud.link.assign(settings_.link_label);
   hud.fallback = selection.fallback();
   info.stale = compositor_.stale(hud);
 }

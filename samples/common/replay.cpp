@@ -122,9 +122,14 @@ class Run {
     const bool sized = link_.settings().images.bit_rate > 0.0;
     for (const LogImage& image : log.images) {
       image_stamps.push_back(image.stamp);
-      // With a bit rate the re-encoded size matters; else the logged size will do.
-      image_bytes.push_back(sized ? jpegAtLinkQuality(image).size()
-                                  : static_cast<std::size_t>(fs::file_size(image.file)));
+      // With a bit rate the re-encoded size matters (and the bytes are kept
+      // for the arrival); else the logged size will do.
+      if (sized) {
+        sized_jpegs_.push_back(jpegAtLinkQuality(image));
+        image_bytes.push_back(sized_jpegs_.back().size());
+      } else {
+        image_bytes.push_back(static_cast<std::size_t>(fs::file_size(image.file)));
+      }
     }
     arrivals_ = simulateLink(link_, pose_stamps, image_stamps, image_bytes);
 
@@ -160,7 +165,8 @@ class Run {
       }
       ++images_received_;
       const LogImage& image = log_.images[a.index];
-      std::vector<std::uint8_t> jpeg = jpegAtLinkQuality(image);
+      std::vector<std::uint8_t> jpeg =
+          sized_jpegs_.empty() ? jpegAtLinkQuality(image) : sized_jpegs_[a.index];
       if (jpeg.empty()) {
         ++images_unreadable_;
         continue;
@@ -378,6 +384,7 @@ class Run {
   const ReplayOptions& options_;
   LinkModel link_;
   std::vector<Arrival> arrivals_;
+  std::vector<std::vector<std::uint8_t>> sized_jpegs_;  // by log index, for links with a bit rate
   std::size_t next_ = 0;
   std::unique_ptr<Engine> engine_;
   // The front-camera condition's state.

@@ -74,10 +74,18 @@ struct Link {
       poses.add(d.arrival, s);
     }
   }
-  void offerImage(const cv::Mat& frame, const RobotState& s, const spir::CameraModel& camera,
-                  const spir::Pose3& robot_T_camera) {
-    std::vector<std::uint8_t> jpeg = model.encodeImage(frame);
-    for (const spir::Delivery& d : model.channel(spir::Stream::kImages).offer(s.stamp, jpeg.size())) {
+  // A camera frame is offered in two steps, so that it is rendered and
+  // encoded only when some link will deliver it: offer() decides (a link with
+  // a bit rate needs the size first, so it gets the encoded bytes up front),
+  // then send() queues the deliveries with the bytes.
+  bool needsSize() const { return model.settings().images.bit_rate > 0.0; }
+  std::vector<spir::Delivery> offer(spir::RobotTime stamp, std::size_t bytes) {
+    return model.channel(spir::Stream::kImages).offer(stamp, bytes);
+  }
+  void send(const std::vector<spir::Delivery>& deliveries, std::vector<std::uint8_t> jpeg,
+            const RobotState& s, const spir::CameraModel& camera,
+            const spir::Pose3& robot_T_camera) {
+    for (const spir::Delivery& d : deliveries) {
       images.add(d.arrival, {s.stamp, jpeg, camera, robot_T_camera, s.world_T_robot});
     }
   }
@@ -143,6 +151,7 @@ int main(int argc, char** argv) {
     cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
     cv::Mat view(H, W, CV_8UC3);
     cv::Mat camera_frame;
+    spir::RobotTime camera_frame_stamp = spir::robotTime(-1.0);  // what camera_frame shows
     RobotState state;
     state.stamp = spir::robotTime(0.0);
     state.world_T_robot = sim.course().poseAt(0.0);
@@ -179,9 +188,22 @@ int main(int argc, char** argv) {
         // A camera frame is due; when this machine renders the world slower
         // than real time, the camera drops frames: at most one a display frame.
         if (next_pose > next_image && next_image + 0.1 > t) {
-          sim.renderOnboard(state, camera_frame);
-          spir_link.offerImage(camera_frame, state, sim.camera(), robot.robot_T_camera);
-          front_link.offerImage(camera_frame, state, sim.camera(), robot.robot_T_camera);
+          // Rendered and encoded only for a link that will send it (the paper's
+          // links send one camera frame in 7 or 14).
+          const bool sized = spir_link.needsSize() || front_link.needsSize();
+          if (sized) sim.renderOnboard(state, camera_frame);
+          for (Link* link : {&spir_link, &front_link}) {
+            std::vector<std::uint8_t> jpeg;
+            if (sized) jpeg = link->model.encodeImage(camera_frame);
+            const std::vector<spir::Delivery> deliveries = link->offer(state.stamp, jpeg.size());
+            if (deliveries.empty()) continue;
+            if (!sized) {
+              if (camera_frame_stamp != state.stamp) sim.renderOnboard(state, camera_frame);
+              camera_frame_stamp = state.stamp;
+              jpeg = link->model.encodeImage(camera_frame);
+            }
+            link->send(deliveries, std::move(jpeg), state, sim.camera(), robot.robot_T_camera);
+          }
         }
         while (next_image < next_pose) next_image += 0.1;
       }

@@ -1,6 +1,6 @@
 #include "spir/engine/engine.h"
 
-#include "test_support.h"
+#include "engine_inputs.h"
 
 #include <gtest/gtest.h>
 
@@ -11,12 +11,8 @@
 namespace spir {
 namespace {
 
-const CameraModel kCamera = CameraModel::fromVerticalFov(640, 480, 60.0 * M_PI / 180.0);
-
-const std::vector<std::uint8_t>& frameJpeg() {
-  static const std::vector<std::uint8_t> jpeg = encodeJpeg(test::testCard(640, 480), 50);
-  return jpeg;
-}
+using test::frameJpeg;
+using test::kCamera;
 
 // Straight along +x at 1 m/s.
 RobotState stateAt(double t, double steering = 0.0) {
