@@ -196,6 +196,11 @@ struct SamplePattern {
 };
 constexpr SamplePattern kSamples;
 
+// 4 offsets on a rotated grid (4 distinct x and y), for edges between two
+// robot surfaces: the pattern of 4x MSAA.
+constexpr float kSamples4[4][2] = {
+    {-0.125f, -0.375f}, {0.375f, -0.125f}, {0.125f, 0.375f}, {-0.375f, 0.125f}};
+
 // One shaded sample: linear colour, camera depth and the surface key.
 struct Sample {
   Eigen::Vector3f colour = Eigen::Vector3f::Zero();
@@ -394,6 +399,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
 
   std::atomic<std::size_t> primary{0};
   std::atomic<std::size_t> refined{0};
+  std::atomic<std::size_t> refined_interior{0};
   const tbb::blocked_range2d<int> tiles(region.y, region.y + region.height, 16, region.x,
                                         region.x + region.width, 16);
 
@@ -431,51 +437,87 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     primary += rays;
   });
 
-  // Pass 2: 16 stratified samples where the surface changes nearby.
+  // Pass 2: where a pixel's centre key differs from one of its four
+  // neighbours', the surface changes inside it or next to it. A silhouette
+  // pixel (a miss there or beside it) gets 16 samples in one packet; an
+  // edge between two robot surfaces, where coverage stays 1 and only the
+  // colour blends, gets 4, and four such pixels share a packet.
   if (shading.antialias || shading.supersample_everything) {
+    const int rx0 = region.x, ry0 = region.y;
+    const int rx1 = region.x + region.width - 1, ry1 = region.y + region.height - 1;
     detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
       alignas(64) RTCRayHit16 rh;
       std::array<Eigen::Vector2f, 16> at;
       std::array<Eigen::Vector3f, 16> dirs;
-      std::size_t count = 0;
-      for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
-        for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
-          const int key = out.key.at<int>(y, x);
-          bool edge = shading.supersample_everything;
-          for (int dy = -1; dy <= 1 && !edge; ++dy) {
-            for (int dx = -1; dx <= 1 && !edge; ++dx) {
-              const int nx = x + dx;
-              const int ny = y + dy;
-              // Outside the bounds there is no robot.
-              const int other = region.contains({nx, ny}) ? out.key.at<int>(ny, nx) : 0;
-              edge = other != key;
-            }
+      std::array<cv::Point, 4> queued;
+      int nqueued = 0;
+      std::size_t outline = 0;
+      std::size_t interior = 0;
+      // Averages `count` consecutive samples from lane `first` into pixel p.
+      const auto resolve = [&](cv::Point p, int first, int count) {
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+        int hits = 0;
+        float depth = kInf;
+        for (int i = first; i < first + count; ++i) {
+          const Sample s = shade(rh, i, dirs[static_cast<std::size_t>(i)]);
+          if (s.key == 0) continue;
+          sum += s.colour;
+          depth = std::min(depth, s.depth);
+          ++hits;
+        }
+        out.alpha.at<float>(p) = shading.opacity * static_cast<float>(hits) / static_cast<float>(count);
+        out.depth.at<float>(p) = depth;
+        if (hits > 0) out.colour.at<cv::Vec3b>(p) = toSrgb(sum / static_cast<float>(hits));
+      };
+      const auto flushInterior = [&] {
+        if (nqueued == 0) return;
+        for (int q = 0; q < nqueued; ++q) {
+          for (int k = 0; k < 4; ++k) {
+            at[static_cast<std::size_t>(4 * q + k)] = {queued[q].x + kSamples4[k][0],
+                                                       queued[q].y + kSamples4[k][1]};
           }
+        }
+        cast16(at, 4 * nqueued, dirs, rh);
+        for (int q = 0; q < nqueued; ++q) resolve(queued[q], 4 * q, 4);
+        interior += static_cast<std::size_t>(nqueued);
+        nqueued = 0;
+      };
+      for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+        const int* row = out.key.ptr<int>(y);
+        const int* above = y > ry0 ? out.key.ptr<int>(y - 1) : nullptr;
+        const int* below = y < ry1 ? out.key.ptr<int>(y + 1) : nullptr;
+        for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
+          const int key = row[x];
+          // Outside the bounds there is no robot: key 0.
+          const int left = x > rx0 ? row[x - 1] : 0;
+          const int right = x < rx1 ? row[x + 1] : 0;
+          const int up = above ? above[x] : 0;
+          const int down = below ? below[x] : 0;
+          const bool edge = shading.supersample_everything || left != key || right != key ||
+                            up != key || down != key;
           if (!edge) continue;
+          const bool on_outline = shading.supersample_everything || key == 0 || left == 0 ||
+                                  right == 0 || up == 0 || down == 0;
+          if (!on_outline) {
+            queued[nqueued++] = {x, y};
+            if (nqueued == 4) flushInterior();
+            continue;
+          }
           for (int k = 0; k < 16; ++k) at[k] = {x + kSamples[k][0], y + kSamples[k][1]};
           cast16(at, 16, dirs, rh);
-          Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-          int hits = 0;
-          float depth = kInf;
-          for (int i = 0; i < 16; ++i) {
-            const Sample s = shade(rh, i, dirs[i]);
-            if (s.key == 0) continue;
-            sum += s.colour;
-            depth = std::min(depth, s.depth);
-            ++hits;
-          }
-          out.alpha.at<float>(y, x) = shading.opacity * static_cast<float>(hits) / 16.0f;
-          out.depth.at<float>(y, x) = depth;
-          if (hits > 0) out.colour.at<cv::Vec3b>(y, x) = toSrgb(sum / static_cast<float>(hits));
-          ++count;
+          resolve({x, y}, 0, 16);
+          ++outline;
         }
       }
-      refined += count;
+      flushInterior();
+      refined += outline + interior;
+      refined_interior += interior;
     });
   }
   stats.primary_rays = primary.load();
   stats.refined_pixels = refined.load();
-  stats.extra_rays = 16 * stats.refined_pixels;
+  stats.interior_pixels = refined_interior.load();
+  stats.extra_rays = 16 * (stats.refined_pixels - stats.interior_pixels) + 4 * stats.interior_pixels;
   return stats;
 }
 

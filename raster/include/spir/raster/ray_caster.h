@@ -8,9 +8,12 @@
 //
 // Rays are cast only inside the screen bounds of the model, in 4x4 packets,
 // tiles in parallel (TBB; the library never sets the thread count). With
-// anti-aliasing on, each pixel first gets one ray at its centre; pixels where
-// the surface (part, material) or the silhouette changes within their 3x3
-// neighbourhood are then re-cast with 16 samples, stratified and N-rooks.
+// anti-aliasing on, each pixel first gets one ray at its centre; pixels whose
+// surface key (part, material, or none) differs from a 4-neighbour's are then
+// re-cast: 16 samples, stratified and N-rooks, where the silhouette is (a
+// miss at the pixel or a neighbour: coverage changes), and 4 on a rotated
+// grid at an edge between two robot surfaces (coverage stays 1; only the
+// colour blends).
 //
 // Embree is hidden: no Embree type appears here. Embree errors surface as
 // RasterError.
@@ -64,7 +67,8 @@ struct RobotLayer {
 
 struct RenderStats {
   std::size_t primary_rays = 0;
-  std::size_t refined_pixels = 0;
+  std::size_t refined_pixels = 0;   ///< pixels re-cast (silhouette + interior)
+  std::size_t interior_pixels = 0;  ///< of those, edges between robot surfaces (4 samples)
   std::size_t extra_rays = 0;
   cv::Rect bounds;
 };
