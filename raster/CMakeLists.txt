@@ -9,6 +9,7 @@ add_library(spir_raster
   src/compositor.cpp
   src/lines.cpp
   src/mesh.cpp
+  src/resample.cpp
   src/ray_caster.cpp
   src/robot_model.cpp
 )

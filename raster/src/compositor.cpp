@@ -1,5 +1,7 @@
 #include "spir/raster/compositor.h"
 
+#include "resample.h"
+
 #include <opencv2/imgproc.hpp>
 
 #include <cstdio>
@@ -66,13 +68,7 @@ void Compositor::resample(const cv::Mat& background, const PixelRect& crop, cv::
   if (out.empty() || out.type() != CV_8UC3) {
     throw std::invalid_argument("Compositor: resample needs a sized CV_8UC3 output");
   }
-  const cv::Size size = out.size();
-  // Output pixel x' shows source point crop.x + (x' + 0.5) * crop.width / W.
-  const double sx = crop.width / size.width;
-  const double sy = crop.height / size.height;
-  const cv::Matx23d output_to_source(sx, 0, crop.x + 0.5 * sx, 0, sy, crop.y + 0.5 * sy);
-  cv::warpAffine(background, out, output_to_source, size, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                 cv::BORDER_CONSTANT, cv::Scalar(settings_.border));
+  detail::resampleBilinear(background, crop, settings_.border, out);
 }
 
 void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const HudInfo* hud,

@@ -60,6 +60,64 @@ TEST(Compositor, CropsPastTheImageArePaddedWithTheBorderColour) {
   EXPECT_EQ(out.at<cv::Vec3b>(100, 310), cv::Vec3b(1, 2, 3));
 }
 
+// Exact bilinear interpolation in double precision, border colour past the
+// image: what the fixed-point resample must match within a level.
+cv::Vec3b bilinearReference(const cv::Mat& src, double u, double v, const cv::Vec3b& border) {
+  const double x0 = std::floor(u);
+  const double y0 = std::floor(v);
+  const double a = u - x0;
+  const double b = v - y0;
+  const auto at = [&](double x, double y) {
+    if (x < 0 || y < 0 || x >= src.cols || y >= src.rows) return border;
+    return src.at<cv::Vec3b>(static_cast<int>(y), static_cast<int>(x));
+  };
+  cv::Vec3b out;
+  for (int c = 0; c < 3; ++c) {
+    const double value = (1 - b) * ((1 - a) * at(x0, y0)[c] + a * at(x0 + 1, y0)[c]) +
+                         b * ((1 - a) * at(x0, y0 + 1)[c] + a * at(x0 + 1, y0 + 1)[c]);
+    out[c] = cv::saturate_cast<uchar>(value);
+  }
+  return out;
+}
+
+TEST(Compositor, ResampleIsBilinearWithinOneLevel) {
+  cv::Mat background(120, 160, CV_8UC3);
+  cv::RNG rng(11);
+  rng.fill(background, cv::RNG::UNIFORM, 0, 256);  // the hardest case: every pixel differs
+  CompositorSettings settings;
+  settings.border = {7, 130, 250};
+  const Compositor compositor(settings);
+  struct Case {
+    PixelRect crop;
+    cv::Size out;
+  };
+  const Case cases[] = {
+      {{-0.5, -0.5, 160, 120}, {160, 120}},       // identity
+      {{30.3, 20.7, 160 / 2.7, 120 / 2.7}, {320, 180}},  // zoom 2.7 off centre, other aspect
+      {{-12.25, 90.6, 64.0, 48.0}, {97, 61}},     // past the left and bottom edges
+      {{10.1, 5.9, 150.0, 110.0}, {61, 47}},      // shrinking
+      {{200.0, -80.0, 20.0, 20.0}, {16, 16}},     // wholly outside: border only
+  };
+  for (const Case& c : cases) {
+    cv::Mat out(c.out, CV_8UC3);
+    compositor.resample(background, c.crop, out);
+    const double sx = c.crop.width / c.out.width;
+    const double sy = c.crop.height / c.out.height;
+    int worst = 0;
+    for (int y = 0; y < out.rows; ++y) {
+      for (int x = 0; x < out.cols; ++x) {
+        const cv::Vec3b expected = bilinearReference(
+            background, c.crop.x + (x + 0.5) * sx, c.crop.y + (y + 0.5) * sy, settings.border);
+        for (int k = 0; k < 3; ++k) {
+          worst = std::max(worst, std::abs(out.at<cv::Vec3b>(y, x)[k] - expected[k]));
+        }
+      }
+    }
+    EXPECT_LE(worst, 1) << "crop " << c.crop.x << "," << c.crop.y << " " << c.crop.width << "x"
+                        << c.crop.height << " to " << c.out.width << "x" << c.out.height;
+  }
+}
+
 TEST(Compositor, TheRobotHidesLinesBehindItAndNotThoseInFront) {
   const cv::Mat background(100, 100, CV_8UC3, cv::Scalar(0, 0, 0));
   RobotLayer robot;

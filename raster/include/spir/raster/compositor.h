@@ -55,7 +55,8 @@ class Compositor {
   /// compose() in two steps, for a pipeline that runs them as separate
   /// stages. Both are const and may run on several threads at once (each
   /// with its own `out`). resample(): the crop of the background into `out`
-  /// (CV_8UC3 of the output size; created when empty).
+  /// (CV_8UC3 of the output size), by separable fixed-point bilinear
+  /// interpolation within one level of exact; rows in parallel (TBB).
   void resample(const cv::Mat& background, const PixelRect& crop, cv::Mat& out) const;
   /// overlay(): robot and lines over `out` (CV_8UC3) ordered by depth, then
   /// the HUD. Layers may be null and must have out's size.

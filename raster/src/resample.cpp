@@ -1,0 +1,133 @@
+#include "resample.h"
+
+#include "parallel.h"
+
+#include <tbb/blocked_range.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+namespace spir::detail {
+
+namespace {
+
+constexpr int kBits = 8;
+constexpr int kOne = 1 << kBits;
+
+// Where one output column (or row) reads: taps `first` and `first + 1` of the
+// source padded with one border pixel at each end (index 0 and n + 1), and
+// the weight of the second tap out of kOne.
+struct Tap {
+  int first;
+  int weight;
+};
+
+std::vector<Tap> taps(int out_size, int src_size, double start, double step) {
+  std::vector<Tap> table(static_cast<std::size_t>(out_size));
+  for (int i = 0; i < out_size; ++i) {
+    const double at = start + (i + 0.5) * step;  // source coordinate
+    const double floor = std::floor(at);
+    int weight = static_cast<int>(std::lround((at - floor) * kOne));
+    // Padded index of the tap at or left of `at`: source pixel k is k + 1.
+    long first = static_cast<long>(floor) + 1;
+    if (weight == kOne) {
+      weight = 0;
+      ++first;
+    }
+    if (first < 0) {
+      first = 0;  // both taps would be border: all weight on the border tap
+      weight = 0;
+    } else if (first > src_size) {
+      first = src_size;  // all weight on the far border tap
+      weight = kOne;
+    }
+    table[static_cast<std::size_t>(i)] = {static_cast<int>(first), weight};
+  }
+  return table;
+}
+
+// Blends two interpolated rows into an output row. Separate, with restrict
+// pointers, so that the compiler vectorises it (a uint8_t store may
+// otherwise alias the inputs).
+void vertical(const std::uint8_t* __restrict top, const std::uint8_t* __restrict bottom,
+              int weight, std::size_t n, std::uint8_t* __restrict out) {
+  // 16-bit lanes: 255 * 256 + 128 fits.
+  const std::uint16_t w1 = static_cast<std::uint16_t>(weight);
+  const std::uint16_t w0 = static_cast<std::uint16_t>(kOne - weight);
+  for (std::size_t i = 0; i < n; ++i) {
+    out[i] = static_cast<std::uint8_t>(
+        static_cast<std::uint16_t>(top[i] * w0 + bottom[i] * w1 + (kOne / 2)) >> kBits);
+  }
+}
+
+}  // namespace
+
+void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b& border,
+                      cv::Mat& out) {
+  const int W = out.cols;
+  const int H = out.rows;
+  const int w = src.cols;
+  const int h = src.rows;
+  const std::vector<Tap> columns = taps(W, w, crop.x, crop.width / W);
+  const std::vector<Tap> rows = taps(H, h, crop.y, crop.height / H);
+  const std::size_t row_values = static_cast<std::size_t>(W) * 3;
+
+  parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
+    // A padded source row, and the horizontally interpolated padded rows
+    // `cached[0..1]` hold (source row index + 1; -1 when empty).
+    std::vector<std::uint8_t> padded(static_cast<std::size_t>(w + 2) * 3);
+    for (int c = 0; c < 3; ++c) {
+      padded[static_cast<std::size_t>(c)] = border[c];
+      padded[static_cast<std::size_t>(w + 1) * 3 + c] = border[c];
+    }
+    std::vector<std::uint8_t> lines[2] = {std::vector<std::uint8_t>(row_values),
+                                          std::vector<std::uint8_t>(row_values)};
+    int cached[2] = {-1, -1};
+
+    // Interpolates padded row `r` (0 and h + 1 are border) horizontally.
+    const auto horizontal = [&](int r, std::uint8_t* line) {
+      const std::uint8_t* p = padded.data();
+      if (r == 0 || r == h + 1) {
+        for (int x = 1; x <= w; ++x) {
+          std::memcpy(&padded[static_cast<std::size_t>(x) * 3], border.val, 3);
+        }
+      } else {
+        std::memcpy(&padded[3], src.ptr<std::uint8_t>(r - 1), static_cast<std::size_t>(w) * 3);
+      }
+      for (int x = 0; x < W; ++x) {
+        const Tap t = columns[static_cast<std::size_t>(x)];
+        const std::uint8_t* a = p + static_cast<std::size_t>(t.first) * 3;
+        const int w1 = t.weight;
+        const int w0 = kOne - w1;
+        std::uint8_t* o = line + static_cast<std::size_t>(x) * 3;
+        o[0] = static_cast<std::uint8_t>((a[0] * w0 + a[3] * w1 + kOne / 2) >> kBits);
+        o[1] = static_cast<std::uint8_t>((a[1] * w0 + a[4] * w1 + kOne / 2) >> kBits);
+        o[2] = static_cast<std::uint8_t>((a[2] * w0 + a[5] * w1 + kOne / 2) >> kBits);
+      }
+    };
+    // The cached line for padded row r, interpolating it if needed; `keep`
+    // is the slot the caller still needs.
+    const auto line = [&](int r, int keep) -> const std::uint8_t* {
+      for (int k = 0; k < 2; ++k) {
+        if (cached[k] == r) return lines[k].data();
+      }
+      const int slot = keep == 0 ? 1 : 0;
+      horizontal(r, lines[slot].data());
+      cached[slot] = r;
+      return lines[slot].data();
+    };
+
+    for (int y = range.begin(); y < range.end(); ++y) {
+      const Tap t = rows[static_cast<std::size_t>(y)];
+      const std::uint8_t* top = line(t.first, -1);
+      const int top_slot = cached[0] == t.first ? 0 : 1;
+      const std::uint8_t* bottom = line(t.first + 1, top_slot);
+      vertical(top, bottom, t.weight, row_values, out.ptr<std::uint8_t>(y));
+    }
+  });
+}
+
+}  // namespace spir::detail

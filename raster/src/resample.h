@@ -1,0 +1,26 @@
+#pragma once
+// The zoom's resample: an axis-aligned crop of a BGR image scaled to the
+// output by separable bilinear interpolation, in fixed point.
+//
+// The map is a scale and a shift on each axis, so each output column reads
+// the same two source columns with the same weights on every row: one table
+// per column, one per row, and each source row is interpolated horizontally
+// once however many output rows use it. Weights have 8 fractional bits (a
+// 1/256 pixel step) and the horizontal pass keeps all 16 bits, so a result is
+// within half a level of exact bilinear interpolation. Taps past the image
+// read the border colour, as cv::BORDER_CONSTANT does.
+
+#include "spir/raster/camera.h"
+
+#include <opencv2/core/mat.hpp>
+
+namespace spir::detail {
+
+/// Output pixel (x, y) shows the source point (crop.x + (x + 0.5) sx,
+/// crop.y + (y + 0.5) sy), sx = crop.width / W, sy = crop.height / H, in
+/// pixel coordinates with pixel centres on integers. src: CV_8UC3; out:
+/// CV_8UC3 of the output size (not src). Rows run in parallel (TBB).
+void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b& border,
+                      cv::Mat& out);
+
+}  // namespace spir::detail
