@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -84,7 +85,27 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
   if (robot) region |= robot->bounds;
   if (lines) region |= lines->bounds;
   region &= cv::Rect(0, 0, size.width, size.height);
+  const bool line_spans = lines && lines->span_begin.size() == static_cast<std::size_t>(size.height) &&
+                          lines->span_end.size() == static_cast<std::size_t>(size.height);
+  const cv::Rect robot_bounds = robot ? robot->bounds : cv::Rect();
   for (int y = region.y; y < region.y + region.height; ++y) {
+    // The columns this row can hold a layer pixel in: the robot's bounds and
+    // the lines' span (or their bounds).
+    int x_begin = region.x + region.width;
+    int x_end = region.x;
+    if (y >= robot_bounds.y && y < robot_bounds.y + robot_bounds.height) {
+      x_begin = robot_bounds.x;
+      x_end = robot_bounds.x + robot_bounds.width;
+    }
+    if (line_spans) {
+      x_begin = std::min(x_begin, lines->span_begin[static_cast<std::size_t>(y)]);
+      x_end = std::max(x_end, lines->span_end[static_cast<std::size_t>(y)]);
+    } else if (lines && y >= lines->bounds.y && y < lines->bounds.y + lines->bounds.height) {
+      x_begin = std::min(x_begin, lines->bounds.x);
+      x_end = std::max(x_end, lines->bounds.x + lines->bounds.width);
+    }
+    x_begin = std::max(x_begin, region.x);
+    x_end = std::min(x_end, region.x + region.width);
     cv::Vec3b* pixel = out.ptr<cv::Vec3b>(y);
     const float* ra = robot ? robot->alpha.ptr<float>(y) : nullptr;
     const float* rd = robot ? robot->depth.ptr<float>(y) : nullptr;
@@ -92,7 +113,7 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
     const float* la = lines ? lines->alpha.ptr<float>(y) : nullptr;
     const float* ld = lines ? lines->depth.ptr<float>(y) : nullptr;
     const cv::Vec3b* lc = lines ? lines->colour.ptr<cv::Vec3b>(y) : nullptr;
-    for (int x = region.x; x < region.x + region.width; ++x) {
+    for (int x = x_begin; x < x_end; ++x) {
       const float robot_alpha = ra ? ra[x] : 0.0f;
       const float line_alpha = la ? la[x] : 0.0f;
       if (robot_alpha <= 0.0f && line_alpha <= 0.0f) continue;

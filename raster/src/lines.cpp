@@ -62,11 +62,37 @@ std::size_t drawSegment(Eigen::Vector2d a, Eigen::Vector2d b, double za, double 
   const double length2 = ab.squaredNorm();
   const double length = std::sqrt(length2);
   std::size_t written = 0;
+  const bool spans = layer.span_begin.size() == static_cast<std::size_t>(H) &&
+                     layer.span_end.size() == static_cast<std::size_t>(H);
   for (int y = y0; y <= y1; ++y) {
+    // Only the columns within `pad` of the part of the segment that lies
+    // within `pad` rows of this one can be covered: a long diagonal visits a
+    // band along itself, not its whole bounding box.
+    int xs = x0;
+    int xe = x1;
+    if (ab.y() != 0.0) {
+      double ta = (y - pad - a.y()) / ab.y();
+      double tb = (y + pad - a.y()) / ab.y();
+      if (ta > tb) std::swap(ta, tb);
+      ta = std::max(ta, 0.0);
+      tb = std::min(tb, 1.0);
+      if (ta > tb) continue;
+      const double xa = a.x() + ta * ab.x();
+      const double xb = a.x() + tb * ab.x();
+      xs = std::max(x0, static_cast<int>(std::floor(std::min(xa, xb) - pad)));
+      xe = std::min(x1, static_cast<int>(std::ceil(std::max(xa, xb) + pad)));
+      if (xs > xe) continue;
+    }
+    if (spans) {
+      layer.span_begin[static_cast<std::size_t>(y)] =
+          std::min(layer.span_begin[static_cast<std::size_t>(y)], xs);
+      layer.span_end[static_cast<std::size_t>(y)] =
+          std::max(layer.span_end[static_cast<std::size_t>(y)], xe + 1);
+    }
     float* alpha = layer.alpha.ptr<float>(y);
     float* depth = layer.depth.ptr<float>(y);
     cv::Vec3b* colour = layer.colour.ptr<cv::Vec3b>(y);
-    for (int x = x0; x <= x1; ++x) {
+    for (int x = xs; x <= xe; ++x) {
       const Eigen::Vector2d p(x, y);
       const double along = length2 > 0.0 ? (p - a).dot(ab) / length2 : 0.0;
       const double t = std::clamp(along, 0.0, 1.0);
@@ -94,16 +120,29 @@ std::size_t drawSegment(Eigen::Vector2d a, Eigen::Vector2d b, double za, double 
 }  // namespace
 
 void LineLayer::clear(int width, int height) {
+  const bool tracked = span_begin.size() == static_cast<std::size_t>(alpha.rows) &&
+                       span_end.size() == static_cast<std::size_t>(alpha.rows);
   if (alpha.cols != width || alpha.rows != height) {
     colour.create(height, width, CV_8UC3);
     alpha.create(height, width, CV_32FC1);
     depth.create(height, width, CV_32FC1);
     alpha.setTo(0);
     depth.setTo(kInf);
+  } else if (tracked) {
+    // Only the spans written: a few lines touch far fewer pixels than their box.
+    for (int y = bounds.y; y < bounds.y + bounds.height; ++y) {
+      const int b = span_begin[static_cast<std::size_t>(y)];
+      const int e = span_end[static_cast<std::size_t>(y)];
+      if (b >= e) continue;
+      std::fill(alpha.ptr<float>(y) + b, alpha.ptr<float>(y) + e, 0.0f);
+      std::fill(depth.ptr<float>(y) + b, depth.ptr<float>(y) + e, kInf);
+    }
   } else if (bounds.area() > 0) {
     alpha(bounds).setTo(0);
     depth(bounds).setTo(kInf);
   }
+  span_begin.clear();  // drawLines() starts tracking again (the capacity stays)
+  span_end.clear();
   bounds = cv::Rect();
 }
 
@@ -112,6 +151,12 @@ LineStats drawLines(const CameraModel& camera, const Eigen::Isometry3d& camera_T
   LineStats stats;
   if (layer.alpha.cols != camera.width() || layer.alpha.rows != camera.height()) {
     layer.clear(camera.width(), camera.height());
+  }
+  if (layer.bounds.area() == 0 && layer.span_begin.empty()) {
+    // A cleared layer: track the spans from here. (Pixels written by hand
+    // since the clear leave the spans off, and `bounds` is used instead.)
+    layer.span_begin.assign(static_cast<std::size_t>(camera.height()), camera.width());
+    layer.span_end.assign(static_cast<std::size_t>(camera.height()), 0);
   }
   for (const Polyline3& line : lines) {
     const LineStyle& style = line.style;

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace spir {
 namespace {
@@ -151,6 +153,61 @@ TEST(Lines, DashesFollowTheGroundInMetres) {
   const LineStats s =
       drawLines(kCamera, kIdentity, {line({{-1.5, 0, 5}, {1.5, 0, 5}}, dotted)}, dots);
   EXPECT_EQ(s.segments_drawn, 13u);  // dots at -1.5, -1.25, ..., 1.5
+}
+
+// Each row visits only a band along the segment: thick lines at every slope
+// (and both directions) still cover every pixel they should, the spans hold
+// every written pixel, and clearing by the spans leaves nothing behind.
+TEST(Lines, EveryCoveredPixelIsVisitedAtAnySlope) {
+  LineLayer layer;
+  layer.clear(320, 240);
+  LineStyle style;
+  style.width_px = 5.0f;
+  const double half = 0.5 * style.width_px;
+  const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> ends = {
+      {{-2.0, -1.2, 5}, {2.0, 1.3, 5}},   // shallow diagonal
+      {{0.3, -1.5, 5}, {0.5, 1.5, 5}},    // steep
+      {{1.5, 1.4, 5}, {-1.4, -1.5, 5}},   // about 45 degrees, drawn backwards
+      {{-2.5, 0.2, 5}, {2.5, 0.21, 5}},   // nearly horizontal
+      {{-0.9, -1.0, 5}, {-0.9, 0.6, 5}},  // vertical
+  };
+  std::vector<Polyline3> lines;
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> screen;
+  for (const auto& [a, b] : ends) {
+    lines.push_back(line({a, b}, style));
+    screen.emplace_back(*kCamera.project(a), *kCamera.project(b));
+  }
+  drawLines(kCamera, kIdentity, lines, layer);
+  ASSERT_EQ(layer.span_begin.size(), 240u);
+  int full = 0;
+  for (int y = 0; y < 240; ++y) {
+    for (int x = 0; x < 320; ++x) {
+      double distance = 1e9;
+      for (const auto& [a, b] : screen) {
+        const Eigen::Vector2d p(x, y);
+        const Eigen::Vector2d ab = b - a;
+        const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+        distance = std::min(distance, (p - (a + t * ab)).norm());
+      }
+      const float alpha = layer.alpha.at<float>(y, x);
+      // Box-filtered coverage of the nearest line, which the drawn alpha
+      // (the most of all lines') cannot be below.
+      const double cover = std::clamp(half + 0.5 - distance, 0.0, 1.0);
+      ASSERT_GE(alpha, cover - 1e-4) << "pixel " << x << "," << y;
+      full += cover == 1.0;
+      if (distance > half + 0.5) {
+        ASSERT_EQ(alpha, 0.0f) << "pixel " << x << "," << y;
+      }
+      if (alpha > 0.0f) {
+        ASSERT_GE(x, layer.span_begin[static_cast<std::size_t>(y)]) << "row " << y;
+        ASSERT_LT(x, layer.span_end[static_cast<std::size_t>(y)]) << "row " << y;
+      }
+    }
+  }
+  EXPECT_GT(full, 2000);
+  layer.clear(320, 240);
+  EXPECT_EQ(cv::countNonZero(layer.alpha != 0.0f), 0);
+  EXPECT_EQ(cv::countNonZero(layer.depth != std::numeric_limits<float>::infinity()), 0);
 }
 
 TEST(Lines, ClearEmptiesOnlyWhatWasDrawnAndKeepsBuffers) {

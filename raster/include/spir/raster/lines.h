@@ -42,6 +42,13 @@ struct LineLayer {
   cv::Mat alpha;    ///< CV_32FC1 coverage x opacity
   cv::Mat depth;    ///< CV_32FC1 camera depth (m) of the line at the pixel, +inf where none
   cv::Rect bounds;  ///< pixels written since the last clear()
+  /// Per row y, the columns [span_begin[y], span_end[y]) drawLines() may have
+  /// written since the last clear() (none when begin >= end), so that the
+  /// compositor and clear() visit those instead of all of `bounds`. Sized by
+  /// the first drawLines() after a clear(); left empty (and `bounds` used)
+  /// for a layer written by hand.
+  std::vector<int> span_begin;
+  std::vector<int> span_end;
   /// Sizes the buffers (allocating only on a size change) and empties them.
   void clear(int width, int height);
 };
