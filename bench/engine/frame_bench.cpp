@@ -100,7 +100,7 @@ void BM_EngineFrame(benchmark::State& state) {
       drivingEngine(state, static_cast<int>(state.range(0)), state.range(3) != 0);
   if (!engine) return;
   cv::Mat out(static_cast<int>(state.range(2)), static_cast<int>(state.range(1)), CV_8UC3);
-  spir::FrameInfo info;
+  spir::FrameInfo info = engine->renderFrame(spir::stationTime(20.0), out);  // warm-up
   for (auto _ : state) {
     info = engine->renderFrame(spir::stationTime(20.0), out);
     benchmark::DoNotOptimize(out.data);
@@ -139,8 +139,15 @@ void BM_Pipeline(benchmark::State& state) {
                              with_background += info.has_background;
                            });
   constexpr int kFrames = 10;
+  // Warm up first: the first frames through each of the 3 tokens allocate
+  // and first-touch its buffers (about 60 MB a token at 1920x1080, some
+  // 400 ms of page faults here), which would otherwise dominate a short run.
+  source.run(kFrames);
+  const std::uint64_t warm_up = source.stats().delivered;
   for (auto _ : state) source.run(kFrames);
-  if (with_background != source.stats().delivered) state.SkipWithError("frames without background");
+  if (with_background != source.stats().delivered || warm_up == 0) {
+    state.SkipWithError("frames without background");
+  }
   rateCounters(state, static_cast<double>(state.iterations()) * kFrames);
   state.counters["dropped"] = static_cast<double>(source.stats().dropped);
 }

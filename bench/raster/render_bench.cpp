@@ -214,7 +214,11 @@ BENCHMARK(BM_Compose)
 
 // The compose stages one at a time (the pipeline runs them apart). Arg 2:
 // 0 resample the crop only, 1 robot and lines over it only, 2 the HUD only.
+// Arg 3: threads (the resample splits its rows over them; the others are
+// serial).
 void BM_ComposeStage(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(3)));
   ComposeScene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const spir::Compositor compositor;
   compositor.resample(scene.background, scene.crop, scene.out);
@@ -229,11 +233,15 @@ void BM_ComposeStage(benchmark::State& state) {
   frameCounters(state);
 }
 BENCHMARK(BM_ComposeStage)
-    ->ArgsProduct({{640}, {480}, {0, 1, 2}})
-    ->ArgsProduct({{1280}, {720}, {0, 1, 2}})
-    ->ArgsProduct({{1920}, {1080}, {0, 1, 2}})
-    ->ArgNames({"w", "h", "stage"})
-    ->Unit(benchmark::kMicrosecond);
+    ->ArgsProduct({{640}, {480}, {0, 1, 2}, {1}})
+    ->ArgsProduct({{1280}, {720}, {0, 1, 2}, {1}})
+    ->ArgsProduct({{1920}, {1080}, {0, 1, 2}, {1}})
+    ->Args({640, 480, 0, 2})
+    ->Args({1280, 720, 0, 2})
+    ->Args({1920, 1080, 0, 2})
+    ->ArgNames({"w", "h", "stage", "threads"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 }  // namespace
 
