@@ -4,6 +4,12 @@
 // the robot drives the driving-school course under your keys, its camera
 // frames and poses crossing the paper's narrow link in real time.
 //
+// It embeds the engine as a teleop GUI would: the main thread runs the robot
+// side, the link and the window, and pushes what arrives into the engines; a
+// spir::FrameSource renders the shown condition's frames at 30 Hz on its own
+// threads, and its sink leaves the newest frame in a mailbox that the window
+// shows. Switching condition stops one source and starts another.
+//
 //   w / s      faster / slower (top speed 1.0 m/s, reverse to -0.5 m/s)
 //   a / d      steer left / right;  space: stop and straighten
 //   c          condition: C SPIR -> A front camera -> B existing SPIR -> C
@@ -19,6 +25,7 @@
 #include "simulator.h"
 
 #include <spir/engine/engine.h>
+#include <spir/engine/frame_source.h>
 #include <spir/engine/jpeg.h>
 #include <spir/engine/link_model.h>
 #include <spir/raster/compositor.h>
@@ -33,6 +40,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 namespace {
@@ -88,6 +96,35 @@ struct Link {
     for (const spir::Delivery& d : deliveries) {
       images.add(d.arrival, {s.stamp, jpeg, camera, robot_T_camera, s.world_T_robot});
     }
+  }
+};
+
+// The newest frame a FrameSource finished, handed from its sink (a pipeline
+// thread) to the window (the main thread).
+struct Mailbox {
+  std::mutex mutex;
+  cv::Mat frame;
+  spir::FrameInfo info;
+  bool fresh = false;
+  std::uint64_t frames = 0;
+  double render_ms = 0.0;
+
+  void put(const cv::Mat& f, const spir::FrameInfo& i) {
+    std::lock_guard lock(mutex);
+    f.copyTo(frame);
+    info = i;
+    fresh = true;
+    ++frames;
+    render_ms += i.render_ms;
+  }
+  // Copies the frame into `out` if a new one came since the last take.
+  bool take(cv::Mat& out, spir::FrameInfo& i) {
+    std::lock_guard lock(mutex);
+    if (!fresh) return false;
+    frame.copyTo(out);
+    i = info;
+    fresh = false;
+    return true;
   }
 };
 
@@ -148,6 +185,35 @@ int main(int argc, char** argv) {
     cv::Mat front_image;
     spir::RobotTime front_stamp;
 
+    // One source at a time renders the condition on screen.
+    const auto start = std::chrono::steady_clock::now();
+    const auto stationNow = [start] {
+      return spir::stationTime(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    };
+    Mailbox mailbox;
+    std::unique_ptr<spir::FrameSource> source;
+    spir::Engine* rendering = nullptr;
+    const auto show = [&](spir::Engine* engine) {
+      if (engine == rendering) return;
+      if (source) source->stop();  // rethrows what went wrong on its threads
+      source.reset();
+      {
+        std::lock_guard lock(mailbox.mutex);
+        mailbox.fresh = false;  // the old condition's last frame is not shown
+      }
+      rendering = engine;
+      if (!engine) return;
+      spir::FrameSourceSettings fs;
+      fs.rate = 30.0;
+      fs.width = W;
+      fs.height = H;
+      fs.clock = stationNow;
+      source = std::make_unique<spir::FrameSource>(
+          *engine, fs, [&mailbox](const cv::Mat& f, const spir::FrameInfo& i) { mailbox.put(f, i); });
+      source->start();
+    };
+
     cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
     cv::Mat view(H, W, CV_8UC3);
     cv::Mat camera_frame;
@@ -160,10 +226,8 @@ int main(int argc, char** argv) {
     bool zoom = true, lines = true;
     std::map<char, int> keys;
     int frames = 0;
-    double drawn_ms = 0.0;
     bool announced = false;
 
-    const auto start = std::chrono::steady_clock::now();
     double next_pose = 0.0, next_image = 0.0;
     for (bool running = true; running;) {
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -226,8 +290,8 @@ int main(int argc, char** argv) {
         }
       });
 
-      const auto drawn = std::chrono::steady_clock::now();
       if (condition == 'A') {
+        show(nullptr);
         if (front_image.empty()) {
           view.setTo(cv::Scalar::all(40));
         } else {
@@ -238,19 +302,20 @@ int main(int argc, char** argv) {
           spir::samples::drawFrontView(front_compositor, front_image, hud, view);
         }
       } else {
-        spir::Engine& engine = condition == 'B' ? *existing : *spir_c[{zoom, lines}];
-        const spir::FrameInfo info = engine.renderFrame(now, view);
-        if (info.has_background && !announced) {
+        show(condition == 'B' ? existing.get() : spir_c[{zoom, lines}].get());
+        if (!source->running()) source->stop();  // a source that died: rethrow why
+        spir::FrameInfo info;
+        if (mailbox.take(view, info) && info.has_background && !announced) {
           // Said once, for whoever drives this from a script: the view is live.
           std::printf("ready: first SPIR frame with a background at %.2f s\n", t);
           std::fflush(stdout);
           announced = true;
         }
       }
-      drawn_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - drawn).count();
       ++frames;
       cv::imshow(kWindow, view);
-      const int key = cv::waitKey(std::max(1, 33 - static_cast<int>(drawn_ms / frames)));
+      // The source paces the SPIR frames; the window polls at about 60 Hz.
+      const int key = cv::waitKey(15);
       if (key < 0) continue;
       const char c = static_cast<char>(key & 0xff);
       ++keys[c];
@@ -271,10 +336,14 @@ int main(int argc, char** argv) {
                   steering);
       std::fflush(stdout);
     }
+    const spir::FrameSourceStats stats = source ? source->stats() : spir::FrameSourceStats{};
+    show(nullptr);
     const spir::PlanarPose end = spir::toPlanar(state.world_T_robot);
-    std::printf("spir_view: %d frames (%.2f ms each to draw), the robot at (%.2f, %.2f), "
-                "records in C: %zu\n",
-                frames, frames ? drawn_ms / frames : 0.0, end.x, end.y,
+    std::printf("spir_view: %d window frames, %llu SPIR frames rendered (%.2f ms each), the "
+                "last source dropped %llu; the robot at (%.2f, %.2f), records in C: %zu\n",
+                frames, static_cast<unsigned long long>(mailbox.frames),
+                mailbox.frames ? mailbox.render_ms / static_cast<double>(mailbox.frames) : 0.0,
+                static_cast<unsigned long long>(stats.dropped), end.x, end.y,
                 spir_c[{true, true}]->records().size());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_view: %s\n", e.what());

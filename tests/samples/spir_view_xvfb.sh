@@ -56,7 +56,7 @@ cat "$out/view.log"
 
 grep -q "key 'c': condition A" "$out/view.log" || { echo "FAIL: 'c' did not reach spir_view"; exit 1; }
 grep -q "key 'z': condition C, zoom off, lines off" "$out/view.log" || { echo "FAIL: z/l toggles"; exit 1; }
-grep -q "^spir_view: [0-9]* frames" "$out/view.log" || { echo "FAIL: no exit summary"; exit 1; }
+grep -q "^spir_view: [0-9]* window frames, [1-9][0-9]* SPIR frames rendered" "$out/view.log" || { echo "FAIL: no exit summary with the frames the FrameSource rendered"; exit 1; }
 # A drawn scene, not a blank window: the 640x480 window on a black screen.
 stddev=$(awk '/spir.png/ {print $NF}' "$out/stats.txt")
 awk -v s="$stddev" 'BEGIN {exit !(s > 30)}' || { echo "FAIL: screenshot stddev $stddev"; exit 1; }
