@@ -10,7 +10,9 @@ function(spir_add_benchmark name)
   spir_set_warnings(${name})
   add_test(NAME Bench.${name}.Smoke
            COMMAND ${name} --benchmark_min_time=0.001 --benchmark_repetitions=1)
-  set_tests_properties(Bench.${name}.Smoke PROPERTIES TIMEOUT 300 LABELS bench
+  # RUN_SERIAL: a benchmark fills both cores, and timed tests (the frame
+  # source's rate) must not share the machine with it.
+  set_tests_properties(Bench.${name}.Smoke PROPERTIES TIMEOUT 300 LABELS bench RUN_SERIAL TRUE
                        ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endfunction()
 

@@ -139,10 +139,10 @@ void BM_Pipeline(benchmark::State& state) {
                              with_background += info.has_background;
                            });
   constexpr int kFrames = 10;
-  // Warm up first: the first frames through each of the 3 tokens allocate
-  // and first-touch its buffers (about 60 MB a token at 1920x1080, some
-  // 400 ms of page faults here), which would otherwise dominate a short run.
-  source.run(kFrames);
+  // Warm up first: the first frame through each token allocates and
+  // first-touches its buffers (about 60 MB a token at 1920x1080, some 400 ms
+  // of page faults here for the 3), which would otherwise dominate a short run.
+  source.run(settings.max_live_frames);
   const std::uint64_t warm_up = source.stats().delivered;
   for (auto _ : state) source.run(kFrames);
   if (with_background != source.stats().delivered || warm_up == 0) {
