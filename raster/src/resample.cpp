@@ -76,8 +76,9 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const std::size_t row_values = static_cast<std::size_t>(W) * 3;
 
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
-    // A padded source row, and the horizontally interpolated padded rows
-    // `cached[0..1]` hold (source row index + 1; -1 when empty).
+    // One source row with a border pixel at each end, and two horizontally
+    // interpolated rows; cached[k] is the padded row index (source row + 1)
+    // that lines[k] holds, -1 for none.
     std::vector<std::uint8_t> padded(static_cast<std::size_t>(w + 2) * 3);
     for (int c = 0; c < 3; ++c) {
       padded[static_cast<std::size_t>(c)] = border[c];

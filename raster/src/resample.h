@@ -6,9 +6,10 @@
 // the same two source columns with the same weights on every row: one table
 // per column, one per row, and each source row is interpolated horizontally
 // once however many output rows use it. Weights have 8 fractional bits (a
-// 1/256 pixel step) and the horizontal pass keeps all 16 bits, so a result is
-// within half a level of exact bilinear interpolation. Taps past the image
-// read the border colour, as cv::BORDER_CONSTANT does.
+// 1/256 pixel step); both passes round to 8 bits, so that the vertical blend
+// runs in 16-bit lanes, and a result is within one level of exact bilinear
+// interpolation. Taps past the image read the border colour, as
+// cv::BORDER_CONSTANT does.
 
 #include "spir/raster/camera.h"
 
