@@ -25,29 +25,36 @@ struct Tap {
   int weight;
 };
 
-std::vector<Tap> taps(int out_size, int src_size, double start, double step) {
-  std::vector<Tap> table(static_cast<std::size_t>(out_size));
-  for (int i = 0; i < out_size; ++i) {
-    const double at = start + (i + 0.5) * step;  // source coordinate
-    const double floor = std::floor(at);
-    int weight = static_cast<int>(std::lround((at - floor) * kOne));
-    // Padded index of the tap at or left of `at`: source pixel k is k + 1.
-    long first = static_cast<long>(floor) + 1;
-    if (weight == kOne) {
-      weight = 0;
-      ++first;
-    }
-    if (first < 0) {
-      first = 0;  // both taps would be border: all weight on the border tap
-      weight = 0;
-    } else if (first > src_size) {
-      first = src_size;  // all weight on the far border tap
-      weight = kOne;
-    }
-    table[static_cast<std::size_t>(i)] = {static_cast<int>(first), weight};
+Tap tapAt(int i, int src_size, double start, double step) {
+  const double at = start + (i + 0.5) * step;  // source coordinate
+  const double floor = std::floor(at);
+  int weight = static_cast<int>(std::lround((at - floor) * kOne));
+  // Padded index of the tap at or left of `at`: source pixel k is k + 1.
+  long first = static_cast<long>(floor) + 1;
+  if (weight == kOne) {
+    weight = 0;
+    ++first;
   }
-  return table;
+  if (first < 0) {
+    first = 0;  // both taps would be border: all weight on the border tap
+    weight = 0;
+  } else if (first > src_size) {
+    first = src_size;  // all weight on the far border tap
+    weight = kOne;
+  }
+  return {static_cast<int>(first), weight};
 }
+
+// Scratch of one thread, kept from frame to frame: after the first frames a
+// resample allocates nothing (TBB's workers live as long as the process).
+// Each piece of rows builds its own column table: the calling thread may run
+// another frame's resample while it waits for the pieces (TBB steals work), so
+// nothing of one call may live in its thread's storage across the wait.
+struct Scratch {
+  std::vector<Tap> columns;
+  std::vector<std::uint8_t> padded;
+  std::vector<std::uint8_t> lines[2];
+};
 
 // Blends two interpolated rows into an output row. Separate, with restrict
 // pointers, so that the compiler vectorises it (a uint8_t store may
@@ -71,21 +78,27 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const int H = out.rows;
   const int w = src.cols;
   const int h = src.rows;
-  const std::vector<Tap> columns = taps(W, w, crop.x, crop.width / W);
-  const std::vector<Tap> rows = taps(H, h, crop.y, crop.height / H);
+  const double sx = crop.width / W;
+  const double sy = crop.height / H;
   const std::size_t row_values = static_cast<std::size_t>(W) * 3;
 
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
     // One source row with a border pixel at each end, and two horizontally
     // interpolated rows; cached[k] is the padded row index (source row + 1)
     // that lines[k] holds, -1 for none.
-    std::vector<std::uint8_t> padded(static_cast<std::size_t>(w + 2) * 3);
+    thread_local Scratch scratch;
+    std::vector<Tap>& columns = scratch.columns;
+    columns.resize(static_cast<std::size_t>(W));
+    for (int x = 0; x < W; ++x) columns[static_cast<std::size_t>(x)] = tapAt(x, w, crop.x, sx);
+    std::vector<std::uint8_t>& padded = scratch.padded;
+    std::vector<std::uint8_t>(&lines)[2] = scratch.lines;
+    padded.resize(static_cast<std::size_t>(w + 2) * 3);
     for (int c = 0; c < 3; ++c) {
       padded[static_cast<std::size_t>(c)] = border[c];
       padded[static_cast<std::size_t>(w + 1) * 3 + c] = border[c];
     }
-    std::vector<std::uint8_t> lines[2] = {std::vector<std::uint8_t>(row_values),
-                                          std::vector<std::uint8_t>(row_values)};
+    lines[0].resize(row_values);
+    lines[1].resize(row_values);
     int cached[2] = {-1, -1};
 
     // Interpolates padded row `r` (0 and h + 1 are border) horizontally.
@@ -122,7 +135,7 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
     };
 
     for (int y = range.begin(); y < range.end(); ++y) {
-      const Tap t = rows[static_cast<std::size_t>(y)];
+      const Tap t = tapAt(y, h, crop.y, sy);
       const std::uint8_t* top = line(t.first, -1);
       const int top_slot = cached[0] == t.first ? 0 : 1;
       const std::uint8_t* bottom = line(t.first + 1, top_slot);
