@@ -18,8 +18,14 @@ function(spir_add_test_suite name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE spir_test_support ${SPIR_TEST_LIBS})
   spir_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-*Timing.*"
                        PROPERTIES TIMEOUT 300 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+  # Suites named *Timing measure against the clock (a frame source's rate):
+  # they run alone, since a neighbouring test process (slower still under a
+  # sanitizer) on the two cores would be what they measured.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "*Timing.*"
+                       PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+                                  ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endfunction()
 
 set(SPIR_TEST_LIBS spir::raster)

@@ -77,7 +77,7 @@ TEST(FrameSource, PipelinedFramesEqualRenderFrame) {
   EXPECT_EQ(stats.dropped, 0u);
 }
 
-TEST(FrameSource, RunsAtTheTargetRateUntilStopped) {
+TEST(FrameSourceTiming, RunsAtTheTargetRateUntilStopped) {
   const std::unique_ptr<Engine> engine = fedEngine();
   std::atomic<int> frames{0};
   FrameSource source(*engine, small(50.0, true),
@@ -100,7 +100,7 @@ TEST(FrameSource, RunsAtTheTargetRateUntilStopped) {
   EXPECT_GE(stats.delivered, 10u);
 }
 
-TEST(FrameSource, SlowSinkDropsFramesInsteadOfQueueing) {
+TEST(FrameSourceTiming, SlowSinkDropsFramesInsteadOfQueueing) {
   const std::unique_ptr<Engine> engine = fedEngine();
   FrameSourceSettings settings = small(100.0, true);
   settings.max_live_frames = 2;
