@@ -47,14 +47,32 @@ Tap tapAt(int i, int src_size, double start, double step) {
 
 // Scratch of one thread, kept from frame to frame: after the first frames a
 // resample allocates nothing (TBB's workers live as long as the process).
-// Each piece of rows builds its own column table: the calling thread may run
-// another frame's resample while it waits for the pieces (TBB steals work), so
-// nothing of one call may live in its thread's storage across the wait.
+// A piece of rows' buffers, per thread (a piece never waits, so never nests).
 struct Scratch {
-  std::vector<Tap> columns;
   std::vector<std::uint8_t> padded;
   std::vector<std::uint8_t> lines[2];
 };
+
+// The column table of one call, per thread and per nesting level: while the
+// caller waits for the pieces, TBB may run another frame's resample on the
+// same thread, which must not overwrite the table the pieces still read.
+class ColumnTable {
+ public:
+  ColumnTable() : level_(depth_++) {
+    if (tables_.size() <= level_) tables_.resize(level_ + 1);
+  }
+  ~ColumnTable() { --depth_; }
+  ColumnTable(const ColumnTable&) = delete;
+  ColumnTable& operator=(const ColumnTable&) = delete;
+  std::vector<Tap>& taps() { return tables_[level_]; }
+
+ private:
+  static thread_local std::size_t depth_;
+  static thread_local std::vector<std::vector<Tap>> tables_;
+  std::size_t level_;
+};
+thread_local std::size_t ColumnTable::depth_ = 0;
+thread_local std::vector<std::vector<Tap>> ColumnTable::tables_;
 
 // Blends two interpolated rows into an output row. Separate, with restrict
 // pointers, so that the compiler vectorises it (a uint8_t store may
@@ -81,15 +99,17 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const double sx = crop.width / W;
   const double sy = crop.height / H;
   const std::size_t row_values = static_cast<std::size_t>(W) * 3;
+  ColumnTable table;
+  std::vector<Tap>& column_taps = table.taps();
+  column_taps.resize(static_cast<std::size_t>(W));
+  for (int x = 0; x < W; ++x) column_taps[static_cast<std::size_t>(x)] = tapAt(x, w, crop.x, sx);
+  const std::vector<Tap>& columns = column_taps;  // what the pieces read
 
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
     // One source row with a border pixel at each end, and two horizontally
     // interpolated rows; cached[k] is the padded row index (source row + 1)
     // that lines[k] holds, -1 for none.
     thread_local Scratch scratch;
-    std::vector<Tap>& columns = scratch.columns;
-    columns.resize(static_cast<std::size_t>(W));
-    for (int x = 0; x < W; ++x) columns[static_cast<std::size_t>(x)] = tapAt(x, w, crop.x, sx);
     std::vector<std::uint8_t>& padded = scratch.padded;
     std::vector<std::uint8_t>(&lines)[2] = scratch.lines;
     padded.resize(static_cast<std::size_t>(w + 2) * 3);

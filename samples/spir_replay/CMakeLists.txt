@@ -1,5 +1,6 @@
+find_package(TBB REQUIRED)
 add_executable(spir_replay main.cpp)
-target_link_libraries(spir_replay PRIVATE spir_sample_common CLI11::CLI11)
+target_link_libraries(spir_replay PRIVATE spir_sample_common CLI11::CLI11 TBB::tbb)
 spir_set_warnings(spir_replay)
 if(SPIR_BUILD_TESTS)
   # The command lines, end to end: a short simulated log, replayed with video.
@@ -13,6 +14,11 @@ if(SPIR_BUILD_TESTS)
                    --stills 100)
   set_tests_properties(Sample.Replay.WritesVideoCsvAndSummary PROPERTIES FIXTURES_REQUIRED sim_log
     PASS_REGULAR_EXPRESSION "paper-front +frames +241 .*outputs in .*video")
+  add_test(NAME Sample.Replay.OneThread
+           COMMAND spir_replay --log ${log} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_one_thread
+                   --preset paper-spir --size 160x120 --threads 1)
+  set_tests_properties(Sample.Replay.OneThread PROPERTIES FIXTURES_REQUIRED sim_log
+    PASS_REGULAR_EXPRESSION "paper-spir +frames +241 ")
   add_test(NAME Sample.Replay.MissingLogNamesTheFile
            COMMAND spir_replay --log ${CMAKE_CURRENT_BINARY_DIR}/no_such_log
                    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_none)

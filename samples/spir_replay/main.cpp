@@ -18,9 +18,11 @@
 #include "simulator.h"
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <cstdio>
 #include <exception>
+#include <optional>
 
 namespace {
 
@@ -67,7 +69,13 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
+  std::size_t threads = 0;
+  app.add_option("--threads", threads, "threads the engine may use (0: one per core)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  // The engine's loops (ray casting tiles, resample rows) run on TBB's threads.
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
 
   if (!spir::samples::parseSize(size, o.width, o.height)) {
     std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", size.c_str());
