@@ -117,11 +117,12 @@ struct Mailbox {
     ++frames;
     render_ms += i.render_ms;
   }
-  // Copies the frame into `out` if a new one came since the last take.
+  // Swaps a frame that came since the last take into `out` (the buffers
+  // trade places, both of the view's size: no copy, no allocation).
   bool take(cv::Mat& out, spir::FrameInfo& i) {
     std::lock_guard lock(mutex);
     if (!fresh) return false;
-    frame.copyTo(out);
+    std::swap(frame, out);
     i = info;
     fresh = false;
     return true;
