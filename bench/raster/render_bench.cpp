@@ -106,6 +106,9 @@ void BM_RenderRobot(benchmark::State& state) {
   }
   frameCounters(state);
   state.counters["rays"] = static_cast<double>(stats.primary_rays + stats.extra_rays);
+  state.counters["primary"] = static_cast<double>(stats.primary_rays);
+  state.counters["outline_px"] = static_cast<double>(stats.refined_pixels - stats.interior_pixels);
+  state.counters["interior_px"] = static_cast<double>(stats.interior_pixels);
   state.counters["triangles"] = static_cast<double>(c->model().triangleCount());
   state.SetItemsProcessed(state.iterations() *
                           static_cast<std::int64_t>(stats.primary_rays + stats.extra_rays));

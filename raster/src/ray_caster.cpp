@@ -324,14 +324,20 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     return {d[0], d[1], 1.0f};
   };
 
-  const auto shade = [&](const RTCRayHit16& rh, int lane, const Eigen::Vector3f& dir) {
+  // Shades lane `lane` of a packet cast by cast16. Embree reports the
+  // geometric normal unnormalised in the part's frame; it is rotated into R,
+  // turned to face the ray (two-sided) and normalised only in the Lambert
+  // term, so one square root and one division per sample.
+  const auto shade = [&](const RTCRayHit16& rh, int lane) {
     Sample s;
     if (rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return s;
     const int part_index = static_cast<int>(rh.hit.instID[0][lane]);
     const RobotPart& part = m.model.parts[static_cast<std::size_t>(part_index)];
     const TriangleMesh& mesh = m.model.meshes[part.mesh];
     const unsigned prim = rh.hit.primID[lane];
-    const std::uint32_t material_id = mesh.material_ids[prim];
+    // A single-material mesh (all of the Husky's) skips the per-triangle
+    // table, a likely cache miss.
+    const std::uint32_t material_id = mesh.materials.size() == 1 ? 0 : mesh.material_ids[prim];
     const Material& material = mesh.materials[material_id];
     Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
     if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
@@ -347,11 +353,13 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
       albedo = albedo.cwiseProduct(Eigen::Vector3f(
           m.srgb_to_linear[texel[2]], m.srgb_to_linear[texel[1]], m.srgb_to_linear[texel[0]]));
     }
-    Eigen::Vector3f n = m.part_rotation[static_cast<std::size_t>(part_index)] *
-                        Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
-    n.normalize();
-    if (n.dot(rotation * dir) > 0.0f) n = -n;  // two-sided
-    const float lambert = std::max(0.0f, n.dot(light));
+    const Eigen::Vector3f n = m.part_rotation[static_cast<std::size_t>(part_index)] *
+                              Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
+    const float facing = n.x() * rh.ray.dir_x[lane] + n.y() * rh.ray.dir_y[lane] +
+                         n.z() * rh.ray.dir_z[lane];
+    const float length = std::sqrt(n.squaredNorm());
+    const float towards_light = facing > 0.0f ? -n.dot(light) : n.dot(light);
+    const float lambert = length > 0.0f ? std::max(0.0f, towards_light / length) : 0.0f;
     s.colour = albedo * (shading.ambient + (1.0f - shading.ambient) * lambert);
     s.depth = rh.ray.tfar[lane];
     s.key = ((part_index + 1) << 16) | static_cast<int>(material_id & 0xFFFF);
@@ -366,28 +374,37 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     return cv::Vec3b(q(c.z()), q(c.y()), q(c.x()));
   };
 
-  // Casts up to 16 rays (pixel-space sample positions) in one packet.
-  const auto cast16 = [&](const std::array<Eigen::Vector2f, 16>& at, int count,
-                          std::array<Eigen::Vector3f, 16>& dirs, RTCRayHit16& rh) {
-    alignas(64) int valid[16];
+  // A packet's fields that no cast changes (Embree writes only tfar and the
+  // hit), set once per packet buffer.
+  const auto initPacket = [&](RTCRayHit16& rh) {
     for (int i = 0; i < 16; ++i) {
-      valid[i] = i < count ? -1 : 0;
-      const Eigen::Vector3f d =
-          i < count ? directionC(at[i].x(), at[i].y()) : Eigen::Vector3f(0, 0, 1);
-      dirs[i] = d;
-      const Eigen::Vector3f dr = rotation * d;
       rh.ray.org_x[i] = origin.x();
       rh.ray.org_y[i] = origin.y();
       rh.ray.org_z[i] = origin.z();
-      rh.ray.dir_x[i] = dr.x();
-      rh.ray.dir_y[i] = dr.y();
-      rh.ray.dir_z[i] = dr.z();
       rh.ray.tnear[i] = 1e-3f;
-      rh.ray.tfar[i] = kInf;
       rh.ray.time[i] = 0.0f;
       rh.ray.mask[i] = 0xFFFFFFFFu;
       rh.ray.id[i] = static_cast<unsigned>(i);
       rh.ray.flags[i] = 0;
+    }
+  };
+  const float inv_fx = 1.0f / fx, inv_fy = 1.0f / fy;
+  // Casts up to 16 rays (pixel-space sample positions) in one packet
+  // prepared by initPacket; the directions in R stay in rh.ray.dir.
+  const auto cast16 = [&](const std::array<Eigen::Vector2f, 16>& at, int count, RTCRayHit16& rh) {
+    alignas(64) int valid[16];
+    for (int i = 0; i < 16; ++i) {
+      valid[i] = i < count ? -1 : 0;
+      Eigen::Vector3f d(0, 0, 1);
+      if (i < count) {
+        d = undistorted ? Eigen::Vector3f((at[i].x() - cx) * inv_fx, (at[i].y() - cy) * inv_fy, 1.0f)
+                        : directionC(at[i].x(), at[i].y());
+      }
+      const Eigen::Vector3f dr = rotation * d;
+      rh.ray.dir_x[i] = dr.x();
+      rh.ray.dir_y[i] = dr.y();
+      rh.ray.dir_z[i] = dr.z();
+      rh.ray.tfar[i] = kInf;
       rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
@@ -406,8 +423,8 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   // Pass 1: one ray per pixel centre, in 4x4 packets.
   detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
     alignas(64) RTCRayHit16 rh;
+    initPacket(rh);
     std::array<Eigen::Vector2f, 16> at;
-    std::array<Eigen::Vector3f, 16> dirs;
     std::array<cv::Point, 16> pixel;
     std::size_t rays = 0;
     for (int by = r.rows().begin(); by < r.rows().end(); by += 4) {
@@ -419,10 +436,10 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
             pixel[n++] = {x, y};
           }
         }
-        cast16(at, n, dirs, rh);
+        cast16(at, n, rh);
         rays += static_cast<std::size_t>(n);
         for (int i = 0; i < n; ++i) {
-          const Sample s = shade(rh, i, dirs[i]);
+          const Sample s = shade(rh, i);
           const cv::Point p = pixel[i];
           out.key.at<int>(p) = s.key;
           out.id.at<int>(p) = s.part + 1;
@@ -447,8 +464,8 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     const int rx1 = region.x + region.width - 1, ry1 = region.y + region.height - 1;
     detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
       alignas(64) RTCRayHit16 rh;
+      initPacket(rh);
       std::array<Eigen::Vector2f, 16> at;
-      std::array<Eigen::Vector3f, 16> dirs;
       std::array<cv::Point, 4> queued;
       int nqueued = 0;
       std::size_t outline = 0;
@@ -459,7 +476,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
         int hits = 0;
         float depth = kInf;
         for (int i = first; i < first + count; ++i) {
-          const Sample s = shade(rh, i, dirs[static_cast<std::size_t>(i)]);
+          const Sample s = shade(rh, i);
           if (s.key == 0) continue;
           sum += s.colour;
           depth = std::min(depth, s.depth);
@@ -477,7 +494,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
                                                        queued[q].y + kSamples4[k][1]};
           }
         }
-        cast16(at, 4 * nqueued, dirs, rh);
+        cast16(at, 4 * nqueued, rh);
         for (int q = 0; q < nqueued; ++q) resolve(queued[q], 4 * q, 4);
         interior += static_cast<std::size_t>(nqueued);
         nqueued = 0;
@@ -504,7 +521,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
             continue;
           }
           for (int k = 0; k < 16; ++k) at[k] = {x + kSamples[k][0], y + kSamples[k][1]};
-          cast16(at, 16, dirs, rh);
+          cast16(at, 16, rh);
           resolve({x, y}, 0, 16);
           ++outline;
         }
