@@ -3,6 +3,7 @@
 #include "frame_work.h"
 
 #include <opencv2/imgproc.hpp>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <chrono>
@@ -95,8 +96,19 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   FrameWork& work = *work_;
   work.target = &out;
   plan(now, work);
-  prepare(work);
-  cast(work);
+  if (fetch(work)) {
+    // The background's resample and the robot's ray casting share nothing:
+    // run side by side, a thread that is preempted inside one does not hold
+    // up the other (each is parallel inside too).
+#if defined(__SANITIZE_THREAD__)
+    compositor_.resample(*work.background, work.info.zoom->crop, work.bgr());
+    cast(work);  // TSan cannot see libtbb's hand-offs (raster/src/parallel.h)
+#else
+    tbb::parallel_invoke(
+        [&] { compositor_.resample(*work.background, work.info.zoom->crop, work.bgr()); },
+        [&] { cast(work); });
+#endif
+  }
   finish(work);
   work.target = nullptr;
   return work.info;
@@ -159,24 +171,26 @@ void Engine::plan(StationTime now, FrameWork& work) {
 }
 
 void Engine::prepare(FrameWork& work) const {
-  cv::Mat& frame = work.bgr();
+  if (fetch(work)) compositor_.resample(*work.background, work.info.zoom->crop, work.bgr());
+}
+
+bool Engine::fetch(FrameWork& work) const {
   if (!work.waiting) {
     // A decode on a cache miss happens here, off the serial stages.
     work.background = records_.decoded(work.info.record_id);
     if (!work.background) work.waiting = "waiting for images";
   }
-  if (work.waiting) {
-    // Nothing to show yet: a plain screen that says what is missing.
-    work.info.has_background = false;
-    work.info.zoom.reset();
-    work.info.origin_px.reset();
-    work.info.stale = true;
-    frame.setTo(cv::Scalar::all(40));
-    cv::putText(frame, work.waiting, {frame.cols / 20, frame.rows / 2}, cv::FONT_HERSHEY_SIMPLEX,
-                std::max(0.5, frame.rows / 700.0), cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
-    return;
-  }
-  compositor_.resample(*work.background, work.info.zoom->crop, frame);
+  if (!work.waiting) return true;
+  // Nothing to show yet: a plain screen that says what is missing.
+  cv::Mat& frame = work.bgr();
+  work.info.has_background = false;
+  work.info.zoom.reset();
+  work.info.origin_px.reset();
+  work.info.stale = true;
+  frame.setTo(cv::Scalar::all(40));
+  cv::putText(frame, work.waiting, {frame.cols / 20, frame.rows / 2}, cv::FONT_HERSHEY_SIMPLEX,
+              std::max(0.5, frame.rows / 700.0), cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
+  return false;
 }
 
 void Engine::cast(FrameWork& work) {

@@ -104,12 +104,14 @@ class Engine {
 
  private:
   friend class FrameSource;
-  // The frame in four stages; FrameSource runs them as a TBB pipeline, and
-  // renderFrame() one after the other. plan() and cast() are serial (they
-  // touch the on-screen record and the caster's part transforms); prepare()
-  // and finish() only read the engine and may run on frames concurrently.
+  // The frame in four stages; FrameSource runs them as a TBB pipeline.
+  // plan() and cast() are serial (they touch the on-screen record and the
+  // caster's part transforms); prepare() and finish() only read the engine
+  // and may run on frames concurrently. renderFrame() runs plan, then
+  // fetch() and, with a background, the resample alongside cast().
   void plan(StationTime now, FrameWork& work);
   void prepare(FrameWork& work) const;
+  bool fetch(FrameWork& work) const;  // prepare's first half: false = waiting screen drawn
   void cast(FrameWork& work);
   void finish(FrameWork& work) const;
 
