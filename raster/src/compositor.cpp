@@ -116,7 +116,16 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
     for (int x = x_begin; x < x_end; ++x) {
       const float robot_alpha = ra ? ra[x] : 0.0f;
       const float line_alpha = la ? la[x] : 0.0f;
-      if (robot_alpha <= 0.0f && line_alpha <= 0.0f) continue;
+      if (line_alpha <= 0.0f) {
+        // The common cases: nothing here, or only the robot; an opaque robot
+        // pixel is its colour (what over() gives at alpha 1).
+        if (robot_alpha >= 1.0f) {
+          pixel[x] = rc[x];
+        } else if (robot_alpha > 0.0f) {
+          pixel[x] = over(rc[x], robot_alpha, pixel[x]);
+        }
+        continue;
+      }
       cv::Vec3b c = pixel[x];
       if (line_alpha > 0.0f && robot_alpha > 0.0f && ld[x] < rd[x]) {
         c = over(lc[x], line_alpha, over(rc[x], robot_alpha, c));  // line in front

@@ -201,12 +201,15 @@ constexpr SamplePattern kSamples;
 constexpr float kSamples4[4][2] = {
     {-0.125f, -0.375f}, {0.375f, -0.125f}, {0.125f, 0.375f}, {-0.375f, 0.125f}};
 
-// One shaded sample: linear colour, camera depth and the surface key.
-struct Sample {
-  Eigen::Vector3f colour = Eigen::Vector3f::Zero();
-  float depth = kInf;
-  int key = 0;  // 0: no hit; else (part + 1) << 16 | material
-  int part = -1;
+// A shaded packet, lane by lane: linear colour, camera depth, the surface
+// key (0: no hit; else (part + 1) << 16 | material) and the part (-1: none).
+struct Shaded {
+  alignas(64) float r[16];
+  alignas(64) float g[16];
+  alignas(64) float b[16];
+  alignas(64) float depth[16];
+  alignas(64) int key[16];
+  alignas(64) int part[16];
 };
 
 void ensure(cv::Mat& mat, int rows, int cols, int type, const cv::Scalar& value) {
@@ -324,47 +327,70 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     return {d[0], d[1], 1.0f};
   };
 
-  // Shades lane `lane` of a packet cast by cast16. Embree reports the
-  // geometric normal unnormalised in the part's frame; it is rotated into R,
-  // turned to face the ray (two-sided) and normalised only in the Lambert
-  // term, so one square root and one division per sample.
-  const auto shade = [&](const RTCRayHit16& rh, int lane) {
-    Sample s;
-    if (rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return s;
-    const int part_index = static_cast<int>(rh.hit.instID[0][lane]);
-    const RobotPart& part = m.model.parts[static_cast<std::size_t>(part_index)];
-    const TriangleMesh& mesh = m.model.meshes[part.mesh];
-    const unsigned prim = rh.hit.primID[lane];
-    // A single-material mesh (all of the Husky's) skips the per-triangle
-    // table, a likely cache miss.
-    const std::uint32_t material_id = mesh.materials.size() == 1 ? 0 : mesh.material_ids[prim];
-    const Material& material = mesh.materials[material_id];
-    Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
-    if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
-      const Eigen::Vector3i& t = mesh.triangles[prim];
-      const float u = rh.hit.u[lane];
-      const float v = rh.hit.v[lane];
-      const Eigen::Vector2f uv =
-          (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
-      const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
-      const float tx = (uv.x() - std::floor(uv.x())) * (tex.cols - 1);
-      const float ty = (1.0f - (uv.y() - std::floor(uv.y()))) * (tex.rows - 1);
-      const cv::Vec3b& texel = tex.at<cv::Vec3b>(static_cast<int>(ty), static_cast<int>(tx));
-      albedo = albedo.cwiseProduct(Eigen::Vector3f(
-          m.srgb_to_linear[texel[2]], m.srgb_to_linear[texel[1]], m.srgb_to_linear[texel[0]]));
+  // Shades lanes [0, count) of a packet cast by cast16 (the other lanes come
+  // out as misses). The gathers (part, material, texture, normal) go lane
+  // by lane; the Lambert term runs over the 16 lanes at once. Embree
+  // reports the geometric normal unnormalised in the part's frame: it is
+  // rotated into R, turned to face the ray (two-sided) and normalised only
+  // inside the Lambert term.
+  const auto shade = [&](const RTCRayHit16& rh, int count, Shaded& s) {
+    alignas(64) float nx[16], ny[16], nz[16];
+    for (int lane = 0; lane < 16; ++lane) {
+      s.key[lane] = 0;
+      s.part[lane] = -1;
+      s.depth[lane] = kInf;
+      nx[lane] = ny[lane] = nz[lane] = 0.0f;
+      s.r[lane] = s.g[lane] = s.b[lane] = 0.0f;
+      if (lane >= count || rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
+      const int part_index = static_cast<int>(rh.hit.instID[0][lane]);
+      const RobotPart& part = m.model.parts[static_cast<std::size_t>(part_index)];
+      const TriangleMesh& mesh = m.model.meshes[part.mesh];
+      const unsigned prim = rh.hit.primID[lane];
+      // A single-material mesh (all of the Husky's) skips the per-triangle
+      // table, a likely cache miss.
+      const std::uint32_t material_id = mesh.materials.size() == 1 ? 0 : mesh.material_ids[prim];
+      const Material& material = mesh.materials[material_id];
+      Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
+      if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
+        const Eigen::Vector3i& t = mesh.triangles[prim];
+        const float u = rh.hit.u[lane];
+        const float v = rh.hit.v[lane];
+        const Eigen::Vector2f uv =
+            (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
+        const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
+        const float tx = (uv.x() - std::floor(uv.x())) * (tex.cols - 1);
+        const float ty = (1.0f - (uv.y() - std::floor(uv.y()))) * (tex.rows - 1);
+        const cv::Vec3b& texel = tex.at<cv::Vec3b>(static_cast<int>(ty), static_cast<int>(tx));
+        albedo = albedo.cwiseProduct(Eigen::Vector3f(
+            m.srgb_to_linear[texel[2]], m.srgb_to_linear[texel[1]], m.srgb_to_linear[texel[0]]));
+      }
+      const Eigen::Vector3f n =
+          m.part_rotation[static_cast<std::size_t>(part_index)] *
+          Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
+      nx[lane] = n.x();
+      ny[lane] = n.y();
+      nz[lane] = n.z();
+      s.r[lane] = albedo.x();
+      s.g[lane] = albedo.y();
+      s.b[lane] = albedo.z();
+      s.depth[lane] = rh.ray.tfar[lane];
+      s.key[lane] = ((part_index + 1) << 16) | static_cast<int>(material_id & 0xFFFF);
+      s.part[lane] = part_index;
     }
-    const Eigen::Vector3f n = m.part_rotation[static_cast<std::size_t>(part_index)] *
-                              Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
-    const float facing = n.x() * rh.ray.dir_x[lane] + n.y() * rh.ray.dir_y[lane] +
-                         n.z() * rh.ray.dir_z[lane];
-    const float length = std::sqrt(n.squaredNorm());
-    const float towards_light = facing > 0.0f ? -n.dot(light) : n.dot(light);
-    const float lambert = length > 0.0f ? std::max(0.0f, towards_light / length) : 0.0f;
-    s.colour = albedo * (shading.ambient + (1.0f - shading.ambient) * lambert);
-    s.depth = rh.ray.tfar[lane];
-    s.key = ((part_index + 1) << 16) | static_cast<int>(material_id & 0xFFFF);
-    s.part = part_index;
-    return s;
+    const float ambient = shading.ambient;
+    for (int lane = 0; lane < 16; ++lane) {
+      const float facing =
+          nx[lane] * rh.ray.dir_x[lane] + ny[lane] * rh.ray.dir_y[lane] + nz[lane] * rh.ray.dir_z[lane];
+      const float towards = nx[lane] * light.x() + ny[lane] * light.y() + nz[lane] * light.z();
+      const float length2 = nx[lane] * nx[lane] + ny[lane] * ny[lane] + nz[lane] * nz[lane];
+      // A miss or a degenerate normal has length2 = 0: no light, black.
+      const float length = std::sqrt(std::max(length2, 1e-30f));
+      const float lambert = std::max(0.0f, (facing > 0.0f ? -towards : towards) / length);
+      const float k = ambient + (1.0f - ambient) * lambert;
+      s.r[lane] *= k;
+      s.g[lane] *= k;
+      s.b[lane] *= k;
+    }
   };
 
   const auto toSrgb = [&](const Eigen::Vector3f& c) {
@@ -424,6 +450,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
     alignas(64) RTCRayHit16 rh;
     initPacket(rh);
+    Shaded shaded;
     std::array<Eigen::Vector2f, 16> at;
     std::array<cv::Point, 16> pixel;
     std::size_t rays = 0;
@@ -437,16 +464,16 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
           }
         }
         cast16(at, n, rh);
+        shade(rh, n, shaded);
         rays += static_cast<std::size_t>(n);
         for (int i = 0; i < n; ++i) {
-          const Sample s = shade(rh, i);
           const cv::Point p = pixel[i];
-          out.key.at<int>(p) = s.key;
-          out.id.at<int>(p) = s.part + 1;
-          if (s.key != 0) {
-            out.colour.at<cv::Vec3b>(p) = toSrgb(s.colour);
+          out.key.at<int>(p) = shaded.key[i];
+          out.id.at<int>(p) = shaded.part[i] + 1;
+          if (shaded.key[i] != 0) {
+            out.colour.at<cv::Vec3b>(p) = toSrgb({shaded.r[i], shaded.g[i], shaded.b[i]});
             out.alpha.at<float>(p) = shading.opacity;
-            out.depth.at<float>(p) = s.depth;
+            out.depth.at<float>(p) = shaded.depth[i];
           }
         }
       }
@@ -465,21 +492,21 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
       alignas(64) RTCRayHit16 rh;
       initPacket(rh);
+      Shaded shaded;
       std::array<Eigen::Vector2f, 16> at;
       std::array<cv::Point, 4> queued;
       int nqueued = 0;
       std::size_t outline = 0;
       std::size_t interior = 0;
-      // Averages `count` consecutive samples from lane `first` into pixel p.
+      // Averages `count` consecutive shaded lanes from `first` into pixel p.
       const auto resolve = [&](cv::Point p, int first, int count) {
         Eigen::Vector3f sum = Eigen::Vector3f::Zero();
         int hits = 0;
         float depth = kInf;
         for (int i = first; i < first + count; ++i) {
-          const Sample s = shade(rh, i);
-          if (s.key == 0) continue;
-          sum += s.colour;
-          depth = std::min(depth, s.depth);
+          if (shaded.key[i] == 0) continue;
+          sum += Eigen::Vector3f(shaded.r[i], shaded.g[i], shaded.b[i]);
+          depth = std::min(depth, shaded.depth[i]);
           ++hits;
         }
         out.alpha.at<float>(p) = shading.opacity * static_cast<float>(hits) / static_cast<float>(count);
@@ -495,36 +522,65 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
           }
         }
         cast16(at, 4 * nqueued, rh);
+        shade(rh, 4 * nqueued, shaded);
         for (int q = 0; q < nqueued; ++q) resolve(queued[q], 4 * q, 4);
         interior += static_cast<std::size_t>(nqueued);
         nqueued = 0;
       };
-      for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+      // Refines pixel (x, y) if it lies on an edge.
+      const auto visit = [&](int x, int y) {
         const int* row = out.key.ptr<int>(y);
-        const int* above = y > ry0 ? out.key.ptr<int>(y - 1) : nullptr;
-        const int* below = y < ry1 ? out.key.ptr<int>(y + 1) : nullptr;
-        for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
-          const int key = row[x];
-          // Outside the bounds there is no robot: key 0.
-          const int left = x > rx0 ? row[x - 1] : 0;
-          const int right = x < rx1 ? row[x + 1] : 0;
-          const int up = above ? above[x] : 0;
-          const int down = below ? below[x] : 0;
-          const bool edge = shading.supersample_everything || left != key || right != key ||
-                            up != key || down != key;
-          if (!edge) continue;
-          const bool on_outline = shading.supersample_everything || key == 0 || left == 0 ||
-                                  right == 0 || up == 0 || down == 0;
-          if (!on_outline) {
-            queued[nqueued++] = {x, y};
-            if (nqueued == 4) flushInterior();
-            continue;
-          }
-          for (int k = 0; k < 16; ++k) at[k] = {x + kSamples[k][0], y + kSamples[k][1]};
-          cast16(at, 16, rh);
-          resolve({x, y}, 0, 16);
-          ++outline;
+        const int key = row[x];
+        // Outside the bounds there is no robot: key 0.
+        const int left = x > rx0 ? row[x - 1] : 0;
+        const int right = x < rx1 ? row[x + 1] : 0;
+        const int up = y > ry0 ? out.key.ptr<int>(y - 1)[x] : 0;
+        const int down = y < ry1 ? out.key.ptr<int>(y + 1)[x] : 0;
+        const bool edge = shading.supersample_everything || left != key || right != key ||
+                          up != key || down != key;
+        if (!edge) return;
+        const bool on_outline = shading.supersample_everything || key == 0 || left == 0 ||
+                                right == 0 || up == 0 || down == 0;
+        if (!on_outline) {
+          queued[nqueued++] = {x, y};
+          if (nqueued == 4) flushInterior();
+          return;
         }
+        for (int k = 0; k < 16; ++k) at[k] = {x + kSamples[k][0], y + kSamples[k][1]};
+        cast16(at, 16, rh);
+        shade(rh, 16, shaded);
+        resolve({x, y}, 0, 16);
+        ++outline;
+      };
+      const int xb = r.cols().begin(), xe = r.cols().end();
+      for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+        if (shading.supersample_everything || y == 0 || y == H - 1) {
+          for (int x = xb; x < xe; ++x) visit(x, y);
+          continue;
+        }
+        // Away from the image's border every neighbour exists, and outside
+        // the bounds the key image holds 0 (cleared, and pass 1 writes only
+        // inside): a branch-free scan for candidates, then the exact test.
+        const int* row = out.key.ptr<int>(y);
+        const int* above = out.key.ptr<int>(y - 1);
+        const int* below = out.key.ptr<int>(y + 1);
+        const int x_lo = std::max(xb, 1);
+        const int x_hi = std::min(xe, W - 1);
+        for (int x = xb; x < x_lo; ++x) visit(x, y);
+        for (int x0 = x_lo; x0 < x_hi; x0 += 64) {
+          const int n = std::min(64, x_hi - x0);
+          alignas(64) std::uint8_t candidate[64];
+          for (int j = 0; j < n; ++j) {
+            const int x = x0 + j;
+            const int key = row[x];
+            candidate[j] = static_cast<std::uint8_t>((row[x - 1] != key) | (row[x + 1] != key) |
+                                                     (above[x] != key) | (below[x] != key));
+          }
+          for (int j = 0; j < n; ++j) {
+            if (candidate[j]) visit(x0 + j, y);
+          }
+        }
+        for (int x = std::max(x_hi, xb); x < xe; ++x) visit(x, y);
       }
       flushInterior();
       refined += outline + interior;
