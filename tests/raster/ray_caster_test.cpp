@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace spir {
@@ -128,6 +129,40 @@ TEST(RayCaster, AntialiasingMatchesThe16SampleReferenceWithFarFewerRays) {
   EXPECT_LT(max_alpha, 0.5);
   EXPECT_LT(mean_colour, 1.5);
   EXPECT_LT(fast_rays, 0.25 * slow_rays);
+}
+
+// Lambert with an ambient share in linear light, two-sided: the sRGB the
+// centre pixel shows, against the formula, seen from outside and from inside.
+TEST(RayCaster, ShadesLambertInLinearLightFromBothSides) {
+  const Eigen::Vector3f albedo(0.8f, 0.5f, 0.2f);  // linear
+  RayCaster caster(meshRobotModel(boxMesh({2, 2, 2}, albedo), "box"));
+  ShadingSettings settings;
+  settings.ambient = 0.35f;
+  const auto expectShade = [&](const Eigen::Isometry3d& robot_T_camera, double n_dot_l,
+                               const char* what) {
+    RobotLayer layer;
+    caster.render(kCamera, robot_T_camera, settings, layer);
+    const cv::Vec3b pixel = layer.colour.at<cv::Vec3b>(kCamera.height() / 2, kCamera.width() / 2);
+    ASSERT_FLOAT_EQ(layer.alpha.at<float>(kCamera.height() / 2, kCamera.width() / 2), 1.0f) << what;
+    const double k = settings.ambient + (1.0 - settings.ambient) * std::max(0.0, n_dot_l);
+    for (int c = 0; c < 3; ++c) {
+      const double linear = albedo[2 - c] * k;  // BGR
+      const double expected = 255.0 * std::pow(linear, 1.0 / 2.2);
+      EXPECT_NEAR(pixel[c], expected, 1.0) << what << ", channel " << c;
+    }
+  };
+  // From outside, looking along +x at the face whose normal is -x.
+  const Eigen::Isometry3d outside = lookAt({-5.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  settings.light_R = Eigen::Vector3d(-0.6, 0.0, 0.8);
+  expectShade(outside, 0.6, "outside, lit face");
+  settings.light_R = Eigen::Vector3d(0.6, 0.0, 0.8);
+  expectShade(outside, -0.6, "outside, face turned from the light: ambient only");
+  // From inside, looking at the +x face's back: it faces the camera, -x.
+  const Eigen::Isometry3d inside = lookAt({-0.5, 0.0, 0.0}, {1.0, 0.0, 0.0});
+  settings.light_R = Eigen::Vector3d(-0.6, 0.0, 0.8);
+  expectShade(inside, 0.6, "inside, the back of the +x face");
+  settings.light_R = Eigen::Vector3d(0.0, 0.0, 1.0);
+  expectShade(inside, 0.0, "inside, light along the face");
 }
 
 TEST(RayCaster, ProjectsWithinATenthOfAPixelThroughZoomedIntrinsics) {
