@@ -100,13 +100,14 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
     // The background's resample and the robot's ray casting share nothing:
     // run side by side, a thread that is preempted inside one does not hold
     // up the other (each is parallel inside too).
+    const auto resample = [&] {
+      compositor_.resample(*work.background, work.info.zoom->crop, work.bgr());
+    };
 #if defined(__SANITIZE_THREAD__)
-    compositor_.resample(*work.background, work.info.zoom->crop, work.bgr());
+    resample();
     cast(work);  // TSan cannot see libtbb's hand-offs (raster/src/parallel.h)
 #else
-    tbb::parallel_invoke(
-        [&] { compositor_.resample(*work.background, work.info.zoom->crop, work.bgr()); },
-        [&] { cast(work); });
+    tbb::parallel_invoke(resample, [&] { cast(work); });
 #endif
   }
   finish(work);

@@ -285,6 +285,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   const bool undistorted = camera.distortion().isZero();
   const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
   const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
+  const float inv_fx = 1.0f / fx, inv_fy = 1.0f / fy;
   // A distorted camera: undistort exactly on a grid every kStep pixels over
   // the region (one pixel of margin for the sub-samples) and interpolate.
   // The plumb-bob map is smooth, so the grid's error is far below a pixel.
@@ -310,7 +311,7 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   }
   // Ray direction in C with z = 1, so that the hit distance is the depth.
   const auto directionC = [&](float u, float v) -> Eigen::Vector3f {
-    if (undistorted) return {(u - cx) / fx, (v - cy) / fy, 1.0f};
+    if (undistorted) return {(u - cx) * inv_fx, (v - cy) * inv_fy, 1.0f};
     if (!use_grid) {
       const Eigen::Vector3d d = camera.unproject({u, v});
       return (d / d.z()).cast<float>();
@@ -414,18 +415,14 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
       rh.ray.flags[i] = 0;
     }
   };
-  const float inv_fx = 1.0f / fx, inv_fy = 1.0f / fy;
   // Casts up to 16 rays (pixel-space sample positions) in one packet
   // prepared by initPacket; the directions in R stay in rh.ray.dir.
   const auto cast16 = [&](const std::array<Eigen::Vector2f, 16>& at, int count, RTCRayHit16& rh) {
     alignas(64) int valid[16];
     for (int i = 0; i < 16; ++i) {
       valid[i] = i < count ? -1 : 0;
-      Eigen::Vector3f d(0, 0, 1);
-      if (i < count) {
-        d = undistorted ? Eigen::Vector3f((at[i].x() - cx) * inv_fx, (at[i].y() - cy) * inv_fy, 1.0f)
-                        : directionC(at[i].x(), at[i].y());
-      }
+      const Eigen::Vector3f d =
+          i < count ? directionC(at[i].x(), at[i].y()) : Eigen::Vector3f(0, 0, 1);
       const Eigen::Vector3f dr = rotation * d;
       rh.ray.dir_x[i] = dr.x();
       rh.ray.dir_y[i] = dr.y();
