@@ -117,6 +117,12 @@ struct Mailbox {
     ++frames;
     render_ms += i.render_ms;
   }
+  // Forgets an untaken frame (a condition switch: the old one's last frame
+  // is not shown).
+  void discard() {
+    std::lock_guard lock(mutex);
+    fresh = false;
+  }
   // Swaps a frame that came since the last take into `out` (the buffers
   // trade places, both of the view's size: no copy, no allocation).
   bool take(cv::Mat& out, spir::FrameInfo& i) {
@@ -199,10 +205,7 @@ int main(int argc, char** argv) {
       if (engine == rendering) return;
       if (source) source->stop();  // rethrows what went wrong on its threads
       source.reset();
-      {
-        std::lock_guard lock(mailbox.mutex);
-        mailbox.fresh = false;  // the old condition's last frame is not shown
-      }
+      mailbox.discard();
       rendering = engine;
       if (!engine) return;
       spir::FrameSourceSettings fs;
