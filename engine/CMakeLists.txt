@@ -1,5 +1,6 @@
 find_package(TBB REQUIRED)
 add_library(spir_engine
+  src/command.cpp
   src/config.cpp
   src/engine.cpp
   src/frame_source.cpp
@@ -9,6 +10,7 @@ add_library(spir_engine
   src/link_model.cpp
   src/pose.cpp
   src/pose_history.cpp
+  src/prediction.cpp
   src/record_store.cpp
   src/selection.cpp
   src/zoom.cpp

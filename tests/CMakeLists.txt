@@ -47,6 +47,7 @@ spir_add_test_suite(spir_engine_tests
   engine/link_model_test.cpp
   engine/pose_history_test.cpp
   engine/pose_test.cpp
+  engine/prediction_test.cpp
   engine/record_store_test.cpp
   engine/selection_test.cpp
   engine/time_test.cpp

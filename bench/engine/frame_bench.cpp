@@ -59,9 +59,9 @@ std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, 
     return nullptr;
   }
   spir::EngineSettings settings;
-  settings.zoom.mode = spir::ZoomMode::kRobotCentred;
-  settings.selection = spir::SelectionRule::kInView;
-  settings.shading.antialias = antialias;
+  settings.view.zoom.mode = spir::ZoomMode::kRobotCentred;
+  settings.view.selection = spir::SelectionRule::kInView;
+  settings.view.shading.antialias = antialias;
   auto engine = std::make_unique<spir::Engine>(settings, std::move(*robot_model));
   const spir::RobotDescription& robot = engine->settings().robot;
   const auto pose = [](double t) {

@@ -217,6 +217,31 @@ RobotDescription defaultRobotDescription() {
   return robot;
 }
 
+namespace {
+
+Dynamics parseDynamics(const Field& field) {
+  Dynamics d;
+  if (field.has("speed_time_constant")) {
+    d.speed_time_constant = field.child("speed_time_constant").number();
+    if (!(d.speed_time_constant >= 0.0 && d.speed_time_constant <= 60.0)) {
+      field.child("speed_time_constant").fail("must lie in [0, 60] s");
+    }
+  }
+  if (field.has("max_acceleration")) d.max_acceleration = field.child("max_acceleration").positive();
+  if (field.has("max_steering_rate")) {
+    d.max_steering_rate = field.child("max_steering_rate").positive();
+  }
+  if (field.has("control_period")) {
+    d.control_period = field.child("control_period").positive();
+    if (d.control_period < 1e-4 || d.control_period > 1.0) {
+      field.child("control_period").fail("must lie in [0.0001, 1] s");
+    }
+  }
+  return d;
+}
+
+}  // namespace
+
 RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
                                        const std::filesystem::path& base_dir) {
   const Field root{source, parseYaml(yaml_text, source), ""};
@@ -249,6 +274,7 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
   }
   robot.kinematics.track = kinematics.child("track").positive();
   robot.wheel_radius = root.child("wheel_radius").positive();
+  if (root.has("dynamics")) robot.dynamics = parseDynamics(root.child("dynamics"));
 
   const Field mount = root.child("camera_mount");
   robot.robot_T_camera =
@@ -303,6 +329,13 @@ std::string toRobotDescriptionYaml(const RobotDescription& robot,
   }
   out << YAML::EndMap;
   out << YAML::Key << "wheel_radius" << YAML::Value << robot.wheel_radius;
+  const Dynamics& d = robot.dynamics;
+  out << YAML::Key << "dynamics" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "speed_time_constant" << YAML::Value << d.speed_time_constant;
+  out << YAML::Key << "max_acceleration" << YAML::Value << d.max_acceleration;
+  out << YAML::Key << "max_steering_rate" << YAML::Value << d.max_steering_rate;
+  out << YAML::Key << "control_period" << YAML::Value << d.control_period;
+  out << YAML::EndMap;
   // The mount as the camera body frame in R (the optical frame is implied).
   const Pose3 robot_T_body = robot.robot_T_camera * bodyToOptical().inverse();
   out << YAML::Key << "camera_mount" << YAML::Value << YAML::Flow << YAML::BeginMap;

@@ -58,23 +58,61 @@ RobotModel robotModelFor(const RobotDescription& robot) {
 
 namespace {
 
-std::unique_ptr<SelectionPolicy> makePolicy(const EngineSettings& s) {
-  if (s.selection == SelectionRule::kInView) {
-    return std::make_unique<InViewPolicy>(s.robot.body, s.in_view);
+std::unique_ptr<SelectionPolicy> makePolicy(const ViewSettings& v, const RobotDescription& robot) {
+  if (v.selection == SelectionRule::kInView) {
+    return std::make_unique<InViewPolicy>(robot.body, v.in_view);
   }
-  return std::make_unique<DistanceThresholdPolicy>(s.distance_threshold, s.robot.body);
+  return std::make_unique<DistanceThresholdPolicy>(v.distance_threshold, robot.body);
+}
+
+std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
+                                           const RobotDescription& robot) {
+  const GhostSettings& g = view.ghost;
+  if (!(g.opacity > 0.0f && g.opacity <= 1.0f) || !(g.tint >= 0.0f && g.tint <= 1.0f) ||
+      (g.downscale != 1 && g.downscale != 2 && g.downscale != 4) || !(g.min_offset >= 0.0) ||
+      !(g.min_turn >= 0.0)) {
+    throw std::invalid_argument(
+        "ViewSettings.ghost: opacity in (0, 1], tint in [0, 1], downscale 1, 2 or 4, offsets >= 0");
+  }
+  if (!(view.prediction.max_horizon.count() >= 0.0 && view.prediction.max_horizon.count() <= 60.0)) {
+    throw std::invalid_argument("ViewSettings.prediction.max_horizon: must lie in [0, 60] s");
+  }
+  auto out = std::make_shared<EngineView>();
+  out->settings = view;
+  out->policy = makePolicy(view, robot);  // throws for inconsistent selection options
+  return out;
+}
+
+// The same view at 1/downscale of the size in each direction: the ghost is
+// cast by the zoomed camera at a fraction of its resolution.
+CameraModel scaledCamera(const CameraModel& camera, int downscale) {
+  if (downscale == 1) return camera;
+  return camera.cropped({-0.5, -0.5, static_cast<double>(camera.width()),
+                         static_cast<double>(camera.height())},
+                        (camera.width() + downscale - 1) / downscale,
+                        (camera.height() + downscale - 1) / downscale);
 }
 
 }  // namespace
+
+std::optional<Eigen::Vector2d> FrameInfo::project(const Eigen::Vector3d& point_W) const {
+  if (!has_background || !zoom) return std::nullopt;
+  return zoom->output.project(world_T_camera.inverse() * point_W);
+}
 
 Engine::Engine(EngineSettings settings, RobotModel model)
     : settings_(std::move(settings)),
       poses_(settings_.poses),
       records_(settings_.store),
-      policy_(makePolicy(settings_)),
+      commands_(settings_.commands),
+      view_(makeView(settings_.view, settings_.robot)),
       caster_(std::move(model)),
       compositor_(settings_.compositor),
-      work_(std::make_unique<FrameWork>()) {}
+      work_(std::make_unique<FrameWork>()) {
+  if (!(settings_.uplink_delay.count() >= 0.0 && settings_.uplink_delay.count() <= 60.0)) {
+    throw std::invalid_argument("EngineSettings.uplink_delay: must lie in [0, 60] s");
+  }
+}
 
 Engine::~Engine() = default;
 
@@ -86,12 +124,32 @@ StateInsert Engine::pushState(const RobotState& state) {
   return poses_.insert(state);
 }
 
+CommandInsert Engine::pushCommand(const OperatorCommand& command) {
+  return commands_.insert(command);
+}
+
+void Engine::setView(const ViewSettings& view) {
+  std::shared_ptr<const EngineView> next = makeView(view, settings_.robot);
+  std::lock_guard lock(view_mutex_);
+  view_.swap(next);
+}
+
+ViewSettings Engine::view() const { return currentView()->settings; }
+
+std::shared_ptr<const EngineView> Engine::currentView() const {
+  std::lock_guard lock(view_mutex_);
+  return view_;
+}
+
 const RobotLayer& Engine::robotLayer() const { return work_->robot_layer; }
 
 FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   if (out.empty()) out.create(720, 1280, CV_8UC3);
   if (out.type() != CV_8UC3 && out.type() != CV_8UC4) {
     throw std::invalid_argument("Engine::renderFrame: the output must be CV_8UC3 or CV_8UC4");
+  }
+  if (out.cols < kMinOutputSize || out.rows < kMinOutputSize) {
+    throw std::invalid_argument("Engine::renderFrame: the output must be at least 16x16 pixels");
   }
   FrameWork& work = *work_;
   work.target = &out;
@@ -115,6 +173,24 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   return work.info;
 }
 
+RobotState Engine::predictNow(const EngineView& view, const RobotState& latest,
+                              RobotTime robot_now) {
+  const PredictionSettings& prediction = view.settings.prediction;
+  if (prediction.mode == PredictionMode::kCommands) {
+    // The commands that can act between the state's stamp and now: sent
+    // from (stamp - uplink) on, plus the one in force then.
+    const ClockOffset& clock = settings_.clock;
+    commands_.window(clock.toStation(latest.stamp - settings_.uplink_delay),
+                     clock.toStation(robot_now - settings_.uplink_delay), command_window_);
+  } else {
+    command_window_.clear();
+  }
+  const Prediction p = predict(settings_.robot.kinematics, settings_.robot.dynamics, latest,
+                               robot_now, prediction, command_window_,
+                               {settings_.clock, settings_.uplink_delay});
+  return p.state;
+}
+
 void Engine::plan(StationTime now, FrameWork& work) {
   work.started = std::chrono::steady_clock::now();
   work.info = FrameInfo{};
@@ -122,19 +198,23 @@ void Engine::plan(StationTime now, FrameWork& work) {
   work.record.reset();
   work.background.reset();
   work.waiting = nullptr;
+  work.view = currentView();
+  const EngineView& view = *work.view;
   const RobotTime robot_now = settings_.clock.toRobot(now);
 
   const std::optional<RobotState> latest = poses_.newest();
   Selection selection;
   if (latest) {
-    selection = policy_->select({records_, latest->world_T_robot, latest->stamp, current_});
+    work.latest = *latest;
+    work.drawn = predictNow(view, *latest, robot_now);
+    selection = view.policy->select(
+        {records_, work.drawn.world_T_robot, work.drawn.stamp, current_});
   }
   if (!latest || !selection.record) {
     work.waiting = !latest ? "waiting for robot state" : "waiting for images";
     return;
   }
   work.record = selection.record;
-  work.latest = *latest;
   const PastImageRecord& record = *selection.record;
   if (current_ != record.id) {
     // Only a change of background takes the store's writer lock.
@@ -146,17 +226,30 @@ void Engine::plan(StationTime now, FrameWork& work) {
   info.record_id = record.id;
   info.record_stamp = record.stamp;
   info.pose_stamp = latest->stamp;
-  info.world_T_robot = latest->world_T_robot;
+  info.world_T_robot = work.drawn.world_T_robot;
+  info.received_world_T_robot = latest->world_T_robot;
+  info.world_T_camera = record.world_T_camera();
+  info.prediction = view.settings.prediction.mode;
+  info.horizon = work.drawn.stamp - latest->stamp;
   info.selection = selection.kind;
+  work.command = view.settings.prediction.mode == PredictionMode::kCommands
+                     ? commands_.newest()
+                     : std::nullopt;
 
   // The past camera sees the robot at its current pose.
-  work.camera_T_robot = record.world_T_camera().inverse() * latest->world_T_robot;
+  const Pose3 camera_T_world = info.world_T_camera.inverse();
+  work.camera_T_robot = camera_T_world * work.drawn.world_T_robot;
+  work.camera_T_ghost = camera_T_world * latest->world_T_robot;
   const RobotDescription& robot = settings_.robot;
   const int W = work.width();
   const int H = work.height();
   info.zoom = computeZoom(record.camera, work.camera_T_robot, robot.body, robot.height(),
-                          settings_.zoom, W, H);
+                          view.settings.zoom, W, H);
   info.origin_px = info.zoom->output.project(work.camera_T_robot.translation());
+  const GhostSettings& ghost = view.settings.ghost;
+  const Pose3 offset = latest->world_T_robot.inverse() * work.drawn.world_T_robot;
+  info.ghost_drawn = ghost.enabled && (offset.translation().head<2>().norm() > ghost.min_offset ||
+                                       std::abs(yawOf(offset)) > ghost.min_turn);
 
   HudInfo& hud = work.hud;
   // Field by field, not `hud = HudInfo{}`: the label's string keeps its
@@ -166,8 +259,10 @@ void Engine::plan(StationTime now, FrameWork& work) {
   const RecordPtr newest = records_.newest();
   hud.newest_image_age = newest ? (robot_now - newest->stamp).count() : 0.0;
   hud.zoom = info.zoom->s;
-  hud.link.assign(settings_.link_label);
+  hud.link.assign(view.settings.link_label);
   hud.fallback = selection.fallback();
+  hud.predicted = info.prediction != PredictionMode::kOff;
+  hud.prediction_horizon = info.horizon.count();
   info.stale = compositor_.stale(hud);
 }
 
@@ -196,49 +291,39 @@ bool Engine::fetch(FrameWork& work) const {
 
 void Engine::cast(FrameWork& work) {
   if (work.waiting) return;
-  const auto [left, right] = ackermannWheelAngles(settings_.robot.kinematics, work.latest.steering);
+  const ViewSettings& view = work.view->settings;
+  const auto [left, right] = ackermannWheelAngles(settings_.robot.kinematics, work.drawn.steering);
   steeredPartTransforms(caster_.model(), left, right, part_transforms_);
   caster_.setPartTransforms(part_transforms_);  // re-commits only on a change
-  caster_.render(work.info.zoom->output, work.camera_T_robot.inverse(), settings_.shading,
+  caster_.render(work.info.zoom->output, work.camera_T_robot.inverse(), view.shading,
                  work.robot_layer);
+  if (work.info.ghost_drawn) {
+    // The ghost shares the drawn robot's wheel angles (no second commit) and
+    // is cast at a fraction of the resolution, without anti-aliasing.
+    ShadingSettings shading = view.shading;
+    shading.antialias = false;
+    shading.supersample_everything = false;
+    shading.opacity = 1.0f;
+    caster_.render(scaledCamera(work.info.zoom->output, view.ghost.downscale),
+                   work.camera_T_ghost.inverse(), shading, work.ghost_layer);
+  }
 }
 
 void Engine::finish(FrameWork& work) const {
   FrameInfo& info = work.info;
   cv::Mat& frame = work.bgr();
   if (!work.waiting) {
-    const CameraModel& camera = info.zoom->output;
+    const ViewSettings& view = work.view->settings;
     work.line_layer.clear(frame.cols, frame.rows);
-    if (settings_.guide_lines) {
-      work.polylines.clear();
-      computeGuideLines(settings_.robot.kinematics, work.latest, settings_.lines, work.guide_lines);
-      for (const GuideLine& line : work.guide_lines.lines) {
-        work.polylines.push_back({line.points_R, line.kind == GuideKind::kAxleExtension
-                                                     ? settings_.axle_style
-                                                     : settings_.path_style});
-      }
-      drawLines(camera, work.camera_T_robot, work.polylines, work.line_layer);
+    if (view.guide_lines) drawGuideLines(work);
+    measureRobot(work.robot_layer, info);  // the drawn robot only, before the ghost joins it
+    if (info.ghost_drawn) {
+      const GhostSettings& g = view.ghost;
+      mergeGhost(work.ghost_layer, g.downscale,
+                 {g.style == GhostStyle::kOutline, g.opacity, g.colour, g.tint}, work.robot_layer);
     }
-    compositor_.overlay(&work.robot_layer, &work.line_layer, &work.hud, frame);
-
-    // The robot's drawn pixels, for metrics.
-    const RobotLayer& layer = work.robot_layer;
-    const cv::Rect b = layer.bounds;
-    if (b.area() > 0) {
-      int x0 = b.x + b.width, y0 = b.y + b.height, x1 = -1, y1 = -1;
-      for (int y = b.y; y < b.y + b.height; ++y) {
-        const float* a = layer.alpha.ptr<float>(y);
-        for (int x = b.x; x < b.x + b.width; ++x) {
-          if (a[x] <= 0.5f) continue;
-          ++info.robot_pixels;
-          x0 = std::min(x0, x);
-          y0 = std::min(y0, y);
-          x1 = std::max(x1, x);
-          y1 = std::max(y1, y);
-        }
-      }
-      if (info.robot_pixels > 0) info.robot_bbox = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
-    }
+    compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud : nullptr,
+                        frame);
   }
   if (work.target && work.target->type() == CV_8UC4) {
     cv::cvtColor(frame, *work.target, cv::COLOR_BGR2BGRA);
@@ -246,6 +331,48 @@ void Engine::finish(FrameWork& work) const {
   info.render_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - work.started)
           .count();
+}
+
+void Engine::drawGuideLines(FrameWork& work) const {
+  const ViewSettings& view = work.view->settings;
+  // The lines start at the drawn pose; with commands they show where the
+  // operator's newest command would take the robot from there.
+  RobotState state = work.drawn;
+  if (work.command) {
+    const DriveInputs wanted{work.command->speed, work.command->steering};
+    state.speed = wanted.speed;
+    if (settings_.robot.kinematics.type == DriveType::kSkidSteer) {
+      state.yaw_rate = wanted.steering;
+    } else {
+      state.steering = wanted.steering;
+    }
+  }
+  work.polylines.clear();
+  computeGuideLines(settings_.robot.kinematics, state, view.lines, work.guide_lines);
+  for (const GuideLine& line : work.guide_lines.lines) {
+    work.polylines.push_back(
+        {line.points_R,
+         line.kind == GuideKind::kAxleExtension ? view.axle_style : view.path_style});
+  }
+  drawLines(work.info.zoom->output, work.camera_T_robot, work.polylines, work.line_layer);
+}
+
+void Engine::measureRobot(const RobotLayer& layer, FrameInfo& info) {
+  const cv::Rect b = layer.bounds;
+  if (b.area() <= 0) return;
+  int x0 = b.x + b.width, y0 = b.y + b.height, x1 = -1, y1 = -1;
+  for (int y = b.y; y < b.y + b.height; ++y) {
+    const float* a = layer.alpha.ptr<float>(y);
+    for (int x = b.x; x < b.x + b.width; ++x) {
+      if (a[x] <= 0.5f) continue;
+      ++info.robot_pixels;
+      x0 = std::min(x0, x);
+      y0 = std::min(y0, y);
+      x1 = std::max(x1, x);
+      y1 = std::max(y1, y);
+    }
+  }
+  if (info.robot_pixels > 0) info.robot_bbox = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
 }
 
 }  // namespace spir

@@ -9,6 +9,12 @@
 
 namespace spir {
 
+/// A view and what is made from it once, shared by the frames that use it.
+struct EngineView {
+  ViewSettings settings;
+  std::unique_ptr<SelectionPolicy> policy;
+};
+
 struct FrameWork {
   cv::Mat* target = nullptr;  ///< the output (CV_8UC3 or CV_8UC4, sized)
   cv::Mat bgr_scratch;        ///< the BGR frame when the target is BGRA
@@ -17,14 +23,19 @@ struct FrameWork {
   std::chrono::steady_clock::time_point started;
   FrameInfo info;
   const char* waiting = nullptr;  ///< the waiting screen's text, or null
+  std::shared_ptr<const EngineView> view;  ///< the view this frame uses, throughout
   RecordPtr record;
-  RobotState latest;
+  RobotState latest;  ///< the newest received state
+  RobotState drawn;   ///< the state the robot is drawn at (predicted, or latest)
+  std::optional<OperatorCommand> command;  ///< the newest command, for the lines
   Pose3 camera_T_robot = Pose3::Identity();
+  Pose3 camera_T_ghost = Pose3::Identity();
   HudInfo hud;
   // prepare()
   DecodedImage background;
   // cast() and finish()
   RobotLayer robot_layer;
+  RobotLayer ghost_layer;  ///< at 1/downscale resolution, when info.ghost_drawn
   LineLayer line_layer;
   GuideLines guide_lines;
   std::vector<Polyline3> polylines;

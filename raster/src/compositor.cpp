@@ -24,8 +24,14 @@ void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
   const int thickness = std::max(1, static_cast<int>(scale * 1.5));
   const int line = static_cast<int>(26 * scale);
   char text[160];
-  std::snprintf(text, sizeof text, "background %.1f s old   pose %.2f s old   zoom %.2fx",
-                hud.background_age, hud.pose_age, hud.zoom);
+  if (hud.predicted) {
+    std::snprintf(text, sizeof text,
+                  "background %.1f s old   pose %.2f s old, predicted +%.2f s   zoom %.2fx",
+                  hud.background_age, hud.pose_age, hud.prediction_horizon, hud.zoom);
+  } else {
+    std::snprintf(text, sizeof text, "background %.1f s old   pose %.2f s old   zoom %.2fx",
+                  hud.background_age, hud.pose_age, hud.zoom);
+  }
   const cv::Rect box(0, 0, image.cols, line * (hud.link.empty() ? 1 : 2) + line / 3);
   cv::Mat band = image(box);
   band *= 0.45;  // darken behind the text
@@ -137,6 +143,74 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
     }
   }
   if (hud && settings_.show_hud) drawHud(out, *hud, stale(*hud));
+}
+
+namespace {
+
+// A ghost pixel on its silhouette: covered, with an uncovered 4-neighbour.
+bool onSilhouette(const cv::Mat& alpha, int x, int y) {
+  if (alpha.at<float>(y, x) <= 0.5f) return false;
+  const int dx[4] = {-1, 1, 0, 0};
+  const int dy[4] = {0, 0, -1, 1};
+  for (int i = 0; i < 4; ++i) {
+    const int nx = x + dx[i];
+    const int ny = y + dy[i];
+    if (nx < 0 || ny < 0 || nx >= alpha.cols || ny >= alpha.rows) return true;
+    if (alpha.at<float>(ny, nx) <= 0.5f) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, RobotLayer& robot) {
+  if (downscale < 1 || ghost.alpha.empty() || robot.alpha.empty()) {
+    throw std::invalid_argument("mergeGhost: empty layers or a downscale below 1");
+  }
+  if (ghost.alpha.cols * downscale < robot.alpha.cols - downscale + 1 ||
+      ghost.alpha.rows * downscale < robot.alpha.rows - downscale + 1) {
+    throw std::invalid_argument("mergeGhost: the ghost layer does not cover the robot layer");
+  }
+  const cv::Rect g = ghost.bounds;
+  const cv::Rect area = cv::Rect(g.x * downscale, g.y * downscale, g.width * downscale,
+                                 g.height * downscale) &
+                        cv::Rect(0, 0, robot.alpha.cols, robot.alpha.rows);
+  if (area.area() <= 0) return;
+  const float opacity = look.outline ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
+  const float tint = look.outline ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
+  int x0 = area.x + area.width, y0 = area.y + area.height, x1 = -1, y1 = -1;
+  for (int y = area.y; y < area.y + area.height; ++y) {
+    const int gy = std::min(y / downscale, ghost.alpha.rows - 1);
+    const float* ga = ghost.alpha.ptr<float>(gy);
+    const float* gd = ghost.depth.ptr<float>(gy);
+    const cv::Vec3b* gc = ghost.colour.ptr<cv::Vec3b>(gy);
+    float* ra = robot.alpha.ptr<float>(y);
+    float* rd = robot.depth.ptr<float>(y);
+    int* rid = robot.id.ptr<int>(y);
+    cv::Vec3b* rc = robot.colour.ptr<cv::Vec3b>(y);
+    for (int x = area.x; x < area.x + area.width; ++x) {
+      const int gx = std::min(x / downscale, ghost.alpha.cols - 1);
+      if (ga[gx] <= 0.5f) continue;
+      if (look.outline && !onSilhouette(ghost.alpha, gx, gy)) continue;
+      if (ra[x] > 0.0f && rd[x] <= gd[gx]) continue;  // the robot is in front
+      // Ghost over robot: A = a + (1 - a) ra, C = (a cg + (1 - a) ra cr) / A.
+      const float a = opacity;
+      const float below = (1.0f - a) * ra[x];
+      const float total = a + below;
+      for (int c = 0; c < 3; ++c) {
+        const float cg = (1.0f - tint) * gc[gx][c] + tint * look.colour[c];
+        rc[x][c] = cv::saturate_cast<uchar>((a * cg + below * rc[x][c]) / total);
+      }
+      ra[x] = total;
+      rd[x] = gd[gx];
+      rid[x] = 0;
+      x0 = std::min(x0, x);
+      x1 = std::max(x1, x);
+      y0 = std::min(y0, y);
+      y1 = y;
+    }
+  }
+  if (x1 >= 0) robot.bounds |= cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
 }
 
 }  // namespace spir

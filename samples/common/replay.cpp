@@ -136,11 +136,11 @@ class Run {
     if (!condition.front) {
       EngineSettings settings;
       settings.robot = robot;
-      settings.selection = condition.selection;
-      settings.distance_threshold = options.distance_threshold;
-      settings.zoom.mode = condition.zoom;
-      settings.guide_lines = condition.lines;
-      settings.link_label = condition.label;
+      settings.view.selection = condition.selection;
+      settings.view.distance_threshold = options.distance_threshold;
+      settings.view.zoom.mode = condition.zoom;
+      settings.view.guide_lines = condition.lines;
+      settings.view.link_label = condition.label;
       settings.clock = link_.settings().clock;
       engine_ = std::make_unique<Engine>(settings, robotModelFor(robot));
     }

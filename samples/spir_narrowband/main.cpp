@@ -206,12 +206,12 @@ int main(int argc, char** argv) {
     if (world) {
       spir::EngineSettings es;
       es.robot = robot;
-      es.selection = condition.in_view ? spir::SelectionRule::kInView
+      es.view.selection = condition.in_view ? spir::SelectionRule::kInView
                                        : spir::SelectionRule::kDistanceThreshold;
-      es.distance_threshold = threshold;
-      es.zoom = zoom_settings;
-      es.guide_lines = condition.lines;
-      es.link_label = std::string(condition.name) + "   link paper-spir";
+      es.view.distance_threshold = threshold;
+      es.view.zoom = zoom_settings;
+      es.view.guide_lines = condition.lines;
+      es.view.link_label = std::string(condition.name) + "   link paper-spir";
       engine = std::make_unique<spir::Engine>(es, spir::defaultRobotModel());
     }
     std::size_t next_still = 0;

@@ -168,10 +168,10 @@ int main(int argc, char** argv) {
                                 const std::string& label) {
       spir::EngineSettings s;
       s.robot = robot;
-      s.selection = rule;
-      s.zoom.mode = zoom ? spir::ZoomMode::kRobotCentred : spir::ZoomMode::kOff;
-      s.guide_lines = lines;
-      s.link_label = label;
+      s.view.selection = rule;
+      s.view.zoom.mode = zoom ? spir::ZoomMode::kRobotCentred : spir::ZoomMode::kOff;
+      s.view.guide_lines = lines;
+      s.view.link_label = label;
       return std::make_unique<spir::Engine>(s, spir::robotModelFor(robot));
     };
     std::map<std::pair<bool, bool>, std::unique_ptr<spir::Engine>> spir_c;

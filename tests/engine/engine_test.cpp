@@ -6,6 +6,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <chrono>
+#include <memory>
+#include <string>
 #include <thread>
 
 namespace spir {
@@ -26,9 +29,9 @@ RobotState stateAt(double t, double steering = 0.0) {
 
 EngineSettings settings(ZoomMode zoom) {
   EngineSettings s;
-  s.zoom.mode = zoom;
-  s.zoom.s_max = 6.0;
-  s.distance_threshold = 100.0;  // keep the first background
+  s.view.zoom.mode = zoom;
+  s.view.zoom.s_max = 6.0;
+  s.view.distance_threshold = 100.0;  // keep the first background
   return s;
 }
 
@@ -83,7 +86,7 @@ TEST(Engine, DrawsTheRobotWhereThePastCameraSeesIt) {
 TEST(Engine, ZoomKeepsTheDrawnRobotHeight) {
   for (ZoomMode mode : {ZoomMode::kPaper, ZoomMode::kOff}) {
     EngineSettings s = settings(mode);
-    s.zoom.k = 0.2;
+    s.view.zoom.k = 0.2;
     Engine engine(s, defaultRobotModel());
     const RobotDescription& robot = engine.settings().robot;
     engine.pushState(stateAt(0.0));
@@ -146,7 +149,7 @@ TEST(Engine, BadInputIsRefusedAndTheLastGoodStateKept) {
 // under the TSan build too.
 TEST(Engine, ProducersAndTheRenderThreadRunTogether) {
   EngineSettings s = settings(ZoomMode::kRobotCentred);
-  s.selection = SelectionRule::kInView;
+  s.view.selection = SelectionRule::kInView;
   Engine engine(s, defaultRobotModel());
   const RobotDescription& robot = engine.settings().robot;
   std::atomic<int> producers_done{0};
@@ -186,6 +189,199 @@ TEST(Engine, AckermannWheelAnglesMeetAtTheCentre) {
   EXPECT_EQ(ackermannWheelAngles(k, 0.0), std::make_pair(0.0, 0.0));
   EXPECT_EQ(ackermannWheelAngles({DriveType::kSkidSteer, 0.5, 0.57, 0}, 0.3),
             std::make_pair(0.0, 0.0));
+}
+
+// An engine fed states 0..6 s straight along +x at 1 m/s and one
+// background taken at 1 s, behind the robot.
+std::unique_ptr<Engine> fedEngine(EngineSettings s) {
+  auto engine = std::make_unique<Engine>(std::move(s), defaultRobotModel());
+  for (int i = 0; i <= 300; ++i) engine->pushState(stateAt(i * 0.02));
+  const RobotDescription& robot = engine->settings().robot;
+  EXPECT_TRUE(
+      engine->pushImage({robotTime(1.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt})
+          .ok());
+  return engine;
+}
+
+TEST(Engine, PredictsTheDrawnPoseToTheDisplayTime) {
+  EngineSettings s = settings(ZoomMode::kPaper);
+  s.view.prediction.mode = PredictionMode::kDeadReckoning;
+  const std::unique_ptr<Engine> engine = fedEngine(s);
+  cv::Mat out(240, 320, CV_8UC3);
+  const FrameInfo info = engine->renderFrame(stationTime(6.5), out);
+  ASSERT_TRUE(info.has_background);
+  EXPECT_EQ(info.prediction, PredictionMode::kDeadReckoning);
+  EXPECT_NEAR(info.horizon.count(), 0.5, 1e-12);
+  EXPECT_NEAR(info.received_world_T_robot.translation().x(), 6.0, 1e-12);
+  EXPECT_NEAR(info.world_T_robot.translation().x(), 6.5, 1e-12);
+  // The drawn origin is where the background camera sees x = 6.5.
+  EXPECT_LT((*info.origin_px - *info.project({6.5, 0.0, 0.0})).norm(), 1e-9);
+}
+
+TEST(Engine, CommandsSteerThePredictionAfterTheUplinkDelay) {
+  EngineSettings s = settings(ZoomMode::kPaper);
+  s.view.prediction.mode = PredictionMode::kCommands;
+  s.uplink_delay = Seconds(0.25);
+  s.robot.dynamics.max_steering_rate = 100.0;
+  const std::unique_ptr<Engine> engine = fedEngine(s);
+  // The operator turned hard left at station time 5.9: it reached the robot
+  // at 6.15, after the newest state (6.0), so no received state shows it.
+  ASSERT_EQ(engine->pushCommand({stationTime(5.0), 1.0, 0.0}), CommandInsert::kStored);
+  ASSERT_EQ(engine->pushCommand({stationTime(5.9), 1.0, 0.5}), CommandInsert::kStored);
+  EXPECT_EQ(engine->pushCommand({stationTime(5.5), 1.0, 0.5}), CommandInsert::kNotNewer);
+  EXPECT_EQ(engine->pushCommand({stationTime(6.0), std::nan(""), 0.5}),
+            CommandInsert::kNonFiniteValue);
+  EXPECT_EQ(engine->commands().rejected(), 2u);
+  cv::Mat out(240, 320, CV_8UC3);
+  const FrameInfo early = engine->renderFrame(stationTime(6.14), out);
+  EXPECT_NEAR(early.world_T_robot.translation().y(), 0.0, 1e-12);
+  const FrameInfo late = engine->renderFrame(stationTime(6.6), out);
+  EXPECT_GT(late.world_T_robot.translation().y(), 0.02);
+  EXPECT_GT(yawOf(late.world_T_robot), 0.2);
+  // Off again (a view change), the received pose is drawn.
+  ViewSettings view = engine->view();
+  view.prediction.mode = PredictionMode::kOff;
+  engine->setView(view);
+  const FrameInfo off = engine->renderFrame(stationTime(6.6), out);
+  EXPECT_EQ(off.horizon.count(), 0.0);
+  EXPECT_NEAR(off.world_T_robot.translation().x(), 6.0, 1e-12);
+}
+
+TEST(Engine, RefusesAnInconsistentViewAndKeepsTheOldOne) {
+  const std::unique_ptr<Engine> engine = fedEngine(settings(ZoomMode::kPaper));
+  ViewSettings bad = engine->view();
+  bad.ghost.downscale = 3;
+  EXPECT_THROW(engine->setView(bad), std::invalid_argument);
+  bad = engine->view();
+  bad.distance_threshold = -1.0;
+  EXPECT_THROW(engine->setView(bad), std::invalid_argument);
+  EXPECT_EQ(engine->view().distance_threshold, 100.0);
+  cv::Mat tiny(15, 320, CV_8UC3);
+  EXPECT_THROW(engine->renderFrame(stationTime(6.0), tiny), std::invalid_argument);
+}
+
+TEST(Engine, RendersAnyOutputSizeFrameByFrame) {
+  const std::unique_ptr<Engine> engine = fedEngine(settings(ZoomMode::kPaper));
+  for (const cv::Size size : {cv::Size(320, 240), cv::Size(640, 360), cv::Size(16, 16),
+                              cv::Size(200, 500), cv::Size(320, 240)}) {
+    cv::Mat out(size, CV_8UC3);
+    const FrameInfo info = engine->renderFrame(stationTime(6.0), out);
+    ASSERT_TRUE(info.has_background) << size;
+    EXPECT_EQ(info.zoom->output.width(), size.width);
+    EXPECT_EQ(info.zoom->output.height(), size.height);
+    if (size.area() > 1000) {
+      EXPECT_GT(info.robot_pixels, 0) << size;
+    }
+  }
+}
+
+// The ghost (the received pose) behind and in front of the drawn (predicted)
+// robot: the nearer one covers the other where they overlap.
+struct GhostCount {
+  int ghost_over_robot = 0;  // robot pixels the ghost covers (it is nearer there)
+  int ghost_only = 0;        // ghost pixels where no robot is
+  bool depths_ordered = true;
+};
+
+GhostCount countGhost(double direction) {
+  EngineSettings s = settings(ZoomMode::kOff);
+  s.view.guide_lines = false;
+  s.view.hud = false;
+  s.view.ghost.downscale = 1;
+  s.view.prediction.mode = PredictionMode::kDeadReckoning;
+  Engine engine(s, defaultRobotModel());
+  // Away from (+1) or towards (-1) a camera that looks along +x from x = 1.
+  for (int i = 0; i <= 300; ++i) {
+    RobotState st = stateAt(i * 0.02);
+    st.world_T_robot = planarPose(direction > 0 ? 3.0 + i * 0.02 : 12.0 - i * 0.02, 0.0, 0.0);
+    st.speed = direction;
+    engine.pushState(st);
+  }
+  EXPECT_TRUE(engine
+                  .pushImage({robotTime(1.0), frameJpeg(), kCamera,
+                              engine.settings().robot.robot_T_camera, planarPose(0.0, 0.0, 0.0)})
+                  .ok());
+  cv::Mat out(480, 640, CV_8UC3);
+  // Predicted 2 s on: 2 m apart, more than a body length, overlapping on screen.
+  EXPECT_FALSE(engine.renderFrame(stationTime(8.0), out).ghost_drawn);
+  const RobotLayer alone = [&] {
+    RobotLayer l = engine.robotLayer();
+    l.alpha = l.alpha.clone();
+    l.depth = l.depth.clone();
+    return l;
+  }();
+  ViewSettings view = engine.view();
+  view.ghost.enabled = true;
+  engine.setView(view);
+  EXPECT_TRUE(engine.renderFrame(stationTime(8.0), out).ghost_drawn);
+  const RobotLayer& merged = engine.robotLayer();
+  GhostCount c;
+  for (int y = 0; y < out.rows; ++y) {
+    for (int x = 0; x < out.cols; ++x) {
+      const bool robot = alone.alpha.at<float>(y, x) > 0.5f;
+      // mergeGhost changed the pixel: the ghost lies there, nearest.
+      const bool ghost = merged.alpha.at<float>(y, x) != alone.alpha.at<float>(y, x) ||
+                         merged.depth.at<float>(y, x) != alone.depth.at<float>(y, x);
+      if (robot && ghost) {
+        ++c.ghost_over_robot;
+        c.depths_ordered &= merged.depth.at<float>(y, x) < alone.depth.at<float>(y, x);
+      }
+      if (!robot && ghost) ++c.ghost_only;
+    }
+  }
+  return c;
+}
+
+TEST(Engine, GhostAndPredictedRobotAreOrderedByDepth) {
+  // Driving away: the received pose is nearer the camera and covers the
+  // drawn robot's rear where they overlap.
+  const GhostCount away = countGhost(+1.0);
+  EXPECT_GT(away.ghost_over_robot, 50);
+  EXPECT_GT(away.ghost_only, 50);
+  EXPECT_TRUE(away.depths_ordered);
+  // Reversing towards the camera: the received pose is behind; the drawn
+  // robot hides it where they overlap, and it shows beside.
+  const GhostCount back = countGhost(-1.0);
+  EXPECT_EQ(back.ghost_over_robot, 0);
+  EXPECT_GT(back.ghost_only, 50);
+}
+
+// A GUI thread changes the view while a frame source renders and producers
+// push: every frame uses one whole view. Run under the TSan build too.
+TEST(Engine, ViewChangesFromAnotherThreadTakeEffect) {
+  EngineSettings s = settings(ZoomMode::kPaper);
+  s.view.selection = SelectionRule::kInView;
+  const std::unique_ptr<Engine> engine = fedEngine(s);
+  std::atomic<bool> done{false};
+  std::thread gui([&] {
+    for (int i = 0; !done.load(); ++i) {
+      ViewSettings v = engine->view();
+      v.zoom.mode = i % 2 ? ZoomMode::kOff : ZoomMode::kPaper;
+      v.guide_lines = i % 3 != 0;
+      v.ghost.enabled = i % 5 == 0;
+      v.prediction.mode = static_cast<PredictionMode>(i % 3);
+      v.link_label = "view " + std::to_string(i);
+      engine->setView(v);
+      engine->pushCommand({stationTime(5.0 + 1e-3 * i), 1.0, 0.01 * (i % 7)});
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
+  cv::Mat out(120, 160, CV_8UC3);
+  int off = 0, zoomed = 0;
+  for (int f = 0; f < 200; ++f) {
+    const FrameInfo info = engine->renderFrame(stationTime(6.0 + 0.01 * f), out);
+    ASSERT_TRUE(info.has_background);
+    (info.zoom->s == 1.0 ? off : zoomed)++;
+  }
+  done = true;
+  gui.join();
+  EXPECT_GT(off, 0);
+  EXPECT_GT(zoomed, 0);
+  // The last view set is the one the next frame uses.
+  ViewSettings last = engine->view();
+  last.zoom.mode = ZoomMode::kOff;
+  engine->setView(last);
+  EXPECT_EQ(engine->renderFrame(stationTime(6.0), out).zoom->s, 1.0);
 }
 
 }  // namespace

@@ -28,8 +28,8 @@ RobotState stateAt(double t) {
 // An engine with states for 0..6 s and images at 0, 1, 2 s.
 std::unique_ptr<Engine> fedEngine() {
   EngineSettings s;
-  s.selection = SelectionRule::kInView;
-  s.zoom.mode = ZoomMode::kRobotCentred;
+  s.view.selection = SelectionRule::kInView;
+  s.view.zoom.mode = ZoomMode::kRobotCentred;
   auto engine = std::make_unique<Engine>(s, defaultRobotModel());
   for (int i = 0; i <= 300; ++i) engine->pushState(stateAt(i * 0.02));
   for (double t : {0.0, 1.0, 2.0}) {
@@ -129,7 +129,7 @@ TEST(FrameSource, ProducersAndPipelineTogether) {
   // Run under TSan: images and states arrive from two threads while frames
   // flow through the pipeline.
   EngineSettings s;
-  s.selection = SelectionRule::kInView;
+  s.view.selection = SelectionRule::kInView;
   Engine engine(s, defaultRobotModel());
   std::atomic<bool> done{false};
   std::thread poses([&] {

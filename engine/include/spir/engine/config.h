@@ -57,6 +57,25 @@ struct Kinematics {
   double max_steering = 0.6;  ///< rad, bicycle-model limit (Ackermann only)
 };
 
+/// How the robot answers a command (SPEC §9): the model the simulator drives
+/// and the engine predicts with. The robot's controller runs every
+/// `control_period`; at each tick it takes the newest command that has
+/// arrived and moves its inputs towards it:
+///
+///   speed    v += clamp((v_cmd - v) (1 - exp(-dt / speed_time_constant)),
+///                       -max_acceleration dt, +max_acceleration dt)
+///   steering d += clamp(d_cmd - d, -max_steering_rate dt, +max_steering_rate dt)
+///
+/// (steering is the bicycle-model angle for Ackermann robots, in rad, and the
+/// yaw rate for skid-steer ones, in rad/s; its rate limit is then rad/s^2),
+/// then drives one exact constant-curvature arc at the new inputs for dt.
+struct Dynamics {
+  double speed_time_constant = 0.3;  ///< s, first-order speed lag (0: none)
+  double max_acceleration = 1.0;     ///< m/s^2, > 0
+  double max_steering_rate = 1.0;    ///< rad/s (Ackermann) or rad/s^2 (skid-steer), > 0
+  double control_period = 0.02;      ///< s, the controller's tick, > 0
+};
+
 /// What the engine knows of the robot. Frame R: origin at the rear-axle
 /// centre on the ground, x forward, y left, z up; metres and radians.
 struct RobotDescription {
@@ -65,6 +84,7 @@ struct RobotDescription {
   /// the zoom (SPEC §5), measured from the ground.
   Eigen::AlignedBox3d body{Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7)};
   Kinematics kinematics;
+  Dynamics dynamics;          ///< the response to commands (defaults when not given)
   double wheel_radius = 0.2;  ///< m
   /// Camera mount, optical frame C to R.
   Pose3 robot_T_camera = Pose3::Identity();
@@ -87,6 +107,8 @@ RobotDescription defaultRobotDescription();
 ///   body: {min: [-0.3, -0.35, 0.0], max: [1.3, 0.35, 0.7]}
 ///   kinematics: {type: ackermann, wheelbase: 1.0, track: 0.6, max_steering: 0.6}
 ///   wheel_radius: 0.2
+///   dynamics: {speed_time_constant: 0.3, max_acceleration: 1.0,   # optional,
+///              max_steering_rate: 1.0, control_period: 0.02}      # each key too
 ///   camera_mount: {xyz: [1.0, 0.0, 1.1], rpy: [0.0, 0.2, 0.0]}
 ///   camera_info: camera.yaml        # optional
 ///   mesh: ugv.stl                   # optional, or  urdf: robot.urdf

@@ -2,23 +2,33 @@
 // spir::Engine: the SPIR view for a teleop GUI to embed.
 //
 // Feed it what arrives from the robot (images with their capture stamps,
-// state samples) and ask it for display frames. Each frame it takes the
-// newest robot state, selects a past image record as the background, zooms,
-// places the CG robot at the current pose as seen from that past camera,
-// draws the guide lines and the HUD (SPEC §1-6).
+// state samples), the operator's commands as they are sent, and ask it for
+// display frames. Each frame it takes the newest robot state, predicts where
+// the robot is at the display time (SPEC §9; off in the paper's view),
+// selects a past image record as the background, zooms, places the CG robot
+// at that pose as seen from the past camera, draws the guide lines, the last
+// received pose as a ghost if asked, and the HUD (SPEC §1-6).
 //
-// Thread safety: pushImage() and pushState() may be called from any threads
-// at any time, also while a frame renders (the stores are internally
-// synchronised; JPEG validation runs outside their locks). renderFrame() must
-// be called from one thread at a time, and not while a FrameSource
-// (frame_source.h) runs this engine: both drive the same frame stages.
+// What the engine *holds* (stores, the robot model and its BVHs) is fixed at
+// construction; how it *shows* it is a ViewSettings value that may be
+// replaced at any time (setView) and takes effect at the next frame that
+// starts. The output size is the size of each frame's buffer.
+//
+// Thread safety: pushImage(), pushState(), pushCommand(), setView() and
+// view() may be called from any threads at any time, also while a frame
+// renders (the stores are internally synchronised; JPEG validation runs
+// outside their locks). renderFrame() must be called from one thread at a
+// time, and not while a FrameSource (frame_source.h) runs this engine: both
+// drive the same frame stages.
 //
 // Ownership: the engine owns its stores, the ray caster and its scratch
 // buffers; the caller owns the output image it passes to renderFrame().
 
+#include "spir/engine/command.h"
 #include "spir/engine/config.h"
 #include "spir/engine/guide_lines.h"
 #include "spir/engine/pose_history.h"
+#include "spir/engine/prediction.h"
 #include "spir/engine/record_store.h"
 #include "spir/engine/selection.h"
 #include "spir/engine/time.h"
@@ -31,6 +41,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -38,10 +49,30 @@ namespace spir {
 
 enum class SelectionRule { kDistanceThreshold, kInView };
 
-struct EngineSettings {
-  RobotDescription robot = defaultRobotDescription();
-  RecordStore::Options store;
-  PoseHistory::Options poses;
+/// The last received pose drawn beside the predicted one.
+enum class GhostStyle {
+  kTranslucent,  ///< the model, shaded, blended at `opacity` over what lies behind it
+  kOutline,      ///< only the model's silhouette, opaque, in `colour`
+};
+
+struct GhostSettings {
+  bool enabled = false;
+  GhostStyle style = GhostStyle::kTranslucent;
+  float opacity = 0.35f;         ///< (0, 1], kTranslucent
+  cv::Vec3b colour{255, 255, 255};  ///< BGR; kOutline's colour, kTranslucent's tint
+  float tint = 0.5f;             ///< [0, 1], share of `colour` in a translucent ghost
+  /// The ghost is cast at 1/downscale of the output resolution in each
+  /// direction, without anti-aliasing (1, 2 or 4): a quarter of the rays at 2.
+  int downscale = 2;
+  /// Not drawn while the drawn pose lies within this distance (m) of the
+  /// received one and within this angle (rad) of its heading.
+  double min_offset = 0.02;
+  double min_turn = 0.01;
+};
+
+/// How the engine shows what it holds. A plain value: copy, edit and hand it
+/// to Engine::setView() from any thread.
+struct ViewSettings {
   SelectionRule selection = SelectionRule::kDistanceThreshold;
   double distance_threshold = 8.0;  ///< m, the paper's D
   InViewPolicy::Options in_view;
@@ -50,10 +81,25 @@ struct EngineSettings {
   GuideLineSettings lines;
   LineStyle axle_style{{0, 220, 255}, 3.0f, LinePattern::kSolid, 0.5f, 0.3f, 1.0f};
   LineStyle path_style{{255, 200, 0}, 3.0f, LinePattern::kDashed, 0.5f, 0.3f, 1.0f};
+  /// kOff is the paper's view. With kCommands the guide lines follow the
+  /// operator's newest command (what the operator is asking for now) from the
+  /// predicted pose; otherwise the drawn state's own speed and steering.
+  PredictionSettings prediction;
+  GhostSettings ghost;
+  bool hud = true;
   ShadingSettings shading;
-  CompositorSettings compositor;
-  ClockOffset clock;       ///< robot = station + offset
   std::string link_label;  ///< shown in the HUD (e.g. the link preset)
+};
+
+struct EngineSettings {
+  RobotDescription robot = defaultRobotDescription();
+  RecordStore::Options store;
+  PoseHistory::Options poses;
+  CommandHistory::Options commands;
+  CompositorSettings compositor;
+  ClockOffset clock;           ///< robot = station + offset
+  Seconds uplink_delay{0.0};   ///< a command's trip from the station to the robot
+  ViewSettings view;           ///< the initial view
 };
 
 /// What a frame showed, for logs and metrics (frames.csv in the replay).
@@ -62,8 +108,13 @@ struct FrameInfo {
   bool has_background = false;
   RecordId record_id = 0;
   RobotTime record_stamp;
-  RobotTime pose_stamp;
-  Pose3 world_T_robot = Pose3::Identity();  ///< the pose the CG robot is drawn at
+  RobotTime pose_stamp;                      ///< of the newest received state
+  Pose3 world_T_robot = Pose3::Identity();   ///< the pose the CG robot is drawn at
+  Pose3 received_world_T_robot = Pose3::Identity();  ///< the newest received pose
+  Pose3 world_T_camera = Pose3::Identity();  ///< the background's camera (C to W)
+  PredictionMode prediction = PredictionMode::kOff;
+  Seconds horizon{0.0};                      ///< how far the drawn pose was predicted
+  bool ghost_drawn = false;
   SelectionKind selection = SelectionKind::kNone;
   std::optional<Zoom> zoom;                  ///< present when has_background
   std::optional<Eigen::Vector2d> origin_px;  ///< R's origin in the output image
@@ -71,9 +122,14 @@ struct FrameInfo {
   int robot_pixels = 0;  ///< pixels with alpha > 0.5
   bool stale = false;
   double render_ms = 0.0;
+
+  /// A world point in the output image (through this frame's zoomed view of
+  /// the background camera); empty without a background or behind the camera.
+  std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& point_W) const;
 };
 
-struct FrameWork;  // one frame in flight: its plan and scratch (engine.cpp)
+struct FrameWork;   // one frame in flight: its plan and scratch (engine.cpp)
+struct EngineView;  // a view and the selection policy made for it (engine.cpp)
 
 class Engine {
  public:
@@ -87,15 +143,31 @@ class Engine {
   RecordStore::InsertResult pushImage(ImageMessage message);
   /// A robot state sample. Thread-safe.
   StateInsert pushState(const RobotState& state);
+  /// An operator command, as it is sent (stamp on the station clock).
+  /// Thread-safe; bad values are refused and counted (commands()).
+  CommandInsert pushCommand(const OperatorCommand& command);
+
+  /// Replaces the view; the next frame to start uses it. Throws
+  /// std::invalid_argument for inconsistent settings (the view is then
+  /// unchanged). Thread-safe.
+  void setView(const ViewSettings& view);
+  /// The view the next frame will use. Thread-safe.
+  ViewSettings view() const;
 
   /// Renders the SPIR view for station time `now` into `out` (CV_8UC3 or
-  /// CV_8UC4, of the output size; created as CV_8UC3 1280x720 when empty).
-  /// Without a pose or a background it draws a waiting screen and says so in
-  /// the FrameInfo. One thread at a time.
+  /// CV_8UC4, any size from kMinOutputSize up; created as CV_8UC3 1280x720
+  /// when empty). Without a pose or a background it draws a waiting screen
+  /// and says so in the FrameInfo. Throws std::invalid_argument for another
+  /// type or a smaller size. One thread at a time.
   FrameInfo renderFrame(StationTime now, cv::Mat& out);
 
+  /// The smallest output the engine draws (pixels, each side).
+  static constexpr int kMinOutputSize = 16;
+
   const PoseHistory& poses() const { return poses_; }
+  const CommandHistory& commands() const { return commands_; }
   const RecordStore& records() const { return records_; }
+  /// The settings the engine was made with; `view` is the initial view.
   const EngineSettings& settings() const { return settings_; }
   /// The robot layer of the last frame (output-image pixels; alpha, depth and
   /// part ids), e.g. for picking or masks. Valid until the next renderFrame();
@@ -114,16 +186,25 @@ class Engine {
   bool fetch(FrameWork& work) const;  // prepare's first half: false = waiting screen drawn
   void cast(FrameWork& work);
   void finish(FrameWork& work) const;
+  // plan(): the drawn state at robot time `robot_now` (prediction).
+  RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now);
+  void drawGuideLines(FrameWork& work) const;                      // finish()
+  static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()
+
+  std::shared_ptr<const EngineView> currentView() const;
 
   EngineSettings settings_;
   PoseHistory poses_;
   RecordStore records_;
-  std::unique_ptr<SelectionPolicy> policy_;
+  CommandHistory commands_;
+  mutable std::mutex view_mutex_;
+  std::shared_ptr<const EngineView> view_;
   RayCaster caster_;
   Compositor compositor_;
   // Serial-stage state.
   std::optional<RecordId> current_;
   std::vector<Eigen::Isometry3d> part_transforms_;
+  std::vector<OperatorCommand> command_window_;
   // renderFrame()'s own frame in flight, reused frame after frame.
   std::unique_ptr<FrameWork> work_;
 };

@@ -28,7 +28,28 @@ struct HudInfo {
   double zoom = 1.0;              ///< the zoom factor s
   std::string link;               ///< e.g. "paper-spir, 12 images, 0 rejected"
   bool fallback = false;          ///< the selection found no record with the robot in view
+  /// s the drawn pose was predicted past the newest received state; shown
+  /// when `predicted`.
+  double prediction_horizon = 0.0;
+  bool predicted = false;
 };
+
+/// How a second rendering of a model (e.g. where the robot was last seen) is
+/// laid over the first (see mergeGhost).
+struct GhostLook {
+  bool outline = false;          ///< only its silhouette pixels, opaque, in `colour`
+  float opacity = 0.35f;         ///< (0, 1], a translucent ghost's
+  cv::Vec3b colour{255, 255, 255};  ///< BGR
+  float tint = 0.5f;             ///< [0, 1], share of `colour` in a translucent ghost
+};
+
+/// Lays `ghost` (a RobotLayer of the output size / downscale, e.g. rendered
+/// without anti-aliasing by a camera cropped to that size) into `robot` (of
+/// the output size) by depth, pixel by pixel: where the robot is nearer, the
+/// robot stays; elsewhere the ghost goes over it (translucent) or replaces it
+/// (outline). Merged pixels take the nearer depth and id 0; `robot.bounds`
+/// grows to cover them. Pure on its arguments; one thread per `robot`.
+void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, RobotLayer& robot);
 
 /// STALE means the data stopped coming, not that the background is old: SPIR
 /// shows old backgrounds on purpose (over the paper's link they are 2-3 s old

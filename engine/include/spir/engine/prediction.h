@@ -1,0 +1,87 @@
+#pragma once
+// Where the robot is now (SPEC §9): the newest received state integrated
+// forward to the display time through the robot's kinematic and response
+// models.
+//
+// The robot's controller ticks every Dynamics::control_period, starting at
+// the state's stamp. At each tick it moves its inputs (speed, steering) from
+// their values towards a target by the response model (config.h, Dynamics),
+// then drives one exact constant-curvature arc with them until the next tick:
+// no Euler drift, and a constant input is one exact circle.
+//
+// Modes:
+//   kOff            the newest received pose, as the paper draws it;
+//   kDeadReckoning  the reported speed and steering held (one exact arc);
+//   kCommands       the operator's commands as they reach the robot: at each
+//                   tick the target is the newest command that has arrived
+//                   (sent at station time c, arriving at robot time
+//                   clock.toRobot(c) + uplink_delay); before any has, the
+//                   reported inputs are held.
+// The horizon (display time minus the state's stamp) is clamped to
+// [0, max_horizon]: a state newer than the display time is drawn as it is,
+// and when data stops the robot is not driven off into the distance.
+//
+// Planar: the motion is in the robot's ground plane and leaves z, roll and
+// pitch of the received pose as they were. Metres, radians, seconds.
+// Everything here is a pure function and thread-safe.
+
+#include "spir/engine/command.h"
+#include "spir/engine/config.h"
+#include "spir/engine/pose_history.h"
+
+#include <optional>
+#include <string_view>
+#include <vector>
+
+namespace spir {
+
+enum class PredictionMode { kOff, kDeadReckoning, kCommands };
+const char* toString(PredictionMode mode);  ///< "off", "dead-reckoning", "commands"
+std::optional<PredictionMode> predictionModeFromString(std::string_view name);
+
+struct PredictionSettings {
+  PredictionMode mode = PredictionMode::kOff;
+  Seconds max_horizon{2.0};  ///< s, >= 0
+};
+
+/// The two inputs a controller tracks. steering: the bicycle-model angle (rad)
+/// for Ackermann robots, the yaw rate (rad/s) for skid-steer ones.
+struct DriveInputs {
+  double speed = 0.0;
+  double steering = 0.0;
+};
+
+/// The reported inputs of a state (steering or yaw rate, by drive type).
+DriveInputs inputsOf(const Kinematics& kinematics, const RobotState& state);
+/// The yaw rate (rad/s) the inputs make.
+double turnRate(const Kinematics& kinematics, const DriveInputs& inputs);
+/// One controller tick of `dt` s: the inputs moved towards `target` by the
+/// response model; an Ackermann angle is kept within max_steering.
+DriveInputs respond(const Kinematics& kinematics, const Dynamics& dynamics,
+                    const DriveInputs& current, const DriveInputs& target, double dt);
+/// The pose after driving `distance` m along an arc that turns the heading by
+/// `turn` rad (exact; a straight line when turn = 0, on the spot when
+/// distance = 0), in the pose's own ground plane.
+Pose3 advanceArc(const Pose3& world_T_robot, double distance, double turn);
+
+/// How the operator's commands reach the robot.
+struct CommandTiming {
+  ClockOffset clock;          ///< robot = station + offset
+  Seconds uplink_delay{0.0};  ///< station to robot, >= 0
+};
+
+struct Prediction {
+  RobotState state;      ///< at the predicted stamp; inputs as in force then
+  Seconds horizon{0.0};  ///< how far it was predicted past the newest state
+  PredictionMode mode = PredictionMode::kOff;
+};
+
+/// The robot's state at robot time `to`, predicted from `newest` (see the
+/// modes above). `commands` are the operator's commands by increasing stamp,
+/// e.g. CommandHistory::window() from the command in force at the state's
+/// stamp to the newest one that can act by `to`; only kCommands reads them.
+Prediction predict(const Kinematics& kinematics, const Dynamics& dynamics, const RobotState& newest,
+                   RobotTime to, const PredictionSettings& settings,
+                   const std::vector<OperatorCommand>& commands, const CommandTiming& timing);
+
+}  // namespace spir
