@@ -43,11 +43,13 @@ LinkSettings linkPreset(std::string_view name) {
     link.images.interval = Seconds(1.4);
     link.images.latency = Seconds(1.9);
     link.poses = paperPoses();
+    link.command_delay = Seconds(0.5);
     link.jpeg_quality = 50;
   } else if (name == "paper-front") {
     link.images.interval = Seconds(0.7);
     link.images.latency = Seconds(1.2);
     link.poses = paperPoses();
+    link.command_delay = Seconds(0.5);
     link.jpeg_quality = 15;
   } else if (name == "ideal") {
     link.jpeg_quality = 90;

@@ -91,6 +91,10 @@ Pose3 advanceArc(const Pose3& world_T_robot, double distance, double turn) {
   return motion.applyTo(world_T_robot);
 }
 
+bool hasArrived(const OperatorCommand& command, RobotTime now, const CommandTiming& timing) {
+  return timing.clock.toRobot(command.stamp) + timing.uplink_delay <= now + Seconds(1e-6);
+}
+
 Prediction predict(const Kinematics& kinematics, const Dynamics& dynamics, const RobotState& newest,
                    RobotTime to, const PredictionSettings& settings,
                    const std::vector<OperatorCommand>& commands, const CommandTiming& timing) {
@@ -112,9 +116,6 @@ Prediction predict(const Kinematics& kinematics, const Dynamics& dynamics, const
   }
 
   // Commands: controller ticks from the state's stamp.
-  const auto arrival = [&](const OperatorCommand& c) {
-    return timing.clock.toRobot(c.stamp) + timing.uplink_delay;
-  };
   const double period = dynamics.control_period;
   Planar motion;
   DriveInputs inputs = reported;
@@ -124,7 +125,7 @@ Prediction predict(const Kinematics& kinematics, const Dynamics& dynamics, const
     const double begin = static_cast<double>(tick) * period;
     if (begin >= horizon) break;
     const RobotTime now = newest.stamp + Seconds(begin);
-    for (; next < commands.size() && arrival(commands[next]) <= now; ++next) {
+    for (; next < commands.size() && hasArrived(commands[next], now, timing); ++next) {
       target = {commands[next].speed, commands[next].steering};
     }
     inputs = respond(kinematics, dynamics, inputs, target, period);

@@ -113,7 +113,7 @@ Driver::Driver(const Course& course, const Kinematics& kinematics, double speed,
   }
 }
 
-RobotState Driver::step(const RobotState& state, double dt) {
+DriveInputs Driver::command(const RobotState& state) {
   const PlanarPose p = toPlanar(state.world_T_robot);
   arc_ = course_.nearestArcLength({p.x, p.y}, arc_);
   const Pose3 ahead = course_.poseAt(arc_ + lookahead_);
@@ -124,16 +124,18 @@ RobotState Driver::step(const RobotState& state, double dt) {
       ahead.translation() + offset * (ahead.linear() * Eigen::Vector3d::UnitY());
   const double alpha = wrapAngle(std::atan2(target.y() - p.y, target.x() - p.x) - p.yaw);
   const double limit = kinematics_.max_steering;
-  const double steering = std::clamp(
-      std::atan(2.0 * kinematics_.wheelbase * std::sin(alpha) / lookahead_), -limit, limit);
+  return {speed_, std::clamp(std::atan(2.0 * kinematics_.wheelbase * std::sin(alpha) / lookahead_),
+                             -limit, limit)};
+}
+
+RobotState Driver::step(const RobotState& state, double dt) {
+  const DriveInputs wanted = command(state);
   RobotState next;
   next.stamp = state.stamp + Seconds(dt);
-  next.speed = speed_;
-  next.steering = steering;
-  next.yaw_rate = speed_ / kinematics_.wheelbase * std::tan(steering);
-  next.world_T_robot =
-      planarPose(p.x + speed_ * std::cos(p.yaw) * dt, p.y + speed_ * std::sin(p.yaw) * dt,
-                 wrapAngle(p.yaw + next.yaw_rate * dt));
+  next.speed = wanted.speed;
+  next.steering = wanted.steering;
+  next.yaw_rate = turnRate(kinematics_, wanted);
+  next.world_T_robot = advanceArc(state.world_T_robot, wanted.speed * dt, next.yaw_rate * dt);
   return next;
 }
 

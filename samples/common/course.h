@@ -5,6 +5,7 @@
 
 #include <spir/engine/config.h>
 #include <spir/engine/pose_history.h>
+#include <spir/engine/prediction.h>
 
 #include <Eigen/Core>
 
@@ -47,7 +48,10 @@ class Driver {
  public:
   Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead,
          std::uint64_t seed = 0);
-  /// The state after dt seconds (integrates the bicycle model).
+  /// What it asks for at `state`: the top speed and the pure-pursuit steering.
+  DriveInputs command(const RobotState& state);
+  /// The state after dt seconds with its command in force at once (one
+  /// exact arc of the bicycle model; no response model).
   RobotState step(const RobotState& state, double dt);
 
  private:

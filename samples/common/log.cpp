@@ -17,6 +17,7 @@ namespace {
 constexpr const char* kImagesHeader = "id,stamp,file,x,y,z,roll,pitch,yaw";
 constexpr const char* kPosesHeader = "stamp,x,y,z,roll,pitch,yaw,speed,steering,yaw_rate";
 constexpr const char* kCentreHeader = "x,y";
+constexpr const char* kCommandsHeader = "stamp,speed,steering";
 
 std::string where(const fs::path& file, int line) {
   return line > 0 ? file.string() + ":" + std::to_string(line) : file.string();
@@ -127,6 +128,30 @@ std::string manifestString(const YAML::Node& root, const fs::path& file, const c
   return node.Scalar();
 }
 
+// Version 2's commands.csv and command delay, both optional.
+void readCommands(const YAML::Node& manifest, const fs::path& manifest_path, Log& log) {
+  if (manifest["command_delay"].IsDefined()) {
+    const std::string text = manifestString(manifest, manifest_path, "command_delay");
+    double delay = -1.0;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), delay);
+    if (error != std::errc() || end != text.data() + text.size() || !(delay >= 0.0) ||
+        delay > 60.0) {
+      throw LogError(manifest_path, manifest["command_delay"].Mark().line + 1,
+                     "command_delay: expected seconds in [0, 60], got '" + text + "'");
+    }
+    log.command_delay = Seconds(delay);
+  }
+  if (!manifest["commands"].IsDefined()) return;
+  CsvReader csv(log.dir / manifestString(manifest, manifest_path, "commands"), kCommandsHeader);
+  while (csv.next()) {
+    const OperatorCommand command{stationTime(csv.number(0)), csv.number(1), csv.number(2)};
+    if (!log.commands.empty() && command.stamp <= log.commands.back().stamp) {
+      csv.fail("stamp must increase");
+    }
+    log.commands.push_back(command);
+  }
+}
+
 }  // namespace
 
 LogError::LogError(fs::path file, int line, const std::string& problem)
@@ -152,11 +177,11 @@ Log readLog(const fs::path& dir) {
   {
     const std::string version = manifestString(manifest, manifest_path, "version");
     const int line = manifest["version"].Mark().line + 1;
-    if (version != std::to_string(kLogFormatVersion)) {
+    if (version != "1" && version != "2") {
       throw LogError(manifest_path, line,
-                     "unknown version '" + version + "' (this reader knows version " +
-                         std::to_string(kLogFormatVersion) + ")");
+                     "unknown version '" + version + "' (this reader knows versions 1 and 2)");
     }
+    log.version = version == "1" ? 1 : 2;
   }
   if (manifest["source"].IsDefined()) log.source = manifestString(manifest, manifest_path, "source");
 
@@ -214,6 +239,7 @@ Log readLog(const fs::path& dir) {
     while (csv.next()) log.centre_line.emplace_back(csv.number(0), csv.number(1));
     if (log.centre_line.size() < 2) csv.fail("a centre line needs at least 2 points");
   }
+  if (log.version >= 2) readCommands(manifest, manifest_path, log);
   return log;
 }
 
@@ -226,7 +252,8 @@ std::vector<std::uint8_t> readImageBytes(const LogImage& image) {
 }
 
 LogWriter::LogWriter(const fs::path& dir, const RobotDescription& robot, const CameraModel& camera,
-                     const std::string& source, bool with_centre_line)
+                     const std::string& source, bool with_centre_line,
+                     std::optional<Seconds> command_delay)
     : dir_(dir), with_centre_line_(with_centre_line) {
   fs::create_directories(dir_ / "images");
   {
@@ -241,7 +268,9 @@ LogWriter::LogWriter(const fs::path& dir, const RobotDescription& robot, const C
          << "version" << YAML::Value << kLogFormatVersion << YAML::Key << "source" << YAML::Value
          << source << YAML::Key << "robot" << YAML::Value << "robot.yaml" << YAML::Key << "camera"
          << YAML::Value << "camera.yaml" << YAML::Key << "images" << YAML::Value << "images.csv"
-         << YAML::Key << "poses" << YAML::Value << "poses.csv";
+         << YAML::Key << "poses" << YAML::Value << "poses.csv" << YAML::Key << "commands"
+         << YAML::Value << "commands.csv";
+    if (command_delay) yaml << YAML::Key << "command_delay" << YAML::Value << command_delay->count();
     if (with_centre_line) yaml << YAML::Key << "centre_line" << YAML::Value << "centre_line.csv";
     yaml << YAML::EndMap;
     std::ofstream out(dir_ / "manifest.yaml");
@@ -250,9 +279,11 @@ LogWriter::LogWriter(const fs::path& dir, const RobotDescription& robot, const C
   }
   images_.open(dir_ / "images.csv");
   poses_.open(dir_ / "poses.csv");
-  if (!images_ || !poses_) throw LogError(dir_, 0, "cannot create the CSV files");
+  commands_.open(dir_ / "commands.csv");
+  if (!images_ || !poses_ || !commands_) throw LogError(dir_, 0, "cannot create the CSV files");
   images_ << kImagesHeader << "\n";
   poses_ << kPosesHeader << "\n";
+  commands_ << kCommandsHeader << "\n";
 }
 
 LogWriter::~LogWriter() {
@@ -285,6 +316,13 @@ void LogWriter::addPose(const RobotState& state) {
   poses_ << text;
 }
 
+void LogWriter::addCommand(const OperatorCommand& command) {
+  char text[96];
+  std::snprintf(text, sizeof text, "%.6f,%.9g,%.9g\n", toSeconds(command.stamp), command.speed,
+                command.steering);
+  commands_ << text;
+}
+
 void LogWriter::setCentreLine(const std::vector<Eigen::Vector2d>& points) {
   if (!with_centre_line_) throw std::logic_error("LogWriter: constructed without a centre line");
   std::ofstream out(dir_ / "centre_line.csv");
@@ -302,7 +340,8 @@ void LogWriter::close() {
   if (images_.is_open()) {
     images_.close();
     poses_.close();
-    if (images_.fail() || poses_.fail()) throw LogError(dir_, 0, "cannot finish the CSV files");
+    commands_.close();
+    if (images_.fail() || poses_.fail() || commands_.fail()) throw LogError(dir_, 0, "cannot finish the CSV files");
     if (with_centre_line_ && !wrote_centre_line_) {
       throw LogError(dir_ / "centre_line.csv", 0, "the manifest names a centre line; none was set");
     }

@@ -8,12 +8,15 @@
 //   images/NNNNNN.jpg the camera frames
 //   poses.csv         stamp,x,y,z,roll,pitch,yaw,speed,steering,yaw_rate
 //   centre_line.csv   x,y  (optional: the course's target path)
+//   commands.csv      stamp,speed,steering  (version 2, optional: the operator's
+//                     commands, stamped on the station clock when sent)
 //
 // Stamps are robot time in seconds; poses are world_T_robot (world W z up,
 // robot R at the rear axle on the ground) in metres and URDF roll-pitch-yaw
 // radians. readLog() validates everything and throws LogError naming the file
 // and line of the first problem. Plain values; no shared state.
 
+#include <spir/engine/command.h>
 #include <spir/engine/config.h>
 #include <spir/engine/pose_history.h>
 
@@ -22,13 +25,15 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace spir::samples {
 
-inline constexpr int kLogFormatVersion = 1;
+/// The version LogWriter writes; readLog() reads 1 (no commands) and 2.
+inline constexpr int kLogFormatVersion = 2;
 
 /// A log that cannot be read: "DIR/images.csv:12: column 'stamp': ...".
 /// line() is 0 when the problem is not on one line (a missing file).
@@ -59,6 +64,10 @@ struct Log {
   std::vector<LogImage> images;               ///< by strictly increasing stamp and id
   std::vector<RobotState> poses;              ///< by strictly increasing stamp
   std::vector<Eigen::Vector2d> centre_line;   ///< closed polyline in W; empty if none
+  std::vector<OperatorCommand> commands;      ///< by strictly increasing stamp; v2, may be empty
+  /// How long the commands took to reach the robot when the log was made
+  /// (manifest `command_delay`, s), when the writer knew it.
+  std::optional<Seconds> command_delay;
 };
 
 /// Reads and validates a log: known version, exact CSV headers, finite
@@ -73,8 +82,10 @@ std::vector<std::uint8_t> readImageBytes(const LogImage& image);
 /// added; close() (or the destructor) flushes. Not thread-safe.
 class LogWriter {
  public:
+  /// `command_delay`: recorded in the manifest when given (see Log).
   LogWriter(const std::filesystem::path& dir, const RobotDescription& robot,
-            const CameraModel& camera, const std::string& source, bool with_centre_line = false);
+            const CameraModel& camera, const std::string& source, bool with_centre_line = false,
+            std::optional<Seconds> command_delay = std::nullopt);
   ~LogWriter();
   LogWriter(const LogWriter&) = delete;
   LogWriter& operator=(const LogWriter&) = delete;
@@ -83,6 +94,8 @@ class LogWriter {
   std::uint64_t addImage(RobotTime stamp, const std::vector<std::uint8_t>& jpeg,
                          const Pose3& world_T_robot);
   void addPose(const RobotState& state);
+  /// A row of commands.csv (stamps must increase; readLog() checks).
+  void addCommand(const OperatorCommand& command);
   /// Only when constructed with_centre_line.
   void setCentreLine(const std::vector<Eigen::Vector2d>& points);
   void close();
@@ -93,6 +106,7 @@ class LogWriter {
   std::filesystem::path dir_;
   std::ofstream images_;
   std::ofstream poses_;
+  std::ofstream commands_;
   std::uint64_t next_id_ = 0;
   bool with_centre_line_;
   bool wrote_centre_line_ = false;

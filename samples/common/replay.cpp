@@ -18,18 +18,85 @@
 #include <map>
 #include <memory>
 #include <stdexcept>
+#include <string_view>
 
 namespace spir::samples {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const char* const kFramesCsvHeader =
-    "frame,t,record_id,record_stamp,pose_stamp,robot_x,robot_y,robot_yaw,d,theta,zoom,crop_x,"
-    "crop_y,crop_w,crop_h,origin_u,origin_v,bbox_u0,bbox_v0,bbox_u1,bbox_v1,robot_px,frame_ms";
+namespace {
+
+// frames.csv's columns, in order; rows are filled by name (FrameRow).
+constexpr const char* kFrameColumns[] = {
+    "frame",      "t",          "record_id",  "record_stamp", "pose_stamp",   "robot_x",
+    "robot_y",    "robot_yaw",  "d",          "theta",        "zoom",         "crop_x",
+    "crop_y",     "crop_w",     "crop_h",     "origin_u",     "origin_v",     "bbox_u0",
+    "bbox_v0",    "bbox_u1",    "bbox_v1",    "robot_px",     "prediction",   "horizon",
+    "received_x", "received_y", "received_yaw", "true_x",     "true_y",       "true_yaw",
+    "err_pos",    "err_yaw",    "err_px",     "frame_ms"};
+
+std::string joinColumns() {
+  std::string header;
+  for (const char* name : kFrameColumns) {
+    if (!header.empty()) header += ',';
+    header += name;
+  }
+  return header;
+}
+
+const std::string kHeaderText = joinColumns();
+
+// One row of frames.csv, its fields set by column name; unset ones stay empty.
+class FrameRow {
+ public:
+  FrameRow() : fields_(std::size(kFrameColumns)) {}
+  void set(std::string_view column, std::string value) {
+    for (std::size_t i = 0; i < fields_.size(); ++i) {
+      if (column == kFrameColumns[i]) {
+        fields_[i] = std::move(value);
+        return;
+      }
+    }
+    throw std::logic_error("frames.csv has no column '" + std::string(column) + "'");
+  }
+  std::string text() const {
+    std::string line;
+    for (std::size_t i = 0; i < fields_.size(); ++i) {
+      if (i > 0) line += ',';
+      line += fields_[i];
+    }
+    return line;
+  }
+
+ private:
+  std::vector<std::string> fields_;
+};
+
+}  // namespace
+
+const char* const kFramesCsvHeader = kHeaderText.c_str();
 
 std::vector<std::string> replayPresets() {
-  return {"paper-spir", "existing-spir", "paper-front", "ideal"};
+  return {"paper-spir", "existing-spir", "paper-front", "spir-predict", "ideal"};
+}
+
+RobotState truthAt(const std::vector<RobotState>& states, RobotTime t) {
+  if (states.empty()) throw std::invalid_argument("truthAt: no states");
+  const auto after = std::lower_bound(states.begin(), states.end(), t,
+                                      [](const RobotState& s, RobotTime x) { return s.stamp < x; });
+  if (after == states.begin()) return states.front();
+  if (after == states.end()) return states.back();
+  const RobotState& a = *(after - 1);
+  const RobotState& b = *after;
+  const double alpha = (t - a.stamp) / (b.stamp - a.stamp);
+  RobotState s = a;
+  s.stamp = t;
+  s.world_T_robot = interpolate(a.world_T_robot, b.world_T_robot, alpha);
+  s.speed += alpha * (b.speed - a.speed);
+  s.steering += alpha * (b.steering - a.steering);
+  s.yaw_rate += alpha * (b.yaw_rate - a.yaw_rate);
+  return s;
 }
 
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p) {
@@ -53,6 +120,8 @@ struct Condition {
   SelectionRule selection = SelectionRule::kInView;
   ZoomMode zoom = ZoomMode::kRobotCentred;
   bool lines = true;
+  PredictionMode prediction = PredictionMode::kOff;
+  bool ghost = false;
   std::string label;  // HUD
 };
 
@@ -69,11 +138,16 @@ Condition conditionFor(const std::string& name, const ReplayOptions& o) {
     c.zoom = ZoomMode::kOff;
     c.lines = false;
     c.label = "B existing SPIR | link paper-spir";
-  } else if (name == "paper-spir" || name == "ideal") {
-    c.link = name;
+  } else if (name == "paper-spir" || name == "ideal" || name == "spir-predict") {
+    const bool predict = name == "spir-predict";
+    c.link = predict ? "paper-spir" : name;
     c.selection = o.selection.value_or(SelectionRule::kInView);
     c.zoom = o.zoom.value_or(ZoomMode::kRobotCentred);
-    c.label = name == "ideal" ? "C SPIR | ideal link" : "C SPIR | link paper-spir";
+    c.prediction = o.prediction.value_or(predict ? PredictionMode::kCommands : PredictionMode::kOff);
+    c.ghost = o.ghost.value_or(predict);
+    c.label = predict            ? "D SPIR + prediction | link paper-spir"
+              : name == "ideal" ? "C SPIR | ideal link"
+                                : "C SPIR | link paper-spir";
   } else {
     std::string known;
     for (const std::string& p : replayPresets()) known += (known.empty() ? "" : ", ") + p;
@@ -141,7 +215,10 @@ class Run {
       settings.view.zoom.mode = condition.zoom;
       settings.view.guide_lines = condition.lines;
       settings.view.link_label = condition.label;
+      settings.view.prediction.mode = condition.prediction;
+      settings.view.ghost.enabled = condition.ghost;
       settings.clock = link_.settings().clock;
+      settings.uplink_delay = link_.settings().command_delay;
       engine_ = std::make_unique<Engine>(settings, robotModelFor(robot));
     }
   }
@@ -149,8 +226,17 @@ class Run {
   const std::string& name() const { return condition_.name; }
   ClockOffset clock() const { return link_.settings().clock; }
 
-  // Everything that has arrived by `now` goes in.
+  // Everything that has arrived by `now` goes in, and the operator's
+  // commands sent by then (the station's own: no link in between).
   void receive(StationTime now) {
+    for (; engine_ && next_command_ < log_.commands.size() &&
+           log_.commands[next_command_].stamp <= now;
+         ++next_command_) {
+      ++commands_pushed_;
+      if (engine_->pushCommand(log_.commands[next_command_]) != CommandInsert::kStored) {
+        ++commands_rejected_;
+      }
+    }
     for (; next_ < arrivals_.size() && arrivals_[next_].at <= now; ++next_) {
       const Arrival& a = arrivals_[next_];
       if (a.stream == Stream::kPoses) {
@@ -195,7 +281,9 @@ class Run {
     rf.condition = condition_.name;
     rf.frame = frame;
     rf.image = &out;
-    std::string row = std::to_string(frame) + "," + num(toSeconds(now), 4) + ",";
+    FrameRow row;
+    row.set("frame", std::to_string(frame));
+    row.set("t", num(toSeconds(now), 4));
     double ms = 0.0;
     FrameInfo info;  // outlives the callback below, which sees it through rf.info
     if (engine_) {
@@ -205,36 +293,12 @@ class Run {
       rf.engine = engine_.get();
       if (info.has_background) {
         rf.image_id = imageIdAt(info.record_stamp);
-        if (last_record_ && *last_record_ != info.record_id) ++switches_;
-        last_record_ = info.record_id;
-        age_sum_ += toSeconds(info.pose_stamp) - toSeconds(info.record_stamp);
-        ++shown_;
+        countShown(info.record_id, toSeconds(info.pose_stamp) - toSeconds(info.record_stamp));
         if (info.selection == SelectionKind::kFallback) ++fallbacks_;
-        const Zoom& z = *info.zoom;
-        const Eigen::Vector3d p = info.world_T_robot.translation();
-        row += (rf.image_id ? std::to_string(*rf.image_id) : "") + "," +
-               num(toSeconds(info.record_stamp), 4) + "," + num(toSeconds(info.pose_stamp), 4) +
-               "," + num(p.x(), 4) + "," + num(p.y(), 4) + "," + num(yawOf(info.world_T_robot), 5) +
-               "," + num(z.d, 4) + "," + num(z.theta, 6) + "," + num(z.s, 4) + "," +
-               num(z.crop.x, 3) + "," + num(z.crop.y, 3) + "," + num(z.crop.width, 3) + "," +
-               num(z.crop.height, 3) + ",";
-        row += info.origin_px ? num(info.origin_px->x(), 3) + "," + num(info.origin_px->y(), 3)
-                              : std::string(",");
-        row += ",";
-        if (info.robot_pixels > 0) {
-          const cv::Rect& b = info.robot_bbox;
-          row += std::to_string(b.x) + "," + std::to_string(b.y) + "," +
-                 std::to_string(b.x + b.width - 1) + "," + std::to_string(b.y + b.height - 1) + ",";
-          const bool inside =
-              b.x > 0 && b.y > 0 && b.x + b.width < out.cols && b.y + b.height < out.rows;
-          if (inside) heights_.push_back(b.height);
-        } else {
-          row += ",,,,";
-        }
-        row += std::to_string(info.robot_pixels) + ",";
-      } else {
-        row += ",,,,,,,,,,,,,,,,,,,0,";
+        writeSpirFields(info, rf.image_id, out.size(), row);
+        writeTruthFields(info, clock().toRobot(now), row);
       }
+      row.set("robot_px", std::to_string(info.robot_pixels));
     } else {
       const auto started = std::chrono::steady_clock::now();
       renderFront(now, out);
@@ -242,29 +306,13 @@ class Run {
                .count();
       if (front_) {
         rf.image_id = front_;
-        ++shown_;
-        if (last_record_ && *last_record_ != *front_) ++switches_;
-        last_record_ = *front_;
-        const RobotTime shown_at = clock().toRobot(now);
-        age_sum_ += toSeconds(shown_at) - toSeconds(front_stamp_);
-        row += std::to_string(*front_) + "," + num(toSeconds(front_stamp_), 4) + ",";
-        if (newest_pose_) {
-          const Eigen::Vector3d p = newest_pose_->world_T_robot.translation();
-          row += num(toSeconds(newest_pose_->stamp), 4) + "," + num(p.x(), 4) + "," +
-                 num(p.y(), 4) + "," + num(yawOf(newest_pose_->world_T_robot), 5) + ",";
-        } else {
-          row += ",,,,";
-        }
-        // The whole image, unzoomed; no CG robot is drawn.
-        row += "," + num(2.0 * std::atan(0.5 * log_.camera.height() / log_.camera.fy()), 6) +
-               ",1.0000," + num(front_crop_.x, 3) + "," + num(front_crop_.y, 3) + "," +
-               num(front_crop_.width, 3) + "," + num(front_crop_.height, 3) + ",,,,,,,0,";
-      } else {
-        row += ",,,,,,,,,,,,,,,,,,,0,";
+        countShown(*front_, toSeconds(clock().toRobot(now)) - toSeconds(front_stamp_));
+        writeFrontFields(row);
       }
+      row.set("robot_px", "0");
     }
-    row += num(ms, 3);
-    csv_ << row << '\n';
+    row.set("frame_ms", num(ms, 3));
+    csv_ << row.text() << '\n';
     frame_ms_.push_back(ms);
     ++frames_;
     if (on_frame) on_frame(rf);
@@ -291,6 +339,22 @@ class Run {
                     {"rejected_by_reason", rejected},
                     {"unreadable_in_log", images_unreadable_}};
     s["poses"] = {{"received", poses_received_}, {"rejected", poses_rejected_}};
+    s["commands"] = {{"pushed", commands_pushed_},
+                     {"rejected", commands_rejected_},
+                     {"uplink_delay_s", link_.settings().command_delay.count()},
+                     {"in_log", log_.commands.size()}};
+    s["prediction"] = toString(condition_.prediction);
+    if (engine_) {
+      s["truth_error"] = {
+          {"frames", error_position_.size()},
+          {"position_m", stats(error_position_)},
+          {"heading_rad", stats(error_heading_)},
+          {"screen_px", stats(error_px_)},
+          {"note", "drawn minus true pose at each frame's display time, over frames with a "
+                   "background; the log's poses are the truth"}};
+    } else {
+      s["truth_error"] = nullptr;  // no robot is drawn
+    }
     double total = 0.0;
     for (double v : frame_ms_) total += v;
     s["frame_ms"] = {{"p50", percentile(frame_ms_, 0.50)},
@@ -324,6 +388,102 @@ class Run {
     const cv::Mat decoded = cv::imread(image.file.string(), cv::IMREAD_COLOR);
     if (decoded.empty()) return {};
     return link_.encodeImage(decoded);
+  }
+
+  void countShown(std::uint64_t id, double age) {
+    ++shown_;
+    if (last_record_ && *last_record_ != id) ++switches_;
+    last_record_ = id;
+    age_sum_ += age;
+  }
+
+  void writeSpirFields(const FrameInfo& info, const std::optional<std::uint64_t>& image_id,
+                       cv::Size size, FrameRow& row) {
+    const Zoom& z = *info.zoom;
+    const Eigen::Vector3d p = info.world_T_robot.translation();
+    const Eigen::Vector3d received = info.received_world_T_robot.translation();
+    row.set("record_id", image_id ? std::to_string(*image_id) : "");
+    row.set("record_stamp", num(toSeconds(info.record_stamp), 4));
+    row.set("pose_stamp", num(toSeconds(info.pose_stamp), 4));
+    row.set("robot_x", num(p.x(), 4));
+    row.set("robot_y", num(p.y(), 4));
+    row.set("robot_yaw", num(yawOf(info.world_T_robot), 5));
+    row.set("d", num(z.d, 4));
+    row.set("theta", num(z.theta, 6));
+    row.set("zoom", num(z.s, 4));
+    row.set("crop_x", num(z.crop.x, 3));
+    row.set("crop_y", num(z.crop.y, 3));
+    row.set("crop_w", num(z.crop.width, 3));
+    row.set("crop_h", num(z.crop.height, 3));
+    if (info.origin_px) {
+      row.set("origin_u", num(info.origin_px->x(), 3));
+      row.set("origin_v", num(info.origin_px->y(), 3));
+    }
+    if (info.robot_pixels > 0) {
+      const cv::Rect& b = info.robot_bbox;
+      row.set("bbox_u0", std::to_string(b.x));
+      row.set("bbox_v0", std::to_string(b.y));
+      row.set("bbox_u1", std::to_string(b.x + b.width - 1));
+      row.set("bbox_v1", std::to_string(b.y + b.height - 1));
+      const bool inside =
+          b.x > 0 && b.y > 0 && b.x + b.width < size.width && b.y + b.height < size.height;
+      if (inside) heights_.push_back(b.height);
+    }
+    row.set("prediction", toString(info.prediction));
+    row.set("horizon", num(info.horizon.count(), 4));
+    row.set("received_x", num(received.x(), 4));
+    row.set("received_y", num(received.y(), 4));
+    row.set("received_yaw", num(yawOf(info.received_world_T_robot), 5));
+  }
+
+  // The log's poses are the robot's true states (SPEC §9): what is drawn
+  // against where the robot really is at the frame's display time.
+  void writeTruthFields(const FrameInfo& info, RobotTime display, FrameRow& row) {
+    const Pose3 truth = truthAt(log_.poses, display).world_T_robot;
+    const double position =
+        (info.world_T_robot.translation() - truth.translation()).head<2>().norm();
+    const double heading = std::abs(wrapAngle(yawOf(info.world_T_robot) - yawOf(truth)));
+    row.set("true_x", num(truth.translation().x(), 4));
+    row.set("true_y", num(truth.translation().y(), 4));
+    row.set("true_yaw", num(yawOf(truth), 5));
+    row.set("err_pos", num(position, 4));
+    row.set("err_yaw", num(heading, 5));
+    error_position_.push_back(position);
+    error_heading_.push_back(heading);
+    const auto drawn_px = info.project(info.world_T_robot.translation());
+    const auto true_px = info.project(truth.translation());
+    if (drawn_px && true_px) {
+      const double px = (*drawn_px - *true_px).norm();
+      row.set("err_px", num(px, 3));
+      error_px_.push_back(px);
+    }
+  }
+
+  void writeFrontFields(FrameRow& row) {
+    row.set("record_id", std::to_string(*front_));
+    row.set("record_stamp", num(toSeconds(front_stamp_), 4));
+    if (newest_pose_) {
+      const Eigen::Vector3d p = newest_pose_->world_T_robot.translation();
+      row.set("pose_stamp", num(toSeconds(newest_pose_->stamp), 4));
+      row.set("robot_x", num(p.x(), 4));
+      row.set("robot_y", num(p.y(), 4));
+      row.set("robot_yaw", num(yawOf(newest_pose_->world_T_robot), 5));
+    }
+    // The whole image, unzoomed; no CG robot is drawn.
+    row.set("theta", num(2.0 * std::atan(0.5 * log_.camera.height() / log_.camera.fy()), 6));
+    row.set("zoom", "1.0000");
+    row.set("crop_x", num(front_crop_.x, 3));
+    row.set("crop_y", num(front_crop_.y, 3));
+    row.set("crop_w", num(front_crop_.width, 3));
+    row.set("crop_h", num(front_crop_.height, 3));
+  }
+
+  static json stats(const std::vector<double>& values) {
+    double total = 0.0;
+    for (double v : values) total += v;
+    return {{"mean", values.empty() ? 0.0 : total / static_cast<double>(values.size())},
+            {"p95", percentile(values, 0.95)},
+            {"max", percentile(values, 1.0)}};
   }
 
   std::optional<std::uint64_t> imageIdAt(RobotTime stamp) const {
@@ -386,6 +546,7 @@ class Run {
   std::vector<Arrival> arrivals_;
   std::vector<std::vector<std::uint8_t>> sized_jpegs_;  // by log index, for links with a bit rate
   std::size_t next_ = 0;
+  std::size_t next_command_ = 0;
   std::unique_ptr<Engine> engine_;
   // The front-camera condition's state.
   Compositor compositor_;
@@ -410,6 +571,11 @@ class Run {
   std::uint64_t images_unreadable_ = 0;
   std::uint64_t poses_received_ = 0;
   std::uint64_t poses_rejected_ = 0;
+  std::uint64_t commands_pushed_ = 0;
+  std::uint64_t commands_rejected_ = 0;
+  std::vector<double> error_position_;
+  std::vector<double> error_heading_;
+  std::vector<double> error_px_;
   std::map<std::string, std::uint64_t> rejected_;
 };
 
@@ -436,7 +602,7 @@ json runReplay(const ReplayOptions& options,
 
   std::vector<std::string> names;
   if (options.side_by_side) {
-    names = {"paper-front", "existing-spir", "paper-spir"};
+    names = {"paper-front", "existing-spir", "paper-spir", "spir-predict"};
   } else {
     names = {options.preset};
   }

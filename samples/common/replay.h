@@ -3,17 +3,22 @@
 // spir::Engine (or, for the front-camera condition, straight to the screen),
 // display frames at a fixed rate of log time, and what each frame showed.
 //
-// Conditions (the paper's A, B, C, plus a perfect link):
+// Conditions (the paper's A, B, C, prediction as D, plus a perfect link):
 //   paper-front    A: the delayed live front-camera image (link paper-front)
 //   existing-spir  B: SPIR, distance-threshold backgrounds, no zoom, no lines
 //   paper-spir     C: SPIR with zoom and guide lines (link paper-spir)
+//   spir-predict   D: C with the pose predicted from the operator's commands,
+//                  the lines from the newest command, the received pose as a ghost
 //   ideal          C over a link that delivers everything at once
+// The log's commands (version 2) are pushed into the engine at their send
+// times; the link preset's command delay is the engine's uplink delay. The
+// log's poses are the truth each frame's drawn pose is measured against.
 // C selects in-view backgrounds with robot-centred zoom unless told
 // otherwise (the paper's literal rule: selection distance, zoom paper).
 //
 // Outputs in ReplayOptions::out: frames.csv, summary.json, stills/ and the
 // video; with side_by_side one folder per condition for the CSV and summary,
-// and A | B | C in one video and in the stills.
+// and A | B | C | D in one video and in the stills.
 
 #include "log.h"
 
@@ -34,7 +39,7 @@ struct ReplayOptions {
   std::filesystem::path log;
   std::filesystem::path out;
   std::string preset = "paper-spir";
-  bool side_by_side = false;         ///< paper-front | existing-spir | paper-spir
+  bool side_by_side = false;         ///< paper-front | existing-spir | paper-spir | spir-predict
   std::filesystem::path video;       ///< MP4 to write; empty: none
   int stills_every = 0;              ///< a PNG every N frames; 0: none
   int width = 1280;
@@ -45,6 +50,8 @@ struct ReplayOptions {
   std::filesystem::path robot;
   std::optional<SelectionRule> selection;  ///< overrides SPIR's rule (not existing-spir's)
   std::optional<ZoomMode> zoom;            ///< overrides SPIR's zoom (not existing-spir's)
+  std::optional<PredictionMode> prediction;  ///< overrides C's and D's prediction
+  std::optional<bool> ghost;                 ///< overrides C's and D's ghost
   double distance_threshold = 8.0;   ///< m, the distance rule's D
   std::uint64_t seed = 7;            ///< of the link model
   bool progress = false;             ///< a progress line on stderr
@@ -72,6 +79,10 @@ std::vector<std::string> replayPresets();
 
 /// frames.csv's header, exactly.
 extern const char* const kFramesCsvHeader;
+
+/// The state at `t` among states sorted by stamp (SE(3) interpolation;
+/// clamped to the first and last). Throws std::invalid_argument when empty.
+RobotState truthAt(const std::vector<RobotState>& states, RobotTime t);
 
 /// The shortest distance from p to a closed polyline.
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p);

@@ -23,9 +23,18 @@ SimSettings checked(SimSettings s) {
         "simulator: duration, speed, rates must be positive, size >= 16 px, fov in (0, 180) deg, "
         "JPEG quality in [1, 100]");
   }
-  const double ratio = s.pose_rate / s.image_rate;
-  if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
-    throw std::invalid_argument("simulator: the pose rate must be a whole multiple of the image rate");
+  for (const double rate : {s.image_rate, s.command_rate}) {
+    const double ratio = s.pose_rate / rate;
+    if (!(rate > 0.0) || std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
+      throw std::invalid_argument(
+          "simulator: the pose rate must be a whole multiple of the image and command rates");
+    }
+  }
+  if (!(s.command_delay.count() >= 0.0 && s.command_delay.count() <= 60.0)) {
+    throw std::invalid_argument("simulator: the command delay must lie in [0, 60] s");
+  }
+  if (s.duration * s.pose_rate > 1e8) {
+    throw std::invalid_argument("simulator: more than 1e8 poses (duration x pose rate)");
   }
   return s;
 }
@@ -35,9 +44,10 @@ CameraModel cameraFor(const SimSettings& s) {
   return CameraModel::fromVerticalFov(s.width, s.height, vertical);
 }
 
-RobotDescription simRobot(const CameraModel& camera) {
+RobotDescription simRobot(const CameraModel& camera, double pose_rate) {
   RobotDescription robot = defaultRobotDescription();
   robot.camera = camera;
+  robot.dynamics.control_period = 1.0 / pose_rate;  // a state per controller tick
   return robot;
 }
 
@@ -46,22 +56,31 @@ RobotDescription simRobot(const CameraModel& camera) {
 Simulator::Simulator(SimSettings settings)
     : settings_(checked(settings)),
       course_(Course::drivingSchool()),
-      robot_(simRobot(cameraFor(settings_))),
+      robot_(simRobot(cameraFor(settings_), settings_.pose_rate)),
       camera_(cameraFor(settings_)),
       world_(drivingSchoolWorld(course_)),
       robot_caster_(robotModelFor(robot_)) {
   Driver driver(course_, robot_.kinematics, settings_.speed, 4.0, settings_.seed);
-  const double dt = 1.0 / settings_.pose_rate;
   RobotState state;
   state.stamp = robotTime(0.0);
   state.world_T_robot = course_.poseAt(0.0);
   state.speed = settings_.speed;
+  RobotPlant plant(robot_, settings_.disturbance, state,
+                   {ClockOffset{}, settings_.command_delay});
+  const long every = std::lround(settings_.pose_rate / settings_.command_rate);
   const long samples = std::lround(settings_.duration * settings_.pose_rate);
   truth_.reserve(static_cast<std::size_t>(samples) + 1);
-  for (long i = 0; i <= samples; ++i) {
-    state.stamp = robotTime(i * dt);  // exact multiples: no drift in the stamps
-    truth_.push_back(state);
-    state = driver.step(state, dt);
+  truth_.push_back(plant.state());
+  for (long i = 0; i < samples; ++i) {
+    if (i % every == 0) {
+      // The script sees the true state as it sends (station = robot clock).
+      const DriveInputs wanted = driver.command(plant.state());
+      const OperatorCommand command{stationTime(toSeconds(plant.state().stamp)), wanted.speed,
+                                    wanted.steering};
+      commands_.push_back(command);
+      plant.send(command);
+    }
+    truth_.push_back(plant.step());
   }
 }
 
@@ -123,8 +142,9 @@ std::size_t Simulator::writeLog(const std::filesystem::path& dir,
                 static_cast<unsigned long long>(settings_.seed), settings_.duration,
                 settings_.speed, settings_.width, settings_.height,
                 settings_.horizontal_fov * 180.0 / M_PI);
-  LogWriter log(dir, robot_, camera_, source, true);
+  LogWriter log(dir, robot_, camera_, source, true, settings_.command_delay);
   log.setCentreLine(course_.centreLine());
+  for (const OperatorCommand& command : commands_) log.addCommand(command);
   const std::size_t every = static_cast<std::size_t>(std::lround(settings_.pose_rate / settings_.image_rate));
   cv::Mat frame;
   std::size_t images = 0;

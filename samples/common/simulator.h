@@ -1,9 +1,12 @@
 #pragma once
 // The synthetic drive behind spir_sim and the ground-truth tests: the
-// driving-school world, a robot driven by a seeded pure-pursuit driver at up
-// to 1 m/s (Ackermann bicycle model, integrated at the pose rate), its
-// onboard camera, and the true third-person view of world and robot from any
-// camera. Everything is drawn by raster's one ray caster.
+// driving-school world, a robot that follows the commands of a seeded
+// pure-pursuit driver at up to 1 m/s (sent at the command rate, reaching the
+// robot after the command delay, acting through the robot's response model
+// and an optional disturbance: plant.h), its onboard camera, and the true
+// third-person view of world and robot from any camera. Everything is drawn
+// by raster's one ray caster. The driver is a script that sees the true
+// state when it sends; it is not a model of an operator.
 //
 // Frames: world W (z up), robot R (rear axle on the ground), camera optical
 // frames; metres, radians, seconds of robot time from 0.
@@ -13,6 +16,7 @@
 
 #include "course.h"
 #include "log.h"
+#include "plant.h"
 
 #include <spir/raster/ray_caster.h>
 #include <spir/raster/robot_model.h>
@@ -27,7 +31,7 @@
 namespace spir::samples {
 
 struct SimSettings {
-  double duration = 253.0;    ///< s of driving (one lap at 1 m/s is 252.8 s)
+  double duration = 267.0;    ///< s of driving (one 252.8 m lap at 1 m/s with 5 % slip)
   double speed = 1.0;         ///< m/s, the robot's top speed
   std::uint64_t seed = 1;     ///< the driver's wander (0: exactly on the centre line)
   int width = 640;            ///< onboard camera, pixels
@@ -36,6 +40,9 @@ struct SimSettings {
   double image_rate = 10.0;   ///< Hz
   double pose_rate = 50.0;    ///< Hz (a multiple of image_rate)
   int jpeg_quality = 90;      ///< of the logged images (the link re-encodes)
+  double command_rate = 25.0;  ///< Hz, the driver's commands (the pose rate a multiple)
+  Seconds command_delay{0.5};  ///< station to robot (the paper links' preset)
+  Disturbance disturbance = Disturbance::typical();
 };
 
 class Simulator {
@@ -49,8 +56,11 @@ class Simulator {
   const RobotDescription& robot() const { return robot_; }
   const CameraModel& camera() const { return camera_; }
 
-  /// The true states at the pose rate, from t = 0 to the duration.
+  /// The true states at the pose rate, from t = 0 to the duration. Speed and
+  /// steering are what the robot's odometry reports (plant.h).
   const std::vector<RobotState>& truth() const { return truth_; }
+  /// The driver's commands, stamped when sent (station clock = robot clock).
+  const std::vector<OperatorCommand>& commands() const { return commands_; }
   /// The true state at robot time t (interpolated; clamped to the drive).
   RobotState truthAt(RobotTime t) const;
 
@@ -75,6 +85,7 @@ class Simulator {
   RobotDescription robot_;
   CameraModel camera_;
   std::vector<RobotState> truth_;
+  std::vector<OperatorCommand> commands_;
   RayCaster world_;
   RayCaster robot_caster_;
   RobotLayer world_layer_;

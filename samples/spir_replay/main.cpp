@@ -34,6 +34,13 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
               ms["p95"].get<double>(), ms["p99"].get<double>(), ms["max"].get<double>(),
               s["robot_height"]["cv"].get<double>(), s["robot_height"]["frames"].get<int>(),
               s["records"]["received"].get<int>(), s["records"]["rejected"].get<int>());
+  if (s["truth_error"].is_null()) return;
+  const auto& e = s["truth_error"];
+  std::printf("%-14s drawn-minus-true pose (prediction %s): position mean %.3f p95 %.3f max %.3f m"
+              "  heading p95 %.4f rad  on screen p95 %.1f px\n",
+              "", s["prediction"].get<std::string>().c_str(), e["position_m"]["mean"].get<double>(),
+              e["position_m"]["p95"].get<double>(), e["position_m"]["max"].get<double>(),
+              e["heading_rad"]["p95"].get<double>(), e["screen_px"]["p95"].get<double>());
 }
 
 }  // namespace
@@ -50,11 +57,19 @@ int main(int argc, char** argv) {
   std::string robot;
   app.add_option("--log", log, "log directory (default: simulate one lap into OUT/log)");
   app.add_option("--out", out, "output directory")->required();
-  app.add_option("--preset", o.preset, "paper-spir, existing-spir, paper-front or ideal")
+  app.add_option("--preset", o.preset,
+                 "paper-spir (C), existing-spir (B), paper-front (A), spir-predict (D) or ideal")
       ->capture_default_str()
       ->check(CLI::IsMember(spir::samples::replayPresets()));
   app.add_flag("--side-by-side", o.side_by_side,
-               "paper-front | existing-spir | paper-spir in one video");
+               "paper-front | existing-spir | paper-spir | spir-predict in one video");
+  std::string prediction;
+  app.add_option("--prediction", prediction,
+                 "C's and D's prediction: off, dead-reckoning or commands")
+      ->check(CLI::IsMember({"off", "dead-reckoning", "commands"}));
+  std::string ghost;
+  app.add_option("--ghost", ghost, "C's and D's ghost of the received pose: on or off")
+      ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--video", video, "MP4 file to write");
   app.add_option("--stills", o.stills_every, "a PNG still every N frames (0: none)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -90,6 +105,8 @@ int main(int argc, char** argv) {
              : zoom == "off" ? spir::ZoomMode::kOff
                              : spir::ZoomMode::kRobotCentred;
   }
+  if (!prediction.empty()) o.prediction = spir::predictionModeFromString(prediction);
+  if (!ghost.empty()) o.ghost = ghost == "on";
   o.out = out;
   o.video = video;
   o.robot = robot;
@@ -106,7 +123,7 @@ int main(int argc, char** argv) {
     }
     const nlohmann::json summary = spir::samples::runReplay(o);
     if (o.side_by_side) {
-      for (const char* name : {"paper-front", "existing-spir", "paper-spir"}) {
+      for (const char* name : {"paper-front", "existing-spir", "paper-spir", "spir-predict"}) {
         printSummary(name, summary["conditions"][name]);
       }
     } else {

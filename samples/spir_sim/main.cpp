@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   std::vector<double> camera_pose;
   double at = 0.0;
   app.add_option("--out", out, "log directory to write");
-  app.add_option("--duration", settings.duration, "seconds of driving (one lap is 253 s)")
+  app.add_option("--duration", settings.duration, "seconds of driving (one lap: 253 s at 1 m/s, 267 s with the typical 5 % slip)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--seed", settings.seed, "the driver's seed (0: exactly on the centre line)")
       ->capture_default_str();
@@ -42,6 +42,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--quality", settings.jpeg_quality, "JPEG quality of the logged images")
       ->capture_default_str()->check(CLI::Range(1, 100));
+  std::string disturbance = "typical";
+  double command_delay = settings.command_delay.count();
+  app.add_option("--disturbance", disturbance,
+                 "what the ground adds to the robot's response: typical (5 % slip, 0.02 rad "
+                 "steering bias, noise) or none")
+      ->capture_default_str()->check(CLI::IsMember({"typical", "none"}));
+  app.add_option("--command-delay", command_delay,
+                 "s a command takes to reach the robot (the paper links' preset: 0.5)")
+      ->capture_default_str()->check(CLI::Range(0.0, 60.0));
   app.add_option("--third-person", third_person, "write the true third-person view to this PNG");
   app.add_option("--camera", camera_pose, "camera body pose in W: x,y,z,roll,pitch,yaw")
       ->delimiter(',')->expected(6);
@@ -57,6 +66,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   settings.horizontal_fov = fov_deg * M_PI / 180.0;
+  settings.command_delay = spir::Seconds(command_delay);
+  settings.disturbance =
+      disturbance == "none" ? spir::samples::Disturbance{} : spir::samples::Disturbance::typical();
+  settings.disturbance.seed = settings.seed + 1000;
   try {
     spir::samples::Simulator sim(settings);
     if (!third_person.empty()) {

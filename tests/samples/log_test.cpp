@@ -126,7 +126,7 @@ TEST(Log, UnknownVersionAndMissingPartsAreRefused) {
     const fs::path dir = writeSmallLog("version");
     replaceLine(dir / "manifest.yaml", 2, "version: 7");
     EXPECT_EQ(readError(dir), (dir / "manifest.yaml").string() +
-                                  ":2: unknown version '7' (this reader knows version 1)");
+                                  ":2: unknown version '7' (this reader knows versions 1 and 2)");
   }
   {
     const fs::path dir = writeSmallLog("no_poses");

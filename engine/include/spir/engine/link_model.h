@@ -60,11 +60,15 @@ struct LinkSettings {
   StreamSettings poses;
   int jpeg_quality = 50;  ///< images are re-encoded at this quality before sending
   ClockOffset clock;      ///< robot = station + offset
+  /// The uplink: how long an operator command takes to reach the robot (fixed,
+  /// lossless). The paper gives none; its presets assume the data delay.
+  Seconds command_delay{0.0};
 };
 
 /// "paper-spir" and "paper-front" (the paper's Table 1: image interval 1.4 s /
 /// 0.7 s, image delay 1.9 s / 1.2 s, JPEG quality 50 / 15, poses every 0.02 s
-/// delayed 0.5 s) and "ideal" (everything, at once, quality 90). Throws
+/// delayed 0.5 s; commands delayed 0.5 s) and "ideal" (everything, at once,
+/// quality 90). Throws
 /// std::invalid_argument naming the known presets for any other name.
 LinkSettings linkPreset(std::string_view name);
 std::vector<std::string> linkPresetNames();

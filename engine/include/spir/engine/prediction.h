@@ -70,6 +70,11 @@ struct CommandTiming {
   Seconds uplink_delay{0.0};  ///< station to robot, >= 0
 };
 
+/// True when `command` has reached the robot by robot time `now`: sent at
+/// station time c, it arrives at clock.toRobot(c) + uplink_delay (compared
+/// with 1 us of tolerance, so that a log's rounded stamps give the same tick).
+bool hasArrived(const OperatorCommand& command, RobotTime now, const CommandTiming& timing);
+
 struct Prediction {
   RobotState state;      ///< at the predicted stamp; inputs as in force then
   Seconds horizon{0.0};  ///< how far it was predicted past the newest state
