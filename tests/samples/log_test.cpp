@@ -35,6 +35,7 @@ fs::path writeSmallLog(const std::string& name) {
     s.yaw_rate = -0.2 * i;
     log.addPose(s);
     log.addImage(s.stamp, jpeg, s.world_T_robot);
+    log.addCommand({stationTime(0.1 * i - 0.05), 0.5 * i, -0.1 * i});
   }
   log.setCentreLine({{0, 0}, {10, 0}, {10, 10}});
   log.close();
@@ -84,6 +85,43 @@ TEST(Log, RoundTripKeepsEveryValue) {
     EXPECT_GT(readImageBytes(log.images[i]).size(), 100u);
   }
   EXPECT_EQ(log.centre_line[2], Eigen::Vector2d(10, 10));
+}
+
+TEST(Log, Version2KeepsTheCommands) {
+  const Log log = readLog(writeSmallLog("commands"));
+  ASSERT_EQ(log.commands.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(toSeconds(log.commands[i].stamp), 0.1 * i - 0.05);
+    EXPECT_DOUBLE_EQ(log.commands[i].speed, 0.5 * i);
+    EXPECT_DOUBLE_EQ(log.commands[i].steering, -0.1 * i);
+  }
+  EXPECT_FALSE(log.command_delay);
+  // The robot description's dynamics travel with it.
+  EXPECT_EQ(log.robot.dynamics.control_period, defaultRobotDescription().dynamics.control_period);
+}
+
+TEST(Log, Version1LogsStillRead) {
+  // A version-1 manifest (no commands key) and no commands.csv.
+  const fs::path dir = writeSmallLog("version1");
+  replaceLine(dir / "manifest.yaml", 2, "version: 1");
+  replaceLine(dir / "manifest.yaml", 8, "");
+  fs::remove(dir / "commands.csv");
+  const Log log = readLog(dir);
+  EXPECT_EQ(log.version, 1);
+  EXPECT_TRUE(log.commands.empty());
+  EXPECT_EQ(log.poses.size(), 3u);
+}
+
+TEST(Log, CommandsMustBeOrderedAndTheDelaySane) {
+  fs::path dir = writeSmallLog("commands_order");
+  replaceLine(dir / "commands.csv", 3, "-1.0,0.5,0.0");
+  EXPECT_EQ(readError(dir), (dir / "commands.csv").string() + ":3: stamp must increase");
+  dir = writeSmallLog("commands_nan");
+  replaceLine(dir / "commands.csv", 2, "0.0,nan,0.0");
+  EXPECT_NE(readError(dir).find("commands.csv:2: column 'speed'"), std::string::npos);
+  dir = writeSmallLog("command_delay");
+  std::ofstream(dir / "manifest.yaml", std::ios::app) << "command_delay: -3\n";
+  EXPECT_NE(readError(dir).find("command_delay: expected seconds in [0, 60]"), std::string::npos);
 }
 
 TEST(Log, MissingImageNamesTheCsvLine) {

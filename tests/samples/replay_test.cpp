@@ -36,11 +36,20 @@ class Replay : public testing::Test {
   static void SetUpTestSuite() {
     sim_ = new Simulator(simSettings());
     log_dir_ = SPIR_SAMPLE_TEST_LOG;
-    if (!fs::exists(log_dir_ / "done")) writeSharedLog();
+    if (!upToDate()) writeSharedLog();
   }
   static void TearDownTestSuite() {
     delete sim_;
     sim_ = nullptr;
+  }
+  // A log an older simulator wrote (another format version) is written anew.
+  static std::string doneText() {
+    return "complete, log format version " + std::to_string(kLogFormatVersion) + "\n";
+  }
+  static bool upToDate() {
+    std::ifstream in(log_dir_ / "done");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return text == doneText();
   }
   // Written to a private folder first and renamed: concurrent writers (tests
   // run by hand in parallel) cannot leave a half log behind.
@@ -48,8 +57,9 @@ class Replay : public testing::Test {
     const fs::path tmp = log_dir_.string() + ".tmp" + std::to_string(getpid());
     fs::remove_all(tmp);
     sim_->writeLog(tmp);
-    std::ofstream(tmp / "done") << "complete\n";
+    std::ofstream(tmp / "done") << doneText();
     std::error_code error;
+    if (fs::exists(log_dir_) && !upToDate()) fs::remove_all(log_dir_);
     fs::rename(tmp, log_dir_, error);
     if (error) fs::remove_all(tmp);  // another process got there first
     ASSERT_TRUE(fs::exists(log_dir_ / "done"));
@@ -187,8 +197,47 @@ TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {
   ASSERT_FALSE(front.empty());
   EXPECT_FALSE(front.back().at("record_id").empty());
   EXPECT_EQ(front.back().at("robot_px"), "0");
+  EXPECT_EQ(summary["conditions"]["spir-predict"]["prediction"], "commands");
   EXPECT_GT(summary["conditions"]["paper-front"]["records"]["received"].get<int>(),
             summary["conditions"]["paper-spir"]["records"]["received"].get<int>());
+}
+
+// SPEC §9 on the shared drive (typical disturbance, the paper's link): the
+// received pose is half a second behind; predicted from the commands, the
+// drawn robot is where the truth is, within the disturbance.
+TEST_F(Replay, PredictionFromCommandsCutsTheDrawnPoseError) {
+  ReplayOptions o = options("paper-spir");
+  o.width = 320;
+  o.height = 240;
+  const nlohmann::json off = runReplay(o)["truth_error"];
+  o = options("spir-predict");
+  o.width = 320;
+  o.height = 240;
+  const nlohmann::json summary = runReplay(o);
+  const nlohmann::json predicted = summary["truth_error"];
+  EXPECT_GT(summary["commands"]["pushed"].get<int>(), 900);
+  EXPECT_EQ(summary["commands"]["rejected"].get<int>(), 0);
+  EXPECT_GT(predicted["frames"].get<int>(), 350);
+  EXPECT_GT(off["position_m"]["mean"].get<double>(), 0.4);
+  const double off_p95 = off["position_m"]["p95"];
+  const double p95 = predicted["position_m"]["p95"];
+  EXPECT_LT(p95, 0.25);
+  EXPECT_LT(p95, off_p95 / 5.0);
+  EXPECT_LT(predicted["screen_px"]["p95"].get<double>(), off["screen_px"]["p95"].get<double>());
+  std::printf("drawn-minus-true position p95: %.3f m unpredicted, %.3f m predicted\n", off_p95,
+              p95);
+  // Every SPIR row names its prediction and the truth it was measured against.
+  const auto rows = readFrames(o.out / "frames.csv");
+  int measured = 0;
+  for (const auto& r : rows) {
+    if (r.at("record_id").empty()) continue;
+    EXPECT_EQ(r.at("prediction"), "commands");
+    const double dx = std::stod(r.at("robot_x")) - std::stod(r.at("true_x"));
+    const double dy = std::stod(r.at("robot_y")) - std::stod(r.at("true_y"));
+    EXPECT_NEAR(std::hypot(dx, dy), std::stod(r.at("err_pos")), 2e-4);
+    ++measured;
+  }
+  EXPECT_GT(measured, 350);
 }
 
 TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
@@ -196,7 +245,10 @@ TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
   o.stills_every = 200;
   const nlohmann::json s = runReplay(o);
   EXPECT_EQ(s["frames"].get<int>(), 401);
-  EXPECT_NEAR(s["drive"]["average_speed_mps"].get<double>(), 1.0, 0.01);
+  // The wheels turn at the commanded 1 m/s; the ground sees them slip.
+  const SimSettings& sim = sim_->settings();
+  EXPECT_NEAR(s["drive"]["average_speed_mps"].get<double>(),
+              sim.speed * (1.0 - sim.disturbance.slip), 0.01);
   EXPECT_LT(s["drive"]["position_error"]["mean_m"].get<double>(), 0.3);
   EXPECT_GT(s["drive"]["position_error"]["sum_m"].get<double>(), 0.0);
   EXPECT_GT(s["records"]["received"].get<int>(), 20);
