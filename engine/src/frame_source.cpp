@@ -23,7 +23,9 @@ FrameSourceSettings checked(FrameSourceSettings s) {
   if (!(s.rate > 0.0) || !std::isfinite(s.rate)) {
     throw std::invalid_argument("FrameSource: rate must be a positive number of Hz");
   }
-  if (s.width < 1 || s.height < 1) throw std::invalid_argument("FrameSource: empty output size");
+  if (s.width < Engine::kMinOutputSize || s.height < Engine::kMinOutputSize) {
+    throw std::invalid_argument("FrameSource: the output must be at least 16x16 pixels");
+  }
   if (s.type != CV_8UC3 && s.type != CV_8UC4) {
     throw std::invalid_argument("FrameSource: type must be CV_8UC3 or CV_8UC4");
   }
@@ -37,6 +39,7 @@ FrameSourceSettings checked(FrameSourceSettings s) {
 FrameSource::FrameSource(Engine& engine, FrameSourceSettings settings, Sink sink)
     : engine_(engine), settings_(checked(std::move(settings))), sink_(std::move(sink)) {
   if (!sink_) throw std::invalid_argument("FrameSource: the sink is empty");
+  resize(settings_.width, settings_.height);
   tokens_ = std::make_unique<Token[]>(settings_.max_live_frames);
   for (std::size_t i = 0; i < settings_.max_live_frames; ++i) {
     tokens_[i].frame.create(settings_.height, settings_.width, settings_.type);
@@ -49,6 +52,13 @@ FrameSource::~FrameSource() {
   } catch (const std::exception&) {
     // A destructor cannot report it; stop() called explicitly would have.
   }
+}
+
+void FrameSource::resize(int width, int height) {
+  if (width < Engine::kMinOutputSize || height < Engine::kMinOutputSize) {
+    throw std::invalid_argument("FrameSource::resize: the output must be at least 16x16 pixels");
+  }
+  size_ = static_cast<std::uint64_t>(width) << 32 | static_cast<std::uint32_t>(height);
 }
 
 FrameSourceStats FrameSource::stats() const {
@@ -130,6 +140,9 @@ FrameSource::Token* FrameSource::admit(std::uint64_t limit) {
   // slot's previous frame is through.
   Token& token = tokens_[index % settings_.max_live_frames];
   token.index = index;
+  const std::uint64_t size = size_.load();
+  token.frame.create(static_cast<int>(size & 0xffffffffu), static_cast<int>(size >> 32),
+                     settings_.type);  // allocates only when the size changed
   token.work.target = &token.frame;
   engine_.plan(now, token.work);
   return &token;

@@ -7,7 +7,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <thread>
+#include <utility>
+#include <vector>
 
 namespace spir {
 namespace {
@@ -159,6 +162,38 @@ TEST(FrameSource, ProducersAndPipelineTogether) {
   EXPECT_GT(source.stats().delivered, 5u);
   EXPECT_GT(with_background.load(), 0);
   EXPECT_GT(engine.records().size(), 0u);
+}
+
+// A window resized, and the view changed, from other threads while the
+// pipeline runs (TSan too): later frames come at the new size and view.
+TEST(FrameSource, ResizesAndChangesViewWhileRunning) {
+  const std::unique_ptr<Engine> engine = fedEngine();
+  std::atomic<int> ticks{0};
+  FrameSourceSettings settings = small(30.0, false);
+  settings.clock = [&] { return stationTime(3.0 + 0.01 * ticks++); };
+  std::mutex mutex;
+  std::vector<std::pair<cv::Size, double>> seen;  // frame size, zoom factor
+  FrameSource source(*engine, settings, [&](const cv::Mat& frame, const FrameInfo& info) {
+    std::lock_guard lock(mutex);
+    seen.emplace_back(frame.size(), info.zoom ? info.zoom->s : 0.0);
+  });
+  source.run(5);  // before any change
+  std::thread gui([&] {
+    source.resize(200, 100);
+    ViewSettings v = engine->view();
+    v.zoom.mode = ZoomMode::kOff;
+    engine->setView(v);
+  });
+  source.run(35);
+  gui.join();
+  source.run(10);  // started after both changes
+  ASSERT_EQ(seen.size(), 50u);
+  for (std::size_t i = 40; i < 50; ++i) {
+    EXPECT_EQ(seen[i].first, cv::Size(200, 100));
+    EXPECT_EQ(seen[i].second, 1.0);
+  }
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(seen[i].first, cv::Size(320, 240));
+  EXPECT_THROW(source.resize(15, 100), std::invalid_argument);
 }
 
 TEST(FrameSource, SinkErrorsReachTheCaller) {

@@ -85,6 +85,12 @@ class FrameSource {
   /// are through. Exceptions from a stage or the sink propagate.
   void run(std::uint64_t frames);
 
+  /// Frames that start from now on have this size (pixels, each at least
+  /// Engine::kMinOutputSize); frames in flight keep theirs. E.g. from a
+  /// window's resize handler. Throws std::invalid_argument for a smaller
+  /// size. Thread-safe.
+  void resize(int width, int height);
+
   FrameSourceStats stats() const;
   bool running() const { return running_.load(); }
 
@@ -106,6 +112,7 @@ class FrameSource {
   std::atomic<std::uint64_t> delivered_{0};
   std::atomic<std::uint64_t> dropped_{0};
   std::atomic<std::uint64_t> newest_finished_{0};  // 1 + index of the newest finished frame
+  std::atomic<std::uint64_t> size_{0};  // the size of frames to start: width << 32 | height
   StationTime next_tick_;
   bool have_tick_ = false;
   std::thread thread_;
