@@ -5,15 +5,20 @@
 // frames and poses crossing the paper's narrow link in real time.
 //
 // It embeds the engine as a teleop GUI would: the main thread runs the robot
-// side, the link and the window, and pushes what arrives into the engines; a
-// spir::FrameSource renders the shown condition's frames at 30 Hz on its own
-// threads, and its sink leaves the newest frame in a mailbox that the window
-// shows. Switching condition stops one source and starts another.
+// side, the link and the window, pushes what arrives into one engine and
+// sends the operator's commands (into the engine, and over the uplink to the
+// simulated robot, which follows them through its response model and the
+// typical disturbance); a spir::FrameSource renders the frames at 30 Hz on its
+// own threads, and its sink leaves the newest frame in a mailbox that the
+// window shows. Conditions B and C (and prediction, ghost, zoom, lines) are
+// views of the same engine, changed at run time; resizing the window resizes
+// the frames.
 //
 //   w / s      faster / slower (top speed 1.0 m/s, reverse to -0.5 m/s)
 //   a / d      steer left / right;  space: stop and straighten
 //   c          condition: C SPIR -> A front camera -> B existing SPIR -> C
 //   z / l      C only: zoom on/off, guide lines on/off
+//   p / g      C only: prediction off -> dead reckoning -> commands; ghost on/off
 //   q / Esc    quit (prints what happened)
 //
 //   spir_view [--size WxH] [--link paper-spir|ideal] [--max-seconds S] [--autopilot]
@@ -22,6 +27,7 @@
 // views); --max-seconds ends the session by itself (for tests and demos).
 
 #include "front_view.h"
+#include "plant.h"
 #include "simulator.h"
 
 #include <spir/engine/engine.h>
@@ -163,29 +169,37 @@ int main(int argc, char** argv) {
     const spir::RobotDescription& robot = sim.robot();
     spir::samples::Driver driver(sim.course(), robot.kinematics, 1.0, 4.0, 1);
 
-    // The three conditions; C in its four zoom x lines variants.
-    const auto makeEngine = [&](spir::SelectionRule rule, bool zoom, bool lines,
-                                const std::string& label) {
-      spir::EngineSettings s;
-      s.robot = robot;
-      s.view.selection = rule;
-      s.view.zoom.mode = zoom ? spir::ZoomMode::kRobotCentred : spir::ZoomMode::kOff;
-      s.view.guide_lines = lines;
-      s.view.link_label = label;
-      return std::make_unique<spir::Engine>(s, spir::robotModelFor(robot));
-    };
-    std::map<std::pair<bool, bool>, std::unique_ptr<spir::Engine>> spir_c;
-    for (bool zoom : {false, true}) {
-      for (bool lines : {false, true}) {
-        spir_c[{zoom, lines}] =
-            makeEngine(spir::SelectionRule::kInView, zoom, lines,
-                       std::string("C SPIR") + (zoom ? "" : " zoom off") +
-                           (lines ? "" : " lines off") + " | link " + link_preset);
+    // One engine; B and C are views of it.
+    spir::EngineSettings engine_settings;
+    engine_settings.robot = robot;
+    engine_settings.uplink_delay = spir::linkPreset(link_preset).command_delay;
+    spir::Engine engine(engine_settings, spir::robotModelFor(robot));
+    char condition = 'C';
+    bool zoom = true, lines = true, ghost = false;
+    spir::PredictionMode prediction = spir::PredictionMode::kOff;
+    const auto viewFor = [&] {
+      spir::ViewSettings v;
+      if (condition == 'B') {
+        v.selection = spir::SelectionRule::kDistanceThreshold;
+        v.zoom.mode = spir::ZoomMode::kOff;
+        v.guide_lines = false;
+        v.link_label = "B existing SPIR | link " + link_preset;
+        return v;
       }
-    }
-    std::unique_ptr<spir::Engine> existing =
-        makeEngine(spir::SelectionRule::kDistanceThreshold, false, false,
-                   "B existing SPIR | link " + link_preset);
+      v.selection = spir::SelectionRule::kInView;
+      v.zoom.mode = zoom ? spir::ZoomMode::kRobotCentred : spir::ZoomMode::kOff;
+      v.guide_lines = lines;
+      v.prediction.mode = prediction;
+      v.ghost.enabled = ghost;
+      v.link_label = std::string(prediction == spir::PredictionMode::kOff ? "C SPIR" : "D SPIR") +
+                     (zoom ? "" : " zoom off") + (lines ? "" : " lines off") +
+                     (prediction == spir::PredictionMode::kOff
+                          ? ""
+                          : std::string(" + prediction (") + spir::toString(prediction) + ")") +
+                     " | link " + link_preset;
+      return v;
+    };
+    engine.setView(viewFor());
     Link spir_link(link_preset, 7);
     Link front_link("paper-front", 8);
     spir::Compositor front_compositor;
@@ -199,35 +213,27 @@ int main(int argc, char** argv) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     };
     Mailbox mailbox;
-    std::unique_ptr<spir::FrameSource> source;
-    spir::Engine* rendering = nullptr;
-    const auto show = [&](spir::Engine* engine) {
-      if (engine == rendering) return;
-      if (source) source->stop();  // rethrows what went wrong on its threads
-      source.reset();
-      mailbox.discard();
-      rendering = engine;
-      if (!engine) return;
-      spir::FrameSourceSettings fs;
-      fs.rate = 30.0;
-      fs.width = W;
-      fs.height = H;
-      fs.clock = stationNow;
-      source = std::make_unique<spir::FrameSource>(
-          *engine, fs, [&mailbox](const cv::Mat& f, const spir::FrameInfo& i) { mailbox.put(f, i); });
-      source->start();
-    };
+    spir::FrameSourceSettings fs;
+    fs.rate = 30.0;
+    fs.width = W;
+    fs.height = H;
+    fs.clock = stationNow;
+    spir::FrameSource source(
+        engine, fs, [&mailbox](const cv::Mat& f, const spir::FrameInfo& i) { mailbox.put(f, i); });
+    source.start();
 
-    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
+    cv::namedWindow(kWindow, cv::WINDOW_NORMAL | cv::WINDOW_GUI_NORMAL);
+    cv::resizeWindow(kWindow, W, H);
     cv::Mat view(H, W, CV_8UC3);
     cv::Mat camera_frame;
     spir::RobotTime camera_frame_stamp = spir::robotTime(-1.0);  // what camera_frame shows
-    RobotState state;
-    state.stamp = spir::robotTime(0.0);
-    state.world_T_robot = sim.course().poseAt(0.0);
+    RobotState start_state;
+    start_state.stamp = spir::robotTime(0.0);
+    start_state.world_T_robot = sim.course().poseAt(0.0);
+    // The robot follows what reaches it over the uplink (station = robot clock here).
+    spir::samples::RobotPlant plant(robot, spir::samples::Disturbance::typical(), start_state,
+                                    {spir::ClockOffset{}, engine_settings.uplink_delay});
     double speed = 0.0, steering = 0.0;
-    char condition = 'C';
-    bool zoom = true, lines = true;
     std::map<char, int> keys;
     int frames = 0;
     bool announced = false;
@@ -238,18 +244,16 @@ int main(int argc, char** argv) {
       if (max_seconds > 0.0 && t >= max_seconds) break;
       // The robot side: integrate at 50 Hz, send poses, and images at 10 Hz.
       while (next_pose <= t) {
-        if (autopilot) {
-          state = driver.step(state, 0.02);
-        } else {
-          const spir::PlanarPose p = spir::toPlanar(state.world_T_robot);
-          state.stamp += spir::Seconds(0.02);
-          state.speed = speed;
-          state.steering = steering;
-          state.yaw_rate = speed / robot.kinematics.wheelbase * std::tan(steering);
-          state.world_T_robot = spir::planarPose(p.x + speed * std::cos(p.yaw) * 0.02,
-                                                 p.y + speed * std::sin(p.yaw) * 0.02,
-                                                 spir::wrapAngle(p.yaw + state.yaw_rate * 0.02));
+        // The station sends the operator's command every other tick (25 Hz).
+        if (std::lround(next_pose / 0.02) % 2 == 0) {
+          spir::DriveInputs wanted{speed, steering};
+          if (autopilot) wanted = driver.command(plant.state());
+          const spir::OperatorCommand command{spir::stationTime(next_pose), wanted.speed,
+                                              wanted.steering};
+          engine.pushCommand(command);
+          plant.send(command);
         }
+        const RobotState& state = plant.step();
         next_pose += 0.02;
         spir_link.offerPose(state);
         front_link.offerPose(state);
@@ -277,14 +281,8 @@ int main(int argc, char** argv) {
       }
       // The station side: what arrived goes into every engine of its link.
       const StationTime now = spir::stationTime(t);
-      spir_link.poses.deliver(now, [&](const RobotState& s) {
-        existing->pushState(s);
-        for (auto& [k, e] : spir_c) e->pushState(s);
-      });
-      spir_link.images.deliver(now, [&](const spir::ImageMessage& m) {
-        existing->pushImage(m);
-        for (auto& [k, e] : spir_c) e->pushImage(m);
-      });
+      spir_link.poses.deliver(now, [&](const RobotState& s) { engine.pushState(s); });
+      spir_link.images.deliver(now, [&](const spir::ImageMessage& m) { engine.pushImage(m); });
       front_link.poses.deliver(now, [](const RobotState&) {});
       front_link.images.deliver(now, [&](const spir::ImageMessage& m) {
         const spir::JpegDecodeResult d = spir::decodeJpeg(m.jpeg, spir::JpegLimits{});
@@ -294,8 +292,19 @@ int main(int argc, char** argv) {
         }
       });
 
+      // The window's size is the frames' size.
+      const cv::Rect shown = cv::getWindowImageRect(kWindow);
+      if (shown.width >= spir::Engine::kMinOutputSize &&
+          shown.height >= spir::Engine::kMinOutputSize && shown.size() != cv::Size(W, H)) {
+        W = shown.width;
+        H = shown.height;
+        source.resize(W, H);
+        view.create(H, W, CV_8UC3);
+        std::printf("resized: %dx%d\n", W, H);
+        std::fflush(stdout);
+      }
+      if (!source.running()) source.stop();  // a source that died: rethrow why
       if (condition == 'A') {
-        show(nullptr);
         if (front_image.empty()) {
           view.setTo(cv::Scalar::all(40));
         } else {
@@ -306,10 +315,9 @@ int main(int argc, char** argv) {
           spir::samples::drawFrontView(front_compositor, front_image, hud, view);
         }
       } else {
-        show(condition == 'B' ? existing.get() : spir_c[{zoom, lines}].get());
-        if (!source->running()) source->stop();  // a source that died: rethrow why
         spir::FrameInfo info;
-        if (mailbox.take(view, info) && info.has_background && !announced) {
+        if (mailbox.take(view, info) && info.has_background &&
+            !announced) {
           // Said once, for whoever drives this from a script: the view is live.
           std::printf("ready: first SPIR frame with a background at %.2f s\n", t);
           std::fflush(stdout);
@@ -332,23 +340,30 @@ int main(int argc, char** argv) {
         case 'c': condition = condition == 'C' ? 'A' : condition == 'A' ? 'B' : 'C'; break;
         case 'z': zoom = !zoom; break;
         case 'l': lines = !lines; break;
+        case 'g': ghost = !ghost; break;
+        case 'p':
+          prediction = static_cast<spir::PredictionMode>((static_cast<int>(prediction) + 1) % 3);
+          break;
         case 'q': case 27: running = false; break;
         default: break;
       }
-      std::printf("key '%c': condition %c, zoom %s, lines %s, speed %.2f m/s, steering %.2f rad\n",
-                  c == 27 ? 'E' : c, condition, zoom ? "on" : "off", lines ? "on" : "off", speed,
-                  steering);
+      engine.setView(viewFor());  // takes effect at the next frame
+      mailbox.discard();          // a frame of the old view is not shown
+      std::printf("key '%c': condition %c, zoom %s, lines %s, prediction %s, ghost %s, "
+                  "speed %.2f m/s, steering %.2f rad\n",
+                  c == 27 ? 'E' : c, condition, zoom ? "on" : "off", lines ? "on" : "off",
+                  spir::toString(prediction), ghost ? "on" : "off", speed, steering);
       std::fflush(stdout);
     }
-    const spir::FrameSourceStats stats = source ? source->stats() : spir::FrameSourceStats{};
-    show(nullptr);
-    const spir::PlanarPose end = spir::toPlanar(state.world_T_robot);
+    source.stop();
+    const spir::FrameSourceStats stats = source.stats();
+    const spir::PlanarPose end = spir::toPlanar(plant.state().world_T_robot);
     std::printf("spir_view: %d window frames, %llu SPIR frames rendered (%.2f ms each), the "
-                "last source dropped %llu; the robot at (%.2f, %.2f), records in C: %zu\n",
+                "the source dropped %llu; the robot at (%.2f, %.2f), records: %zu\n",
                 frames, static_cast<unsigned long long>(mailbox.frames),
                 mailbox.frames ? mailbox.render_ms / static_cast<double>(mailbox.frames) : 0.0,
                 static_cast<unsigned long long>(stats.dropped), end.x, end.y,
-                spir_c[{true, true}]->records().size());
+                engine.records().size());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_view: %s\n", e.what());
     return 1;

@@ -50,12 +50,16 @@ press c   # C -> A, the front camera
 press c c # A -> B -> C
 press l z # C without lines and zoom
 "$shot" "$out/plain.png" | tee -a "$out/stats.txt"
+press p p g  # prediction from commands, the ghost on
+xdotool windowsize "$window" 480 360 || true
+await "^resized: 480x360" 1
 press q
 wait "$viewer"; viewer=
 cat "$out/view.log"
 
 grep -q "key 'c': condition A" "$out/view.log" || { echo "FAIL: 'c' did not reach spir_view"; exit 1; }
 grep -q "key 'z': condition C, zoom off, lines off" "$out/view.log" || { echo "FAIL: z/l toggles"; exit 1; }
+grep -q "key 'g': condition C, zoom off, lines off, prediction commands, ghost on" "$out/view.log" || { echo "FAIL: p/g toggles"; exit 1; }
 grep -q "^spir_view: [0-9]* window frames, [1-9][0-9]* SPIR frames rendered" "$out/view.log" || { echo "FAIL: no exit summary with the frames the FrameSource rendered"; exit 1; }
 # A drawn scene, not a blank window: the 640x480 window on a black screen.
 stddev=$(awk '/spir.png/ {print $NF}' "$out/stats.txt")
@@ -66,4 +70,4 @@ for pair in "spir.png front.png" "spir.png plain.png"; do
   echo "$1 vs $2: mean abs diff $diff"
   awk -v d="$diff" 'BEGIN {exit !(d > 2)}' || { echo "FAIL: $2 looks like $1"; exit 1; }
 done
-echo "PASS: spir_view drew the SPIR view and followed c, l, z and q"
+echo "PASS: spir_view drew the SPIR view, followed c, l, z, p, g and q, and resized its frames"
