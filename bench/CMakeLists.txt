@@ -17,7 +17,7 @@ function(spir_add_benchmark name)
 endfunction()
 
 set(SPIR_BENCH_LIBS spir::engine opencv_imgproc)
-spir_add_benchmark(spir_engine_bench engine/ingest_bench.cpp)
+spir_add_benchmark(spir_engine_bench engine/ingest_bench.cpp engine/prediction_bench.cpp)
 set(SPIR_BENCH_LIBS spir::engine spir_sample_common)
 spir_add_benchmark(spir_selection_bench engine/selection_bench.cpp)
 

@@ -18,7 +18,11 @@
 #include <tbb/global_control.h>
 
 #include <filesystem>
+#include <algorithm>
+#include <chrono>
 #include <map>
+#include <thread>
+#include <vector>
 #include <memory>
 
 namespace {
@@ -52,7 +56,10 @@ std::optional<spir::RobotModel> model(int which) {
 
 // An engine on a gentle left curve at 1 m/s: states at 50 Hz for 20 s,
 // 640x480 images at 10 Hz. Null (and the benchmark skipped) without the model.
-std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, bool antialias) {
+std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, bool antialias,
+                                            spir::PredictionMode prediction =
+                                                spir::PredictionMode::kOff,
+                                            bool ghost = false) {
   std::optional<spir::RobotModel> robot_model = model(which);
   if (!robot_model) {
     state.SkipWithError("../shared/data/husky is absent: Husky benchmark skipped");
@@ -62,6 +69,9 @@ std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, 
   settings.view.zoom.mode = spir::ZoomMode::kRobotCentred;
   settings.view.selection = spir::SelectionRule::kInView;
   settings.view.shading.antialias = antialias;
+  settings.view.prediction.mode = prediction;
+  settings.view.ghost.enabled = ghost;
+  settings.uplink_delay = spir::Seconds(0.5);
   auto engine = std::make_unique<spir::Engine>(settings, std::move(*robot_model));
   const spir::RobotDescription& robot = engine->settings().robot;
   const auto pose = [](double t) {
@@ -81,6 +91,8 @@ std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, 
     s.speed = 1.0;
     s.steering = 0.1;
     engine->pushState(s);
+    // The operator's commands at 25 Hz, a slow weave (what prediction reads).
+    if (i % 2 == 0) engine->pushCommand({spir::stationTime(0.02 * i), 1.0, 0.1 + 0.1 * std::sin(0.02 * i)});
     if (i % 5 == 0) engine->pushImage({s.stamp, jpeg, camera, robot.robot_T_camera, s.world_T_robot});
   }
   return engine;
@@ -116,6 +128,94 @@ BENCHMARK(BM_EngineFrame)
     ->ArgNames({"model", "w", "h", "aa", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// What prediction and the ghost add to a frame, side by side in one run.
+// Args: model, prediction (0 off, 1 dead reckoning, 2 commands), ghost. At
+// 1280x720 with AA on 2 threads, 0.6 s past the newest state (its pose is
+// 0.6 s old, as on the paper's link).
+void BM_EngineFrameView(benchmark::State& state) {
+  const auto mode = static_cast<spir::PredictionMode>(state.range(1));
+  const std::unique_ptr<spir::Engine> engine =
+      drivingEngine(state, static_cast<int>(state.range(0)), true, mode, state.range(2) != 0);
+  if (!engine) return;
+  cv::Mat out(720, 1280, CV_8UC3);
+  spir::FrameInfo info = engine->renderFrame(spir::stationTime(20.6), out);  // warm-up
+  for (auto _ : state) {
+    info = engine->renderFrame(spir::stationTime(20.6), out);
+    benchmark::DoNotOptimize(out.data);
+  }
+  if (!info.has_background) state.SkipWithError("no background selected");
+  if (state.range(2) != 0 && !info.ghost_drawn) state.SkipWithError("no ghost drawn");
+  rateCounters(state, static_cast<double>(state.iterations()));
+  state.counters["horizon_s"] = info.horizon.count();
+}
+BENCHMARK(BM_EngineFrameView)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}, {0}})
+    ->ArgsProduct({{0, 1}, {2}, {1}})
+    ->ArgNames({"model", "prediction", "ghost"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The engine's added latency: from pushState() of a sample to the first
+// frame a paced 60 Hz FrameSource hands its sink that shows it (UGV,
+// 1280x720, AA). A producer pushes a new state every 20 ms for 3 s. Target:
+// p99 at most one display period plus one frame's render time.
+void BM_StateToSinkLatency(benchmark::State& state) {
+  const std::unique_ptr<spir::Engine> engine = drivingEngine(state, 0, true);
+  if (!engine) return;
+  using Clock = std::chrono::steady_clock;
+  constexpr int kSamples = 150;
+  std::vector<Clock::time_point> pushed(kSamples);
+  std::vector<double> latency_ms;
+  double render_ms = 0.0;
+  std::uint64_t rendered = 0;
+  for (auto _ : state) {
+    int shown = -1;
+    spir::FrameSourceSettings settings;
+    settings.rate = 60.0;
+    // Display time runs in real time from 20 s, as the states arrive.
+    const Clock::time_point start = Clock::now();
+    settings.clock = [start] {
+      return spir::stationTime(20.0 + std::chrono::duration<double>(Clock::now() - start).count());
+    };
+    spir::FrameSource source(*engine, settings, [&](const cv::Mat&, const spir::FrameInfo& info) {
+      render_ms += info.render_ms;
+      ++rendered;
+      const int sample = static_cast<int>(std::lround((toSeconds(info.pose_stamp) - 20.0) / 0.02)) - 1;
+      if (sample > shown && sample < kSamples) {
+        latency_ms.push_back(
+            std::chrono::duration<double, std::milli>(Clock::now() - pushed[sample]).count());
+        shown = sample;
+      }
+    });
+    source.start();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (int i = 0; i < kSamples; ++i) {
+      spir::RobotState s = *engine->poses().newest();
+      s.stamp = spir::robotTime(20.0 + 0.02 * (i + 1));
+      pushed[i] = Clock::now();
+      engine->pushState(s);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    source.stop();
+  }
+  if (latency_ms.empty()) {
+    state.SkipWithError("no pushed state reached the sink");
+    return;
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  const auto at = [&](double p) {
+    return latency_ms[std::min(latency_ms.size() - 1,
+                               static_cast<std::size_t>(p * static_cast<double>(latency_ms.size())))];
+  };
+  const double mean_render = render_ms / static_cast<double>(std::max<std::uint64_t>(rendered, 1));
+  state.counters["p50_ms"] = at(0.50);
+  state.counters["p99_ms"] = at(0.99);
+  state.counters["max_ms"] = latency_ms.back();
+  state.counters["target_ms"] = 1000.0 / 60.0 + mean_render;
+  state.counters["samples"] = static_cast<double>(latency_ms.size());
+}
+BENCHMARK(BM_StateToSinkLatency)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Args: model, width, height, AA, threads. 10 frames per iteration through
 // the pipeline, unpaced; the display clock advances 1/30 s a frame, so every

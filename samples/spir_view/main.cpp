@@ -358,7 +358,7 @@ int main(int argc, char** argv) {
     source.stop();
     const spir::FrameSourceStats stats = source.stats();
     const spir::PlanarPose end = spir::toPlanar(plant.state().world_T_robot);
-    std::printf("spir_view: %d window frames, %llu SPIR frames rendered (%.2f ms each), the "
+    std::printf("spir_view: %d window frames, %llu SPIR frames rendered (%.2f ms each), "
                 "the source dropped %llu; the robot at (%.2f, %.2f), records: %zu\n",
                 frames, static_cast<unsigned long long>(mailbox.frames),
                 mailbox.frames ? mailbox.render_ms / static_cast<double>(mailbox.frames) : 0.0,
