@@ -85,3 +85,6 @@ if(SPIR_BUILD_SAMPLES)
   set_tests_properties(Sample.View.DrivesUnderXvfb PROPERTIES
     TIMEOUT 200 PASS_REGULAR_EXPRESSION "PASS: spir_view" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()
+
+# The installed package from an outside project (the README's embedding promise).
+add_subdirectory(package_consumer)

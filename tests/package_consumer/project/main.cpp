@@ -25,7 +25,17 @@ int main() {
   const double x = engine.records().find(result.id)->world_T_robot.translation().x();
   cv::Mat frame(240, 320, CV_8UC3);
   const spir::FrameInfo info = engine.renderFrame(spir::stationTime(6.0), frame);
-  std::printf("spir consumer: record %llu at x=%.3f, frame with %d robot pixels\n",
-              static_cast<unsigned long long>(result.id), x, info.robot_pixels);
-  return (x > 0.549 && x < 0.551 && info.has_background && info.robot_pixels > 0) ? 0 : 1;
+  // The closed loop: a command, and the view switched to predict from it.
+  engine.pushCommand({spir::stationTime(5.0), 1.0, 0.0});
+  spir::ViewSettings view = engine.view();
+  view.prediction.mode = spir::PredictionMode::kCommands;
+  engine.setView(view);
+  const spir::FrameInfo predicted = engine.renderFrame(spir::stationTime(6.5), frame);
+  std::printf("spir consumer: record %llu at x=%.3f, frame with %d robot pixels, predicted "
+              "%.2f s to x=%.2f\n",
+              static_cast<unsigned long long>(result.id), x, info.robot_pixels,
+              predicted.horizon.count(), predicted.world_T_robot.translation().x());
+  const bool ahead = predicted.world_T_robot.translation().x() > 6.4;
+  return (x > 0.549 && x < 0.551 && info.has_background && info.robot_pixels > 0 && ahead) ? 0
+                                                                                          : 1;
 }
