@@ -35,9 +35,9 @@ void BM_Predict(benchmark::State& state) {
       history.window(spir::stationTime(50.0 - 0.5), spir::stationTime(50.0 + horizon - 0.5),
                      window);
     }
-    const spir::Prediction p = spir::predict(robot.kinematics, robot.dynamics, newest,
-                                             newest.stamp + spir::Seconds(horizon), settings,
-                                             window, timing);
+    const spir::Prediction p =
+        spir::predict(robot.kinematics, robot.dynamics, newest,
+                      newest.stamp + spir::Seconds(horizon), settings, window, timing);
     benchmark::DoNotOptimize(p.state.world_T_robot.data());
   }
   state.counters["predictions"] =

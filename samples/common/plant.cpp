@@ -33,7 +33,9 @@ RobotPlant::RobotPlant(const RobotDescription& robot, const Disturbance& disturb
   }
 }
 
-void RobotPlant::send(const OperatorCommand& command) { in_flight_.push_back(command); }
+void RobotPlant::send(const OperatorCommand& command) {
+  in_flight_.push_back(command);
+}
 
 double RobotPlant::gaussian() {
   const auto unit = [this] { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; };

@@ -33,12 +33,12 @@ Errors predictionError(const std::vector<RobotState>& truth,
   int n = 0;
   for (std::size_t i = 50; i + 40 < truth.size(); i += 7) {
     const RobotTime to = truth[i].stamp + Seconds(0.52);
-    const Prediction p = predict(robot.kinematics, robot.dynamics, truth[i], to, settings,
-                                 commands, {ClockOffset{}, delay});
-    const double error = (p.state.world_T_robot.translation() -
-                          truthAt(truth, to).world_T_robot.translation())
-                             .head<2>()
-                             .norm();
+    const Prediction p = predict(robot.kinematics, robot.dynamics, truth[i], to, settings, commands,
+                                 {ClockOffset{}, delay});
+    const double error =
+        (p.state.world_T_robot.translation() - truthAt(truth, to).world_T_robot.translation())
+            .head<2>()
+            .norm();
     e.worst = std::max(e.worst, error);
     e.mean += error;
     ++n;
@@ -58,9 +58,8 @@ SimSettings sim(const Disturbance& disturbance) {
 
 TEST(Plant, PredictionFromCommandsIsTheSimulatorsTruthWithoutDisturbance) {
   const Simulator simulator(sim(Disturbance{}));
-  const Errors e =
-      predictionError(simulator.truth(), simulator.commands(), simulator.robot(),
-                      PredictionMode::kCommands, simulator.settings().command_delay);
+  const Errors e = predictionError(simulator.truth(), simulator.commands(), simulator.robot(),
+                                   PredictionMode::kCommands, simulator.settings().command_delay);
   // Only the truth's interpolation between 20 ms samples differs.
   EXPECT_LT(e.worst, 1e-4) << "m";
   const Errors off = predictionError(simulator.truth(), simulator.commands(), simulator.robot(),
@@ -72,9 +71,8 @@ TEST(Plant, PredictionFromCommandsIsTheSimulatorsTruthWithoutDisturbance) {
 
 TEST(Plant, DisturbanceKeepsThePredictionWithinBounds) {
   const Simulator simulator(sim(Disturbance::typical()));
-  const Errors e =
-      predictionError(simulator.truth(), simulator.commands(), simulator.robot(),
-                      PredictionMode::kCommands, simulator.settings().command_delay);
+  const Errors e = predictionError(simulator.truth(), simulator.commands(), simulator.robot(),
+                                   PredictionMode::kCommands, simulator.settings().command_delay);
   EXPECT_GT(e.mean, 1e-3) << "the disturbance must show";
   EXPECT_LT(e.worst, 0.15) << "m after 0.52 s at 1 m/s";
   std::printf("typical disturbance: prediction from commands mean %.3f worst %.3f m\n", e.mean,
