@@ -145,6 +145,83 @@ TEST(Compositor, TheRobotHidesLinesBehindItAndNotThoseInFront) {
   EXPECT_EQ(out.at<cv::Vec3b>(5, 5), cv::Vec3b(0, 0, 0));
 }
 
+// A square "robot" at depth 5 and a square ghost (at half resolution) that
+// overlaps it, nearer (depth 4) or farther (depth 6).
+struct GhostScene {
+  RobotLayer robot;
+  RobotLayer ghost;
+  GhostScene(float ghost_depth) {
+    robot.colour = cv::Mat(100, 100, CV_8UC3, cv::Scalar(0, 0, 200));
+    robot.alpha = cv::Mat(100, 100, CV_32FC1, cv::Scalar(0));
+    robot.depth = cv::Mat(100, 100, CV_32FC1, cv::Scalar(INFINITY));
+    robot.id = cv::Mat(100, 100, CV_32SC1, cv::Scalar(0));
+    robot.alpha(cv::Rect(40, 40, 40, 40)).setTo(1.0f);
+    robot.depth(cv::Rect(40, 40, 40, 40)).setTo(5.0f);
+    robot.id(cv::Rect(40, 40, 40, 40)).setTo(1);
+    robot.bounds = cv::Rect(40, 40, 40, 40);
+    ghost.colour = cv::Mat(50, 50, CV_8UC3, cv::Scalar(100, 100, 100));
+    ghost.alpha = cv::Mat(50, 50, CV_32FC1, cv::Scalar(0));
+    ghost.depth = cv::Mat(50, 50, CV_32FC1, cv::Scalar(INFINITY));
+    ghost.alpha(cv::Rect(10, 10, 20, 20)).setTo(1.0f);  // output pixels 20..59
+    ghost.depth(cv::Rect(10, 10, 20, 20)).setTo(ghost_depth);
+    ghost.bounds = cv::Rect(10, 10, 20, 20);
+  }
+};
+
+TEST(Compositor, GhostMergesByDepthWithItsOpacityAndTint) {
+  const GhostLook look{false, 0.25f, cv::Vec3b(0, 255, 0), 0.5f};
+  GhostScene near(4.0f);
+  mergeGhost(near.ghost, 2, look, near.robot);
+  // Ghost only: its colour half-tinted (50, 177.5, 50) at alpha 0.25.
+  EXPECT_FLOAT_EQ(near.robot.alpha.at<float>(25, 25), 0.25f);
+  EXPECT_EQ(near.robot.colour.at<cv::Vec3b>(25, 25), cv::Vec3b(50, 178, 50));
+  EXPECT_EQ(near.robot.id.at<int>(25, 25), 0);
+  // The nearer ghost over the robot: A = 1, C = 0.25 ghost + 0.75 robot.
+  EXPECT_FLOAT_EQ(near.robot.alpha.at<float>(50, 50), 1.0f);
+  EXPECT_EQ(near.robot.colour.at<cv::Vec3b>(50, 50), cv::Vec3b(12, 44, 162));  // halves to even
+  EXPECT_FLOAT_EQ(near.robot.depth.at<float>(50, 50), 4.0f);
+  // The robot where the ghost is not, and the bounds now cover both.
+  EXPECT_EQ(near.robot.colour.at<cv::Vec3b>(70, 70), cv::Vec3b(0, 0, 200));
+  EXPECT_EQ(near.robot.bounds, cv::Rect(20, 20, 60, 60));
+
+  GhostScene far(6.0f);
+  mergeGhost(far.ghost, 2, look, far.robot);
+  EXPECT_EQ(far.robot.colour.at<cv::Vec3b>(50, 50), cv::Vec3b(0, 0, 200));  // hidden
+  EXPECT_FLOAT_EQ(far.robot.depth.at<float>(50, 50), 5.0f);
+  EXPECT_FLOAT_EQ(far.robot.alpha.at<float>(25, 25), 0.25f);  // still beside it
+}
+
+TEST(Compositor, GhostOutlineIsItsSilhouetteOnly) {
+  GhostScene scene(6.0f);
+  mergeGhost(scene.ghost, 2, {true, 0.3f, cv::Vec3b(255, 255, 255), 0.5f}, scene.robot);
+  // Ghost pixel (10, 10) is a corner: output pixels 20..21 are opaque white.
+  EXPECT_FLOAT_EQ(scene.robot.alpha.at<float>(20, 20), 1.0f);
+  EXPECT_EQ(scene.robot.colour.at<cv::Vec3b>(21, 30), cv::Vec3b(255, 255, 255));
+  EXPECT_FLOAT_EQ(scene.robot.alpha.at<float>(30, 30), 0.0f);  // inside: nothing
+  EXPECT_EQ(scene.robot.colour.at<cv::Vec3b>(50, 50), cv::Vec3b(0, 0, 200));
+  EXPECT_THROW(mergeGhost(scene.ghost, 0, {}, scene.robot), std::invalid_argument);
+  EXPECT_THROW(mergeGhost(scene.ghost, 1, {}, scene.robot), std::invalid_argument);  // too small
+}
+
+TEST(Compositor, HudShowsThePredictionHorizon) {
+  const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
+  Compositor compositor;
+  HudInfo plain{5.5, 0.4, 2.0, 1.8, "paper-spir", false};
+  HudInfo predicted = plain;
+  predicted.predicted = true;
+  predicted.prediction_horizon = 0.52;
+  cv::Mat a(480, 640, CV_8UC3);
+  cv::Mat b(480, 640, CV_8UC3);
+  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &plain, a);
+  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &predicted, b);
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  cv::Mat grey;
+  cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(grey(cv::Rect(0, 0, 640, 40))), 50);  // the top line's text
+  EXPECT_EQ(cv::countNonZero(grey(cv::Rect(0, 60, 640, 420))), 0);
+}
+
 TEST(Compositor, WritesIntoTheCallersBufferBgrOrBgra) {
   const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(10, 20, 30));
   Compositor compositor;
