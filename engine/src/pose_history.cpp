@@ -102,6 +102,10 @@ StateQuery PoseHistory::at(RobotTime stamp) const {
   if (hi->stamp == stamp) return {StateLookup::kOk, *hi};
   const RobotState& b = *hi;
   const RobotState& a = *(hi - 1);
+  return {StateLookup::kOk, interpolateState(a, b, stamp)};
+}
+
+RobotState interpolateState(const RobotState& a, const RobotState& b, RobotTime stamp) {
   const double alpha = (stamp - a.stamp) / (b.stamp - a.stamp);
   RobotState s;
   s.stamp = stamp;
@@ -109,7 +113,7 @@ StateQuery PoseHistory::at(RobotTime stamp) const {
   s.speed = a.speed + alpha * (b.speed - a.speed);
   s.steering = a.steering + alpha * (b.steering - a.steering);
   s.yaw_rate = a.yaw_rate + alpha * (b.yaw_rate - a.yaw_rate);
-  return {StateLookup::kOk, s};
+  return s;
 }
 
 std::optional<RobotState> PoseHistory::newest() const {

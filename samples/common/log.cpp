@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cinttypes>
 #include <cmath>
@@ -241,6 +242,15 @@ Log readLog(const fs::path& dir) {
   }
   if (log.version >= 2) readCommands(manifest, manifest_path, log);
   return log;
+}
+
+RobotState truthAt(const std::vector<RobotState>& states, RobotTime t) {
+  if (states.empty()) throw std::invalid_argument("truthAt: no states");
+  const auto after = std::lower_bound(states.begin(), states.end(), t,
+                                      [](const RobotState& s, RobotTime x) { return s.stamp < x; });
+  if (after == states.begin()) return states.front();
+  if (after == states.end()) return states.back();
+  return interpolateState(*(after - 1), *after, t);
 }
 
 std::vector<std::uint8_t> readImageBytes(const LogImage& image) {

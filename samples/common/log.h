@@ -74,6 +74,11 @@ struct Log {
 /// numbers, strictly increasing stamps and ids, every image file present.
 Log readLog(const std::filesystem::path& dir);
 
+/// The state at `t` among states sorted by stamp, e.g. a log's poses (SE(3)
+/// interpolation; clamped to the first and last). Throws
+/// std::invalid_argument when empty.
+RobotState truthAt(const std::vector<RobotState>& states, RobotTime t);
+
 /// The bytes of one image file (throws LogError when unreadable).
 std::vector<std::uint8_t> readImageBytes(const LogImage& image);
 

@@ -81,23 +81,6 @@ std::vector<std::string> replayPresets() {
   return {"paper-spir", "existing-spir", "paper-front", "spir-predict", "ideal"};
 }
 
-RobotState truthAt(const std::vector<RobotState>& states, RobotTime t) {
-  if (states.empty()) throw std::invalid_argument("truthAt: no states");
-  const auto after = std::lower_bound(states.begin(), states.end(), t,
-                                      [](const RobotState& s, RobotTime x) { return s.stamp < x; });
-  if (after == states.begin()) return states.front();
-  if (after == states.end()) return states.back();
-  const RobotState& a = *(after - 1);
-  const RobotState& b = *after;
-  const double alpha = (t - a.stamp) / (b.stamp - a.stamp);
-  RobotState s = a;
-  s.stamp = t;
-  s.world_T_robot = interpolate(a.world_T_robot, b.world_T_robot, alpha);
-  s.speed += alpha * (b.speed - a.speed);
-  s.steering += alpha * (b.steering - a.steering);
-  s.yaw_rate += alpha * (b.yaw_rate - a.yaw_rate);
-  return s;
-}
 
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p) {
   double best = std::numeric_limits<double>::infinity();

@@ -80,10 +80,6 @@ std::vector<std::string> replayPresets();
 /// frames.csv's header, exactly.
 extern const char* const kFramesCsvHeader;
 
-/// The state at `t` among states sorted by stamp (SE(3) interpolation;
-/// clamped to the first and last). Throws std::invalid_argument when empty.
-RobotState truthAt(const std::vector<RobotState>& states, RobotTime t);
-
 /// The shortest distance from p to a closed polyline.
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p);
 

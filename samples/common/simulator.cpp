@@ -84,20 +84,7 @@ Simulator::Simulator(SimSettings settings)
   }
 }
 
-RobotState Simulator::truthAt(RobotTime t) const {
-  const double f = std::clamp(toSeconds(t) * settings_.pose_rate, 0.0,
-                              static_cast<double>(truth_.size() - 1));
-  const std::size_t i = std::min(static_cast<std::size_t>(f), truth_.size() - 2);
-  const double a = f - static_cast<double>(i);
-  RobotState s = truth_[i];
-  const RobotState& b = truth_[i + 1];
-  s.stamp = t;
-  s.world_T_robot = interpolate(s.world_T_robot, b.world_T_robot, a);
-  s.speed += a * (b.speed - s.speed);
-  s.steering += a * (b.steering - s.steering);
-  s.yaw_rate += a * (b.yaw_rate - s.yaw_rate);
-  return s;
-}
+RobotState Simulator::truthAt(RobotTime t) const { return samples::truthAt(truth_, t); }
 
 void Simulator::renderOnboard(const RobotState& state, cv::Mat& out) {
   renderWorld(world_, camera_, state.world_T_robot * robot_.robot_T_camera, world_layer_, out);

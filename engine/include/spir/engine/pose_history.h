@@ -33,6 +33,11 @@ struct RobotState {
   double yaw_rate = 0.0;                    ///< rad/s about robot z (skid-steer robots report this)
 };
 
+/// The state at `stamp` between two samples a and b (a.stamp < b.stamp):
+/// SE(3) (screw) interpolation of the pose, linear interpolation of speed,
+/// steering and yaw rate; `stamp` outside [a, b] extrapolates. Pure.
+RobotState interpolateState(const RobotState& a, const RobotState& b, RobotTime stamp);
+
 /// Why a sample was not stored. kStored is success.
 enum class StateInsert {
   kStored,
