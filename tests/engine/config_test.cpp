@@ -183,6 +183,35 @@ TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
             "robot.yaml: expected a YAML mapping at the top level");
 }
 
+TEST(RobotDescription, DynamicsBlockIsOptionalAndChecked) {
+  // Without the block: the documented defaults.
+  const RobotDescription plain = parseRobotDescription(kRobot, "robot.yaml", ".");
+  EXPECT_DOUBLE_EQ(plain.dynamics.speed_time_constant, Dynamics{}.speed_time_constant);
+  EXPECT_DOUBLE_EQ(plain.dynamics.control_period, 0.02);
+  // A partial block keeps the defaults of the keys it leaves out.
+  const RobotDescription given = parseRobotDescription(
+      std::string(kRobot) + "dynamics: {speed_time_constant: 0.5, max_steering_rate: 0.7}\n",
+      "robot.yaml", ".");
+  EXPECT_DOUBLE_EQ(given.dynamics.speed_time_constant, 0.5);
+  EXPECT_DOUBLE_EQ(given.dynamics.max_steering_rate, 0.7);
+  EXPECT_DOUBLE_EQ(given.dynamics.max_acceleration, Dynamics{}.max_acceleration);
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(std::string(kRobot) + "dynamics: {max_acceleration: 0}\n",
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: dynamics.max_acceleration: must be a positive number (got 0)");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(std::string(kRobot) + "dynamics: {control_period: 5}\n",
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: dynamics.control_period: must lie in [0.0001, 1] s");
+  EXPECT_EQ(errorOf([] {
+              parseRobotDescription(std::string(kRobot) + "dynamics: {speed_time_constant: -1}\n",
+                                    "robot.yaml", ".");
+            }),
+            "robot.yaml: dynamics.speed_time_constant: must lie in [0, 60] s");
+}
+
 TEST(RobotDescription, DefaultRobotIsUsable) {
   const RobotDescription robot = defaultRobotDescription();
   EXPECT_GT(robot.height(), 0.0);
@@ -198,6 +227,7 @@ TEST(RobotDescription, YamlRoundTripKeepsEveryValue) {
       poseFromXyzRpy(Eigen::Vector3d(1.6, -0.1, 1.65), Eigen::Vector3d(0.01, 0.05, -0.02)) *
       bodyToOptical();
   robot.mesh = "/abs/car.stl";
+  robot.dynamics = {0.45, 2.5, 0.8, 0.01};
   const RobotDescription back =
       parseRobotDescription(toRobotDescriptionYaml(robot), "round-trip", "/tmp");
   EXPECT_EQ(back.name, "car");
@@ -210,6 +240,10 @@ TEST(RobotDescription, YamlRoundTripKeepsEveryValue) {
   EXPECT_DOUBLE_EQ(back.wheel_radius, robot.wheel_radius);
   EXPECT_TRUE(back.robot_T_camera.matrix().isApprox(robot.robot_T_camera.matrix(), 1e-12));
   EXPECT_EQ(back.mesh, robot.mesh);
+  EXPECT_DOUBLE_EQ(back.dynamics.speed_time_constant, 0.45);
+  EXPECT_DOUBLE_EQ(back.dynamics.max_acceleration, 2.5);
+  EXPECT_DOUBLE_EQ(back.dynamics.max_steering_rate, 0.8);
+  EXPECT_DOUBLE_EQ(back.dynamics.control_period, 0.01);
 
   RobotDescription skid = robot;
   skid.kinematics = {DriveType::kSkidSteer, 0.512, 0.5708, 0.0};

@@ -247,6 +247,33 @@ TEST(Engine, CommandsSteerThePredictionAfterTheUplinkDelay) {
   EXPECT_NEAR(off.world_T_robot.translation().x(), 6.0, 1e-12);
 }
 
+// With prediction from commands the guide lines show the operator's newest
+// command, not the drawn state's steering: two engines whose commands differ
+// only in steering, not yet arrived (a 5 s uplink), draw the same robot and
+// different lines.
+TEST(Engine, GuideLinesFollowTheNewestCommand) {
+  const auto frame = [](double steering, bool lines) {
+    EngineSettings s = settings(ZoomMode::kPaper);
+    s.view.prediction.mode = PredictionMode::kCommands;
+    s.view.guide_lines = lines;
+    s.view.hud = false;
+    s.uplink_delay = Seconds(5.0);
+    const std::unique_ptr<Engine> engine = fedEngine(s);
+    engine->pushCommand({stationTime(5.9), 1.0, steering});
+    cv::Mat out(240, 320, CV_8UC3);
+    const FrameInfo info = engine->renderFrame(stationTime(6.2), out);
+    EXPECT_NEAR(info.world_T_robot.translation().y(), 0.0, 1e-12);  // straight on
+    return out;
+  };
+  const auto differing = [](const cv::Mat& a, const cv::Mat& b) {
+    cv::Mat diff;
+    cv::absdiff(a, b, diff);
+    return cv::countNonZero(diff.reshape(1) > 10);
+  };
+  EXPECT_GT(differing(frame(0.0, true), frame(0.5, true)), 200);
+  EXPECT_EQ(differing(frame(0.0, false), frame(0.5, false)), 0);
+}
+
 TEST(Engine, RefusesAnInconsistentViewAndKeepsTheOldOne) {
   const std::unique_ptr<Engine> engine = fedEngine(settings(ZoomMode::kPaper));
   ViewSettings bad = engine->view();
