@@ -15,11 +15,23 @@ using Handle = std::unique_ptr<void, HandleDeleter>;
 
 // One decompressor and one compressor per thread: TurboJPEG handles are not
 // thread-safe, and creating one per call would cost more than a small decode.
+Handle& decompressorSlot() {
+  thread_local Handle handle;
+  return handle;
+}
+
 tjhandle decompressor() {
-  thread_local Handle handle(tjInitDecompress());
+  Handle& handle = decompressorSlot();
+  if (!handle) handle.reset(tjInitDecompress());
   if (!handle) throw std::runtime_error("TurboJPEG: tjInitDecompress failed");
   return handle.get();
 }
+
+// After a failed call TurboJPEG can leave the handle in a state where every
+// later call fails ("Improper call to JPEG library in state ..."): a hostile
+// packet must cost that packet only, so the handle is dropped and the next
+// call makes a fresh one.
+void discardDecompressor() { decompressorSlot().reset(); }
 
 tjhandle compressor() {
   thread_local Handle handle(tjInitCompress());
@@ -67,6 +79,7 @@ JpegHeaderResult readJpegHeader(std::span<const std::uint8_t> bytes, const JpegL
                           &height, &subsampling, &colorspace) != 0) {
     result.error = JpegError::kBadHeader;
     result.detail = tjGetErrorStr2(handle);
+    discardDecompressor();
     return result;
   }
   result.header = {width, height, colorspace == TJCS_GRAY};
@@ -101,6 +114,7 @@ JpegDecodeResult decodeJpeg(std::span<const std::uint8_t> bytes, const JpegLimit
                     flags) != 0) {
     result.error = JpegError::kCorruptData;
     result.detail = tjGetErrorStr2(handle);
+    discardDecompressor();
     return result;
   }
   result.image = std::move(image);

@@ -119,6 +119,10 @@ TEST(Jpeg, TruncatedStreamsAreRejectedNotGreyFilled) {
   EXPECT_EQ(rejected, tried);
 }
 
+// (A flipped DHT *marker* is not among them: it turns the table into an APP0
+// segment, and libjpeg-turbo then decodes with its standard tables, which are
+// the ones TurboJPEG encoded with. This test used to list it and passed only
+// because the first rejection had left the thread's decompressor failed.)
 TEST(Jpeg, FlippedStructureBytesAreRejected) {
   const std::vector<std::uint8_t> jpeg = testJpeg();
   struct Case {
@@ -130,7 +134,7 @@ TEST(Jpeg, FlippedStructureBytesAreRejected) {
   const std::size_t dht = markerOffset(jpeg, 0xC4);
   for (const Case& c : {Case{0, "SOI"}, Case{1, "SOI"}, Case{sof + 1, "SOF marker"},
                         Case{sof + 9, "SOF component count"}, Case{sos + 1, "SOS marker"},
-                        Case{sos + 4, "SOS component count"}, Case{dht + 1, "DHT marker"}}) {
+                        Case{sos + 4, "SOS component count"}, Case{dht + 3, "DHT length"}}) {
     std::vector<std::uint8_t> flipped = jpeg;
     flipped[c.offset] ^= 0x24;
     EXPECT_FALSE(decodeJpeg(flipped, {}).ok()) << c.what << " at " << c.offset;
@@ -166,6 +170,41 @@ TEST(Jpeg, BitFlipsInScanDataAreCaughtOrHarmless) {
   }
   RecordProperty("rejected_of_300", rejected);
   EXPECT_GE(rejected, 30) << "only " << rejected << " of " << trials << " caught";
+}
+
+// Hardening, defect 1: one JPEG whose header TurboJPEG cannot read used to
+// leave the thread's decompressor failed, so every later valid image on that
+// thread was refused too. Each hostile packet must cost itself only.
+TEST(Jpeg, ABadHeaderCostsOnlyItself) {
+  const std::vector<std::uint8_t> good = testJpeg();
+  std::vector<std::vector<std::uint8_t>> hostile;
+  {
+    std::mt19937 rng(5);
+    std::vector<std::uint8_t> random = {0xFF, 0xD8, 0xFF};
+    for (int i = 0; i < 600; ++i) random.push_back(static_cast<std::uint8_t>(rng()));
+    hostile.push_back(random);
+  }
+  const std::size_t sof = markerOffset(good, 0xC0);
+  ASSERT_GT(sof, 0u);
+  std::vector<std::uint8_t> huge = good;  // 65535 x 65535
+  huge[sof + 5] = huge[sof + 6] = huge[sof + 7] = huge[sof + 8] = 0xFF;
+  hostile.push_back(huge);
+  std::vector<std::uint8_t> flat = good;  // zero height
+  flat[sof + 5] = flat[sof + 6] = 0;
+  hostile.push_back(flat);
+  const std::size_t dht = markerOffset(good, 0xC4);
+  ASSERT_GT(dht, 0u);
+  std::vector<std::uint8_t> dht_length = good;  // a DHT segment 1 byte long
+  dht_length[dht + 2] = 0;
+  dht_length[dht + 3] = 1;
+  hostile.push_back(dht_length);
+  for (std::size_t i = 0; i < hostile.size(); ++i) {
+    EXPECT_FALSE(decodeJpeg(hostile[i], {}).ok()) << "hostile input " << i;
+    const JpegDecodeResult after = decodeJpeg(good, {});
+    EXPECT_TRUE(after.ok()) << "after hostile input " << i << ": " << toString(after.error) << " "
+                            << after.detail;
+    EXPECT_TRUE(readJpegHeader(good, {}).ok()) << "after hostile input " << i;
+  }
 }
 
 TEST(Jpeg, EncoderRejectsBadInput) {
