@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -32,6 +33,35 @@ CameraModel::CameraModel(int width, int height, double fx, double fy, double cx,
   if (fx <= 0.0 || fy <= 0.0) {
     throw std::invalid_argument("CameraModel: focal lengths must be positive, got fx=" +
                                 std::to_string(fx) + " fy=" + std::to_string(fy));
+  }
+  // Values that pass the checks above but make no camera (and rays Embree
+  // cannot take): fields of view outside about (0.01, 179.9) degrees, a
+  // principal point far outside the image, an absurd size or distortion.
+  if (width > kMaxCameraSize || height > kMaxCameraSize) {
+    throw std::invalid_argument("CameraModel: image size beyond " +
+                                std::to_string(kMaxCameraSize) + " px, got " +
+                                std::to_string(width) + "x" + std::to_string(height));
+  }
+  const double size = std::max(width, height);
+  const auto sane_focal = [size](double f) {
+    return f >= kMinFocalPerPixel * size && f <= kMaxFocalPerPixel * size;
+  };
+  if (!sane_focal(fx) || !sane_focal(fy)) {
+    throw std::invalid_argument(
+        "CameraModel: focal lengths must lie within [0.001, 10000] x the image size, got fx=" +
+        std::to_string(fx) + " fy=" + std::to_string(fy) + " for " + std::to_string(width) + "x" +
+        std::to_string(height));
+  }
+  if (std::abs(cx - 0.5 * width) > kMaxPrincipalOffset * width ||
+      std::abs(cy - 0.5 * height) > kMaxPrincipalOffset * height) {
+    throw std::invalid_argument(
+        "CameraModel: the principal point must lie within 100 image sizes of the centre, got "
+        "cx=" + std::to_string(cx) + " cy=" + std::to_string(cy));
+  }
+  for (double k : {distortion.k1, distortion.k2, distortion.p1, distortion.p2, distortion.k3}) {
+    if (std::abs(k) > kMaxDistortion) {
+      throw std::invalid_argument("CameraModel: distortion coefficients must lie within +-1e4");
+    }
   }
 }
 

@@ -142,6 +142,17 @@ TEST(CameraModel, RejectsInvalidIntrinsics) {
   EXPECT_THROW(CameraModel(640, 480, 500, std::nan(""), 320, 240), std::invalid_argument);
   EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, 240, {INFINITY, 0, 0, 0, 0}),
                std::invalid_argument);
+  // Hardening, defect 2: finite, positive values that make no camera (and
+  // rays that made Embree abort the process).
+  EXPECT_THROW(CameraModel(640, 480, 1e-20, 1e-20, 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 500, 500, 1e30, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, -1e9), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 1e12, 1e12, 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(100000, 480, 500, 500, 320, 240), std::invalid_argument);
+  EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, 240, {1e9, 0, 0, 0, 0}),
+               std::invalid_argument);
+  EXPECT_NO_THROW(CameraModel(640, 480, 0.7, 0.7, 320, 240));      // 179.8 deg
+  EXPECT_NO_THROW(CameraModel(640, 480, 6e6, 6e6, -3e4, 240));     // 0.006 deg, far off-centre
   EXPECT_THROW(distortedCamera().cropped({0, 0, 0, 10}, 640, 480), std::invalid_argument);
   EXPECT_THROW(distortedCamera().cropped({0, 0, 10, 10}, 0, 480), std::invalid_argument);
 }

@@ -40,11 +40,19 @@ struct PixelRect {
   friend bool operator==(const PixelRect&, const PixelRect&) = default;
 };
 
+/// Bounds a CameraModel's values must keep (beyond positive and finite).
+inline constexpr int kMaxCameraSize = 32768;         ///< px, each side
+inline constexpr double kMinFocalPerPixel = 1e-3;    ///< f / max(width, height)
+inline constexpr double kMaxFocalPerPixel = 1e4;     ///< f / max(width, height)
+inline constexpr double kMaxPrincipalOffset = 100.0;  ///< |c - size / 2| / size
+inline constexpr double kMaxDistortion = 1e4;        ///< |coefficient|
+
 class CameraModel {
  public:
   /// Intrinsics in pixels for an image of width x height pixels.
-  /// Throws std::invalid_argument when a size or focal length is not positive
-  /// or any value is not finite.
+  /// Throws std::invalid_argument when a size or focal length is not positive,
+  /// any value is not finite, or a value lies outside the bounds above (a
+  /// focal length of 1e-20 or a principal point at 1e30 makes no camera).
   CameraModel(int width, int height, double fx, double fy, double cx, double cy,
               const Distortion& distortion = {});
 
