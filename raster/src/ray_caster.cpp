@@ -223,6 +223,13 @@ void ensure(cv::Mat& mat, int rows, int cols, int type, const cv::Scalar& value)
 
 RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                               const ShadingSettings& shading, RobotLayer& out) const {
+  // Embree asserts on non-finite rays: a camera pose that would make them is
+  // refused here (the camera model's own values are bounded by CameraModel).
+  if (!robot_T_camera.matrix().allFinite() ||
+      robot_T_camera.translation().norm() > kMaxCameraDistance) {
+    throw RasterError("RayCaster::render: the camera pose must be finite and within 1e6 m of the "
+                      "model");
+  }
   const Impl& m = *impl_;
   const int W = camera.width();
   const int H = camera.height();

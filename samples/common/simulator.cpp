@@ -33,6 +33,9 @@ SimSettings checked(SimSettings s) {
   if (!(s.command_delay.count() >= 0.0 && s.command_delay.count() <= 60.0)) {
     throw std::invalid_argument("simulator: the command delay must lie in [0, 60] s");
   }
+  if (s.speed > 100.0) {  // 1e20 m/s made rays Embree cannot take
+    throw std::invalid_argument("simulator: the top speed must not exceed 100 m/s");
+  }
   if (s.duration * s.pose_rate > 1e8) {
     throw std::invalid_argument("simulator: more than 1e8 poses (duration x pose rate)");
   }

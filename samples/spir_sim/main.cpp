@@ -38,8 +38,8 @@ int main(int argc, char** argv) {
   app.add_option("--size", size, "onboard camera size WxH")->capture_default_str();
   app.add_option("--fov", fov_deg, "horizontal field of view, degrees")
       ->capture_default_str()->check(CLI::Range(1.0, 170.0));
-  app.add_option("--speed", settings.speed, "top speed, m/s")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--speed", settings.speed, "top speed, m/s (0, 100]")
+      ->capture_default_str()->check(CLI::Range(1e-3, 100.0));
   app.add_option("--quality", settings.jpeg_quality, "JPEG quality of the logged images")
       ->capture_default_str()->check(CLI::Range(1, 100));
   std::string disturbance = "typical";

@@ -272,5 +272,23 @@ TEST(RayCaster, HandlesCamerasBehindInsideAndGhosts) {
   EXPECT_THROW(RayCaster(RobotModel{}), RasterError);
 }
 
+
+// Hardening, defect 2: a pose that would make non-finite rays is refused
+// with an error, never handed to Embree (whose assertion aborted the process).
+TEST(RayCaster, RefusesACameraPoseThatMakesNoRays) {
+  RayCaster caster(defaultRobotModel());
+  const CameraModel camera = CameraModel::fromVerticalFov(64, 48, 1.0);
+  RobotLayer layer;
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(1e20, 0.0, 0.0);
+  EXPECT_THROW(caster.render(camera, far, {}, layer), RasterError);
+  Eigen::Isometry3d nan = Eigen::Isometry3d::Identity();
+  nan.linear()(0, 0) = std::nan("");
+  EXPECT_THROW(caster.render(camera, nan, {}, layer), RasterError);
+  Eigen::Isometry3d fine = Eigen::Isometry3d::Identity();
+  fine.translation() = Eigen::Vector3d(0.5, 0.0, -5.0);
+  EXPECT_NO_THROW(caster.render(camera, fine, {}, layer));
+}
+
 }  // namespace
 }  // namespace spir

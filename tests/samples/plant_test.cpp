@@ -107,6 +107,16 @@ TEST(Plant, CommandsBeatDeadReckoningForStepInputs) {
               by_commands.worst, held.mean, held.worst);
 }
 
+// Hardening, defect 2: `spir_sim --speed 1e20` aborted in Embree.
+TEST(Plant, SimulatorRefusesAnAbsurdSpeed) {
+  SimSettings s = sim(Disturbance{});
+  s.speed = 1e20;
+  EXPECT_THROW(Simulator{s}, std::invalid_argument);
+  s.speed = 100.0;
+  s.duration = 1.0;
+  EXPECT_NO_THROW(Simulator{s});
+}
+
 TEST(Plant, RefusesABadDisturbance) {
   Disturbance d;
   d.slip = 1.0;

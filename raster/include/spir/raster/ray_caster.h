@@ -73,6 +73,9 @@ struct RenderStats {
   cv::Rect bounds;
 };
 
+/// m: the farthest a camera may be from the model it renders.
+inline constexpr double kMaxCameraDistance = 1e6;
+
 class RayCaster {
  public:
   /// Builds the BVHs. Throws RasterError (Embree failure) or MeshError
@@ -89,6 +92,8 @@ class RayCaster {
 
   /// Renders the model as seen by `camera`, placed in R by robot_T_camera
   /// (camera frame C to R). Clears what the previous frame wrote in `out`.
+  /// Throws RasterError for a non-finite pose or one farther than
+  /// kMaxCameraDistance from the model (rays Embree cannot take).
   RenderStats render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                      const ShadingSettings& shading, RobotLayer& out) const;
 
