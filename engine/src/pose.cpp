@@ -122,6 +122,7 @@ PoseDefect checkPose(const Pose3& pose, double tolerance) {
       std::abs(r.determinant() - 1.0) > tolerance) {
     return PoseDefect::kNonUnitRotation;
   }
+  if (pose.translation().norm() > kMaxPoseDistance) return PoseDefect::kOutOfRange;
   return PoseDefect::kNone;
 }
 
@@ -133,6 +134,8 @@ const char* toString(PoseDefect defect) {
       return "pose has a NaN or infinite value";
     case PoseDefect::kNonUnitRotation:
       return "rotation is not orthonormal with det +1";
+    case PoseDefect::kOutOfRange:
+      return "translation beyond 1e6 m";
     case PoseDefect::kBadBottomRow:
       return "homogeneous row is not [0 0 0 1]";
   }

@@ -22,9 +22,16 @@ StateInsert validate(const RobotState& s) {
     case PoseDefect::kNonUnitRotation:
     case PoseDefect::kBadBottomRow:
       return StateInsert::kNonUnitRotation;
+    case PoseDefect::kOutOfRange:
+      return StateInsert::kOutOfRange;
   }
   if (!std::isfinite(s.speed) || !std::isfinite(s.steering) || !std::isfinite(s.yaw_rate)) {
     return StateInsert::kNonFiniteValue;
+  }
+  constexpr double kMaxValue = 1e3;  // m/s, rad, rad/s: no robot drives like that
+  if (std::abs(s.speed) > kMaxValue || std::abs(s.steering) > kMaxValue ||
+      std::abs(s.yaw_rate) > kMaxValue) {
+    return StateInsert::kOutOfRange;
   }
   return StateInsert::kStored;
 }
@@ -49,6 +56,8 @@ const char* toString(StateInsert outcome) {
       return "pose rotation is not a unit rotation";
     case StateInsert::kNonFiniteValue:
       return "speed, steering or yaw rate is not finite";
+    case StateInsert::kOutOfRange:
+      return "position beyond 1e6 m or speed, steering or yaw rate beyond 1e3";
   }
   return "unknown";
 }

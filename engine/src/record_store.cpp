@@ -35,6 +35,8 @@ RecordInsert fromPose(PoseDefect defect) {
     case PoseDefect::kNonUnitRotation:
     case PoseDefect::kBadBottomRow:
       return RecordInsert::kNonUnitRotation;
+    case PoseDefect::kOutOfRange:
+      return RecordInsert::kPoseOutOfRange;
   }
   return RecordInsert::kNonUnitRotation;
 }
@@ -73,6 +75,8 @@ const char* toString(RecordInsert outcome) {
       return "image larger than the store's byte budget";
     case RecordInsert::kOlderThanStore:
       return "store full and the image older than all records";
+    case RecordInsert::kPoseOutOfRange:
+      return "capture pose or camera mount beyond 1e6 m";
   }
   return "unknown";
 }

@@ -102,8 +102,14 @@ class CsvReader {
 };
 
 Pose3 poseFrom(const CsvReader& csv, std::size_t first) {
-  return poseFromXyzRpy({csv.number(first), csv.number(first + 1), csv.number(first + 2)},
-                        {csv.number(first + 3), csv.number(first + 4), csv.number(first + 5)});
+  const Pose3 pose =
+      poseFromXyzRpy({csv.number(first), csv.number(first + 1), csv.number(first + 2)},
+                     {csv.number(first + 3), csv.number(first + 4), csv.number(first + 5)});
+  // Finite is not enough: 1e308 poisons every metric it reaches.
+  if (const PoseDefect d = checkPose(pose); d != PoseDefect::kNone) {
+    csv.fail(std::string("pose: ") + toString(d));
+  }
+  return pose;
 }
 
 void writePose(std::ostream& out, const Pose3& pose) {

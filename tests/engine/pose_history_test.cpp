@@ -190,5 +190,28 @@ TEST(PoseHistory, ConcurrentInsertsAndQueriesStayConsistent) {
   EXPECT_DOUBLE_EQ(toSeconds(history.newest()->stamp), 1999 * 0.02);
 }
 
+
+// Hardening, defect 10: 1e308 is finite, and poisoned every metric downstream.
+TEST(PoseHistory, AbsurdValuesAreOutOfRange) {
+  PoseHistory history;
+  RobotState s;
+  s.stamp = robotTime(1.0);
+  s.world_T_robot = planarPose(1e308, 0.0, 0.0);
+  EXPECT_EQ(history.insert(s), StateInsert::kOutOfRange);
+  s.world_T_robot = planarPose(2e6, 0.0, 0.0);
+  EXPECT_EQ(history.insert(s), StateInsert::kOutOfRange);
+  s.world_T_robot = planarPose(10.0, 0.0, 0.0);
+  s.speed = 1e308;
+  EXPECT_EQ(history.insert(s), StateInsert::kOutOfRange);
+  s.speed = 1.0;
+  s.yaw_rate = -5e3;
+  EXPECT_EQ(history.insert(s), StateInsert::kOutOfRange);
+  s.yaw_rate = 0.0;
+  EXPECT_EQ(history.insert(s), StateInsert::kStored);
+  EXPECT_EQ(history.count(StateInsert::kOutOfRange), 4u);
+  EXPECT_STRNE(toString(StateInsert::kOutOfRange), "unknown");
+  EXPECT_EQ(checkPose(planarPose(0.0, 1e7, 0.0)), PoseDefect::kOutOfRange);
+}
+
 }  // namespace
 }  // namespace spir

@@ -124,6 +124,13 @@ TEST(Log, CommandsMustBeOrderedAndTheDelaySane) {
   EXPECT_NE(readError(dir).find("command_delay: expected seconds in [0, 60]"), std::string::npos);
 }
 
+// Hardening, defect 10: a finite but absurd pose is refused with its line.
+TEST(Log, AbsurdPosesAreRefused) {
+  const fs::path dir = writeSmallLog("absurd_pose");
+  replaceLine(dir / "poses.csv", 3, "0.100000,1e308,-2,0.05,0.01,-0.02,0.3,1,0.1,-0.2");
+  EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ":3: pose: translation beyond 1e6 m");
+}
+
 TEST(Log, MissingImageNamesTheCsvLine) {
   const fs::path dir = writeSmallLog("missing_image");
   fs::remove(dir / "images" / "000001.jpg");

@@ -62,8 +62,14 @@ enum class PoseDefect {
   kNonFinite,        ///< a NaN or infinity in the rotation or translation
   kNonUnitRotation,  ///< rotation not orthonormal with determinant +1
   kBadBottomRow,     ///< homogeneous row not [0 0 0 1]
+  kOutOfRange,       ///< translation farther than kMaxPoseDistance from the origin
 };
-/// Checks finiteness and orthonormality (|R^T R - I| and |det R - 1| within tol).
+
+/// m: poses farther from their frame's origin are refused as data (1e308 is
+/// finite, and poisons every metric and ray it reaches).
+inline constexpr double kMaxPoseDistance = 1e6;
+/// Checks finiteness, orthonormality (|R^T R - I| and |det R - 1| within
+/// tol) and the translation's range.
 PoseDefect checkPose(const Pose3& pose, double tolerance = 1e-6);
 const char* toString(PoseDefect defect);
 

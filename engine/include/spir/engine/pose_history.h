@@ -48,8 +48,11 @@ enum class StateInsert {
   kNonFinitePose,    ///< pose has a NaN or infinity
   kNonUnitRotation,  ///< rotation not orthonormal (or bad homogeneous row)
   kNonFiniteValue,   ///< speed, steering or yaw rate is NaN or infinite
+  kOutOfRange,       ///< position beyond 1e6 m, or |speed|, |steering|, |yaw rate| beyond 1e3
 };
-inline constexpr std::size_t kStateInsertCount = 8;
+inline constexpr std::size_t kStateInsertCount = 9;
+static_assert(static_cast<std::size_t>(StateInsert::kOutOfRange) + 1 == kStateInsertCount,
+              "kStateInsertCount counts StateInsert's outcomes");
 const char* toString(StateInsert outcome);
 
 /// Status of a query.

@@ -86,8 +86,11 @@ enum class RecordInsert {
   kConflict,         ///< same stamp as a stored record, different bytes
   kTooLarge,         ///< the image alone exceeds the byte budget
   kOlderThanStore,   ///< store full and the image older than all it could evict
+  kPoseOutOfRange,   ///< world_T_robot or robot_T_camera farther than 1e6 m
 };
-inline constexpr std::size_t kRecordInsertCount = 15;
+inline constexpr std::size_t kRecordInsertCount = 16;
+static_assert(static_cast<std::size_t>(RecordInsert::kPoseOutOfRange) + 1 == kRecordInsertCount,
+              "kRecordInsertCount counts RecordInsert's outcomes");
 const char* toString(RecordInsert outcome);
 
 class RecordStore {
