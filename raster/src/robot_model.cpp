@@ -103,15 +103,26 @@ PartRole roleOf(const std::string& link) {
 RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options) {
   const std::string what = path.string();
   if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
+  if (std::filesystem::file_size(path) > options.max_bytes) {
+    throw MeshError(what + ": larger than the URDF budget of " + std::to_string(options.max_bytes) +
+                    " bytes");
+  }
   const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDFFile(path.string());
   if (!urdf_model || !urdf_model->getRoot()) throw MeshError(what + ": not a valid URDF");
 
-  // Every link's pose in the root frame at zero joint positions.
+  // Every link's pose in the root frame at zero joint positions. A link met
+  // twice closes a cycle (root -> a -> b -> c -> a walked forever).
   std::map<std::string, Eigen::Isometry3d> root_T_link;
   std::vector<urdf::LinkConstSharedPtr> order{urdf_model->getRoot()};
   root_T_link[order.front()->name] = Eigen::Isometry3d::Identity();
   for (std::size_t i = 0; i < order.size(); ++i) {
     for (const urdf::LinkSharedPtr& child : order[i]->child_links) {
+      if (root_T_link.count(child->name)) {
+        throw MeshError(what + ": the joints form a cycle at link '" + child->name + "'");
+      }
+      if (order.size() >= options.max_links) {
+        throw MeshError(what + ": more than " + std::to_string(options.max_links) + " links");
+      }
       root_T_link[child->name] = root_T_link[order[i]->name] *
                                  toIsometry(child->parent_joint->parent_to_joint_origin_transform);
       order.push_back(child);

@@ -205,6 +205,30 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
                                  "</link></robot>");
   EXPECT_NE(errorOf([&] { loadUrdfModel(missing); }).find("no_such_mesh.stl: no such file"),
             std::string::npos);
+  // Hardening, defect 3: a cycle (root -> a -> b -> c -> a) walked forever.
+  const auto cyclic = writeFile(
+      "cyclic.urdf",
+      "<robot name='r'><link name='root'/><link name='a'/><link name='b'/><link name='c'/>"
+      "<joint name='j0' type='fixed'><parent link='root'/><child link='a'/></joint>"
+      "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
+      "<joint name='j2' type='fixed'><parent link='b'/><child link='c'/></joint>"
+      "<joint name='j3' type='fixed'><parent link='c'/><child link='a'/></joint></robot>");
+  const std::string cycle = errorOf([&] { loadUrdfModel(cyclic); });
+  EXPECT_NE(cycle.find("the joints form a cycle at link 'a'"), std::string::npos) << cycle;
+  std::string chain = "<robot name='r'><link name='l0'/>";
+  for (int i = 1; i <= 20; ++i) {
+    chain += "<link name='l" + std::to_string(i) + "'/><joint name='j" + std::to_string(i) +
+             "' type='fixed'><parent link='l" + std::to_string(i - 1) + "'/><child link='l" +
+             std::to_string(i) + "'/></joint>";
+  }
+  const auto long_chain = writeFile("chain.urdf", chain + "</robot>");
+  UrdfOptions small;
+  small.max_links = 10;
+  EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("more than 10 links"),
+            std::string::npos);
+  small.max_bytes = 100;
+  EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("larger than the URDF budget"),
+            std::string::npos);
   const auto malformed = writeFile("malformed.urdf", "<robot name='r'><link name=");
   EXPECT_NE(errorOf([&] { loadUrdfModel(malformed); }).find("not a valid URDF"), std::string::npos);
   const auto primitives = writeFile("primitives.urdf",

@@ -62,13 +62,16 @@ struct UrdfOptions {
   /// The link whose frame is R; empty: base_footprint if present, else the root.
   std::string frame_link;
   MeshLoadOptions mesh;
+  std::size_t max_links = 1000;        ///< a larger tree is refused
+  std::uintmax_t max_bytes = 16 << 20;  ///< a larger URDF file is refused, unread
 };
 
 /// Assembles a robot from a URDF's visual elements at zero joint positions:
 /// meshes (each file loaded once, scaled as the URDF says) and boxes,
 /// cylinders and spheres, with their origins and material colours. Links
 /// named like "front_left_wheel" become steerable wheel parts. Throws
-/// MeshError naming the file (and link) on any problem.
+/// MeshError naming the file (and link) on any problem, a cycle among the
+/// joints, or a file or tree beyond the options' budgets.
 RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options = {});
 
 /// Part transforms for one frame: every part at rest, front wheels turned
