@@ -32,7 +32,9 @@ void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
     std::snprintf(text, sizeof text, "background %.1f s old   pose %.2f s old   zoom %.2fx",
                   hud.background_age, hud.pose_age, hud.zoom);
   }
-  const cv::Rect box(0, 0, image.cols, line * (hud.link.empty() ? 1 : 2) + line / 3);
+  // Clipped to the image: a 16-row output is smaller than the text band.
+  const cv::Rect box(0, 0, image.cols,
+                     std::min(image.rows, line * (hud.link.empty() ? 1 : 2) + line / 3));
   cv::Mat band = image(box);
   band *= 0.45;  // darken behind the text
   cv::putText(image, text, {line / 3, line}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale,

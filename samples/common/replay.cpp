@@ -564,11 +564,29 @@ class Run {
 
 }  // namespace
 
+void checkOptions(const ReplayOptions& o) {
+  // Checked before any work, with the documented ranges (replay.h).
+  if (o.width < kMinReplaySize || o.height < kMinReplaySize || o.width > kMaxReplaySize ||
+      o.height > kMaxReplaySize) {
+    throw std::invalid_argument("--size: each side must lie in [" + std::to_string(kMinReplaySize) +
+                                ", " + std::to_string(kMaxReplaySize) + "] px, got " +
+                                std::to_string(o.width) + "x" + std::to_string(o.height));
+  }
+  if (!(o.fps >= kMinReplayFps && o.fps <= kMaxReplayFps)) {
+    char text[120];
+    std::snprintf(text, sizeof text, "--fps must lie in [%g, %g], got %.6g", kMinReplayFps,
+                  kMaxReplayFps, o.fps);
+    throw std::invalid_argument(text);
+  }
+  if (o.stills_every < 0) throw std::invalid_argument("--stills must be >= 0");
+  if (!(o.distance_threshold > 0.0 && o.distance_threshold <= 1e4)) {
+    throw std::invalid_argument("--threshold must lie in (0, 10000] m");
+  }
+}
+
 json runReplay(const ReplayOptions& options,
                const std::function<void(const ReplayFrame&)>& on_frame) {
-  if (options.width < 16 || options.height < 16) throw std::invalid_argument("--size: at least 16x16");
-  if (!(options.fps > 0.0)) throw std::invalid_argument("--fps must be positive");
-  if (options.stills_every < 0) throw std::invalid_argument("--stills must be >= 0");
+  checkOptions(options);
   const Log log = readLog(options.log);
   RobotDescription robot = log.robot;
   if (!options.robot.empty()) {
@@ -616,7 +634,16 @@ json runReplay(const ReplayOptions& options,
   const ClockOffset clock = runs.front()->clock();
   const double begin = toSeconds(clock.toStation(log.poses.front().stamp));
   const double end = toSeconds(clock.toStation(log.poses.back().stamp));
-  const int frames = static_cast<int>(std::floor((end - begin) * options.fps)) + 1;
+  const double span_frames = std::floor((end - begin) * options.fps) + 1.0;
+  if (!(span_frames <= static_cast<double>(kMaxReplayFrames))) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "the log spans %.6g s: %.4g frames at %g fps, more than the %d a replay renders "
+                  "(lower --fps)",
+                  end - begin, span_frames, options.fps, kMaxReplayFrames);
+    throw std::invalid_argument(text);
+  }
+  const int frames = static_cast<int>(span_frames);
   std::vector<cv::Mat> views(runs.size());
   for (cv::Mat& v : views) v.create(H, W, CV_8UC3);
   cv::Mat row(H, video_size.width, CV_8UC3);

@@ -35,6 +35,13 @@
 
 namespace spir::samples {
 
+/// The ranges runReplay() accepts, checked before any work starts.
+inline constexpr int kMinReplaySize = 16;    ///< px, each side
+inline constexpr int kMaxReplaySize = 8192;  ///< px, each side
+inline constexpr double kMinReplayFps = 0.01;
+inline constexpr double kMaxReplayFps = 1000.0;
+inline constexpr int kMaxReplayFrames = 10'000'000;  ///< frames of one replay (span x fps)
+
 struct ReplayOptions {
   std::filesystem::path log;
   std::filesystem::path out;
@@ -66,6 +73,10 @@ struct ReplayFrame {
   const cv::Mat* image = nullptr;    ///< the rendered frame (BGR, the output size)
   std::optional<std::uint64_t> image_id;  ///< the log id of the shown image
 };
+
+/// Throws std::invalid_argument naming the option that lies outside its
+/// range (above).
+void checkOptions(const ReplayOptions& options);
 
 /// Runs the replay and writes the outputs; returns summary.json's contents.
 /// `on_frame` (optional) sees every frame as it is made. Throws LogError for a

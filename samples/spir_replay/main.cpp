@@ -74,8 +74,9 @@ int main(int argc, char** argv) {
   app.add_option("--stills", o.stills_every, "a PNG still every N frames (0: none)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--size", size, "output size WxH")->capture_default_str();
-  app.add_option("--fps", o.fps, "display frames per second of log time")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--fps", o.fps, "display frames per second of log time, [0.01, 1000]")
+      ->capture_default_str()->check(CLI::Range(spir::samples::kMinReplayFps,
+                                                spir::samples::kMaxReplayFps));
   app.add_option("--robot", robot, "robot description YAML overriding the log's");
   app.add_option("--selection", selection, "SPIR's background rule: in-view or distance")
       ->check(CLI::IsMember({"in-view", "distance"}));
@@ -84,13 +85,15 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
-  std::size_t threads = 0;
-  app.add_option("--threads", threads, "threads the engine may use (0: one per core)")
-      ->capture_default_str();
+  int threads = 0;
+  app.add_option("--threads", threads, "threads the engine may use, [0, 256] (0: one per core)")
+      ->capture_default_str()->check(CLI::Range(0, 256));
   CLI11_PARSE(app, argc, argv);
   // The engine's loops (ray casting tiles, resample rows) run on TBB's threads.
   std::optional<tbb::global_control> limit;
-  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  if (threads > 0) {
+    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  }
 
   if (!spir::samples::parseSize(size, o.width, o.height)) {
     std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", size.c_str());

@@ -257,6 +257,45 @@ TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
   EXPECT_TRUE(fs::is_regular_file(o.out / "stills" / "paper-spir_000200.png"));
 }
 
+// Hardening, defect 6: options and logs that cannot finish are refused before
+// any work, with the option and its range.
+TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
+  const auto refusal = [](const ReplayOptions& o) -> std::string {
+    try {
+      runReplay(o);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  };
+  ReplayOptions o = options("paper-spir");
+  o.fps = 1e9;
+  EXPECT_NE(refusal(o).find("--fps must lie in [0.01, 1000]"), std::string::npos);
+  o = options("paper-spir");
+  o.width = o.height = 40000;
+  EXPECT_NE(refusal(o).find("--size: each side must lie in [16, 8192] px"), std::string::npos);
+  o.width = 320;
+  o.height = 15;
+  EXPECT_NE(refusal(o).find("--size"), std::string::npos);
+  EXPECT_FALSE(fs::exists(o.out / "frames.csv"));  // nothing started
+
+  // A final stamp of 1e10 s: more frames than any replay renders.
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("spir_replay_test_far_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::copy(log_dir_, dir, fs::copy_options::recursive);
+  std::ofstream(dir / "poses.csv", std::ios::app) << "1e10,0,0,0,0,0,0,1,0,0\n";
+  o = options("paper-spir");
+  o.log = dir;
+  EXPECT_NE(refusal(o).find("more than the 10000000 a replay renders"), std::string::npos);
+  // Small but valid sizes render (OpenCV used to fail inside below 320x20).
+  o = options("paper-spir");
+  o.width = 320;
+  o.height = 16;
+  o.fps = 1.0;
+  EXPECT_EQ(runReplay(o)["frames"].get<int>(), 41);
+}
+
 TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
   const fs::path dir =
       fs::path(testing::TempDir()) / ("spir_replay_test_broken_" + std::to_string(getpid()));
