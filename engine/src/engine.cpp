@@ -263,7 +263,25 @@ void Engine::plan(StationTime now, FrameWork& work) {
   hud.fallback = selection.fallback();
   hud.predicted = info.prediction != PredictionMode::kOff;
   hud.prediction_horizon = info.horizon.count();
+  noticeFarFuture(now, hud);
   info.stale = compositor_.stale(hud);
+}
+
+void Engine::noticeFarFuture(StationTime now, HudInfo& hud) {
+  // Far-future stamps refused, or a clock jump followed: said on screen for
+  // kNoticeSeconds after the last one.
+  const std::uint64_t refused =
+      poses_.count(StateInsert::kFarFuture) + records_.count(RecordInsert::kFarFuture);
+  const std::uint64_t jumps = poses_.switches();
+  if (refused != far_refused_ || jumps != clock_jumps_) {
+    far_refused_ = refused;
+    clock_jumps_ = jumps;
+    notice_since_ = now;
+    notice_ = std::to_string(refused) + " far-future stamps refused, " + std::to_string(jumps) +
+              " robot clock jumps followed";
+  }
+  const bool show = !notice_.empty() && now - notice_since_ <= Seconds(kNoticeSeconds);
+  hud.notice.assign(show ? notice_ : std::string());
 }
 
 void Engine::prepare(FrameWork& work) const {

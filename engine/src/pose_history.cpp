@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <stdexcept>
 
 namespace spir {
 namespace {
@@ -58,6 +59,8 @@ const char* toString(StateInsert outcome) {
       return "speed, steering or yaw rate is not finite";
     case StateInsert::kOutOfRange:
       return "position beyond 1e6 m or speed, steering or yaw rate beyond 1e3";
+    case StateInsert::kFarFuture:
+      return "stamp far ahead of the newest sample";
   }
   return "unknown";
 }
@@ -77,14 +80,54 @@ const char* toString(StateLookup status) {
 }
 
 PoseHistory::PoseHistory() : PoseHistory(Options{}) {}
-PoseHistory::PoseHistory(const Options& options) : options_(options) {}
+PoseHistory::PoseHistory(const Options& options) : options_(options) {
+  if (options_.switch_after < 1 || !(options_.max_jump.count() > 0.0) ||
+      !(options_.span.count() > 0.0)) {
+    throw std::invalid_argument("PoseHistory: span and max_jump must be positive, switch_after >= 1");
+  }
+}
+
+bool PoseHistory::offTimeline(const RobotState& state, StateInsert& outcome) {
+  if (samples_.empty()) return false;
+  const RobotTime newest = samples_.back().stamp;
+  if (state.stamp < newest - options_.span) {
+    outcome = StateInsert::kTooOld;
+  } else if (state.stamp > newest + options_.max_jump) {
+    outcome = StateInsert::kFarFuture;
+  } else {
+    jumped_.clear();  // the held timeline goes on: no clock jump
+    return false;
+  }
+  // A run of consistent samples ahead of the timeline is a clock jump; a run
+  // behind it replaces only a timeline of fewer samples than a run (a lone
+  // far-future first sample), so a flush of old data never rewinds a held
+  // history.
+  const bool behind = outcome == StateInsert::kTooOld;
+  if (behind && samples_.size() >= options_.switch_after) return true;
+  if (!jumped_.empty() && !(abs(state.stamp - jumped_.back().stamp) <= options_.max_jump)) {
+    jumped_.clear();
+  }
+  jumped_.push_back(state);
+  if (jumped_.size() >= options_.switch_after) {
+    samples_.clear();
+    for (const RobotState& s : jumped_) {
+      auto it = std::lower_bound(samples_.begin(), samples_.end(), s.stamp,
+                                 [](const RobotState& a, RobotTime t) { return a.stamp < t; });
+      if (it == samples_.end() || it->stamp != s.stamp) samples_.insert(it, s);
+    }
+    jumped_.clear();
+    ++switches_;
+    outcome = StateInsert::kStored;
+  }
+  return true;
+}
 
 StateInsert PoseHistory::insert(const RobotState& state) {
   StateInsert outcome = validate(state);
   if (outcome == StateInsert::kStored) {
     std::unique_lock lock(mutex_);
-    if (!samples_.empty() && state.stamp < samples_.back().stamp - options_.span) {
-      outcome = StateInsert::kTooOld;
+    if (offTimeline(state, outcome)) {
+      // Refused (kTooOld, kFarFuture), or the clock jump that replaced the samples.
     } else {
       auto it = std::lower_bound(samples_.begin(), samples_.end(), state.stamp,
                                  [](const RobotState& s, RobotTime t) { return s.stamp < t; });

@@ -77,6 +77,8 @@ const char* toString(RecordInsert outcome) {
       return "store full and the image older than all records";
     case RecordInsert::kPoseOutOfRange:
       return "capture pose or camera mount beyond 1e6 m";
+    case RecordInsert::kFarFuture:
+      return "stamp far ahead of the newest robot state";
   }
   return "unknown";
 }
@@ -100,6 +102,11 @@ RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHi
   // Cheap checks first, then the decode, all outside the lock.
   if (!isFinite(message.stamp)) return finish({RecordInsert::kNonFiniteStamp, 0, {}});
   if (message.jpeg.size() > options_.max_bytes) return finish({RecordInsert::kTooLarge, 0, {}});
+  // One image stamped 1e9 s would stay the newest, and the background, for good.
+  if (const std::optional<RobotState> newest = poses ? poses->newest() : std::nullopt;
+      newest && message.stamp > newest->stamp + poses->options().max_jump) {
+    return finish({RecordInsert::kFarFuture, 0, {}});
+  }
   if (const PoseDefect d = checkPose(message.robot_T_camera); d != PoseDefect::kNone) {
     return finish({fromPose(d), 0, std::string("camera mount: ") + toString(d)});
   }

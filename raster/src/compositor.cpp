@@ -52,6 +52,11 @@ void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
   if (hud.fallback) {
     cv::putText(image, "robot may be out of view", {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX,
                 0.8 * scale, cv::Scalar(0, 200, 255), thickness, cv::LINE_AA);
+    y -= line;
+  }
+  if (!hud.notice.empty()) {
+    cv::putText(image, hud.notice, {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX, 0.7 * scale,
+                cv::Scalar(0, 200, 255), thickness, cv::LINE_AA);
   }
 }
 

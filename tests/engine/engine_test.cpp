@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <thread>
@@ -143,6 +143,51 @@ TEST(Engine, BadInputIsRefusedAndTheLastGoodStateKept) {
   EXPECT_EQ(after.world_T_robot.matrix(), before.world_T_robot.matrix());
   EXPECT_EQ(engine.records().rejected(), 1u);
   EXPECT_EQ(engine.poses().rejected(), 2u);
+}
+
+// Hardening, defect 5: one state and one image stamped 1e9 s froze the view
+// (every later state "too old", the image the background for good).
+TEST(Engine, OneFarFutureStampDoesNotFreezeTheView) {
+  Engine engine(settings(ZoomMode::kPaper), defaultRobotModel());
+  const RobotDescription& robot = engine.settings().robot;
+  for (int i = 0; i <= 100; ++i) engine.pushState(stateAt(i * 0.02));
+  ASSERT_TRUE(
+      engine.pushImage({robotTime(1.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt})
+          .ok());
+  RobotState far = stateAt(2.0);
+  far.stamp = robotTime(1e9);
+  EXPECT_EQ(engine.pushState(far), StateInsert::kFarFuture);
+  EXPECT_EQ(engine
+                .pushImage({robotTime(1e9), frameJpeg(), kCamera, robot.robot_T_camera,
+                            planarPose(1.5, 0.0, 0.0)})
+                .outcome,
+            RecordInsert::kFarFuture);
+  for (int i = 101; i <= 300; ++i)
+    EXPECT_EQ(engine.pushState(stateAt(i * 0.02)), StateInsert::kStored);
+  ASSERT_TRUE(
+      engine.pushImage({robotTime(5.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt})
+          .ok());
+  cv::Mat out(240, 320, CV_8UC3);
+  const FrameInfo info = engine.renderFrame(stationTime(6.0), out);
+  EXPECT_DOUBLE_EQ(toSeconds(info.pose_stamp), 6.0);
+  EXPECT_FALSE(info.stale);
+  EXPECT_EQ(engine.records().newest()->stamp, robotTime(5.0));
+  EXPECT_EQ(engine.poses().count(StateInsert::kFarFuture), 1u);
+  EXPECT_EQ(engine.records().count(RecordInsert::kFarFuture), 1u);
+  // Said on screen: the HUD's notice line (orange text near the bottom).
+  const auto orange = [](const cv::Mat& image) {
+    cv::Mat mask;
+    cv::inRange(image, cv::Scalar(0, 150, 200), cv::Scalar(80, 230, 255), mask);
+    return cv::countNonZero(mask);
+  };
+  Engine clean(settings(ZoomMode::kPaper), defaultRobotModel());
+  for (int i = 0; i <= 300; ++i) clean.pushState(stateAt(i * 0.02));
+  clean.pushImage({robotTime(1.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt});
+  clean.pushImage({robotTime(5.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt});
+  cv::Mat reference(240, 320, CV_8UC3);
+  clean.renderFrame(stationTime(6.0), reference);
+  cv::Mat band_a = out(cv::Rect(0, 150, 320, 90)), band_b = reference(cv::Rect(0, 150, 320, 90));
+  EXPECT_GT(orange(band_a), orange(band_b) + 20);
 }
 
 // Producers push from their own threads while the render thread draws. Run

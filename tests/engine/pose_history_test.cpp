@@ -213,5 +213,59 @@ TEST(PoseHistory, AbsurdValuesAreOutOfRange) {
   EXPECT_EQ(checkPose(planarPose(0.0, 1e7, 0.0)), PoseDefect::kOutOfRange);
 }
 
+
+// Hardening, defect 5: one state stamped 1e9 s made every later valid state
+// "too old", freezing the view for good.
+RobotState at(double t) {
+  RobotState s;
+  s.stamp = robotTime(t);
+  s.world_T_robot = planarPose(std::fmod(t, 100.0), 0.0, 0.0);
+  s.speed = 1.0;
+  return s;
+}
+
+TEST(PoseHistory, OneFarFutureStampIsRefusedAndCostsNothingElse) {
+  PoseHistory history;
+  for (int i = 0; i < 50; ++i) ASSERT_EQ(history.insert(at(0.02 * i)), StateInsert::kStored);
+  EXPECT_EQ(history.insert(at(1e9)), StateInsert::kFarFuture);
+  for (int i = 50; i < 100; ++i) EXPECT_EQ(history.insert(at(0.02 * i)), StateInsert::kStored);
+  EXPECT_DOUBLE_EQ(toSeconds(history.newest()->stamp), 0.02 * 99);
+  EXPECT_EQ(history.count(StateInsert::kFarFuture), 1u);
+  EXPECT_EQ(history.switches(), 0u);
+}
+
+TEST(PoseHistory, AFarFutureFirstSampleIsReplacedByTheRealTimeline) {
+  PoseHistory history;
+  ASSERT_EQ(history.insert(at(1e9)), StateInsert::kStored);  // nothing to compare it with
+  int refused = 0;
+  for (int i = 0; i < 60; ++i) refused += history.insert(at(0.02 * i)) != StateInsert::kStored;
+  EXPECT_EQ(refused, 24);  // switch_after = 25: the 25th consistent sample switches
+  EXPECT_EQ(history.switches(), 1u);
+  EXPECT_DOUBLE_EQ(toSeconds(history.oldest()->stamp), 0.0);
+  EXPECT_DOUBLE_EQ(toSeconds(history.newest()->stamp), 0.02 * 59);
+  EXPECT_EQ(history.size(), 60u);
+}
+
+TEST(PoseHistory, AClockJumpIsFollowedButJunkAmongGoodSamplesIsNot) {
+  PoseHistory history;
+  for (int i = 0; i < 50; ++i) history.insert(at(0.02 * i));
+  // Junk far ahead between good samples never makes a run.
+  for (int i = 50; i < 200; ++i) {
+    EXPECT_EQ(history.insert(at(0.02 * i)), StateInsert::kStored);
+    EXPECT_EQ(history.insert(at(5e3 + 0.02 * i)), StateInsert::kFarFuture);
+  }
+  EXPECT_EQ(history.switches(), 0u);
+  // The robot's clock jumps 100 s ahead (a reboot, a resync): followed.
+  for (int i = 0; i < 30; ++i) history.insert(at(200.0 + 0.02 * i));
+  EXPECT_EQ(history.switches(), 1u);
+  EXPECT_DOUBLE_EQ(toSeconds(history.oldest()->stamp), 200.0);
+  EXPECT_DOUBLE_EQ(toSeconds(history.newest()->stamp), 200.0 + 0.02 * 29);
+  // A flush of old samples never rewinds a held history.
+  for (int i = 0; i < 500; ++i) EXPECT_EQ(history.insert(at(0.02 * i)), StateInsert::kTooOld);
+  EXPECT_EQ(history.switches(), 1u);
+  EXPECT_THROW(PoseHistory(PoseHistory::Options{Seconds(60.0), Seconds(10.0), 0}),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace spir

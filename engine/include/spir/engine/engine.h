@@ -188,6 +188,7 @@ class Engine {
   void finish(FrameWork& work) const;
   // plan(): the drawn state at robot time `robot_now` (prediction).
   RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now);
+  void noticeFarFuture(StationTime now, HudInfo& hud);              // plan()
   void drawGuideLines(FrameWork& work) const;                      // finish()
   static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()
 
@@ -205,6 +206,11 @@ class Engine {
   std::optional<RecordId> current_;
   std::vector<Eigen::Isometry3d> part_transforms_;
   std::vector<OperatorCommand> command_window_;
+  static constexpr double kNoticeSeconds = 10.0;
+  std::uint64_t far_refused_ = 0;
+  std::uint64_t clock_jumps_ = 0;
+  StationTime notice_since_;
+  std::string notice_;
   // renderFrame()'s own frame in flight, reused frame after frame.
   std::unique_ptr<FrameWork> work_;
 };

@@ -4,6 +4,10 @@
 // Samples arrive over a delayed, lossy link: late, out of order, duplicated,
 // sometimes garbage. The history keeps a bounded time span of them sorted by
 // stamp, rejects what it cannot trust with a reason, counts every rejection,
+// is not frozen by one far-future stamp (a sample more than max_jump ahead of
+// the newest is refused; a run of switch_after consistent samples ahead of
+// the held timeline is a clock jump and replaces it, and so does a run behind
+// a timeline that holds fewer samples than that),
 // and answers queries inside the span by SE(3) interpolation. A query outside
 // the held span returns an explicit out-of-range status, never an
 // extrapolation.
@@ -49,9 +53,10 @@ enum class StateInsert {
   kNonUnitRotation,  ///< rotation not orthonormal (or bad homogeneous row)
   kNonFiniteValue,   ///< speed, steering or yaw rate is NaN or infinite
   kOutOfRange,       ///< position beyond 1e6 m, or |speed|, |steering|, |yaw rate| beyond 1e3
+  kFarFuture,        ///< more than max_jump ahead of the newest stored sample
 };
-inline constexpr std::size_t kStateInsertCount = 9;
-static_assert(static_cast<std::size_t>(StateInsert::kOutOfRange) + 1 == kStateInsertCount,
+inline constexpr std::size_t kStateInsertCount = 10;
+static_assert(static_cast<std::size_t>(StateInsert::kFarFuture) + 1 == kStateInsertCount,
               "kStateInsertCount counts StateInsert's outcomes");
 const char* toString(StateInsert outcome);
 
@@ -75,6 +80,17 @@ class PoseHistory {
   struct Options {
     /// Samples older than (newest - span) are dropped and refused.
     Seconds span{60.0};
+    /// A sample more than this ahead of the newest stored one is refused
+    /// (kFarFuture): one stamp of 1e9 s must not make every later one "too old".
+    Seconds max_jump{10.0};
+    /// This many consecutive samples far ahead of the held timeline, each
+    /// within max_jump of the one before, are a clock jump: the history is
+    /// replaced by them (switches() counts it). A run older than the span
+    /// replaces only a history of fewer samples than that (a far-future
+    /// first sample); a held history is never rewound by a flush of old
+    /// data, so a robot clock that goes back needs a new history. Any sample
+    /// on the held timeline breaks a run. >= 1.
+    std::size_t switch_after = 25;
   };
 
   PoseHistory();
@@ -97,11 +113,20 @@ class PoseHistory {
   std::uint64_t count(StateInsert outcome) const;
   /// Total of all rejections (every outcome except kStored).
   std::uint64_t rejected() const;
+  const Options& options() const { return options_; }
+  /// How many times a clock jump replaced the held samples.
+  std::uint64_t switches() const { return switches_.load(); }
 
  private:
+  // Under the writer lock: true when `state` lies off the held timeline
+  // (outcome says why, or kStored when it completed a clock jump).
+  bool offTimeline(const RobotState& state, StateInsert& outcome);
+
   Options options_;
   mutable std::shared_mutex mutex_;
   std::deque<RobotState> samples_;  // sorted by stamp, unique stamps
+  std::deque<RobotState> jumped_;   // a run of samples off the held timeline, in arrival order
+  std::atomic<std::uint64_t> switches_{0};
   std::array<std::atomic<std::uint64_t>, kStateInsertCount> counts_{};
 };
 

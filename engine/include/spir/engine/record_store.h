@@ -87,9 +87,10 @@ enum class RecordInsert {
   kTooLarge,         ///< the image alone exceeds the byte budget
   kOlderThanStore,   ///< store full and the image older than all it could evict
   kPoseOutOfRange,   ///< world_T_robot or robot_T_camera farther than 1e6 m
+  kFarFuture,        ///< stamped more than the history's max_jump after its newest state
 };
-inline constexpr std::size_t kRecordInsertCount = 16;
-static_assert(static_cast<std::size_t>(RecordInsert::kPoseOutOfRange) + 1 == kRecordInsertCount,
+inline constexpr std::size_t kRecordInsertCount = 17;
+static_assert(static_cast<std::size_t>(RecordInsert::kFarFuture) + 1 == kRecordInsertCount,
               "kRecordInsertCount counts RecordInsert's outcomes");
 const char* toString(RecordInsert outcome);
 

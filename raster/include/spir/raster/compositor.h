@@ -32,6 +32,7 @@ struct HudInfo {
   /// when `predicted`.
   double prediction_horizon = 0.0;
   bool predicted = false;
+  std::string notice = {};  ///< a warning line above the bottom (e.g. refused stamps); empty: none
 };
 
 /// How a second rendering of a model (e.g. where the robot was last seen) is
