@@ -24,17 +24,61 @@ std::string where(const fs::path& file, int line) {
   return line > 0 ? file.string() + ":" + std::to_string(line) : file.string();
 }
 
+// Text from a log, quoted in a message: at most a bounded prefix of it.
+std::string quote(const std::string& text) {
+  constexpr std::size_t kMax = 80;
+  return "'" + (text.size() <= kMax ? text : text.substr(0, kMax) + "...") + "'";
+}
+
+// A file the log names must be a regular file of bounded size.
+void checkFile(const fs::path& path, std::uintmax_t max_bytes, const fs::path& named_in,
+               int line) {
+  std::error_code error;
+  const fs::file_status status = fs::status(path, error);
+  const std::string what = named_in == path ? "the file" : quote(path.string());
+  if (error || !fs::exists(status)) throw LogError(named_in, line, what + " is missing");
+  if (!fs::is_regular_file(status)) {
+    throw LogError(named_in, line, what + " is not a regular file");
+  }
+  const std::uintmax_t size = fs::file_size(path, error);
+  if (error || size > max_bytes) {
+    throw LogError(named_in, line,
+                   what + " is larger than the " + std::to_string(max_bytes) +
+                       "-byte limit for it");
+  }
+}
+
+// A path the log gives, resolved inside the log directory: relative, and
+// not leaving it (by '..' or by a symbolic link).
+fs::path insideLog(const fs::path& dir, const std::string& relative, const fs::path& named_in,
+                   int line) {
+  const fs::path given(relative);
+  if (relative.empty() || given.is_absolute()) {
+    throw LogError(named_in, line, "expected a path relative to the log, got " + quote(relative));
+  }
+  std::error_code error;
+  const fs::path root = fs::weakly_canonical(dir, error);
+  const fs::path full = fs::weakly_canonical(dir / given, error);
+  const fs::path rest = full.lexically_relative(root);
+  if (error || rest.empty() || *rest.begin() == "..") {
+    throw LogError(named_in, line, "path " + quote(relative) + " leaves the log directory");
+  }
+  return dir / given;
+}
+
 // One CSV file read line by line; every error names the file and line.
 class CsvReader {
  public:
-  CsvReader(fs::path path, const char* header) : path_(std::move(path)), in_(path_) {
-    if (!in_) throw LogError(path_, 0, "cannot open (missing?)");
+  CsvReader(fs::path path, const char* header) : path_(std::move(path)) {
+    checkFile(path_, kMaxLogCsvBytes, path_, 0);
+    in_.open(path_);
+    if (!in_) throw LogError(path_, 0, "cannot open");
     std::string first;
     if (!std::getline(in_, first)) fail("empty file; expected the header '" + std::string(header) + "'");
     line_ = 1;
     strip(first);
     if (first != header) {
-      fail("header is '" + first + "', expected '" + std::string(header) + "'");
+      fail("header is " + quote(first) + ", expected '" + std::string(header) + "'");
     }
     names_ = split(first);
   }
@@ -44,6 +88,9 @@ class CsvReader {
     std::string text;
     while (std::getline(in_, text)) {
       ++line_;
+      if (text.size() > kMaxLogLine) {
+        fail("line longer than " + std::to_string(kMaxLogLine) + " characters");
+      }
       strip(text);
       if (text.empty()) continue;
       fields_ = split(text);
@@ -61,7 +108,7 @@ class CsvReader {
     double value = 0.0;
     const auto [end, error] = std::from_chars(s.data(), s.data() + s.size(), value);
     if (error != std::errc() || end != s.data() + s.size()) {
-      fail("column '" + names_[column] + "': expected a number, got '" + s + "'");
+      fail("column '" + names_[column] + "': expected a number, got " + quote(s));
     }
     if (!std::isfinite(value)) fail("column '" + names_[column] + "': must be finite");
     return value;
@@ -72,12 +119,14 @@ class CsvReader {
     std::uint64_t value = 0;
     const auto [end, error] = std::from_chars(s.data(), s.data() + s.size(), value);
     if (error != std::errc() || end != s.data() + s.size()) {
-      fail("column '" + names_[column] + "': expected a non-negative integer, got '" + s + "'");
+      fail("column '" + names_[column] + "': expected a non-negative integer, got " + quote(s));
     }
     return value;
   }
 
   const std::string& text(std::size_t column) const { return fields_[column]; }
+  const fs::path& path() const { return path_; }
+  int line() const { return line_; }
 
   [[noreturn]] void fail(const std::string& problem) const { throw LogError(path_, line_, problem); }
 
@@ -135,6 +184,44 @@ std::string manifestString(const YAML::Node& root, const fs::path& file, const c
   return node.Scalar();
 }
 
+// A file the manifest names under `key`, inside the log directory.
+fs::path logFile(const YAML::Node& manifest, const fs::path& manifest_path, const fs::path& dir,
+                 const char* key) {
+  return insideLog(dir, manifestString(manifest, manifest_path, key), manifest_path,
+                   manifest[key].Mark().line + 1);
+}
+
+// yaml-cpp keeps one of two equal keys silently; a manifest must not have them.
+void refuseDuplicateKeys(const YAML::Node& manifest, const fs::path& manifest_path) {
+  std::vector<std::string> keys;
+  for (const auto& entry : manifest) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string();
+    if (std::find(keys.begin(), keys.end(), key) != keys.end()) {
+      throw LogError(manifest_path, entry.first.Mark().line + 1,
+                     "key " + quote(key) + " appears twice");
+    }
+    keys.push_back(key);
+  }
+}
+
+// The files robot.yaml names (camera_info, mesh, urdf) are the log's too.
+void confineRobotPaths(const fs::path& robot_path, const fs::path& dir) {
+  YAML::Node robot;
+  try {
+    robot = YAML::LoadFile(robot_path.string());
+  } catch (const YAML::Exception& e) {
+    throw LogError(robot_path, e.mark.line + 1, e.msg);
+  }
+  if (!robot.IsMap()) return;  // the description's own parser says what is wrong
+  for (const char* key : {"camera_info", "mesh", "urdf"}) {
+    const YAML::Node node = robot[key];
+    if (node.IsDefined() && node.IsScalar()) {
+      const fs::path file = insideLog(dir, node.Scalar(), robot_path, node.Mark().line + 1);
+      if (fs::exists(file)) checkFile(file, kMaxLogCsvBytes, robot_path, node.Mark().line + 1);
+    }
+  }
+}
+
 // Version 2's commands.csv and command delay, both optional.
 void readCommands(const YAML::Node& manifest, const fs::path& manifest_path, Log& log) {
   if (manifest["command_delay"].IsDefined()) {
@@ -149,7 +236,7 @@ void readCommands(const YAML::Node& manifest, const fs::path& manifest_path, Log
     log.command_delay = Seconds(delay);
   }
   if (!manifest["commands"].IsDefined()) return;
-  CsvReader csv(log.dir / manifestString(manifest, manifest_path, "commands"), kCommandsHeader);
+  CsvReader csv(logFile(manifest, manifest_path, log.dir, "commands"), kCommandsHeader);
   while (csv.next()) {
     const OperatorCommand command{stationTime(csv.number(0)), csv.number(1), csv.number(2)};
     if (!log.commands.empty() && command.stamp <= log.commands.back().stamp) {
@@ -171,6 +258,7 @@ Log readLog(const fs::path& dir) {
   if (!fs::is_regular_file(manifest_path)) {
     throw LogError(manifest_path, 0, "not found: is '" + dir.string() + "' a spir log?");
   }
+  checkFile(manifest_path, kMaxLogYamlBytes, manifest_path, 0);
   YAML::Node manifest;
   try {
     manifest = YAML::LoadFile(manifest_path.string());
@@ -178,6 +266,7 @@ Log readLog(const fs::path& dir) {
     throw LogError(manifest_path, e.mark.line + 1, e.msg);
   }
   if (!manifest.IsMap()) throw LogError(manifest_path, 1, "expected a mapping");
+  refuseDuplicateKeys(manifest, manifest_path);
   if (manifestString(manifest, manifest_path, "format") != "spir-log") {
     throw LogError(manifest_path, manifest["format"].Mark().line + 1, "format must be 'spir-log'");
   }
@@ -192,13 +281,16 @@ Log readLog(const fs::path& dir) {
   }
   if (manifest["source"].IsDefined()) log.source = manifestString(manifest, manifest_path, "source");
 
-  const fs::path robot_path = dir / manifestString(manifest, manifest_path, "robot");
+  const fs::path robot_path = logFile(manifest, manifest_path, dir, "robot");
+  checkFile(robot_path, kMaxLogYamlBytes, manifest_path, manifest["robot"].Mark().line + 1);
+  confineRobotPaths(robot_path, dir);
   try {
     log.robot = loadRobotDescription(robot_path);
   } catch (const ConfigError& e) {
     throw LogError(robot_path, 0, e.what());
   }
-  const fs::path camera_path = dir / manifestString(manifest, manifest_path, "camera");
+  const fs::path camera_path = logFile(manifest, manifest_path, dir, "camera");
+  checkFile(camera_path, kMaxLogYamlBytes, manifest_path, manifest["camera"].Mark().line + 1);
   try {
     log.camera = loadCameraInfo(camera_path);
   } catch (const ConfigError& e) {
@@ -206,17 +298,14 @@ Log readLog(const fs::path& dir) {
   }
 
   {
-    CsvReader csv(dir / manifestString(manifest, manifest_path, "images"), kImagesHeader);
+    CsvReader csv(logFile(manifest, manifest_path, dir, "images"), kImagesHeader);
     while (csv.next()) {
       LogImage image;
       image.id = csv.integer(0);
       image.stamp = robotTime(csv.number(1));
-      const fs::path relative = csv.text(2);
-      if (relative.empty() || relative.is_absolute()) {
-        csv.fail("column 'file': expected a path relative to the log, got '" + csv.text(2) + "'");
-      }
-      image.file = dir / relative;
-      if (!fs::is_regular_file(image.file)) csv.fail("image '" + csv.text(2) + "' is missing");
+      image.file = insideLog(dir, csv.text(2), csv.path(), csv.line());
+      if (!fs::exists(image.file)) csv.fail("image " + quote(csv.text(2)) + " is missing");
+      checkFile(image.file, kMaxLogImageBytes, csv.path(), csv.line());
       image.world_T_robot = poseFrom(csv, 3);
       if (!log.images.empty()) {
         if (image.id <= log.images.back().id) csv.fail("id must increase");
@@ -226,7 +315,7 @@ Log readLog(const fs::path& dir) {
     }
   }
   {
-    CsvReader csv(dir / manifestString(manifest, manifest_path, "poses"), kPosesHeader);
+    CsvReader csv(logFile(manifest, manifest_path, dir, "poses"), kPosesHeader);
     while (csv.next()) {
       RobotState state;
       state.stamp = robotTime(csv.number(0));
@@ -242,7 +331,7 @@ Log readLog(const fs::path& dir) {
     if (log.poses.empty()) csv.fail("no pose rows");
   }
   if (manifest["centre_line"].IsDefined()) {
-    CsvReader csv(dir / manifestString(manifest, manifest_path, "centre_line"), kCentreHeader);
+    CsvReader csv(logFile(manifest, manifest_path, dir, "centre_line"), kCentreHeader);
     while (csv.next()) log.centre_line.emplace_back(csv.number(0), csv.number(1));
     if (log.centre_line.size() < 2) csv.fail("a centre line needs at least 2 points");
   }
@@ -260,6 +349,7 @@ RobotState truthAt(const std::vector<RobotState>& states, RobotTime t) {
 }
 
 std::vector<std::uint8_t> readImageBytes(const LogImage& image) {
+  checkFile(image.file, kMaxLogImageBytes, image.file, 0);
   std::ifstream in(image.file, std::ios::binary);
   if (!in) throw LogError(image.file, 0, "cannot open");
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

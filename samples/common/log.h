@@ -32,6 +32,14 @@
 
 namespace spir::samples {
 
+/// What readLog() accepts of a log: data from elsewhere, so every file is a
+/// regular file inside the log directory (no absolute paths, no '..' or
+/// symbolic link out of it), of bounded size, and every line bounded.
+inline constexpr std::uintmax_t kMaxLogYamlBytes = 1 << 20;     ///< manifest, robot, camera
+inline constexpr std::uintmax_t kMaxLogCsvBytes = 1ull << 30;   ///< each CSV file
+inline constexpr std::uintmax_t kMaxLogImageBytes = 64 << 20;   ///< each image file
+inline constexpr std::size_t kMaxLogLine = 4096;                ///< characters in a CSV line
+
 /// The version LogWriter writes; readLog() reads 1 (no commands) and 2.
 inline constexpr int kLogFormatVersion = 2;
 

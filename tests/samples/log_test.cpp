@@ -131,6 +131,47 @@ TEST(Log, AbsurdPosesAreRefused) {
   EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ":3: pose: translation beyond 1e6 m");
 }
 
+// Hardening, defect 7: a log is data from elsewhere. Its paths stay inside
+// it, its files are regular and bounded, and messages quote a bounded prefix.
+TEST(Log, PathsStayInsideTheLogAndFilesAreBounded) {
+  fs::path dir = writeSmallLog("climb");
+  fs::create_directories(dir.parent_path() / "outside");
+  std::ofstream(dir.parent_path() / "outside" / "x.jpg") << "not an image";
+  replaceLine(dir / "images.csv", 2, "0,0.000000,../outside/x.jpg,1,-2,0.05,0.01,-0.02,0");
+  EXPECT_EQ(readError(dir),
+            (dir / "images.csv").string() + ":2: path '../outside/x.jpg' leaves the log directory");
+  dir = writeSmallLog("absolute_manifest");
+  replaceLine(dir / "manifest.yaml", 7, "poses: /etc/passwd");
+  EXPECT_NE(readError(dir).find("manifest.yaml:7: expected a path relative to the log, got "
+                                "'/etc/passwd'"),
+            std::string::npos)
+      << readError(dir);
+  dir = writeSmallLog("symlink_out");
+  fs::remove(dir / "camera.yaml");
+  fs::create_symlink("/etc/hostname", dir / "camera.yaml");
+  EXPECT_NE(readError(dir).find("path 'camera.yaml' leaves the log directory"), std::string::npos)
+      << readError(dir);
+  dir = writeSmallLog("device");
+  fs::remove(dir / "poses.csv");
+  fs::create_symlink("/dev/zero", dir / "poses.csv");
+  EXPECT_NE(readError(dir).find("leaves the log directory"), std::string::npos) << readError(dir);
+  dir = writeSmallLog("directory_image");
+  fs::remove(dir / "images" / "000001.jpg");
+  fs::create_directories(dir / "images" / "000001.jpg");
+  EXPECT_NE(readError(dir).find("is not a regular file"), std::string::npos) << readError(dir);
+  dir = writeSmallLog("long_line");
+  replaceLine(dir / "poses.csv", 2, std::string(50000, '7'));
+  const std::string long_line = readError(dir);
+  EXPECT_NE(long_line.find("poses.csv:2: line longer than 4096 characters"), std::string::npos);
+  EXPECT_LT(long_line.size(), 300u);
+  dir = writeSmallLog("long_field");
+  replaceLine(dir / "poses.csv", 2, std::string(3000, 'x') + ",0,0,0,0,0,0,0,0,0");
+  EXPECT_LT(readError(dir).size(), 300u) << "a bounded prefix of the field";
+  dir = writeSmallLog("duplicate_key");
+  std::ofstream(dir / "manifest.yaml", std::ios::app) << "poses: poses.csv\n";
+  EXPECT_NE(readError(dir).find("key 'poses' appears twice"), std::string::npos) << readError(dir);
+}
+
 TEST(Log, MissingImageNamesTheCsvLine) {
   const fs::path dir = writeSmallLog("missing_image");
   fs::remove(dir / "images" / "000001.jpg");
@@ -176,7 +217,7 @@ TEST(Log, UnknownVersionAndMissingPartsAreRefused) {
   {
     const fs::path dir = writeSmallLog("no_poses");
     fs::remove(dir / "poses.csv");
-    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ": cannot open (missing?)");
+    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ": the file is missing");
   }
   {
     const fs::path dir = writeSmallLog("bad_robot");
