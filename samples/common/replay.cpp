@@ -236,10 +236,7 @@ class Run {
       const LogImage& image = log_.images[a.index];
       std::vector<std::uint8_t> jpeg =
           sized_jpegs_.empty() ? jpegAtLinkQuality(image) : sized_jpegs_[a.index];
-      if (jpeg.empty()) {
-        ++images_unreadable_;
-        continue;
-      }
+      if (jpeg.empty()) continue;  // refused from the log (counted)
       if (engine_) {
         const RecordStore::InsertResult r = engine_->pushImage(
             {image.stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera, image.world_T_robot});
@@ -313,14 +310,18 @@ class Run {
     s["dropped_frames"] = 0;  // an offline replay renders every frame
     json rejected = json::object();
     std::uint64_t rejected_total = 0;
-    for (const auto& [reason, count] : rejected_) {
-      rejected[reason] = count;
-      rejected_total += count;
+    std::uint64_t in_log = 0;
+    for (const auto* counts : {&rejected_, &rejected_in_log_}) {
+      for (const auto& [reason, count] : *counts) {
+        rejected[reason] = rejected.value(reason, std::uint64_t{0}) + count;
+        rejected_total += count;
+        if (counts == &rejected_in_log_) in_log += count;
+      }
     }
     s["records"] = {{"received", images_received_},
                     {"rejected", rejected_total},
                     {"rejected_by_reason", rejected},
-                    {"unreadable_in_log", images_unreadable_}};
+                    {"rejected_in_log", in_log}};
     s["poses"] = {{"received", poses_received_}, {"rejected", poses_rejected_}};
     s["commands"] = {{"pushed", commands_pushed_},
                      {"rejected", commands_rejected_},
@@ -366,11 +367,23 @@ class Run {
   }
 
  private:
-  // The logged image re-encoded at the link's quality; empty when unreadable.
-  std::vector<std::uint8_t> jpegAtLinkQuality(const LogImage& image) const {
-    const cv::Mat decoded = cv::imread(image.file.string(), cv::IMREAD_COLOR);
-    if (decoded.empty()) return {};
-    return link_.encodeImage(decoded);
+  // The logged image re-encoded at the link's quality; empty, and counted
+  // by reason, when the engine's own validation refuses the log's bytes (the
+  // same limits, checked from the header before any pixel is allocated).
+  std::vector<std::uint8_t> jpegAtLinkQuality(const LogImage& image) {
+    std::vector<std::uint8_t> bytes;
+    try {
+      bytes = readImageBytes(image);
+    } catch (const LogError& e) {
+      ++rejected_in_log_["unreadable file"];
+      return {};
+    }
+    const JpegDecodeResult decoded = decodeJpeg(bytes, JpegLimits{});
+    if (!decoded.ok()) {
+      ++rejected_in_log_[toString(decoded.error)];
+      return {};
+    }
+    return link_.encodeImage(decoded.image);
   }
 
   void countShown(std::uint64_t id, double age) {
@@ -551,7 +564,7 @@ class Run {
   std::vector<double> frame_ms_;
   std::vector<double> heights_;
   std::uint64_t images_received_ = 0;
-  std::uint64_t images_unreadable_ = 0;
+  std::map<std::string, std::uint64_t> rejected_in_log_;  // the log's bytes refused
   std::uint64_t poses_received_ = 0;
   std::uint64_t poses_rejected_ = 0;
   std::uint64_t commands_pushed_ = 0;

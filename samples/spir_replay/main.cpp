@@ -29,11 +29,15 @@ namespace {
 void printSummary(const std::string& name, const nlohmann::json& s) {
   const auto& ms = s["frame_ms"];
   std::printf("%-14s frames %6d  frame ms p50 %6.2f p95 %6.2f p99 %6.2f max %6.2f  "
-              "height CV %.3f (%d frames)  records %d received, %d rejected\n",
+              "height CV %.3f (%d frames)  records %d received, %d rejected (%d of them in the log)\n",
               name.c_str(), s["frames"].get<int>(), ms["p50"].get<double>(),
               ms["p95"].get<double>(), ms["p99"].get<double>(), ms["max"].get<double>(),
               s["robot_height"]["cv"].get<double>(), s["robot_height"]["frames"].get<int>(),
-              s["records"]["received"].get<int>(), s["records"]["rejected"].get<int>());
+              s["records"]["received"].get<int>(), s["records"]["rejected"].get<int>(),
+              s["records"]["rejected_in_log"].get<int>());
+  for (const auto& [reason, count] : s["records"]["rejected_by_reason"].items()) {
+    std::printf("%-14s   rejected: %s x%d\n", "", reason.c_str(), count.get<int>());
+  }
   if (s["truth_error"].is_null()) return;
   const auto& e = s["truth_error"];
   std::printf("%-14s drawn-minus-true pose (prediction %s): position mean %.3f p95 %.3f max %.3f m"

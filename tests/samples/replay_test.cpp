@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <unistd.h>
 
@@ -294,6 +295,42 @@ TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
   o.height = 16;
   o.fps = 1.0;
   EXPECT_EQ(runReplay(o)["frames"].get<int>(), 41);
+}
+
+// Hardening, defect 4: the replay decoded log images with cv::imread, so it
+// showed what the engine would refuse. The log's bytes now go through the
+// engine's validation, and every refusal is counted by reason.
+TEST_F(Replay, LogImagesPassTheEnginesValidation) {
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("spir_replay_test_hostile_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::copy(log_dir_, dir, fs::copy_options::recursive);
+  const std::vector<std::uint8_t> good = readImageBytes({0, {}, dir / "images" / "000010.jpg", {}});
+  {  // truncated
+    std::ofstream out(dir / "images" / "000003.jpg", std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(good.data()), 3000);
+  }
+  cv::imwrite((dir / "png.png").string(), test::testCard(64, 48));  // a PNG renamed .jpg
+  fs::copy_file(dir / "png.png", dir / "images" / "000004.jpg", fs::copy_options::overwrite_existing);
+  std::vector<std::uint8_t> huge = good;  // a header that says 30000x30000
+  for (std::size_t i = 2; i + 9 < huge.size(); ++i) {
+    if (huge[i] == 0xFF && huge[i + 1] == 0xC0) {
+      huge[i + 5] = huge[i + 7] = 0x75;
+      huge[i + 6] = huge[i + 8] = 0x30;
+      break;
+    }
+  }
+  std::ofstream(dir / "images" / "000005.jpg", std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(huge.data()), static_cast<std::streamsize>(huge.size()));
+  ReplayOptions o = options("ideal");
+  o.log = dir;
+  const nlohmann::json records = runReplay(o)["records"];
+  EXPECT_EQ(records["rejected_in_log"].get<int>(), 3) << records.dump();
+  EXPECT_EQ(records["rejected"].get<int>(), 3);
+  const nlohmann::json& reasons = records["rejected_by_reason"];
+  EXPECT_EQ(reasons.value("corrupt or truncated JPEG data", 0), 1) << reasons.dump();
+  EXPECT_EQ(reasons.value("not a JPEG (no SOI marker)", 0), 1) << reasons.dump();
+  EXPECT_EQ(reasons.value("JPEG dimensions beyond the limit", 0), 1) << reasons.dump();
 }
 
 TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
