@@ -118,6 +118,11 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
   for (std::size_t i = 0; i < order.size(); ++i) {
     for (const urdf::LinkSharedPtr& child : order[i]->child_links) {
       if (root_T_link.count(child->name)) {
+        // The links own their children: a cycle of them would never be freed.
+        for (auto& [name, link] : urdf_model->links_) {
+          link->child_links.clear();
+          link->child_joints.clear();
+        }
         throw MeshError(what + ": the joints form a cycle at link '" + child->name + "'");
       }
       if (order.size() >= options.max_links) {

@@ -58,8 +58,15 @@ std::vector<Pose3> readKittiPoses(const fs::path& path) {
     }
     Eigen::Matrix3d r;
     r << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
-    if (std::abs(r.determinant() - 1.0) > 1e-3) {
-      throw LogError(path, line, "the rotation is not a rotation (det " + std::to_string(r.determinant()) + ")");
+    // A shear or a scale has no place in a camera pose: R^T R must be I.
+    const double off = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    if (std::abs(r.determinant() - 1.0) > 1e-3 || off > 1e-3) {
+      throw LogError(path, line,
+                     "the rotation is not a rotation (det " + std::to_string(r.determinant()) +
+                         ", |R^T R - I| " + std::to_string(off) + ")");
+    }
+    if (Eigen::Vector3d(v[3], v[7], v[11]).norm() > kMaxPoseDistance) {
+      throw LogError(path, line, "the translation lies beyond 1e6 m");
     }
     Pose3 pose = Pose3::Identity();
     pose.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
@@ -79,7 +86,16 @@ CameraModel readKittiCalib(const fs::path& path, int width, int height) {
     const std::vector<double> p = numbers(path, line, text);
     if (p.size() != 12) throw LogError(path, line, "expected 12 numbers (P0, 3x4)");
     if (!(p[0] > 0.0 && p[5] > 0.0)) throw LogError(path, line, "P0 needs positive focal lengths");
-    return CameraModel(width, height, p[0], p[5], p[2], p[6]);  // the first line is P0
+    // A rectified pinhole: no skew, and a last row of 0 0 1.
+    if (std::abs(p[1]) > 1e-9 * p[0] || std::abs(p[4]) > 1e-9 || std::abs(p[8]) > 1e-9 ||
+        std::abs(p[9]) > 1e-9 || std::abs(p[10] - 1.0) > 1e-9) {
+      throw LogError(path, line, "P0 is not a rectified pinhole [fx 0 cx tx; 0 fy cy ty; 0 0 1 tz]");
+    }
+    try {
+      return CameraModel(width, height, p[0], p[5], p[2], p[6]);  // the first line is P0
+    } catch (const std::invalid_argument& e) {
+      throw LogError(path, line, std::string("P0: ") + e.what());
+    }
   }
   throw LogError(path, 0, "no P0 line");
 }
@@ -89,6 +105,9 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
   fs::path image_dir = sequence / "image_l";
   if (!fs::is_directory(image_dir)) image_dir = sequence / "image_0";
   if (!fs::is_directory(image_dir)) throw LogError(sequence, 0, "no image_l/ or image_0/ folder");
+  if (const PoseDefect d = checkPose(car.robot_T_camera); d != PoseDefect::kNone) {
+    throw std::invalid_argument(std::string("the camera mount: ") + toString(d));
+  }
   const std::vector<Pose3> kitti_T_camera = readKittiPoses(sequence / "poses.txt");
   const std::size_t n = kitti_T_camera.size();
 
@@ -152,16 +171,30 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
     }
   }
 
-  LogWriter log(out, robot, *robot.camera,
-                "spir_import_kitti: " + fs::absolute(sequence).lexically_normal().string());
-  for (std::size_t i = 0; i < n; ++i) {
-    cv::Mat image = i == 0 ? first : cv::imread(imagePath(i).string(), cv::IMREAD_COLOR);
-    if (image.empty()) throw LogError(imagePath(i), 0, "missing or not an image");
-    if (image.size() != first.size()) throw LogError(imagePath(i), 0, "size differs from frame 0");
-    log.addPose(states[i]);
-    log.addImage(states[i].stamp, encodeJpeg(image, jpeg_quality), states[i].world_T_robot);
+  // Written to a folder beside `out`, read back by the log's own reader, and
+  // only then renamed: a failed import leaves no log that looks whole.
+  const fs::path partial = out.string() + ".partial";
+  fs::remove_all(partial);
+  try {
+    LogWriter log(partial, robot, *robot.camera,
+                  "spir_import_kitti: " + fs::absolute(sequence).lexically_normal().string());
+    for (std::size_t i = 0; i < n; ++i) {
+      cv::Mat image = i == 0 ? first : cv::imread(imagePath(i).string(), cv::IMREAD_COLOR);
+      if (image.empty()) throw LogError(imagePath(i), 0, "missing or not an image");
+      if (image.size() != first.size()) {
+        throw LogError(imagePath(i), 0, "size differs from frame 0");
+      }
+      log.addPose(states[i]);
+      log.addImage(states[i].stamp, encodeJpeg(image, jpeg_quality), states[i].world_T_robot);
+    }
+    log.close();
+    readLog(partial);
+  } catch (...) {
+    fs::remove_all(partial);
+    throw;
   }
-  log.close();
+  fs::remove_all(out);
+  fs::rename(partial, out);
   return result;
 }
 

@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 
@@ -28,6 +29,13 @@ int main(int argc, char** argv) {
   app.add_option("--quality", quality, "JPEG quality of the logged images")
       ->capture_default_str()->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
+  for (double v : mount) {
+    if (!std::isfinite(v) || std::abs(v) > 100.0) {
+      std::fprintf(stderr, "spir_import_kitti: --camera-mount: each value must be finite and "
+                           "within 100 m\n");
+      return 2;
+    }
+  }
   try {
     const spir::samples::KittiImport result = spir::samples::importKitti(
         sequence, out, spir::samples::kittiCar({mount[0], mount[1], mount[2]}), quality);

@@ -87,6 +87,52 @@ TEST(Kitti, LaterRobotOriginsFallOnTheRoadAhead) {
   EXPECT_EQ(checked, 4 * 13);
 }
 
+// Hardening, defect 9: the importer wrote logs its own reader refused,
+// accepted shears and degenerate P0s, and left partial logs behind.
+TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
+  SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
+  const fs::path kitti = test::sharedData() / "kitti06";
+  const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_hostile";
+  const fs::path out = fs::path(testing::TempDir()) / "spir_kitti_hostile_out";
+  const auto fresh = [&] {
+    fs::remove_all(seq);
+    fs::remove_all(out);
+    fs::copy(kitti, seq, fs::copy_options::recursive);
+  };
+  const auto refusal = [&](const RobotDescription& car) -> std::string {
+    try {
+      importKitti(seq, out, car);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "(imported)";
+  };
+  fresh();
+  EXPECT_NE(refusal(kittiCar({std::nan(""), 0.0, 1.0})).find("the camera mount"),
+            std::string::npos);
+  // A shear in the first pose (det 1, but not a rotation).
+  fresh();
+  std::ofstream(seq / "poses.txt") << "1 0.5 0 0 0 1 0 0 0 0 1 0\n";
+  EXPECT_NE(refusal(kittiCar()).find("poses.txt:1: the rotation is not a rotation"),
+            std::string::npos);
+  // A degenerate P0 (a last row of zeros; a focal length of 1e-20).
+  fresh();
+  std::ofstream(seq / "calib.txt") << "707 0 601 0 0 707 183 0 0 0 0 0\n";
+  EXPECT_NE(refusal(kittiCar()).find("P0 is not a rectified pinhole"), std::string::npos);
+  std::ofstream(seq / "calib.txt") << "1e-20 0 601 0 0 1e-20 183 0 0 0 1 0\n";
+  EXPECT_NE(refusal(kittiCar()).find("P0: CameraModel: focal lengths"), std::string::npos);
+  // A frame that fails half way: no log, whole or partial.
+  fresh();
+  fs::remove(seq / "image_l" / "000030.png");
+  EXPECT_NE(refusal(kittiCar()).find("000030.png"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+  // And a whole import reads back.
+  fresh();
+  EXPECT_EQ(refusal(kittiCar()), "(imported)");
+  EXPECT_EQ(readLog(out).images.size(), 51u);
+}
+
 TEST(Kitti, BrokenSequenceNamesTheFileAndLine) {
   SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
   const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_broken";
