@@ -99,6 +99,10 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
   if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
     throw MeshError(what + ": unit scale must be a positive number");
   }
+  if (std::filesystem::file_size(path) > options.max_bytes) {
+    throw MeshError(what + ": larger than the mesh budget of " + std::to_string(options.max_bytes) +
+                    " bytes");
+  }
   Assimp::Importer importer;
   // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
@@ -110,6 +114,12 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
                                            aiProcess_ValidateDataStructure);
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
     throw MeshError(what + ": cannot read mesh: " + importer.GetErrorString());
+  }
+  std::size_t triangles = 0;
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) triangles += scene->mMeshes[i]->mNumFaces;
+  if (triangles > options.max_triangles) {
+    throw MeshError(what + ": " + std::to_string(triangles) + " triangles, beyond the budget of " +
+                    std::to_string(options.max_triangles));
   }
 
   TriangleMesh mesh;

@@ -124,6 +124,31 @@ TEST(Mesh, BadFilesGiveClearErrors) {
             std::string::npos);
 }
 
+// Hardening, defect 8: a 10M-face OBJ took 55 s and 3.4 GB; budgets refuse
+// such a file by its size before reading it, or by its triangle count.
+TEST(Mesh, BudgetsBoundFileSizeAndTriangles) {
+  std::string grid;
+  for (int i = 0; i < 60; ++i)
+    grid += "v " + std::to_string(i) + " 0 0\nv " + std::to_string(i) + " 1 0\n";
+  for (int i = 0; i + 1 < 60; ++i) {
+    const int a = 2 * i + 1;
+    grid += "f " + std::to_string(a) + " " + std::to_string(a + 2) + " " + std::to_string(a + 1) +
+            "\nf " + std::to_string(a + 1) + " " + std::to_string(a + 2) + " " +
+            std::to_string(a + 3) + "\n";
+  }
+  const auto strip = writeFile("strip.obj", grid);  // 118 triangles
+  EXPECT_EQ(loadMesh(strip).triangleCount(), 118u);
+  MeshLoadOptions tight;
+  tight.max_triangles = 100;
+  EXPECT_NE(
+      errorOf([&] { loadMesh(strip, tight); }).find("118 triangles, beyond the budget of 100"),
+      std::string::npos);
+  tight = MeshLoadOptions{};
+  tight.max_bytes = 1000;
+  EXPECT_NE(errorOf([&] { loadMesh(strip, tight); }).find("larger than the mesh budget"),
+            std::string::npos);
+}
+
 TEST(RobotModel, DefaultUgvHasFourWheelsAndSteersOnlyTheFront) {
   const RobotModel model = defaultRobotModel();
   int wheels = 0;

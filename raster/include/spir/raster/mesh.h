@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core/mat.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <stdexcept>
@@ -50,12 +51,18 @@ struct TriangleMesh {
 
 struct MeshLoadOptions {
   double unit_scale = 1.0;  ///< multiplies every position (e.g. 0.001 for millimetres)
+  /// Budgets: a larger file is refused before it is read, a mesh with more
+  /// triangles once Assimp has counted them. The Husky has 134k triangles
+  /// in 20 MB of Collada.
+  std::uintmax_t max_bytes = 256ull << 20;
+  std::size_t max_triangles = 4'000'000;
 };
 
 /// Loads OBJ, STL, PLY, Collada (.dae), glTF 2.0 (.gltf, .glb) and what else
 /// Assimp reads, flattening the node hierarchy into one mesh, with diffuse
 /// or base colours and base-colour textures (files beside the mesh, or
-/// embedded). Throws MeshError for a missing, corrupt or empty file.
+/// embedded). Throws MeshError for a missing, corrupt or empty file, or one
+/// beyond the options' budgets.
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
 /// An axis-aligned box centred on the origin with the given full sizes.
