@@ -94,6 +94,77 @@ double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen:
   return std::sqrt(best);
 }
 
+PolylineDistance::PolylineDistance(std::vector<Eigen::Vector2d> line, double cell)
+    : line_(std::move(line)), cell_(cell) {
+  if (line_.size() < 2 || !(cell_ > 0.0)) {
+    throw std::invalid_argument("PolylineDistance: at least 2 points and a positive cell size");
+  }
+  Eigen::Vector2d lo = line_.front(), hi = line_.front();
+  for (const Eigen::Vector2d& q : line_) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  origin_ = lo;
+  columns_ = static_cast<long>((hi.x() - lo.x()) / cell_) + 1;
+  rows_ = static_cast<long>((hi.y() - lo.y()) / cell_) + 1;
+  if (columns_ * rows_ > 4'000'000) {  // a line spanning 4000 km at 2 m: coarser cells
+    cell_ *= std::sqrt(static_cast<double>(columns_ * rows_) / 4e6);
+    columns_ = static_cast<long>((hi.x() - lo.x()) / cell_) + 1;
+    rows_ = static_cast<long>((hi.y() - lo.y()) / cell_) + 1;
+  }
+  cells_.resize(static_cast<std::size_t>(columns_ * rows_));
+  for (std::size_t i = 0; i < line_.size(); ++i) {
+    const Eigen::Vector2d a = line_[i], b = line_[(i + 1) % line_.size()];
+    const long x0 = static_cast<long>((std::min(a.x(), b.x()) - origin_.x()) / cell_);
+    const long x1 = static_cast<long>((std::max(a.x(), b.x()) - origin_.x()) / cell_);
+    const long y0 = static_cast<long>((std::min(a.y(), b.y()) - origin_.y()) / cell_);
+    const long y1 = static_cast<long>((std::max(a.y(), b.y()) - origin_.y()) / cell_);
+    for (long y = y0; y <= y1; ++y) {
+      for (long x = x0; x <= x1; ++x) {
+        cells_[static_cast<std::size_t>(y * columns_ + x)].push_back(static_cast<std::uint32_t>(i));
+      }
+    }
+  }
+}
+
+double PolylineDistance::segment(std::size_t i, const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d& a = line_[i];
+  const Eigen::Vector2d& b = line_[(i + 1) % line_.size()];
+  const double length2 = (b - a).squaredNorm();
+  const double t = length2 > 0.0 ? std::clamp((p - a).dot(b - a) / length2, 0.0, 1.0) : 0.0;
+  return (a + t * (b - a) - p).squaredNorm();
+}
+
+double PolylineDistance::operator()(const Eigen::Vector2d& p) const {
+  // The cell of p, clamped into the grid; rings of cells around it. A
+  // segment in ring r or beyond lies at least (r - 1) cells away (farther
+  // still when p lies outside the grid), so the search stops once the best
+  // is nearer than that.
+  const double fx = std::clamp((p.x() - origin_.x()) / cell_, -1.0, static_cast<double>(columns_));
+  const double fy = std::clamp((p.y() - origin_.y()) / cell_, -1.0, static_cast<double>(rows_));
+  const long cx = std::clamp(static_cast<long>(std::floor(fx)), 0L, columns_ - 1);
+  const long cy = std::clamp(static_cast<long>(std::floor(fy)), 0L, rows_ - 1);
+  double best = std::numeric_limits<double>::infinity();
+  const long rings = std::max(columns_, rows_);
+  for (long r = 0; r <= rings; ++r) {
+    const double bound = static_cast<double>(std::max(0L, r - 1)) * cell_;
+    if (best <= bound * bound) break;
+    for (long y = cy - r; y <= cy + r; ++y) {
+      if (y < 0 || y >= rows_) continue;
+      const bool edge_row = y == cy - r || y == cy + r;
+      for (long x = cx - r; x <= cx + r; x += (edge_row ? 1 : 2 * r)) {
+        if (x >= 0 && x < columns_) {
+          for (std::uint32_t i : cells_[static_cast<std::size_t>(y * columns_ + x)]) {
+            best = std::min(best, segment(i, p));
+          }
+        }
+        if (r == 0) break;
+      }
+    }
+  }
+  return std::sqrt(best);
+}
+
 namespace {
 
 struct Condition {
@@ -522,9 +593,8 @@ class Run {
     d["average_speed_mps"] = duration > 0 ? length / duration : 0.0;
     if (log_.centre_line.size() >= 2) {
       double sum = 0.0;
-      for (const RobotState& s : log_.poses) {
-        sum += distanceToPolyline(log_.centre_line, s.world_T_robot.translation().head<2>());
-      }
+      const PolylineDistance distance(log_.centre_line);
+      for (const RobotState& s : log_.poses) sum += distance(s.world_T_robot.translation().head<2>());
       d["position_error"] = {{"sum_m", sum},
                              {"mean_m", sum / static_cast<double>(log_.poses.size())},
                              {"samples", log_.poses.size()}};

@@ -94,4 +94,24 @@ extern const char* const kFramesCsvHeader;
 /// The shortest distance from p to a closed polyline.
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p);
 
+/// The same for many points: the segments bucketed once into a uniform grid,
+/// each query searching rings of cells outwards until no nearer segment can
+/// lie farther out (exact; a query near the line visits a few cells, not
+/// every segment). Immutable after construction; thread-safe to query.
+class PolylineDistance {
+ public:
+  /// `line` closed, >= 2 points; `cell` the grid's cell size (m, > 0).
+  explicit PolylineDistance(std::vector<Eigen::Vector2d> line, double cell = 2.0);
+  double operator()(const Eigen::Vector2d& p) const;
+
+ private:
+  double segment(std::size_t i, const Eigen::Vector2d& p) const;  // squared distance
+  std::vector<Eigen::Vector2d> line_;
+  double cell_;
+  Eigen::Vector2d origin_;
+  long columns_ = 0;
+  long rows_ = 0;
+  std::vector<std::vector<std::uint32_t>> cells_;  // segment indices per cell
+};
+
 }  // namespace spir::samples

@@ -2,6 +2,7 @@
 // replayed through the link and the engine, checked against what the
 // simulator knows (where the robot really was, and what a camera there sees).
 
+#include "course.h"
 #include "replay.h"
 #include "simulator.h"
 
@@ -15,6 +16,7 @@
 
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 
 namespace spir::samples {
@@ -331,6 +333,23 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
   EXPECT_EQ(reasons.value("corrupt or truncated JPEG data", 0), 1) << reasons.dump();
   EXPECT_EQ(reasons.value("not a JPEG (no SOI marker)", 0), 1) << reasons.dump();
   EXPECT_EQ(reasons.value("JPEG dimensions beyond the limit", 0), 1) << reasons.dump();
+}
+
+// Hardening, defect 10: the position error scanned the whole centre line per
+// pose (a 2.6M-row poses.csv did not finish). The grid search is exact.
+TEST(PolylineDistance, AgreesWithTheFullScanEverywhere) {
+  const std::vector<Eigen::Vector2d> line = Course::drivingSchool().centreLine();
+  const PolylineDistance distance(line);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> near(-70.0, 70.0), far(-5e5, 5e5);
+  double worst = 0.0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector2d p = i % 10 == 0 ? Eigen::Vector2d(far(rng), far(rng))
+                                          : Eigen::Vector2d(near(rng), 0.6 * near(rng));
+    worst = std::max(worst, std::abs(distance(p) - distanceToPolyline(line, p)));
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_THROW(PolylineDistance({{0.0, 0.0}}), std::invalid_argument);
 }
 
 TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
