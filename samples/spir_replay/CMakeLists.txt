@@ -24,4 +24,14 @@ if(SPIR_BUILD_TESTS)
                    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_none)
   set_tests_properties(Sample.Replay.MissingLogNamesTheFile PROPERTIES
     PASS_REGULAR_EXPRESSION "no_such_log/manifest.yaml: not found")
+  # Out-of-range options are refused with their range, in plain numbers (a
+  # range to DBL_MAX printed 300 digits) -- hardening issue, defects 6 and 10.
+  add_test(NAME Sample.Cli.RangesAreStatedPlainly
+           COMMAND ${CMAKE_COMMAND} -E env sh -c
+                   "$<TARGET_FILE:spir_sim> --out x --duration -1 2>&1; \
+                    $<TARGET_FILE:spir_replay> --out x --threshold 0 2>&1; \
+                    $<TARGET_FILE:spir_replay> --out x --threads 4294967295 2>&1; true")
+  set_tests_properties(Sample.Cli.RangesAreStatedPlainly PROPERTIES
+    PASS_REGULAR_EXPRESSION "--duration: Value -1 not in range 0\\.1.*--threshold: Value 0 not in range.*--threads: Value 4294967295 not in range 0 to 256"
+    FAIL_REGULAR_EXPRESSION "[0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9][0-9]")
 endif()

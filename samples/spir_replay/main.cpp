@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--video", video, "MP4 file to write");
   app.add_option("--stills", o.stills_every, "a PNG still every N frames (0: none)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(CLI::Range(0, 10'000'000));
   app.add_option("--size", size, "output size WxH")->capture_default_str();
   app.add_option("--fps", o.fps, "display frames per second of log time, [0.01, 1000]")
       ->capture_default_str()->check(CLI::Range(spir::samples::kMinReplayFps,
@@ -86,8 +86,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"in-view", "distance"}));
   app.add_option("--zoom", zoom, "SPIR's zoom: robot-centred, paper or off")
       ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
-  app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
+      ->capture_default_str()->check(CLI::Range(0.01, 1e4));
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
   int threads = 0;
   app.add_option("--threads", threads, "threads the engine may use, [0, 256] (0: one per core)")

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   double at = 0.0;
   app.add_option("--out", out, "log directory to write");
   app.add_option("--duration", settings.duration, "seconds of driving (one lap: 253 s at 1 m/s, 267 s with the typical 5 % slip)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(CLI::Range(0.1, 1e6));
   app.add_option("--seed", settings.seed, "the driver's seed (0: exactly on the centre line)")
       ->capture_default_str();
   app.add_option("--size", size, "onboard camera size WxH")->capture_default_str();

@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
   app.add_option("--link", link_preset, "the SPIR link: paper-spir or ideal")
       ->capture_default_str()->check(CLI::IsMember({"paper-spir", "ideal"}));
   app.add_option("--max-seconds", max_seconds, "quit after this many seconds (0: never)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 1e6));
   app.add_flag("--autopilot", autopilot, "the scripted driver drives");
   CLI11_PARSE(app, argc, argv);
   int W = 0, H = 0;
