@@ -239,6 +239,9 @@ int main(int argc, char** argv) {
     bool announced = false;
 
     double next_pose = 0.0, next_image = 0.0;
+    constexpr int kSteadyPolls = 10;  // about 150 ms of the window at one size
+    int steady_polls = 0;
+    cv::Size last_shown(W, H);
     for (bool running = true; running;) {
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (max_seconds > 0.0 && t >= max_seconds) break;
@@ -292,10 +295,15 @@ int main(int argc, char** argv) {
         }
       });
 
-      // The window's size is the frames' size.
+      // The window's size is the frames' size, once it has held for a few
+      // polls (a window being laid out or dragged passes through others).
       const cv::Rect shown = cv::getWindowImageRect(kWindow);
-      if (shown.width >= spir::Engine::kMinOutputSize &&
-          shown.height >= spir::Engine::kMinOutputSize && shown.size() != cv::Size(W, H)) {
+      const bool other = shown.width >= spir::Engine::kMinOutputSize &&
+                         shown.height >= spir::Engine::kMinOutputSize &&
+                         shown.size() != cv::Size(W, H);
+      steady_polls = other && shown.size() == last_shown ? steady_polls + 1 : 0;
+      last_shown = shown.size();
+      if (other && steady_polls >= kSteadyPolls) {
         W = shown.width;
         H = shown.height;
         source.resize(W, H);
