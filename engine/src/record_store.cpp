@@ -1,5 +1,7 @@
 #include "spir/engine/record_store.h"
 
+#include "spir/raster/check.h"
+
 #include <algorithm>
 #include <cmath>
 #include <mutex>
@@ -322,7 +324,7 @@ DecodedImage RecordStore::decoded(RecordId id) const {
   if (!record) return nullptr;
   // Decoding happens outside every lock; the record's bytes are immutable.
   JpegDecodeResult result = decodeJpeg(record->jpeg, options_.jpeg);
-  if (!result.ok()) return nullptr;  // cannot happen: validated at insert
+  SPIR_CHECK_EQ(toString(result.error), std::string(toString(JpegError::kNone)));  // validated at insert
   auto image = std::make_shared<const cv::Mat>(std::move(result.image));
   cache_.put(id, image);
   return image;
