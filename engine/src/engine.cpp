@@ -2,14 +2,14 @@
 
 #include "frame_work.h"
 
-#include <opencv2/imgproc.hpp>
 #include <tbb/parallel_invoke.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <iterator>
-#include <cmath>
 #include <stdexcept>
 
 namespace spir {
@@ -48,8 +48,8 @@ RobotModel robotModelFor(const RobotDescription& robot) {
   if (!robot.mesh.empty()) return meshRobotModel(loadMesh(robot.mesh), robot.name);
   UgvShape shape;
   shape.body = robot.body;
-  shape.wheelbase = robot.kinematics.wheelbase > 0.0 ? robot.kinematics.wheelbase
-                                                     : 0.6 * robot.body.sizes().x();
+  shape.wheelbase =
+      robot.kinematics.wheelbase > 0.0 ? robot.kinematics.wheelbase : 0.6 * robot.body.sizes().x();
   shape.track = robot.kinematics.track;
   shape.wheel_radius = robot.wheel_radius;
   shape.wheel_width = std::clamp(shape.track * (0.14 / 0.6), 0.05, 0.3);  // the default UGV's ratio
@@ -74,7 +74,8 @@ std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
     throw std::invalid_argument(
         "ViewSettings.ghost: opacity in (0, 1], tint in [0, 1], downscale 1, 2 or 4, offsets >= 0");
   }
-  if (!(view.prediction.max_horizon.count() >= 0.0 && view.prediction.max_horizon.count() <= 60.0)) {
+  if (!(view.prediction.max_horizon.count() >= 0.0 &&
+        view.prediction.max_horizon.count() <= 60.0)) {
     throw std::invalid_argument("ViewSettings.prediction.max_horizon: must lie in [0, 60] s");
   }
   auto out = std::make_shared<EngineView>();
@@ -87,10 +88,9 @@ std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
 // cast by the zoomed camera at a fraction of its resolution.
 CameraModel scaledCamera(const CameraModel& camera, int downscale) {
   if (downscale == 1) return camera;
-  return camera.cropped({-0.5, -0.5, static_cast<double>(camera.width()),
-                         static_cast<double>(camera.height())},
-                        (camera.width() + downscale - 1) / downscale,
-                        (camera.height() + downscale - 1) / downscale);
+  return camera.cropped(
+      {-0.5, -0.5, static_cast<double>(camera.width()), static_cast<double>(camera.height())},
+      (camera.width() + downscale - 1) / downscale, (camera.height() + downscale - 1) / downscale);
 }
 
 }  // namespace
@@ -134,14 +134,18 @@ void Engine::setView(const ViewSettings& view) {
   view_.swap(next);
 }
 
-ViewSettings Engine::view() const { return currentView()->settings; }
+ViewSettings Engine::view() const {
+  return currentView()->settings;
+}
 
 std::shared_ptr<const EngineView> Engine::currentView() const {
   std::lock_guard lock(view_mutex_);
   return view_;
 }
 
-const RobotLayer& Engine::robotLayer() const { return work_->robot_layer; }
+const RobotLayer& Engine::robotLayer() const {
+  return work_->robot_layer;
+}
 
 FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   if (out.empty()) out.create(720, 1280, CV_8UC3);
@@ -185,9 +189,9 @@ RobotState Engine::predictNow(const EngineView& view, const RobotState& latest,
   } else {
     command_window_.clear();
   }
-  const Prediction p = predict(settings_.robot.kinematics, settings_.robot.dynamics, latest,
-                               robot_now, prediction, command_window_,
-                               {settings_.clock, settings_.uplink_delay});
+  const Prediction p =
+      predict(settings_.robot.kinematics, settings_.robot.dynamics, latest, robot_now, prediction,
+              command_window_, {settings_.clock, settings_.uplink_delay});
   return p.state;
 }
 
@@ -207,8 +211,8 @@ void Engine::plan(StationTime now, FrameWork& work) {
   if (latest) {
     work.latest = *latest;
     work.drawn = predictNow(view, *latest, robot_now);
-    selection = view.policy->select(
-        {records_, work.drawn.world_T_robot, work.drawn.stamp, current_});
+    selection =
+        view.policy->select({records_, work.drawn.world_T_robot, work.drawn.stamp, current_});
   }
   if (!latest || !selection.record) {
     work.waiting = !latest ? "waiting for robot state" : "waiting for images";
@@ -232,9 +236,8 @@ void Engine::plan(StationTime now, FrameWork& work) {
   info.prediction = view.settings.prediction.mode;
   info.horizon = work.drawn.stamp - latest->stamp;
   info.selection = selection.kind;
-  work.command = view.settings.prediction.mode == PredictionMode::kCommands
-                     ? commands_.newest()
-                     : std::nullopt;
+  work.command = view.settings.prediction.mode == PredictionMode::kCommands ? commands_.newest()
+                                                                            : std::nullopt;
 
   // The past camera sees the robot at its current pose.
   const Pose3 camera_T_world = info.world_T_camera.inverse();
@@ -340,8 +343,7 @@ void Engine::finish(FrameWork& work) const {
       mergeGhost(work.ghost_layer, g.downscale,
                  {g.style == GhostStyle::kOutline, g.opacity, g.colour, g.tint}, work.robot_layer);
     }
-    compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud : nullptr,
-                        frame);
+    compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud : nullptr, frame);
   }
   if (work.target && work.target->type() == CV_8UC4) {
     cv::cvtColor(frame, *work.target, cv::COLOR_BGR2BGRA);
@@ -368,9 +370,9 @@ void Engine::drawGuideLines(FrameWork& work) const {
   work.polylines.clear();
   computeGuideLines(settings_.robot.kinematics, state, view.lines, work.guide_lines);
   for (const GuideLine& line : work.guide_lines.lines) {
-    work.polylines.push_back(
-        {line.points_R,
-         line.kind == GuideKind::kAxleExtension ? view.axle_style : view.path_style});
+    work.polylines.push_back({line.points_R, line.kind == GuideKind::kAxleExtension
+                                                 ? view.axle_style
+                                                 : view.path_style});
   }
   drawLines(work.info.zoom->output, work.camera_T_robot, work.polylines, work.line_layer);
 }

@@ -83,7 +83,8 @@ PoseHistory::PoseHistory() : PoseHistory(Options{}) {}
 PoseHistory::PoseHistory(const Options& options) : options_(options) {
   if (options_.switch_after < 1 || !(options_.max_jump.count() > 0.0) ||
       !(options_.span.count() > 0.0)) {
-    throw std::invalid_argument("PoseHistory: span and max_jump must be positive, switch_after >= 1");
+    throw std::invalid_argument(
+        "PoseHistory: span and max_jump must be positive, switch_after >= 1");
   }
 }
 

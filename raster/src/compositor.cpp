@@ -98,7 +98,8 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
   if (robot) region |= robot->bounds;
   if (lines) region |= lines->bounds;
   region &= cv::Rect(0, 0, size.width, size.height);
-  const bool line_spans = lines && lines->span_begin.size() == static_cast<std::size_t>(size.height) &&
+  const bool line_spans = lines &&
+                          lines->span_begin.size() == static_cast<std::size_t>(size.height) &&
                           lines->span_end.size() == static_cast<std::size_t>(size.height);
   const cv::Rect robot_bounds = robot ? robot->bounds : cv::Rect();
   for (int y = region.y; y < region.y + region.height; ++y) {
@@ -179,9 +180,9 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
     throw std::invalid_argument("mergeGhost: the ghost layer does not cover the robot layer");
   }
   const cv::Rect g = ghost.bounds;
-  const cv::Rect area = cv::Rect(g.x * downscale, g.y * downscale, g.width * downscale,
-                                 g.height * downscale) &
-                        cv::Rect(0, 0, robot.alpha.cols, robot.alpha.rows);
+  const cv::Rect area =
+      cv::Rect(g.x * downscale, g.y * downscale, g.width * downscale, g.height * downscale) &
+      cv::Rect(0, 0, robot.alpha.cols, robot.alpha.rows);
   if (area.area() <= 0) return;
   const float opacity = look.outline ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
   const float tint = look.outline ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);

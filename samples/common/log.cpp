@@ -31,8 +31,7 @@ std::string quote(const std::string& text) {
 }
 
 // A file the log names must be a regular file of bounded size.
-void checkFile(const fs::path& path, std::uintmax_t max_bytes, const fs::path& named_in,
-               int line) {
+void checkFile(const fs::path& path, std::uintmax_t max_bytes, const fs::path& named_in, int line) {
   std::error_code error;
   const fs::file_status status = fs::status(path, error);
   const std::string what = named_in == path ? "the file" : quote(path.string());
@@ -42,9 +41,9 @@ void checkFile(const fs::path& path, std::uintmax_t max_bytes, const fs::path& n
   }
   const std::uintmax_t size = fs::file_size(path, error);
   if (error || size > max_bytes) {
-    throw LogError(named_in, line,
-                   what + " is larger than the " + std::to_string(max_bytes) +
-                       "-byte limit for it");
+    throw LogError(
+        named_in, line,
+        what + " is larger than the " + std::to_string(max_bytes) + "-byte limit for it");
   }
 }
 
@@ -74,7 +73,8 @@ class CsvReader {
     in_.open(path_);
     if (!in_) throw LogError(path_, 0, "cannot open");
     std::string first;
-    if (!std::getline(in_, first)) fail("empty file; expected the header '" + std::string(header) + "'");
+    if (!std::getline(in_, first))
+      fail("empty file; expected the header '" + std::string(header) + "'");
     line_ = 1;
     strip(first);
     if (first != header) {
@@ -128,7 +128,9 @@ class CsvReader {
   const fs::path& path() const { return path_; }
   int line() const { return line_; }
 
-  [[noreturn]] void fail(const std::string& problem) const { throw LogError(path_, line_, problem); }
+  [[noreturn]] void fail(const std::string& problem) const {
+    throw LogError(path_, line_, problem);
+  }
 
  private:
   static void strip(std::string& s) {
@@ -179,8 +181,10 @@ std::string stampText(RobotTime stamp) {
 // The manifest's value for `key`, a string; errors name the manifest.
 std::string manifestString(const YAML::Node& root, const fs::path& file, const char* key) {
   const YAML::Node node = root[key];
-  if (!node.IsDefined() || node.IsNull()) throw LogError(file, 0, std::string("missing key '") + key + "'");
-  if (!node.IsScalar()) throw LogError(file, node.Mark().line + 1, std::string("'") + key + "' must be a string");
+  if (!node.IsDefined() || node.IsNull())
+    throw LogError(file, 0, std::string("missing key '") + key + "'");
+  if (!node.IsScalar())
+    throw LogError(file, node.Mark().line + 1, std::string("'") + key + "' must be a string");
   return node.Scalar();
 }
 
@@ -279,7 +283,8 @@ Log readLog(const fs::path& dir) {
     }
     log.version = version == "1" ? 1 : 2;
   }
-  if (manifest["source"].IsDefined()) log.source = manifestString(manifest, manifest_path, "source");
+  if (manifest["source"].IsDefined())
+    log.source = manifestString(manifest, manifest_path, "source");
 
   const fs::path robot_path = logFile(manifest, manifest_path, dir, "robot");
   checkFile(robot_path, kMaxLogYamlBytes, manifest_path, manifest["robot"].Mark().line + 1);
@@ -352,7 +357,8 @@ std::vector<std::uint8_t> readImageBytes(const LogImage& image) {
   checkFile(image.file, kMaxLogImageBytes, image.file, 0);
   std::ifstream in(image.file, std::ios::binary);
   if (!in) throw LogError(image.file, 0, "cannot open");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
   if (bytes.empty()) throw LogError(image.file, 0, "empty file");
   return bytes;
 }
@@ -376,7 +382,8 @@ LogWriter::LogWriter(const fs::path& dir, const RobotDescription& robot, const C
          << YAML::Value << "camera.yaml" << YAML::Key << "images" << YAML::Value << "images.csv"
          << YAML::Key << "poses" << YAML::Value << "poses.csv" << YAML::Key << "commands"
          << YAML::Value << "commands.csv";
-    if (command_delay) yaml << YAML::Key << "command_delay" << YAML::Value << command_delay->count();
+    if (command_delay)
+      yaml << YAML::Key << "command_delay" << YAML::Value << command_delay->count();
     if (with_centre_line) yaml << YAML::Key << "centre_line" << YAML::Value << "centre_line.csv";
     yaml << YAML::EndMap;
     std::ofstream out(dir_ / "manifest.yaml");
@@ -418,7 +425,8 @@ void LogWriter::addPose(const RobotState& state) {
   poses_ << stampText(state.stamp) << ',';
   writePose(poses_, state.world_T_robot);
   char text[96];
-  std::snprintf(text, sizeof text, ",%.9g,%.9g,%.9g\n", state.speed, state.steering, state.yaw_rate);
+  std::snprintf(text, sizeof text, ",%.9g,%.9g,%.9g\n", state.speed, state.steering,
+                state.yaw_rate);
   poses_ << text;
 }
 
@@ -447,7 +455,8 @@ void LogWriter::close() {
     images_.close();
     poses_.close();
     commands_.close();
-    if (images_.fail() || poses_.fail() || commands_.fail()) throw LogError(dir_, 0, "cannot finish the CSV files");
+    if (images_.fail() || poses_.fail() || commands_.fail())
+      throw LogError(dir_, 0, "cannot finish the CSV files");
     if (with_centre_line_ && !wrote_centre_line_) {
       throw LogError(dir_ / "centre_line.csv", 0, "the manifest names a centre line; none was set");
     }

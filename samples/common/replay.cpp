@@ -29,12 +29,11 @@ namespace {
 
 // frames.csv's columns, in order; rows are filled by name (FrameRow).
 constexpr const char* kFrameColumns[] = {
-    "frame",      "t",          "record_id",  "record_stamp", "pose_stamp",   "robot_x",
-    "robot_y",    "robot_yaw",  "d",          "theta",        "zoom",         "crop_x",
-    "crop_y",     "crop_w",     "crop_h",     "origin_u",     "origin_v",     "bbox_u0",
-    "bbox_v0",    "bbox_u1",    "bbox_v1",    "robot_px",     "prediction",   "horizon",
-    "received_x", "received_y", "received_yaw", "true_x",     "true_y",       "true_yaw",
-    "err_pos",    "err_yaw",    "err_px",     "frame_ms"};
+    "frame",     "t",          "record_id", "record_stamp", "pose_stamp", "robot_x",      "robot_y",
+    "robot_yaw", "d",          "theta",     "zoom",         "crop_x",     "crop_y",       "crop_w",
+    "crop_h",    "origin_u",   "origin_v",  "bbox_u0",      "bbox_v0",    "bbox_u1",      "bbox_v1",
+    "robot_px",  "prediction", "horizon",   "received_x",   "received_y", "received_yaw", "true_x",
+    "true_y",    "true_yaw",   "err_pos",   "err_yaw",      "err_px",     "frame_ms"};
 
 std::string joinColumns() {
   std::string header;
@@ -80,7 +79,6 @@ const char* const kFramesCsvHeader = kHeaderText.c_str();
 std::vector<std::string> replayPresets() {
   return {"paper-spir", "existing-spir", "paper-front", "spir-predict", "ideal"};
 }
-
 
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p) {
   double best = std::numeric_limits<double>::infinity();
@@ -197,9 +195,10 @@ Condition conditionFor(const std::string& name, const ReplayOptions& o) {
     c.link = predict ? "paper-spir" : name;
     c.selection = o.selection.value_or(SelectionRule::kInView);
     c.zoom = o.zoom.value_or(ZoomMode::kRobotCentred);
-    c.prediction = o.prediction.value_or(predict ? PredictionMode::kCommands : PredictionMode::kOff);
+    c.prediction =
+        o.prediction.value_or(predict ? PredictionMode::kCommands : PredictionMode::kOff);
     c.ghost = o.ghost.value_or(predict);
-    c.label = predict            ? "D SPIR + prediction | link paper-spir"
+    c.label = predict           ? "D SPIR + prediction | link paper-spir"
               : name == "ideal" ? "C SPIR | ideal link"
                                 : "C SPIR | link paper-spir";
   } else {
@@ -309,8 +308,9 @@ class Run {
           sized_jpegs_.empty() ? jpegAtLinkQuality(image) : sized_jpegs_[a.index];
       if (jpeg.empty()) continue;  // refused from the log (counted)
       if (engine_) {
-        const RecordStore::InsertResult r = engine_->pushImage(
-            {image.stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera, image.world_T_robot});
+        const RecordStore::InsertResult r =
+            engine_->pushImage({image.stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera,
+                                image.world_T_robot});
         if (!r.ok()) ++rejected_[toString(r.outcome)];
       } else if (!front_ || front_stamp_ < image.stamp) {
         const JpegDecodeResult decoded = decodeJpeg(jpeg, JpegLimits{});
@@ -400,23 +400,24 @@ class Run {
                      {"in_log", log_.commands.size()}};
     s["prediction"] = toString(condition_.prediction);
     if (engine_) {
-      s["truth_error"] = {
-          {"frames", error_position_.size()},
-          {"position_m", stats(error_position_)},
-          {"heading_rad", stats(error_heading_)},
-          {"screen_px", stats(error_px_)},
-          {"note", "drawn minus true pose at each frame's display time, over frames with a "
-                   "background; the log's poses are the truth"}};
+      s["truth_error"] = {{"frames", error_position_.size()},
+                          {"position_m", stats(error_position_)},
+                          {"heading_rad", stats(error_heading_)},
+                          {"screen_px", stats(error_px_)},
+                          {"note",
+                           "drawn minus true pose at each frame's display time, over frames with a "
+                           "background; the log's poses are the truth"}};
     } else {
       s["truth_error"] = nullptr;  // no robot is drawn
     }
     double total = 0.0;
     for (double v : frame_ms_) total += v;
-    s["frame_ms"] = {{"p50", percentile(frame_ms_, 0.50)},
-                     {"p95", percentile(frame_ms_, 0.95)},
-                     {"p99", percentile(frame_ms_, 0.99)},
-                     {"max", percentile(frame_ms_, 1.0)},
-                     {"mean", frame_ms_.empty() ? 0.0 : total / static_cast<double>(frame_ms_.size())}};
+    s["frame_ms"] = {
+        {"p50", percentile(frame_ms_, 0.50)},
+        {"p95", percentile(frame_ms_, 0.95)},
+        {"p99", percentile(frame_ms_, 0.99)},
+        {"max", percentile(frame_ms_, 1.0)},
+        {"mean", frame_ms_.empty() ? 0.0 : total / static_cast<double>(frame_ms_.size())}};
     double sum = 0.0, sq = 0.0;
     for (double h : heights_) {
       sum += h;
@@ -424,9 +425,13 @@ class Run {
     }
     const double n = static_cast<double>(heights_.size());
     const double mean = n > 0 ? sum / n : 0.0;
-    const double cv = n > 1 && mean > 0 ? std::sqrt(std::max(0.0, sq / n - mean * mean)) / mean : 0.0;
-    s["robot_height"] = {{"cv", cv}, {"mean_px", mean}, {"frames", heights_.size()},
-                         {"note", "bbox height over frames where the robot is drawn and not cut by the border"}};
+    const double cv =
+        n > 1 && mean > 0 ? std::sqrt(std::max(0.0, sq / n - mean * mean)) / mean : 0.0;
+    s["robot_height"] = {
+        {"cv", cv},
+        {"mean_px", mean},
+        {"frames", heights_.size()},
+        {"note", "bbox height over frames where the robot is drawn and not cut by the border"}};
     s["background"] = {{"switches", switches_},
                        {"fallback_frames", fallbacks_},
                        {"mean_age_s", shown_ > 0 ? age_sum_ / static_cast<double>(shown_) : 0.0}};
@@ -585,16 +590,20 @@ class Run {
     double length = 0.0;
     for (std::size_t i = 1; i < log_.poses.size(); ++i) {
       length += (log_.poses[i].world_T_robot.translation() -
-                 log_.poses[i - 1].world_T_robot.translation()).head<2>().norm();
+                 log_.poses[i - 1].world_T_robot.translation())
+                    .head<2>()
+                    .norm();
     }
-    const double duration = toSeconds(log_.poses.back().stamp) - toSeconds(log_.poses.front().stamp);
+    const double duration =
+        toSeconds(log_.poses.back().stamp) - toSeconds(log_.poses.front().stamp);
     d["duration_s"] = duration;
     d["length_m"] = length;
     d["average_speed_mps"] = duration > 0 ? length / duration : 0.0;
     if (log_.centre_line.size() >= 2) {
       double sum = 0.0;
       const PolylineDistance distance(log_.centre_line);
-      for (const RobotState& s : log_.poses) sum += distance(s.world_T_robot.translation().head<2>());
+      for (const RobotState& s : log_.poses)
+        sum += distance(s.world_T_robot.translation().head<2>());
       d["position_error"] = {{"sum_m", sum},
                              {"mean_m", sum / static_cast<double>(log_.poses.size())},
                              {"samples", log_.poses.size()}};

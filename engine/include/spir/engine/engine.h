@@ -58,9 +58,9 @@ enum class GhostStyle {
 struct GhostSettings {
   bool enabled = false;
   GhostStyle style = GhostStyle::kTranslucent;
-  float opacity = 0.35f;         ///< (0, 1], kTranslucent
+  float opacity = 0.35f;            ///< (0, 1], kTranslucent
   cv::Vec3b colour{255, 255, 255};  ///< BGR; kOutline's colour, kTranslucent's tint
-  float tint = 0.5f;             ///< [0, 1], share of `colour` in a translucent ghost
+  float tint = 0.5f;                ///< [0, 1], share of `colour` in a translucent ghost
   /// The ghost is cast at 1/downscale of the output resolution in each
   /// direction, without anti-aliasing (1, 2 or 4): a quarter of the rays at 2.
   int downscale = 2;
@@ -97,9 +97,9 @@ struct EngineSettings {
   PoseHistory::Options poses;
   CommandHistory::Options commands;
   CompositorSettings compositor;
-  ClockOffset clock;           ///< robot = station + offset
-  Seconds uplink_delay{0.0};   ///< a command's trip from the station to the robot
-  ViewSettings view;           ///< the initial view
+  ClockOffset clock;          ///< robot = station + offset
+  Seconds uplink_delay{0.0};  ///< a command's trip from the station to the robot
+  ViewSettings view;          ///< the initial view
 };
 
 /// What a frame showed, for logs and metrics (frames.csv in the replay).
@@ -108,12 +108,12 @@ struct FrameInfo {
   bool has_background = false;
   RecordId record_id = 0;
   RobotTime record_stamp;
-  RobotTime pose_stamp;                      ///< of the newest received state
-  Pose3 world_T_robot = Pose3::Identity();   ///< the pose the CG robot is drawn at
+  RobotTime pose_stamp;                              ///< of the newest received state
+  Pose3 world_T_robot = Pose3::Identity();           ///< the pose the CG robot is drawn at
   Pose3 received_world_T_robot = Pose3::Identity();  ///< the newest received pose
-  Pose3 world_T_camera = Pose3::Identity();  ///< the background's camera (C to W)
+  Pose3 world_T_camera = Pose3::Identity();          ///< the background's camera (C to W)
   PredictionMode prediction = PredictionMode::kOff;
-  Seconds horizon{0.0};                      ///< how far the drawn pose was predicted
+  Seconds horizon{0.0};  ///< how far the drawn pose was predicted
   bool ghost_drawn = false;
   SelectionKind selection = SelectionKind::kNone;
   std::optional<Zoom> zoom;                  ///< present when has_background
@@ -188,8 +188,8 @@ class Engine {
   void finish(FrameWork& work) const;
   // plan(): the drawn state at robot time `robot_now` (prediction).
   RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now);
-  void noticeFarFuture(StationTime now, HudInfo& hud);              // plan()
-  void drawGuideLines(FrameWork& work) const;                      // finish()
+  void noticeFarFuture(StationTime now, HudInfo& hud);                 // plan()
+  void drawGuideLines(FrameWork& work) const;                          // finish()
   static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()
 
   std::shared_ptr<const EngineView> currentView() const;

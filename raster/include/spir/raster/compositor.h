@@ -38,10 +38,10 @@ struct HudInfo {
 /// How a second rendering of a model (e.g. where the robot was last seen) is
 /// laid over the first (see mergeGhost).
 struct GhostLook {
-  bool outline = false;          ///< only its silhouette pixels, opaque, in `colour`
-  float opacity = 0.35f;         ///< (0, 1], a translucent ghost's
+  bool outline = false;             ///< only its silhouette pixels, opaque, in `colour`
+  float opacity = 0.35f;            ///< (0, 1], a translucent ghost's
   cv::Vec3b colour{255, 255, 255};  ///< BGR
-  float tint = 0.5f;             ///< [0, 1], share of `colour` in a translucent ghost
+  float tint = 0.5f;                ///< [0, 1], share of `colour` in a translucent ghost
 };
 
 /// Lays `ghost` (a RobotLayer of the output size / downscale, e.g. rendered
