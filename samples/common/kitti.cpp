@@ -173,6 +173,13 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
 
   // Written to a folder beside `out`, read back by the log's own reader, and
   // only then renamed: a failed import leaves no log that looks whole.
+  // The rename replaces `out`: only an empty folder or an earlier log, never
+  // a folder of someone's other files.
+  if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)) &&
+      !fs::exists(out / "manifest.yaml")) {
+    throw std::invalid_argument(out.string() +
+                                " exists and is not a spir log: refusing to replace it");
+  }
   const fs::path partial = out.string() + ".partial";
   fs::remove_all(partial);
   try {

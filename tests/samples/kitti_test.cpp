@@ -127,6 +127,13 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   EXPECT_NE(refusal(kittiCar()).find("000030.png"), std::string::npos);
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+  // Nor does it replace a folder that is not a log.
+  fresh();
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "someone's file\n";
+  EXPECT_NE(refusal(kittiCar()).find("is not a spir log: refusing to replace it"),
+            std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "keep.txt"));
   // And a whole import reads back.
   fresh();
   EXPECT_EQ(refusal(kittiCar()), "(imported)");
