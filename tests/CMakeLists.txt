@@ -54,6 +54,8 @@ spir_add_test_suite(spir_engine_tests
   engine/time_test.cpp
   engine/zoom_test.cpp
 )
+# The JPEG tests write CMYK files, which only TurboJPEG itself can make.
+target_link_libraries(spir_engine_tests PRIVATE libjpeg-turbo::turbojpeg)
 
 
 # The samples' own logic (log format, simulator, importer, replay) against

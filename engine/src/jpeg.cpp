@@ -55,6 +55,8 @@ const char* toString(JpegError error) {
       return "JPEG dimensions beyond the limit";
     case JpegError::kCorruptData:
       return "corrupt or truncated JPEG data";
+    case JpegError::kUnsupportedColourSpace:
+      return "unsupported JPEG colour space (CMYK or YCCK)";
   }
   return "unknown";
 }
@@ -82,7 +84,8 @@ JpegHeaderResult readJpegHeader(std::span<const std::uint8_t> bytes, const JpegL
     discardDecompressor();
     return result;
   }
-  result.header = {width, height, colorspace == TJCS_GRAY};
+  result.header = {width, height, colorspace == TJCS_GRAY,
+                   colorspace == TJCS_CMYK || colorspace == TJCS_YCCK};
   if (width <= 0 || height <= 0) {
     result.error = JpegError::kBadHeader;
     result.detail = "header declares no image size";
@@ -91,6 +94,9 @@ JpegHeaderResult readJpegHeader(std::span<const std::uint8_t> bytes, const JpegL
     result.detail = "declared " + std::to_string(width) + "x" + std::to_string(height) +
                     ", limit " + std::to_string(limits.max_width) + "x" +
                     std::to_string(limits.max_height);
+  } else if (result.header.cmyk) {
+    result.error = JpegError::kUnsupportedColourSpace;
+    result.detail = colorspace == TJCS_CMYK ? "CMYK" : "YCCK";
   }
   return result;
 }

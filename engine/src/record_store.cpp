@@ -24,6 +24,8 @@ RecordInsert fromJpeg(JpegError error) {
       return RecordInsert::kDimensionsTooLarge;
     case JpegError::kCorruptData:
       return RecordInsert::kCorruptData;
+    case JpegError::kUnsupportedColourSpace:
+      return RecordInsert::kUnsupportedColourSpace;
   }
   return RecordInsert::kCorruptData;
 }
@@ -81,6 +83,8 @@ const char* toString(RecordInsert outcome) {
       return "capture pose or camera mount beyond 1e6 m";
     case RecordInsert::kFarFuture:
       return "stamp far ahead of the newest robot state";
+    case RecordInsert::kUnsupportedColourSpace:
+      return "unsupported JPEG colour space (CMYK or YCCK)";
   }
   return "unknown";
 }

@@ -28,8 +28,9 @@ struct RayCaster::Impl {
   Eigen::AlignedBox3d bounds;                  // all parts, current transforms
   std::array<float, 256> srgb_to_linear{};
   std::array<std::uint8_t, 4096> linear_to_srgb{};
-  std::mutex error_mutex;
-  std::string error;
+  // Written by Embree's error callback from any thread, render() included.
+  mutable std::mutex error_mutex;
+  mutable std::string error;
 
   static void onError(void* user, RTCError code, const char* message) {
     auto* self = static_cast<Impl*>(user);
@@ -40,7 +41,7 @@ struct RayCaster::Impl {
     }
   }
 
-  void throwIfError(const char* during) {
+  void throwIfError(const char* during) const {
     std::lock_guard lock(error_mutex);
     if (!error.empty()) {
       const std::string message = std::string(during) + ": " + error;
@@ -595,7 +596,15 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   stats.refined_pixels = refined.load();
   stats.interior_pixels = refined_interior.load();
   stats.extra_rays = 16 * (stats.refined_pixels - stats.interior_pixels) + 4 * stats.interior_pixels;
+  m.throwIfError("RayCaster::render");
   return stats;
+}
+
+void RayCasterTesting::provokeDeviceError(const RayCaster& caster) {
+  // An unknown geometry type: Embree reports RTC_ERROR_INVALID_ARGUMENT
+  // through the device's error function and returns no geometry.
+  RTCGeometry geometry = rtcNewGeometry(caster.impl_->device, static_cast<RTCGeometryType>(0x7fff));
+  if (geometry) rtcReleaseGeometry(geometry);
 }
 
 }  // namespace spir

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <turbojpeg.h>
+
 #include <random>
 
 namespace spir {
@@ -98,6 +100,38 @@ TEST(Jpeg, HugeDeclaredDimensionsAreRejectedFromTheHeader) {
   // The limit is the caller's: a tighter one refuses a normal image too.
   EXPECT_EQ(decodeJpeg(testJpeg(640, 480), {320, 240}).error, JpegError::kDimensionsTooLarge);
   EXPECT_TRUE(decodeJpeg(testJpeg(640, 480), {640, 480}).ok());
+}
+
+// A CMYK source makes TurboJPEG write a YCCK JPEG (Adobe marker, 4 components).
+std::vector<std::uint8_t> cmykJpeg(int width, int height) {
+  std::vector<std::uint8_t> pixels(static_cast<std::size_t>(width) * height * 4);
+  for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<std::uint8_t>(i * 7);
+  tjhandle handle = tjInitCompress();
+  unsigned char* buffer = nullptr;
+  unsigned long size = 0;
+  const int rc = tjCompress2(handle, pixels.data(), width, width * 4, height, TJPF_CMYK, &buffer,
+                             &size, TJSAMP_444, 80, 0);
+  tjDestroy(handle);
+  std::vector<std::uint8_t> bytes;
+  if (rc == 0) bytes.assign(buffer, buffer + size);
+  tjFree(buffer);
+  return bytes;
+}
+
+// Hardening issue, defect 10: a CMYK JPEG was called "corrupt or truncated".
+TEST(Jpeg, CmykIsRefusedAsAnUnsupportedColourSpace) {
+  const std::vector<std::uint8_t> jpeg = cmykJpeg(64, 48);
+  ASSERT_FALSE(jpeg.empty()) << "TurboJPEG could not write a CMYK JPEG";
+  const JpegHeaderResult header = readJpegHeader(jpeg, {});
+  EXPECT_EQ(header.error, JpegError::kUnsupportedColourSpace);
+  EXPECT_TRUE(header.header.cmyk);
+  EXPECT_EQ(header.header.width, 64);
+  const JpegDecodeResult decoded = decodeJpeg(jpeg, {});
+  EXPECT_EQ(decoded.error, JpegError::kUnsupportedColourSpace);
+  EXPECT_TRUE(decoded.image.empty());
+  EXPECT_STREQ(toString(decoded.error), "unsupported JPEG colour space (CMYK or YCCK)");
+  // It costs that image only.
+  EXPECT_TRUE(decodeJpeg(testJpeg(), {}).ok());
 }
 
 TEST(Jpeg, TruncatedStreamsAreRejectedNotGreyFilled) {

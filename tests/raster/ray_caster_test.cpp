@@ -290,5 +290,25 @@ TEST(RayCaster, RefusesACameraPoseThatMakesNoRays) {
   EXPECT_NO_THROW(caster.render(camera, fine, {}, layer));
 }
 
+// Hardening issue, defect 10: an error Embree reported during render() was
+// recorded and never thrown, so a broken layer was composited as if whole.
+TEST(RayCaster, ThrowsAnErrorEmbreeReportsWhileRendering) {
+  RayCaster caster(defaultRobotModel());
+  const CameraModel camera = CameraModel::fromVerticalFov(64, 48, 1.0);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(0.5, 0.0, -5.0);
+  RobotLayer layer;
+  RayCasterTesting::provokeDeviceError(caster);
+  try {
+    caster.render(camera, pose, {}, layer);
+    ADD_FAILURE() << "render() did not throw the device's error";
+  } catch (const RasterError& error) {
+    EXPECT_NE(std::string(error.what()).find("RayCaster::render: Embree error"), std::string::npos)
+        << error.what();
+  }
+  // The error is reported once; the next frame renders.
+  EXPECT_NO_THROW(caster.render(camera, pose, {}, layer));
+}
+
 }  // namespace
 }  // namespace spir

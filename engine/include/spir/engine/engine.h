@@ -158,7 +158,9 @@ class Engine {
   /// CV_8UC4, any size from kMinOutputSize up; created as CV_8UC3 1280x720
   /// when empty). Without a pose or a background it draws a waiting screen
   /// and says so in the FrameInfo. Throws std::invalid_argument for another
-  /// type or a smaller size. One thread at a time.
+  /// type or a smaller size, and RasterError when Embree reported an error
+  /// while casting (that frame only: the next one starts afresh). One thread
+  /// at a time.
   FrameInfo renderFrame(StationTime now, cv::Mat& out);
 
   /// The smallest output the engine draws (pixels, each side).

@@ -30,6 +30,7 @@ enum class JpegError {
   kBadHeader,           ///< the header cannot be parsed, or declares no size
   kDimensionsTooLarge,  ///< header declares a size beyond JpegLimits
   kCorruptData,         ///< decoding failed or libjpeg warned (truncated, corrupt)
+  kUnsupportedColourSpace,  ///< CMYK or YCCK: not a camera frame, and no BGR decode
 };
 const char* toString(JpegError error);
 
@@ -37,6 +38,7 @@ struct JpegHeader {
   int width = 0;
   int height = 0;
   bool grayscale = false;
+  bool cmyk = false;  ///< CMYK or YCCK (refused by readJpegHeader)
 };
 
 struct JpegHeaderResult {
@@ -54,7 +56,8 @@ struct JpegDecodeResult {
   bool ok() const { return error == JpegError::kNone; }
 };
 
-/// Checks magic and header, and the declared size against limits, without
+/// Checks magic and header, the colour space (grey or YCbCr/RGB; CMYK and
+/// YCCK are refused) and the declared size against limits, without
 /// allocating pixel memory.
 JpegHeaderResult readJpegHeader(std::span<const std::uint8_t> bytes, const JpegLimits& limits);
 

@@ -88,9 +88,10 @@ enum class RecordInsert {
   kOlderThanStore,   ///< store full and the image older than all it could evict
   kPoseOutOfRange,   ///< world_T_robot or robot_T_camera farther than 1e6 m
   kFarFuture,        ///< stamped more than the history's max_jump after its newest state
+  kUnsupportedColourSpace,  ///< a CMYK or YCCK JPEG
 };
-inline constexpr std::size_t kRecordInsertCount = 17;
-static_assert(static_cast<std::size_t>(RecordInsert::kFarFuture) + 1 == kRecordInsertCount,
+inline constexpr std::size_t kRecordInsertCount = 18;
+static_assert(static_cast<std::size_t>(RecordInsert::kUnsupportedColourSpace) + 1 == kRecordInsertCount,
               "kRecordInsertCount counts RecordInsert's outcomes");
 const char* toString(RecordInsert outcome);
 

@@ -93,13 +93,21 @@ class RayCaster {
   /// Renders the model as seen by `camera`, placed in R by robot_T_camera
   /// (camera frame C to R). Clears what the previous frame wrote in `out`.
   /// Throws RasterError for a non-finite pose or one farther than
-  /// kMaxCameraDistance from the model (rays Embree cannot take).
+  /// kMaxCameraDistance from the model (rays Embree cannot take), and for an
+  /// error Embree reported while rendering (the layer is then incomplete).
   RenderStats render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                      const ShadingSettings& shading, RobotLayer& out) const;
 
  private:
+  friend struct RayCasterTesting;
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// For spir's own tests only: makes the caster's Embree device report an
+/// error, as a failure inside Embree would.
+struct RayCasterTesting {
+  static void provokeDeviceError(const RayCaster& caster);
 };
 
 }  // namespace spir
