@@ -110,6 +110,18 @@ YAML::Node parseYaml(const std::string& text, const std::string& source) {
 }
 
 std::string readFile(const std::filesystem::path& path) {
+  // Refused unread: a device or FIFO (/dev/zero never ends) and a file
+  // larger than any configuration.
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) {
+    throw ConfigError(path.string(), "",
+                      std::filesystem::exists(path, error) ? "not a regular file" : "cannot open file");
+  }
+  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
+  if (error || bytes > kMaxConfigBytes) {
+    throw ConfigError(path.string(), "",
+                      "larger than " + std::to_string(kMaxConfigBytes >> 20) + " MiB");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path.string(), "", "cannot open file");
   std::ostringstream text;

@@ -147,6 +147,29 @@ TEST(RobotDescription, SkidSteerAndCameraInfoFromFile) {
   std::filesystem::remove_all(dir);
 }
 
+// A camera_info of /dev/zero was read until memory ran out; a device, a
+// folder and an oversized file are refused unread, naming the file.
+TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
+  EXPECT_NE(errorOf([] { loadCameraInfo("/dev/zero"); }).find("/dev/zero: not a regular file"),
+            std::string::npos);
+  const auto dir = std::filesystem::temp_directory_path() / "spir_config_bounds_test";
+  std::filesystem::create_directories(dir);
+  EXPECT_NE(errorOf([&] { loadCameraInfo(dir); }).find("not a regular file"), std::string::npos);
+  std::ofstream(dir / "big.yaml") << std::string(kMaxConfigBytes + 1, '#');
+  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "big.yaml"); }).find("larger than 1 MiB"),
+            std::string::npos);
+  std::ofstream(dir / "robot.yaml")
+      << "name: r\nbody: {min: [-0.5, -0.3, 0], max: [0.5, 0.3, 0.4]}\n"
+         "kinematics: {type: skid_steer, track: 0.5, wheelbase: 0.5}\n"
+         "wheel_radius: 0.1\ncamera_mount: {xyz: [0.4, 0, 0.5], rpy: [0, 0, 0]}\n"
+         "camera_info: /dev/zero\n";
+  EXPECT_NE(errorOf([&] { loadRobotDescription(dir / "robot.yaml"); }).find("not a regular file"),
+            std::string::npos);
+  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "absent.yaml"); }).find("cannot open file"),
+            std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
   EXPECT_EQ(errorOf([] {
               parseRobotDescription(replaced(kRobot, "wheelbase: 1.1", "wheelbase: -1"),

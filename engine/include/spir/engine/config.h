@@ -11,12 +11,17 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
 
 namespace spir {
+
+/// The loaders read regular files of at most this many bytes (1 MiB), and
+/// refuse others unread.
+inline constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
 
 class ConfigError : public std::runtime_error {
  public:
