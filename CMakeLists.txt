@@ -5,6 +5,7 @@ option(SPIR_BUILD_TESTS "Build the GoogleTest suites (CTest)" ON)
 option(SPIR_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(SPIR_BUILD_SAMPLES "Build the sample programs" ON)
 option(SPIR_WERROR "Treat compiler warnings as errors" OFF)
+option(SPIR_BUILD_FUZZERS "Build the fuzz targets as libFuzzer binaries (clang; tests/fuzz/README.md)" OFF)
 set(SPIR_SANITIZE "" CACHE STRING "Sanitizers for every target: address, undefined, address,undefined or thread")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -22,6 +23,14 @@ include(SpirWarnings)
 include(SpirSanitizers)
 set(SPIR_TEST_ENVIRONMENT "")
 spir_enable_sanitizers("${SPIR_SANITIZE}")
+if(SPIR_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SPIR_BUILD_FUZZERS needs clang (CXX=clang++); with another compiler the "
+                        "fuzz targets build as corpus replays under SPIR_BUILD_TESTS")
+  endif()
+  # Coverage for libFuzzer in every target; the fuzz binaries link its main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Public dependencies (their types appear in public headers).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -31,14 +40,14 @@ find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(libjpeg-turbo REQUIRED)
 
-if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH)
+if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH OR SPIR_BUILD_FUZZERS)
   enable_testing()
 endif()
 
 add_subdirectory(raster)
 add_subdirectory(engine)
 
-if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS)
+if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZERS)
   # The samples' own dependencies (not the libraries'): command lines, JSON.
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
@@ -50,6 +59,9 @@ endif()
 
 if(SPIR_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 if(SPIR_BUILD_BENCH)
   add_subdirectory(bench)

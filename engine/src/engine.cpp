@@ -78,6 +78,12 @@ std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
         view.prediction.max_horizon.count() <= 60.0)) {
     throw std::invalid_argument("ViewSettings.prediction.max_horizon: must lie in [0, 60] s");
   }
+  // Everything a frame would otherwise refuse mid-way, refused here.
+  validate(view.zoom);
+  validate(view.lines);
+  validate(view.axle_style);
+  validate(view.path_style);
+  validate(view.shading);
   auto out = std::make_shared<EngineView>();
   out->settings = view;
   out->policy = makePolicy(view, robot);  // throws for inconsistent selection options

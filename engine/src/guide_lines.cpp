@@ -90,13 +90,17 @@ void sampleArc(const Eigen::Vector2d& p, const Eigen::Vector2d& c, double angle,
 
 }  // namespace
 
-void computeGuideLines(const Kinematics& kinematics, const RobotState& state,
-                       const GuideLineSettings& settings, GuideLines& out) {
+void validate(const GuideLineSettings& settings) {
   if (settings.max_points < 2 || !(settings.tolerance > 0.0) || !(settings.max_segment > 0.0) ||
       !(settings.min_length >= 0.0) || !(settings.horizon_metres >= 0.0) ||
       !(settings.max_axle_length > 0.0) || !(settings.straight_axle_length > 0.0)) {
-    throw std::invalid_argument("computeGuideLines: inconsistent settings");
+    throw std::invalid_argument("GuideLineSettings: inconsistent settings");
   }
+}
+
+void computeGuideLines(const Kinematics& kinematics, const RobotState& state,
+                       const GuideLineSettings& settings, GuideLines& out) {
+  validate(settings);
   out.centre = centreOfRotation(kinematics, state);
   out.reversing = state.speed < 0.0;
   const double direction = out.reversing ? -1.0 : 1.0;

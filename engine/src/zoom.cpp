@@ -27,15 +27,19 @@ double zoomFactor(double theta0, double theta) {
   return std::tan(0.5 * theta0) / std::tan(0.5 * theta);
 }
 
+void validate(const ZoomSettings& settings) {
+  if (!(settings.k > 0.0 && settings.k < 1.0)) {
+    throw std::invalid_argument("ZoomSettings: k must be in (0, 1)");
+  }
+  if (!(settings.s_max >= 1.0) || !std::isfinite(settings.s_max)) {
+    throw std::invalid_argument("ZoomSettings: s_max must be a finite number >= 1");
+  }
+}
+
 Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
                  const Eigen::AlignedBox3d& body, double robot_height, const ZoomSettings& settings,
                  int out_width, int out_height) {
-  if (!(settings.k > 0.0 && settings.k < 1.0)) {
-    throw std::invalid_argument("computeZoom: k must be in (0, 1)");
-  }
-  if (!(settings.s_max >= 1.0) || !std::isfinite(settings.s_max)) {
-    throw std::invalid_argument("computeZoom: s_max must be a finite number >= 1");
-  }
+  validate(settings);
   if (out_width < 1 || out_height < 1 || !(robot_height > 0.0)) {
     throw std::invalid_argument("computeZoom: need an output size >= 1 and robot_height > 0");
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <tuple>
 
 namespace spir {
@@ -146,8 +147,22 @@ void LineLayer::clear(int width, int height) {
   bounds = cv::Rect();
 }
 
+void validate(const LineStyle& style) {
+  constexpr float kMinLength = 0.01f;  // m
+  const bool dashed = style.pattern == LinePattern::kDashed;
+  const bool dotted = style.pattern == LinePattern::kDotted;
+  if (!(style.width_px > 0.0f && style.width_px <= 100.0f) ||
+      !(style.opacity >= 0.0f && style.opacity <= 1.0f) ||
+      ((dashed || dotted) && !(style.dash_m >= kMinLength && std::isfinite(style.dash_m))) ||
+      (dashed && !(style.gap_m >= kMinLength && std::isfinite(style.gap_m)))) {
+    throw std::invalid_argument(
+        "LineStyle: width_px in (0, 100], opacity in [0, 1], dash and gap lengths >= 0.01 m");
+  }
+}
+
 LineStats drawLines(const CameraModel& camera, const Eigen::Isometry3d& camera_T_frame,
                     const std::vector<Polyline3>& lines, LineLayer& layer, double near_m) {
+  for (const Polyline3& line : lines) validate(line.style);
   LineStats stats;
   if (layer.alpha.cols != camera.width() || layer.alpha.rows != camera.height()) {
     layer.clear(camera.width(), camera.height());

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 
 namespace spir {
@@ -222,8 +223,18 @@ void ensure(cv::Mat& mat, int rows, int cols, int type, const cv::Scalar& value)
 
 }  // namespace
 
+void validate(const ShadingSettings& shading) {
+  if (!shading.light_R.allFinite() || !(shading.light_R.norm() > 1e-9) ||
+      !(shading.ambient >= 0.0f && shading.ambient <= 1.0f) ||
+      !(shading.opacity > 0.0f && shading.opacity <= 1.0f)) {
+    throw std::invalid_argument(
+        "ShadingSettings: light_R finite and not zero, ambient in [0, 1], opacity in (0, 1]");
+  }
+}
+
 RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                               const ShadingSettings& shading, RobotLayer& out) const {
+  validate(shading);
   // Embree asserts on non-finite rays: a camera pose that would make them is
   // refused here (the camera model's own values are bounded by CameraModel).
   if (!robot_T_camera.matrix().allFinite() ||

@@ -202,11 +202,10 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
         case urdf::Geometry::CYLINDER: {
           // URDF cylinders run along z; cylinderMesh runs along y.
           const auto& c = static_cast<const urdf::Cylinder&>(geometry);
-          TriangleMesh along_y = cylinderMesh(c.radius, c.length, 32, {0.5f, 0.5f, 0.5f});
-          mesh.materials = along_y.materials;
+          const TriangleMesh along_y =
+              cylinderMesh(c.radius, c.length, 32, {0.5f, 0.5f, 0.5f});
           mesh.append(along_y,
                       Eigen::Affine3f(Eigen::AngleAxisf(M_PI / 2, Eigen::Vector3f::UnitX())));
-          mesh.materials.resize(1);
           break;
         }
         case urdf::Geometry::SPHERE: {

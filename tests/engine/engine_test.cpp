@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -328,6 +329,25 @@ TEST(Engine, RefusesAnInconsistentViewAndKeepsTheOldOne) {
   bad.distance_threshold = -1.0;
   EXPECT_THROW(engine->setView(bad), std::invalid_argument);
   EXPECT_EQ(engine->view().distance_threshold, 100.0);
+  // Found by the state-ingest fuzz target: a view whose zoom, lines, styles
+  // or shading a frame would refuse was taken, and every later frame threw.
+  const std::vector<std::function<void(ViewSettings&)>> breaks = {
+      [](ViewSettings& v) { v.zoom.k = 1.5; },
+      [](ViewSettings& v) { v.zoom.s_max = std::nan(""); },
+      [](ViewSettings& v) { v.lines.max_points = 1; },
+      [](ViewSettings& v) { v.path_style.gap_m = 0.0f; },
+      [](ViewSettings& v) { v.axle_style.width_px = 0.0f; },
+      [](ViewSettings& v) { v.shading.light_R.setZero(); },
+      [](ViewSettings& v) { v.shading.ambient = 2.0f; },
+  };
+  cv::Mat out(48, 64, CV_8UC3);
+  for (std::size_t i = 0; i < breaks.size(); ++i) {
+    bad = engine->view();
+    breaks[i](bad);
+    EXPECT_THROW(engine->setView(bad), std::invalid_argument) << "break " << i;
+    EXPECT_NO_THROW(engine->renderFrame(stationTime(6.0), out)) << "break " << i;
+  }
+  EXPECT_EQ(engine->view().zoom.k, ViewSettings{}.zoom.k);
   cv::Mat tiny(15, 320, CV_8UC3);
   EXPECT_THROW(engine->renderFrame(stationTime(6.0), tiny), std::invalid_argument);
 }

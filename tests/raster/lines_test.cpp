@@ -221,5 +221,24 @@ TEST(Lines, ClearEmptiesOnlyWhatWasDrawnAndKeepsBuffers) {
   EXPECT_EQ(layer.alpha.ptr<float>(), data);  // no reallocation
 }
 
+// A dashed line of zero period looped for ever; such a style is refused.
+TEST(Lines, RefusesStylesThatCannotBeDrawn) {
+  LineLayer layer;
+  LineStyle dashed;
+  dashed.pattern = LinePattern::kDashed;
+  dashed.dash_m = 0.0f;
+  dashed.gap_m = 0.0f;
+  const std::vector<Polyline3> lines = {line({{-1, 0, 5}, {1, 0, 5}}, dashed)};
+  EXPECT_THROW(drawLines(kCamera, Eigen::Isometry3d::Identity(), lines, layer), std::invalid_argument);
+  LineStyle wide;
+  wide.width_px = std::nanf("");
+  EXPECT_THROW(validate(wide), std::invalid_argument);
+  LineStyle dotted;
+  dotted.pattern = LinePattern::kDotted;
+  dotted.dash_m = 1e-6f;
+  EXPECT_THROW(validate(dotted), std::invalid_argument);
+  EXPECT_NO_THROW(validate(LineStyle{}));
+}
+
 }  // namespace
 }  // namespace spir

@@ -1,4 +1,5 @@
 #include "spir/raster/mesh.h"
+#include "spir/raster/ray_caster.h"
 #include "spir/raster/robot_model.h"
 
 #include "test_support.h"
@@ -267,6 +268,10 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
   const Eigen::AlignedBox3f c = model.meshes[model.parts[1].mesh].bounds();
   EXPECT_NEAR(c.sizes().z(), 2.0f, 1e-5);
   EXPECT_NEAR(c.sizes().x(), 1.0f, 1e-5);
+  // Found by the URDF fuzz target: the cylinder's triangles named a material
+  // it did not have, so the model could not be rendered.
+  for (const TriangleMesh& mesh : model.meshes) EXPECT_NO_THROW(mesh.validate("primitive"));
+  EXPECT_NO_THROW(RayCaster{model});
 }
 
 }  // namespace

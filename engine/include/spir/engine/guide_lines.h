@@ -78,6 +78,10 @@ struct GuideLines {
 /// front at x = wheelbase; skid-steer at x = +-wheelbase / 2; y = +-track / 2.
 Eigen::Vector2d wheelPosition(const Kinematics& kinematics, Wheel wheel);
 
+/// Throws std::invalid_argument for inconsistent settings (max_points < 2,
+/// tolerances and lengths not positive, or negative minimums).
+void validate(const GuideLineSettings& settings);
+
 /// Both front-axle extensions and the front (optionally rear) wheel paths.
 /// Throws std::invalid_argument for inconsistent settings.
 GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& state,

@@ -68,6 +68,10 @@ struct Zoom {
   CameraModel output;    ///< the camera of the output image
 };
 
+/// Throws std::invalid_argument unless k lies in (0, 1) and s_max is a
+/// finite number >= 1.
+void validate(const ZoomSettings& settings);
+
 /// The zoom for one display frame. background: the camera of the background
 /// image; camera_T_robot: the current robot pose seen from the background
 /// camera (camera_T_robot = world_T_camera^-1 * world_T_robot); body and

@@ -53,6 +53,11 @@ struct LineLayer {
   void clear(int width, int height);
 };
 
+/// Throws std::invalid_argument unless width_px lies in (0, 100], opacity in
+/// [0, 1], and a dashed or dotted pattern's lengths are at least 1 cm (a
+/// zero period would never end).
+void validate(const LineStyle& style);
+
 struct LineStats {
   std::size_t segments_drawn = 0;
   std::size_t segments_clipped = 0;  ///< cut or dropped at the near plane
@@ -62,7 +67,8 @@ struct LineStats {
 
 /// Draws the polylines, given in a frame F, through `camera` with
 /// camera_T_frame (F to C). near_m: the near plane depth. Adds to `layer`
-/// (call layer.clear() once per frame first).
+/// (call layer.clear() once per frame first). Throws std::invalid_argument
+/// for a line whose style fails validate().
 LineStats drawLines(const CameraModel& camera, const Eigen::Isometry3d& camera_T_frame,
                     const std::vector<Polyline3>& lines, LineLayer& layer, double near_m = 0.05);
 

@@ -53,6 +53,10 @@ struct ShadingSettings {
   bool exact_distortion = false;
 };
 
+/// Throws std::invalid_argument unless light_R is finite and not zero,
+/// ambient lies in [0, 1] and opacity in (0, 1].
+void validate(const ShadingSettings& shading);
+
 /// What render() writes, at the camera's size. Owned by the caller and reused
 /// frame after frame: render() allocates only when the size changes.
 struct RobotLayer {
@@ -95,6 +99,7 @@ class RayCaster {
   /// Throws RasterError for a non-finite pose or one farther than
   /// kMaxCameraDistance from the model (rays Embree cannot take), and for an
   /// error Embree reported while rendering (the layer is then incomplete).
+  /// Throws std::invalid_argument for shading that fails validate().
   RenderStats render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                      const ShadingSettings& shading, RobotLayer& out) const;
 

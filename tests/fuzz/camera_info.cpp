@@ -1,0 +1,30 @@
+// The camera_info parser (ROS camera_info YAML). Properties: a refusal is a
+// std::runtime_error (YAML, layout or bounds; nothing else escapes), and a
+// model it accepts writes out as YAML that parses back to the same YAML.
+#include "fuzz_support.h"
+
+#include <spir/engine/config.h>
+
+#include <stdexcept>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace spir;
+  const std::string text = fuzz::asText({data, size});
+  std::optional<CameraModel> camera;
+  try {
+    camera = parseCameraInfo(text, "fuzz");
+  } catch (const std::runtime_error&) {
+    return 0;
+  } catch (const std::invalid_argument&) {
+    return 0;
+  }
+  const std::string yaml = toCameraInfoYaml(*camera, "fuzz");
+  std::string again;
+  try {
+    again = toCameraInfoYaml(parseCameraInfo(yaml, "round trip"), "fuzz");
+  } catch (const std::exception& error) {
+    fuzz::fail(std::string("an accepted camera does not read back: ") + error.what() + "\n" + yaml);
+  }
+  if (again != yaml) fuzz::fail("camera_info round trip changed\n" + yaml + "into\n" + again);
+  return 0;
+}

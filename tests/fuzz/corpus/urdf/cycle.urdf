@@ -1,0 +1,8 @@
+<?xml version="1.0"?>
+<robot name="cycle">
+  <link name="root"/><link name="a"/><link name="b"/><link name="c"/>
+  <joint name="ra" type="fixed"><parent link="root"/><child link="a"/></joint>
+  <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
+  <joint name="bc" type="fixed"><parent link="b"/><child link="c"/></joint>
+  <joint name="ca" type="fixed"><parent link="c"/><child link="a"/></joint>
+</robot>

@@ -1,0 +1,32 @@
+// The mesh loader (Assimp). The first byte picks the file's extension, which
+// picks Assimp's importer; the rest is the file. Properties: a refusal is a
+// MeshError (nothing else escapes; budgets hold), and an accepted mesh
+// passes TriangleMesh::validate().
+#include "fuzz_support.h"
+
+#include <spir/raster/mesh.h>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace spir;
+  static const char* const kExtensions[] = {".stl", ".obj", ".ply", ".dae", ".gltf", ".glb", ".off"};
+  fuzz::Bytes in(data, size);
+  const char* extension = kExtensions[in.byte() % std::size(kExtensions)];
+  const std::filesystem::path path = fuzz::scratchDir() / (std::string("mesh") + extension);
+  fuzz::writeFile(path, in.rest());
+  MeshLoadOptions options;
+  options.max_bytes = 1 << 20;
+  options.max_triangles = 10'000;
+  std::optional<TriangleMesh> mesh;
+  try {
+    mesh = loadMesh(path, options);
+  } catch (const MeshError&) {
+    return 0;
+  }
+  if (mesh->triangles.size() > options.max_triangles) fuzz::fail("the triangle budget did not hold");
+  try {
+    mesh->validate("fuzzed mesh");
+  } catch (const MeshError& error) {
+    fuzz::fail(std::string("loadMesh returned an invalid mesh: ") + error.what());
+  }
+  return 0;
+}
