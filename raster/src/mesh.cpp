@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 
 namespace spir {
@@ -91,6 +93,21 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name,
   return cv::imread((directory / name.C_Str()).string(), cv::IMREAD_COLOR);
 }
 
+// Assimp picks its importer by the extension. Only the formats robots are
+// described in are handed to it: the others' importers were not fuzzed, and
+// the PLY one loops for ever on some damaged files (found by the mesh fuzz
+// target on Debian's Assimp 5.2).
+void checkMeshFormat(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* accepted : {".stl", ".obj", ".dae", ".gltf", ".glb"}) {
+    if (extension == accepted) return;
+  }
+  throw MeshError(path.string() + ": mesh format '" + extension +
+                  "' is not accepted (use STL, OBJ, Collada or glTF)");
+}
+
 }  // namespace
 
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
@@ -103,6 +120,7 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
     throw MeshError(what + ": larger than the mesh budget of " + std::to_string(options.max_bytes) +
                     " bytes");
   }
+  checkMeshFormat(path);
   Assimp::Importer importer;
   // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);

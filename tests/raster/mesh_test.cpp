@@ -84,7 +84,13 @@ TEST(Mesh, LoadsStlAndPly) {
                              "property float y\nproperty float z\nelement face 1\n"
                              "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n"
                              "0 1 1\n3 0 1 2\n");
-  EXPECT_EQ(loadMesh(ply).triangleCount(), 1u);
+  // Refused since the mesh fuzz target made Assimp's PLY importer loop for
+  // ever on a damaged file: only the formats robots are described in load.
+  EXPECT_NE(errorOf([&] { loadMesh(ply); }).find("mesh format '.ply' is not accepted"),
+            std::string::npos);
+  const auto upper = writeFile("TRI.STL", "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+                                          "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n");
+  EXPECT_EQ(loadMesh(upper).triangleCount(), 1u);
 }
 
 // A minimal glTF 2.0 file: one triangle, its buffer embedded as base64.
@@ -118,7 +124,8 @@ TEST(Mesh, BadFilesGiveClearErrors) {
   const auto points = writeFile("points.obj", "v 0 0 0\nv 1 0 0\n");
   EXPECT_NE(errorOf([&] { loadMesh(points); }).find(points.string()), std::string::npos);
   const auto unknown = writeFile("robot.xyz123", "hello");
-  EXPECT_NE(errorOf([&] { loadMesh(unknown); }).find("cannot read mesh"), std::string::npos);
+  EXPECT_NE(errorOf([&] { loadMesh(unknown); }).find("mesh format '.xyz123' is not accepted"),
+            std::string::npos);
   const auto bad_index = writeFile("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
   EXPECT_NE(errorOf([&] { loadMesh(bad_index); }).find(bad_index.string()), std::string::npos);
   EXPECT_NE(errorOf([&] { loadMesh(writeFile("square.obj", kObj), {-1.0}); }).find("unit scale"),

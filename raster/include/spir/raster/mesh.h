@@ -58,11 +58,13 @@ struct MeshLoadOptions {
   std::size_t max_triangles = 4'000'000;
 };
 
-/// Loads OBJ, STL, PLY, Collada (.dae), glTF 2.0 (.gltf, .glb) and what else
-/// Assimp reads, flattening the node hierarchy into one mesh, with diffuse
-/// or base colours and base-colour textures (files beside the mesh, or
-/// embedded). Throws MeshError for a missing, corrupt or empty file, or one
-/// beyond the options' budgets.
+/// Loads STL, OBJ, Collada (.dae) and glTF 2.0 (.gltf, .glb) files, told by
+/// their extension, flattening the node hierarchy into one mesh, with
+/// diffuse or base colours and base-colour textures (files beside the mesh,
+/// or embedded). Other formats are refused: Assimp's importers for them are
+/// not trusted with files from elsewhere (its PLY importer can loop for ever
+/// on a damaged file). Throws MeshError for a missing, corrupt or empty file,
+/// another format, or one beyond the options' budgets.
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
 /// An axis-aligned box centred on the origin with the given full sizes.
