@@ -237,10 +237,8 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   validate(shading);
   // Embree asserts on non-finite rays: a camera pose that would make them is
   // refused here (the camera model's own values are bounded by CameraModel).
-  if (!robot_T_camera.matrix().allFinite() ||
-      robot_T_camera.translation().norm() > kMaxCameraDistance) {
-    throw RasterError("RayCaster::render: the camera pose must be finite and within 1e6 m of the "
-                      "model");
+  if (!robot_T_camera.matrix().allFinite()) {
+    throw RasterError("RayCaster::render: the camera pose must be finite");
   }
   const Impl& m = *impl_;
   const int W = camera.width();
@@ -258,10 +256,13 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     out.key(out.bounds).setTo(0);
   }
   out.bounds = cv::Rect();
+  RenderStats stats;
+  // Rays from farther away lose their origin to float rounding (6 cm at
+  // 1e6 m); the model is not drawn.
+  if (robot_T_camera.translation().norm() > kMaxCameraDistance) return stats;
 
   // Screen bounds of the model: its box's corners projected, or the whole
   // image when a corner is behind the camera.
-  RenderStats stats;
   const Eigen::Isometry3d camera_T_robot = robot_T_camera.inverse();
   cv::Rect region(0, 0, W, H);
   {

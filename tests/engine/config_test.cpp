@@ -170,6 +170,23 @@ TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
   std::filesystem::remove_all(dir);
 }
 
+// Found by the robot-description fuzz target: a mesh path with control bytes
+// or broken UTF-8 came back from the YAML writer as another path.
+TEST(RobotDescription, NamesAndPathsArePlainUtf8) {
+  const auto parse = [](const std::string& from, const std::string& to) {
+    return errorOf([&] { parseRobotDescription(replaced(kRobot, from, to), "robot.yaml", "."); });
+  };
+  const std::string refused = "expected UTF-8 text without control characters";
+  EXPECT_EQ(parse("meshes/ugv.stl", "\"meshes/u\\x07gv.stl\""), "robot.yaml: mesh: " + refused);
+  EXPECT_EQ(parse("test-ugv", "\"te\\x9Bst\""), "robot.yaml: name: " + refused);
+  EXPECT_EQ(parse("ugv.stl", "ugv\xff.stl"), "robot.yaml: mesh: " + refused);
+  EXPECT_EQ(parse("ugv.stl", "ugv\xc0\xaf.stl"), "robot.yaml: mesh: " + refused);  // overlong '/'
+  EXPECT_EQ(parse("ugv.stl", "ugv\xed\xa0\x80.stl"), "robot.yaml: mesh: " + refused);  // surrogate
+  const RobotDescription robot = parseRobotDescription(
+      replaced(kRobot, "test-ugv", "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97"), "robot.yaml", ".");
+  EXPECT_EQ(robot.name, "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97");
+}
+
 TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
   EXPECT_EQ(errorOf([] {
               parseRobotDescription(replaced(kRobot, "wheelbase: 1.1", "wheelbase: -1"),

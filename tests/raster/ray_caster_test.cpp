@@ -279,9 +279,19 @@ TEST(RayCaster, RefusesACameraPoseThatMakesNoRays) {
   RayCaster caster(defaultRobotModel());
   const CameraModel camera = CameraModel::fromVerticalFov(64, 48, 1.0);
   RobotLayer layer;
+  Eigen::Isometry3d near_front = Eigen::Isometry3d::Identity();
+  near_front.translation() = Eigen::Vector3d(0.5, 0.0, -5.0);
+  caster.render(camera, near_front, {}, layer);
+  ASSERT_GT(cv::countNonZero(layer.alpha > 0.5f), 0);
+  // Too far for a float ray (the engine met this when a background camera
+  // lay 2e6 m from the robot, found by fuzzing): nothing is drawn, and what
+  // the last frame drew is cleared.
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
   far.translation() = Eigen::Vector3d(1e20, 0.0, 0.0);
-  EXPECT_THROW(caster.render(camera, far, {}, layer), RasterError);
+  const RenderStats stats = caster.render(camera, far, {}, layer);
+  EXPECT_EQ(stats.primary_rays, 0u);
+  EXPECT_EQ(layer.bounds.area(), 0);
+  EXPECT_EQ(cv::countNonZero(layer.alpha > 0.0f), 0);
   Eigen::Isometry3d nan = Eigen::Isometry3d::Identity();
   nan.linear()(0, 0) = std::nan("");
   EXPECT_THROW(caster.render(camera, nan, {}, layer), RasterError);

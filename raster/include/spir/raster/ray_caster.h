@@ -96,9 +96,10 @@ class RayCaster {
 
   /// Renders the model as seen by `camera`, placed in R by robot_T_camera
   /// (camera frame C to R). Clears what the previous frame wrote in `out`.
-  /// Throws RasterError for a non-finite pose or one farther than
-  /// kMaxCameraDistance from the model (rays Embree cannot take), and for an
-  /// error Embree reported while rendering (the layer is then incomplete).
+  /// A camera farther than kMaxCameraDistance from the model sees nothing
+  /// (the layer is left empty). Throws RasterError for a non-finite pose
+  /// (rays Embree cannot take) and for an error Embree reported while
+  /// rendering (the layer is then incomplete).
   /// Throws std::invalid_argument for shading that fails validate().
   RenderStats render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                      const ShadingSettings& shading, RobotLayer& out) const;
