@@ -8,6 +8,7 @@ add_library(spir_engine
   src/image_cache.cpp
   src/jpeg.cpp
   src/link_model.cpp
+  src/link_scenario.cpp
   src/pose.cpp
   src/pose_history.cpp
   src/prediction.cpp

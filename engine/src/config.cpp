@@ -1,5 +1,7 @@
 #include "spir/engine/config.h"
 
+#include "yaml_field.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -12,151 +14,9 @@
 namespace spir {
 namespace {
 
-// Names and paths: well-formed UTF-8 (shortest forms, no surrogates) and no
-// control characters, so that what is read writes back as it was.
-bool isPlainText(const std::string& text) {
-  for (std::size_t i = 0; i < text.size();) {
-    const auto byte = static_cast<unsigned char>(text[i]);
-    if (byte < 0x80) {
-      if (byte < 0x20 || byte == 0x7F) return false;
-      ++i;
-      continue;
-    }
-    const int length = byte >= 0xF0 ? 4 : byte >= 0xE0 ? 3 : byte >= 0xC2 ? 2 : 0;
-    if (length == 0 || byte > 0xF4 || i + length > text.size()) return false;
-    char32_t code = byte & (0x7F >> length);
-    for (int k = 1; k < length; ++k) {
-      const auto next = static_cast<unsigned char>(text[i + k]);
-      if ((next & 0xC0) != 0x80) return false;
-      code = (code << 6) | (next & 0x3F);
-    }
-    const char32_t smallest = length == 2 ? 0x80 : length == 3 ? 0x800 : 0x10000;
-    if (code < smallest || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
-    if (code >= 0x80 && code < 0xA0) return false;  // C1 controls
-    i += length;
-  }
-  return true;
-}
-
-// A YAML node with the dotted key path that reached it, so that every error
-// can say where it is.
-struct Field {
-  const std::string& source;
-  YAML::Node node;
-  std::string key;
-
-  [[noreturn]] void fail(const std::string& problem) const {
-    throw ConfigError(source, key, problem);
-  }
-
-  bool has(const std::string& name) const { return node.IsMap() && node[name].IsDefined(); }
-
-  Field child(const std::string& name) const {
-    const std::string path = key.empty() ? name : key + "." + name;
-    if (!node.IsMap()) fail("expected a mapping");
-    const YAML::Node value = node[name];
-    if (!value.IsDefined() || value.IsNull()) throw ConfigError(source, path, "missing");
-    return {source, value, path};
-  }
-
-  double number() const {
-    if (!node.IsScalar()) fail("expected a number");
-    double value = 0.0;
-    try {
-      value = node.as<double>();
-    } catch (const YAML::Exception&) {
-      fail("expected a number, got '" + node.Scalar() + "'");
-    }
-    if (!std::isfinite(value)) fail("must be finite");
-    return value;
-  }
-
-  double positive() const {
-    const double value = number();
-    if (!(value > 0.0)) fail("must be a positive number (got " + node.Scalar() + ")");
-    return value;
-  }
-
-  int positiveInt() const {
-    if (!node.IsScalar()) fail("expected an integer");
-    int value = 0;
-    try {
-      value = node.as<int>();
-    } catch (const YAML::Exception&) {
-      fail("expected an integer, got '" + node.Scalar() + "'");
-    }
-    if (value <= 0) fail("must be a positive integer (got " + node.Scalar() + ")");
-    return value;
-  }
-
-  std::string text() const {
-    if (!node.IsScalar()) fail("expected a string");
-    if (!isPlainText(node.Scalar())) {
-      fail("expected UTF-8 text without control characters");
-    }
-    return node.Scalar();
-  }
-
-  std::vector<double> numbers(std::size_t min_size, std::size_t max_size) const {
-    if (!node.IsSequence()) fail("expected a list of numbers");
-    if (node.size() < min_size || node.size() > max_size) {
-      fail("expected " +
-           (min_size == max_size ? std::to_string(min_size)
-                                 : std::to_string(min_size) + " to " + std::to_string(max_size)) +
-           " numbers, got " + std::to_string(node.size()));
-    }
-    std::vector<double> values;
-    for (std::size_t i = 0; i < node.size(); ++i) {
-      values.push_back(Field{source, node[i], key + "[" + std::to_string(i) + "]"}.number());
-    }
-    return values;
-  }
-
-  Eigen::Vector3d vector3() const {
-    const std::vector<double> v = numbers(3, 3);
-    return {v[0], v[1], v[2]};
-  }
-
-  // A ROS matrix: {rows, cols, data}.
-  std::vector<double> matrix(int rows, int cols) const {
-    if (child("rows").positiveInt() != rows || child("cols").positiveInt() != cols) {
-      fail("expected a " + std::to_string(rows) + "x" + std::to_string(cols) + " matrix");
-    }
-    const std::size_t n = static_cast<std::size_t>(rows * cols);
-    return child("data").numbers(n, n);
-  }
-};
-
-YAML::Node parseYaml(const std::string& text, const std::string& source) {
-  try {
-    YAML::Node root = YAML::Load(text);
-    if (!root.IsMap()) throw ConfigError(source, "", "expected a YAML mapping at the top level");
-    return root;
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(
-        source, "", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
-}
-
-std::string readFile(const std::filesystem::path& path) {
-  // Refused unread: a device or FIFO (/dev/zero never ends) and a file
-  // larger than any configuration.
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) {
-    throw ConfigError(path.string(), "",
-                      std::filesystem::exists(path, error) ? "not a regular file" : "cannot open file");
-  }
-  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
-  if (error || bytes > kMaxConfigBytes) {
-    throw ConfigError(path.string(), "",
-                      "larger than " + std::to_string(kMaxConfigBytes >> 20) + " MiB");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path.string(), "", "cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using detail::Field;
+using detail::parseYaml;
+using detail::readFileBounded;
 
 void writeFile(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
@@ -179,6 +39,10 @@ ConfigError::ConfigError(std::string source, std::string key, const std::string&
     : std::runtime_error(source + ": " + (key.empty() ? "" : key + ": ") + problem),
       source_(std::move(source)),
       key_(std::move(key)) {}
+
+std::string readConfigFile(const std::filesystem::path& path) {
+  return readFileBounded(path);
+}
 
 CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source) {
   const Field root{source, parseYaml(yaml_text, source), ""};
@@ -216,7 +80,7 @@ CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& sou
 }
 
 CameraModel loadCameraInfo(const std::filesystem::path& path) {
-  return parseCameraInfo(readFile(path), path.string());
+  return parseCameraInfo(readConfigFile(path), path.string());
 }
 
 std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camera_name) {
@@ -341,7 +205,7 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
 }
 
 RobotDescription loadRobotDescription(const std::filesystem::path& path) {
-  return parseRobotDescription(readFile(path), path.string(), path.parent_path());
+  return parseRobotDescription(readConfigFile(path), path.string(), path.parent_path());
 }
 
 std::string toRobotDescriptionYaml(const RobotDescription& robot,

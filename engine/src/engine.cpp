@@ -211,6 +211,7 @@ void Engine::plan(StationTime now, FrameWork& work) {
   work.view = currentView();
   const EngineView& view = *work.view;
   const RobotTime robot_now = settings_.clock.toRobot(now);
+  poses_.expectNow(robot_now);
 
   const std::optional<RobotState> latest = poses_.newest();
   Selection selection;
@@ -267,6 +268,7 @@ void Engine::plan(StationTime now, FrameWork& work) {
   hud.pose_age = (robot_now - latest->stamp).count();
   const RecordPtr newest = records_.newest();
   hud.newest_image_age = newest ? (robot_now - newest->stamp).count() : 0.0;
+  if (newest) info.newest_image_stamp = newest->stamp;
   hud.zoom = info.zoom->s;
   hud.link.assign(view.settings.link_label);
   hud.fallback = selection.fallback();

@@ -3,6 +3,7 @@
 #include "spir/engine/jpeg.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace spir {
@@ -17,9 +18,15 @@ void validate(const StreamSettings& s) {
       !probability(s.burst.p_enter) || !probability(s.burst.p_leave)) {
     throw std::invalid_argument("link: probabilities must lie in [0, 1]");
   }
-  if (s.interval.count() < 0 || s.latency.count() < 0 || s.jitter.count() < 0 ||
-      s.reorder_delay.count() < 0 || s.duplicate_delay.count() < 0 || !(s.bit_rate >= 0.0)) {
-    throw std::invalid_argument("link: times and bit rate must not be negative");
+  const auto time = [](Seconds t) { return t.count() >= 0.0 && t.count() <= kMaxLinkSeconds; };
+  if (!time(s.interval) || !time(s.latency) || !time(s.jitter) || !time(s.reorder_delay) ||
+      !time(s.duplicate_delay) || !(s.bit_rate >= 0.0 && std::isfinite(s.bit_rate))) {
+    throw std::invalid_argument("link: times must lie in [0, 86400] s and the bit rate be >= 0");
+  }
+  for (const OutageWindow& w : s.outages) {
+    if (!std::isfinite(toSeconds(w.begin)) || !std::isfinite(toSeconds(w.end)) || !(w.begin < w.end)) {
+      throw std::invalid_argument("link: an outage needs finite begin < end");
+    }
   }
 }
 

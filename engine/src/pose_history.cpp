@@ -88,12 +88,27 @@ PoseHistory::PoseHistory(const Options& options) : options_(options) {
   }
 }
 
+void PoseHistory::expectNow(RobotTime robot_now) {
+  if (isFinite(robot_now)) expected_now_.store(toSeconds(robot_now), std::memory_order_relaxed);
+}
+
+std::optional<RobotTime> PoseHistory::aheadLimit() const {
+  std::shared_lock lock(mutex_);
+  if (samples_.empty()) return std::nullopt;
+  return aheadLimitLocked();
+}
+
+RobotTime PoseHistory::aheadLimitLocked() const {
+  const RobotTime expected = robotTime(expected_now_.load(std::memory_order_relaxed));
+  return std::max(samples_.back().stamp, expected) + options_.max_jump;
+}
+
 bool PoseHistory::offTimeline(const RobotState& state, StateInsert& outcome) {
   if (samples_.empty()) return false;
   const RobotTime newest = samples_.back().stamp;
   if (state.stamp < newest - options_.span) {
     outcome = StateInsert::kTooOld;
-  } else if (state.stamp > newest + options_.max_jump) {
+  } else if (state.stamp > aheadLimitLocked()) {
     outcome = StateInsert::kFarFuture;
   } else {
     jumped_.clear();  // the held timeline goes on: no clock jump

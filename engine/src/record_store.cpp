@@ -109,8 +109,8 @@ RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHi
   if (!isFinite(message.stamp)) return finish({RecordInsert::kNonFiniteStamp, 0, {}});
   if (message.jpeg.size() > options_.max_bytes) return finish({RecordInsert::kTooLarge, 0, {}});
   // One image stamped 1e9 s would stay the newest, and the background, for good.
-  if (const std::optional<RobotState> newest = poses ? poses->newest() : std::nullopt;
-      newest && message.stamp > newest->stamp + poses->options().max_jump) {
+  if (const std::optional<RobotTime> limit = poses ? poses->aheadLimit() : std::nullopt;
+      limit && message.stamp > *limit) {
     return finish({RecordInsert::kFarFuture, 0, {}});
   }
   if (const PoseDefect d = checkPose(message.robot_T_camera); d != PoseDefect::kNone) {

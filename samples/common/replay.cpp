@@ -33,7 +33,8 @@ constexpr const char* kFrameColumns[] = {
     "robot_yaw", "d",          "theta",     "zoom",         "crop_x",     "crop_y",       "crop_w",
     "crop_h",    "origin_u",   "origin_v",  "bbox_u0",      "bbox_v0",    "bbox_u1",      "bbox_v1",
     "robot_px",  "prediction", "horizon",   "received_x",   "received_y", "received_yaw", "true_x",
-    "true_y",    "true_yaw",   "err_pos",   "err_yaw",      "err_px",     "frame_ms"};
+    "true_y",    "true_yaw",   "err_pos",   "err_yaw",      "err_px",     "stale",
+    "newest_image_stamp", "frame_ms"};
 
 std::string joinColumns() {
   std::string header;
@@ -206,6 +207,10 @@ Condition conditionFor(const std::string& name, const ReplayOptions& o) {
     for (const std::string& p : replayPresets()) known += (known.empty() ? "" : ", ") + p;
     throw std::invalid_argument("unknown preset '" + name + "' (known: " + known + ")");
   }
+  if (o.link) {  // a scenario file replaces every condition's link
+    c.link = o.link->link.name;
+    c.label = c.label.substr(0, c.label.find(" | ")) + " | link " + c.link;
+  }
   return c;
 }
 
@@ -224,6 +229,11 @@ double percentile(std::vector<double> values, double p) {
   return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
 }
 
+json channelStats(const ChannelStats& c) {
+  return {{"offered", c.offered}, {"sent", c.sent},           {"lost", c.lost},
+          {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"delivered", c.delivered}};
+}
+
 // One condition: its link, its engine (or the front view), its frames.csv.
 class Run {
  public:
@@ -233,7 +243,7 @@ class Run {
         log_(log),
         robot_(robot),
         options_(options),
-        link_(linkPreset(condition.link), options.seed) {
+        link_(options.link ? options.link->link : linkPreset(condition.link), options.seed) {
     fs::create_directories(out_dir);
     csv_path_ = out_dir / "frames.csv";
     summary_path_ = out_dir / "summary.json";
@@ -244,6 +254,7 @@ class Run {
     // What the link delivers, and when.
     std::vector<RobotTime> pose_stamps;
     for (const RobotState& s : log.poses) pose_stamps.push_back(s.stamp);
+    if (options.link) clock_jump_ = options.link->clock_jump;
     std::vector<RobotTime> image_stamps;
     std::vector<std::size_t> image_bytes;
     const bool sized = link_.settings().images.bit_rate > 0.0;
@@ -294,9 +305,11 @@ class Run {
       const Arrival& a = arrivals_[next_];
       if (a.stream == Stream::kPoses) {
         ++poses_received_;
-        const RobotState& state = log_.poses[a.index];
+        RobotState state = log_.poses[a.index];
+        if (clock_jump_) state.stamp = clock_jump_->apply(state.stamp);
         if (engine_) {
-          if (engine_->pushState(state) != StateInsert::kStored) ++poses_rejected_;
+          const StateInsert outcome = engine_->pushState(state);
+          if (outcome != StateInsert::kStored) ++poses_rejected_[toString(outcome)];
         } else if (!newest_pose_ || newest_pose_->stamp < state.stamp) {
           newest_pose_ = state;
         }
@@ -308,9 +321,9 @@ class Run {
           sized_jpegs_.empty() ? jpegAtLinkQuality(image) : sized_jpegs_[a.index];
       if (jpeg.empty()) continue;  // refused from the log (counted)
       if (engine_) {
-        const RecordStore::InsertResult r =
-            engine_->pushImage({image.stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera,
-                                image.world_T_robot});
+        const RobotTime stamp = clock_jump_ ? clock_jump_->apply(image.stamp) : image.stamp;
+        const RecordStore::InsertResult r = engine_->pushImage(
+            {stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera, image.world_T_robot});
         if (!r.ok()) ++rejected_[toString(r.outcome)];
       } else if (!front_ || front_stamp_ < image.stamp) {
         const JpegDecodeResult decoded = decodeJpeg(jpeg, JpegLimits{});
@@ -350,6 +363,11 @@ class Run {
         writeTruthFields(info, clock().toRobot(now), row);
       }
       row.set("robot_px", std::to_string(info.robot_pixels));
+      row.set("stale", info.stale ? "1" : "0");
+      if (info.has_background) {
+        row.set("newest_image_stamp", num(toSeconds(info.newest_image_stamp), 4));
+        stale_frames_ += info.stale ? 1 : 0;
+      }
     } else {
       const auto started = std::chrono::steady_clock::now();
       renderFront(now, out);
@@ -393,7 +411,27 @@ class Run {
                     {"rejected", rejected_total},
                     {"rejected_by_reason", rejected},
                     {"rejected_in_log", in_log}};
-    s["poses"] = {{"received", poses_received_}, {"rejected", poses_rejected_}};
+    std::uint64_t poses_rejected = 0;
+    for (const auto& [reason, count] : poses_rejected_) poses_rejected += count;
+    s["poses"] = {{"received", poses_received_},
+                  {"rejected", poses_rejected},
+                  {"rejected_by_reason", poses_rejected_},
+                  {"clock_jumps_followed", engine_ ? engine_->poses().switches() : 0}};
+    s["stale_frames"] = stale_frames_;
+    s["link_stats"] = {{"images", channelStats(link_.channel(Stream::kImages).stats())},
+                       {"poses", channelStats(link_.channel(Stream::kPoses).stats())}};
+    for (std::size_t i = next_; i < arrivals_.size(); ++i) {  // after the last frame
+      json& stream = s["link_stats"][arrivals_[i].stream == Stream::kImages ? "images" : "poses"];
+      stream["arrived_after_end"] = stream.value("arrived_after_end", 0) + 1;
+    }
+    for (const char* stream : {"images", "poses"}) {
+      if (!s["link_stats"][stream].contains("arrived_after_end")) {
+        s["link_stats"][stream]["arrived_after_end"] = 0;
+      }
+    }
+    if (clock_jump_) {
+      s["clock_jump"] = {{"at", toSeconds(clock_jump_->at)}, {"by", clock_jump_->by.count()}};
+    }
     s["commands"] = {{"pushed", commands_pushed_},
                      {"rejected", commands_rejected_},
                      {"uplink_delay_s", link_.settings().command_delay.count()},
@@ -558,10 +596,15 @@ class Run {
             {"max", percentile(values, 1.0)}};
   }
 
+  // The log id of the image the engine holds at `stamp` (the stamp pushed:
+  // after a clock jump, the jumped one).
   std::optional<std::uint64_t> imageIdAt(RobotTime stamp) const {
-    const auto it = std::lower_bound(log_.images.begin(), log_.images.end(), stamp,
+    if (clock_jump_ && stamp >= clock_jump_->at + clock_jump_->by) stamp -= clock_jump_->by;
+    // To a microsecond: undoing a jump rounds.
+    const Seconds tolerance(1e-6);
+    const auto it = std::lower_bound(log_.images.begin(), log_.images.end(), stamp - tolerance,
                                      [](const LogImage& i, RobotTime t) { return i.stamp < t; });
-    if (it == log_.images.end() || it->stamp != stamp) return std::nullopt;
+    if (it == log_.images.end() || abs(it->stamp - stamp) > tolerance) return std::nullopt;
     return it->id;
   }
 
@@ -645,7 +688,9 @@ class Run {
   std::uint64_t images_received_ = 0;
   std::map<std::string, std::uint64_t> rejected_in_log_;  // the log's bytes refused
   std::uint64_t poses_received_ = 0;
-  std::uint64_t poses_rejected_ = 0;
+  std::map<std::string, std::uint64_t> poses_rejected_;  // by reason
+  std::optional<ClockJump> clock_jump_;                   // the scenario's, if any
+  std::uint64_t stale_frames_ = 0;
   std::uint64_t commands_pushed_ = 0;
   std::uint64_t commands_rejected_ = 0;
   std::vector<double> error_position_;

@@ -16,12 +16,17 @@
 // C selects in-view backgrounds with robot-centred zoom unless told
 // otherwise (the paper's literal rule: selection distance, zoom paper).
 //
+// A link scenario file (ReplayOptions::link, docs/link-faults.md) replaces
+// the presets' links, faults and all; summary.json then counts what the link
+// did (link_stats) and every rejection by reason, for images and poses.
+//
 // Outputs in ReplayOptions::out: frames.csv, summary.json, stills/ and the
 // video; with side_by_side one folder per condition for the CSV and summary,
 // and A | B | C | D in one video and in the stills.
 
 #include "log.h"
 
+#include <spir/engine/config.h>
 #include <spir/engine/engine.h>
 
 #include <nlohmann/json.hpp>
@@ -61,6 +66,10 @@ struct ReplayOptions {
   std::optional<bool> ghost;                 ///< overrides C's and D's ghost
   double distance_threshold = 8.0;   ///< m, the distance rule's D
   std::uint64_t seed = 7;            ///< of the link model
+  /// Replaces every condition's link preset (spir_replay --link FILE), and
+  /// steps the robot's clock if the scenario says so: the stamps of the
+  /// poses and images pushed from then on carry the jump.
+  std::optional<LinkScenario> link;
   bool progress = false;             ///< a progress line on stderr
 };
 

@@ -36,7 +36,13 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
               s["records"]["received"].get<int>(), s["records"]["rejected"].get<int>(),
               s["records"]["rejected_in_log"].get<int>());
   for (const auto& [reason, count] : s["records"]["rejected_by_reason"].items()) {
-    std::printf("%-14s   rejected: %s x%d\n", "", reason.c_str(), count.get<int>());
+    std::printf("%-14s   image rejected: %s x%d\n", "", reason.c_str(), count.get<int>());
+  }
+  for (const auto& [reason, count] : s["poses"]["rejected_by_reason"].items()) {
+    std::printf("%-14s   pose rejected: %s x%d\n", "", reason.c_str(), count.get<int>());
+  }
+  if (s["stale_frames"].get<int>() > 0) {
+    std::printf("%-14s   STALE shown in %d frames\n", "", s["stale_frames"].get<int>());
   }
   if (s["truth_error"].is_null()) return;
   const auto& e = s["truth_error"];
@@ -89,6 +95,10 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
       ->capture_default_str()->check(CLI::Range(0.01, 1e4));
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
+  std::string link;
+  app.add_option("--link", link,
+                 "a link scenario YAML replacing every condition's link (docs/link-faults.md)")
+      ->check(CLI::ExistingFile);
   int threads = 0;
   app.add_option("--threads", threads, "threads the engine may use, [0, 256] (0: one per core)")
       ->capture_default_str()->check(CLI::Range(0, 256));
@@ -116,6 +126,14 @@ int main(int argc, char** argv) {
   if (!ghost.empty()) o.ghost = ghost == "on";
   o.out = out;
   o.video = video;
+  if (!link.empty()) {
+    try {
+      o.link = spir::loadLinkScenario(link);
+    } catch (const spir::ConfigError& e) {
+      std::fprintf(stderr, "spir_replay: --link: %s\n", e.what());
+      return 2;
+    }
+  }
   o.robot = robot;
   o.progress = true;
   try {

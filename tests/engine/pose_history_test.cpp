@@ -234,6 +234,27 @@ TEST(PoseHistory, OneFarFutureStampIsRefusedAndCostsNothingElse) {
   EXPECT_EQ(history.switches(), 0u);
 }
 
+// Found by the 10 s outage scenario: the first sample after an outage longer
+// than max_jump was refused as far-future, and the view waited for a clock
+// jump's run to come back. The receiver's clock says the robot's moved on.
+TEST(PoseHistory, AnOutageLongerThanMaxJumpIsNoJump) {
+  PoseHistory blind;
+  PoseHistory told;
+  for (int i = 0; i < 50; ++i) {
+    blind.insert(at(0.02 * i));
+    told.insert(at(0.02 * i));
+  }
+  told.expectNow(robotTime(13.0));  // 12 s later by the station's clock
+  EXPECT_EQ(blind.insert(at(12.5)), StateInsert::kFarFuture);
+  EXPECT_EQ(told.insert(at(12.5)), StateInsert::kStored);
+  EXPECT_DOUBLE_EQ(toSeconds(*told.aheadLimit()), 13.0 + told.options().max_jump.count());
+  // The estimate widens the window; it does not let 1e9 s in.
+  EXPECT_EQ(told.insert(at(1e9)), StateInsert::kFarFuture);
+  told.expectNow(robotTime(std::nan("")));  // ignored
+  EXPECT_DOUBLE_EQ(toSeconds(*told.aheadLimit()), 13.0 + told.options().max_jump.count());
+  EXPECT_FALSE(PoseHistory{}.aheadLimit().has_value());
+}
+
 TEST(PoseHistory, AFarFutureFirstSampleIsReplacedByTheRealTimeline) {
   PoseHistory history;
   ASSERT_EQ(history.insert(at(1e9)), StateInsert::kStored);  // nothing to compare it with

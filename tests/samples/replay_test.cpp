@@ -8,6 +8,9 @@
 
 #include "test_support.h"
 
+#include <spir/engine/config.h>
+#include <spir/raster/compositor.h>
+
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -337,6 +340,186 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
 
 // Hardening, defect 10: the position error scanned the whole centre line per
 // pose (a 2.6M-row poses.csv did not finish). The grid search is exact.
+// The link scenarios of samples/spir_replay/faults through the replay of the
+// shared drive (paper-spir underneath: images every 1.4 s, 1.9 s late; poses
+// every 0.02 s, 0.5 s late; clocks aligned, so a frame's t is robot time).
+class LinkFaults : public Replay {
+ protected:
+  static constexpr double kFrame = 0.05;  // s, at 20 fps
+  struct Result {
+    nlohmann::json summary;
+    std::vector<std::map<std::string, std::string>> rows;
+  };
+
+  static Result replay(const std::string& scenario) {
+    ReplayOptions o = options("fault_" + scenario);
+    o.preset = "paper-spir";
+    o.width = 320;
+    o.height = 240;
+    o.fps = 1.0 / kFrame;
+    o.link = loadLinkScenario(fs::path(SPIR_FAULTS_DIR) / (scenario + ".yaml"));
+    Result r;
+    r.summary = runReplay(o);
+    r.rows = readFrames(o.out / "frames.csv");
+    EXPECT_EQ(r.summary["link"], o.link->link.name);
+    return r;
+  }
+
+  static double at(const std::map<std::string, std::string>& row, const char* column) {
+    return std::stod(row.at(column));
+  }
+
+  // The HUD says STALE exactly when the documented thresholds say so
+  // (CompositorSettings: pose older than 1.5 s, newest image older than 6 s).
+  static void expectStaleFollowsTheThresholds(const Result& r) {
+    const CompositorSettings thresholds;
+    int checked = 0;
+    for (const auto& row : r.rows) {
+      if (row.at("record_id").empty()) continue;
+      const double t = at(row, "t");
+      const double pose_age = t - at(row, "pose_stamp");
+      const double image_age = t - at(row, "newest_image_stamp");
+      if (std::abs(pose_age - thresholds.pose_stale_after) < 1e-3 ||
+          std::abs(image_age - thresholds.image_stale_after) < 1e-3) {
+        continue;  // on the threshold, to the CSV's 4 decimals
+      }
+      const bool expected =
+          pose_age > thresholds.pose_stale_after || image_age > thresholds.image_stale_after;
+      EXPECT_EQ(row.at("stale") == "1", expected) << "t " << t;
+      ++checked;
+    }
+    EXPECT_GT(checked, 500);
+  }
+
+  static std::uint64_t count(const nlohmann::json& reasons, const std::string& reason) {
+    return reasons.contains(reason) ? reasons[reason].get<std::uint64_t>() : 0;
+  }
+};
+
+TEST_F(LinkFaults, AllScenarioFilesParse) {
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(SPIR_FAULTS_DIR)) {
+    EXPECT_NO_THROW(loadLinkScenario(entry.path())) << entry.path();
+    ++files;
+  }
+  EXPECT_EQ(files, 5);
+}
+
+// 10 s without a message: STALE within one frame of the pose threshold after
+// the last pose, the pose back within its latency of the end, and STALE gone
+// within one image interval (plus the image latency) of it.
+TEST_F(LinkFaults, OutageGoesStaleOnTimeAndRecovers) {
+  const Result r = replay("outage_10s");
+  double last_before = 0.0;
+  for (const RobotState& s : readLog(log_dir_).poses) {
+    if (toSeconds(s.stamp) < 15.0) last_before = std::max(last_before, toSeconds(s.stamp));
+  }
+  std::optional<double> first_stale, pose_back, last_stale;
+  for (const auto& row : r.rows) {
+    const double t = at(row, "t");
+    if (t > 15.0 && row.at("stale") == "1") {  // (before the first arrivals, too)
+      if (!first_stale) first_stale = t;
+      last_stale = t;
+    }
+    if (!pose_back && !row.at("pose_stamp").empty() && at(row, "pose_stamp") >= 25.0) pose_back = t;
+  }
+  ASSERT_TRUE(first_stale && pose_back && last_stale);
+  const double threshold = CompositorSettings{}.pose_stale_after;
+  EXPECT_GT(*first_stale - last_before, threshold);
+  EXPECT_LE(*first_stale - last_before, threshold + kFrame + 1e-6);
+  EXPECT_LE(*pose_back, 25.0 + 0.02 + 0.5 + kFrame + 1e-6);
+  EXPECT_LT(*last_stale, 25.0 + 1.4 + 1.9 + kFrame);
+  expectStaleFollowsTheThresholds(r);
+  const nlohmann::json& link = r.summary["link_stats"];
+  EXPECT_EQ(link["poses"]["lost"], 500);  // 10 s at 50 Hz
+  EXPECT_GE(link["images"]["lost"].get<int>(), 7);
+  EXPECT_EQ(r.summary["records"]["rejected"], 0);
+  EXPECT_EQ(r.summary["poses"]["rejected"], 0);
+}
+
+TEST_F(LinkFaults, ThirtyPercentLossIsAbsorbed) {
+  const Result r = replay("loss_30");
+  const nlohmann::json& poses = r.summary["link_stats"]["poses"];
+  const double kept = poses["delivered"].get<double>() / poses["sent"].get<double>();
+  EXPECT_NEAR(kept, 0.7, 0.03);
+  const nlohmann::json& images = r.summary["link_stats"]["images"];
+  EXPECT_EQ(r.summary["poses"]["received"].get<int>(),
+            poses["delivered"].get<int>() - poses["arrived_after_end"].get<int>());
+  EXPECT_EQ(r.summary["records"]["received"].get<int>(),
+            images["delivered"].get<int>() - images["arrived_after_end"].get<int>());
+  EXPECT_EQ(r.summary["frames"].get<int>(), static_cast<int>(r.rows.size()));
+  expectStaleFollowsTheThresholds(r);
+}
+
+// Copies are rejected as duplicates and counted, one for one with the link's.
+TEST_F(LinkFaults, DuplicatesAreCountedByReason) {
+  const Result r = replay("duplicates");
+  const nlohmann::json& link = r.summary["link_stats"];
+  ASSERT_GT(link["images"]["duplicated"].get<int>(), 0);
+  ASSERT_GT(link["poses"]["duplicated"].get<int>(), 100);
+  // Every copy that arrived before the replay ended (its last arrivals may
+  // be copies or originals: between the two counts).
+  for (const char* stream : {"images", "poses"}) {
+    const nlohmann::json& rejected = std::string(stream) == "images" ? r.summary["records"]
+                                                                     : r.summary["poses"];
+    const std::string reason = std::string(stream) == "images"
+                                   ? toString(RecordInsert::kDuplicate)
+                                   : toString(StateInsert::kDuplicate);
+    const std::uint64_t duplicated = link[stream]["duplicated"].get<std::uint64_t>();
+    const std::uint64_t late = link[stream]["arrived_after_end"].get<std::uint64_t>();
+    const std::uint64_t counted = count(rejected["rejected_by_reason"], reason);
+    EXPECT_LE(counted, duplicated) << stream;
+    EXPECT_GE(counted + late, duplicated) << stream;
+    EXPECT_EQ(rejected["rejected"].get<std::uint64_t>(), counted) << stream;  // nothing else
+  }
+  EXPECT_EQ(r.summary["stale_frames"], 0);
+}
+
+// Overtaken messages are taken in stamp order: nothing refused, and the
+// newest pose shown never goes back in time.
+TEST_F(LinkFaults, ReorderedMessagesAreTakenInStampOrder) {
+  const Result r = replay("reorder");
+  const nlohmann::json& link = r.summary["link_stats"];
+  EXPECT_GT(link["images"]["reordered"].get<int>(), 0);
+  EXPECT_GT(link["poses"]["reordered"].get<int>(), 100);
+  EXPECT_EQ(r.summary["records"]["rejected"], 0);
+  EXPECT_EQ(r.summary["poses"]["rejected"], 0);
+  double newest = -1.0;
+  for (const auto& row : r.rows) {
+    if (row.at("pose_stamp").empty()) continue;
+    EXPECT_GE(at(row, "pose_stamp"), newest) << "t " << row.at("t");
+    newest = at(row, "pose_stamp");
+  }
+  expectStaleFollowsTheThresholds(r);
+}
+
+// The robot's clock steps an hour at 20 s: the first switch_after - 1 states
+// of the new timeline are refused as far-future, the next one completes the
+// jump, and the view follows within those 25 pose intervals plus the latency.
+TEST_F(LinkFaults, ClockJumpIsFollowedAfterAConsistentRun) {
+  const Result r = replay("clock_jump");
+  const std::size_t run = PoseHistory::Options{}.switch_after;
+  EXPECT_EQ(count(r.summary["poses"]["rejected_by_reason"], toString(StateInsert::kFarFuture)),
+            run - 1);
+  EXPECT_EQ(r.summary["poses"]["clock_jumps_followed"], 1);
+  std::optional<double> followed;
+  for (const auto& row : r.rows) {
+    if (row.at("pose_stamp").empty()) continue;
+    if (!followed && at(row, "pose_stamp") >= 3620.0) followed = at(row, "t");
+    if (followed) {
+      EXPECT_GE(at(row, "pose_stamp"), 3620.0) << "t " << row.at("t");
+    }
+  }
+  ASSERT_TRUE(followed);
+  EXPECT_LE(*followed, 20.0 + 0.5 + 0.02 * static_cast<double>(run) + kFrame + 1e-6);
+  EXPECT_EQ(r.summary["stale_frames"], 0);
+  for (const auto& row : r.rows) {
+    if (at(row, "t") > 20.0) {
+      EXPECT_FALSE(row.at("record_id").empty()) << "t " << row.at("t");
+    }
+  }
+}
+
 TEST(PolylineDistance, AgreesWithTheFullScanEverywhere) {
   const std::vector<Eigen::Vector2d> line = Course::drivingSchool().centreLine();
   const PolylineDistance distance(line);

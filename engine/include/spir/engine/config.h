@@ -6,6 +6,7 @@
 //   "robot.yaml: kinematics.wheelbase: must be a positive number (got -1)".
 // Loaders are pure functions of their input and thread-safe.
 
+#include "spir/engine/link_model.h"
 #include "spir/engine/pose.h"
 #include "spir/raster/camera.h"
 
@@ -33,6 +34,10 @@ class ConfigError : public std::runtime_error {
   std::string source_;
   std::string key_;
 };
+
+/// The text of a configuration file: a regular file of at most
+/// kMaxConfigBytes, else ConfigError ("not a regular file", "larger than").
+std::string readConfigFile(const std::filesystem::path& path);
 
 // --- camera_info --------------------------------------------------------------
 
@@ -131,5 +136,34 @@ RobotDescription loadRobotDescription(const std::filesystem::path& path);
 /// an empty path for none. Mesh and URDF paths are written as given.
 std::string toRobotDescriptionYaml(const RobotDescription& robot,
                                    const std::filesystem::path& camera_info = {});
+
+// --- link scenarios -------------------------------------------------------------
+
+/// Parses a link scenario (docs/link-faults.md); every key is optional:
+///
+///   name: outage-10s
+///   base: paper-spir              # the preset to start from (default: ideal)
+///   jpeg_quality: 50              # 1..100
+///   clock_offset: 0.0             # s, robot = station + offset
+///   command_delay: 0.5            # s, the uplink
+///   images:                       # and the same keys for poses:
+///     interval: 1.4               # s between sent messages
+///     latency: 1.9                # s
+///     bit_rate: 0                 # bit/s; 0: none
+///     jitter: 0                   # s
+///     loss: 0.3                   # independent loss per sent message
+///     burst: {p_enter: 0, p_leave: 1}
+///     reorder: 0                  # held back by reorder_delay (s)
+///     reorder_delay: 0.3
+///     duplicate: 0                # a copy up to duplicate_delay (s) later
+///     duplicate_delay: 0.05
+///     outages: [[15, 25]]         # robot-time windows [begin, end) that lose all
+///   clock_jump: {at: 20, by: 3600}  # the robot's clock steps (ClockJump)
+///
+/// Throws ConfigError naming the key for an unknown key, a value that is not
+/// finite, or one the link model refuses (probabilities in [0, 1], times in
+/// [0, kMaxLinkSeconds]; offsets and jumps within 1e9 s).
+LinkScenario parseLinkScenario(const std::string& yaml_text, const std::string& source);
+LinkScenario loadLinkScenario(const std::filesystem::path& path);
 
 }  // namespace spir

@@ -120,7 +120,11 @@ struct FrameInfo {
   std::optional<Eigen::Vector2d> origin_px;  ///< R's origin in the output image
   cv::Rect robot_bbox;   ///< bounding box of the robot's drawn pixels (alpha > 0.5)
   int robot_pixels = 0;  ///< pixels with alpha > 0.5
+  /// The HUD's STALE: the newest pose older than pose_stale_after or the
+  /// newest image older than image_stale_after (CompositorSettings), at the
+  /// display time in robot time.
   bool stale = false;
+  RobotTime newest_image_stamp;  ///< of the newest stored image (with a background)
   double render_ms = 0.0;
 
   /// A world point in the output image (through this frame's zoomed view of

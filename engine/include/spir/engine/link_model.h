@@ -19,6 +19,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string>
 #include <string_view>
@@ -39,6 +40,9 @@ struct OutageWindow {
   RobotTime begin;
   RobotTime end;
 };
+
+/// s: the longest interval, latency, jitter or extra delay a channel takes.
+inline constexpr double kMaxLinkSeconds = 86400.0;
 
 struct StreamSettings {
   Seconds interval{0.0};          ///< least time between two sent messages (0: send all)
@@ -63,6 +67,23 @@ struct LinkSettings {
   /// The uplink: how long an operator command takes to reach the robot (fixed,
   /// lossless). The paper gives none; its presets assume the data delay.
   Seconds command_delay{0.0};
+};
+
+/// A fault of the robot's clock, not the link's: every message the robot
+/// stamps at or after `at` (its time before the step) carries a stamp `by`
+/// seconds later. The link model does not apply it; whoever makes the
+/// messages does (the replay, the soak).
+struct ClockJump {
+  RobotTime at;
+  Seconds by{0.0};
+  RobotTime apply(RobotTime stamp) const { return stamp >= at ? stamp + by : stamp; }
+};
+
+/// A link with faults, as a scenario file gives it (config.h,
+/// parseLinkScenario).
+struct LinkScenario {
+  LinkSettings link;
+  std::optional<ClockJump> clock_jump;
 };
 
 /// "paper-spir" and "paper-front" (the paper's Table 1: image interval 1.4 s /
@@ -92,8 +113,9 @@ struct ChannelStats {
 
 class LinkChannel {
  public:
-  /// Throws std::invalid_argument for probabilities outside [0, 1], negative
-  /// times or a negative bit rate.
+  /// Throws std::invalid_argument for probabilities outside [0, 1], times
+  /// outside [0, kMaxLinkSeconds], a negative or non-finite bit rate, or an
+  /// outage that does not end after it begins.
   LinkChannel(const StreamSettings& settings, std::uint64_t seed, ClockOffset clock = {});
 
   /// The robot offers a message of `bytes` at robot time `t` (non-decreasing

@@ -5,7 +5,8 @@
 // sometimes garbage. The history keeps a bounded time span of them sorted by
 // stamp, rejects what it cannot trust with a reason, counts every rejection,
 // is not frozen by one far-future stamp (a sample more than max_jump ahead of
-// the newest is refused; a run of switch_after consistent samples ahead of
+// the newest, or of the receiver's estimate of the robot's time now when that
+// is later, is refused; a run of switch_after consistent samples ahead of
 // the held timeline is a clock jump and replaces it, and so does a run behind
 // a timeline that holds fewer samples than that),
 // and answers queries inside the span by SE(3) interpolation. A query outside
@@ -23,6 +24,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <shared_mutex>
 
@@ -53,7 +55,7 @@ enum class StateInsert {
   kNonUnitRotation,  ///< rotation not orthonormal (or bad homogeneous row)
   kNonFiniteValue,   ///< speed, steering or yaw rate is NaN or infinite
   kOutOfRange,       ///< position beyond 1e6 m, or |speed|, |steering|, |yaw rate| beyond 1e3
-  kFarFuture,        ///< more than max_jump ahead of the newest stored sample
+  kFarFuture,        ///< after aheadLimit(): max_jump past the newest sample or expectNow()
 };
 inline constexpr std::size_t kStateInsertCount = 10;
 static_assert(static_cast<std::size_t>(StateInsert::kFarFuture) + 1 == kStateInsertCount,
@@ -105,6 +107,16 @@ class PoseHistory {
   /// rate. Exact at sample stamps and at the ends of the span.
   StateQuery at(RobotTime stamp) const;
 
+  /// The receiver's estimate of the robot's time now: its station clock
+  /// through the clock offset (Engine::renderFrame gives it every frame).
+  /// A sample is far-future only beyond max_jump after the later of this and
+  /// the newest sample: after an outage longer than max_jump the robot's
+  /// clock has moved on with the station's, and its first sample is no jump.
+  void expectNow(RobotTime robot_now);
+  /// The latest stamp insert() now takes as on the held timeline (empty
+  /// while the history is empty: any stamp).
+  std::optional<RobotTime> aheadLimit() const;
+
   std::optional<RobotState> newest() const;
   std::optional<RobotState> oldest() const;
   std::size_t size() const;
@@ -121,12 +133,14 @@ class PoseHistory {
   // Under the writer lock: true when `state` lies off the held timeline
   // (outcome says why, or kStored when it completed a clock jump).
   bool offTimeline(const RobotState& state, StateInsert& outcome);
+  RobotTime aheadLimitLocked() const;  // under either lock, samples_ not empty
 
   Options options_;
   mutable std::shared_mutex mutex_;
   std::deque<RobotState> samples_;  // sorted by stamp, unique stamps
   std::deque<RobotState> jumped_;   // a run of samples off the held timeline, in arrival order
   std::atomic<std::uint64_t> switches_{0};
+  std::atomic<double> expected_now_{-std::numeric_limits<double>::infinity()};  // s, robot time
   std::array<std::atomic<std::uint64_t>, kStateInsertCount> counts_{};
 };
 

@@ -87,7 +87,7 @@ enum class RecordInsert {
   kTooLarge,         ///< the image alone exceeds the byte budget
   kOlderThanStore,   ///< store full and the image older than all it could evict
   kPoseOutOfRange,   ///< world_T_robot or robot_T_camera farther than 1e6 m
-  kFarFuture,        ///< stamped more than the history's max_jump after its newest state
+  kFarFuture,        ///< stamped after the pose history's aheadLimit()
   kUnsupportedColourSpace,  ///< a CMYK or YCCK JPEG
 };
 inline constexpr std::size_t kRecordInsertCount = 18;
