@@ -90,5 +90,16 @@ if(SPIR_BUILD_SAMPLES)
     TIMEOUT 200 PASS_REGULAR_EXPRESSION "PASS: spir_view" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()
 
+# The soak's short run: a minute of wall time through a faulty link with
+# hostile messages; memory must be flat once the (small) store has filled.
+# Not under a sanitizer, whose own quarantine makes memory grow.
+if(SPIR_BUILD_SAMPLES AND SPIR_SANITIZE STREQUAL "")
+  add_test(NAME Soak.ShortRunHoldsMemoryFlat
+           COMMAND spir_soak --wall 60 --max-records 100
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/soak_short.csv)
+  set_tests_properties(Soak.ShortRunHoldsMemoryFlat PROPERTIES
+    TIMEOUT 180 RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION "spir_soak: PASS")
+endif()
+
 # The installed package from an outside project (the README's embedding promise).
 add_subdirectory(package_consumer)
