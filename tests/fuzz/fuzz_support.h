@@ -8,6 +8,10 @@
 // libFuzzer binary; built otherwise it links replay_main.cpp and runs the
 // files it is given once each (the seed corpus, as a CTest test).
 
+#include <spir/engine/jpeg.h>
+
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -22,6 +26,7 @@
 #include <string>
 #include <string_view>
 #include <unistd.h>
+#include <vector>
 
 namespace spir::fuzz {
 
@@ -61,6 +66,16 @@ inline void writeFile(const std::filesystem::path& path, std::span<const std::ui
 
 inline void writeFile(const std::filesystem::path& path, std::string_view text) {
   writeFile(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+}
+
+/// A 32x24 frame of noise as JPEG (quality 80), encoded once.
+inline const std::vector<std::uint8_t>& smallJpeg() {
+  static const std::vector<std::uint8_t> jpeg = [] {
+    cv::Mat card(24, 32, CV_8UC3);
+    cv::randu(card, 0, 255);
+    return encodeJpeg(card, 80);
+  }();
+  return jpeg;
 }
 
 /// Reads values off the front of the input; past its end every value is 0.
@@ -115,5 +130,33 @@ class Bytes {
 inline std::string asText(std::span<const std::uint8_t> bytes) {
   return std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size());
 }
+
+inline std::string readAll(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// A valid folder of files (a log, a sequence) written once, of which each
+/// input replaces one file, put back afterwards: replace(), then restore().
+class TemplateFiles {
+ public:
+  /// `names` relative to `dir`, which must hold them all by now.
+  TemplateFiles(std::filesystem::path dir, std::vector<std::string> names)
+      : dir_(std::move(dir)), names_(std::move(names)) {
+    for (const std::string& name : names_) originals_.push_back(readAll(dir_ / name));
+  }
+  /// Picks a file by `pick` (modulo their number) and writes `bytes` to it.
+  void replace(std::size_t pick, std::span<const std::uint8_t> bytes) {
+    replaced_ = pick % names_.size();
+    writeFile(dir_ / names_[replaced_], bytes);
+  }
+  void restore() { writeFile(dir_ / names_[replaced_], originals_[replaced_]); }
+
+ private:
+  std::filesystem::path dir_;
+  std::vector<std::string> names_;
+  std::vector<std::string> originals_;
+  std::size_t replaced_ = 0;
+};
 
 }  // namespace spir::fuzz

@@ -19,15 +19,6 @@ using namespace spir;
 
 const CameraModel kValidCamera = CameraModel::fromVerticalFov(32, 24, 1.0);
 
-const std::vector<std::uint8_t>& validJpeg() {
-  static const std::vector<std::uint8_t> jpeg = [] {
-    cv::Mat card(24, 32, CV_8UC3);
-    cv::randu(card, 0, 255);
-    return encodeJpeg(card, 80);
-  }();
-  return jpeg;
-}
-
 RobotState stateAt(double t) {
   RobotState state;
   state.stamp = robotTime(t);
@@ -69,7 +60,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (store.rejected() != (fuzzed.ok() ? 0u : 1u)) fuzz::fail("a rejection was not counted");
 
   const auto valid =
-      store.insert({robotTime(1.5), validJpeg(), kValidCamera, robot_T_camera, std::nullopt}, &poses);
+      store.insert({robotTime(1.5), fuzz::smallJpeg(), kValidCamera, robot_T_camera, std::nullopt}, &poses);
   if (!valid.ok()) fuzz::fail(std::string("a valid frame after the input was refused: ") + valid.detail);
   return 0;
 }

@@ -11,9 +11,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include <array>
 #include <stdexcept>
-#include <string_view>
 
 namespace {
 
@@ -21,14 +19,12 @@ namespace fs = std::filesystem;
 using namespace spir;
 using namespace spir::samples;
 
-constexpr std::array<std::string_view, 4> kFiles = {"poses.txt", "calib.txt", "times.txt",
-                                                     "image_0/000000.png"};
 
 fs::path sequenceDir() { return fuzz::scratchDir() / "sequence"; }
 fs::path outDir() { return fuzz::scratchDir() / "log"; }
 
-std::array<std::string, kFiles.size()>& originals() {
-  static std::array<std::string, kFiles.size()> files;
+std::optional<fuzz::TemplateFiles>& files() {
+  static std::optional<fuzz::TemplateFiles> files;
   return files;
 }
 
@@ -48,24 +44,19 @@ void writeTemplate() {
   fuzz::writeFile(sequenceDir() / "times.txt", "0.0\n0.1\n");
 }
 
-std::string readAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   writeTemplate();
-  for (std::size_t i = 0; i < kFiles.size(); ++i) originals()[i] = readAll(sequenceDir() / kFiles[i]);
+  files().emplace(sequenceDir(), std::vector<std::string>{"poses.txt", "calib.txt", "times.txt",
+                                                          "image_0/000000.png"});
   return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   fuzz::Bytes in(data, size);
-  const std::size_t pick = in.byte() % kFiles.size();
-  const fs::path replaced = sequenceDir() / kFiles[pick];
-  fuzz::writeFile(replaced, in.rest());
+  files()->replace(in.byte(), in.rest());
   fs::remove_all(outDir());
   bool imported = false;
   try {
@@ -83,6 +74,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else if (fs::exists(outDir()) || fs::exists(fs::path(outDir().string() + ".partial"))) {
     fuzz::fail("a refused import left a log or a partial log behind");
   }
-  fuzz::writeFile(replaced, originals()[pick]);
+  files()->restore();
   return 0;
 }

@@ -14,8 +14,6 @@
 
 #include <opencv2/core.hpp>
 
-#include <array>
-#include <string_view>
 
 namespace {
 
@@ -23,18 +21,13 @@ namespace fs = std::filesystem;
 using namespace spir;
 using namespace spir::samples;
 
-constexpr std::array<std::string_view, 8> kFiles = {
-    "manifest.yaml", "robot.yaml",      "camera.yaml",       "images.csv",
-    "poses.csv",     "commands.csv",    "centre_line.csv",   "images/000000.jpg"};
 
 fs::path logDir() { return fuzz::scratchDir() / "log"; }
 
 void writeTemplate() {
   const CameraModel camera = CameraModel::fromVerticalFov(32, 24, 1.0);
   LogWriter writer(logDir(), defaultRobotDescription(), camera, "fuzz template", true, Seconds(0.5));
-  cv::Mat card(24, 32, CV_8UC3);
-  cv::randu(card, 0, 255);
-  const std::vector<std::uint8_t> jpeg = encodeJpeg(card, 80);
+  const std::vector<std::uint8_t>& jpeg = fuzz::smallJpeg();
   for (int i = 0; i < 3; ++i) {
     RobotState state;
     state.stamp = robotTime(0.1 * i);
@@ -48,13 +41,8 @@ void writeTemplate() {
   writer.close();
 }
 
-std::string readAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-std::array<std::string, kFiles.size()>& originals() {
-  static std::array<std::string, kFiles.size()> files;
+std::optional<fuzz::TemplateFiles>& files() {
+  static std::optional<fuzz::TemplateFiles> files;
   return files;
 }
 
@@ -69,15 +57,16 @@ bool inside(const fs::path& file) {
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   writeTemplate();
-  for (std::size_t i = 0; i < kFiles.size(); ++i) originals()[i] = readAll(logDir() / kFiles[i]);
+  files().emplace(logDir(), std::vector<std::string>{"manifest.yaml", "robot.yaml", "camera.yaml",
+                                                     "images.csv", "poses.csv", "commands.csv",
+                                                     "centre_line.csv", "images/000000.jpg"});
   return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   fuzz::Bytes in(data, size);
-  const std::size_t pick = in.byte() % kFiles.size();
-  const fs::path replaced = logDir() / kFiles[pick];
-  fuzz::writeFile(replaced, in.rest());
+  const std::size_t pick = in.byte();
+  files()->replace(pick, in.rest());
   try {
     const Log log = readLog(logDir());
     for (const LogImage& image : log.images) {
@@ -91,6 +80,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const LogError& error) {
     if (!inside(error.file())) fuzz::fail("a LogError names a file outside the log: " + error.file().string());
   }
-  fuzz::writeFile(replaced, originals()[pick]);
+  files()->restore();
   return 0;
 }

@@ -21,15 +21,6 @@ using namespace spir;
 
 const CameraModel kCamera = CameraModel::fromVerticalFov(32, 24, 1.0);
 
-const std::vector<std::uint8_t>& frameJpeg() {
-  static const std::vector<std::uint8_t> jpeg = [] {
-    cv::Mat card(24, 32, CV_8UC3);
-    cv::randu(card, 0, 255);
-    return encodeJpeg(card, 80);
-  }();
-  return jpeg;
-}
-
 Pose3 poseFrom(fuzz::Bytes& in) {
   const double x = in.number(), y = in.number(), yaw = in.number();
   Pose3 pose = Pose3::Identity();
@@ -117,7 +108,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const double stamp = in.number();
         std::optional<Pose3> pose;
         if (kind & 8) pose = poseFrom(in);
-        engine.pushImage({robotTime(stamp), frameJpeg(), kCamera, robot_T_camera, pose});
+        engine.pushImage({robotTime(stamp), fuzz::smallJpeg(), kCamera, robot_T_camera, pose});
         break;
       }
       case 3: {
