@@ -33,6 +33,21 @@ std::vector<double> numbers(const fs::path& file, int line, std::string text) {
   return out;
 }
 
+// A text file of the sequence, refused unread when it is not a regular file
+// (a link to /dev/zero would never end) or larger than any KITTI file.
+std::ifstream openText(const fs::path& path) {
+  std::error_code error;
+  if (!fs::is_regular_file(path, error)) {
+    throw LogError(path, 0, fs::exists(path, error) ? "not a regular file" : "cannot open (missing?)");
+  }
+  if (fs::file_size(path, error) > kMaxKittiTextBytes) {
+    throw LogError(path, 0, "larger than " + std::to_string(kMaxKittiTextBytes >> 20) + " MiB");
+  }
+  std::ifstream in(path);
+  if (!in) throw LogError(path, 0, "cannot open (missing?)");
+  return in;
+}
+
 }  // namespace
 
 RobotDescription kittiCar(const Eigen::Vector3d& camera_xyz) {
@@ -46,8 +61,7 @@ RobotDescription kittiCar(const Eigen::Vector3d& camera_xyz) {
 }
 
 std::vector<Pose3> readKittiPoses(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw LogError(path, 0, "cannot open (missing?)");
+  std::ifstream in = openText(path);
   std::vector<Pose3> poses;
   std::string text;
   for (int line = 1; std::getline(in, text); ++line) {
@@ -78,8 +92,7 @@ std::vector<Pose3> readKittiPoses(const fs::path& path) {
 }
 
 CameraModel readKittiCalib(const fs::path& path, int width, int height) {
-  std::ifstream in(path);
-  if (!in) throw LogError(path, 0, "cannot open (missing?)");
+  std::ifstream in = openText(path);
   std::string text;
   for (int line = 1; std::getline(in, text); ++line) {
     if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
@@ -113,7 +126,7 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
 
   std::vector<double> times;
   if (fs::exists(sequence / "times.txt")) {
-    std::ifstream in(sequence / "times.txt");
+    std::ifstream in = openText(sequence / "times.txt");
     std::string text;
     for (int line = 1; std::getline(in, text); ++line) {
       if (text.find_first_not_of(" \t\r") == std::string::npos) continue;

@@ -12,6 +12,7 @@
 
 #include "log.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <vector>
 
@@ -22,6 +23,10 @@ namespace spir::samples {
 /// given body-frame position (default: 1.3 m ahead of the rear axle, centred,
 /// 1.65 m above the road, looking level ahead).
 RobotDescription kittiCar(const Eigen::Vector3d& camera_xyz = {1.3, 0.0, 1.65});
+
+/// The readers take regular files of at most this many bytes (KITTI's
+/// longest poses.txt is under 1 MiB).
+inline constexpr std::uintmax_t kMaxKittiTextBytes = 64ull << 20;
 
 /// poses.txt: one 3x4 row-major matrix per line, re-orthonormalised (the
 /// files carry 7 digits). Throws LogError naming the file and line.

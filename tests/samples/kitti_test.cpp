@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <unistd.h>
 
 #include <fstream>
@@ -138,6 +140,30 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   fresh();
   EXPECT_EQ(refusal(kittiCar()), "(imported)");
   EXPECT_EQ(readLog(out).images.size(), 51u);
+}
+
+// A sequence is data from elsewhere: its text files are refused unread when
+// they are not regular files (a link to /dev/zero was read for ever).
+TEST(Kitti, ReadsOnlyRegularBoundedFiles) {
+  const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_devices";
+  fs::remove_all(seq);
+  fs::create_directories(seq / "calib.txt");
+  fs::create_symlink("/dev/zero", seq / "poses.txt");
+  const auto error = [](const std::function<void()>& f) -> std::string {
+    try {
+      f();
+    } catch (const LogError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  EXPECT_EQ(error([&] { readKittiPoses(seq / "poses.txt"); }),
+            (seq / "poses.txt").string() + ": not a regular file");
+  EXPECT_EQ(error([&] { readKittiCalib(seq / "calib.txt", 32, 24); }),
+            (seq / "calib.txt").string() + ": not a regular file");
+  EXPECT_EQ(error([&] { readKittiPoses(seq / "absent.txt"); }),
+            (seq / "absent.txt").string() + ": cannot open (missing?)");
+  fs::remove_all(seq);
 }
 
 TEST(Kitti, BrokenSequenceNamesTheFileAndLine) {
