@@ -10,7 +10,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
+#include <future>
+#include <memory>
+#include <thread>
 
 namespace spir {
 
@@ -108,6 +112,38 @@ void checkMeshFormat(const std::filesystem::path& path) {
                   "' is not accepted (use STL, OBJ, Collada or glTF)");
 }
 
+// One Assimp import. Its importers have loops a damaged file makes endless
+// (the Collada one, found by the mesh fuzz target on Debian's Assimp 5.2),
+// and Assimp cannot be interrupted: the import runs on its own thread, and
+// past the deadline the caller gets a MeshError while that thread is left to
+// finish (or spin) on its own copy of everything it uses.
+struct Import {
+  Assimp::Importer importer;
+  const aiScene* scene = nullptr;
+};
+
+std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& path,
+                                                 double seconds) {
+  auto import = std::make_shared<Import>();
+  // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
+  import->importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  import->importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                                      aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  auto done = std::make_shared<std::promise<void>>();
+  std::future<void> finished = done->get_future();
+  std::thread([import, done, file = path.string()] {
+    import->scene = import->importer.ReadFile(
+        file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
+                  aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure);
+    done->set_value();
+  }).detach();
+  if (finished.wait_for(std::chrono::duration<double>(seconds)) != std::future_status::ready) {
+    throw MeshError(path.string() + ": the import did not finish within " +
+                    std::to_string(static_cast<int>(seconds)) + " s (a damaged file?)");
+  }
+  return import;
+}
+
 }  // namespace
 
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
@@ -116,22 +152,18 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
   if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
     throw MeshError(what + ": unit scale must be a positive number");
   }
+  if (!(options.max_seconds > 0.0 && options.max_seconds <= 86400.0)) {
+    throw MeshError(what + ": max_seconds must lie in (0, 86400]");
+  }
   if (std::filesystem::file_size(path) > options.max_bytes) {
     throw MeshError(what + ": larger than the mesh budget of " + std::to_string(options.max_bytes) +
                     " bytes");
   }
   checkMeshFormat(path);
-  Assimp::Importer importer;
-  // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
-                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene =
-      importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                           aiProcess_SortByPType | aiProcess_PreTransformVertices |
-                                           aiProcess_ValidateDataStructure);
+  const std::shared_ptr<const Import> import = importWithDeadline(path, options.max_seconds);
+  const aiScene* scene = import->scene;
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
-    throw MeshError(what + ": cannot read mesh: " + importer.GetErrorString());
+    throw MeshError(what + ": cannot read mesh: " + import->importer.GetErrorString());
   }
   std::size_t triangles = 0;
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) triangles += scene->mMeshes[i]->mNumFaces;

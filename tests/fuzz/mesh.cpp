@@ -17,6 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   MeshLoadOptions options;
   options.max_bytes = 1 << 20;
   options.max_triangles = 10'000;
+  options.max_seconds = 2.0;  // past it, a refusal (Assimp's Collada importer can hang)
   std::optional<TriangleMesh> mesh;
   try {
     mesh = loadMesh(path, options);

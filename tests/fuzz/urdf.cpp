@@ -47,6 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_links = 64;
   options.mesh.max_bytes = 1 << 20;
   options.mesh.max_triangles = 10'000;
+  options.mesh.max_seconds = 2.0;
   std::optional<RobotModel> model;
   try {
     model = loadUrdfModel(path, options);

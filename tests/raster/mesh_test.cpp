@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -134,6 +135,26 @@ TEST(Mesh, BadFilesGiveClearErrors) {
 
 // Hardening, defect 8: a 10M-face OBJ took 55 s and 3.4 GB; budgets refuse
 // such a file by its size before reading it, or by its triangle count.
+// Found by the mesh fuzz target: this damaged Collada file makes Debian's
+// Assimp 5.2 loop for ever. The import is given up at the deadline.
+TEST(Mesh, AnImportThatDoesNotEndIsGivenUp) {
+  MeshLoadOptions options;
+  options.max_seconds = 1.0;
+  const auto started = std::chrono::steady_clock::now();
+  const std::string error =
+      errorOf([&] { loadMesh(std::string(SPIR_TEST_DATA_DIR) + "/collada_hang.dae", options); });
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_NE(error.find("the import did not finish within 1 s"), std::string::npos) << error;
+  EXPECT_LT(took, 30.0);  // the deadline, not the hang (generous: a loaded machine)
+  // A good file still loads with the same deadline.
+  EXPECT_EQ(loadMesh(writeFile("ok.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+                                         "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n"),
+                     options)
+                .triangleCount(),
+            1u);
+}
+
 TEST(Mesh, BudgetsBoundFileSizeAndTriangles) {
   std::string grid;
   for (int i = 0; i < 60; ++i)

@@ -56,6 +56,9 @@ struct MeshLoadOptions {
   /// in 20 MB of Collada.
   std::uintmax_t max_bytes = 256ull << 20;
   std::size_t max_triangles = 4'000'000;
+  /// s an import may take (Assimp's importers can loop for ever on a damaged
+  /// file; the import's thread is then abandoned, still running).
+  double max_seconds = 60.0;
 };
 
 /// Loads STL, OBJ, Collada (.dae) and glTF 2.0 (.gltf, .glb) files, told by
@@ -64,7 +67,8 @@ struct MeshLoadOptions {
 /// or embedded). Other formats are refused: Assimp's importers for them are
 /// not trusted with files from elsewhere (its PLY importer can loop for ever
 /// on a damaged file). Throws MeshError for a missing, corrupt or empty file,
-/// another format, or one beyond the options' budgets.
+/// another format, one beyond the options' budgets, or one whose import takes
+/// longer than max_seconds. Thread-safe (each call has its own importer).
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
 /// An axis-aligned box centred on the origin with the given full sizes.
