@@ -13,6 +13,7 @@ add_library(spir_raster
   src/resample.cpp
   src/ray_caster.cpp
   src/robot_model.cpp
+  src/utf8.cpp
 )
 add_library(spir::raster ALIAS spir_raster)
 set_target_properties(spir_raster PROPERTIES EXPORT_NAME raster OUTPUT_NAME spir_raster)

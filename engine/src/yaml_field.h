@@ -3,6 +3,7 @@
 // the source and the dotted key (config.cpp, link_scenario.cpp).
 
 #include "spir/engine/config.h"
+#include "spir/raster/utf8.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -18,31 +19,9 @@
 
 namespace spir::detail {
 
-// Names and paths: well-formed UTF-8 (shortest forms, no surrogates) and no
-// control characters, so that what is read writes back as it was.
-inline bool isPlainText(const std::string& text) {
-  for (std::size_t i = 0; i < text.size();) {
-    const auto byte = static_cast<unsigned char>(text[i]);
-    if (byte < 0x80) {
-      if (byte < 0x20 || byte == 0x7F) return false;
-      ++i;
-      continue;
-    }
-    const int length = byte >= 0xF0 ? 4 : byte >= 0xE0 ? 3 : byte >= 0xC2 ? 2 : 0;
-    if (length == 0 || byte > 0xF4 || i + length > text.size()) return false;
-    char32_t code = byte & (0x7F >> length);
-    for (int k = 1; k < length; ++k) {
-      const auto next = static_cast<unsigned char>(text[i + k]);
-      if ((next & 0xC0) != 0x80) return false;
-      code = (code << 6) | (next & 0x3F);
-    }
-    const char32_t smallest = length == 2 ? 0x80 : length == 3 ? 0x800 : 0x10000;
-    if (code < smallest || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
-    if (code >= 0x80 && code < 0xA0) return false;  // C1 controls
-    i += length;
-  }
-  return true;
-}
+// Names and paths: well-formed UTF-8 without control characters, so that
+// what is read writes back as it was.
+inline bool isPlainText(const std::string& text) { return isWellFormedUtf8(text, false); }
 
 // A YAML node with the dotted key path that reached it, so that every error
 // can say where it is.

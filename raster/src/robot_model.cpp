@@ -1,7 +1,11 @@
 #include "spir/raster/robot_model.h"
 
+#include "spir/raster/utf8.h"
+
 #include <urdf_parser/urdf_parser.h>
 
+#include <fstream>
+#include <iterator>
 #include <map>
 
 namespace spir {
@@ -107,7 +111,12 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
     throw MeshError(what + ": larger than the URDF budget of " + std::to_string(options.max_bytes) +
                     " bytes");
   }
-  const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDFFile(path.string());
+  std::ifstream in(path, std::ios::binary);
+  const std::string xml{std::istreambuf_iterator<char>(in), {}};
+  // TinyXML (under liburdfdom) reads a UTF-8 sequence cut short by the end
+  // of the text past its buffer (found by the URDF fuzz target).
+  if (!isWellFormedUtf8(xml, true)) throw MeshError(what + ": not UTF-8 text");
+  const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDF(xml);
   if (!urdf_model || !urdf_model->getRoot()) throw MeshError(what + ": not a valid URDF");
 
   // Every link's pose in the root frame at zero joint positions. A link met

@@ -285,6 +285,10 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
             std::string::npos);
   const auto malformed = writeFile("malformed.urdf", "<robot name='r'><link name=");
   EXPECT_NE(errorOf([&] { loadUrdfModel(malformed); }).find("not a valid URDF"), std::string::npos);
+  // Found by the URDF fuzz target: a UTF-8 lead byte at the very end made
+  // TinyXML read past its buffer (ASan: heap-buffer-overflow).
+  const auto cut = writeFile("cut.urdf", "<robot name='r'><link name='base'/></robot>\xf0");
+  EXPECT_NE(errorOf([&] { loadUrdfModel(cut); }).find("cut.urdf: not UTF-8 text"), std::string::npos);
   const auto primitives = writeFile("primitives.urdf",
                                     "<robot name='r'><link name='base'><visual><geometry>"
                                     "<box size='1 2 3'/></geometry></visual><visual>"

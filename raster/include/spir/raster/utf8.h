@@ -1,0 +1,15 @@
+#pragma once
+// Text from elsewhere: is it well-formed UTF-8? Pure functions, thread-safe.
+
+#include <string_view>
+
+namespace spir {
+
+/// Well-formed UTF-8: shortest forms only, no surrogates, nothing past
+/// U+10FFFF, no sequence cut short by the end. With `controls` false, also no
+/// C0 or C1 control characters and no DEL (names and paths); with it true,
+/// anything else goes (XML files, where TinyXML reads a cut-short sequence
+/// past the end of its buffer).
+bool isWellFormedUtf8(std::string_view text, bool controls);
+
+}  // namespace spir
