@@ -57,7 +57,8 @@ struct MeshLoadOptions {
   std::uintmax_t max_bytes = 256ull << 20;
   std::size_t max_triangles = 4'000'000;
   /// s an import may take (Assimp's importers can loop for ever on a damaged
-  /// file; the import's thread is then abandoned, still running).
+  /// file; the import's thread is then abandoned, still running, and may go
+  /// on allocating until the process ends).
   double max_seconds = 60.0;
 };
 
