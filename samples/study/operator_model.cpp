@@ -1,0 +1,151 @@
+#include "operator_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace spir::study {
+
+namespace {
+
+constexpr double kGuideLineHorizon = 6.0;  // m, GuideLineSettings::horizon_metres
+
+double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+}  // namespace
+
+OperatorModelParams sampleSubject(const OperatorModelParams& m, double spread, std::uint64_t seed,
+                                  int subject) {
+  if (!(spread >= 0.0 && spread <= 0.9)) {
+    throw std::invalid_argument("operator model: spread outside [0, 0.9]");
+  }
+  std::mt19937_64 rng(seed * 7919ull + static_cast<std::uint64_t>(subject) + 1);
+  const auto factor = [&] {
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;  // [0, 1)
+    return 1.0 + spread * (2.0 * u - 1.0);
+  };
+  OperatorModelParams p = m;
+  p.reaction_delay *= factor();
+  p.pixel_noise *= factor();
+  p.base_noise *= factor();
+  p.front_noise *= factor();
+  p.front_heading_noise *= factor();
+  p.noise_time *= factor();
+  p.lookahead *= factor();
+  p.lag_compensation = std::clamp(p.lag_compensation * factor(), 0.0, 1.0);
+  p.lag_uncertainty *= factor();
+  p.tolerance *= factor();
+  return p;
+}
+
+ModelledOperator::ModelledOperator(const samples::Course& course, OperatorModelParams params,
+                                   std::uint64_t seed)
+    : course_(course), params_(params), seed_(seed), rng_(seed) {}
+
+void ModelledOperator::begin(const PlannedTrial& trial, const RobotDescription& robot) {
+  robot_ = robot;
+  rng_.seed(seed_ ^ (trial.seed * 0x9E3779B97F4A7C15ull));
+  percepts_.clear();
+  sent_.clear();
+  current_ = {};
+  noise_x_ = noise_y_ = noise_heading_ = 0.0;
+  last_t_ = 0.0;
+  arc_hint_ = 0.0;
+}
+
+double ModelledOperator::gaussMarkov(double& state, double sigma, double dt) {
+  const double a = std::exp(-dt / params_.noise_time);
+  std::normal_distribution<double> normal;
+  state = a * state + std::sqrt(1.0 - a * a) * normal(rng_);
+  return sigma * state;
+}
+
+ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
+  Percept p;
+  p.t = d.t;
+  const double dt = std::max(1e-3, d.t - last_t_);
+  last_t_ = d.t;
+  Pose3 shown;
+  double lag = 0.0, sigma_position = 0.0, sigma_heading = 0.0;
+  if (d.condition == Condition::kFront) {
+    if (!d.front_stamp || d.stale) return p;
+    shown = d.front_world_T_robot;
+    lag = d.t - toSeconds(*d.front_stamp);
+    sigma_position = params_.front_noise;
+    sigma_heading = params_.front_heading_noise;
+  } else {
+    if (!d.info || !d.info->has_background || d.stale) return p;
+    if (!d.metres_per_pixel) {  // a picture without the robot in it: edge forward
+      p.creep = true;
+      return p;
+    }
+    shown = d.info->world_T_robot;
+    lag = std::max(0.0, d.t - toSeconds(d.info->pose_stamp) - d.info->horizon.count());
+    const double mpp = *d.metres_per_pixel;
+    const double body = robot_.body.max().x() - robot_.body.min().x();
+    const double baseline = d.guide_lines ? kGuideLineHorizon : body;
+    sigma_position = params_.base_noise + params_.pixel_noise * mpp;
+    sigma_heading = std::sqrt(2.0) * params_.pixel_noise * mpp / baseline;
+  }
+  const PlanarPose planar = toPlanar(shown);
+  p.position = {planar.x + gaussMarkov(noise_x_, sigma_position, dt),
+                planar.y + gaussMarkov(noise_y_, sigma_position, dt)};
+  p.heading = planar.yaw + gaussMarkov(noise_heading_, sigma_heading, dt);
+
+  // Extrapolate a share of the lag with its own commands of that time.
+  const double span = params_.lag_compensation * lag;
+  const double from = d.t - lag;
+  constexpr int kSteps = 10;
+  for (int i = 0; i < kSteps && span > 0.0; ++i) {
+    const double at = from + (i + 0.5) * span / kSteps;
+    DriveInputs u;
+    for (const auto& [when, inputs] : sent_) {
+      if (when <= at) u = inputs;
+    }
+    const double h = span / kSteps;
+    p.heading += u.speed * h * std::tan(u.steering) / robot_.kinematics.wheelbase;
+    p.position += u.speed * h * Eigen::Vector2d(std::cos(p.heading), std::sin(p.heading));
+  }
+  const double v = std::abs(current_.speed);
+  const double drift = params_.lag_uncertainty * (lag - span + 0.5 * span) * v;
+  p.uncertainty = std::sqrt(sigma_position * sigma_position +
+                            std::pow(params_.lookahead * sigma_heading, 2) + drift * drift);
+  p.valid = true;
+  return p;
+}
+
+DriveInputs ModelledOperator::decide(const Percept& p) {
+  if (p.creep) return {params_.creep_speed, current_.steering};
+  if (!p.valid) return {0.0, current_.steering};
+  arc_hint_ = course_.nearestArcLength(p.position, arc_hint_);
+  const Eigen::Vector2d target = course_.poseAt(arc_hint_ + params_.lookahead)
+                                     .translation()
+                                     .head<2>();
+  const Eigen::Vector2d to = target - p.position;
+  const double alpha = wrapAngle(std::atan2(to.y(), to.x()) - p.heading);
+  const double L = robot_.kinematics.wheelbase;
+  const double limit = robot_.kinematics.max_steering;
+  const double steering =
+      std::clamp(std::atan(2.0 * L * std::sin(alpha) / params_.lookahead), -limit, limit);
+  const double ratio = p.uncertainty / params_.tolerance;
+  return {params_.max_speed / (1.0 + ratio * ratio), steering};
+}
+
+DriveInputs ModelledOperator::act(const Display& display) {
+  percepts_.push_back(perceive(display));
+  // The newest percept at least a reaction time old is what it acts on.
+  const double horizon = display.t - params_.reaction_delay;
+  std::optional<Percept> acted;
+  while (!percepts_.empty() && percepts_.front().t <= horizon) {
+    acted = percepts_.front();
+    percepts_.pop_front();
+  }
+  if (acted) {
+    current_ = decide(*acted);
+    sent_.emplace_back(display.t, current_);
+  }
+  while (sent_.size() > 2 && sent_[1].first < display.t - 10.0) sent_.pop_front();
+  return current_;
+}
+
+}  // namespace spir::study

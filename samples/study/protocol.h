@@ -1,0 +1,92 @@
+#pragma once
+// A study protocol (docs/study.md): who drives, under which conditions, how
+// often and in which order, over which links. Read from YAML, every key
+// checked; plain values, thread-safe to share once read.
+//
+// Conditions are the paper's three and prediction:
+//   A  front camera: the delayed live image of the onboard camera (link "front")
+//   B  existing SPIR: distance-threshold backgrounds, no zoom, no lines
+//   C  SPIR with zoom and guide lines (the paper's proposal)
+//   D  C with the pose predicted from the operator's commands, the received
+//      pose as a ghost
+//
+// Order (SPEC §10): a balanced Latin square over the conditions (Williams
+// design): row r is (c0 + r, c1 + r, ...) mod k with c = 0, 1, k-1, 2, k-2,
+// ...; with an odd k the mirrored rows follow, making 2k rows. Subject i
+// takes row i mod rows, and runs that row `trials_per_condition` times over;
+// its `practice_laps` come first, in the same order, and are not analysed.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace spir::study {
+
+enum class Condition { kFront, kExisting, kSpir, kPredict };
+
+/// "A".."D", and a name for tables ("A front camera", ...).
+const char* letter(Condition c);
+const char* describe(Condition c);
+/// From "A".."D" (case as written); throws std::invalid_argument otherwise.
+Condition conditionFromLetter(const std::string& text);
+
+/// How a joystick (a game controller, a wheel and pedals) drives: SDL axis
+/// numbers, -1 for none. Axis values are read as [-1, 1].
+struct AxisMapping {
+  int steering_axis = 0;       ///< full left (-1) .. full right (+1)
+  int throttle_axis = 1;       ///< a stick: forward (-1) is full speed
+  int brake_axis = -1;         ///< a pedal that slows and reverses
+  bool pedals = false;         ///< throttle/brake are pedals: released +1 (wheel sets) .. pressed -1
+  bool invert_steering = false;
+  double deadzone = 0.08;      ///< share of the axis ignored around rest
+};
+
+struct Protocol {
+  std::string name = "study";
+  std::uint64_t seed = 1;
+  std::string operators = "model";  ///< "model" (modelled operators) or "person"
+  int subjects = 8;
+  std::vector<Condition> conditions{Condition::kFront, Condition::kExisting, Condition::kSpir,
+                                    Condition::kPredict};
+  int trials_per_condition = 1;
+  int practice_laps = 0;
+  double time_limit = 900.0;      ///< s of robot time per lap
+  std::string front_link = "paper-front";  ///< link preset of condition A
+  std::string spir_link = "paper-spir";    ///< link preset of B, C and D
+  int display_width = 1280;       ///< the screen a person sees; modelled operators
+  int display_height = 720;       ///< read pixel sizes as if on it
+  double display_rate = 30.0;     ///< Hz
+  bool log_images = true;         ///< write the received images into each trial's log
+  AxisMapping input;
+};
+
+inline constexpr int kMaxSubjects = 1000;
+inline constexpr int kMaxTrialsPerCondition = 100;
+inline constexpr double kMaxTimeLimit = 7200.0;
+
+/// Throws std::invalid_argument naming the key (and "line N" of the text)
+/// for a syntax error, an unknown key or a value out of range.
+Protocol parseProtocol(const std::string& yaml_text);
+Protocol loadProtocol(const std::filesystem::path& file);
+/// The protocol as YAML that parseProtocol reads back to the same values.
+std::string toYaml(const Protocol& protocol);
+
+/// The balanced Latin square's rows for k conditions (indices 0..k-1).
+std::vector<std::vector<int>> balancedLatinSquare(int k);
+
+struct PlannedTrial {
+  int subject = 0;         ///< 0-based; named "S1", "S2", ...
+  int order = 0;           ///< 1-based place in the subject's session
+  Condition condition = Condition::kSpir;
+  int repetition = 0;      ///< 1-based among the subject's trials of this condition; 0: practice
+  bool practice = false;
+  int square_row = 0;
+  std::uint64_t seed = 0;  ///< of this trial's link, plant and operator noise
+};
+
+/// Every trial of the study, subject by subject in session order.
+std::vector<PlannedTrial> planStudy(const Protocol& protocol);
+std::string subjectName(int subject);
+
+}  // namespace spir::study

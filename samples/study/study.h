@@ -1,0 +1,72 @@
+#pragma once
+// A whole study: the protocol's trials run by a person or by modelled
+// operators, one session log and one trials.csv row per trial.
+//
+// Output folder:
+//   protocol.yaml      the protocol as run (parseProtocol reads it back)
+//   order.csv          subject,square_row,order,condition,repetition,practice
+//   trials.csv         one row per trial (kTrialsCsvColumns; lap.h defines
+//                      the measures; `operator` says "model" or "person")
+//   operators.csv      modelled operators only: each subject's parameters
+//   logs/S1_03_C/      each trial's session log (log.h: the images that
+//                      arrived, the robot's true states, the commands)
+//
+// Thread safety: runStudy() runs modelled trials on `threads` threads, each
+// trial on one; a person's trials run one after another.
+
+#include "operator_model.h"
+#include "protocol.h"
+#include "trial.h"
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace spir::study {
+
+/// trials.csv's columns, in order.
+extern const std::vector<std::string> kTrialsCsvColumns;
+
+/// One row of trials.csv.
+struct TrialRow {
+  std::string subject;
+  std::string condition;  ///< "A".."D"
+  int order = 0;
+  int repetition = 0;
+  bool practice = false;
+  std::string operator_kind;  ///< "model" or "person"
+  TrialOutcome outcome;
+  std::string log;            ///< relative to the study folder
+};
+
+/// Reads trials.csv by column name (extra columns ignored). Throws
+/// std::runtime_error naming the file, line and column of a problem.
+std::vector<TrialRow> readTrials(const std::filesystem::path& file);
+void writeTrials(const std::filesystem::path& file, const std::vector<TrialRow>& rows);
+
+struct StudyOptions {
+  std::filesystem::path out;
+  int threads = 2;                 ///< modelled trials at once
+  int model_render_width = 320;    ///< modelled operators' frames (pixels never read;
+  int model_render_height = 180;   ///< sizes on screen refer to the protocol's display)
+  OperatorModelParams model_means;
+  double model_spread = 0.3;
+  /// A person's operator for a subject (spir_study's SDL/keyboard input);
+  /// required when the protocol says operators: person.
+  std::function<std::unique_ptr<Operator>(int subject)> person;
+  /// Called after each trial (from the thread that ran it, serialised).
+  std::function<void(const PlannedTrial&, const TrialRow&)> on_trial;
+};
+
+/// Runs every trial of the protocol and writes the output folder; returns
+/// the rows in plan order. Throws std::invalid_argument for bad options and
+/// std::runtime_error for an output that cannot be written.
+std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& options);
+
+/// The folder name of a trial's log ("S1_03_C").
+std::string trialLogName(const PlannedTrial& trial);
+
+}  // namespace spir::study
