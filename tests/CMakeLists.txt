@@ -76,6 +76,11 @@ gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED sample_log
                                 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 
+# The study harness: statistics against the paper's tables and known
+# results, protocols, lap measures, modelled operators, short studies.
+set(SPIR_TEST_LIBS spir_study_common)
+spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp)
+
 # spir_view under a virtual X server, driven by keys, checked by screenshots.
 if(SPIR_BUILD_SAMPLES)
   find_package(X11 REQUIRED)

@@ -31,31 +31,39 @@ void onlyKeys(const YAML::Node& node, const std::string& where,
   }
 }
 
+// `where`: the mapping's own key ("display"), for the dotted name in errors.
+std::string path(const std::string& where, const char* key) {
+  return where.empty() ? key : where + "." + key;
+}
+
 template <class T>
-void read(const YAML::Node& node, const char* key, T& value) {
+void read(const YAML::Node& node, const char* key, T& value, const std::string& where = {}) {
   const YAML::Node v = node[key];
   if (!v.IsDefined()) return;
-  if (!v.IsScalar()) fail(key, "expected a single value");
+  if (!v.IsScalar()) fail(path(where, key), "expected a single value");
   try {
     value = v.as<T>();
   } catch (const YAML::Exception&) {
-    fail(key, "not a valid value: '" + v.Scalar() + "'");
+    fail(path(where, key), "not a valid value: '" + v.Scalar() + "'");
   }
 }
 
-void readNumber(const YAML::Node& node, const char* key, double& value, double lo, double hi) {
-  read(node, key, value);
+void readNumber(const YAML::Node& node, const char* key, double& value, double lo, double hi,
+                const std::string& where = {}) {
+  read(node, key, value, where);
   if (!std::isfinite(value) || value < lo || value > hi) {
     std::ostringstream range;
     range << "must lie in [" << lo << ", " << hi << "]";
-    fail(key, range.str());
+    fail(path(where, key), range.str());
   }
 }
 
-void readInt(const YAML::Node& node, const char* key, int& value, int lo, int hi) {
-  read(node, key, value);
+void readInt(const YAML::Node& node, const char* key, int& value, int lo, int hi,
+             const std::string& where = {}) {
+  read(node, key, value, where);
   if (value < lo || value > hi) {
-    fail(key, "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    fail(path(where, key),
+         "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
 }
 
@@ -72,12 +80,12 @@ AxisMapping readInput(const YAML::Node& node) {
   onlyKeys(node, "input",
            {"steering_axis", "throttle_axis", "brake_axis", "pedals", "invert_steering",
             "deadzone"});
-  readInt(node, "steering_axis", m.steering_axis, -1, 63);
-  readInt(node, "throttle_axis", m.throttle_axis, -1, 63);
-  readInt(node, "brake_axis", m.brake_axis, -1, 63);
-  read(node, "pedals", m.pedals);
-  read(node, "invert_steering", m.invert_steering);
-  readNumber(node, "deadzone", m.deadzone, 0.0, 0.9);
+  readInt(node, "steering_axis", m.steering_axis, -1, 63, "input");
+  readInt(node, "throttle_axis", m.throttle_axis, -1, 63, "input");
+  readInt(node, "brake_axis", m.brake_axis, -1, 63, "input");
+  read(node, "pedals", m.pedals, "input");
+  read(node, "invert_steering", m.invert_steering, "input");
+  readNumber(node, "deadzone", m.deadzone, 0.0, 0.9, "input");
   return m;
 }
 
@@ -156,9 +164,9 @@ Protocol parseProtocol(const std::string& yaml_text) {
   readPreset(root, "spir_link", p.spir_link);
   if (const YAML::Node d = root["display"]; d.IsDefined()) {
     onlyKeys(d, "display", {"width", "height", "rate"});
-    readInt(d, "width", p.display_width, 64, 8192);
-    readInt(d, "height", p.display_height, 64, 8192);
-    readNumber(d, "rate", p.display_rate, 5.0, 240.0);
+    readInt(d, "width", p.display_width, 64, 8192, "display");
+    readInt(d, "height", p.display_height, 64, 8192, "display");
+    readNumber(d, "rate", p.display_rate, 5.0, 240.0, "display");
   }
   read(root, "log_images", p.log_images);
   if (const YAML::Node i = root["input"]; i.IsDefined()) p.input = readInput(i);

@@ -1,0 +1,44 @@
+// spir_stats: the paper's analysis of a study's trials.csv -- the
+// within-subjects ANOVA, Fisher's LSD at 5 % and 1 % and paired t-tests with
+// Holm's correction, for average speed and position error (docs/study.md).
+//
+//   spir_stats STUDY_FOLDER | trials.csv [--out DIR]
+//
+// Writes stats.md and stats.json into DIR (default: the study folder) and
+// prints the Markdown.
+
+#include "analysis.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace fs = std::filesystem;
+
+int main(int argc, char** argv) {
+  CLI::App app{"spir_stats: ANOVA, LSD and paired t-tests of a study's trials.csv"};
+  std::string input;
+  std::string out;
+  app.add_option("input", input, "study folder or its trials.csv")->required();
+  app.add_option("--out", out, "folder for stats.md and stats.json (default: the study's)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const fs::path csv = fs::is_directory(input) ? fs::path(input) / "trials.csv" : fs::path(input);
+    const fs::path dir = out.empty() ? csv.parent_path() : fs::path(out);
+    const spir::study::StudyAnalysis analysis =
+        spir::study::analyse(spir::study::readTrials(csv));
+    const std::string markdown = spir::study::toMarkdown(analysis);
+    if (!dir.empty()) fs::create_directories(dir);
+    std::ofstream(dir / "stats.md") << markdown;
+    std::ofstream json_file(dir / "stats.json");
+    json_file << spir::study::toJson(analysis).dump(2) << "\n";
+    if (!json_file) throw std::runtime_error((dir / "stats.json").string() + ": cannot write");
+    std::fputs(markdown.c_str(), stdout);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "spir_stats: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

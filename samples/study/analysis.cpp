@@ -1,0 +1,219 @@
+#include "analysis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace spir::study {
+
+const char* const kModelDisclaimer =
+    "These trials were driven by modelled operators: a model of an operator, for testing the "
+    "harness and comparing displays under stated assumptions (docs/study.md). They are not "
+    "evidence about people.";
+
+namespace {
+
+struct MeasureSpec {
+  const char* name;
+  const char* title;
+  const char* unit;
+  double (*value)(const LapMeasures&);
+};
+
+const MeasureSpec kMeasures[] = {
+    {"average_speed", "Average speed", "m/s", [](const LapMeasures& m) { return m.average_speed; }},
+    {"position_error_mean", "Position error (mean)", "m",
+     [](const LapMeasures& m) { return m.position_error_mean; }},
+    {"position_error_sum", "Position error (sum)", "m",
+     [](const LapMeasures& m) { return m.position_error_sum; }},
+};
+
+std::string num(double v, int decimals) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, v);
+  return text;
+}
+
+std::string pText(double p) {
+  if (std::isnan(p)) return "";
+  if (p < 0.0001) return "< 0.0001";
+  return num(p, 4);
+}
+
+const char* stars(double p) { return p < 0.01 ? " **" : p < 0.05 ? " *" : ""; }
+
+MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialRow>& rows) {
+  MeasureAnalysis a;
+  a.name = spec.name;
+  a.title = spec.title;
+  a.unit = spec.unit;
+  std::set<std::string> letters;
+  std::vector<std::string> subjects;  // first-seen order
+  std::map<std::string, std::map<std::string, std::vector<double>>> cells;
+  for (const TrialRow& r : rows) {
+    if (std::find(subjects.begin(), subjects.end(), r.subject) == subjects.end()) {
+      subjects.push_back(r.subject);
+    }
+    if (r.practice) continue;
+    letters.insert(r.condition);
+    if (r.outcome.lap.completed) cells[r.subject][r.condition].push_back(spec.value(r.outcome.lap));
+  }
+  a.conditions.assign(letters.begin(), letters.end());
+  for (const std::string& s : subjects) {
+    bool complete = true;
+    for (const std::string& c : a.conditions) complete = complete && !cells[s][c].empty();
+    (complete ? a.subjects : a.dropped).push_back(s);
+  }
+  a.data.resize(static_cast<Eigen::Index>(a.subjects.size()),
+                static_cast<Eigen::Index>(a.conditions.size()));
+  for (std::size_t i = 0; i < a.subjects.size(); ++i) {
+    for (std::size_t j = 0; j < a.conditions.size(); ++j) {
+      const std::vector<double>& v = cells[a.subjects[i]][a.conditions[j]];
+      double sum = 0.0;
+      for (double x : v) sum += x;
+      a.data(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = sum / v.size();
+    }
+  }
+  if (a.data.rows() > 0) a.summary = summarise(a.data);
+  a.analysed = a.data.rows() >= 2 && a.data.cols() >= 2;
+  if (a.analysed) {
+    a.anova = withinSubjectsAnova(a.data);
+    std::vector<double> means;
+    for (const ConditionSummary& s : a.summary) means.push_back(s.mean);
+    a.lsd = fisherLsd(means, a.anova.residual.ms, a.anova.residual.df, a.anova.subjects);
+    a.paired = pairedTests(a.data);
+  }
+  return a;
+}
+
+std::string anovaMarkdown(const MeasureAnalysis& a) {
+  const WithinSubjectsAnova& t = a.anova;
+  std::ostringstream s;
+  s << "| SV | SS | df | MS | F | p |\n|---|---:|---:|---:|---:|---:|\n";
+  s << "| A (conditions) | " << num(t.condition.ss, 4) << " | " << t.condition.df << " | "
+    << num(t.condition.ms, 4) << " | " << num(t.condition.f, 2) << stars(t.condition.p) << " | "
+    << pText(t.condition.p) << " |\n";
+  s << "| Sub (subjects) | " << num(t.subject.ss, 4) << " | " << t.subject.df << " | "
+    << num(t.subject.ms, 4) << " | | |\n";
+  s << "| SxA (residual) | " << num(t.residual.ss, 4) << " | " << t.residual.df << " | "
+    << num(t.residual.ms, 4) << " | | |\n";
+  s << "| Total | " << num(t.total.ss, 4) << " | " << t.total.df << " | | | |\n\n";
+  s << "Critical F(" << t.condition.df << ", " << t.residual.df << "): " << num(t.f_critical_05, 2)
+    << " at 5 %, " << num(t.f_critical_01, 2) << " at 1 %. ** p < .01, * p < .05.\n\n";
+  return s.str();
+}
+
+std::string comparisonsMarkdown(const MeasureAnalysis& a) {
+  std::ostringstream s;
+  s << "Fisher's LSD: " << num(a.lsd.lsd_05, 4) << " " << a.unit << " at 5 %, "
+    << num(a.lsd.lsd_01, 4) << " " << a.unit << " at 1 %.\n\n";
+  s << "| pair | difference | LSD 5 % | LSD 1 % | paired t | df | p | p (Holm) |\n"
+       "|---|---:|:---:|:---:|---:|---:|---:|---:|\n";
+  for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
+    const PairDifference& d = a.lsd.pairs[i];
+    const PairedTest& t = a.paired[i];
+    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | "
+      << num(d.difference, 4) << " | " << (d.at_05 ? "*" : "n.s.") << " | "
+      << (d.at_01 ? "**" : "n.s.") << " | " << num(t.t, 3) << " | " << t.df << " | "
+      << pText(t.p) << " | " << pText(t.p_holm) << stars(t.p_holm) << " |\n";
+  }
+  return s.str() + "\n";
+}
+
+}  // namespace
+
+StudyAnalysis analyse(const std::vector<TrialRow>& rows) {
+  StudyAnalysis a;
+  a.trials = static_cast<int>(rows.size());
+  for (const TrialRow& r : rows) {
+    a.practice += r.practice;
+    a.incomplete += !r.practice && !r.outcome.lap.completed;
+    a.modelled = a.modelled || r.operator_kind == "model";
+  }
+  for (const MeasureSpec& spec : kMeasures) a.measures.push_back(analyseMeasure(spec, rows));
+  return a;
+}
+
+std::string toMarkdown(const StudyAnalysis& study) {
+  std::ostringstream s;
+  s << "# Study statistics\n\n";
+  if (study.modelled) s << "**" << kModelDisclaimer << "**\n\n";
+  s << study.trials << " trials: " << study.practice << " practice, " << study.incomplete
+    << " measured trials without a completed lap (not analysed). Each cell is a subject's mean "
+       "over its completed trials of a condition.\n\n";
+  for (const MeasureAnalysis& a : study.measures) {
+    s << "## " << a.title << " (" << a.unit << ")\n\n";
+    s << "| condition | mean | standard error |\n|---|---:|---:|\n";
+    for (std::size_t j = 0; j < a.summary.size(); ++j) {
+      s << "| " << a.conditions[j] << " | " << num(a.summary[j].mean, 4) << " | "
+        << num(a.summary[j].standard_error, 4) << " |\n";
+    }
+    s << "\n";
+    if (!a.dropped.empty()) {
+      s << "Left out (a condition without a completed lap):";
+      for (const std::string& d : a.dropped) s << " " << d;
+      s << ".\n\n";
+    }
+    if (!a.analysed) {
+      s << "Not analysed: fewer than 2 subjects or 2 conditions with complete data.\n\n";
+      continue;
+    }
+    s << "Within-subjects ANOVA, " << a.anova.subjects << " subjects x " << a.anova.conditions
+      << " conditions:\n\n" << anovaMarkdown(a) << comparisonsMarkdown(a);
+  }
+  return s.str();
+}
+
+nlohmann::json toJson(const StudyAnalysis& study) {
+  using nlohmann::json;
+  const auto value = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  const auto row = [&](const AnovaRow& r) {
+    return json{{"ss", value(r.ss)}, {"df", r.df}, {"ms", value(r.ms)}, {"f", value(r.f)},
+                {"p", value(r.p)}};
+  };
+  json out{{"trials", study.trials}, {"practice", study.practice},
+           {"incomplete", study.incomplete}, {"modelled_operators", study.modelled}};
+  if (study.modelled) out["disclaimer"] = kModelDisclaimer;
+  for (const MeasureAnalysis& a : study.measures) {
+    json m{{"title", a.title}, {"unit", a.unit}, {"conditions", a.conditions},
+           {"subjects", a.subjects}, {"dropped", a.dropped}, {"analysed", a.analysed}};
+    json summary = json::array();
+    for (std::size_t j = 0; j < a.summary.size(); ++j) {
+      summary.push_back({{"condition", a.conditions[j]}, {"mean", a.summary[j].mean},
+                         {"standard_error", a.summary[j].standard_error}});
+    }
+    m["summary"] = summary;
+    json data = json::array();
+    for (Eigen::Index i = 0; i < a.data.rows(); ++i) {
+      json r = json::array();
+      for (Eigen::Index j = 0; j < a.data.cols(); ++j) r.push_back(a.data(i, j));
+      data.push_back(r);
+    }
+    m["data"] = data;
+    if (a.analysed) {
+      m["anova"] = {{"conditions", row(a.anova.condition)}, {"subjects", row(a.anova.subject)},
+                    {"residual", row(a.anova.residual)}, {"total", row(a.anova.total)},
+                    {"f_critical_05", a.anova.f_critical_05},
+                    {"f_critical_01", a.anova.f_critical_01}};
+      json pairs = json::array();
+      for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
+        const PairDifference& d = a.lsd.pairs[i];
+        const PairedTest& t = a.paired[i];
+        pairs.push_back({{"a", a.conditions[d.a]}, {"b", a.conditions[d.b]},
+                         {"difference", d.difference}, {"lsd_05", d.at_05}, {"lsd_01", d.at_01},
+                         {"t", value(t.t)}, {"df", t.df}, {"p", value(t.p)},
+                         {"p_holm", value(t.p_holm)}});
+      }
+      m["lsd"] = {{"lsd_05", a.lsd.lsd_05}, {"lsd_01", a.lsd.lsd_01}, {"pairs", pairs}};
+    }
+    out["measures"][a.name] = m;
+  }
+  return out;
+}
+
+}  // namespace spir::study

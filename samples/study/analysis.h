@@ -1,0 +1,49 @@
+#pragma once
+// The study's analysis as the paper reports it, from trials.csv rows: per
+// measure, each subject's mean over its completed, non-practice trials of
+// each condition; the within-subjects ANOVA, Fisher's LSD and paired t-tests
+// with Holm's correction (stats.h); Markdown and JSON for spir_stats and the
+// report. A subject missing a condition (no completed trial of it) is left
+// out of that measure's analysis, and listed.
+
+#include "stats.h"
+#include "study.h"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace spir::study {
+
+struct MeasureAnalysis {
+  std::string name;   ///< the trials.csv column
+  std::string title;  ///< "Average speed"
+  std::string unit;   ///< "m/s"
+  std::vector<std::string> conditions;  ///< letters, A..D, those present
+  std::vector<std::string> subjects;    ///< included, in order
+  std::vector<std::string> dropped;     ///< subjects missing a condition
+  Eigen::MatrixXd data;                 ///< subjects x conditions
+  std::vector<ConditionSummary> summary;
+  bool analysed = false;                ///< at least 2 subjects and 2 conditions
+  WithinSubjectsAnova anova;
+  Lsd lsd;
+  std::vector<PairedTest> paired;
+};
+
+struct StudyAnalysis {
+  int trials = 0;       ///< rows read
+  int practice = 0;     ///< practice rows (not analysed)
+  int incomplete = 0;   ///< measured rows without a completed lap (not analysed)
+  bool modelled = false;  ///< any row by a modelled operator
+  std::vector<MeasureAnalysis> measures;  ///< average_speed, position_error_mean, position_error_sum
+};
+
+StudyAnalysis analyse(const std::vector<TrialRow>& rows);
+std::string toMarkdown(const StudyAnalysis& analysis);
+nlohmann::json toJson(const StudyAnalysis& analysis);
+
+/// The sentence every output of modelled operators carries.
+extern const char* const kModelDisclaimer;
+
+}  // namespace spir::study

@@ -1,0 +1,138 @@
+// The statistics against the paper's tables (SPEC §8) and against results
+// known independently of Boost: closed forms of the F and t distributions
+// for small degrees of freedom, and a data set whose sums of squares were
+// worked out by hand in exact fractions (cell residuals, not the difference
+// formula the code uses).
+
+#include "stats.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace {
+
+using spir::study::anovaFromSums;
+using spir::study::fisherLsd;
+using spir::study::withinSubjectsAnova;
+
+TEST(Stats, ReproducesThePapersSpeedTable) {
+  // Speeds: SS_A 0.4453 (2), SS_sub 0.1402 (7), SS_SxA 0.0959 (14).
+  const auto a = anovaFromSums(0.4453, 0.1402, 0.0959, 8, 3);
+  EXPECT_EQ(a.condition.df, 2);
+  EXPECT_EQ(a.subject.df, 7);
+  EXPECT_EQ(a.residual.df, 14);
+  EXPECT_EQ(a.total.df, 23);
+  EXPECT_NEAR(a.total.ss, 0.6814, 1e-4);  // the paper prints 0.6815 (its rounding)
+  EXPECT_NEAR(a.condition.ms, 0.2226, 1e-4);
+  EXPECT_NEAR(a.residual.ms, 0.0068, 1e-4);
+  // The paper's 32.47 comes from unrounded sums; from the printed ones 32.50.
+  EXPECT_NEAR(a.condition.f, 32.47, 0.05);
+  EXPECT_NEAR(a.f_critical_01, 6.51, 0.005);
+  EXPECT_LT(a.condition.p, 0.01);
+  const auto lsd = fisherLsd({0.5, 0.7, 0.9}, a.residual.ms, a.residual.df, 8);
+  EXPECT_NEAR(lsd.lsd_05, 0.088, 0.001);
+}
+
+TEST(Stats, ReproducesThePapersPositionErrorTable) {
+  const auto a = anovaFromSums(0.2834, 0.3901, 0.2704, 8, 3);
+  EXPECT_NEAR(a.condition.f, 7.33, 0.01);
+  EXPECT_NEAR(a.total.ss, 0.9439, 1e-4);
+  EXPECT_NEAR(a.f_critical_01, 6.51, 0.005);
+  EXPECT_LT(a.condition.p, 0.01);
+  const auto lsd = fisherLsd({0.3, 0.5, 0.6}, a.residual.ms, a.residual.df, 8);
+  EXPECT_NEAR(lsd.lsd_05, 0.149, 0.0005);
+  // The paper's comparisons: A differs from B and C, B and C do not differ.
+  ASSERT_EQ(lsd.pairs.size(), 3u);
+  EXPECT_TRUE(lsd.pairs[0].at_05);   // 0.3 - 0.5
+  EXPECT_TRUE(lsd.pairs[1].at_05);   // 0.3 - 0.6
+  EXPECT_FALSE(lsd.pairs[2].at_05);  // 0.5 - 0.6 < 0.149
+}
+
+TEST(Stats, QuantilesMatchPrintedTables) {
+  EXPECT_NEAR(spir::study::tCritical(0.05, 14), 2.1448, 1e-4);
+  EXPECT_NEAR(spir::study::tCritical(0.01, 14), 2.9768, 1e-4);
+  EXPECT_NEAR(spir::study::tCritical(0.05, 7), 2.3646, 1e-4);
+  EXPECT_NEAR(spir::study::fCritical(0.05, 2, 14), 3.7389, 1e-4);
+  EXPECT_NEAR(spir::study::fCritical(0.01, 3, 21), 4.8740, 1e-4);
+}
+
+TEST(Stats, FpMatchesTheClosedFormForTwoNumeratorDegrees) {
+  // With df1 = 2, P(F > f) = (1 + 2 f / df2)^(-df2 / 2) exactly.
+  for (double ss_a : {0.01, 0.1, 0.4453, 2.0}) {
+    const auto a = anovaFromSums(ss_a, 0.1402, 0.0959, 8, 3);
+    EXPECT_NEAR(a.condition.p, std::pow(1.0 + 2.0 * a.condition.f / 14.0, -7.0), 1e-12)
+        << "SS_A " << ss_a;
+  }
+}
+
+// 4 subjects x 3 conditions; by hand (exact): SS_A 81/2, SS_sub 65/4,
+// SS_SxA 3/2, F = 81 on (2, 6), p = (1 + 2 * 81 / 6)^-3.
+const Eigen::MatrixXd kHandData =
+    (Eigen::MatrixXd(4, 3) << 3, 5, 7, 4, 6, 9, 2, 5, 6, 5, 7, 10).finished();
+
+TEST(Stats, WithinSubjectsAnovaMatchesAHandWorkedExample) {
+  const auto a = withinSubjectsAnova(kHandData);
+  EXPECT_NEAR(a.condition.ss, 40.5, 1e-12);
+  EXPECT_NEAR(a.subject.ss, 16.25, 1e-12);
+  EXPECT_NEAR(a.residual.ss, 1.5, 1e-12);
+  EXPECT_NEAR(a.total.ss, 58.25, 1e-12);
+  EXPECT_NEAR(a.condition.f, 81.0, 1e-9);
+  EXPECT_NEAR(a.condition.p, std::pow(1.0 + 2.0 * 81.0 / 6.0, -3.0), 1e-12);
+}
+
+// Two-sided p of Student's t with 3 degrees of freedom, in closed form.
+double studentP3(double t) {
+  const double u = std::abs(t) / std::sqrt(3.0);
+  return 1.0 - 2.0 / M_PI * (u / (1.0 + u * u) + std::atan(u));
+}
+
+TEST(Stats, PairedTestsMatchTheClosedFormAndHolm) {
+  const auto tests = spir::study::pairedTests(kHandData);
+  ASSERT_EQ(tests.size(), 3u);
+  // Differences by hand: A-B (-2,-2,-3,-2): mean -2.25, sd 0.5, t = -9.
+  EXPECT_NEAR(tests[0].mean_difference, -2.25, 1e-12);
+  EXPECT_NEAR(tests[0].t, -9.0, 1e-9);
+  EXPECT_EQ(tests[0].df, 3);
+  EXPECT_NEAR(tests[0].t, -9.0, 1e-9);
+  EXPECT_NEAR(tests[1].t, -4.5 / (std::sqrt(1.0 / 3.0) / 2.0), 1e-9);
+  for (const auto& t : tests) EXPECT_NEAR(t.p, studentP3(t.t), 1e-10) << t.a << "-" << t.b;
+  // Holm by hand on those p values.
+  std::vector<double> p{tests[0].p, tests[1].p, tests[2].p};
+  const auto h = spir::study::holmAdjust(p);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(tests[i].p_holm, h[i]);
+}
+
+TEST(Stats, HolmStepsDownAndStaysMonotone) {
+  // p sorted 0.01, 0.03, 0.04 -> 0.03, 0.06, max(0.06, 0.04) = 0.06.
+  const auto h = spir::study::holmAdjust({0.01, 0.04, 0.03});
+  EXPECT_NEAR(h[0], 0.03, 1e-15);
+  EXPECT_NEAR(h[1], 0.06, 1e-15);
+  EXPECT_NEAR(h[2], 0.06, 1e-15);
+  EXPECT_DOUBLE_EQ(spir::study::holmAdjust({0.6, 0.7})[1], 1.0);  // capped at 1
+}
+
+TEST(Stats, DegenerateDataIsRefusedOrFlagged) {
+  EXPECT_THROW(withinSubjectsAnova(Eigen::MatrixXd::Ones(1, 3)), std::invalid_argument);
+  EXPECT_THROW(withinSubjectsAnova(Eigen::MatrixXd::Ones(3, 1)), std::invalid_argument);
+  Eigen::MatrixXd nan = Eigen::MatrixXd::Ones(3, 3);
+  nan(1, 1) = std::nan("");
+  EXPECT_THROW(withinSubjectsAnova(nan), std::invalid_argument);
+  EXPECT_THROW(anovaFromSums(-1.0, 0.1, 0.1, 8, 3), std::invalid_argument);
+  // No variation at all: F undefined; conditions differing without residual: F infinite.
+  EXPECT_TRUE(std::isnan(withinSubjectsAnova(Eigen::MatrixXd::Ones(3, 3)).condition.f));
+  const Eigen::MatrixXd additive = (Eigen::MatrixXd(2, 2) << 1, 2, 3, 4).finished();
+  const auto a = withinSubjectsAnova(additive);
+  EXPECT_TRUE(std::isinf(a.condition.f));
+  EXPECT_EQ(a.condition.p, 0.0);
+}
+
+TEST(Stats, SummaryHasMeansAndStandardErrors) {
+  const auto s = spir::study::summarise(kHandData);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_NEAR(s[0].mean, 3.5, 1e-12);
+  // Condition A: 3, 4, 2, 5: sd sqrt(5/3), se sqrt(5/3) / 2.
+  EXPECT_NEAR(s[0].standard_error, std::sqrt(5.0 / 3.0) / 2.0, 1e-12);
+}
+
+}  // namespace
