@@ -80,6 +80,22 @@ gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
 # results, protocols, lap measures, modelled operators, short studies.
 set(SPIR_TEST_LIBS spir_study_common)
 spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp)
+if(SPIR_BUILD_SAMPLES)
+  # The three programs end to end on a tiny modelled study, then the report
+  # in headless Chromium (skipped, saying so, without Chromium).
+  set(study ${CMAKE_CURRENT_BINARY_DIR}/study_tiny)
+  add_test(NAME Sample.Study.ModelledStudyEndToEnd
+           COMMAND ${CMAKE_COMMAND} -E env sh -c
+                   "rm -rf ${study} && $<TARGET_FILE:spir_study> --protocol ${CMAKE_CURRENT_SOURCE_DIR}/data/study_tiny.yaml --out ${study} && \
+                    $<TARGET_FILE:spir_stats> ${study} && $<TARGET_FILE:spir_report> ${study}")
+  set_tests_properties(Sample.Study.ModelledStudyEndToEnd PROPERTIES FIXTURES_SETUP study_tiny
+    TIMEOUT 300 PASS_REGULAR_EXPRESSION
+    "S2 order 2 B.*modelled operators.*Within-subjects ANOVA, 2 subjects x 2 conditions.*spir_report: .*index.html, 4 figures, 4 paths drawn, 0 logs unreadable")
+  add_test(NAME Report.RendersInHeadlessChromium
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/report_in_chromium.sh ${study}/report)
+  set_tests_properties(Report.RendersInHeadlessChromium PROPERTIES FIXTURES_REQUIRED study_tiny
+    TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
 
 # spir_view under a virtual X server, driven by keys, checked by screenshots.
 if(SPIR_BUILD_SAMPLES)

@@ -1,0 +1,328 @@
+#include "report.h"
+
+#include "analysis.h"
+#include "course.h"
+#include "log.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace spir::study {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                                "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+
+std::string escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string num(double v, int decimals) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "" : (v > 0 ? "inf" : "-inf");
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, v);
+  return text;
+}
+
+std::string readText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void writeText(const fs::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error(file.string() + ": cannot write");
+}
+
+// A "nice" axis step for a range: 1, 2 or 5 times a power of ten.
+double niceStep(double range, int ticks) {
+  const double raw = range / std::max(1, ticks);
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    if (m * power >= raw) return m * power;
+  }
+  return 10.0 * power;
+}
+
+// The paper's figure: a bar per condition at its mean, a whisker of one
+// standard error either way, the axis from zero.
+std::string barChart(const MeasureAnalysis& a) {
+  const double width = 480, height = 320, left = 64, right = 16, top = 40, bottom = 48;
+  double high = 0.0;
+  for (const ConditionSummary& s : a.summary) high = std::max(high, s.mean + s.standard_error);
+  if (!(high > 0.0)) high = 1.0;
+  const double step = niceStep(high, 5);
+  const double axis_top = std::ceil(high / step) * step;
+  const double plot_w = width - left - right, plot_h = height - top - bottom;
+  const auto y = [&](double v) { return top + plot_h * (1.0 - v / axis_top); };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
+  s << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  s << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">"
+    << escape(a.title) << "</text>\n";
+  for (double v = 0.0; v <= axis_top + 1e-9; v += step) {
+    s << "<line x1=\"" << left << "\" x2=\"" << width - right << "\" y1=\"" << y(v) << "\" y2=\""
+      << y(v) << "\" stroke=\"#ddd\"/>\n";
+    s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
+      << "\" text-anchor=\"end\" font-size=\"12\">" << num(v, step < 0.1 ? 2 : 1) << "</text>\n";
+  }
+  s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" font-size=\"12\" text-anchor=\"middle\" "
+    << "transform=\"rotate(-90 16 " << top + plot_h / 2 << ")\">" << escape(a.unit) << "</text>\n";
+  const double slot = plot_w / std::max<std::size_t>(1, a.summary.size());
+  for (std::size_t j = 0; j < a.summary.size(); ++j) {
+    const ConditionSummary& c = a.summary[j];
+    const double x = left + slot * (j + 0.5);
+    const double bar = slot * 0.5;
+    s << "<rect class=\"bar\" x=\"" << x - bar / 2 << "\" y=\"" << y(c.mean) << "\" width=\""
+      << bar << "\" height=\"" << y(0) - y(c.mean) << "\" fill=\"#7a9cc6\"/>\n";
+    const double lo = y(std::max(0.0, c.mean - c.standard_error)),
+                 hi = y(c.mean + c.standard_error);
+    s << "<path d=\"M" << x << " " << lo << "V" << hi << "M" << x - 8 << " " << lo << "h16M"
+      << x - 8 << " " << hi << "h16\" stroke=\"black\" fill=\"none\"/>\n";
+    s << "<text x=\"" << x << "\" y=\"" << height - bottom + 18
+      << "\" text-anchor=\"middle\" font-size=\"13\">" << escape(a.conditions[j]) << "</text>\n";
+  }
+  s << "<line x1=\"" << left << "\" x2=\"" << width - right << "\" y1=\"" << y(0) << "\" y2=\""
+    << y(0) << "\" stroke=\"black\"/>\n";
+  s << "<text x=\"" << width / 2 << "\" y=\"" << height - 10
+    << "\" text-anchor=\"middle\" font-size=\"11\">mean and standard error over subjects</text>\n";
+  s << "</svg>\n";
+  return s.str();
+}
+
+struct TrialPath {
+  std::string subject;
+  std::vector<Eigen::Vector2d> points;
+};
+
+// The course (the 4 m road, its centre line) and the trials' paths, in the
+// world frame seen from above (x right, y up), 1 m = 6 px.
+std::string pathMap(const samples::Course& course, const std::string& condition,
+                    const std::vector<TrialPath>& paths, const std::vector<std::string>& subjects) {
+  const double scale = 6.0, margin = 6.0;
+  const double x0 = -60, x1 = 60, y0 = -40, y1 = 40;  // the 120 m x 80 m area
+  const double width = (x1 - x0) * scale, height = (y1 - y0) * scale + 30;
+  const auto pt = [&](const Eigen::Vector2d& p) {
+    std::ostringstream s;
+    s << num((p.x() - x0) * scale, 1) << "," << num((y1 - p.y()) * scale + 30, 1);
+    return s.str();
+  };
+  const auto polyline = [&](const std::vector<Eigen::Vector2d>& points, bool closed) {
+    std::ostringstream d;  // (string + string here trips GCC 12's -Wrestrict at -O3)
+    for (std::size_t i = 0; i < points.size(); ++i) d << (i ? " " : "") << pt(points[i]);
+    if (closed && !points.empty()) d << " " << pt(points.front());
+    return d.str();
+  };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
+  s << "<rect width=\"100%\" height=\"100%\" fill=\"#e8f0e0\"/>\n";
+  s << "<text x=\"" << margin << "\" y=\"20\" font-size=\"15\">Condition " << escape(condition)
+    << ": every trial's path (the robot's true position)</text>\n";
+  s << "<polyline points=\"" << polyline(course.centreLine(), true)
+    << "\" fill=\"none\" stroke=\"#bbb\" stroke-width=\"" << 4.0 * scale
+    << "\" stroke-linejoin=\"round\"/>\n";
+  s << "<polyline points=\"" << polyline(course.centreLine(), true)
+    << "\" fill=\"none\" stroke=\"white\" stroke-dasharray=\"6 6\"/>\n";
+  for (const TrialPath& p : paths) {
+    const auto at = std::find(subjects.begin(), subjects.end(), p.subject) - subjects.begin();
+    s << "<polyline class=\"path\" points=\"" << polyline(p.points, false)
+      << "\" fill=\"none\" stroke=\"" << kPalette[at % 8] << "\" stroke-width=\"1.2\"/>\n";
+  }
+  for (std::size_t i = 0; i < subjects.size(); ++i) {  // legend, in the infield
+    const double lx = (-35 - x0) * scale, ly = (15 - y1) * -scale + 30 + 16 * i;
+    s << "<rect x=\"" << lx << "\" y=\"" << ly - 9 << "\" width=\"14\" height=\"4\" fill=\""
+      << kPalette[i % 8] << "\"/><text x=\"" << lx + 20 << "\" y=\"" << ly - 4
+      << "\" font-size=\"11\">" << escape(subjects[i]) << "</text>\n";
+  }
+  s << "</svg>\n";
+  return s.str();
+}
+
+std::string htmlTable(const std::vector<std::string>& header,
+                      const std::vector<std::vector<std::string>>& rows) {
+  std::ostringstream s;
+  s << "<table><tr>";
+  for (const std::string& h : header) s << "<th>" << escape(h) << "</th>";
+  s << "</tr>\n";
+  for (const auto& r : rows) {
+    s << "<tr>";
+    for (const std::string& c : r) s << "<td>" << escape(c) << "</td>";
+    s << "</tr>\n";
+  }
+  s << "</table>\n";
+  return s.str();
+}
+
+const char* stars(double p) { return p < 0.01 ? " **" : p < 0.05 ? " *" : ""; }
+
+std::string pText(double p) { return std::isnan(p) ? "" : p < 1e-4 ? "< 0.0001" : num(p, 4); }
+
+std::string analysisHtml(const MeasureAnalysis& a) {
+  std::ostringstream s;
+  s << "<h3>" << escape(a.title) << " (" << escape(a.unit) << ")</h3>\n";
+  if (!a.dropped.empty()) {
+    std::string list;
+    for (const std::string& d : a.dropped) list += " " + d;
+    s << "<p>Left out (a condition without a completed lap):" << escape(list) << ".</p>\n";
+  }
+  if (!a.analysed) return s.str() + "<p>Not analysed: too few complete subjects.</p>\n";
+  const WithinSubjectsAnova& t = a.anova;
+  const auto r = [&](const char* name, const AnovaRow& row, bool f) {
+    return std::vector<std::string>{name, num(row.ss, 4), num(row.df, 0),
+                                    std::isnan(row.ms) ? "" : num(row.ms, 4),
+                                    f ? num(row.f, 2) + stars(row.p) : "", f ? pText(row.p) : ""};
+  };
+  s << htmlTable({"SV", "SS", "df", "MS", "F", "p"},
+                 {r("A (conditions)", t.condition, true), r("Sub (subjects)", t.subject, false),
+                  r("SxA (residual)", t.residual, false), r("Total", t.total, false)});
+  s << "<p>Critical F(" << t.condition.df << ", " << t.residual.df << ") = "
+    << num(t.f_critical_05, 2) << " at 5 %, " << num(t.f_critical_01, 2)
+    << " at 1 %. Fisher's LSD = " << num(a.lsd.lsd_05, 4) << " at 5 %, "
+    << num(a.lsd.lsd_01, 4) << " at 1 % (" << escape(a.unit) << ").</p>\n";
+  std::vector<std::vector<std::string>> pairs;
+  for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
+    const PairDifference& d = a.lsd.pairs[i];
+    const PairedTest& p = a.paired[i];
+    pairs.push_back({a.conditions[d.a] + " - " + a.conditions[d.b], num(d.difference, 4),
+                     d.at_01 ? "** (1 %)" : d.at_05 ? "* (5 %)" : "n.s.", num(p.t, 3),
+                     num(p.df, 0), pText(p.p), pText(p.p_holm) + stars(p.p_holm)});
+  }
+  s << htmlTable({"pair", "difference", "LSD", "paired t", "df", "p", "p (Holm)"}, pairs);
+  return s.str();
+}
+
+const char* const kStyle =
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+    "table{border-collapse:collapse;margin:.5em 0 1em}td,th{border:1px solid #ccc;"
+    "padding:2px 8px;text-align:right}th{background:#f2f2f2}"
+    ".model{background:#fff3cd;border:1px solid #e0c060;padding:.6em 1em}"
+    "pre{background:#f6f6f6;padding:.6em}figure{display:inline-block;margin:.5em}";
+
+}  // namespace
+
+ReportSummary writeReport(const fs::path& study, fs::path out) {
+  if (out.empty()) out = study / "report";
+  const std::vector<TrialRow> rows = readTrials(study / "trials.csv");
+  const StudyAnalysis analysis = analyse(rows);
+  fs::create_directories(out);
+  ReportSummary summary;
+  summary.page = out / "index.html";
+  std::vector<std::string> figures;
+
+  for (const MeasureAnalysis& a : analysis.measures) {
+    if (a.name == "position_error_sum" || a.summary.empty()) continue;
+    const std::string file = a.name == "average_speed" ? "speed.svg" : "position_error.svg";
+    writeText(out / file, barChart(a));
+    figures.push_back(file);
+  }
+
+  const samples::Course course = samples::Course::drivingSchool();
+  std::vector<std::string> subjects, conditions;
+  std::map<std::string, std::vector<TrialPath>> by_condition;
+  for (const TrialRow& r : rows) {
+    if (std::find(subjects.begin(), subjects.end(), r.subject) == subjects.end()) {
+      subjects.push_back(r.subject);
+    }
+    if (std::find(conditions.begin(), conditions.end(), r.condition) == conditions.end()) {
+      conditions.push_back(r.condition);
+    }
+    if (r.practice) continue;
+    try {
+      const samples::Log log = samples::readLog(study / r.log);
+      TrialPath path{r.subject, {}};
+      for (std::size_t i = 0; i < log.poses.size(); i += 10) {  // 5 Hz of the 50 Hz states
+        path.points.push_back(log.poses[i].world_T_robot.translation().head<2>());
+      }
+      by_condition[r.condition].push_back(std::move(path));
+      ++summary.paths_drawn;
+    } catch (const std::exception&) {
+      ++summary.paths_missing;
+    }
+  }
+  std::sort(conditions.begin(), conditions.end());
+  for (const std::string& c : conditions) {
+    const std::string file = "paths_" + c + ".svg";
+    writeText(out / file, pathMap(course, c, by_condition[c], subjects));
+    figures.push_back(file);
+  }
+  summary.figures = static_cast<int>(figures.size());
+
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+    << "<title>spir study report</title><style>" << kStyle << "</style></head>\n"
+    << "<body data-figures=\"" << figures.size() << "\">\n<h1>Study report</h1>\n";
+  if (analysis.modelled) h << "<p class=\"model\"><strong>" << kModelDisclaimer << "</strong></p>\n";
+  h << "<p>" << analysis.trials << " trials (" << analysis.practice << " practice, "
+    << analysis.incomplete << " measured without a completed lap). Measures as in SPEC §10: "
+    << "average speed = course length / lap time; position error = distance from the robot's "
+       "true position to the centre line at 50 Hz (sum and mean). Each condition's value for a "
+       "subject is the mean over its completed trials.</p>\n";
+  h << "<h2>Average speed and position error</h2>\n";
+  for (const std::string& f : figures) {
+    if (f.rfind("paths_", 0) == 0) continue;
+    h << "<figure><img src=\"" << f << "\" alt=\"" << f << "\"></figure>\n";
+  }
+  h << "<h2>Statistics</h2>\n";
+  for (const MeasureAnalysis& a : analysis.measures) h << analysisHtml(a);
+  h << "<h2>Paths by condition</h2>\n";
+  if (summary.paths_missing > 0) {
+    h << "<p>" << summary.paths_missing << " trials' logs could not be read; their paths are "
+      << "not drawn.</p>\n";
+  }
+  for (const std::string& f : figures) {
+    if (f.rfind("paths_", 0) != 0) continue;
+    h << "<figure><img src=\"" << f << "\" alt=\"" << f << "\"></figure>\n";
+  }
+  h << "<h2>Protocol</h2>\n<pre>" << escape(readText(study / "protocol.yaml")) << "</pre>\n";
+  std::vector<std::vector<std::string>> trial_rows;
+  for (const TrialRow& r : rows) {
+    const LapMeasures& m = r.outcome.lap;
+    trial_rows.push_back({r.subject, std::to_string(r.order), r.condition,
+                          r.practice ? "practice" : std::to_string(r.repetition),
+                          m.completed ? num(m.lap_time, 1) : "not completed",
+                          num(m.average_speed, 3), num(m.position_error_mean, 3),
+                          num(m.position_error_sum, 1), num(m.off_road_time, 1),
+                          std::to_string(m.off_road_count)});
+  }
+  h << "<h2>Trials, in the counterbalanced order</h2>\n"
+    << htmlTable({"subject", "order", "condition", "repetition", "lap time (s)",
+                  "average speed (m/s)", "position error mean (m)", "sum (m)",
+                  "off road (s)", "excursions"},
+                 trial_rows);
+  if (fs::exists(study / "operators.csv")) {
+    h << "<h2>Modelled operators' parameters</h2>\n<pre>"
+      << escape(readText(study / "operators.csv")) << "</pre>\n";
+  }
+  // For a headless browser: how many figures finished loading.
+  h << "<script>window.addEventListener('load',function(){var n=0;"
+       "document.querySelectorAll('img').forEach(function(i){if(i.complete&&i.naturalWidth>0)"
+       "n++;});document.body.setAttribute('data-figures-loaded',String(n));});</script>\n"
+    << "</body></html>\n";
+  writeText(summary.page, h.str());
+  return summary;
+}
+
+}  // namespace spir::study
