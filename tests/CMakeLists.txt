@@ -80,6 +80,9 @@ gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
 # results, protocols, lap measures, modelled operators, short studies.
 set(SPIR_TEST_LIBS spir_study_common)
 spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp)
+find_package(SDL2 REQUIRED)
+set(SPIR_TEST_LIBS spir_study_input SDL2::SDL2)
+spir_add_test_suite(spir_study_input_tests study/controls_test.cpp)
 if(SPIR_BUILD_SAMPLES)
   # The three programs end to end on a tiny modelled study, then the report
   # in headless Chromium (skipped, saying so, without Chromium).

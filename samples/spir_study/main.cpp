@@ -1,35 +1,124 @@
-// spir_study: run a study protocol (samples/spir_study/*.yaml).
+// spir_study: the paper's experiment (docs/study.md). Each trial drives the
+// simulated robot once round the driving-school course, the operator's
+// commands crossing the modelled uplink and the view as the condition
+// prescribes (A front camera, B existing SPIR, C SPIR with zoom and lines, D
+// C with prediction), in a counterbalanced order.
+//
+//   spir_study --protocol FILE --out DIR [--threads N]      modelled operators
+//   spir_study --protocol person.yaml --out DIR [--joystick N]   a person
+//   spir_study --list-inputs                                  joysticks and their axes
+//
+// Modelled operators are a model of an operator (operator_model.h), for
+// testing the harness and comparing displays under stated assumptions; they
+// run offscreen, as fast as the machine goes, `--threads` trials at once. A
+// person drives in a window with a game controller, joystick or wheel and
+// pedals (SDL2; axes mapped in the protocol's `input`) or the keyboard.
+//
+// Writes DIR/protocol.yaml, order.csv, trials.csv, logs/ (study.h); then
+// `spir_stats DIR` and `spir_report DIR`.
+
+#include "person.h"
 #include "study.h"
 
 #include <CLI/CLI.hpp>
+#include <opencv2/highgui.hpp>
 
+#include <chrono>
 #include <cstdio>
+#include <optional>
+#include <thread>
+
+namespace {
+
+// Prints the devices, then one device's axes for a few seconds, so that a
+// protocol's `input` can be written for a wheel or a controller.
+int listInputs(int index, double seconds) {
+  spir::study::Joysticks joysticks;
+  const auto devices = joysticks.list();
+  if (devices.empty()) std::printf("no joystick, game controller or wheel attached\n");
+  for (const auto& d : devices) {
+    std::printf("joystick %d: %s, %d axes, %d buttons\n", d.index, d.name.c_str(), d.axes,
+                d.buttons);
+  }
+  if (devices.empty() || !joysticks.open(index)) return devices.empty() ? 0 : 1;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    joysticks.update();
+    std::printf("axes:");
+    for (double a : joysticks.axes()) std::printf(" %+.2f", a);
+    std::printf("\n");
+    std::fflush(stdout);
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"spir_study: the paper's experiment, with modelled operators or a person"};
   std::string protocol_file;
   std::string out;
   int threads = 2;
-  app.add_option("--protocol", protocol_file, "study protocol (YAML)")->required();
-  app.add_option("--out", out, "output folder")->required();
-  app.add_option("--threads", threads, "modelled trials at once")->check(CLI::Range(1, 64));
+  int joystick = 0;
+  bool list_inputs = false;
+  std::optional<std::string> operators;
+  app.add_option("--protocol", protocol_file, "study protocol (YAML)");
+  app.add_option("--out", out, "output folder");
+  app.add_option("--threads", threads, "modelled trials at once")
+      ->capture_default_str()->check(CLI::Range(1, 64));
+  app.add_option("--joystick", joystick, "SDL joystick to drive with (-1: the keyboard)")
+      ->capture_default_str()->check(CLI::Range(-1, 63));
+  app.add_option("--operators", operators, "override the protocol: model or person")
+      ->check(CLI::IsMember({"model", "person"}));
+  app.add_flag("--list-inputs", list_inputs, "list joysticks and show one's axes for 10 s");
   CLI11_PARSE(app, argc, argv);
   try {
-    const spir::study::Protocol protocol = spir::study::loadProtocol(protocol_file);
+    if (list_inputs) return listInputs(std::max(0, joystick), 10.0);
+    if (protocol_file.empty() || out.empty()) {
+      std::fprintf(stderr, "spir_study: --protocol and --out are required\n");
+      return 2;
+    }
+    spir::study::Protocol protocol = spir::study::loadProtocol(protocol_file);
+    if (operators) protocol.operators = *operators;
     spir::study::StudyOptions options;
     options.out = out;
     options.threads = threads;
+    std::optional<spir::study::Joysticks> joysticks;
+    if (protocol.operators == "person") {
+      if (joystick >= 0) {
+        joysticks.emplace();
+        if (joysticks->open(joystick)) {
+          std::printf("input: joystick %d, %s (%d axes)\n", joystick,
+                      joysticks->opened().name.c_str(), joysticks->opened().axes);
+        } else {
+          std::printf("input: no joystick %d; the keyboard drives\n", joystick);
+        }
+      }
+      const int per_subject = protocol.practice_laps +
+                              protocol.trials_per_condition *
+                                  static_cast<int>(protocol.conditions.size());
+      options.person = [&](int) -> std::unique_ptr<spir::study::Operator> {
+        return std::make_unique<spir::study::PersonOperator>(
+            protocol, joysticks ? &*joysticks : nullptr, per_subject);
+      };
+    } else {
+      std::printf("modelled operators: a model of an operator, not people (docs/study.md)\n");
+    }
     options.on_trial = [](const spir::study::PlannedTrial&, const spir::study::TrialRow& r) {
       const auto& m = r.outcome.lap;
-      std::printf("%s order %d %s: %s lap %.1f s, %.3f m/s, error mean %.3f m, off road %.1f s "
-                  "(%d), %.1f s wall\n",
+      std::printf("%s order %d %s%s: %s, lap %.1f s, %.3f m/s, position error mean %.3f m "
+                  "(sum %.0f m), off road %.1f s (%d), %.1f s wall\n",
                   r.subject.c_str(), r.order, r.condition.c_str(),
-                  m.completed ? "done" : "NOT DONE", m.lap_time, m.average_speed,
-                  m.position_error_mean, m.off_road_time, m.off_road_count,
-                  r.outcome.wall_seconds);
+                  r.practice ? " practice" : "", m.completed ? "completed" : "not completed",
+                  m.lap_time, m.average_speed, m.position_error_mean, m.position_error_sum,
+                  m.off_road_time, m.off_road_count, r.outcome.wall_seconds);
       std::fflush(stdout);
     };
-    spir::study::runStudy(protocol, options);
+    const auto rows = spir::study::runStudy(protocol, options);
+    if (protocol.operators == "person") cv::destroyAllWindows();
+    std::printf("spir_study: %zu trials in %s (next: spir_stats %s; spir_report %s)\n",
+                rows.size(), out.c_str(), out.c_str(), out.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_study: %s\n", e.what());
     return 1;
