@@ -112,6 +112,13 @@ if(SPIR_BUILD_SAMPLES)
                    ${CMAKE_CURRENT_BINARY_DIR}/spir_view_xvfb)
   set_tests_properties(Sample.View.DrivesUnderXvfb PROPERTIES
     TIMEOUT 200 PASS_REGULAR_EXPRESSION "PASS: spir_view" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+  add_test(NAME Sample.Study.PersonDrivesUnderXvfb
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/samples/spir_study_xvfb.sh
+                   $<TARGET_FILE:spir_study> $<TARGET_FILE:x11_screenshot>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/study_person.yaml
+                   ${CMAKE_CURRENT_BINARY_DIR}/spir_study_xvfb)
+  set_tests_properties(Sample.Study.PersonDrivesUnderXvfb PROPERTIES
+    TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS: spir_study" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()
 
 # The soak's short run: a minute of wall time through a faulty link with

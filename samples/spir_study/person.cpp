@@ -3,6 +3,7 @@
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -68,7 +69,7 @@ void PersonOperator::showInstructions(const PlannedTrial& trial) {
     lines.push_back("Controls: w/s faster/slower, a/d steer, space stops.");
   }
   lines.push_back("Press SPACE, Enter or a controller button to start.  q quits the study.");
-  const double scale = protocol_.display_height / 720.0;
+  const double scale = std::min(protocol_.display_height / 720.0, protocol_.display_width / 960.0);
   for (std::size_t i = 0; i < lines.size(); ++i) {
     cv::putText(screen, lines[i], {int(60 * scale), int((90 + 38 * i) * scale)},
                 cv::FONT_HERSHEY_SIMPLEX, 0.8 * scale,
@@ -98,6 +99,7 @@ void PersonOperator::begin(const PlannedTrial& trial, const RobotDescription& ro
   keys_ = KeyboardControls(limits_);
   if (quit_) return;
   showInstructions(trial);
+  if (quit_) return;
   std::printf("start: %s order %d %s\n", subjectName(trial.subject).c_str(), trial.order,
               letter(trial.condition));
   std::fflush(stdout);

@@ -260,6 +260,10 @@ std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) 
         row.outcome = runTrial(t, s, *op);
         row.log = "logs/" + name;
         std::lock_guard lock(mutex);
+        if (!row.outcome.started) {  // quit before it began: no row, no more trials
+          stop = true;
+          continue;
+        }
         rows[i] = row;
         done.push_back(row);
         writeTrials(o.out / "trials.csv", done);  // kept current, for a long session

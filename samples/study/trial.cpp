@@ -120,7 +120,6 @@ ViewSettings viewFor(Condition condition, const std::string& link) {
 
 TrialOutcome runTrial(const PlannedTrial& trial, const TrialSettings& s, Operator& op) {
   checkSettings(s);
-  const auto wall_start = std::chrono::steady_clock::now();
   samples::SimSettings sim_settings;
   sim_settings.duration = 1.0;  // no scripted drive: the operator drives
   samples::Simulator sim(sim_settings);
@@ -149,6 +148,14 @@ TrialOutcome runTrial(const PlannedTrial& trial, const TrialSettings& s, Operato
   samples::RobotPlant plant(robot, disturbance, start, {ClockOffset{}, link_settings.command_delay});
   LapMeter meter(sim.course(), 0.5 * (robot.body.max().y() - robot.body.min().y()));
 
+  TrialOutcome out;
+  op.begin(trial, robot);
+  if (op.quit()) {  // at the instruction screen
+    out.started = false;
+    out.quit = true;
+    return out;
+  }
+  const auto wall_start = std::chrono::steady_clock::now();  // the pace starts now
   std::optional<samples::LogWriter> log;
   if (!s.log.empty()) {
     log.emplace(s.log, robot, sim.camera(),
@@ -160,11 +167,9 @@ TrialOutcome runTrial(const PlannedTrial& trial, const TrialSettings& s, Operato
 
   InFlight<RobotState> poses;
   InFlight<ImageMessage> images;
-  op.begin(trial, robot);
   const bool pixels = op.wantsPixels();
   cv::Mat frame(s.render_height, s.render_width, CV_8UC3, cv::Scalar::all(0));
   cv::Mat camera_frame;
-  TrialOutcome out;
   DriveInputs inputs;
   const double dt = plant.period();
   const double frame_period = 1.0 / s.display_rate;

@@ -92,6 +92,7 @@ struct TrialSettings {
 
 struct TrialOutcome {
   LapMeasures lap;
+  bool started = true;       ///< false: the operator quit before it began (nothing ran)
   bool quit = false;         ///< the operator stopped it
   int frames = 0;            ///< display frames
   int frames_with_background = 0;
