@@ -53,7 +53,7 @@ if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZ
   find_package(nlohmann_json 3 CONFIG REQUIRED)
   add_subdirectory(samples/common)
 endif()
-if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_TESTS)
+if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZERS)
   add_subdirectory(samples/study)
 endif()
 if(SPIR_BUILD_SAMPLES)

@@ -126,6 +126,11 @@ void writeTrials(const fs::path& file, const std::vector<TrialRow>& rows) {
 }
 
 std::vector<TrialRow> readTrials(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw std::runtime_error(file.string() + ": not a regular file");
+  if (fs::file_size(file, ec) > kMaxTrialsCsvBytes) {
+    throw std::runtime_error(file.string() + ": larger than 64 MiB");
+  }
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot read");
   std::string line;
@@ -162,9 +167,9 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != t.size() || !std::isfinite(v)) {
+      if (used != t.size() || !std::isfinite(v) || std::abs(v) > kMaxTrialsCsvValue) {
         throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
-                                 column + "': not a finite number: '" + t + "'");
+                                 column + "': not a number within +-1e12: '" + t + "'");
       }
       return v;
     };

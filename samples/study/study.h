@@ -42,6 +42,11 @@ struct TrialRow {
   std::string log;            ///< relative to the study folder
 };
 
+/// What readTrials() accepts: a regular file of at most 64 MiB whose numbers
+/// are finite and within +-1e12 (so that sums over a study stay finite).
+inline constexpr std::uintmax_t kMaxTrialsCsvBytes = 64ull << 20;
+inline constexpr double kMaxTrialsCsvValue = 1e12;
+
 /// Reads trials.csv by column name (extra columns ignored). Throws
 /// std::runtime_error naming the file, line and column of a problem.
 std::vector<TrialRow> readTrials(const std::filesystem::path& file);
