@@ -101,6 +101,14 @@ double Course::distanceTo(const Eigen::Vector2d& p, double hint) const {
   return std::sqrt(best);
 }
 
+double purePursuitSteering(const PlanarPose& p, const Eigen::Vector2d& target, double lookahead,
+                           const Kinematics& kinematics) {
+  const double alpha = wrapAngle(std::atan2(target.y() - p.y, target.x() - p.x) - p.yaw);
+  const double limit = kinematics.max_steering;
+  return std::clamp(std::atan(2.0 * kinematics.wheelbase * std::sin(alpha) / lookahead), -limit,
+                    limit);
+}
+
 Driver::Driver(const Course& course, const Kinematics& kinematics, double speed, double lookahead,
                std::uint64_t seed)
     : course_(course), kinematics_(kinematics), speed_(speed), lookahead_(lookahead) {
@@ -122,10 +130,7 @@ DriveInputs Driver::command(const RobotState& state) {
       std::sin(2.0 * M_PI * (arc_ + lookahead_) / wander_wavelength_ + wander_phase_);
   const Eigen::Vector3d target =
       ahead.translation() + offset * (ahead.linear() * Eigen::Vector3d::UnitY());
-  const double alpha = wrapAngle(std::atan2(target.y() - p.y, target.x() - p.x) - p.yaw);
-  const double limit = kinematics_.max_steering;
-  return {speed_, std::clamp(std::atan(2.0 * kinematics_.wheelbase * std::sin(alpha) / lookahead_),
-                             -limit, limit)};
+  return {speed_, purePursuitSteering(p, target.head<2>(), lookahead_, kinematics_)};
 }
 
 RobotState Driver::step(const RobotState& state, double dt) {

@@ -41,6 +41,13 @@ class Course {
   double length_ = 0.0;
 };
 
+/// Pure pursuit: the bicycle-model steering angle that takes a robot at `p`
+/// (W) onto an arc through `target` (W) at about `lookahead` metres,
+/// delta = atan(2 L sin(alpha) / lookahead) with alpha the target's bearing
+/// from the heading, clamped to the kinematics' limit.
+double purePursuitSteering(const PlanarPose& p, const Eigen::Vector2d& target, double lookahead,
+                           const Kinematics& kinematics);
+
 /// A deterministic pure-pursuit driver with Ackermann kinematics. With a
 /// non-zero seed it wanders like a person would: its target drifts up to
 /// 0.3 m off the centre line, in a seeded sinusoid of ~40 m wavelength.

@@ -1,18 +1,12 @@
 #include "operator_model.h"
 
+#include <spir/engine/guide_lines.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 namespace spir::study {
-
-namespace {
-
-constexpr double kGuideLineHorizon = 6.0;  // m, GuideLineSettings::horizon_metres
-
-double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
-
-}  // namespace
 
 OperatorModelParams sampleSubject(const OperatorModelParams& m, double spread, std::uint64_t seed,
                                   int subject) {
@@ -83,7 +77,7 @@ ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
     lag = std::max(0.0, d.t - toSeconds(d.info->pose_stamp) - d.info->horizon.count());
     const double mpp = *d.metres_per_pixel;
     const double body = robot_.body.max().x() - robot_.body.min().x();
-    const double baseline = d.guide_lines ? kGuideLineHorizon : body;
+    const double baseline = d.guide_lines ? GuideLineSettings{}.horizon_metres : body;  // the views' lines
     sigma_position = params_.base_noise + params_.pixel_noise * mpp;
     sigma_heading = std::sqrt(2.0) * params_.pixel_noise * mpp / baseline;
   }
@@ -92,10 +86,12 @@ ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
                 planar.y + gaussMarkov(noise_y_, sigma_position, dt)};
   p.heading = planar.yaw + gaussMarkov(noise_heading_, sigma_heading, dt);
 
-  // Extrapolate a share of the lag with its own commands of that time.
+  // Extrapolate a share of the lag with its own commands of that time, on
+  // the engine's arcs of the bicycle model.
   const double span = params_.lag_compensation * lag;
   const double from = d.t - lag;
   constexpr int kSteps = 10;
+  Pose3 guess = planarPose(p.position.x(), p.position.y(), p.heading);
   for (int i = 0; i < kSteps && span > 0.0; ++i) {
     const double at = from + (i + 0.5) * span / kSteps;
     DriveInputs u;
@@ -103,9 +99,11 @@ ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
       if (when <= at) u = inputs;
     }
     const double h = span / kSteps;
-    p.heading += u.speed * h * std::tan(u.steering) / robot_.kinematics.wheelbase;
-    p.position += u.speed * h * Eigen::Vector2d(std::cos(p.heading), std::sin(p.heading));
+    guess = advanceArc(guess, u.speed * h, turnRate(robot_.kinematics, u) * h);
   }
+  const PlanarPose extrapolated = toPlanar(guess);
+  p.position = {extrapolated.x, extrapolated.y};
+  p.heading = extrapolated.yaw;
   const double v = std::abs(current_.speed);
   const double drift = params_.lag_uncertainty * (lag - span + 0.5 * span) * v;
   p.uncertainty = std::sqrt(sigma_position * sigma_position +
@@ -121,12 +119,8 @@ DriveInputs ModelledOperator::decide(const Percept& p) {
   const Eigen::Vector2d target = course_.poseAt(arc_hint_ + params_.lookahead)
                                      .translation()
                                      .head<2>();
-  const Eigen::Vector2d to = target - p.position;
-  const double alpha = wrapAngle(std::atan2(to.y(), to.x()) - p.heading);
-  const double L = robot_.kinematics.wheelbase;
-  const double limit = robot_.kinematics.max_steering;
-  const double steering =
-      std::clamp(std::atan(2.0 * L * std::sin(alpha) / params_.lookahead), -limit, limit);
+  const double steering = samples::purePursuitSteering(
+      {p.position.x(), p.position.y(), p.heading}, target, params_.lookahead, robot_.kinematics);
   const double ratio = p.uncertainty / params_.tolerance;
   return {params_.max_speed / (1.0 + ratio * ratio), steering};
 }

@@ -118,152 +118,221 @@ ViewSettings viewFor(Condition condition, const std::string& link) {
   return v;
 }
 
-TrialOutcome runTrial(const PlannedTrial& trial, const TrialSettings& s, Operator& op) {
-  checkSettings(s);
-  samples::SimSettings sim_settings;
-  sim_settings.duration = 1.0;  // no scripted drive: the operator drives
-  samples::Simulator sim(sim_settings);
-  const RobotDescription& robot = sim.robot();
-  const bool front = trial.condition == Condition::kFront;
-  const std::string link_name = front ? s.front_link : s.spir_link;
-  const LinkSettings link_settings = linkPreset(link_name);
-  LinkModel link(link_settings, trial.seed);
+namespace {
 
-  std::optional<Engine> engine;
-  if (!front) {
-    EngineSettings es;
-    es.robot = robot;
-    es.uplink_delay = link_settings.command_delay;
-    es.view = viewFor(trial.condition, link_name);
-    engine.emplace(es, robotModelFor(robot));
-  }
-  FrontScreen screen;
-  const std::string front_label = std::string(describe(trial.condition)) + " | link " + link_name;
+// One trial in flight: the robot side (plant, camera, link), the station side
+// (engine or front screen) and the operator, stepped tick by tick.
+class TrialRun {
+ public:
+  TrialRun(const PlannedTrial& trial, const TrialSettings& settings, Operator& op);
+  TrialOutcome run();
 
+ private:
+  void openLog();
+  void robotTick(long n);
+  void offerCameraFrame(const RobotState& state);
+  void deliver(double now);
+  void displayFrame(double now);
+
+  const PlannedTrial& trial_;
+  const TrialSettings& s_;
+  Operator& op_;
+  samples::Simulator sim_;
+  const RobotDescription& robot_;
+  const bool front_;
+  const std::string link_name_;
+  const LinkSettings link_settings_;
+  LinkModel link_;
+  std::optional<Engine> engine_;
+  FrontScreen screen_;
+  samples::RobotPlant plant_;
+  LapMeter meter_;
+  std::optional<samples::LogWriter> log_;
+  InFlight<RobotState> poses_;
+  InFlight<ImageMessage> images_;
+  bool pixels_ = false;
+  cv::Mat frame_;
+  cv::Mat camera_frame_;
+  DriveInputs inputs_;
+  double next_display_ = 0.0;
+  double pose_age_sum_ = 0.0;
+  std::chrono::steady_clock::time_point wall_start_;
+  TrialOutcome out_;
+};
+
+samples::SimSettings trialSim() {
+  samples::SimSettings s;
+  s.duration = 1.0;  // no scripted drive: the operator drives
+  return s;
+}
+
+samples::RobotPlant makePlant(const samples::Simulator& sim, std::uint64_t seed,
+                              Seconds command_delay) {
   samples::Disturbance disturbance = samples::Disturbance::typical();
-  disturbance.seed = trial.seed;
+  disturbance.seed = seed;
   RobotState start;
   start.stamp = robotTime(0.0);
   start.world_T_robot = sim.course().poseAt(0.0);
-  samples::RobotPlant plant(robot, disturbance, start, {ClockOffset{}, link_settings.command_delay});
-  LapMeter meter(sim.course(), 0.5 * (robot.body.max().y() - robot.body.min().y()));
+  return samples::RobotPlant(sim.robot(), disturbance, start, {ClockOffset{}, command_delay});
+}
 
-  TrialOutcome out;
-  op.begin(trial, robot);
-  if (op.quit()) {  // at the instruction screen
-    out.started = false;
-    out.quit = true;
-    return out;
+TrialRun::TrialRun(const PlannedTrial& trial, const TrialSettings& settings, Operator& op)
+    : trial_(trial),
+      s_(settings),
+      op_(op),
+      sim_(trialSim()),
+      robot_(sim_.robot()),
+      front_(trial.condition == Condition::kFront),
+      link_name_(front_ ? settings.front_link : settings.spir_link),
+      link_settings_(linkPreset(link_name_)),
+      link_(link_settings_, trial.seed),
+      plant_(makePlant(sim_, trial.seed, link_settings_.command_delay)),
+      meter_(sim_.course(), 0.5 * (robot_.body.max().y() - robot_.body.min().y())) {
+  if (!front_) {
+    EngineSettings es;
+    es.robot = robot_;
+    es.uplink_delay = link_settings_.command_delay;
+    es.view = viewFor(trial.condition, link_name_);
+    engine_.emplace(es, robotModelFor(robot_));
   }
-  const auto wall_start = std::chrono::steady_clock::now();  // the pace starts now
-  std::optional<samples::LogWriter> log;
-  if (!s.log.empty()) {
-    log.emplace(s.log, robot, sim.camera(),
-                "spir_study " + subjectName(trial.subject) + " condition " +
-                    letter(trial.condition) + " order " + std::to_string(trial.order),
-                true, link_settings.command_delay);
-    log->setCentreLine(sim.course().centreLine());
-  }
+}
 
-  InFlight<RobotState> poses;
-  InFlight<ImageMessage> images;
-  const bool pixels = op.wantsPixels();
-  cv::Mat frame(s.render_height, s.render_width, CV_8UC3, cv::Scalar::all(0));
-  cv::Mat camera_frame;
-  DriveInputs inputs;
-  const double dt = plant.period();
-  const double frame_period = 1.0 / s.display_rate;
-  double next_display = 0.0;
-  double pose_age_sum = 0.0;
-  const long ticks_per_command = std::max(1L, std::lround(0.04 / dt));  // 25 Hz
-  const long ticks_per_image = std::max(1L, std::lround(0.1 / dt));     // 10 Hz
+void TrialRun::openLog() {
+  if (s_.log.empty()) return;
+  log_.emplace(s_.log, robot_, sim_.camera(),
+               "spir_study " + subjectName(trial_.subject) + " condition " +
+                   letter(trial_.condition) + " order " + std::to_string(trial_.order),
+               true, link_settings_.command_delay);
+  log_->setCentreLine(sim_.course().centreLine());
+}
+
+TrialOutcome TrialRun::run() {
+  op_.begin(trial_, robot_);
+  if (op_.quit()) {  // at the instruction screen
+    out_.started = false;
+    out_.quit = true;
+    return out_;
+  }
+  wall_start_ = std::chrono::steady_clock::now();  // the pace starts now
+  openLog();
+  pixels_ = op_.wantsPixels();
+  frame_.create(s_.render_height, s_.render_width, CV_8UC3);
+  frame_.setTo(cv::Scalar::all(0));
+  const double dt = plant_.period();
   for (long n = 0;; ++n) {
-    const double t = n * dt;
-    if (meter.done() || t >= s.time_limit || op.quit()) break;
-    if (n % ticks_per_command == 0) {
-      const OperatorCommand command{stationTime(t), inputs.speed, inputs.steering};
-      if (engine) engine->pushCommand(command);
-      plant.send(command);
-      if (log) log->addCommand(command);
-    }
-    const RobotState state = plant.step();
-    meter.add(state, dt);
-    if (log) log->addPose(state);
-    for (const Delivery& d : link.channel(Stream::kPoses).offer(state.stamp, 64)) {
-      poses.add(toSeconds(d.arrival), state);
-    }
-    if ((n + 1) % ticks_per_image == 0) {
-      // Rendered and encoded only when the link sends it (or must know its size).
-      const bool sized = link_settings.images.bit_rate > 0.0;
-      std::vector<std::uint8_t> jpeg;
-      if (sized) {
-        sim.renderOnboard(state, camera_frame);
-        jpeg = link.encodeImage(camera_frame);
-      }
-      const std::vector<Delivery> deliveries =
-          link.channel(Stream::kImages).offer(state.stamp, jpeg.size());
-      if (!deliveries.empty()) {
-        if (!sized) {
-          sim.renderOnboard(state, camera_frame);
-          jpeg = link.encodeImage(camera_frame);
-        }
-        if (log && s.log_images) log->addImage(state.stamp, jpeg, state.world_T_robot);
-        for (const Delivery& d : deliveries) {
-          images.add(toSeconds(d.arrival), {state.stamp, jpeg, sim.camera(),
-                                            robot.robot_T_camera, state.world_T_robot});
-        }
-      }
-    }
-
-    const double now = toSeconds(state.stamp);
-    poses.deliver(now, [&](const RobotState& p) {
-      if (engine) engine->pushState(p);
-    });
-    images.deliver(now, [&](const ImageMessage& m) {
-      ++out.images_received;
-      if (engine) {
-        engine->pushImage(m);
-      } else {
-        screen.receive(m, pixels);
-      }
-    });
-    if (now + 1e-9 < next_display) continue;
-    next_display += frame_period;
-    if (s.pace == RunPace::kRealTime) {
-      std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(now));
-    }
-    Display display;
-    display.t = now;
-    display.condition = trial.condition;
-    FrameInfo info;
-    if (engine) {
-      info = engine->renderFrame(stationTime(now), frame);
-      display.info = &info;
-      display.metres_per_pixel = metresPerPixel(info, s.render_height, s.display_height);
-      display.guide_lines = trial.condition != Condition::kExisting;
-      display.stale = info.stale;
-      if (info.has_background) {
-        ++out.frames_with_background;
-        pose_age_sum += now - toSeconds(info.pose_stamp);
-      }
-    } else {
-      if (pixels) screen.draw(now, front_label, frame);
-      display.front_stamp = screen.stamp;
-      display.front_world_T_robot = screen.world_T_robot;
-      display.stale = !screen.stamp || now - toSeconds(*screen.stamp) >
-                                               CompositorSettings{}.image_stale_after;
-    }
-    if (pixels) display.image = &frame;
-    ++out.frames;
-    inputs = op.act(display);
+    if (meter_.done() || n * dt >= s_.time_limit || op_.quit()) break;
+    robotTick(n);
+    const double now = toSeconds(plant_.state().stamp);
+    deliver(now);
+    if (now + 1e-9 >= next_display_) displayFrame(now);
   }
-  if (log) log->close();
-  out.lap = meter.measures();
-  out.quit = op.quit();
-  if (out.frames_with_background > 0) out.mean_pose_age = pose_age_sum / out.frames_with_background;
-  out.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return out;
+  if (log_) log_->close();
+  out_.lap = meter_.measures();
+  out_.quit = op_.quit();
+  if (out_.frames_with_background > 0) {
+    out_.mean_pose_age = pose_age_sum_ / out_.frames_with_background;
+  }
+  out_.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  return out_;
+}
+
+// The robot side of tick n: the command due (25 Hz), the plant's step, its
+// state to the link and the lap, and the camera frame due (10 Hz).
+void TrialRun::robotTick(long n) {
+  const double dt = plant_.period();
+  const long ticks_per_command = std::max(1L, std::lround(0.04 / dt));
+  const long ticks_per_image = std::max(1L, std::lround(0.1 / dt));
+  if (n % ticks_per_command == 0) {
+    const OperatorCommand command{stationTime(n * dt), inputs_.speed, inputs_.steering};
+    if (engine_) engine_->pushCommand(command);
+    plant_.send(command);
+    if (log_) log_->addCommand(command);
+  }
+  const RobotState state = plant_.step();
+  meter_.add(state, dt);
+  if (log_) log_->addPose(state);
+  for (const Delivery& d : link_.channel(Stream::kPoses).offer(state.stamp, 64)) {
+    poses_.add(toSeconds(d.arrival), state);
+  }
+  if ((n + 1) % ticks_per_image == 0) offerCameraFrame(state);
+}
+
+// Rendered and encoded only when the link sends it (or must know its size).
+void TrialRun::offerCameraFrame(const RobotState& state) {
+  const bool sized = link_settings_.images.bit_rate > 0.0;
+  std::vector<std::uint8_t> jpeg;
+  if (sized) {
+    sim_.renderOnboard(state, camera_frame_);
+    jpeg = link_.encodeImage(camera_frame_);
+  }
+  const std::vector<Delivery> deliveries =
+      link_.channel(Stream::kImages).offer(state.stamp, jpeg.size());
+  if (deliveries.empty()) return;
+  if (!sized) {
+    sim_.renderOnboard(state, camera_frame_);
+    jpeg = link_.encodeImage(camera_frame_);
+  }
+  if (log_ && s_.log_images) log_->addImage(state.stamp, jpeg, state.world_T_robot);
+  for (const Delivery& d : deliveries) {
+    images_.add(toSeconds(d.arrival),
+                {state.stamp, jpeg, sim_.camera(), robot_.robot_T_camera, state.world_T_robot});
+  }
+}
+
+// The station side: what has arrived by `now` goes to the engine or the screen.
+void TrialRun::deliver(double now) {
+  poses_.deliver(now, [&](const RobotState& p) {
+    if (engine_) engine_->pushState(p);
+  });
+  images_.deliver(now, [&](const ImageMessage& m) {
+    ++out_.images_received;
+    if (engine_) {
+      engine_->pushImage(m);
+    } else {
+      screen_.receive(m, pixels_);
+    }
+  });
+}
+
+// One display frame: drawn, described, and handed to the operator.
+void TrialRun::displayFrame(double now) {
+  next_display_ += 1.0 / s_.display_rate;
+  if (s_.pace == RunPace::kRealTime) {
+    std::this_thread::sleep_until(wall_start_ + std::chrono::duration<double>(now));
+  }
+  Display display;
+  display.t = now;
+  display.condition = trial_.condition;
+  FrameInfo info;
+  if (engine_) {
+    info = engine_->renderFrame(stationTime(now), frame_);
+    display.info = &info;
+    display.metres_per_pixel = metresPerPixel(info, s_.render_height, s_.display_height);
+    display.guide_lines = trial_.condition != Condition::kExisting;
+    display.stale = info.stale;
+    if (info.has_background) {
+      ++out_.frames_with_background;
+      pose_age_sum_ += now - toSeconds(info.pose_stamp);
+    }
+  } else {
+    const std::string label = std::string(describe(trial_.condition)) + " | link " + link_name_;
+    if (pixels_) screen_.draw(now, label, frame_);
+    display.front_stamp = screen_.stamp;
+    display.front_world_T_robot = screen_.world_T_robot;
+    display.stale = !screen_.stamp ||
+                    now - toSeconds(*screen_.stamp) > CompositorSettings{}.image_stale_after;
+  }
+  if (pixels_) display.image = &frame_;
+  ++out_.frames;
+  inputs_ = op_.act(display);
+}
+
+}  // namespace
+
+TrialOutcome runTrial(const PlannedTrial& trial, const TrialSettings& s, Operator& op) {
+  checkSettings(s);
+  return TrialRun(trial, s, op).run();
 }
 
 }  // namespace spir::study

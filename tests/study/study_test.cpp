@@ -13,7 +13,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 
 namespace {
@@ -323,6 +326,31 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
   EXPECT_EQ(toYaml(loadProtocol(out / "protocol.yaml")), toYaml(p));
   EXPECT_TRUE(fs::exists(out / "order.csv"));
   EXPECT_TRUE(fs::exists(out / "operators.csv"));
+}
+
+std::string readAll(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Every trial is seeded and stands alone: the same protocol gives the same
+// trials.csv however many run at once.
+TEST(Study, IsReproducibleWhateverTheThreads) {
+  Protocol p;
+  p.subjects = 2;
+  p.conditions = {Condition::kExisting, Condition::kPredict};
+  p.time_limit = 15.0;
+  p.log_images = false;
+  StudyOptions o;
+  o.threads = 1;
+  const fs::path serial_dir = o.out = scratch("serial");
+  runStudy(p, o);
+  o.threads = 3;
+  o.out = scratch("parallel");
+  runStudy(p, o);
+  const std::string serial = readAll(serial_dir / "trials.csv");
+  EXPECT_EQ(serial, readAll(o.out / "trials.csv"));
+  EXPECT_GT(std::count(serial.begin(), serial.end(), '\n'), 4);
 }
 
 TEST(Study, AnalysisUsesSubjectMeansAndLeavesOutIncompleteSubjects) {
