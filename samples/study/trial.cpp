@@ -11,11 +11,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
+#include <fstream>
 #include <stdexcept>
 #include <thread>
 
 namespace spir::study {
+
+const char* const kDisplayCsvHeader =
+    "t,shown,drawn_x,drawn_y,drawn_yaw,age,metres_per_pixel,stale,zoom,speed,steering";
 
 namespace {
 
@@ -133,6 +138,7 @@ class TrialRun {
   void offerCameraFrame(const RobotState& state);
   void deliver(double now);
   void displayFrame(double now);
+  void writeDisplayRow(const Display& d, const DriveInputs& answer);
 
   const PlannedTrial& trial_;
   const TrialSettings& s_;
@@ -148,6 +154,7 @@ class TrialRun {
   samples::RobotPlant plant_;
   LapMeter meter_;
   std::optional<samples::LogWriter> log_;
+  std::ofstream display_csv_;
   InFlight<RobotState> poses_;
   InFlight<ImageMessage> images_;
   bool pixels_ = false;
@@ -204,6 +211,24 @@ void TrialRun::openLog() {
                    letter(trial_.condition) + " order " + std::to_string(trial_.order),
                true, link_settings_.command_delay);
   log_->setCentreLine(sim_.course().centreLine());
+  display_csv_.open(s_.log / "display.csv");
+  display_csv_ << kDisplayCsvHeader << '\n';
+  if (!display_csv_) throw std::runtime_error((s_.log / "display.csv").string() + ": cannot write");
+}
+
+// What the operator saw and answered, frame by frame (docs/study.md).
+void TrialRun::writeDisplayRow(const Display& d, const DriveInputs& answer) {
+  if (!display_csv_.is_open()) return;
+  const bool shown = d.info ? d.info->has_background : d.front_stamp.has_value();
+  const PlanarPose drawn = toPlanar(d.info ? d.info->world_T_robot : d.front_world_T_robot);
+  const RobotTime stamp = d.info ? d.info->pose_stamp : d.front_stamp.value_or(RobotTime{});
+  char row[320];
+  std::snprintf(row, sizeof row, "%.3f,%d,%.4f,%.4f,%.5f,%.3f,%s,%d,%.3f,%.3f,%.4f", d.t,
+                shown ? 1 : 0, drawn.x, drawn.y, drawn.yaw, shown ? d.t - toSeconds(stamp) : 0.0,
+                d.metres_per_pixel ? std::to_string(*d.metres_per_pixel).c_str() : "",
+                d.stale ? 1 : 0, d.info && d.info->zoom ? d.info->zoom->s : 1.0, answer.speed,
+                answer.steering);
+  display_csv_ << row << '\n';
 }
 
 TrialOutcome TrialRun::run() {
@@ -227,6 +252,7 @@ TrialOutcome TrialRun::run() {
     if (now + 1e-9 >= next_display_) displayFrame(now);
   }
   if (log_) log_->close();
+  if (display_csv_.is_open()) display_csv_.close();
   out_.lap = meter_.measures();
   out_.quit = op_.quit();
   if (out_.frames_with_background > 0) {
@@ -326,6 +352,7 @@ void TrialRun::displayFrame(double now) {
   if (pixels_) display.image = &frame_;
   ++out_.frames;
   inputs_ = op_.act(display);
+  writeDisplayRow(display, inputs_);
 }
 
 }  // namespace

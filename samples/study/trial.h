@@ -86,7 +86,7 @@ struct TrialSettings {
   int display_height = 720;
   double display_rate = 30.0;        ///< Hz
   RunPace pace = RunPace::kAsFastAsPossible;
-  std::filesystem::path log;         ///< the session log to write; empty: none
+  std::filesystem::path log;         ///< the session log (and display.csv) to write; empty: none
   bool log_images = true;
 };
 
@@ -100,6 +100,14 @@ struct TrialOutcome {
   double mean_pose_age = 0.0;  ///< s, over the SPIR frames with a background
   double wall_seconds = 0.0;
 };
+
+/// The header of display.csv, written beside each trial's log files: one row
+/// per display frame -- t (s), shown (a robot or front image on screen),
+/// drawn_x/y/yaw (W; the front image's capture pose in A), age (s, display
+/// time minus the drawn pose's stamp), metres_per_pixel (empty when not
+/// measured), stale, zoom (the factor s), and the operator's answer: speed
+/// (m/s) and steering (rad).
+extern const char* const kDisplayCsvHeader;
 
 /// Runs one trial. Throws std::invalid_argument for bad settings and
 /// std::runtime_error when the log cannot be written.

@@ -314,6 +314,15 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
     EXPECT_EQ(log.poses.size(), 2000u);                    // 40 s at 50 Hz
     EXPECT_EQ(log.commands.size(), 1000u);                 // 25 Hz
     EXPECT_FALSE(log.centre_line.empty());
+    // What the operator saw, a row a display frame (30 Hz), beside the log.
+    std::ifstream display(out / r.log / "display.csv");
+    std::string header;
+    std::getline(display, header);
+    EXPECT_EQ(header, kDisplayCsvHeader);
+    int frames = 0;
+    for (std::string line; std::getline(display, line);) ++frames;
+    EXPECT_EQ(frames, r.outcome.frames);
+    EXPECT_NEAR(frames, 40 * 30, 2);
     // The log's true path is what was measured.
     EXPECT_NEAR((log.poses.back().world_T_robot.translation() -
                  log.poses.front().world_T_robot.translation()).norm(),
