@@ -29,6 +29,8 @@ OperatorModelParams sampleSubject(const OperatorModelParams& m, double spread, s
   p.lag_compensation = std::clamp(p.lag_compensation * factor(), 0.0, 1.0);
   p.lag_uncertainty *= factor();
   p.tolerance *= factor();
+  p.blind_speed *= factor();
+  p.switch_penalty *= factor();
   return p;
 }
 
@@ -43,6 +45,10 @@ void ModelledOperator::begin(const PlannedTrial& trial, const RobotDescription& 
   sent_.clear();
   current_ = {};
   noise_x_ = noise_y_ = noise_heading_ = 0.0;
+  last_seen_.reset();
+  last_record_.reset();
+  last_metres_per_pixel_ = 0.0;
+  switch_shock_ = 0.0;
   last_t_ = 0.0;
   arc_hint_ = 0.0;
 }
@@ -52,6 +58,21 @@ double ModelledOperator::gaussMarkov(double& state, double sigma, double dt) {
   std::normal_distribution<double> normal;
   state = a * state + std::sqrt(1.0 - a * a) * normal(rng_);
   return sigma * state;
+}
+
+// Its own commands, sent at [t0, t1], on the engine's arcs of the bicycle model.
+Pose3 ModelledOperator::deadReckon(Pose3 pose, double t0, double t1) const {
+  constexpr int kSteps = 10;
+  const double h = (t1 - t0) / kSteps;
+  for (int i = 0; i < kSteps && h > 0.0; ++i) {
+    const double at = t0 + (i + 0.5) * h;
+    DriveInputs u;
+    for (const auto& [when, inputs] : sent_) {
+      if (when <= at) u = inputs;
+    }
+    pose = advanceArc(pose, u.speed * h, turnRate(robot_.kinematics, u) * h);
+  }
+  return pose;
 }
 
 ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
@@ -69,60 +90,83 @@ ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
     sigma_heading = params_.front_heading_noise;
   } else {
     if (!d.info || !d.info->has_background || d.stale) return p;
-    if (!d.metres_per_pixel) {  // a picture without the robot in it: edge forward
-      p.creep = true;
+    if (d.info->robot_pixels == 0 || !d.metres_per_pixel) {  // a picture without the robot
+      p.kind = Percept::kBlind;
       return p;
     }
     shown = d.info->world_T_robot;
     lag = std::max(0.0, d.t - toSeconds(d.info->pose_stamp) - d.info->horizon.count());
     const double mpp = *d.metres_per_pixel;
+    noticeSwitch(d.info->record_id, mpp, dt);
     const double body = robot_.body.max().x() - robot_.body.min().x();
-    const double baseline = d.guide_lines ? GuideLineSettings{}.horizon_metres : body;  // the views' lines
+    // An angle read off the guide lines (the views' 6 m) is read better than
+    // off the body.
+    const double baseline = d.guide_lines ? GuideLineSettings{}.horizon_metres : body;
     sigma_position = params_.base_noise + params_.pixel_noise * mpp;
     sigma_heading = std::sqrt(2.0) * params_.pixel_noise * mpp / baseline;
   }
   const PlanarPose planar = toPlanar(shown);
-  p.position = {planar.x + gaussMarkov(noise_x_, sigma_position, dt),
-                planar.y + gaussMarkov(noise_y_, sigma_position, dt)};
-  p.heading = planar.yaw + gaussMarkov(noise_heading_, sigma_heading, dt);
-
-  // Extrapolate a share of the lag with its own commands of that time, on
-  // the engine's arcs of the bicycle model.
-  const double span = params_.lag_compensation * lag;
-  const double from = d.t - lag;
-  constexpr int kSteps = 10;
-  Pose3 guess = planarPose(p.position.x(), p.position.y(), p.heading);
-  for (int i = 0; i < kSteps && span > 0.0; ++i) {
-    const double at = from + (i + 0.5) * span / kSteps;
-    DriveInputs u;
-    for (const auto& [when, inputs] : sent_) {
-      if (when <= at) u = inputs;
-    }
-    const double h = span / kSteps;
-    guess = advanceArc(guess, u.speed * h, turnRate(robot_.kinematics, u) * h);
-  }
-  const PlanarPose extrapolated = toPlanar(guess);
-  p.position = {extrapolated.x, extrapolated.y};
-  p.heading = extrapolated.yaw;
+  const double span = params_.lag_compensation * lag;  // the share of the lag it extrapolates
+  const Pose3 guess =
+      deadReckon(planarPose(planar.x + gaussMarkov(noise_x_, sigma_position, dt),
+                            planar.y + gaussMarkov(noise_y_, sigma_position, dt),
+                            planar.yaw + gaussMarkov(noise_heading_, sigma_heading, dt)),
+                 d.t - lag, d.t - lag + span);
+  p.pose = toPlanar(guess);
   const double v = std::abs(current_.speed);
   const double drift = params_.lag_uncertainty * (lag - span + 0.5 * span) * v;
   p.uncertainty = std::sqrt(sigma_position * sigma_position +
-                            std::pow(params_.lookahead * sigma_heading, 2) + drift * drift);
-  p.valid = true;
+                            std::pow(params_.lookahead * sigma_heading, 2) + drift * drift +
+                            switch_shock_ * switch_shock_);
+  p.kind = Percept::kSeen;
   return p;
 }
 
+// A new background that redraws the robot at another size disorients: the
+// shock adds switch_penalty per e-fold of size change, and fades with the
+// noise's correlation time.
+void ModelledOperator::noticeSwitch(RecordId record, double metres_per_pixel, double dt) {
+  switch_shock_ *= std::exp(-dt / params_.noise_time);
+  if (last_record_ && *last_record_ != record && last_metres_per_pixel_ > 0.0) {
+    switch_shock_ +=
+        params_.switch_penalty * std::abs(std::log(metres_per_pixel / last_metres_per_pixel_));
+  }
+  last_record_ = record;
+  last_metres_per_pixel_ = metres_per_pixel;
+}
+
+double ModelledOperator::speedFor(double uncertainty) const {
+  const double ratio = uncertainty / params_.tolerance;
+  return params_.max_speed / (1.0 + ratio * ratio);
+}
+
+double ModelledOperator::steerFor(const PlanarPose& pose) {
+  arc_hint_ = course_.nearestArcLength({pose.x, pose.y}, arc_hint_);
+  const Eigen::Vector2d target =
+      course_.poseAt(arc_hint_ + params_.lookahead).translation().head<2>();
+  return samples::purePursuitSteering(pose, target, params_.lookahead, robot_.kinematics);
+}
+
 DriveInputs ModelledOperator::decide(const Percept& p) {
-  if (p.creep) return {params_.creep_speed, current_.steering};
-  if (!p.valid) return {0.0, current_.steering};
-  arc_hint_ = course_.nearestArcLength(p.position, arc_hint_);
-  const Eigen::Vector2d target = course_.poseAt(arc_hint_ + params_.lookahead)
-                                     .translation()
-                                     .head<2>();
-  const double steering = samples::purePursuitSteering(
-      {p.position.x(), p.position.y(), p.heading}, target, params_.lookahead, robot_.kinematics);
-  const double ratio = p.uncertainty / params_.tolerance;
-  return {params_.max_speed / (1.0 + ratio * ratio), steering};
+  switch (p.kind) {
+    case Percept::kNothing:
+      return {0.0, current_.steering};
+    case Percept::kSeen:
+      last_seen_ = p;
+      return {speedFor(p.uncertainty), steerFor(p.pose)};
+    case Percept::kBlind:
+      break;
+  }
+  // Out of view: where it last saw the robot, moved on by its own commands
+  // since, less certain with every metre; it keeps the robot moving (at no
+  // less than blind_speed) to bring it back into view.
+  if (!last_seen_) return {params_.blind_speed, 0.0};
+  const PlanarPose guess = toPlanar(deadReckon(
+      planarPose(last_seen_->pose.x, last_seen_->pose.y, last_seen_->pose.yaw), last_seen_->t,
+      p.t));
+  const double blind_metres = std::hypot(guess.x - last_seen_->pose.x, guess.y - last_seen_->pose.y);
+  const double u = last_seen_->uncertainty + params_.blind_drift * blind_metres;
+  return {std::max(params_.blind_speed, speedFor(u)), steerFor(guess)};
 }
 
 DriveInputs ModelledOperator::act(const Display& display) {

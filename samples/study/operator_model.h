@@ -29,11 +29,20 @@
 //   speed     from its own uncertainty about where the robot is now,
 //               u^2 = sigma_pos^2 + (lookahead * sigma_heading)^2
 //                     + (lag_uncertainty * (lag - compensated / 2) * v)^2
+//                     + shock^2
+//             where the shock is the paper's explanation of B's lower speed
+//             built in as an assumption: a new background that redraws the
+//             robot at another size disorients, adding switch_penalty per
+//             e-fold of size change, fading with noise_time
 //             v = max_speed / (1 + (u / tolerance)^2); it stops while the
-//             view is STALE or shows nothing, and edges forward at
-//             creep_speed while a background shows but the robot is out of
-//             it (at the start, the robot stands where the images were
-//             taken, behind their camera).
+//             view is STALE or shows nothing.
+//   out of view  when a background shows but no robot is drawn in it (at the
+//             start the robot stands where the images were taken, behind
+//             their camera; B's newest background after a switch often has
+//             the robot below its picture), it steers from where it last saw
+//             the robot moved on by its own commands since, its uncertainty
+//             growing by blind_drift a metre, at no less than blind_speed
+//             (to bring the robot back into view).
 // Parameters are drawn per subject from the population below (seeded by the
 // study seed and the subject); docs/study.md lists them.
 
@@ -42,6 +51,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <random>
 
 namespace spir::study {
@@ -58,7 +68,9 @@ struct OperatorModelParams {
   double lag_uncertainty = 0.3;     ///< share of the distance driven during the lag it is unsure of
   double tolerance = 0.3;           ///< m, the uncertainty at which it halves its speed
   double max_speed = 1.0;           ///< m/s, the robot's top speed
-  double creep_speed = 0.25;        ///< m/s, while the view shows no robot
+  double blind_speed = 0.5;         ///< m/s, the least it drives while the robot is out of view
+  double blind_drift = 0.1;         ///< m of uncertainty per metre driven out of view
+  double switch_penalty = 0.3;      ///< m of uncertainty per e-fold jump of the drawn size
 };
 
 /// The population's means and spreads: subject i's parameters are the means
@@ -80,16 +92,19 @@ class ModelledOperator : public Operator {
 
  private:
   struct Percept {
+    enum Kind { kNothing, kBlind, kSeen };
     double t = 0.0;
-    bool valid = false;
-    bool creep = false;        // a background without the robot in view
-    Eigen::Vector2d position = Eigen::Vector2d::Zero();
-    double heading = 0.0;
+    Kind kind = kNothing;      // nothing shown; a picture without the robot; the robot
+    PlanarPose pose;           // as perceived (kSeen)
     double uncertainty = 0.0;  // m, u above
   };
   Percept perceive(const Display& display);
   DriveInputs decide(const Percept& p);
+  Pose3 deadReckon(Pose3 pose, double t0, double t1) const;
+  double speedFor(double uncertainty) const;
+  double steerFor(const PlanarPose& pose);
   double gaussMarkov(double& state, double sigma, double dt);
+  void noticeSwitch(RecordId record, double metres_per_pixel, double dt);
 
   const samples::Course& course_;
   OperatorModelParams params_;
@@ -97,6 +112,10 @@ class ModelledOperator : public Operator {
   std::mt19937_64 rng_;
   RobotDescription robot_;
   std::deque<Percept> percepts_;
+  std::optional<Percept> last_seen_;
+  std::optional<RecordId> last_record_;
+  double last_metres_per_pixel_ = 0.0;
+  double switch_shock_ = 0.0;  // m
   std::deque<std::pair<double, DriveInputs>> sent_;  // its own recent commands
   DriveInputs current_;
   double noise_x_ = 0.0, noise_y_ = 0.0, noise_heading_ = 0.0;  // unit Gauss-Markov states

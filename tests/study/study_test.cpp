@@ -218,6 +218,7 @@ struct FakeFrame {
   Display display;
   FakeFrame(double t, const spir::Pose3& pose, double mpp, bool lines) {
     info.has_background = true;
+    info.robot_pixels = 2000;
     info.world_T_robot = pose;
     info.pose_stamp = spir::robotTime(t - 0.5);
     display.t = t;
@@ -273,6 +274,29 @@ TEST(OperatorModel, StopsWithoutAPictureAndSteersTowardsTheLine) {
   for (double t = 2.0; t < 4.0; t += 1.0 / 30) u = op.act(FakeFrame(t, right, 0.005, true).display);
   EXPECT_GT(u.steering, 0.1);
   EXPECT_GT(u.speed, 0.3);
+}
+
+// The paper's explanation of B's lower speed, built into the model as an
+// assumption: a background switch that redraws the robot at another size
+// slows it down for a while; one that keeps the size (C's zoom) does not.
+TEST(OperatorModel, ASwitchThatResizesTheRobotSlowsItDown) {
+  const auto course = spir::samples::Course::drivingSchool();
+  const auto speedAfterSwitch = [&](double mpp_after) {
+    ModelledOperator op(course, OperatorModelParams{}, 3);
+    PlannedTrial trial;
+    op.begin(trial, spir::samples::Simulator(spir::samples::SimSettings{}).robot());
+    double speed = 0.0;
+    for (double t = 0.0; t < 6.0; t += 1.0 / 30) {
+      FakeFrame f(t, course.poseAt(5.0), t < 3.0 ? 0.008 : mpp_after, false);
+      f.info.record_id = t < 3.0 ? 1 : 2;
+      const spir::DriveInputs u = op.act(f.display);
+      if (t < 3.0 + OperatorModelParams{}.reaction_delay + 0.1) speed = u.speed;
+    }
+    return speed;
+  };
+  const double same_size = speedAfterSwitch(0.008);
+  const double four_times_larger = speedAfterSwitch(0.002);
+  EXPECT_LT(four_times_larger, 0.7 * same_size) << four_times_larger << " vs " << same_size;
 }
 
 TEST(OperatorModel, SubjectsDifferAndAreReproducible) {

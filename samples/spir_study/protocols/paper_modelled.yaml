@@ -10,7 +10,7 @@ subjects: 8
 conditions: [A, B, C, D]
 trials_per_condition: 1
 practice_laps: 0
-time_limit: 900
+time_limit: 1500
 front_link: paper-front
 spir_link: paper-spir
 display: {width: 1280, height: 720, rate: 30}
