@@ -27,6 +27,7 @@
 // views); --max-seconds ends the session by itself (for tests and demos).
 
 #include "front_view.h"
+#include "in_flight.h"
 #include "plant.h"
 #include "simulator.h"
 
@@ -43,7 +44,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -56,30 +56,11 @@ using spir::StationTime;
 
 constexpr const char* kWindow = "spir_view";
 
-// Messages in flight on one link, delivered when their arrival time comes.
-template <class Message>
-struct InFlight {
-  std::deque<std::pair<StationTime, Message>> queue;  // kept sorted by arrival
-
-  void add(StationTime at, Message m) {
-    auto it = std::upper_bound(queue.begin(), queue.end(), at,
-                               [](StationTime t, const auto& e) { return t < e.first; });
-    queue.insert(it, {at, std::move(m)});
-  }
-  template <class F>
-  void deliver(StationTime now, F&& f) {
-    while (!queue.empty() && queue.front().first <= now) {
-      f(queue.front().second);
-      queue.pop_front();
-    }
-  }
-};
-
 // One link (its channels and what is on the way) feeding some engines.
 struct Link {
   spir::LinkModel model;
-  InFlight<RobotState> poses;
-  InFlight<spir::ImageMessage> images;
+  spir::samples::InFlight<RobotState> poses;
+  spir::samples::InFlight<spir::ImageMessage> images;
 
   Link(const std::string& preset, std::uint64_t seed) : model(spir::linkPreset(preset), seed) {}
 

@@ -1,6 +1,7 @@
 #include "trial.h"
 
 #include "front_view.h"
+#include "in_flight.h"
 #include "log.h"
 #include "plant.h"
 #include "simulator.h"
@@ -12,7 +13,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <fstream>
 #include <stdexcept>
 #include <thread>
@@ -23,25 +23,6 @@ const char* const kDisplayCsvHeader =
     "t,shown,drawn_x,drawn_y,drawn_yaw,age,metres_per_pixel,stale,zoom,speed,steering";
 
 namespace {
-
-// Messages on their way, handed over when their arrival time comes.
-template <class Message>
-struct InFlight {
-  std::deque<std::pair<double, Message>> queue;  // sorted by arrival (s)
-
-  void add(double at, Message m) {
-    auto it = std::upper_bound(queue.begin(), queue.end(), at,
-                               [](double t, const auto& e) { return t < e.first; });
-    queue.insert(it, {at, std::move(m)});
-  }
-  template <class F>
-  void deliver(double now, F&& f) {
-    while (!queue.empty() && queue.front().first <= now) {
-      f(queue.front().second);
-      queue.pop_front();
-    }
-  }
-};
 
 // The screen of condition A: the newest front image to arrive.
 struct FrontScreen {
@@ -155,8 +136,8 @@ class TrialRun {
   LapMeter meter_;
   std::optional<samples::LogWriter> log_;
   std::ofstream display_csv_;
-  InFlight<RobotState> poses_;
-  InFlight<ImageMessage> images_;
+  samples::InFlight<RobotState> poses_;
+  samples::InFlight<ImageMessage> images_;
   bool pixels_ = false;
   cv::Mat frame_;
   cv::Mat camera_frame_;
@@ -279,7 +260,7 @@ void TrialRun::robotTick(long n) {
   meter_.add(state, dt);
   if (log_) log_->addPose(state);
   for (const Delivery& d : link_.channel(Stream::kPoses).offer(state.stamp, 64)) {
-    poses_.add(toSeconds(d.arrival), state);
+    poses_.add(d.arrival, state);
   }
   if ((n + 1) % ticks_per_image == 0) offerCameraFrame(state);
 }
@@ -301,17 +282,17 @@ void TrialRun::offerCameraFrame(const RobotState& state) {
   }
   if (log_ && s_.log_images) log_->addImage(state.stamp, jpeg, state.world_T_robot);
   for (const Delivery& d : deliveries) {
-    images_.add(toSeconds(d.arrival),
+    images_.add(d.arrival,
                 {state.stamp, jpeg, sim_.camera(), robot_.robot_T_camera, state.world_T_robot});
   }
 }
 
 // The station side: what has arrived by `now` goes to the engine or the screen.
 void TrialRun::deliver(double now) {
-  poses_.deliver(now, [&](const RobotState& p) {
+  poses_.deliver(stationTime(now), [&](const RobotState& p) {
     if (engine_) engine_->pushState(p);
   });
-  images_.deliver(now, [&](const ImageMessage& m) {
+  images_.deliver(stationTime(now), [&](const ImageMessage& m) {
     ++out_.images_received;
     if (engine_) {
       engine_->pushImage(m);

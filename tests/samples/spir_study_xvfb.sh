@@ -6,18 +6,11 @@
 #   spir_study_xvfb.sh SPIR_STUDY X11_SCREENSHOT PROTOCOL OUT_DIR
 set -euo pipefail
 study=$1 shot=$2 protocol=$3 out=$4
-for tool in Xvfb xdotool; do
-  command -v "$tool" >/dev/null || { echo "FAIL: $tool is missing (scripts/install-deps installs it)"; exit 1; }
-done
 rm -rf "$out" && mkdir -p "$out"
-display=":$((100 + ($$ + 200) % 400))"
-Xvfb "$display" -screen 0 1024x768x24 -nolisten tcp >"$out/xvfb.log" 2>&1 &
-xvfb=$!
-runner=
+source "$(dirname "$0")/xvfb_common.sh"
+runner= xvfb=
 trap 'kill $runner $xvfb 2>/dev/null || true' EXIT
-export DISPLAY=$display
-export LSAN_OPTIONS="suppressions=$(cd "$(dirname "$0")" && pwd)/lsan_gui.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
-for _ in $(seq 50); do xdotool getmouselocation >/dev/null 2>&1 && break; sleep 0.1; done
+start_xvfb "$out"
 
 "$study" --protocol "$protocol" --out "$out/study" --joystick -1 >"$out/study.log" 2>&1 &
 runner=$!

@@ -4,20 +4,11 @@
 #   spir_view_xvfb.sh SPIR_VIEW X11_SCREENSHOT OUT_DIR
 set -euo pipefail
 view=$1 shot=$2 out=$3
-for tool in Xvfb xdotool; do
-  command -v "$tool" >/dev/null || { echo "FAIL: $tool is missing (scripts/install-deps installs it)"; exit 1; }
-done
 rm -rf "$out" && mkdir -p "$out"
-display=":$((100 + $$ % 400))"
-Xvfb "$display" -screen 0 1024x768x24 -nolisten tcp >"$out/xvfb.log" 2>&1 &
-xvfb=$!
-viewer=
+source "$(dirname "$0")/xvfb_common.sh"
+viewer= xvfb=
 trap 'kill $viewer $xvfb 2>/dev/null || true' EXIT
-export DISPLAY=$display
-# Under ASan: the GUI libraries' own exit-time allocations are not spir's.
-export LSAN_OPTIONS="suppressions=$(cd "$(dirname "$0")" && pwd)/lsan_gui.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
-
-for _ in $(seq 50); do xdotool getmouselocation >/dev/null 2>&1 && break; sleep 0.1; done
+start_xvfb "$out"
 
 "$view" --size 640x480 --autopilot --max-seconds 100 >"$out/view.log" 2>&1 &
 viewer=$!
