@@ -86,14 +86,16 @@ void writeText(const fs::path& file, const std::string& text) {
 std::string paramsCsv(const std::vector<OperatorModelParams>& subjects) {
   std::ostringstream s;
   s << "subject,reaction_delay,pixel_noise,base_noise,front_noise,front_heading_noise,"
-       "noise_time,lookahead,lag_compensation,lag_uncertainty,tolerance,max_speed\n";
+       "noise_time,lookahead,lag_compensation,lag_uncertainty,tolerance,max_speed,blind_speed,"
+       "blind_drift,switch_penalty\n";
   for (std::size_t i = 0; i < subjects.size(); ++i) {
     const OperatorModelParams& p = subjects[i];
     s << subjectName(static_cast<int>(i)) << std::setprecision(6) << ',' << p.reaction_delay
       << ',' << p.pixel_noise << ',' << p.base_noise << ',' << p.front_noise << ','
       << p.front_heading_noise << ',' << p.noise_time << ',' << p.lookahead << ','
       << p.lag_compensation << ',' << p.lag_uncertainty << ',' << p.tolerance << ','
-      << p.max_speed << '\n';
+      << p.max_speed << ',' << p.blind_speed << ',' << p.blind_drift << ',' << p.switch_penalty
+      << '\n';
   }
   return s.str();
 }

@@ -358,7 +358,14 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
               1e-5);
   EXPECT_EQ(toYaml(loadProtocol(out / "protocol.yaml")), toYaml(p));
   EXPECT_TRUE(fs::exists(out / "order.csv"));
-  EXPECT_TRUE(fs::exists(out / "operators.csv"));
+  // Every parameter of every modelled subject, one row each.
+  std::ifstream operators(out / "operators.csv");
+  std::string header;
+  std::getline(operators, header);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), 14) << header;
+  int subjects = 0;
+  for (std::string line; std::getline(operators, line);) ++subjects;
+  EXPECT_EQ(subjects, 2);
 }
 
 std::string readAll(const fs::path& file) {
