@@ -276,10 +276,10 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
     << "<body data-figures=\"" << figures.size() << "\">\n<h1>Study report</h1>\n";
   if (analysis.modelled) h << "<p class=\"model\"><strong>" << kModelDisclaimer << "</strong></p>\n";
   h << "<p>" << analysis.trials << " trials (" << analysis.practice << " practice, "
-    << analysis.incomplete << " measured without a completed lap). Measures as in SPEC §10: "
-    << "average speed = course length / lap time; position error = distance from the robot's "
-       "true position to the centre line at 50 Hz (sum and mean). Each condition's value for a "
-       "subject is the mean over its completed trials.</p>\n";
+    << analysis.incomplete << " measured without a completed lap). Measures (docs/study.md): "
+    << "average speed = course length (252.8 m) / lap time; position error = the distance from "
+       "the robot's true position to the centre line at 50 Hz (sum and mean). Each condition's "
+       "value for a subject is the mean over its completed trials.</p>\n";
   h << "<h2>Average speed and position error</h2>\n";
   for (const std::string& f : figures) {
     if (f.rfind("paths_", 0) == 0) continue;
