@@ -89,10 +89,11 @@ if(SPIR_BUILD_SAMPLES)
   set(study ${CMAKE_CURRENT_BINARY_DIR}/study_tiny)
   add_test(NAME Sample.Study.ModelledStudyEndToEnd
            COMMAND ${CMAKE_COMMAND} -E env sh -c
-                   "rm -rf ${study} && $<TARGET_FILE:spir_study> --protocol ${CMAKE_CURRENT_SOURCE_DIR}/data/study_tiny.yaml --out ${study} && \
+                   "rm -rf ${study} && $<TARGET_FILE:spir_study> --protocol ${CMAKE_CURRENT_SOURCE_DIR}/data/study_tiny.yaml --out ${study} --model-render 96x54 && \
                     $<TARGET_FILE:spir_stats> ${study} && $<TARGET_FILE:spir_report> ${study}")
+  # Four whole laps: about 20 s in Release, several minutes under ASan.
   set_tests_properties(Sample.Study.ModelledStudyEndToEnd PROPERTIES FIXTURES_SETUP study_tiny
-    TIMEOUT 300 PASS_REGULAR_EXPRESSION
+    TIMEOUT 1200 PASS_REGULAR_EXPRESSION
     "S2 order 2 B.*modelled operators.*Within-subjects ANOVA, 2 subjects x 2 conditions.*spir_report: .*index.html, 4 figures, 4 paths drawn, 0 logs unreadable")
   add_test(NAME Report.RendersInHeadlessChromium
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/report_in_chromium.sh ${study}/report)

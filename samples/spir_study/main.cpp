@@ -17,6 +17,7 @@
 // Writes DIR/protocol.yaml, order.csv, trials.csv, logs/ (study.h); then
 // `spir_stats DIR` and `spir_report DIR`.
 
+#include "front_view.h"
 #include "person.h"
 #include "study.h"
 
@@ -63,6 +64,7 @@ int main(int argc, char** argv) {
   int joystick = 0;
   bool list_inputs = false;
   std::optional<std::string> operators;
+  std::string model_render = "320x180";
   app.add_option("--protocol", protocol_file, "study protocol (YAML)");
   app.add_option("--out", out, "output folder");
   app.add_option("--threads", threads, "modelled trials at once")
@@ -71,6 +73,10 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(-1, 63));
   app.add_option("--operators", operators, "override the protocol: model or person")
       ->check(CLI::IsMember({"model", "person"}));
+  app.add_option("--model-render", model_render,
+                 "modelled operators' frames, WxH (sizes on screen refer to the protocol's "
+                 "display; smaller is faster)")
+      ->capture_default_str();
   app.add_flag("--list-inputs", list_inputs, "list joysticks and show one's axes for 10 s");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -84,6 +90,12 @@ int main(int argc, char** argv) {
     spir::study::StudyOptions options;
     options.out = out;
     options.threads = threads;
+    if (!spir::samples::parseSize(model_render, options.model_render_width,
+                                  options.model_render_height) ||
+        options.model_render_width < 16 || options.model_render_height < 16) {
+      std::fprintf(stderr, "spir_study: --model-render must look like 320x180 (16 or more)\n");
+      return 2;
+    }
     std::optional<spir::study::Joysticks> joysticks;
     if (protocol.operators == "person") {
       if (joystick >= 0) {
@@ -98,7 +110,8 @@ int main(int argc, char** argv) {
       const int per_subject = protocol.practice_laps +
                               protocol.trials_per_condition *
                                   static_cast<int>(protocol.conditions.size());
-      options.person = [&](int) -> std::unique_ptr<spir::study::Operator> {
+      options.person = [&protocol, &joysticks,
+                        per_subject](int) -> std::unique_ptr<spir::study::Operator> {
         return std::make_unique<spir::study::PersonOperator>(
             protocol, joysticks ? &*joysticks : nullptr, per_subject);
       };
