@@ -379,7 +379,8 @@ TEST(Study, IsReproducibleWhateverTheThreads) {
   Protocol p;
   p.subjects = 2;
   p.conditions = {Condition::kExisting, Condition::kPredict};
-  p.time_limit = 15.0;
+  p.time_limit = 10.0;  // short: TSan runs this too
+  p.display_rate = 10.0;
   p.log_images = false;
   StudyOptions o;
   o.threads = 1;
