@@ -1,6 +1,7 @@
 #include "protocol.h"
 
 #include <spir/engine/link_model.h>
+#include <spir/raster/utf8.h>
 
 #include <yaml-cpp/yaml.h>
 
@@ -133,7 +134,9 @@ Protocol parseProtocol(const std::string& yaml_text) {
             "practice_laps", "time_limit", "front_link", "spir_link", "display", "log_images",
             "input"});
   read(root, "name", p.name);
-  if (p.name.empty() || p.name.size() > 100) fail("name", "must have 1 to 100 characters");
+  if (p.name.empty() || p.name.size() > 100 || !isWellFormedUtf8(p.name, false)) {
+    fail("name", "must be 1 to 100 bytes of UTF-8 text without control characters");
+  }
   read(root, "seed", p.seed);
   read(root, "operators", p.operators);
   if (p.operators != "model" && p.operators != "person") {

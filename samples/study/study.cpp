@@ -2,6 +2,8 @@
 
 #include "course.h"
 
+#include <spir/raster/utf8.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -175,9 +177,18 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
       }
       return v;
     };
+    const auto name_of = [&](const std::string& column) {  // text that goes into reports
+      const std::string t = text(column);
+      if (t.size() > 200 || !isWellFormedUtf8(t, false)) {
+        throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
+                                 column + "': not UTF-8 text of at most 200 bytes without "
+                                 "control characters");
+      }
+      return t;
+    };
     TrialRow r;
-    r.subject = text("subject");
-    r.condition = text("condition");
+    r.subject = name_of("subject");
+    r.condition = name_of("condition");
     if (r.subject.empty() || r.condition.empty()) {
       throw std::runtime_error(file.string() + ":" + std::to_string(number) +
                                ": subject and condition must not be empty");
@@ -185,8 +196,8 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
     r.order = static_cast<int>(number_of("order"));
     r.repetition = static_cast<int>(number_of("repetition"));
     r.practice = number_of("practice") != 0.0;
-    r.operator_kind = text("operator");
-    r.log = text("log");
+    r.operator_kind = name_of("operator");
+    r.log = name_of("log");
     LapMeasures& m = r.outcome.lap;
     m.completed = number_of("completed") != 0.0;
     m.lap_time = number_of("lap_time");

@@ -84,6 +84,7 @@ TEST(Protocol, RefusesWhatItDoesNotKnowNamingTheKey) {
   refuses("display: {width: 10}", "display.width");
   refuses("input: {axis: 1}", "input.axis: unknown key");
   refuses("seed: [1", "YAML syntax error at line 1");
+  refuses("name: \"a\\x1fb\"", "name: must be 1 to 100 bytes of UTF-8 text");  // found by fuzzing
 }
 
 // Williams' design: each condition once per row and column, and each
