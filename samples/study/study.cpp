@@ -177,6 +177,14 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
       }
       return v;
     };
+    const auto count_of = [&](const std::string& column) {  // a whole number of things
+      const double v = number_of(column);
+      if (v < 0.0 || v > 1e9 || v != std::floor(v)) {
+        throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
+                                 column + "': not a whole number in [0, 1e9]");
+      }
+      return static_cast<int>(v);
+    };
     const auto name_of = [&](const std::string& column) {  // text that goes into reports
       const std::string t = text(column);
       if (t.size() > 200 || !isWellFormedUtf8(t, false)) {
@@ -193,8 +201,8 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
       throw std::runtime_error(file.string() + ":" + std::to_string(number) +
                                ": subject and condition must not be empty");
     }
-    r.order = static_cast<int>(number_of("order"));
-    r.repetition = static_cast<int>(number_of("repetition"));
+    r.order = count_of("order");
+    r.repetition = count_of("repetition");
     r.practice = number_of("practice") != 0.0;
     r.operator_kind = name_of("operator");
     r.log = name_of("log");
@@ -208,12 +216,12 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
     m.position_error_sum = number_of("position_error_sum");
     m.position_error_mean = number_of("position_error_mean");
     m.max_position_error = number_of("max_position_error");
-    m.samples = static_cast<int>(number_of("samples"));
+    m.samples = count_of("samples");
     m.off_road_time = number_of("off_road_time");
-    m.off_road_count = static_cast<int>(number_of("off_road_count"));
-    r.outcome.frames = static_cast<int>(number_of("frames"));
-    r.outcome.frames_with_background = static_cast<int>(number_of("frames_with_background"));
-    r.outcome.images_received = static_cast<int>(number_of("images_received"));
+    m.off_road_count = count_of("off_road_count");
+    r.outcome.frames = count_of("frames");
+    r.outcome.frames_with_background = count_of("frames_with_background");
+    r.outcome.images_received = count_of("images_received");
     r.outcome.mean_pose_age = number_of("mean_pose_age");
     rows.push_back(std::move(r));
   }

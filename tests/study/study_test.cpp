@@ -395,6 +395,27 @@ TEST(Study, IsReproducibleWhateverTheThreads) {
   EXPECT_GT(std::count(serial.begin(), serial.end(), '\n'), 4);
 }
 
+TEST(Study, TrialsCsvRefusesWhatCannotBeItsOwn) {
+  const fs::path dir = scratch("bad_csv");
+  const auto refuses = [&](const std::string& row, const std::string& says) {
+    std::ofstream(dir / "trials.csv")
+        << "subject,condition,order,practice,completed,average_speed,position_error_sum,"
+           "position_error_mean\n" << row << "\n";
+    try {
+      readTrials(dir / "trials.csv");
+      ADD_FAILURE() << "accepted: " << row;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  // Each found by the trials_csv fuzz target.
+  refuses("S1,A,5.5e10,0,1,0.5,1,0.1", "trials.csv:2: column 'order': not a whole number");
+  refuses("S1,A,1,0,1,1e300,1,0.1", "column 'average_speed': not a number within +-1e12");
+  refuses("S\xff,A,1,0,1,0.5,1,0.1", "column 'subject': not UTF-8 text");
+  refuses("S1,A,1,0,1,nan,1,0.1", "column 'average_speed'");
+  EXPECT_THROW(readTrials(dir), std::runtime_error);  // a folder is not a file
+}
+
 TEST(Study, AnalysisUsesSubjectMeansAndLeavesOutIncompleteSubjects) {
   std::vector<TrialRow> rows;
   const auto add = [&](const std::string& s, const std::string& c, double v, bool done,
