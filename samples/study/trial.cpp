@@ -129,6 +129,7 @@ class TrialRun {
   const bool front_;
   const std::string link_name_;
   const LinkSettings link_settings_;
+  const std::string label_;  // the HUD's, for condition A
   LinkModel link_;
   std::optional<Engine> engine_;
   FrontScreen screen_;
@@ -173,6 +174,7 @@ TrialRun::TrialRun(const PlannedTrial& trial, const TrialSettings& settings, Ope
       front_(trial.condition == Condition::kFront),
       link_name_(front_ ? settings.front_link : settings.spir_link),
       link_settings_(linkPreset(link_name_)),
+      label_(std::string(describe(trial.condition)) + " | link " + link_name_),
       link_(link_settings_, trial.seed),
       plant_(makePlant(sim_, trial.seed, link_settings_.command_delay)),
       meter_(sim_.course(), 0.5 * (robot_.body.max().y() - robot_.body.min().y())) {
@@ -323,8 +325,7 @@ void TrialRun::displayFrame(double now) {
       pose_age_sum_ += now - toSeconds(info.pose_stamp);
     }
   } else {
-    const std::string label = std::string(describe(trial_.condition)) + " | link " + link_name_;
-    if (pixels_) screen_.draw(now, label, frame_);
+    if (pixels_) screen_.draw(now, label_, frame_);
     display.front_stamp = screen_.stamp;
     display.front_world_T_robot = screen_.world_T_robot;
     display.stale = !screen_.stamp ||
