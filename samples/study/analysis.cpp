@@ -31,21 +31,9 @@ const MeasureSpec kMeasures[] = {
      [](const LapMeasures& m) { return m.position_error_sum; }},
 };
 
-std::string num(double v, int decimals) {
-  if (std::isnan(v)) return "";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, v);
-  return text;
-}
-
-std::string pText(double p) {
-  if (std::isnan(p)) return "";
-  if (p < 0.0001) return "< 0.0001";
-  return num(p, 4);
-}
-
-const char* stars(double p) { return p < 0.01 ? " **" : p < 0.05 ? " *" : ""; }
+std::string num(double v, int decimals) { return formatNumber(v, decimals); }
+std::string pText(double p) { return formatP(p); }
+const char* stars(double p) { return significanceMarks(p); }
 
 MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialRow>& rows) {
   MeasureAnalysis a;
@@ -126,6 +114,22 @@ std::string comparisonsMarkdown(const MeasureAnalysis& a) {
 }
 
 }  // namespace
+
+std::string formatNumber(double v, int decimals) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, v);
+  return text;
+}
+
+std::string formatP(double p) {
+  if (std::isnan(p)) return "";
+  if (p < 0.0001) return "< 0.0001";
+  return formatNumber(p, 4);
+}
+
+const char* significanceMarks(double p) { return p < 0.01 ? " **" : p < 0.05 ? " *" : ""; }
 
 StudyAnalysis analyse(const std::vector<TrialRow>& rows) {
   StudyAnalysis a;

@@ -43,6 +43,12 @@ StudyAnalysis analyse(const std::vector<TrialRow>& rows);
 std::string toMarkdown(const StudyAnalysis& analysis);
 nlohmann::json toJson(const StudyAnalysis& analysis);
 
+/// How the tables print numbers: `decimals` places, "" for NaN, "inf";
+/// p values to 4 places or "< 0.0001"; " **" below 0.01, " *" below 0.05.
+std::string formatNumber(double value, int decimals);
+std::string formatP(double p);
+const char* significanceMarks(double p);
+
 /// The sentence every output of modelled operators carries.
 extern const char* const kModelDisclaimer;
 

@@ -35,12 +35,7 @@ std::string escape(const std::string& text) {
   return out;
 }
 
-std::string num(double v, int decimals) {
-  if (!std::isfinite(v)) return std::isnan(v) ? "" : (v > 0 ? "inf" : "-inf");
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, v);
-  return text;
-}
+std::string num(double v, int decimals) { return formatNumber(v, decimals); }
 
 std::string readText(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -176,9 +171,8 @@ std::string htmlTable(const std::vector<std::string>& header,
   return s.str();
 }
 
-const char* stars(double p) { return p < 0.01 ? " **" : p < 0.05 ? " *" : ""; }
-
-std::string pText(double p) { return std::isnan(p) ? "" : p < 1e-4 ? "< 0.0001" : num(p, 4); }
+const char* stars(double p) { return significanceMarks(p); }
+std::string pText(double p) { return formatP(p); }
 
 std::string analysisHtml(const MeasureAnalysis& a) {
   std::ostringstream s;
