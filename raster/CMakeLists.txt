@@ -7,6 +7,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(spir_raster
   src/camera.cpp
   src/check.cpp
+  src/colour.cpp
   src/compositor.cpp
   src/lines.cpp
   src/mesh.cpp

@@ -31,6 +31,7 @@ endfunction()
 set(SPIR_TEST_LIBS spir::raster)
 spir_add_test_suite(spir_raster_tests
   raster/camera_test.cpp
+  raster/colour_test.cpp
   raster/check_test.cpp
   raster/compositor_test.cpp
   raster/lines_test.cpp

@@ -25,19 +25,11 @@ RobotInView robotInView(const PastImageRecord& record, const Pose3& world_T_robo
   const Pose3 camera_T_robot = record.world_T_camera().inverse() * world_T_robot;
   view.ground_distance =
       (world_T_robot.translation() - record.world_T_camera().translation()).head<2>().norm();
-  view.in_front = true;
-  view.inside = true;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d corner_C =
-        camera_T_robot * body.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
-    const auto pixel = record.camera.project(corner_C, 0.05);
-    if (!pixel) {
-      view.in_front = false;
-      view.inside = false;
-      return view;
-    }
-    if (!record.camera.contains(*pixel, margin_px)) view.inside = false;
-  }
+  const BoxProjection box = record.camera.projectBox(body, camera_T_robot, 0.05);
+  view.in_front = box.allInFront();
+  // The image is a rectangle: the corners lie in it when their bounds do.
+  view.inside = view.in_front && record.camera.contains(box.pixels.min(), margin_px) &&
+                record.camera.contains(box.pixels.max(), margin_px);
   return view;
 }
 

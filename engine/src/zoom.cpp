@@ -56,21 +56,10 @@ Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
   zoom.depth = centre_C.z() > 0.0 ? centre_C.z() : 0.0;
   zoom.d = zoom.depth;
   if (settings.distance == ZoomDistance::kApparent && zoom.depth > 0.0) {
-    double top = std::numeric_limits<double>::infinity();
-    double bottom = -top;
-    bool all_in_front = true;
-    for (int i = 0; i < 8 && all_in_front; ++i) {
-      const auto pixel = background.project(
-          camera_T_robot * body.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)));
-      if (!pixel) {
-        all_in_front = false;
-      } else {
-        top = std::min(top, pixel->y());
-        bottom = std::max(bottom, pixel->y());
-      }
-    }
+    const BoxProjection box = background.projectBox(body, camera_T_robot);
+    const double rows = box.pixels.max().y() - box.pixels.min().y();
     // The depth at which an upright robot_height-tall object spans as many rows.
-    if (all_in_front && bottom > top) zoom.d = robot_height * background.fy() / (bottom - top);
+    if (box.allInFront() && rows > 0.0) zoom.d = robot_height * background.fy() / rows;
   }
 
   double s = 1.0;

@@ -123,6 +123,20 @@ std::optional<Eigen::Vector2d> CameraModel::project(const Eigen::Vector3d& point
   return Eigen::Vector2d(fx_ * distorted.x() + cx_, fy_ * distorted.y() + cy_);
 }
 
+BoxProjection CameraModel::projectBox(const Eigen::AlignedBox3d& box,
+                                      const Eigen::Isometry3d& camera_T_box,
+                                      double min_depth) const {
+  BoxProjection result;
+  for (int i = 0; i < 8; ++i) {
+    const auto corner = static_cast<Eigen::AlignedBox3d::CornerType>(i);
+    if (const auto pixel = project(camera_T_box * box.corner(corner), min_depth)) {
+      ++result.in_front;
+      result.pixels.extend(*pixel);
+    }
+  }
+  return result;
+}
+
 Eigen::Vector3d CameraModel::unproject(const Eigen::Vector2d& pixel) const {
   const Eigen::Vector2d distorted((pixel.x() - cx_) / fx_, (pixel.y() - cy_) / fy_);
   const Eigen::Vector2d n = undistort(distorted);

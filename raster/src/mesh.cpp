@@ -1,5 +1,7 @@
 #include "spir/raster/mesh.h"
 
+#include "spir/raster/colour.h"
+
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -74,11 +76,6 @@ void TriangleMesh::validate(const std::string& what) const {
 }
 
 namespace {
-
-Eigen::Vector3f linearFromSrgb(const Eigen::Vector3f& c) {
-  // Mesh files store display (sRGB-ish) colours; shading is linear.
-  return c.array().max(0.0f).min(1.0f).pow(2.2f).matrix();
-}
 
 cv::Mat loadTexture(const aiScene* scene, const aiString& name,
                     const std::filesystem::path& directory) {
@@ -180,7 +177,7 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
     aiColor4D colour;
     if (source->Get(AI_MATKEY_BASE_COLOR, colour) == AI_SUCCESS ||
         source->Get(AI_MATKEY_COLOR_DIFFUSE, colour) == AI_SUCCESS) {
-      material.diffuse = linearFromSrgb({colour.r, colour.g, colour.b});
+      material.diffuse = srgbToLinear(Eigen::Vector3f(colour.r, colour.g, colour.b));
     }
     aiString texture;
     if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||

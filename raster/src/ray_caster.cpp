@@ -1,6 +1,8 @@
 // All Embree calls of the project live in this file.
 #include "spir/raster/ray_caster.h"
 
+#include "spir/raster/colour.h"
+
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
 #include "parallel.h"
@@ -11,6 +13,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -27,8 +30,7 @@ struct RayCaster::Impl {
   std::vector<Eigen::Matrix3f> part_rotation;  // R_part, for normals
   std::vector<Eigen::Isometry3d> part_transforms;  // as last committed
   Eigen::AlignedBox3d bounds;                  // all parts, current transforms
-  std::array<float, 256> srgb_to_linear{};
-  std::array<std::uint8_t, 4096> linear_to_srgb{};
+  SrgbTables srgb;
   // Written by Embree's error callback from any thread, render() included.
   mutable std::mutex error_mutex;
   mutable std::string error;
@@ -79,11 +81,6 @@ RayCaster::RayCaster(RobotModel model) : impl_(std::make_unique<Impl>()) {
   if (m.model.parts.empty()) throw RasterError("RayCaster: the model has no parts");
   for (std::size_t i = 0; i < m.model.meshes.size(); ++i) {
     m.model.meshes[i].validate(m.model.name + " mesh " + std::to_string(i));
-  }
-  for (int i = 0; i < 256; ++i) m.srgb_to_linear[i] = std::pow(i / 255.0f, 2.2f);
-  for (int i = 0; i < 4096; ++i) {
-    m.linear_to_srgb[i] =
-        static_cast<std::uint8_t>(std::lround(255.0 * std::pow(i / 4095.0, 1.0 / 2.2)));
   }
 
 #if defined(__SANITIZE_THREAD__)
@@ -221,6 +218,422 @@ void ensure(cv::Mat& mat, int rows, int cols, int type, const cv::Scalar& value)
   }
 }
 
+// Sizes the layer to W x H and clears what the previous frame wrote.
+void prepareLayer(RobotLayer& out, int W, int H) {
+  const bool resized = out.alpha.rows != H || out.alpha.cols != W;
+  ensure(out.colour, H, W, CV_8UC3, cv::Scalar::all(0));
+  ensure(out.alpha, H, W, CV_32FC1, cv::Scalar::all(0));
+  ensure(out.depth, H, W, CV_32FC1, cv::Scalar::all(kInf));
+  ensure(out.id, H, W, CV_32SC1, cv::Scalar::all(0));
+  ensure(out.key, H, W, CV_32SC1, cv::Scalar::all(0));
+  if (!resized && out.bounds.area() > 0) {
+    out.alpha(out.bounds).setTo(0);
+    out.depth(out.bounds).setTo(kInf);
+    out.id(out.bounds).setTo(0);
+    out.key(out.bounds).setTo(0);
+  }
+  out.bounds = cv::Rect();
+}
+
+// The pixels the model can cover: its box's corners projected, with a margin
+// for lens distortion bending the box's edges outwards, or the whole image
+// when a corner is behind the camera. Empty when the whole box is behind.
+std::optional<cv::Rect> screenRegion(const CameraModel& camera, const Eigen::AlignedBox3d& bounds_R,
+                                     const Eigen::Isometry3d& camera_T_robot) {
+  const int W = camera.width();
+  const int H = camera.height();
+  const BoxProjection box = camera.projectBox(bounds_R, camera_T_robot, 1e-3);
+  if (!box.anyInFront()) return std::nullopt;
+  if (!box.allInFront()) return cv::Rect(0, 0, W, H);
+  const Eigen::Vector2d lo = box.pixels.min();
+  const Eigen::Vector2d hi = box.pixels.max();
+  const double margin =
+      camera.distortion().isZero() ? 2.0 : 0.05 * (hi - lo).maxCoeff() + 2;
+  const int ix0 = static_cast<int>(std::floor(std::max(0.0, lo.x() - margin)));
+  const int iy0 = static_cast<int>(std::floor(std::max(0.0, lo.y() - margin)));
+  const int ix1 = static_cast<int>(std::ceil(std::min(W - 1.0, hi.x() + margin)));
+  const int iy1 = static_cast<int>(std::ceil(std::min(H - 1.0, hi.y() + margin)));
+  if (ix1 < ix0 || iy1 < iy0) return std::nullopt;
+  return cv::Rect(ix0, iy0, ix1 - ix0 + 1, iy1 - iy0 + 1);
+}
+
+// Ray directions in C with z = 1, so that a hit's distance along the ray is
+// its depth. An undistorted camera inverts K in closed form; a distorted one
+// interpolates a grid of exact undistortions every kStep pixels (the maps
+// are smooth, so the grid's error is far below a pixel), or, as a test
+// reference, undistorts every ray exactly.
+class RayGenerator {
+ public:
+  static constexpr int kStep = 8;
+  static constexpr int kGridOrigin = -1;  // the grid spans the image and a pixel beyond
+
+  RayGenerator(const CameraModel& camera, bool exact, cv::Mat& grid)
+      : camera_(camera),
+        kind_(camera.distortion().isZero() ? Kind::kPinhole : exact ? Kind::kExact : Kind::kGrid),
+        cx_(static_cast<float>(camera.cx())),
+        cy_(static_cast<float>(camera.cy())),
+        inv_fx_(1.0f / static_cast<float>(camera.fx())),
+        inv_fy_(1.0f / static_cast<float>(camera.fy())),
+        grid_(grid) {}
+
+  // Fills the grid cells `region` (and a pixel of margin for the sub-samples)
+  // needs; allocated once per image size.
+  void prepare(const cv::Rect& region) {
+    if (kind_ != Kind::kGrid) return;
+    const int nx = (camera_.width() + 2 + kStep - 1) / kStep + 1;
+    const int ny = (camera_.height() + 2 + kStep - 1) / kStep + 1;
+    if (grid_.rows != ny || grid_.cols != nx) grid_.create(ny, nx, CV_32FC2);
+    const int i0 = (region.x - 1 - kGridOrigin) / kStep;
+    const int j0 = (region.y - 1 - kGridOrigin) / kStep;
+    const int i1 = std::min(nx - 1, (region.x + region.width + 1 - kGridOrigin) / kStep + 1);
+    const int j1 = std::min(ny - 1, (region.y + region.height + 1 - kGridOrigin) / kStep + 1);
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const Eigen::Vector3d d =
+            camera_.unproject({kGridOrigin + i * kStep, kGridOrigin + j * kStep});
+        grid_.at<cv::Vec2f>(j, i) =
+            cv::Vec2f(static_cast<float>(d.x() / d.z()), static_cast<float>(d.y() / d.z()));
+      }
+    }
+  }
+
+  Eigen::Vector3f direction(float u, float v) const {
+    switch (kind_) {
+      case Kind::kPinhole:
+        return {(u - cx_) * inv_fx_, (v - cy_) * inv_fy_, 1.0f};
+      case Kind::kExact: {
+        const Eigen::Vector3d d = camera_.unproject({u, v});
+        return (d / d.z()).cast<float>();
+      }
+      case Kind::kGrid:
+        break;
+    }
+    return interpolated(u, v);
+  }
+
+ private:
+  enum class Kind { kPinhole, kGrid, kExact };
+
+  Eigen::Vector3f interpolated(float u, float v) const {
+    const float gx = (u - kGridOrigin) / kStep;
+    const float gy = (v - kGridOrigin) / kStep;
+    const int i = std::clamp(static_cast<int>(gx), 0, grid_.cols - 2);
+    const int j = std::clamp(static_cast<int>(gy), 0, grid_.rows - 2);
+    const float a = gx - i;
+    const float b = gy - j;
+    const cv::Vec2f d =
+        (1 - b) * ((1 - a) * grid_.at<cv::Vec2f>(j, i) + a * grid_.at<cv::Vec2f>(j, i + 1)) +
+        b * ((1 - a) * grid_.at<cv::Vec2f>(j + 1, i) + a * grid_.at<cv::Vec2f>(j + 1, i + 1));
+    return {d[0], d[1], 1.0f};
+  }
+
+  const CameraModel& camera_;
+  Kind kind_;
+  float cx_, cy_, inv_fx_, inv_fy_;
+  cv::Mat& grid_;
+};
+
+// What the steps of one render() call share: the scene, where the rays
+// start and how they leave the camera, the shading, and the layer written.
+struct RenderContext {
+  const RobotModel& model;
+  RTCScene scene;
+  const std::vector<Eigen::Matrix3f>& part_rotation;  // R_part per part, for normals
+  const SrgbTables& srgb;
+  const ShadingSettings& shading;
+  const RayGenerator& rays;
+  Eigen::Matrix3f rotation;  // R_C
+  Eigen::Vector3f origin;    // the camera centre in R
+  Eigen::Vector3f light;     // unit, towards the light, in R
+  RobotLayer& out;
+  cv::Rect region;
+  int width;
+  int height;
+};
+
+cv::Vec3b toSrgb(const RenderContext& c, float r, float g, float b) {
+  return cv::Vec3b(c.srgb.toSrgb8(b), c.srgb.toSrgb8(g), c.srgb.toSrgb8(r));
+}
+
+// A packet's fields that no cast changes (Embree writes only tfar and the
+// hit), set once per packet buffer.
+void initPacket(const RenderContext& c, RTCRayHit16& rh) {
+  for (int i = 0; i < 16; ++i) {
+    rh.ray.org_x[i] = c.origin.x();
+    rh.ray.org_y[i] = c.origin.y();
+    rh.ray.org_z[i] = c.origin.z();
+    rh.ray.tnear[i] = 1e-3f;
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = static_cast<unsigned>(i);
+    rh.ray.flags[i] = 0;
+  }
+}
+
+// Casts up to 16 rays (pixel-space sample positions) in one packet prepared
+// by initPacket; the directions in R stay in rh.ray.dir.
+void cast16(const RenderContext& c, const std::array<Eigen::Vector2f, 16>& at, int count,
+            RTCRayHit16& rh) {
+  alignas(64) int valid[16];
+  for (int i = 0; i < 16; ++i) {
+    valid[i] = i < count ? -1 : 0;
+    const Eigen::Vector3f d =
+        i < count ? c.rays.direction(at[i].x(), at[i].y()) : Eigen::Vector3f(0, 0, 1);
+    const Eigen::Vector3f dr = c.rotation * d;
+    rh.ray.dir_x[i] = dr.x();
+    rh.ray.dir_y[i] = dr.y();
+    rh.ray.dir_z[i] = dr.z();
+    rh.ray.tfar[i] = kInf;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(valid, c.scene, &context, &rh);
+}
+
+// The texel under a hit's barycentric (u, v), as linear RGB.
+Eigen::Vector3f textureAt(const RenderContext& c, const TriangleMesh& mesh, const Material& material,
+                          unsigned prim, float u, float v) {
+  const Eigen::Vector3i& t = mesh.triangles[prim];
+  const Eigen::Vector2f uv = (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
+  const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
+  const float tx = (uv.x() - std::floor(uv.x())) * (tex.cols - 1);
+  const float ty = (1.0f - (uv.y() - std::floor(uv.y()))) * (tex.rows - 1);
+  const cv::Vec3b& texel = tex.at<cv::Vec3b>(static_cast<int>(ty), static_cast<int>(tx));
+  return {c.srgb.toLinear(texel[2]), c.srgb.toLinear(texel[1]), c.srgb.toLinear(texel[0])};
+}
+
+// Fills one lane of `s` from the hit: albedo (part colour, material, texture),
+// depth, surface key and part; the normal, rotated into R, goes to n.
+void gatherHit(const RenderContext& c, const RTCRayHit16& rh, int lane, Shaded& s,
+               Eigen::Vector3f& n) {
+  const int part_index = static_cast<int>(rh.hit.instID[0][lane]);
+  const RobotPart& part = c.model.parts[static_cast<std::size_t>(part_index)];
+  const TriangleMesh& mesh = c.model.meshes[part.mesh];
+  const unsigned prim = rh.hit.primID[lane];
+  // A single-material mesh (all of the Husky's) skips the per-triangle
+  // table, a likely cache miss.
+  const std::uint32_t material_id = mesh.materials.size() == 1 ? 0 : mesh.material_ids[prim];
+  const Material& material = mesh.materials[material_id];
+  Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
+  if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
+    albedo = albedo.cwiseProduct(textureAt(c, mesh, material, prim, rh.hit.u[lane], rh.hit.v[lane]));
+  }
+  n = c.part_rotation[static_cast<std::size_t>(part_index)] *
+      Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
+  s.r[lane] = albedo.x();
+  s.g[lane] = albedo.y();
+  s.b[lane] = albedo.z();
+  s.depth[lane] = rh.ray.tfar[lane];
+  s.key[lane] = ((part_index + 1) << 16) | static_cast<int>(material_id & 0xFFFF);
+  s.part[lane] = part_index;
+}
+
+// Shades lanes [0, count) of a packet cast by cast16 (the other lanes come
+// out as misses). The gathers go lane by lane; the Lambert term runs over
+// the 16 lanes at once. Embree reports the geometric normal unnormalised in
+// the part's frame: it is rotated into R, turned to face the ray (two-sided)
+// and normalised only inside the Lambert term.
+void shadePacket(const RenderContext& c, const RTCRayHit16& rh, int count, Shaded& s) {
+  alignas(64) float nx[16], ny[16], nz[16];
+  for (int lane = 0; lane < 16; ++lane) {
+    s.key[lane] = 0;
+    s.part[lane] = -1;
+    s.depth[lane] = kInf;
+    nx[lane] = ny[lane] = nz[lane] = 0.0f;
+    s.r[lane] = s.g[lane] = s.b[lane] = 0.0f;
+    if (lane >= count || rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
+    Eigen::Vector3f n;
+    gatherHit(c, rh, lane, s, n);
+    nx[lane] = n.x();
+    ny[lane] = n.y();
+    nz[lane] = n.z();
+  }
+  const float ambient = c.shading.ambient;
+  const Eigen::Vector3f& light = c.light;
+  for (int lane = 0; lane < 16; ++lane) {
+    const float facing =
+        nx[lane] * rh.ray.dir_x[lane] + ny[lane] * rh.ray.dir_y[lane] + nz[lane] * rh.ray.dir_z[lane];
+    const float towards = nx[lane] * light.x() + ny[lane] * light.y() + nz[lane] * light.z();
+    const float length2 = nx[lane] * nx[lane] + ny[lane] * ny[lane] + nz[lane] * nz[lane];
+    // A miss or a degenerate normal has length2 = 0: no light, black.
+    const float length = std::sqrt(std::max(length2, 1e-30f));
+    const float lambert = std::max(0.0f, (facing > 0.0f ? -towards : towards) / length);
+    const float k = ambient + (1.0f - ambient) * lambert;
+    s.r[lane] *= k;
+    s.g[lane] *= k;
+    s.b[lane] *= k;
+  }
+}
+
+// Pass 1 over one tile: one ray per pixel centre, in 4x4 packets. Returns
+// the rays cast.
+std::size_t primaryPass(const RenderContext& c, const tbb::blocked_range2d<int>& r) {
+  alignas(64) RTCRayHit16 rh;
+  initPacket(c, rh);
+  Shaded shaded;
+  std::array<Eigen::Vector2f, 16> at;
+  std::array<cv::Point, 16> pixel;
+  std::size_t rays = 0;
+  RobotLayer& out = c.out;
+  for (int by = r.rows().begin(); by < r.rows().end(); by += 4) {
+    for (int bx = r.cols().begin(); bx < r.cols().end(); bx += 4) {
+      int n = 0;
+      for (int y = by; y < std::min(by + 4, r.rows().end()); ++y) {
+        for (int x = bx; x < std::min(bx + 4, r.cols().end()); ++x) {
+          at[n] = {static_cast<float>(x), static_cast<float>(y)};
+          pixel[n++] = {x, y};
+        }
+      }
+      cast16(c, at, n, rh);
+      shadePacket(c, rh, n, shaded);
+      rays += static_cast<std::size_t>(n);
+      for (int i = 0; i < n; ++i) {
+        const cv::Point p = pixel[i];
+        out.key.at<int>(p) = shaded.key[i];
+        out.id.at<int>(p) = shaded.part[i] + 1;
+        if (shaded.key[i] != 0) {
+          out.colour.at<cv::Vec3b>(p) = toSrgb(c, shaded.r[i], shaded.g[i], shaded.b[i]);
+          out.alpha.at<float>(p) = c.shading.opacity;
+          out.depth.at<float>(p) = shaded.depth[i];
+        }
+      }
+    }
+  }
+  return rays;
+}
+
+// Pass 2 over one tile: where a pixel's centre key differs from one of its
+// four neighbours', the surface changes inside it or next to it. A
+// silhouette pixel (a miss there or beside it) gets 16 samples in one
+// packet; an edge between two robot surfaces, where coverage stays 1 and
+// only the colour blends, gets 4, and four such pixels share a packet.
+class EdgeRefiner {
+ public:
+  explicit EdgeRefiner(const RenderContext& c) : c_(c), out_(c.out) { initPacket(c, rh_); }
+
+  void refine(const tbb::blocked_range2d<int>& r) {
+    const bool everything = c_.shading.supersample_everything;
+    for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+      if (everything || y == 0 || y == c_.height - 1) {
+        for (int x = r.cols().begin(); x < r.cols().end(); ++x) visit(x, y);
+      } else {
+        scanInnerRow(y, r.cols().begin(), r.cols().end());
+      }
+    }
+    flushInterior();
+  }
+
+  std::size_t outline() const { return outline_; }
+  std::size_t interior() const { return interior_; }
+
+ private:
+  // Away from the image's border every neighbour exists, and outside the
+  // bounds the key image holds 0 (cleared, and pass 1 writes only inside):
+  // a branch-free scan for candidates, then the exact test.
+  void scanInnerRow(int y, int xb, int xe) {
+    const int* row = out_.key.ptr<int>(y);
+    const int* above = out_.key.ptr<int>(y - 1);
+    const int* below = out_.key.ptr<int>(y + 1);
+    const int x_lo = std::max(xb, 1);
+    const int x_hi = std::min(xe, c_.width - 1);
+    for (int x = xb; x < x_lo; ++x) visit(x, y);
+    for (int x0 = x_lo; x0 < x_hi; x0 += 64) {
+      const int n = std::min(64, x_hi - x0);
+      alignas(64) std::uint8_t candidate[64];
+      for (int j = 0; j < n; ++j) {
+        const int x = x0 + j;
+        const int key = row[x];
+        candidate[j] = static_cast<std::uint8_t>((row[x - 1] != key) | (row[x + 1] != key) |
+                                                 (above[x] != key) | (below[x] != key));
+      }
+      for (int j = 0; j < n; ++j) {
+        if (candidate[j]) visit(x0 + j, y);
+      }
+    }
+    for (int x = std::max(x_hi, xb); x < xe; ++x) visit(x, y);
+  }
+
+  // Refines pixel (x, y) if it lies on an edge.
+  void visit(int x, int y) {
+    const cv::Rect& b = c_.region;
+    const int* row = out_.key.ptr<int>(y);
+    const int key = row[x];
+    // Outside the bounds there is no robot: key 0.
+    const int left = x > b.x ? row[x - 1] : 0;
+    const int right = x < b.x + b.width - 1 ? row[x + 1] : 0;
+    const int up = y > b.y ? out_.key.ptr<int>(y - 1)[x] : 0;
+    const int down = y < b.y + b.height - 1 ? out_.key.ptr<int>(y + 1)[x] : 0;
+    const bool everything = c_.shading.supersample_everything;
+    if (!everything && left == key && right == key && up == key && down == key) return;
+    const bool on_outline =
+        everything || key == 0 || left == 0 || right == 0 || up == 0 || down == 0;
+    if (on_outline) {
+      refineOutline({x, y});
+    } else {
+      queued_[nqueued_++] = {x, y};
+      if (nqueued_ == 4) flushInterior();
+    }
+  }
+
+  void refineOutline(cv::Point p) {
+    for (int k = 0; k < 16; ++k) at_[k] = {p.x + kSamples[k][0], p.y + kSamples[k][1]};
+    cast16(c_, at_, 16, rh_);
+    shadePacket(c_, rh_, 16, shaded_);
+    resolve(p, 0, 16);
+    ++outline_;
+  }
+
+  void flushInterior() {
+    if (nqueued_ == 0) return;
+    for (int q = 0; q < nqueued_; ++q) {
+      for (int k = 0; k < 4; ++k) {
+        at_[static_cast<std::size_t>(4 * q + k)] = {queued_[q].x + kSamples4[k][0],
+                                                    queued_[q].y + kSamples4[k][1]};
+      }
+    }
+    cast16(c_, at_, 4 * nqueued_, rh_);
+    shadePacket(c_, rh_, 4 * nqueued_, shaded_);
+    for (int q = 0; q < nqueued_; ++q) resolve(queued_[q], 4 * q, 4);
+    interior_ += static_cast<std::size_t>(nqueued_);
+    nqueued_ = 0;
+  }
+
+  // Averages `count` consecutive shaded lanes from `first` into pixel p.
+  void resolve(cv::Point p, int first, int count) {
+    float r = 0.0f, g = 0.0f, b = 0.0f;
+    int hits = 0;
+    float depth = kInf;
+    for (int i = first; i < first + count; ++i) {
+      if (shaded_.key[i] == 0) continue;
+      r += shaded_.r[i];
+      g += shaded_.g[i];
+      b += shaded_.b[i];
+      depth = std::min(depth, shaded_.depth[i]);
+      ++hits;
+    }
+    out_.alpha.at<float>(p) =
+        c_.shading.opacity * static_cast<float>(hits) / static_cast<float>(count);
+    out_.depth.at<float>(p) = depth;
+    if (hits > 0) {
+      const float n = static_cast<float>(hits);
+      out_.colour.at<cv::Vec3b>(p) = toSrgb(c_, r / n, g / n, b / n);
+    }
+  }
+
+  const RenderContext& c_;
+  RobotLayer& out_;
+  alignas(64) RTCRayHit16 rh_;
+  Shaded shaded_;
+  std::array<Eigen::Vector2f, 16> at_;
+  std::array<cv::Point, 4> queued_;
+  int nqueued_ = 0;
+  std::size_t outline_ = 0;
+  std::size_t interior_ = 0;
+};
+
 }  // namespace
 
 void validate(const ShadingSettings& shading) {
@@ -241,373 +654,49 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
     throw RasterError("RayCaster::render: the camera pose must be finite");
   }
   const Impl& m = *impl_;
-  const int W = camera.width();
-  const int H = camera.height();
-  const bool resized = out.alpha.rows != H || out.alpha.cols != W;
-  ensure(out.colour, H, W, CV_8UC3, cv::Scalar::all(0));
-  ensure(out.alpha, H, W, CV_32FC1, cv::Scalar::all(0));
-  ensure(out.depth, H, W, CV_32FC1, cv::Scalar::all(kInf));
-  ensure(out.id, H, W, CV_32SC1, cv::Scalar::all(0));
-  ensure(out.key, H, W, CV_32SC1, cv::Scalar::all(0));
-  if (!resized && out.bounds.area() > 0) {  // clear only what the last frame wrote
-    out.alpha(out.bounds).setTo(0);
-    out.depth(out.bounds).setTo(kInf);
-    out.id(out.bounds).setTo(0);
-    out.key(out.bounds).setTo(0);
-  }
-  out.bounds = cv::Rect();
+  prepareLayer(out, camera.width(), camera.height());
   RenderStats stats;
   // Rays from farther away lose their origin to float rounding (6 cm at
   // 1e6 m); the model is not drawn.
   if (robot_T_camera.translation().norm() > kMaxCameraDistance) return stats;
+  const std::optional<cv::Rect> region = screenRegion(camera, m.bounds, robot_T_camera.inverse());
+  if (!region) return stats;
+  out.bounds = *region;
+  stats.bounds = *region;
 
-  // Screen bounds of the model: its box's corners projected, or the whole
-  // image when a corner is behind the camera.
-  const Eigen::Isometry3d camera_T_robot = robot_T_camera.inverse();
-  cv::Rect region(0, 0, W, H);
-  {
-    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-    bool all_front = true;
-    bool any_front = false;
-    for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d p =
-          camera_T_robot * m.bounds.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i));
-      const auto pixel = camera.project(p, 1e-3);
-      if (!pixel) {
-        all_front = false;
-        continue;
-      }
-      any_front = true;
-      x0 = std::min(x0, pixel->x());
-      y0 = std::min(y0, pixel->y());
-      x1 = std::max(x1, pixel->x());
-      y1 = std::max(y1, pixel->y());
-    }
-    if (!any_front) return stats;
-    if (all_front) {
-      // A margin for lens distortion bending the box's edges outwards.
-      const double margin =
-          camera.distortion().isZero() ? 2.0 : 0.05 * std::max(x1 - x0, y1 - y0) + 2;
-      const int ix0 = static_cast<int>(std::floor(std::max(0.0, x0 - margin)));
-      const int iy0 = static_cast<int>(std::floor(std::max(0.0, y0 - margin)));
-      const int ix1 = static_cast<int>(std::ceil(std::min(W - 1.0, x1 + margin)));
-      const int iy1 = static_cast<int>(std::ceil(std::min(H - 1.0, y1 + margin)));
-      if (ix1 < ix0 || iy1 < iy0) return stats;
-      region = cv::Rect(ix0, iy0, ix1 - ix0 + 1, iy1 - iy0 + 1);
-    }
-  }
-  out.bounds = region;
-  stats.bounds = region;
-
-  const Eigen::Matrix3f rotation = robot_T_camera.linear().cast<float>();
-  const Eigen::Vector3f origin = robot_T_camera.translation().cast<float>();
-  const Eigen::Vector3f light = shading.light_R.normalized().cast<float>();
-  const bool undistorted = camera.distortion().isZero();
-  const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
-  const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
-  const float inv_fx = 1.0f / fx, inv_fy = 1.0f / fy;
-  // A distorted camera: undistort exactly on a grid every kStep pixels over
-  // the region (one pixel of margin for the sub-samples) and interpolate.
-  // The plumb-bob map is smooth, so the grid's error is far below a pixel.
-  constexpr int kStep = 8;
-  const bool use_grid = !undistorted && !shading.exact_distortion;
-  const int gx0 = -1;  // the grid spans the whole image (and a pixel beyond), allocated
-  const int gy0 = -1;  // once per size; only the cells the region needs are filled
-  if (use_grid) {
-    const int nx = (W + 2 + kStep - 1) / kStep + 1;
-    const int ny = (H + 2 + kStep - 1) / kStep + 1;
-    if (out.rays.rows != ny || out.rays.cols != nx) out.rays.create(ny, nx, CV_32FC2);
-    const int i0 = (region.x - 1 - gx0) / kStep;
-    const int j0 = (region.y - 1 - gy0) / kStep;
-    const int i1 = std::min(nx - 1, (region.x + region.width + 1 - gx0) / kStep + 1);
-    const int j1 = std::min(ny - 1, (region.y + region.height + 1 - gy0) / kStep + 1);
-    for (int j = j0; j <= j1; ++j) {
-      for (int i = i0; i <= i1; ++i) {
-        const Eigen::Vector3d d = camera.unproject({gx0 + i * kStep, gy0 + j * kStep});
-        out.rays.at<cv::Vec2f>(j, i) =
-            cv::Vec2f(static_cast<float>(d.x() / d.z()), static_cast<float>(d.y() / d.z()));
-      }
-    }
-  }
-  // Ray direction in C with z = 1, so that the hit distance is the depth.
-  const auto directionC = [&](float u, float v) -> Eigen::Vector3f {
-    if (undistorted) return {(u - cx) * inv_fx, (v - cy) * inv_fy, 1.0f};
-    if (!use_grid) {
-      const Eigen::Vector3d d = camera.unproject({u, v});
-      return (d / d.z()).cast<float>();
-    }
-    const float gx = (u - gx0) / kStep;
-    const float gy = (v - gy0) / kStep;
-    const int i = std::clamp(static_cast<int>(gx), 0, out.rays.cols - 2);
-    const int j = std::clamp(static_cast<int>(gy), 0, out.rays.rows - 2);
-    const float a = gx - i;
-    const float b = gy - j;
-    const cv::Vec2f d =
-        (1 - b) * ((1 - a) * out.rays.at<cv::Vec2f>(j, i) + a * out.rays.at<cv::Vec2f>(j, i + 1)) +
-        b * ((1 - a) * out.rays.at<cv::Vec2f>(j + 1, i) + a * out.rays.at<cv::Vec2f>(j + 1, i + 1));
-    return {d[0], d[1], 1.0f};
-  };
-
-  // Shades lanes [0, count) of a packet cast by cast16 (the other lanes come
-  // out as misses). The gathers (part, material, texture, normal) go lane
-  // by lane; the Lambert term runs over the 16 lanes at once. Embree
-  // reports the geometric normal unnormalised in the part's frame: it is
-  // rotated into R, turned to face the ray (two-sided) and normalised only
-  // inside the Lambert term.
-  const auto shade = [&](const RTCRayHit16& rh, int count, Shaded& s) {
-    alignas(64) float nx[16], ny[16], nz[16];
-    for (int lane = 0; lane < 16; ++lane) {
-      s.key[lane] = 0;
-      s.part[lane] = -1;
-      s.depth[lane] = kInf;
-      nx[lane] = ny[lane] = nz[lane] = 0.0f;
-      s.r[lane] = s.g[lane] = s.b[lane] = 0.0f;
-      if (lane >= count || rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
-      const int part_index = static_cast<int>(rh.hit.instID[0][lane]);
-      const RobotPart& part = m.model.parts[static_cast<std::size_t>(part_index)];
-      const TriangleMesh& mesh = m.model.meshes[part.mesh];
-      const unsigned prim = rh.hit.primID[lane];
-      // A single-material mesh (all of the Husky's) skips the per-triangle
-      // table, a likely cache miss.
-      const std::uint32_t material_id = mesh.materials.size() == 1 ? 0 : mesh.material_ids[prim];
-      const Material& material = mesh.materials[material_id];
-      Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
-      if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
-        const Eigen::Vector3i& t = mesh.triangles[prim];
-        const float u = rh.hit.u[lane];
-        const float v = rh.hit.v[lane];
-        const Eigen::Vector2f uv =
-            (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
-        const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
-        const float tx = (uv.x() - std::floor(uv.x())) * (tex.cols - 1);
-        const float ty = (1.0f - (uv.y() - std::floor(uv.y()))) * (tex.rows - 1);
-        const cv::Vec3b& texel = tex.at<cv::Vec3b>(static_cast<int>(ty), static_cast<int>(tx));
-        albedo = albedo.cwiseProduct(Eigen::Vector3f(
-            m.srgb_to_linear[texel[2]], m.srgb_to_linear[texel[1]], m.srgb_to_linear[texel[0]]));
-      }
-      const Eigen::Vector3f n =
-          m.part_rotation[static_cast<std::size_t>(part_index)] *
-          Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
-      nx[lane] = n.x();
-      ny[lane] = n.y();
-      nz[lane] = n.z();
-      s.r[lane] = albedo.x();
-      s.g[lane] = albedo.y();
-      s.b[lane] = albedo.z();
-      s.depth[lane] = rh.ray.tfar[lane];
-      s.key[lane] = ((part_index + 1) << 16) | static_cast<int>(material_id & 0xFFFF);
-      s.part[lane] = part_index;
-    }
-    const float ambient = shading.ambient;
-    for (int lane = 0; lane < 16; ++lane) {
-      const float facing =
-          nx[lane] * rh.ray.dir_x[lane] + ny[lane] * rh.ray.dir_y[lane] + nz[lane] * rh.ray.dir_z[lane];
-      const float towards = nx[lane] * light.x() + ny[lane] * light.y() + nz[lane] * light.z();
-      const float length2 = nx[lane] * nx[lane] + ny[lane] * ny[lane] + nz[lane] * nz[lane];
-      // A miss or a degenerate normal has length2 = 0: no light, black.
-      const float length = std::sqrt(std::max(length2, 1e-30f));
-      const float lambert = std::max(0.0f, (facing > 0.0f ? -towards : towards) / length);
-      const float k = ambient + (1.0f - ambient) * lambert;
-      s.r[lane] *= k;
-      s.g[lane] *= k;
-      s.b[lane] *= k;
-    }
-  };
-
-  const auto toSrgb = [&](const Eigen::Vector3f& c) {
-    const auto q = [&](float x) {
-      return m.linear_to_srgb[static_cast<std::size_t>(std::clamp(x, 0.0f, 1.0f) * 4095.0f + 0.5f)];
-    };
-    return cv::Vec3b(q(c.z()), q(c.y()), q(c.x()));
-  };
-
-  // A packet's fields that no cast changes (Embree writes only tfar and the
-  // hit), set once per packet buffer.
-  const auto initPacket = [&](RTCRayHit16& rh) {
-    for (int i = 0; i < 16; ++i) {
-      rh.ray.org_x[i] = origin.x();
-      rh.ray.org_y[i] = origin.y();
-      rh.ray.org_z[i] = origin.z();
-      rh.ray.tnear[i] = 1e-3f;
-      rh.ray.time[i] = 0.0f;
-      rh.ray.mask[i] = 0xFFFFFFFFu;
-      rh.ray.id[i] = static_cast<unsigned>(i);
-      rh.ray.flags[i] = 0;
-    }
-  };
-  // Casts up to 16 rays (pixel-space sample positions) in one packet
-  // prepared by initPacket; the directions in R stay in rh.ray.dir.
-  const auto cast16 = [&](const std::array<Eigen::Vector2f, 16>& at, int count, RTCRayHit16& rh) {
-    alignas(64) int valid[16];
-    for (int i = 0; i < 16; ++i) {
-      valid[i] = i < count ? -1 : 0;
-      const Eigen::Vector3f d =
-          i < count ? directionC(at[i].x(), at[i].y()) : Eigen::Vector3f(0, 0, 1);
-      const Eigen::Vector3f dr = rotation * d;
-      rh.ray.dir_x[i] = dr.x();
-      rh.ray.dir_y[i] = dr.y();
-      rh.ray.dir_z[i] = dr.z();
-      rh.ray.tfar[i] = kInf;
-      rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
-    }
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    rtcIntersect16(valid, m.top, &context, &rh);
-  };
-
+  RayGenerator rays(camera, shading.exact_distortion, out.rays);
+  rays.prepare(*region);
+  const RenderContext c{m.model,
+                        m.top,
+                        m.part_rotation,
+                        m.srgb,
+                        shading,
+                        rays,
+                        robot_T_camera.linear().cast<float>(),
+                        robot_T_camera.translation().cast<float>(),
+                        shading.light_R.normalized().cast<float>(),
+                        out,
+                        *region,
+                        camera.width(),
+                        camera.height()};
+  const tbb::blocked_range2d<int> tiles(region->y, region->y + region->height, 16, region->x,
+                                        region->x + region->width, 16);
   std::atomic<std::size_t> primary{0};
-  std::atomic<std::size_t> refined{0};
-  std::atomic<std::size_t> refined_interior{0};
-  const tbb::blocked_range2d<int> tiles(region.y, region.y + region.height, 16, region.x,
-                                        region.x + region.width, 16);
-
-  // Pass 1: one ray per pixel centre, in 4x4 packets.
-  detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
-    alignas(64) RTCRayHit16 rh;
-    initPacket(rh);
-    Shaded shaded;
-    std::array<Eigen::Vector2f, 16> at;
-    std::array<cv::Point, 16> pixel;
-    std::size_t rays = 0;
-    for (int by = r.rows().begin(); by < r.rows().end(); by += 4) {
-      for (int bx = r.cols().begin(); bx < r.cols().end(); bx += 4) {
-        int n = 0;
-        for (int y = by; y < std::min(by + 4, r.rows().end()); ++y) {
-          for (int x = bx; x < std::min(bx + 4, r.cols().end()); ++x) {
-            at[n] = {static_cast<float>(x), static_cast<float>(y)};
-            pixel[n++] = {x, y};
-          }
-        }
-        cast16(at, n, rh);
-        shade(rh, n, shaded);
-        rays += static_cast<std::size_t>(n);
-        for (int i = 0; i < n; ++i) {
-          const cv::Point p = pixel[i];
-          out.key.at<int>(p) = shaded.key[i];
-          out.id.at<int>(p) = shaded.part[i] + 1;
-          if (shaded.key[i] != 0) {
-            out.colour.at<cv::Vec3b>(p) = toSrgb({shaded.r[i], shaded.g[i], shaded.b[i]});
-            out.alpha.at<float>(p) = shading.opacity;
-            out.depth.at<float>(p) = shaded.depth[i];
-          }
-        }
-      }
-    }
-    primary += rays;
-  });
-
-  // Pass 2: where a pixel's centre key differs from one of its four
-  // neighbours', the surface changes inside it or next to it. A silhouette
-  // pixel (a miss there or beside it) gets 16 samples in one packet; an
-  // edge between two robot surfaces, where coverage stays 1 and only the
-  // colour blends, gets 4, and four such pixels share a packet.
+  detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) { primary += primaryPass(c, r); });
+  std::atomic<std::size_t> outline{0};
+  std::atomic<std::size_t> interior{0};
   if (shading.antialias || shading.supersample_everything) {
-    const int rx0 = region.x, ry0 = region.y;
-    const int rx1 = region.x + region.width - 1, ry1 = region.y + region.height - 1;
     detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) {
-      alignas(64) RTCRayHit16 rh;
-      initPacket(rh);
-      Shaded shaded;
-      std::array<Eigen::Vector2f, 16> at;
-      std::array<cv::Point, 4> queued;
-      int nqueued = 0;
-      std::size_t outline = 0;
-      std::size_t interior = 0;
-      // Averages `count` consecutive shaded lanes from `first` into pixel p.
-      const auto resolve = [&](cv::Point p, int first, int count) {
-        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-        int hits = 0;
-        float depth = kInf;
-        for (int i = first; i < first + count; ++i) {
-          if (shaded.key[i] == 0) continue;
-          sum += Eigen::Vector3f(shaded.r[i], shaded.g[i], shaded.b[i]);
-          depth = std::min(depth, shaded.depth[i]);
-          ++hits;
-        }
-        out.alpha.at<float>(p) = shading.opacity * static_cast<float>(hits) / static_cast<float>(count);
-        out.depth.at<float>(p) = depth;
-        if (hits > 0) out.colour.at<cv::Vec3b>(p) = toSrgb(sum / static_cast<float>(hits));
-      };
-      const auto flushInterior = [&] {
-        if (nqueued == 0) return;
-        for (int q = 0; q < nqueued; ++q) {
-          for (int k = 0; k < 4; ++k) {
-            at[static_cast<std::size_t>(4 * q + k)] = {queued[q].x + kSamples4[k][0],
-                                                       queued[q].y + kSamples4[k][1]};
-          }
-        }
-        cast16(at, 4 * nqueued, rh);
-        shade(rh, 4 * nqueued, shaded);
-        for (int q = 0; q < nqueued; ++q) resolve(queued[q], 4 * q, 4);
-        interior += static_cast<std::size_t>(nqueued);
-        nqueued = 0;
-      };
-      // Refines pixel (x, y) if it lies on an edge.
-      const auto visit = [&](int x, int y) {
-        const int* row = out.key.ptr<int>(y);
-        const int key = row[x];
-        // Outside the bounds there is no robot: key 0.
-        const int left = x > rx0 ? row[x - 1] : 0;
-        const int right = x < rx1 ? row[x + 1] : 0;
-        const int up = y > ry0 ? out.key.ptr<int>(y - 1)[x] : 0;
-        const int down = y < ry1 ? out.key.ptr<int>(y + 1)[x] : 0;
-        const bool edge = shading.supersample_everything || left != key || right != key ||
-                          up != key || down != key;
-        if (!edge) return;
-        const bool on_outline = shading.supersample_everything || key == 0 || left == 0 ||
-                                right == 0 || up == 0 || down == 0;
-        if (!on_outline) {
-          queued[nqueued++] = {x, y};
-          if (nqueued == 4) flushInterior();
-          return;
-        }
-        for (int k = 0; k < 16; ++k) at[k] = {x + kSamples[k][0], y + kSamples[k][1]};
-        cast16(at, 16, rh);
-        shade(rh, 16, shaded);
-        resolve({x, y}, 0, 16);
-        ++outline;
-      };
-      const int xb = r.cols().begin(), xe = r.cols().end();
-      for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
-        if (shading.supersample_everything || y == 0 || y == H - 1) {
-          for (int x = xb; x < xe; ++x) visit(x, y);
-          continue;
-        }
-        // Away from the image's border every neighbour exists, and outside
-        // the bounds the key image holds 0 (cleared, and pass 1 writes only
-        // inside): a branch-free scan for candidates, then the exact test.
-        const int* row = out.key.ptr<int>(y);
-        const int* above = out.key.ptr<int>(y - 1);
-        const int* below = out.key.ptr<int>(y + 1);
-        const int x_lo = std::max(xb, 1);
-        const int x_hi = std::min(xe, W - 1);
-        for (int x = xb; x < x_lo; ++x) visit(x, y);
-        for (int x0 = x_lo; x0 < x_hi; x0 += 64) {
-          const int n = std::min(64, x_hi - x0);
-          alignas(64) std::uint8_t candidate[64];
-          for (int j = 0; j < n; ++j) {
-            const int x = x0 + j;
-            const int key = row[x];
-            candidate[j] = static_cast<std::uint8_t>((row[x - 1] != key) | (row[x + 1] != key) |
-                                                     (above[x] != key) | (below[x] != key));
-          }
-          for (int j = 0; j < n; ++j) {
-            if (candidate[j]) visit(x0 + j, y);
-          }
-        }
-        for (int x = std::max(x_hi, xb); x < xe; ++x) visit(x, y);
-      }
-      flushInterior();
-      refined += outline + interior;
-      refined_interior += interior;
+      EdgeRefiner refiner(c);
+      refiner.refine(r);
+      outline += refiner.outline();
+      interior += refiner.interior();
     });
   }
   stats.primary_rays = primary.load();
-  stats.refined_pixels = refined.load();
-  stats.interior_pixels = refined_interior.load();
-  stats.extra_rays = 16 * (stats.refined_pixels - stats.interior_pixels) + 4 * stats.interior_pixels;
+  stats.interior_pixels = interior.load();
+  stats.refined_pixels = outline.load() + stats.interior_pixels;
+  stats.extra_rays = 16 * outline.load() + 4 * stats.interior_pixels;
   m.throwIfError("RayCaster::render");
   return stats;
 }

@@ -1,5 +1,6 @@
 #include "spir/raster/robot_model.h"
 
+#include "spir/raster/colour.h"
 #include "spir/raster/utf8.h"
 
 #include <urdf_parser/urdf_parser.h>
@@ -180,7 +181,7 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
       }
       if (material) {
         const Eigen::Vector3f c(material->color.r, material->color.g, material->color.b);
-        part.colour = c.array().max(0.0f).min(1.0f).pow(2.2f).matrix();
+        part.colour = srgbToLinear(c);
       }
       const urdf::Geometry& geometry = *visual->geometry;
       std::string key;

@@ -80,6 +80,33 @@ TEST(CameraModel, PointsBehindOrOnTheCameraPlaneDoNotProject) {
   EXPECT_TRUE(camera.project({0.0, 0.0, 1.5}, 1.0).has_value());
 }
 
+TEST(CameraModel, ProjectBoxBoundsTheCornersInFront) {
+  const CameraModel camera = CameraModel::fromVerticalFov(640, 480, 1.0);
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-0.5, -0.25, 0.0), Eigen::Vector3d(0.5, 0.25, 1.0));
+  // 10 m ahead of the camera, box frame = camera frame shifted along z.
+  const Eigen::Isometry3d ahead(Eigen::Translation3d(0.0, 0.0, 10.0));
+  const BoxProjection seen = camera.projectBox(box, ahead);
+  ASSERT_TRUE(seen.allInFront());
+  const double f = camera.fy();
+  // The nearest face (z = 10) spans the widest: x = +-0.5 m, y = +-0.25 m.
+  EXPECT_NEAR(seen.pixels.min().x(), camera.cx() - f * 0.5 / 10.0, 1e-9);
+  EXPECT_NEAR(seen.pixels.max().x(), camera.cx() + f * 0.5 / 10.0, 1e-9);
+  EXPECT_NEAR(seen.pixels.min().y(), camera.cy() - f * 0.25 / 10.0, 1e-9);
+  EXPECT_NEAR(seen.pixels.max().y(), camera.cy() + f * 0.25 / 10.0, 1e-9);
+  // Straddling the camera plane: the four far corners only.
+  const Eigen::Isometry3d straddling(Eigen::Translation3d(0.0, 0.0, -0.5));
+  const BoxProjection half = camera.projectBox(box, straddling);
+  EXPECT_EQ(half.in_front, 4);
+  EXPECT_TRUE(half.anyInFront());
+  EXPECT_FALSE(half.allInFront());
+  // Behind: nothing, and empty bounds.
+  const BoxProjection behind = camera.projectBox(box, Eigen::Isometry3d(Eigen::Translation3d(0, 0, -5)));
+  EXPECT_FALSE(behind.anyInFront());
+  EXPECT_TRUE(behind.pixels.isEmpty());
+  // min_depth moves the limit: at 0.6 m, the corners at 0.5 m are not in front.
+  EXPECT_EQ(camera.projectBox(box, straddling, 0.6).in_front, 0);
+}
+
 TEST(CameraModel, VerticalFovRoundTrips) {
   const double fov = 60.0 * M_PI / 180.0;
   const CameraModel camera = CameraModel::fromVerticalFov(640, 480, fov);

@@ -147,7 +147,10 @@ TEST(RayCaster, ShadesLambertInLinearLightFromBothSides) {
     const double k = settings.ambient + (1.0 - settings.ambient) * std::max(0.0, n_dot_l);
     for (int c = 0; c < 3; ++c) {
       const double linear = albedo[2 - c] * k;  // BGR
-      const double expected = 255.0 * std::pow(linear, 1.0 / 2.2);
+      // The sRGB curve (IEC 61966-2-1), written out here as the reference.
+      const double encoded =
+          linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
+      const double expected = 255.0 * encoded;
       EXPECT_NEAR(pixel[c], expected, 1.0) << what << ", channel " << c;
     }
   };

@@ -12,6 +12,7 @@
 // threads; every member function is const and thread-safe.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <optional>
 
@@ -47,6 +48,15 @@ inline constexpr double kMaxFocalPerPixel = 1e4;     ///< f / max(width, height)
 inline constexpr double kMaxPrincipalOffset = 100.0;  ///< |c - size / 2| / size
 inline constexpr double kMaxDistortion = 1e4;        ///< |coefficient|
 
+/// The eight corners of a box seen through a camera (CameraModel::projectBox).
+struct BoxProjection {
+  int in_front = 0;            ///< corners in front of the camera, of 8
+  Eigen::AlignedBox2d pixels;  ///< bounds of those corners' pixels; empty when none
+
+  bool allInFront() const { return in_front == 8; }
+  bool anyInFront() const { return in_front > 0; }
+};
+
 class CameraModel {
  public:
   /// Intrinsics in pixels for an image of width x height pixels.
@@ -77,6 +87,13 @@ class CameraModel {
   /// the image; use contains() to test.
   std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& point_C,
                                          double min_depth = 1e-6) const;
+
+  /// Projects the eight corners of `box` (given in a frame B, metres) placed
+  /// in C by camera_T_box; a corner counts as in front when its depth
+  /// exceeds min_depth. With distortion the box's edges may bulge beyond the
+  /// corners' bounds: callers add their own margin.
+  BoxProjection projectBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& camera_T_box,
+                           double min_depth = 1e-6) const;
 
   /// The unit-length ray direction in C through a pixel (inverse of project).
   Eigen::Vector3d unproject(const Eigen::Vector2d& pixel) const;
