@@ -46,6 +46,7 @@ endif()
 
 add_subdirectory(raster)
 add_subdirectory(engine)
+add_subdirectory(log)
 
 if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZERS)
   # The samples' own dependencies (not the libraries'): command lines, JSON.

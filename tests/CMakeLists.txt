@@ -58,12 +58,18 @@ spir_add_test_suite(spir_engine_tests
 # The JPEG tests write CMYK files, which only TurboJPEG itself can make.
 target_link_libraries(spir_engine_tests PRIVATE libjpeg-turbo::turbojpeg)
 
+set(SPIR_TEST_LIBS spir::log)
+spir_add_test_suite(spir_log_tests
+  log/frames_csv_test.cpp
+  log/log_player_test.cpp
+  log/log_test.cpp
+)
 
-# The samples' own logic (log format, simulator, importer, replay) against
+# The samples' own logic (simulator, importer, replay) against
 # ground truth and real data. The replay tests share one simulated drive,
 # written once by a CTest fixture (each test case runs as its own process).
 set(SPIR_SAMPLE_TEST_LOG ${CMAKE_CURRENT_BINARY_DIR}/sample_tests_log)
-add_executable(spir_sample_tests samples/kitti_test.cpp samples/log_test.cpp samples/plant_test.cpp
+add_executable(spir_sample_tests samples/kitti_test.cpp samples/plant_test.cpp
                                  samples/replay_test.cpp)
 target_link_libraries(spir_sample_tests PRIVATE spir_test_support spir_sample_common)
 target_compile_definitions(spir_sample_tests PRIVATE SPIR_SAMPLE_TEST_LOG="${SPIR_SAMPLE_TEST_LOG}"

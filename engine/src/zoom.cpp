@@ -94,4 +94,24 @@ Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
   return zoom;
 }
 
+void HeightSteadiness::add(double height_px, std::uint64_t background) {
+  if (!(height_px > 0.0) || !std::isfinite(height_px)) return;
+  if (n_ > 0 && background != previous_background_) {
+    jump_sum_ += std::abs(height_px - previous_) / previous_;
+    ++jumps_;
+  }
+  previous_ = height_px;
+  previous_background_ = background;
+  ++n_;
+  sum_ += height_px;
+  sq_ += height_px * height_px;
+}
+
+double HeightSteadiness::cv() const {
+  if (n_ < 2) return 0.0;
+  const double n = static_cast<double>(n_);
+  const double mean = sum_ / n;
+  return std::sqrt(std::max(0.0, sq_ / n - mean * mean)) / mean;
+}
+
 }  // namespace spir

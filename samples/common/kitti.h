@@ -10,7 +10,7 @@
 // the first frame, so world_T_camera_i = robot_T_camera * kitti_T_camera_i
 // and world_T_robot_i = world_T_camera_i * robot_T_camera^-1.
 
-#include "log.h"
+#include <spir/log/log.h>
 
 #include <cstdint>
 #include <filesystem>

@@ -1,5 +1,7 @@
 #include "replay.h"
 
+#include <spir/log/log_player.h>
+
 #include "front_view.h"
 
 #include <spir/engine/jpeg.h>
@@ -24,58 +26,6 @@ namespace spir::samples {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-namespace {
-
-// frames.csv's columns, in order; rows are filled by name (FrameRow).
-constexpr const char* kFrameColumns[] = {
-    "frame",     "t",          "record_id", "record_stamp", "pose_stamp", "robot_x",      "robot_y",
-    "robot_yaw", "d",          "theta",     "zoom",         "crop_x",     "crop_y",       "crop_w",
-    "crop_h",    "origin_u",   "origin_v",  "bbox_u0",      "bbox_v0",    "bbox_u1",      "bbox_v1",
-    "robot_px",  "prediction", "horizon",   "received_x",   "received_y", "received_yaw", "true_x",
-    "true_y",    "true_yaw",   "err_pos",   "err_yaw",      "err_px",     "stale",
-    "newest_image_stamp", "frame_ms"};
-
-std::string joinColumns() {
-  std::string header;
-  for (const char* name : kFrameColumns) {
-    if (!header.empty()) header += ',';
-    header += name;
-  }
-  return header;
-}
-
-const std::string kHeaderText = joinColumns();
-
-// One row of frames.csv, its fields set by column name; unset ones stay empty.
-class FrameRow {
- public:
-  FrameRow() : fields_(std::size(kFrameColumns)) {}
-  void set(std::string_view column, std::string value) {
-    for (std::size_t i = 0; i < fields_.size(); ++i) {
-      if (column == kFrameColumns[i]) {
-        fields_[i] = std::move(value);
-        return;
-      }
-    }
-    throw std::logic_error("frames.csv has no column '" + std::string(column) + "'");
-  }
-  std::string text() const {
-    std::string line;
-    for (std::size_t i = 0; i < fields_.size(); ++i) {
-      if (i > 0) line += ',';
-      line += fields_[i];
-    }
-    return line;
-  }
-
- private:
-  std::vector<std::string> fields_;
-};
-
-}  // namespace
-
-const char* const kFramesCsvHeader = kHeaderText.c_str();
 
 std::vector<std::string> replayPresets() {
   return {"paper-spir", "existing-spir", "paper-front", "spir-predict", "ideal"};
@@ -243,33 +193,14 @@ class Run {
         log_(log),
         robot_(robot),
         options_(options),
-        link_(options.link ? options.link->link : linkPreset(condition.link), options.seed) {
+        player_(log, LinkModel(options.link ? options.link->link : linkPreset(condition.link), options.seed),
+                options.link ? options.link->clock_jump : std::nullopt) {
     fs::create_directories(out_dir);
     csv_path_ = out_dir / "frames.csv";
     summary_path_ = out_dir / "summary.json";
     csv_.open(csv_path_);
     if (!csv_) throw std::runtime_error("cannot write " + csv_path_.string());
-    csv_ << kFramesCsvHeader << '\n';
-
-    // What the link delivers, and when.
-    std::vector<RobotTime> pose_stamps;
-    for (const RobotState& s : log.poses) pose_stamps.push_back(s.stamp);
-    if (options.link) clock_jump_ = options.link->clock_jump;
-    std::vector<RobotTime> image_stamps;
-    std::vector<std::size_t> image_bytes;
-    const bool sized = link_.settings().images.bit_rate > 0.0;
-    for (const LogImage& image : log.images) {
-      image_stamps.push_back(image.stamp);
-      // With a bit rate the re-encoded size matters (and the bytes are kept
-      // for the arrival); else the logged size will do.
-      if (sized) {
-        sized_jpegs_.push_back(jpegAtLinkQuality(image));
-        image_bytes.push_back(sized_jpegs_.back().size());
-      } else {
-        image_bytes.push_back(static_cast<std::size_t>(fs::file_size(image.file)));
-      }
-    }
-    arrivals_ = simulateLink(link_, pose_stamps, image_stamps, image_bytes);
+    csv_ << framesCsvHeader() << '\n';
 
     if (!condition.front) {
       EngineSettings settings;
@@ -281,61 +212,44 @@ class Run {
       settings.view.link_label = condition.label;
       settings.view.prediction.mode = condition.prediction;
       settings.view.ghost.enabled = condition.ghost;
-      settings.clock = link_.settings().clock;
-      settings.uplink_delay = link_.settings().command_delay;
+      settings.clock = player_.link().clock;
+      settings.uplink_delay = player_.link().command_delay;
       engine_ = std::make_unique<Engine>(settings, robotModelFor(robot));
     }
   }
 
   const std::string& name() const { return condition_.name; }
-  ClockOffset clock() const { return link_.settings().clock; }
+  ClockOffset clock() const { return player_.link().clock; }
 
   // Everything that has arrived by `now` goes in, and the operator's
   // commands sent by then (the station's own: no link in between).
   void receive(StationTime now) {
-    for (; engine_ && next_command_ < log_.commands.size() &&
-           log_.commands[next_command_].stamp <= now;
-         ++next_command_) {
-      ++commands_pushed_;
-      if (engine_->pushCommand(log_.commands[next_command_]) != CommandInsert::kStored) {
-        ++commands_rejected_;
+    if (engine_) {
+      player_.pushArrived(*engine_, now, robot_.robot_T_camera, counts_);
+      return;
+    }
+    while (std::optional<PlaybackEvent> e = player_.next(now)) {
+      if (e->kind == PlaybackEvent::Kind::kState) {
+        ++counts_.states;
+        if (!newest_pose_ || newest_pose_->stamp < e->state.stamp) newest_pose_ = e->state;
+      } else if (e->kind == PlaybackEvent::Kind::kImage) {
+        ++counts_.images;
+        if (!e->jpeg.empty()) showFront(*e);
       }
     }
-    for (; next_ < arrivals_.size() && arrivals_[next_].at <= now; ++next_) {
-      const Arrival& a = arrivals_[next_];
-      if (a.stream == Stream::kPoses) {
-        ++poses_received_;
-        RobotState state = log_.poses[a.index];
-        if (clock_jump_) state.stamp = clock_jump_->apply(state.stamp);
-        if (engine_) {
-          const StateInsert outcome = engine_->pushState(state);
-          if (outcome != StateInsert::kStored) ++poses_rejected_[toString(outcome)];
-        } else if (!newest_pose_ || newest_pose_->stamp < state.stamp) {
-          newest_pose_ = state;
-        }
-        continue;
-      }
-      ++images_received_;
-      const LogImage& image = log_.images[a.index];
-      std::vector<std::uint8_t> jpeg =
-          sized_jpegs_.empty() ? jpegAtLinkQuality(image) : sized_jpegs_[a.index];
-      if (jpeg.empty()) continue;  // refused from the log (counted)
-      if (engine_) {
-        const RobotTime stamp = clock_jump_ ? clock_jump_->apply(image.stamp) : image.stamp;
-        const RecordStore::InsertResult r = engine_->pushImage(
-            {stamp, std::move(jpeg), log_.camera, robot_.robot_T_camera, image.world_T_robot});
-        if (!r.ok()) ++rejected_[toString(r.outcome)];
-      } else if (!front_ || front_stamp_ < image.stamp) {
-        const JpegDecodeResult decoded = decodeJpeg(jpeg, JpegLimits{});
-        if (decoded.error != JpegError::kNone) {
-          ++rejected_[toString(decoded.error)];
-          continue;
-        }
-        front_image_ = decoded.image;
-        front_ = image.id;
-        front_stamp_ = image.stamp;
-      }
+  }
+
+  // The front-camera condition shows the newest image that decodes.
+  void showFront(const PlaybackEvent& e) {
+    if (front_ && front_stamp_ >= e.image->stamp) return;
+    const JpegDecodeResult decoded = decodeJpeg(e.jpeg, JpegLimits{});
+    if (decoded.error != JpegError::kNone) {
+      ++counts_.images_rejected[toString(decoded.error)];
+      return;
     }
+    front_image_ = decoded.image;
+    front_ = e.image->id;
+    front_stamp_ = e.image->stamp;
   }
 
   // Renders the frame at `now` into `out` and writes its row.
@@ -345,7 +259,7 @@ class Run {
     rf.condition = condition_.name;
     rf.frame = frame;
     rf.image = &out;
-    FrameRow row;
+    FramesCsvRow row;
     row.set("frame", std::to_string(frame));
     row.set("t", num(toSeconds(now), 4));
     double ms = 0.0;
@@ -400,41 +314,36 @@ class Run {
     json rejected = json::object();
     std::uint64_t rejected_total = 0;
     std::uint64_t in_log = 0;
-    for (const auto* counts : {&rejected_, &rejected_in_log_}) {
+    const std::map<std::string, std::uint64_t>* engine_refused = &counts_.images_rejected;
+    const std::map<std::string, std::uint64_t>* log_refused = &player_.refusedFromLog();
+    for (const auto* counts : {engine_refused, log_refused}) {
       for (const auto& [reason, count] : *counts) {
         rejected[reason] = rejected.value(reason, std::uint64_t{0}) + count;
         rejected_total += count;
-        if (counts == &rejected_in_log_) in_log += count;
+        if (counts == log_refused) in_log += count;
       }
     }
-    s["records"] = {{"received", images_received_},
+    s["records"] = {{"received", counts_.images},
                     {"rejected", rejected_total},
                     {"rejected_by_reason", rejected},
                     {"rejected_in_log", in_log}};
     std::uint64_t poses_rejected = 0;
-    for (const auto& [reason, count] : poses_rejected_) poses_rejected += count;
-    s["poses"] = {{"received", poses_received_},
+    for (const auto& [reason, count] : counts_.states_rejected) poses_rejected += count;
+    s["poses"] = {{"received", counts_.states},
                   {"rejected", poses_rejected},
-                  {"rejected_by_reason", poses_rejected_},
+                  {"rejected_by_reason", counts_.states_rejected},
                   {"clock_jumps_followed", engine_ ? engine_->poses().switches() : 0}};
     s["stale_frames"] = stale_frames_;
-    s["link_stats"] = {{"images", channelStats(link_.channel(Stream::kImages).stats())},
-                       {"poses", channelStats(link_.channel(Stream::kPoses).stats())}};
-    for (std::size_t i = next_; i < arrivals_.size(); ++i) {  // after the last frame
-      json& stream = s["link_stats"][arrivals_[i].stream == Stream::kImages ? "images" : "poses"];
-      stream["arrived_after_end"] = stream.value("arrived_after_end", 0) + 1;
+    s["link_stats"] = {{"images", channelStats(player_.linkModel().channel(Stream::kImages).stats())},
+                       {"poses", channelStats(player_.linkModel().channel(Stream::kPoses).stats())}};
+    s["link_stats"]["images"]["arrived_after_end"] = player_.pending(Stream::kImages);
+    s["link_stats"]["poses"]["arrived_after_end"] = player_.pending(Stream::kPoses);
+    if (const std::optional<ClockJump>& jump = player_.clockJump()) {
+      s["clock_jump"] = {{"at", toSeconds(jump->at)}, {"by", jump->by.count()}};
     }
-    for (const char* stream : {"images", "poses"}) {
-      if (!s["link_stats"][stream].contains("arrived_after_end")) {
-        s["link_stats"][stream]["arrived_after_end"] = 0;
-      }
-    }
-    if (clock_jump_) {
-      s["clock_jump"] = {{"at", toSeconds(clock_jump_->at)}, {"by", clock_jump_->by.count()}};
-    }
-    s["commands"] = {{"pushed", commands_pushed_},
-                     {"rejected", commands_rejected_},
-                     {"uplink_delay_s", link_.settings().command_delay.count()},
+    s["commands"] = {{"pushed", counts_.commands},
+                     {"rejected", counts_.commands_rejected},
+                     {"uplink_delay_s", player_.link().command_delay.count()},
                      {"in_log", log_.commands.size()}};
     s["prediction"] = toString(condition_.prediction);
     if (engine_) {
@@ -456,20 +365,14 @@ class Run {
         {"p99", percentile(frame_ms_, 0.99)},
         {"max", percentile(frame_ms_, 1.0)},
         {"mean", frame_ms_.empty() ? 0.0 : total / static_cast<double>(frame_ms_.size())}};
-    double sum = 0.0, sq = 0.0;
-    for (double h : heights_) {
-      sum += h;
-      sq += h * h;
-    }
-    const double n = static_cast<double>(heights_.size());
-    const double mean = n > 0 ? sum / n : 0.0;
-    const double cv =
-        n > 1 && mean > 0 ? std::sqrt(std::max(0.0, sq / n - mean * mean)) / mean : 0.0;
     s["robot_height"] = {
-        {"cv", cv},
-        {"mean_px", mean},
-        {"frames", heights_.size()},
-        {"note", "bbox height over frames where the robot is drawn and not cut by the border"}};
+        {"cv", heights_.cv()},
+        {"mean_px", heights_.meanPx()},
+        {"frames", heights_.frames()},
+        {"switch_jump_mean", heights_.meanSwitchJump()},
+        {"note",
+         "bbox height over frames where the robot is drawn and not cut by the border; "
+         "switch_jump_mean: mean |change| / height where the background switched"}};
     s["background"] = {{"switches", switches_},
                        {"fallback_frames", fallbacks_},
                        {"mean_age_s", shown_ > 0 ? age_sum_ / static_cast<double>(shown_) : 0.0}};
@@ -481,25 +384,6 @@ class Run {
   }
 
  private:
-  // The logged image re-encoded at the link's quality; empty, and counted
-  // by reason, when the engine's own validation refuses the log's bytes (the
-  // same limits, checked from the header before any pixel is allocated).
-  std::vector<std::uint8_t> jpegAtLinkQuality(const LogImage& image) {
-    std::vector<std::uint8_t> bytes;
-    try {
-      bytes = readImageBytes(image);
-    } catch (const LogError& e) {
-      ++rejected_in_log_["unreadable file"];
-      return {};
-    }
-    const JpegDecodeResult decoded = decodeJpeg(bytes, JpegLimits{});
-    if (!decoded.ok()) {
-      ++rejected_in_log_[toString(decoded.error)];
-      return {};
-    }
-    return link_.encodeImage(decoded.image);
-  }
-
   void countShown(std::uint64_t id, double age) {
     ++shown_;
     if (last_record_ && *last_record_ != id) ++switches_;
@@ -508,7 +392,7 @@ class Run {
   }
 
   void writeSpirFields(const FrameInfo& info, const std::optional<std::uint64_t>& image_id,
-                       cv::Size size, FrameRow& row) {
+                       cv::Size size, FramesCsvRow& row) {
     const Zoom& z = *info.zoom;
     const Eigen::Vector3d p = info.world_T_robot.translation();
     const Eigen::Vector3d received = info.received_world_T_robot.translation();
@@ -537,7 +421,7 @@ class Run {
       row.set("bbox_v1", std::to_string(b.y + b.height - 1));
       const bool inside =
           b.x > 0 && b.y > 0 && b.x + b.width < size.width && b.y + b.height < size.height;
-      if (inside) heights_.push_back(b.height);
+      if (inside) heights_.add(b.height, info.record_id);
     }
     row.set("prediction", toString(info.prediction));
     row.set("horizon", num(info.horizon.count(), 4));
@@ -548,7 +432,7 @@ class Run {
 
   // The log's poses are the robot's true states (SPEC §9): what is drawn
   // against where the robot really is at the frame's display time.
-  void writeTruthFields(const FrameInfo& info, RobotTime display, FrameRow& row) {
+  void writeTruthFields(const FrameInfo& info, RobotTime display, FramesCsvRow& row) {
     const Pose3 truth = truthAt(log_.poses, display).world_T_robot;
     const double position =
         (info.world_T_robot.translation() - truth.translation()).head<2>().norm();
@@ -569,7 +453,7 @@ class Run {
     }
   }
 
-  void writeFrontFields(FrameRow& row) {
+  void writeFrontFields(FramesCsvRow& row) {
     row.set("record_id", std::to_string(*front_));
     row.set("record_stamp", num(toSeconds(front_stamp_), 4));
     if (newest_pose_) {
@@ -599,7 +483,10 @@ class Run {
   // The log id of the image the engine holds at `stamp` (the stamp pushed:
   // after a clock jump, the jumped one).
   std::optional<std::uint64_t> imageIdAt(RobotTime stamp) const {
-    if (clock_jump_ && stamp >= clock_jump_->at + clock_jump_->by) stamp -= clock_jump_->by;
+    if (const std::optional<ClockJump>& jump = player_.clockJump();
+        jump && stamp >= jump->at + jump->by) {
+      stamp -= jump->by;
+    }
     // To a microsecond: undoing a jump rounds.
     const Seconds tolerance(1e-6);
     const auto it = std::lower_bound(log_.images.begin(), log_.images.end(), stamp - tolerance,
@@ -660,11 +547,8 @@ class Run {
   const Log& log_;
   RobotDescription robot_;
   const ReplayOptions& options_;
-  LinkModel link_;
-  std::vector<Arrival> arrivals_;
-  std::vector<std::vector<std::uint8_t>> sized_jpegs_;  // by log index, for links with a bit rate
-  std::size_t next_ = 0;
-  std::size_t next_command_ = 0;
+  LogPlayer player_;
+  PlaybackCounts counts_;
   std::unique_ptr<Engine> engine_;
   // The front-camera condition's state.
   Compositor compositor_;
@@ -684,19 +568,11 @@ class Run {
   double age_sum_ = 0.0;
   std::optional<std::uint64_t> last_record_;
   std::vector<double> frame_ms_;
-  std::vector<double> heights_;
-  std::uint64_t images_received_ = 0;
-  std::map<std::string, std::uint64_t> rejected_in_log_;  // the log's bytes refused
-  std::uint64_t poses_received_ = 0;
-  std::map<std::string, std::uint64_t> poses_rejected_;  // by reason
-  std::optional<ClockJump> clock_jump_;                   // the scenario's, if any
+  HeightSteadiness heights_;
   std::uint64_t stale_frames_ = 0;
-  std::uint64_t commands_pushed_ = 0;
-  std::uint64_t commands_rejected_ = 0;
   std::vector<double> error_position_;
   std::vector<double> error_heading_;
   std::vector<double> error_px_;
-  std::map<std::string, std::uint64_t> rejected_;
 };
 
 }  // namespace

@@ -24,7 +24,8 @@
 // video; with side_by_side one folder per condition for the CSV and summary,
 // and A | B | C | D in one video and in the stills.
 
-#include "log.h"
+#include <spir/log/frames_csv.h>
+#include <spir/log/log.h>
 
 #include <spir/engine/config.h>
 #include <spir/engine/engine.h>
@@ -96,9 +97,6 @@ nlohmann::json runReplay(const ReplayOptions& options,
 
 /// The condition names runReplay knows.
 std::vector<std::string> replayPresets();
-
-/// frames.csv's header, exactly.
-extern const char* const kFramesCsvHeader;
 
 /// The shortest distance from p to a closed polyline.
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p);

@@ -87,7 +87,7 @@ Simulator::Simulator(SimSettings settings)
   }
 }
 
-RobotState Simulator::truthAt(RobotTime t) const { return samples::truthAt(truth_, t); }
+RobotState Simulator::truthAt(RobotTime t) const { return spir::truthAt(truth_, t); }
 
 void Simulator::renderOnboard(const RobotState& state, cv::Mat& out) {
   renderWorld(world_, camera_, state.world_T_robot * robot_.robot_T_camera, world_layer_, out);

@@ -15,7 +15,7 @@
 // render scratch; call render*() from one thread at a time.
 
 #include "course.h"
-#include "log.h"
+#include <spir/log/log.h>
 #include "plant.h"
 
 #include <spir/raster/ray_caster.h>

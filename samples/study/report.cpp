@@ -2,7 +2,7 @@
 
 #include "analysis.h"
 #include "course.h"
-#include "log.h"
+#include <spir/log/log.h>
 
 #include <algorithm>
 #include <cmath>
@@ -245,7 +245,7 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
     }
     if (r.practice) continue;
     try {
-      const samples::Log log = samples::readLog(study / r.log);
+      const Log log = readLog(study / r.log);
       TrialPath path{r.subject, {}};
       for (std::size_t i = 0; i < log.poses.size(); i += 10) {  // 5 Hz of the 50 Hz states
         path.points.push_back(log.poses[i].world_T_robot.translation().head<2>());

@@ -2,7 +2,7 @@
 
 #include "front_view.h"
 #include "in_flight.h"
-#include "log.h"
+#include <spir/log/log.h>
 #include "plant.h"
 #include "simulator.h"
 
@@ -135,7 +135,7 @@ class TrialRun {
   FrontScreen screen_;
   samples::RobotPlant plant_;
   LapMeter meter_;
-  std::optional<samples::LogWriter> log_;
+  std::optional<LogWriter> log_;
   std::ofstream display_csv_;
   samples::InFlight<RobotState> poses_;
   samples::InFlight<ImageMessage> images_;

@@ -214,3 +214,39 @@ TEST(Zoom, RejectsBadSettings) {
 
 }  // namespace
 }  // namespace spir
+
+namespace spir {
+namespace {
+
+TEST(HeightSteadiness, CoefficientOfVariationAndSwitchJumps) {
+  HeightSteadiness steady;
+  EXPECT_EQ(steady.cv(), 0.0);  // nothing measured
+  for (int i = 0; i < 10; ++i) steady.add(40.0, 7);
+  EXPECT_EQ(steady.frames(), 10u);
+  EXPECT_DOUBLE_EQ(steady.meanPx(), 40.0);
+  EXPECT_DOUBLE_EQ(steady.cv(), 0.0);
+  EXPECT_EQ(steady.switches(), 0u);
+
+  // 10 and 20 alternating: mean 15, standard deviation 5; every frame has
+  // its own background, so each after the first is a switch, the jumps
+  // alternating 100 % and 50 %.
+  HeightSteadiness jumpy;
+  for (int i = 0; i < 10; ++i) jumpy.add(i % 2 == 0 ? 10.0 : 20.0, static_cast<std::uint64_t>(i));
+  EXPECT_DOUBLE_EQ(jumpy.meanPx(), 15.0);
+  EXPECT_NEAR(jumpy.cv(), 5.0 / 15.0, 1e-12);
+  EXPECT_EQ(jumpy.switches(), 9u);
+  EXPECT_NEAR(jumpy.meanSwitchJump(), (5 * 1.0 + 4 * 0.5) / 9.0, 1e-12);
+
+  // Heights that are no measurement are ignored.
+  jumpy.add(0.0, 100);
+  jumpy.add(std::nan(""), 101);
+  EXPECT_EQ(jumpy.frames(), 10u);
+  EXPECT_EQ(jumpy.switches(), 9u);
+  // A switch is counted between measured frames: frames on background 9
+  // that were not measured (the robot cut by the border) do not hide it.
+  jumpy.add(10.0, 12);
+  EXPECT_EQ(jumpy.switches(), 10u);
+}
+
+}  // namespace
+}  // namespace spir

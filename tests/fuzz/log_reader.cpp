@@ -8,7 +8,7 @@
 // accepted image names a file inside the log.
 #include "fuzz_support.h"
 
-#include <log.h>
+#include <spir/log/log.h>
 
 #include <spir/engine/jpeg.h>
 
@@ -19,7 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace spir;
-using namespace spir::samples;
 
 
 fs::path logDir() { return fuzz::scratchDir() / "log"; }

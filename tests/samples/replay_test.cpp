@@ -90,29 +90,14 @@ class Replay : public testing::Test {
 Simulator* Replay::sim_ = nullptr;
 fs::path Replay::log_dir_;
 
-// frames.csv as rows of named fields.
-std::vector<std::map<std::string, std::string>> readFrames(const fs::path& file) {
+// frames.csv as rows of named fields, through the library's reader, and
+// with the header this version writes.
+std::vector<FramesCsvRecord> readFrames(const fs::path& file) {
   std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, kFramesCsvHeader);
-  std::vector<std::string> names;
-  {
-    std::istringstream header(line);
-    for (std::string n; std::getline(header, n, ',');) names.push_back(n);
-  }
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    std::vector<std::string> fields;
-    std::istringstream row(line);
-    for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
-    if (!line.empty() && line.back() == ',') fields.emplace_back();
-    EXPECT_EQ(fields.size(), names.size()) << line;
-    std::map<std::string, std::string> r;
-    for (std::size_t i = 0; i < std::min(names.size(), fields.size()); ++i) r[names[i]] = fields[i];
-    rows.push_back(std::move(r));
-  }
-  return rows;
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, framesCsvHeader());
+  return readFramesCsv(file);
 }
 
 TEST_F(Replay, WritesTheSharedLog) {
@@ -127,7 +112,7 @@ TEST_F(Replay, WritesTheSharedLog) {
 TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
   const ReplayOptions o = options("ideal");
   runReplay(o);
-  const std::vector<std::map<std::string, std::string>> rows = readFrames(o.out / "frames.csv");
+  const std::vector<FramesCsvRecord> rows = readFrames(o.out / "frames.csv");
   ASSERT_EQ(rows.size(), 401u);
   const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
   const CameraModel& camera = sim_->camera();
@@ -206,6 +191,30 @@ TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {
   EXPECT_EQ(summary["conditions"]["spir-predict"]["prediction"], "commands");
   EXPECT_GT(summary["conditions"]["paper-front"]["records"]["received"].get<int>(),
             summary["conditions"]["paper-spir"]["records"]["received"].get<int>());
+}
+
+// The paper's literal rule (distance-threshold backgrounds, the paper's
+// zoom) against existing SPIR over the same link: the zoom alone steadies
+// the robot's drawn height and shrinks its jump at a background switch.
+// Measured on the rendered bounding box: CV 0.287 against 0.429 on this 40 s
+// drive, 0.288 against 0.428 over a whole lap (jumps 1.26 against 2.99).
+TEST_F(Replay, PapersZoomSteadiesTheHeightWithThePapersSelection) {
+  ReplayOptions existing = options("existing-spir");
+  ReplayOptions literal = options("paper-spir");
+  literal.out += "_literal";
+  fs::remove_all(literal.out);
+  literal.selection = SelectionRule::kDistanceThreshold;
+  literal.zoom = ZoomMode::kPaper;
+  const nlohmann::json b = runReplay(existing)["robot_height"];
+  const nlohmann::json c = runReplay(literal)["robot_height"];
+  std::printf("height CV: existing-spir %.3f, paper-spir (distance, paper zoom) %.3f; mean jump at "
+              "a switch %.3f and %.3f\n",
+              b["cv"].get<double>(), c["cv"].get<double>(), b["switch_jump_mean"].get<double>(),
+              c["switch_jump_mean"].get<double>());
+  EXPECT_GT(c["frames"].get<int>(), 250);
+  EXPECT_LT(c["cv"].get<double>(), 0.75 * b["cv"].get<double>());
+  EXPECT_GT(b["switch_jump_mean"].get<double>(), 0.0);
+  EXPECT_LT(c["switch_jump_mean"].get<double>(), 0.6 * b["switch_jump_mean"].get<double>());
 }
 
 // SPEC §9 on the shared drive (typical disturbance, the paper's link): the
@@ -348,7 +357,7 @@ class LinkFaults : public Replay {
   static constexpr double kFrame = 0.05;  // s, at 20 fps
   struct Result {
     nlohmann::json summary;
-    std::vector<std::map<std::string, std::string>> rows;
+    std::vector<FramesCsvRecord> rows;
   };
 
   static Result replay(const std::string& scenario) {
@@ -365,7 +374,7 @@ class LinkFaults : public Replay {
     return r;
   }
 
-  static double at(const std::map<std::string, std::string>& row, const char* column) {
+  static double at(const FramesCsvRecord& row, const char* column) {
     return std::stod(row.at(column));
   }
 

@@ -5,7 +5,7 @@
 
 #include "analysis.h"
 #include "course.h"
-#include "log.h"
+#include <spir/log/log.h>
 #include "operator_model.h"
 #include "protocol.h"
 #include "simulator.h"
@@ -332,7 +332,7 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
     EXPECT_GT(r.outcome.lap.progress, 8.0) << r.subject << " " << r.condition;
     EXPECT_LT(r.outcome.lap.max_position_error, 1.65) << "stayed on the road";
     EXPECT_GT(r.outcome.images_received, 10);
-    const spir::samples::Log log = spir::samples::readLog(out / r.log);
+    const spir::Log log = spir::readLog(out / r.log);
     // Logged as sent; the last one or two may still be on the way at the end.
     EXPECT_GE(log.images.size(), static_cast<std::size_t>(r.outcome.images_received));
     EXPECT_LE(log.images.size(), static_cast<std::size_t>(r.outcome.images_received) + 2);

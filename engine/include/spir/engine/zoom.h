@@ -31,6 +31,8 @@
 
 #include <Eigen/Geometry>
 
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 
 namespace spir {
@@ -88,5 +90,37 @@ Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
 double zoomFieldOfView(double robot_height, double d, double k);
 /// s = tan(theta0 / 2) / tan(theta / 2), unclamped.
 double zoomFactor(double theta0, double theta);
+
+/// How steady the robot's on-screen size is over a drive, the quantity the
+/// zoom exists to hold (SPEC §5): the coefficient of variation of its height
+/// in pixels over the frames it was measured in, and the mean relative jump
+/// between consecutive measured frames on different backgrounds (a switch).
+/// Feed it one height per frame where the whole robot is on screen. Not
+/// thread-safe.
+class HeightSteadiness {
+ public:
+  /// height_px: the robot's drawn height this frame (> 0; others are
+  /// ignored); background: the id of the image it was drawn over.
+  void add(double height_px, std::uint64_t background);
+
+  std::size_t frames() const { return n_; }
+  double meanPx() const { return n_ > 0 ? sum_ / static_cast<double>(n_) : 0.0; }
+  /// Population standard deviation / mean; 0 with fewer than two frames.
+  double cv() const;
+  /// Mean of |h - h_before| / h_before over switches; 0 with none.
+  double meanSwitchJump() const {
+    return jumps_ > 0 ? jump_sum_ / static_cast<double>(jumps_) : 0.0;
+  }
+  std::size_t switches() const { return jumps_; }
+
+ private:
+  std::size_t n_ = 0;
+  double sum_ = 0.0;
+  double sq_ = 0.0;
+  double previous_ = 0.0;
+  std::uint64_t previous_background_ = 0;
+  double jump_sum_ = 0.0;
+  std::size_t jumps_ = 0;
+};
 
 }  // namespace spir

@@ -1,4 +1,4 @@
-#include "log.h"
+#include "spir/log/log.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <sstream>
 
-namespace spir::samples {
+namespace spir {
 
 namespace fs = std::filesystem;
 
@@ -463,4 +463,4 @@ void LogWriter::close() {
   }
 }
 
-}  // namespace spir::samples
+}  // namespace spir

@@ -1,5 +1,6 @@
 #pragma once
-// The drive log of the samples (docs/log-format.md): a directory holding
+// The spir session log (docs/log-format.md), an interchange format for
+// recording a teleoperation session and replaying it: a directory holding
 //
 //   manifest.yaml     format: spir-log, version, source, and the file names
 //   robot.yaml        robot description (config.h layout)
@@ -30,7 +31,7 @@
 #include <string>
 #include <vector>
 
-namespace spir::samples {
+namespace spir {
 
 /// What readLog() accepts of a log: data from elsewhere, so every file is a
 /// regular file inside the log directory (no absolute paths, no '..' or
@@ -125,4 +126,4 @@ class LogWriter {
   bool wrote_centre_line_ = false;
 };
 
-}  // namespace spir::samples
+}  // namespace spir

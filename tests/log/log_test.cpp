@@ -1,4 +1,4 @@
-#include "log.h"
+#include <spir/log/log.h>
 
 #include <spir/engine/jpeg.h>
 
@@ -9,7 +9,7 @@
 #include <fstream>
 #include <regex>
 
-namespace spir::samples {
+namespace spir {
 namespace {
 
 namespace fs = std::filesystem;
@@ -229,4 +229,4 @@ TEST(Log, UnknownVersionAndMissingPartsAreRefused) {
 }
 
 }  // namespace
-}  // namespace spir::samples
+}  // namespace spir
