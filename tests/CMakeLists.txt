@@ -51,6 +51,7 @@ spir_add_test_suite(spir_engine_tests
   engine/pose_test.cpp
   engine/prediction_test.cpp
   engine/record_store_test.cpp
+  engine/robot_file_test.cpp
   engine/selection_test.cpp
   engine/time_test.cpp
   engine/zoom_test.cpp

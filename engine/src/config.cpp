@@ -110,11 +110,9 @@ void saveCameraInfo(const std::filesystem::path& path, const CameraModel& camera
 RobotDescription defaultRobotDescription() {
   RobotDescription robot;
   robot.name = "spir-ugv";
-  // A 1.6 m x 0.7 m x 0.7 m UGV, rear axle 0.3 m ahead of its rear face.
-  robot.body =
-      Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7));
-  robot.kinematics = {DriveType::kAckermann, 1.0, 0.6, 0.6};
-  robot.wheel_radius = 0.2;
+  // The built-in UGV's shape (UgvShape): body, wheelbase, track, wheels.
+  robot.kinematics.type = DriveType::kAckermann;
+  robot.kinematics.max_steering = 0.6;
   // A mast camera above the front axle, 1.1 m up, looking 0.2 rad down.
   robot.robot_T_camera =
       poseFromXyzRpy(Eigen::Vector3d(1.0, 0.0, 1.1), Eigen::Vector3d(0.0, 0.2, 0.0)) *
@@ -145,7 +143,52 @@ Dynamics parseDynamics(const Field& field) {
   return d;
 }
 
+MeshPlacement parsePlacement(const Field& mesh) {
+  MeshPlacement placement;
+  const Eigen::Vector3d xyz = mesh.has("xyz") ? mesh.child("xyz").vector3() : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d rpy = mesh.has("rpy") ? mesh.child("rpy").vector3() : Eigen::Vector3d::Zero();
+  if (xyz.cwiseAbs().maxCoeff() > 1e3) mesh.child("xyz").fail("must lie within 1000 m");
+  placement.robot_T_mesh = poseFromXyzRpy(xyz, rpy);
+  if (mesh.has("scale")) {
+    const Field scale = mesh.child("scale");
+    placement.scale = scale.node.IsSequence() ? scale.vector3() : Eigen::Vector3d::Constant(scale.number());
+    if (!(placement.scale.minCoeff() >= 1e-6 && placement.scale.maxCoeff() <= 1e6)) {
+      scale.fail("must lie in [1e-6, 1e6] on every axis");
+    }
+  }
+  if (mesh.has("up")) {
+    const std::string up = mesh.child("up").text();
+    if (up == "z") {
+      placement.up = UpAxis::kZ;
+    } else if (up == "y") {
+      placement.up = UpAxis::kY;
+    } else {
+      mesh.child("up").fail("expected 'z' or 'y', got '" + up + "'");
+    }
+  }
+  return placement;
+}
+
 }  // namespace
+
+Eigen::Affine3d MeshPlacement::robot_T_file() const {
+  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
+  if (up == UpAxis::kY) {
+    // R's x (forward) is the file's +Z, R's y (left) its +X, R's z (up) its +Y.
+    turn << 0, 0, 1,  //
+        1, 0, 0,      //
+        0, 1, 0;
+  }
+  Eigen::Affine3d t = Eigen::Affine3d::Identity();
+  t.linear() = robot_T_mesh.linear() * turn * scale.asDiagonal();
+  t.translation() = robot_T_mesh.translation();
+  return t;
+}
+
+bool MeshPlacement::isIdentity() const {
+  return up == UpAxis::kZ && scale == Eigen::Vector3d::Ones() &&
+         robot_T_mesh.matrix() == Pose3::Identity().matrix();
+}
 
 RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
                                        const std::filesystem::path& base_dir) {
@@ -185,11 +228,11 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
   robot.robot_T_camera =
       poseFromXyzRpy(mount.child("xyz").vector3(), mount.child("rpy").vector3()) * bodyToOptical();
 
-  const auto resolve = [&](const std::string& key) {
-    std::filesystem::path path = root.child(key).text();
+  const auto resolvePath = [&](std::filesystem::path path) {
     if (path.is_relative()) path = base_dir / path;
     return path.lexically_normal();
   };
+  const auto resolve = [&](const std::string& key) { return resolvePath(root.child(key).text()); };
   if (root.has("camera_info")) {
     const std::filesystem::path path = resolve("camera_info");
     try {
@@ -199,7 +242,16 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
     }
   }
   if (root.has("mesh") && root.has("urdf")) root.fail("give either 'mesh' or 'urdf', not both");
-  if (root.has("mesh")) robot.mesh = resolve("mesh");
+  if (root.has("mesh")) {
+    const Field mesh = root.child("mesh");
+    if (mesh.node.IsMap()) {
+      mesh.onlyKeys({"file", "xyz", "rpy", "scale", "up"});
+      robot.mesh = resolvePath(mesh.child("file").text());
+      robot.mesh_placement = parsePlacement(mesh);
+    } else {
+      robot.mesh = resolve("mesh");
+    }
+  }
   if (root.has("urdf")) robot.urdf = resolve("urdf");
   return robot;
 }
@@ -250,7 +302,21 @@ std::string toRobotDescriptionYaml(const RobotDescription& robot,
   vec(rpyOf(robot_T_body.linear()));
   out << YAML::EndMap;
   if (!camera_info.empty()) out << YAML::Key << "camera_info" << YAML::Value << camera_info.string();
-  if (!robot.mesh.empty()) out << YAML::Key << "mesh" << YAML::Value << robot.mesh.string();
+  if (!robot.mesh.empty() && robot.mesh_placement.isIdentity()) {
+    out << YAML::Key << "mesh" << YAML::Value << robot.mesh.string();
+  } else if (!robot.mesh.empty()) {
+    const MeshPlacement& m = robot.mesh_placement;
+    out << YAML::Key << "mesh" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "file" << YAML::Value << robot.mesh.string();
+    out << YAML::Key << "up" << YAML::Value << (m.up == UpAxis::kY ? "y" : "z");
+    out << YAML::Key << "scale" << YAML::Value;
+    vec(m.scale);
+    out << YAML::Key << "xyz" << YAML::Value;
+    vec(m.robot_T_mesh.translation());
+    out << YAML::Key << "rpy" << YAML::Value;
+    vec(rpyOf(m.robot_T_mesh.linear()));
+    out << YAML::EndMap;
+  }
   if (!robot.urdf.empty()) out << YAML::Key << "urdf" << YAML::Value << robot.urdf.string();
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

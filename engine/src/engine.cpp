@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -25,27 +26,96 @@ std::pair<double, double> ackermannWheelAngles(const Kinematics& kinematics, dou
           std::atan(kinematics.wheelbase / (c.radius + half))};
 }
 
-RobotModel robotModelFor(const RobotDescription& robot) {
-  if (!robot.urdf.empty()) {
-    std::ifstream in(robot.urdf);
-    if (!in) throw MeshError(robot.urdf.string() + ": cannot open the URDF");
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    UrdfOptions options;
-    const std::filesystem::path package_root = robot.urdf.parent_path().parent_path();
-    const std::string marker = "package://";
-    for (std::size_t at = text.find(marker); at != std::string::npos;
-         at = text.find(marker, at + 1)) {
-      const std::size_t begin = at + marker.size();
-      const std::size_t end = text.find('/', begin);
-      if (end == std::string::npos) break;
-      const std::string name = text.substr(begin, end - begin);
-      const bool known = std::any_of(options.packages.begin(), options.packages.end(),
-                                     [&](const auto& p) { return p.first == name; });
-      if (!known) options.packages.emplace_back(name, package_root);
-    }
-    return loadUrdfModel(robot.urdf, options);
+namespace {
+
+// Every package://NAME/ the URDF names resolves to the folder above the
+// URDF's own (ROS's package layout: NAME/urdf/robot.urdf, NAME/meshes/...).
+UrdfOptions rosPackageLayout(const std::filesystem::path& urdf) {
+  std::ifstream in(urdf);
+  if (!in) throw MeshError(urdf.string() + ": cannot open the URDF");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  UrdfOptions options;
+  const std::filesystem::path package_root = urdf.parent_path().parent_path();
+  const std::string marker = "package://";
+  for (std::size_t at = text.find(marker); at != std::string::npos; at = text.find(marker, at + 1)) {
+    const std::size_t begin = at + marker.size();
+    const std::size_t end = text.find('/', begin);
+    if (end == std::string::npos) break;
+    const std::string name = text.substr(begin, end - begin);
+    const bool known = std::any_of(options.packages.begin(), options.packages.end(),
+                                   [&](const auto& p) { return p.first == name; });
+    if (!known) options.packages.emplace_back(name, package_root);
   }
-  if (!robot.mesh.empty()) return meshRobotModel(loadMesh(robot.mesh), robot.name);
+  return options;
+}
+
+// Wheelbase, track and wheel radius from where the URDF's wheel joints place
+// the wheel parts, where it has front and rear, left and right ones: the
+// rolling radius is the wheel centre's height above the ground (frame R's
+// origin is on the ground).
+void kinematicsFromWheels(const RobotModel& model, RobotDescription& robot) {
+  double front = 0, rear = 0, left = 0, right = 0, height = 0;
+  int n_front = 0, n_rear = 0, n_left = 0, n_right = 0;
+  for (const RobotPart& part : model.parts) {
+    if (part.role == PartRole::kBody) continue;
+    const Eigen::Vector3d centre = part.robot_T_part.translation();
+    const bool is_front =
+        part.role == PartRole::kFrontLeftWheel || part.role == PartRole::kFrontRightWheel;
+    const bool is_left =
+        part.role == PartRole::kFrontLeftWheel || part.role == PartRole::kRearLeftWheel;
+    (is_front ? front : rear) += centre.x();
+    ++(is_front ? n_front : n_rear);
+    (is_left ? left : right) += centre.y();
+    ++(is_left ? n_left : n_right);
+    height += centre.z();
+  }
+  if (n_front == 0 || n_rear == 0 || n_left == 0 || n_right == 0) return;
+  const double wheelbase = front / n_front - rear / n_rear;
+  const double track = left / n_left - right / n_right;
+  const double radius = height / (n_front + n_rear);
+  if (wheelbase > 0.0) robot.kinematics.wheelbase = wheelbase;
+  if (track > 0.0) robot.kinematics.track = track;
+  if (radius > 0.0) robot.wheel_radius = radius;
+}
+
+std::string lowerExtension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+}  // namespace
+
+RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base) {
+  const std::string ext = lowerExtension(path);
+  if (ext == ".yaml" || ext == ".yml") return loadRobotDescription(path);
+  RobotDescription robot = base;
+  robot.mesh.clear();
+  robot.urdf.clear();
+  robot.mesh_placement = {};
+  robot.name = path.stem().string();
+  (ext == ".urdf" ? robot.urdf : robot.mesh) = std::filesystem::absolute(path).lexically_normal();
+  const RobotModel model = robotModelFor(robot);
+  const Eigen::AlignedBox3d bounds = model.bounds();
+  if (!(bounds.max().z() > 0.0)) {
+    throw MeshError(path.string() + ": the model lies below the ground (its top at z = " +
+                    std::to_string(bounds.max().z()) + " m in R)");
+  }
+  robot.body = bounds;
+  if (!robot.urdf.empty()) kinematicsFromWheels(model, robot);
+  return robot;
+}
+
+RobotModel robotModelFor(const RobotDescription& robot) {
+  if (!robot.urdf.empty()) return loadUrdfModel(robot.urdf, rosPackageLayout(robot.urdf));
+  if (!robot.mesh.empty()) {
+    TriangleMesh file = loadMesh(robot.mesh);
+    if (robot.mesh_placement.isIdentity()) return meshRobotModel(std::move(file), robot.name);
+    TriangleMesh placed;
+    placed.append(file, robot.mesh_placement.robot_T_file().cast<float>());
+    return meshRobotModel(std::move(placed), robot.name);
+  }
   UgvShape shape;
   shape.body = robot.body;
   shape.wheelbase =

@@ -604,8 +604,8 @@ json runReplay(const ReplayOptions& options,
   RobotDescription robot = log.robot;
   if (!options.robot.empty()) {
     try {
-      robot = loadRobotDescription(options.robot);
-    } catch (const ConfigError& e) {
+      robot = loadRobot(options.robot, log.robot);
+    } catch (const std::runtime_error& e) {
       throw std::runtime_error(std::string("--robot: ") + e.what());
     }
     // The images were taken where the log's camera was: only the drawn

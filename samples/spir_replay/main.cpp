@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
   app.add_option("--fps", o.fps, "display frames per second of log time, [0.01, 1000]")
       ->capture_default_str()->check(CLI::Range(spir::samples::kMinReplayFps,
                                                 spir::samples::kMaxReplayFps));
-  app.add_option("--robot", robot, "robot description YAML overriding the log's");
+  app.add_option("--robot", robot, "the robot to draw instead of the log's: a description YAML, a URDF or a mesh file");
   app.add_option("--selection", selection, "SPIR's background rule: in-view or distance")
       ->check(CLI::IsMember({"in-view", "distance"}));
   app.add_option("--zoom", zoom, "SPIR's zoom: robot-centred, paper or off")

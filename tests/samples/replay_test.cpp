@@ -217,6 +217,31 @@ TEST_F(Replay, PapersZoomSteadiesTheHeightWithThePapersSelection) {
   EXPECT_LT(c["switch_jump_mean"].get<double>(), 0.6 * b["switch_jump_mean"].get<double>());
 }
 
+// --robot takes the file a user has: here the Husky's URDF (real data),
+// drawn over the log's images with its own body box and wheel geometry.
+TEST_F(Replay, DrawsTheRobotAUrdfDescribes) {
+  SPIR_REQUIRE_SHARED_DATA("husky/urdf/husky.urdf");
+  ReplayOptions o = options("paper-spir");
+  o.out += "_husky";
+  fs::remove_all(o.out);
+  o.robot = test::sharedData() / "husky/urdf/husky.urdf";
+  o.fps = 2.0;
+  runReplay(o);
+  int drawn = 0;
+  for (const FramesCsvRecord& row : readFrames(o.out / "frames.csv")) {
+    if (!row.at("robot_px").empty() && std::stoi(row.at("robot_px")) > 0) ++drawn;
+  }
+  EXPECT_GT(drawn, 40);
+  o.robot = o.out / "absent.urdf";
+  try {
+    runReplay(o);
+    ADD_FAILURE() << "a missing --robot file was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--robot: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("absent.urdf"), std::string::npos) << e.what();
+  }
+}
+
 // SPEC §9 on the shared drive (typical disturbance, the paper's link): the
 // received pose is half a second behind; predicted from the commands, the
 // drawn robot is where the truth is, within the disturbance.

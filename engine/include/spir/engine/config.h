@@ -9,6 +9,7 @@
 #include "spir/engine/link_model.h"
 #include "spir/engine/pose.h"
 #include "spir/raster/camera.h"
+#include "spir/raster/robot_model.h"
 
 #include <Eigen/Geometry>
 
@@ -62,8 +63,8 @@ enum class DriveType {
 
 struct Kinematics {
   DriveType type = DriveType::kAckermann;
-  double wheelbase = 1.0;     ///< m, rear to front axle (Ackermann); axle spacing (skid-steer)
-  double track = 0.6;         ///< m, between left and right wheel centres
+  double wheelbase = UgvShape{}.wheelbase;  ///< m, rear to front axle (Ackermann); axle spacing (skid-steer)
+  double track = UgvShape{}.track;          ///< m, between left and right wheel centres
   double max_steering = 0.6;  ///< rad, bicycle-model limit (Ackermann only)
 };
 
@@ -86,22 +87,43 @@ struct Dynamics {
   double control_period = 0.02;      ///< s, the controller's tick, > 0
 };
 
+/// The axis a mesh file calls up.
+enum class UpAxis {
+  kZ,  ///< ROS, URDF, most CAD exports: x forward, y left, z up already
+  kY,  ///< glTF (and many game assets): +Y up, +Z forward, +X left
+};
+
+/// Where a mesh file sits in R when it is given without a URDF:
+///   p_R = robot_T_mesh * (up turn) * (scale .* p_file)
+/// The up turn takes a Y-up file's (+Z forward, +X left, +Y up) to R's (x
+/// forward, y left, z up); scale is per axis (0.001 for a millimetre file).
+struct MeshPlacement {
+  Pose3 robot_T_mesh = Pose3::Identity();
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();  ///< > 0 on each axis
+  UpAxis up = UpAxis::kZ;
+
+  /// The whole map from file coordinates to R.
+  Eigen::Affine3d robot_T_file() const;
+  bool isIdentity() const;
+};
+
 /// What the engine knows of the robot. Frame R: origin at the rear-axle
 /// centre on the ground, x forward, y left, z up; metres and radians.
 struct RobotDescription {
   std::string name = "robot";
   /// The body's bounding box in R. Its top (max z) is the robot height h of
   /// the zoom (SPEC §5), measured from the ground.
-  Eigen::AlignedBox3d body{Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7)};
+  Eigen::AlignedBox3d body = UgvShape{}.body;
   Kinematics kinematics;
   Dynamics dynamics;          ///< the response to commands (defaults when not given)
-  double wheel_radius = 0.2;  ///< m
+  double wheel_radius = UgvShape{}.wheel_radius;  ///< m
   /// Camera mount, optical frame C to R.
   Pose3 robot_T_camera = Pose3::Identity();
   /// Optional intrinsics of the onboard camera.
   std::optional<CameraModel> camera;
   /// Optional visual model; absolute paths once loaded. Empty: the built-in model.
   std::filesystem::path mesh;
+  MeshPlacement mesh_placement;  ///< where `mesh` sits in R
   std::filesystem::path urdf;
 
   double height() const { return body.max().z(); }
@@ -122,6 +144,12 @@ RobotDescription defaultRobotDescription();
 ///   camera_mount: {xyz: [1.0, 0.0, 1.1], rpy: [0.0, 0.2, 0.0]}
 ///   camera_info: camera.yaml        # optional
 ///   mesh: ugv.stl                   # optional, or  urdf: robot.urdf
+///
+/// `mesh` may instead be a mapping that places the file in R (MeshPlacement):
+///
+///   mesh: {file: rover.glb, up: y, scale: 0.001, xyz: [0.2, 0, 0], rpy: [0, 0, 0]}
+///
+/// (`scale` a number or [sx, sy, sz]; every key but `file` optional).
 ///
 /// camera_mount gives the camera *body* frame (x forward, y left, z up, as in
 /// ROS/URDF) in R with URDF roll-pitch-yaw (positive pitch looks down); the

@@ -227,6 +227,16 @@ class Engine {
 /// wheel radius. Throws MeshError naming the file.
 RobotModel robotModelFor(const RobotDescription& robot);
 
+/// A robot from any file a user has: a robot description YAML (.yaml, .yml:
+/// loadRobotDescription), a URDF (.urdf) or a mesh file (any other extension
+/// Assimp reads). A URDF or mesh gives the drawn model and the body box (the
+/// model's bounds in R); a URDF with front and rear, left and right wheel
+/// links also gives the wheelbase, track and wheel radius (from where its
+/// joints place the wheels); everything else (drive type, dynamics, camera
+/// mount and intrinsics) comes from `base`, e.g. the log's description.
+/// Throws ConfigError or MeshError naming the file.
+RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base);
+
 /// Per-wheel steering angles (left, right) of an Ackermann robot for a
 /// bicycle-model angle: atan(L / (R -+ track / 2)); zero when straight or
 /// skid-steer.

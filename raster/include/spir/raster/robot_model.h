@@ -40,7 +40,9 @@ struct RobotModel {
   Eigen::AlignedBox3d bounds() const;
 };
 
-/// The shape of the built-in UGV (matches the engine's default description).
+/// The shape of the built-in UGV: a 1.6 m x 0.7 m x 0.7 m body whose rear
+/// axle is 0.3 m ahead of its rear face. The one source of the default robot's
+/// size: the engine's default RobotDescription takes its values from here.
 struct UgvShape {
   Eigen::AlignedBox3d body{Eigen::Vector3d(-0.3, -0.35, 0.0), Eigen::Vector3d(1.3, 0.35, 0.7)};
   double wheelbase = 1.0;
