@@ -16,6 +16,8 @@
 #include <cmath>
 #include <future>
 #include <memory>
+#include <optional>
+#include <string>
 #include <thread>
 
 namespace spir {
@@ -65,6 +67,16 @@ void TriangleMesh::validate(const std::string& what) const {
   for (const Eigen::Vector3f& p : positions) {
     if (!p.allFinite()) throw MeshError(what + ": a vertex is NaN or infinite");
   }
+  // Texture lookups wrap the coordinates: they must be finite, and small
+  // enough that a float keeps their fraction.
+  for (const Eigen::Vector2f& uv : uvs) {
+    if (!uv.allFinite() || uv.cwiseAbs().maxCoeff() > 1e4f) {
+      throw MeshError(what + ": a texture coordinate is NaN, infinite or beyond +-1e4");
+    }
+  }
+  for (const cv::Mat& t : textures) {
+    if (t.empty() || t.type() != CV_8UC3) throw MeshError(what + ": a texture is not 8-bit BGR");
+  }
   for (std::uint32_t m : material_ids) {
     if (m >= materials.size()) throw MeshError(what + ": a triangle names a missing material");
   }
@@ -77,7 +89,57 @@ void TriangleMesh::validate(const std::string& what) const {
 
 namespace {
 
-cv::Mat loadTexture(const aiScene* scene, const aiString& name,
+// A texture reference as a path: file:// dropped, %XX decoded (glTF and
+// Collada write URIs), backslashes (Windows exports) as separators.
+std::filesystem::path texturePath(const std::string& written) {
+  std::string text = written.rfind("file://", 0) == 0 ? written.substr(7) : written;
+  std::string decoded;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '%' && i + 2 < text.size() && std::isxdigit(static_cast<unsigned char>(text[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(text[i + 2]))) {
+      decoded += static_cast<char>(std::stoi(text.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      decoded += text[i] == '\\' ? '/' : text[i];
+    }
+  }
+  return std::filesystem::path(decoded);
+}
+
+// Where a texture file is: the path as written, beside the model (or as
+// given when absolute); else its file name in the model's folder or the
+// folders textures usually sit in beside it; else an image named after the
+// material there (exports that lose the path keep the material's name).
+std::optional<std::filesystem::path> findTextureFile(const std::string& written,
+                                                     const std::string& material,
+                                                     const std::filesystem::path& directory) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto exists = [&ec](const fs::path& p) { return fs::is_regular_file(p, ec); };
+  const fs::path given = texturePath(written);
+  if (!given.empty()) {
+    const fs::path beside = given.is_absolute() ? given : directory / given;
+    if (exists(beside)) return beside;
+  }
+  const fs::path folders[] = {directory, directory / "textures", directory / "images",
+                              directory / ".." / "textures", directory / ".." / "materials" / "textures"};
+  std::vector<fs::path> names;
+  if (given.has_filename()) names.push_back(given.filename());
+  if (!material.empty() && material.find_first_of("/\\") == std::string::npos) {
+    for (const char* ext : {".png", ".jpg", ".jpeg"}) names.push_back(material + ext);
+  }
+  for (const fs::path& name : names) {
+    for (const fs::path& folder : folders) {
+      if (exists(folder / name)) return (folder / name).lexically_normal();
+    }
+  }
+  return std::nullopt;
+}
+
+// A material's base-colour texture as 8-bit BGR: embedded in the file
+// (compressed or raw texels) or a file found by findTextureFile. Empty when
+// there is none or it does not decode (the material keeps its colour).
+cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::string& material,
                     const std::filesystem::path& directory) {
   if (const aiTexture* embedded = scene->GetEmbeddedTexture(name.C_Str())) {
     if (embedded->mHeight == 0) {  // compressed (PNG, JPEG) bytes
@@ -91,7 +153,8 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name,
     cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
     return bgr;
   }
-  return cv::imread((directory / name.C_Str()).string(), cv::IMREAD_COLOR);
+  const std::optional<std::filesystem::path> file = findTextureFile(name.C_Str(), material, directory);
+  return file ? cv::imread(file->string(), cv::IMREAD_COLOR) : cv::Mat();
 }
 
 // Assimp picks its importer by the extension. Only the formats robots are
@@ -180,9 +243,11 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
       material.diffuse = srgbToLinear(Eigen::Vector3f(colour.r, colour.g, colour.b));
     }
     aiString texture;
+    aiString name;
+    source->Get(AI_MATKEY_NAME, name);
     if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
         source->GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
-      cv::Mat image = loadTexture(scene, texture, directory);
+      cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory);
       if (!image.empty()) {
         material.texture = static_cast<int>(mesh.textures.size());
         mesh.textures.push_back(image);

@@ -399,9 +399,12 @@ Eigen::Vector3f textureAt(const RenderContext& c, const TriangleMesh& mesh, cons
   const Eigen::Vector3i& t = mesh.triangles[prim];
   const Eigen::Vector2f uv = (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
   const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
-  const float tx = (uv.x() - std::floor(uv.x())) * (tex.cols - 1);
-  const float ty = (1.0f - (uv.y() - std::floor(uv.y()))) * (tex.rows - 1);
-  const cv::Vec3b& texel = tex.at<cv::Vec3b>(static_cast<int>(ty), static_cast<int>(tx));
+  // Nearest texel, the texture repeating: u across the columns, v up the
+  // rows (image row 0 is v = 1).
+  const int tx = std::min(tex.cols - 1, static_cast<int>((uv.x() - std::floor(uv.x())) * tex.cols));
+  const int ty =
+      std::min(tex.rows - 1, static_cast<int>((1.0f - (uv.y() - std::floor(uv.y()))) * tex.rows));
+  const cv::Vec3b& texel = tex.at<cv::Vec3b>(std::max(ty, 0), std::max(tx, 0));
   return {c.srgb.toLinear(texel[2]), c.srgb.toLinear(texel[1]), c.srgb.toLinear(texel[0])};
 }
 

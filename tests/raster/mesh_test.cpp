@@ -5,6 +5,7 @@
 #include "test_support.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -112,6 +113,139 @@ TEST(Mesh, LoadsGltfWithBaseColour) {
   const Material& m = mesh.materials[mesh.material_ids[0]];
   EXPECT_NEAR(m.diffuse.y(), 1.0f, 1e-6);
   EXPECT_NEAR(m.diffuse.x(), 0.0f, 1e-6);
+}
+
+// Textures as users' files hold them. A 2 x 2 texture whose quadrants are
+// distinct, on a unit square whose uvs span it.
+cv::Mat quadrantTexture() {
+  cv::Mat t(2, 2, CV_8UC3);
+  t.at<cv::Vec3b>(0, 0) = {255, 0, 0};
+  t.at<cv::Vec3b>(0, 1) = {0, 255, 0};
+  t.at<cv::Vec3b>(1, 0) = {0, 0, 255};
+  t.at<cv::Vec3b>(1, 1) = {255, 255, 255};
+  return t;
+}
+
+void expectQuadrantTexture(const TriangleMesh& mesh, const std::string& what) {
+  ASSERT_EQ(mesh.textures.size(), 1u) << what;
+  const Material& m = mesh.materials[mesh.material_ids.at(0)];
+  EXPECT_EQ(m.texture, 0) << what;
+  EXPECT_EQ(mesh.uvs.size(), mesh.positions.size()) << what;
+  const cv::Mat& t = mesh.textures[0];
+  ASSERT_EQ(t.size(), cv::Size(2, 2)) << what;
+  EXPECT_EQ(cv::norm(t, quadrantTexture(), cv::NORM_INF), 0.0) << what;
+}
+
+std::string base64(const std::string& bytes) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const auto at = [&](std::size_t j) {
+      return j < bytes.size() ? static_cast<unsigned char>(bytes[j]) : 0u;
+    };
+    const unsigned v = at(i) << 16 | at(i + 1) << 8 | at(i + 2);
+    out += k[v >> 18 & 63];
+    out += k[v >> 12 & 63];
+    out += i + 1 < bytes.size() ? k[v >> 6 & 63] : '=';
+    out += i + 2 < bytes.size() ? k[v & 63] : '=';
+  }
+  return out;
+}
+
+// A textured unit square as glTF; `image` is the images[0] entry.
+std::string texturedGltf(const std::string& image) {
+  std::string buffer;
+  const auto put = [&buffer](const auto& value) {
+    buffer.append(reinterpret_cast<const char*>(&value), sizeof value);
+  };
+  for (float p : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f}) put(p);  // 48 B
+  for (float t : {0.f, 1.f, 1.f, 1.f, 1.f, 0.f, 0.f, 0.f}) put(t);                     // 32 B
+  for (std::uint16_t i : {0, 1, 2, 0, 2, 3}) put(i);                                   // 12 B
+  return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+ "meshes":[{"primitives":[{"attributes":{"POSITION":0,"TEXCOORD_0":1},"indices":2,"material":0}]}],
+ "materials":[{"name":"checker","pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}],
+ "textures":[{"source":0}],"images":[)" +
+         image + R"(],
+ "buffers":[{"byteLength":92,"uri":"data:application/octet-stream;base64,)" + base64(buffer) +
+         R"("}],
+ "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":32},
+                {"buffer":0,"byteOffset":80,"byteLength":12}],
+ "accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+              {"bufferView":1,"componentType":5126,"count":4,"type":"VEC2"},
+              {"bufferView":2,"componentType":5123,"count":6,"type":"SCALAR"}]})";
+}
+
+TEST(Mesh, TexturesLoadFromEveryPlaceFormatsKeepThem) {
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", quadrantTexture(), png);
+  const std::string png_bytes(png.begin(), png.end());
+  const auto dir = scratch("textured");
+  std::filesystem::create_directories(dir / "textures");
+  std::ofstream(dir / "textures/checker.png", std::ios::binary) << png_bytes;
+  std::ofstream(dir / "my texture.png", std::ios::binary) << png_bytes;
+
+  // glTF: embedded as a data URI, and an external file named by a URI.
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name, std::ios::binary) << text;
+    return dir / name;
+  };
+  expectQuadrantTexture(
+      loadMesh(write("embedded.gltf",
+                     texturedGltf(R"({"uri":"data:image/png;base64,)" + base64(png_bytes) + "\"}"))),
+      "glTF, embedded");
+  expectQuadrantTexture(loadMesh(write("uri.gltf", texturedGltf(R"({"uri":"my%20texture.png"})"))),
+                        "glTF, a URI with an escaped space");
+  // OBJ: a relative path with Windows separators, an author's absolute path
+  // (found by its file name under textures/), and only the material's name.
+  const std::string obj_body =
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n"
+      "usemtl checker\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+  write("relative.mtl", "newmtl checker\nKd 1 1 1\nmap_Kd textures\\checker.png\n");
+  expectQuadrantTexture(loadMesh(write("relative.obj", "mtllib relative.mtl\n" + obj_body)),
+                        "OBJ, textures\\checker.png");
+  write("absolute.mtl", "newmtl checker\nKd 1 1 1\nmap_Kd C:/Users/artist/rover/checker.png\n");
+  expectQuadrantTexture(loadMesh(write("absolute.obj", "mtllib absolute.mtl\n" + obj_body)),
+                        "OBJ, an absolute path from another machine");
+  write("renamed.mtl", "newmtl checker\nKd 1 1 1\nmap_Kd lost_in_export.tga\n");
+  expectQuadrantTexture(loadMesh(write("renamed.obj", "mtllib renamed.mtl\n" + obj_body)),
+                        "OBJ, found by the material's name");
+  // A texture that is nowhere leaves the material's colour, not an error.
+  write("missing.mtl", "newmtl plain\nKd 0.5 0.5 0.5\nmap_Kd nowhere.png\n");
+  const TriangleMesh plain = loadMesh(write(
+      "missing.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nusemtl plain\nf 1 2 3\n"));
+  EXPECT_TRUE(plain.textures.empty());
+  EXPECT_EQ(plain.materials[plain.material_ids[0]].texture, -1);
+}
+
+// The texture is what the ray caster draws: the square seen face on shows
+// its four quadrants where the uvs put them (v up, image rows down).
+TEST(Mesh, TheRayCasterDrawsTheTexture) {
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", quadrantTexture(), png);
+  const auto dir = scratch("textured_render");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "checker.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()),
+                                                             static_cast<std::streamsize>(png.size()));
+  std::ofstream(dir / "quad.gltf") << texturedGltf(R"({"uri":"checker.png"})");
+  RayCaster caster(meshRobotModel(loadMesh(dir / "quad.gltf"), "quad"));
+  // Looking down -z at the square in z = 0 from 2 m: camera x = model x,
+  // camera y (down) = model -y.
+  Eigen::Isometry3d robot_T_camera = Eigen::Isometry3d::Identity();
+  robot_T_camera.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  robot_T_camera.translation() = Eigen::Vector3d(0.5, 0.5, 2.0);
+  const CameraModel camera = CameraModel::fromVerticalFov(64, 64, 0.6);
+  ShadingSettings shading;
+  shading.ambient = 1.0f;  // the albedo as it is
+  shading.antialias = false;
+  RobotLayer layer;
+  caster.render(camera, robot_T_camera, shading, layer);
+  const int c = 32, d = 6;  // quadrant centres 6 px off the image centre
+  // Top-left of the view (model x < 0.5, y > 0.5) is uv (0..0.5, 0.5..1):
+  // the texture's top-left texel, blue in BGR {255, 0, 0}.
+  EXPECT_EQ(layer.colour.at<cv::Vec3b>(c - d, c - d), cv::Vec3b(255, 0, 0));
+  EXPECT_EQ(layer.colour.at<cv::Vec3b>(c - d, c + d), cv::Vec3b(0, 255, 0));
+  EXPECT_EQ(layer.colour.at<cv::Vec3b>(c + d, c - d), cv::Vec3b(0, 0, 255));
+  EXPECT_EQ(layer.colour.at<cv::Vec3b>(c + d, c + d), cv::Vec3b(255, 255, 255));
 }
 
 TEST(Mesh, BadFilesGiveClearErrors) {
