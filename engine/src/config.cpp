@@ -33,6 +33,51 @@ std::string joinNumbers(const std::vector<double>& values) {
   return out.str();
 }
 
+// distortion_model and distortion_coefficients: plumb_bob (up to 5
+// coefficients, the rest 0), rational_polynomial (up to 8), equidistant (4),
+// or none / empty with every coefficient 0.
+Distortion parseDistortion(const Field& root) {
+  const std::string model = root.has("distortion_model") ? root.child("distortion_model").text() : "";
+  std::vector<double> d;
+  if (root.has("distortion_coefficients")) {
+    d = root.child("distortion_coefficients").child("data").numbers(0, 8);
+  }
+  const auto padded = [&d](std::size_t n) {
+    std::vector<double> p = d;
+    p.resize(std::max(n, p.size()), 0.0);
+    return p;
+  };
+  const auto most = [&](std::size_t n) {
+    if (d.size() > n) {
+      root.child("distortion_coefficients")
+          .child("data")
+          .fail(model + " takes at most " + std::to_string(n) + " coefficients, got " +
+                std::to_string(d.size()));
+    }
+  };
+  if (model == "plumb_bob") {
+    most(5);
+    const std::vector<double> p = padded(5);
+    return Distortion::plumbBob(p[0], p[1], p[2], p[3], p[4]);
+  }
+  if (model == "rational_polynomial") {
+    const std::vector<double> p = padded(8);
+    return Distortion::rationalPolynomial(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]);
+  }
+  if (model == "equidistant") {
+    most(4);
+    const std::vector<double> p = padded(4);
+    return Distortion::equidistant(p[0], p[1], p[2], p[3]);
+  }
+  if ((model.empty() || model == "none") &&
+      std::all_of(d.begin(), d.end(), [](double v) { return v == 0.0; })) {
+    return {};
+  }
+  root.child(root.has("distortion_model") ? "distortion_model" : "distortion_coefficients")
+      .fail("unsupported distortion model '" + model +
+            "' (supported: plumb_bob, rational_polynomial, equidistant, none)");
+}
+
 }  // namespace
 
 ConfigError::ConfigError(std::string source, std::string key, const std::string& problem)
@@ -55,27 +100,7 @@ CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& sou
   }
   if (!(k[0] > 0.0 && k[4] > 0.0)) k_field.fail("focal lengths must be positive");
 
-  Distortion distortion;
-  std::string model = root.has("distortion_model") ? root.child("distortion_model").text() : "";
-  if (root.has("distortion_coefficients")) {
-    const Field d_field = root.child("distortion_coefficients");
-    const std::vector<double> d = d_field.child("data").numbers(0, 5);
-    if (model == "plumb_bob") {
-      std::vector<double> padded = d;  // fewer than 5 coefficients: the rest are 0
-      padded.resize(5, 0.0);
-      distortion = {padded[0], padded[1], padded[2], padded[3], padded[4]};
-    } else if ((model.empty() || model == "none") &&
-               std::all_of(d.begin(), d.end(), [](double v) { return v == 0.0; })) {
-      // No distortion.
-    } else {
-      root.child("distortion_model")
-          .fail("unsupported distortion model '" + model + "' (supported: plumb_bob)");
-    }
-  } else if (!model.empty() && model != "none" && model != "plumb_bob") {
-    root.child("distortion_model").fail("unsupported distortion model '" + model + "'");
-  }
-  if (root.has("rectification_matrix")) root.child("rectification_matrix").matrix(3, 3);
-  if (root.has("projection_matrix")) root.child("projection_matrix").matrix(3, 4);
+  const Distortion distortion = parseDistortion(root);
   return CameraModel(width, height, k[0], k[4], k[2], k[5], distortion);
 }
 
@@ -85,15 +110,28 @@ CameraModel loadCameraInfo(const std::filesystem::path& path) {
 
 std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camera_name) {
   const Distortion& d = camera.distortion();
+  // In OpenCV's (and camera_info's) order for the model.
+  std::vector<double> coefficients;
+  switch (d.model) {
+    case DistortionModel::kPlumbBob:
+      coefficients = {d.k1, d.k2, d.p1, d.p2, d.k3};
+      break;
+    case DistortionModel::kRationalPolynomial:
+      coefficients = {d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, d.k5, d.k6};
+      break;
+    case DistortionModel::kEquidistant:
+      coefficients = {d.k1, d.k2, d.k3, d.k4};
+      break;
+  }
   std::ostringstream out;
   out << "image_width: " << camera.width() << "\n"
       << "image_height: " << camera.height() << "\n"
       << "camera_name: " << camera_name << "\n"
       << "camera_matrix:\n  rows: 3\n  cols: 3\n  data: "
       << joinNumbers({camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1}) << "\n"
-      << "distortion_model: plumb_bob\n"
-      << "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: "
-      << joinNumbers({d.k1, d.k2, d.p1, d.p2, d.k3}) << "\n"
+      << "distortion_model: " << toString(d.model) << "\n"
+      << "distortion_coefficients:\n  rows: 1\n  cols: " << coefficients.size() << "\n  data: "
+      << joinNumbers(coefficients) << "\n"
       << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: "
       << joinNumbers({1, 0, 0, 0, 1, 0, 0, 0, 1}) << "\n"
       << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: "

@@ -235,9 +235,9 @@ void prepareLayer(RobotLayer& out, int W, int H) {
   out.bounds = cv::Rect();
 }
 
-// The pixels the model can cover: its box's corners projected, with a margin
-// for lens distortion bending the box's edges outwards, or the whole image
-// when a corner is behind the camera. Empty when the whole box is behind.
+// The pixels the model can cover: its box projected (corners and, with
+// distortion, edges), with a margin, or the whole image when a corner is
+// behind the camera. Empty when the whole box is behind.
 std::optional<cv::Rect> screenRegion(const CameraModel& camera, const Eigen::AlignedBox3d& bounds_R,
                                      const Eigen::Isometry3d& camera_T_robot) {
   const int W = camera.width();
@@ -247,8 +247,9 @@ std::optional<cv::Rect> screenRegion(const CameraModel& camera, const Eigen::Ali
   if (!box.allInFront()) return cv::Rect(0, 0, W, H);
   const Eigen::Vector2d lo = box.pixels.min();
   const Eigen::Vector2d hi = box.pixels.max();
-  const double margin =
-      camera.distortion().isZero() ? 2.0 : 0.05 * (hi - lo).maxCoeff() + 2;
+  // projectBox follows distorted edges; the margin covers the sub-samples
+  // and what bends between its points.
+  const double margin = camera.distortion().isZero() ? 2.0 : 0.01 * (hi - lo).maxCoeff() + 2;
   const int ix0 = static_cast<int>(std::floor(std::max(0.0, lo.x() - margin)));
   const int iy0 = static_cast<int>(std::floor(std::max(0.0, lo.y() - margin)));
   const int ix1 = static_cast<int>(std::ceil(std::min(W - 1.0, hi.x() + margin)));
@@ -259,17 +260,18 @@ std::optional<cv::Rect> screenRegion(const CameraModel& camera, const Eigen::Ali
 
 // Ray directions in C with z = 1, so that a hit's distance along the ray is
 // its depth. An undistorted camera inverts K in closed form; a distorted one
-// interpolates a grid of exact undistortions every kStep pixels (the maps
-// are smooth, so the grid's error is far below a pixel), or, as a test
-// reference, undistorts every ray exactly.
+// interpolates a grid of exact undistortions every 8 pixels (4 for a
+// fisheye, whose x/z grows fastest towards the edge; the maps are smooth, so
+// the grid's error is far below a pixel), or, as a test reference,
+// undistorts every ray exactly.
 class RayGenerator {
  public:
-  static constexpr int kStep = 8;
   static constexpr int kGridOrigin = -1;  // the grid spans the image and a pixel beyond
 
   RayGenerator(const CameraModel& camera, bool exact, cv::Mat& grid)
       : camera_(camera),
         kind_(camera.distortion().isZero() ? Kind::kPinhole : exact ? Kind::kExact : Kind::kGrid),
+        step_(camera.distortion().model == DistortionModel::kEquidistant ? 4 : 8),
         cx_(static_cast<float>(camera.cx())),
         cy_(static_cast<float>(camera.cy())),
         inv_fx_(1.0f / static_cast<float>(camera.fx())),
@@ -280,17 +282,17 @@ class RayGenerator {
   // needs; allocated once per image size.
   void prepare(const cv::Rect& region) {
     if (kind_ != Kind::kGrid) return;
-    const int nx = (camera_.width() + 2 + kStep - 1) / kStep + 1;
-    const int ny = (camera_.height() + 2 + kStep - 1) / kStep + 1;
+    const int nx = (camera_.width() + 2 + step_ - 1) / step_ + 1;
+    const int ny = (camera_.height() + 2 + step_ - 1) / step_ + 1;
     if (grid_.rows != ny || grid_.cols != nx) grid_.create(ny, nx, CV_32FC2);
-    const int i0 = (region.x - 1 - kGridOrigin) / kStep;
-    const int j0 = (region.y - 1 - kGridOrigin) / kStep;
-    const int i1 = std::min(nx - 1, (region.x + region.width + 1 - kGridOrigin) / kStep + 1);
-    const int j1 = std::min(ny - 1, (region.y + region.height + 1 - kGridOrigin) / kStep + 1);
+    const int i0 = (region.x - 1 - kGridOrigin) / step_;
+    const int j0 = (region.y - 1 - kGridOrigin) / step_;
+    const int i1 = std::min(nx - 1, (region.x + region.width + 1 - kGridOrigin) / step_ + 1);
+    const int j1 = std::min(ny - 1, (region.y + region.height + 1 - kGridOrigin) / step_ + 1);
     for (int j = j0; j <= j1; ++j) {
       for (int i = i0; i <= i1; ++i) {
         const Eigen::Vector3d d =
-            camera_.unproject({kGridOrigin + i * kStep, kGridOrigin + j * kStep});
+            camera_.unproject({kGridOrigin + i * step_, kGridOrigin + j * step_});
         grid_.at<cv::Vec2f>(j, i) =
             cv::Vec2f(static_cast<float>(d.x() / d.z()), static_cast<float>(d.y() / d.z()));
       }
@@ -315,8 +317,8 @@ class RayGenerator {
   enum class Kind { kPinhole, kGrid, kExact };
 
   Eigen::Vector3f interpolated(float u, float v) const {
-    const float gx = (u - kGridOrigin) / kStep;
-    const float gy = (v - kGridOrigin) / kStep;
+    const float gx = (u - kGridOrigin) * inv_step_;
+    const float gy = (v - kGridOrigin) * inv_step_;
     const int i = std::clamp(static_cast<int>(gx), 0, grid_.cols - 2);
     const int j = std::clamp(static_cast<int>(gy), 0, grid_.rows - 2);
     const float a = gx - i;
@@ -329,6 +331,8 @@ class RayGenerator {
 
   const CameraModel& camera_;
   Kind kind_;
+  int step_;  // px between grid points
+  float inv_step_ = 1.0f / static_cast<float>(step_);
   float cx_, cy_, inv_fx_, inv_fy_;
   cv::Mat& grid_;
 };

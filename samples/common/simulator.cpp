@@ -43,6 +43,11 @@ SimSettings checked(SimSettings s) {
 }
 
 CameraModel cameraFor(const SimSettings& s) {
+  if (s.lens == SimSettings::Lens::kFisheye) {
+    const double f = 0.5 * s.width / (0.5 * s.horizontal_fov);
+    return CameraModel(s.width, s.height, f, f, 0.5 * (s.width - 1), 0.5 * (s.height - 1),
+                       Distortion::equidistant(0.0, 0.0, 0.0, 0.0));
+  }
   const double vertical = 2.0 * std::atan(std::tan(s.horizontal_fov / 2) * s.height / s.width);
   return CameraModel::fromVerticalFov(s.width, s.height, vertical);
 }

@@ -37,6 +37,10 @@ struct SimSettings {
   int width = 640;            ///< onboard camera, pixels
   int height = 480;
   double horizontal_fov = 60.0 * M_PI / 180.0;  ///< rad (the paper's front camera: 60 deg)
+  /// kPinhole: an undistorted camera (fov below 180 deg); kFisheye: an
+  /// equidistant lens (theta_d = theta: f = (width / 2) / (fov / 2)), a wide
+  /// angle camera up to 180 deg across its width.
+  enum class Lens { kPinhole, kFisheye } lens = Lens::kPinhole;
   double image_rate = 10.0;   ///< Hz
   double pose_rate = 50.0;    ///< Hz (a multiple of image_rate)
   int jpeg_quality = 90;      ///< of the logged images (the link re-encodes)

@@ -2,7 +2,7 @@
 // writes a log (docs/log-format.md) that spir_replay plays back: onboard
 // camera images at 10 Hz, poses at 50 Hz and the course's centre line.
 //
-//   spir_sim --out DIR [--duration S] [--seed N] [--size WxH] [--fov DEG]
+//   spir_sim --out DIR [--duration S] [--seed N] [--size WxH] [--fov DEG] [--lens fisheye]
 //            [--speed M/S] [--quality Q]
 //   spir_sim --third-person FILE.png --camera x,y,z,roll,pitch,yaw --at T
 //
@@ -38,6 +38,11 @@ int main(int argc, char** argv) {
   app.add_option("--size", size, "onboard camera size WxH")->capture_default_str();
   app.add_option("--fov", fov_deg, "horizontal field of view, degrees")
       ->capture_default_str()->check(CLI::Range(1.0, 170.0));
+  std::string lens = "pinhole";
+  app.add_option("--lens", lens,
+                 "pinhole, or fisheye: an equidistant wide-angle lens (camera_info 'equidistant')")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"pinhole", "fisheye"}));
   app.add_option("--speed", settings.speed, "top speed, m/s (0, 100]")
       ->capture_default_str()->check(CLI::Range(1e-3, 100.0));
   app.add_option("--quality", settings.jpeg_quality, "JPEG quality of the logged images")
@@ -66,6 +71,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   settings.horizontal_fov = fov_deg * M_PI / 180.0;
+  settings.lens = lens == "fisheye" ? spir::samples::SimSettings::Lens::kFisheye
+                                    : spir::samples::SimSettings::Lens::kPinhole;
   settings.command_delay = spir::Seconds(command_delay);
   settings.disturbance =
       disturbance == "none" ? spir::samples::Disturbance{} : spir::samples::Disturbance::typical();

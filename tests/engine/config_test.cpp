@@ -94,10 +94,16 @@ TEST(CameraInfo, ErrorsNameTheFileAndTheKey) {
             }),
             "cam.yaml: camera_matrix.data[4]: expected a number, got 'abc'");
   EXPECT_EQ(errorOf([] {
+              parseCameraInfo(replaced(kCameraInfo, "plumb_bob", "kannala_brandt"), "cam.yaml");
+            }),
+            "cam.yaml: distortion_model: unsupported distortion model 'kannala_brandt' "
+            "(supported: plumb_bob, rational_polynomial, equidistant, none)");
+  // The fisheye has four coefficients: the plumb-bob five are refused.
+  EXPECT_EQ(errorOf([] {
               parseCameraInfo(replaced(kCameraInfo, "plumb_bob", "equidistant"), "cam.yaml");
             }),
-            "cam.yaml: distortion_model: unsupported distortion model 'equidistant' (supported: "
-            "plumb_bob)");
+            "cam.yaml: distortion_coefficients.data: equidistant takes at most 4 coefficients, "
+            "got 5");
   EXPECT_NE(errorOf([] {
               parseCameraInfo("image_width: [1, 2\n", "cam.yaml");
             }).find("cam.yaml: YAML syntax error at line"),
@@ -149,6 +155,26 @@ TEST(RobotDescription, SkidSteerAndCameraInfoFromFile) {
 
 // A camera_info of /dev/zero was read until memory ran out; a device, a
 // folder and an oversized file are refused unread, naming the file.
+// Each distortion model camera_info names reads and writes back exactly.
+TEST(CameraInfo, EveryDistortionModelRoundTrips) {
+  for (const Distortion& d :
+       {Distortion::plumbBob(-0.28, 0.09, 0.0012, -0.0008, -0.01),
+        Distortion::rationalPolynomial(0.9, -0.1, 0.001, -0.002, 0.02, 1.2, 0.05, 0.004),
+        Distortion::equidistant(-0.01, 0.002, -0.0003, 0.00004)}) {
+    const CameraModel camera(640, 480, 300.0, 301.0, 319.5, 239.5, d);
+    const std::string yaml = toCameraInfoYaml(camera, "lens");
+    EXPECT_NE(yaml.find(std::string("distortion_model: ") + toString(d.model)), std::string::npos);
+    EXPECT_EQ(parseCameraInfo(yaml, "round-trip"), camera) << yaml;
+  }
+  // ROS's rational_polynomial with its 8 coefficients, by position.
+  const CameraModel rational = parseCameraInfo(
+      replaced(replaced(kCameraInfo, "plumb_bob", "rational_polynomial"), "cols: 5", "cols: 8"),
+      "cam.yaml");
+  EXPECT_EQ(rational.distortion().model, DistortionModel::kRationalPolynomial);
+  EXPECT_DOUBLE_EQ(rational.distortion().k1, -0.28);
+  EXPECT_EQ(rational.distortion().k4, 0.0);  // absent: zero
+}
+
 TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
   EXPECT_NE(errorOf([] { loadCameraInfo("/dev/zero"); }).find("/dev/zero: not a regular file"),
             std::string::npos);

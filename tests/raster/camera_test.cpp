@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/affine.hpp>
 
 #include <cmath>
 #include <random>
@@ -69,6 +70,170 @@ TEST(CameraModel, UndistortMatchesOpenCv) {
     EXPECT_NEAR(ray.x() / ray.z(), normalised[i].x, 1e-8);
     EXPECT_NEAR(ray.y() / ray.z(), normalised[i].y, 1e-8);
   }
+}
+
+// A wide rational-polynomial lens (the 8-coefficient model of OpenCV's
+// calibrateCamera with CALIB_RATIONAL_MODEL; 112 degrees across the
+// diagonal) and a fisheye (ROS "equidistant", OpenCV's cv::fisheye; 153
+// degrees across the diagonal): values of the kind real calibrations give,
+// each map monotonic over its image (so it has one inverse there).
+CameraModel rationalCamera() {
+  return CameraModel(1280, 720, 800.0, 801.0, 639.5, 359.25,
+                     Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002, 2.45, 0.85,
+                                                    0.05));
+}
+
+CameraModel fisheyeCamera() {
+  return CameraModel(1280, 960, 600.0, 601.0, 640.5, 479.5,
+                     Distortion::equidistant(-0.013, 0.0021, -0.0008, 0.0001));
+}
+
+// Points in front of the camera spread over `half_angle` (rad) off the axis.
+std::vector<cv::Point3d> pointsWithin(double half_angle, int n) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> polar(0.0, half_angle);
+  std::uniform_real_distribution<double> azimuth(-M_PI, M_PI);
+  std::uniform_real_distribution<double> range(0.3, 40.0);
+  std::vector<cv::Point3d> points;
+  for (int i = 0; i < n; ++i) {
+    const double t = polar(rng), a = azimuth(rng), r = range(rng);
+    points.emplace_back(r * std::sin(t) * std::cos(a), r * std::sin(t) * std::sin(a), r * std::cos(t));
+  }
+  return points;
+}
+
+cv::Matx33d kOf(const CameraModel& camera) {
+  return {camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1};
+}
+
+void expectProjectionsMatch(const CameraModel& camera, const std::vector<cv::Point3d>& points,
+                            const std::vector<cv::Point2d>& expected, double tolerance) {
+  ASSERT_EQ(points.size(), expected.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto pixel = camera.project({points[i].x, points[i].y, points[i].z});
+    ASSERT_TRUE(pixel.has_value());
+    EXPECT_NEAR(pixel->x(), expected[i].x, tolerance) << "point " << i;
+    EXPECT_NEAR(pixel->y(), expected[i].y, tolerance) << "point " << i;
+  }
+}
+
+TEST(CameraModel, RationalPolynomialMatchesOpenCvProjectPoints) {
+  const CameraModel camera = rationalCamera();
+  const std::vector<cv::Point3d> points = pointsWithin(1.0, 500);  // 57 degrees off axis
+  const Distortion& d = camera.distortion();
+  const std::vector<double> coefficients{d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, d.k5, d.k6};
+  std::vector<cv::Point2d> expected;
+  cv::projectPoints(points, cv::Vec3d::zeros(), cv::Vec3d::zeros(), kOf(camera), coefficients,
+                    expected);
+  expectProjectionsMatch(camera, points, expected, 1e-8);
+}
+
+TEST(CameraModel, EquidistantMatchesOpenCvFisheyeProjectPoints) {
+  const CameraModel camera = fisheyeCamera();
+  const std::vector<cv::Point3d> points = pointsWithin(1.45, 500);  // 83 degrees off axis
+  // (beyond the image: the map itself is checked, as far as the lens sees)
+  const Distortion& d = camera.distortion();
+  const cv::Vec4d coefficients(d.k1, d.k2, d.k3, d.k4);
+  std::vector<cv::Point2d> expected;
+  cv::fisheye::projectPoints(points, expected, cv::Affine3d::Identity(), kOf(camera), coefficients);
+  expectProjectionsMatch(camera, points, expected, 1e-8);
+}
+
+TEST(CameraModel, EveryModelUndistortsAsOpenCvDoes) {
+  const std::vector<cv::Point2d> pixels{{10, 12}, {640, 360}, {1200, 50}, {1270, 700}, {100, 600}};
+  {
+    const CameraModel camera = rationalCamera();
+    const Distortion& d = camera.distortion();
+    const std::vector<double> coefficients{d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, d.k5, d.k6};
+    std::vector<cv::Point2d> normalised;
+    cv::undistortPoints(
+        pixels, normalised, kOf(camera), coefficients, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 500, 1e-15));
+    for (std::size_t i = 0; i < pixels.size(); ++i) {
+      const Eigen::Vector3d ray = camera.unproject({pixels[i].x, pixels[i].y});
+      EXPECT_NEAR(ray.x() / ray.z(), normalised[i].x, 1e-7) << "rational, pixel " << i;
+      EXPECT_NEAR(ray.y() / ray.z(), normalised[i].y, 1e-7) << "rational, pixel " << i;
+    }
+  }
+  {
+    const CameraModel camera = fisheyeCamera();
+    const Distortion& d = camera.distortion();
+    std::vector<cv::Point2d> normalised;
+    cv::fisheye::undistortPoints(
+        pixels, normalised, kOf(camera), cv::Vec4d(d.k1, d.k2, d.k3, d.k4), cv::noArray(),
+        cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-15));
+    for (std::size_t i = 0; i < pixels.size(); ++i) {
+      const Eigen::Vector3d ray = camera.unproject({pixels[i].x, pixels[i].y});
+      // Relative: towards 90 degrees x/z grows fast.
+      const double scale = std::max(1.0, std::hypot(normalised[i].x, normalised[i].y));
+      EXPECT_NEAR(ray.x() / ray.z(), normalised[i].x, 1e-7 * scale) << "fisheye, pixel " << i;
+      EXPECT_NEAR(ray.y() / ray.z(), normalised[i].y, 1e-7 * scale) << "fisheye, pixel " << i;
+    }
+  }
+}
+
+TEST(CameraModel, EveryModelUnprojectsWhatItProjects) {
+  for (const CameraModel& camera : {rationalCamera(), fisheyeCamera()}) {
+    const char* what = toString(camera.distortion().model);
+    for (double v = 0.0; v < camera.height(); v += 37.0) {
+      for (double u = 0.0; u < camera.width(); u += 41.0) {
+        const Eigen::Vector3d ray = camera.unproject({u, v});
+        EXPECT_NEAR(ray.norm(), 1.0, 1e-12);
+        const auto pixel = camera.project(ray * 3.0);
+        ASSERT_TRUE(pixel.has_value()) << what << " at " << u << "," << v;
+        EXPECT_NEAR(pixel->x(), u, 1e-6) << what << " at " << u << "," << v;
+        EXPECT_NEAR(pixel->y(), v, 1e-6) << what << " at " << u << "," << v;
+      }
+    }
+  }
+  // The fisheye sees 75 degrees off its axis in its corners.
+  const CameraModel fisheye = fisheyeCamera();
+  const Eigen::Vector3d corner = fisheye.unproject({0.0, 0.0});
+  EXPECT_GT(std::acos(corner.z()), 1.25);
+}
+
+// The zoom's crop keeps the model: a crop of a fisheye projects where the
+// resampled crop shows the point.
+TEST(CameraModel, CroppingAFisheyeKeepsItsModel) {
+  const CameraModel camera = fisheyeCamera();
+  const PixelRect crop{400.25, 300.5, 320.0, 240.0};
+  const CameraModel zoomed = camera.cropped(crop, 640, 480);
+  EXPECT_EQ(zoomed.distortion(), camera.distortion());
+  for (const cv::Point3d& p : pointsWithin(0.5, 50)) {
+    const auto full = camera.project({p.x, p.y, p.z});
+    const auto in_crop = zoomed.project({p.x, p.y, p.z});
+    ASSERT_TRUE(full && in_crop);
+    // The crop's outer edge (crop.x) becomes the output's (-0.5), scaled 2x.
+    EXPECT_NEAR(in_crop->x(), (full->x() - crop.x) * 2.0 - 0.5, 1e-9);
+    EXPECT_NEAR(in_crop->y(), (full->y() - crop.y) * 2.0 - 0.5, 1e-9);
+  }
+}
+
+TEST(CameraModel, ProjectBoxFollowsTheBentEdgesOfAFisheye) {
+  const CameraModel camera = fisheyeCamera();
+  // A long box off to the side: its near edge bows outwards in the image.
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(2.0, -0.5, 1.0), Eigen::Vector3d(3.0, 0.5, 9.0));
+  const BoxProjection seen = camera.projectBox(box, Eigen::Isometry3d::Identity());
+  ASSERT_TRUE(seen.allInFront());
+  // Densely sampled edges: the bounds the box's image really has.
+  Eigen::AlignedBox2d dense;
+  for (int a = 0; a < 8; ++a) {
+    for (int bit = 1; bit < 8; bit <<= 1) {
+      const Eigen::Vector3d p = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(a));
+      const Eigen::Vector3d q = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(a ^ bit));
+      for (int k = 0; k <= 1000; ++k) dense.extend(*camera.project(p + (q - p) * (k / 1000.0)));
+    }
+  }
+  Eigen::AlignedBox2d corners;
+  for (int a = 0; a < 8; ++a) {
+    corners.extend(*camera.project(box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(a))));
+  }
+  // The corners alone miss a bulge of several pixels; projectBox does not.
+  EXPECT_GT((dense.min() - corners.min()).cwiseAbs().maxCoeff() +
+                (dense.max() - corners.max()).cwiseAbs().maxCoeff(),
+            3.0);
+  EXPECT_LT((dense.min() - seen.pixels.min()).cwiseAbs().maxCoeff(), 0.25);
+  EXPECT_LT((dense.max() - seen.pixels.max()).cwiseAbs().maxCoeff(), 0.25);
 }
 
 TEST(CameraModel, PointsBehindOrOnTheCameraPlaneDoNotProject) {

@@ -213,6 +213,69 @@ TEST(RayCaster, DistortedCamerasMatchExactUndistortion) {
   EXPECT_LE(worst, 0.13);  // at most two of 16 samples flip at an edge
 }
 
+// The wide lenses camera_info names, through the same grid: a fisheye
+// (equidistant) and a rational-polynomial lens, with the robot near the
+// image's edge where they bend most.
+TEST(RayCaster, WideLensesMatchExactUndistortion) {
+  RayCaster caster(defaultRobotModel());
+  const CameraModel fisheye(640, 480, 260.0, 260.5, 319.5, 239.5,
+                            Distortion::equidistant(-0.013, 0.0021, -0.0008, 0.0001));
+  const CameraModel rational(640, 480, 400.0, 400.5, 319.5, 239.5,
+                             Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002,
+                                                            2.45, 0.85, 0.05));
+  // Looking 50 degrees to the robot's left: it sits towards the image's right.
+  const Eigen::Isometry3d robot_T_camera = lookAt({-2.0, 2.6, 1.4}, {2.5, 3.4, 0.3});
+  for (const CameraModel& lens : {fisheye, rational}) {
+    const char* what = toString(lens.distortion().model);
+    RobotLayer grid;
+    RobotLayer exact;
+    caster.render(lens, robot_T_camera, {}, grid);
+    ShadingSettings reference;
+    reference.exact_distortion = true;
+    caster.render(lens, robot_T_camera, reference, exact);
+    cv::Mat diff;
+    cv::absdiff(grid.alpha, exact.alpha, diff);
+    double worst = 0.0;
+    cv::minMaxLoc(diff, nullptr, &worst);
+    const double mean = cv::mean(diff)[0];
+    std::printf("%s grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d, bounds %dx%d\n",
+                what, mean, worst, cv::countNonZero(exact.alpha > 0), exact.bounds.width,
+                exact.bounds.height);
+    EXPECT_GT(cv::countNonZero(exact.alpha > 0.5f), 500) << what;
+    EXPECT_LT(mean, 1e-4) << what;
+    EXPECT_LE(worst, 0.13) << what;
+    // Nothing is drawn outside the screen region the box gave.
+    cv::Mat outside = exact.alpha > 0;
+    outside(exact.bounds).setTo(0);
+    EXPECT_EQ(cv::countNonZero(outside), 0) << what;
+  }
+}
+
+// A small ball drawn through a fisheye lands where the lens projects its
+// centre, off axis as well as on it.
+TEST(RayCaster, ProjectsThroughAFisheyeWithinATenthOfAPixel) {
+  RayCaster caster(meshRobotModel(sphereMesh(0.03f, 48, {1, 1, 1}), "ball"));
+  const CameraModel fisheye(640, 480, 260.0, 260.5, 319.5, 239.5,
+                            Distortion::equidistant(-0.013, 0.0021, -0.0008, 0.0001));
+  ShadingSettings exact;
+  exact.exact_distortion = true;
+  for (const Eigen::Vector3d& off : {Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 2.5, 1.0)}) {
+    // The camera 3 m behind, looking along +x: `off` moves the ball away
+    // from the axis (2.5 m left, 1 m up: 42 degrees off).
+    const Eigen::Isometry3d robot_T_camera =
+        lookAt(Eigen::Vector3d(-3.0, 0.0, 0.0) - off, Eigen::Vector3d(0.0, 0.0, 0.0) - off);
+    RobotLayer layer;
+    caster.render(fisheye, robot_T_camera, exact, layer);
+    const cv::Moments m = cv::moments(layer.alpha, false);
+    ASSERT_GT(m.m00, 5.0);
+    const Eigen::Vector2d centroid(m.m10 / m.m00, m.m01 / m.m00);
+    const Eigen::Vector2d expected =
+        *fisheye.project(robot_T_camera.inverse() * Eigen::Vector3d::Zero());
+    EXPECT_LT((centroid - expected).norm(), 0.1)
+        << centroid.transpose() << " vs " << expected.transpose();
+  }
+}
+
 TEST(RayCaster, DepthIsTheCameraZOfTheHit) {
   RayCaster caster(meshRobotModel(boxMesh({1, 1, 1}, {1, 1, 1}), "box"));
   // Looking along +x from x = -5: the front face is at x = -0.5, depth 4.5.

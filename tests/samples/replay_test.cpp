@@ -217,6 +217,58 @@ TEST_F(Replay, PapersZoomSteadiesTheHeightWithThePapersSelection) {
   EXPECT_LT(c["switch_jump_mean"].get<double>(), 0.6 * b["switch_jump_mean"].get<double>());
 }
 
+// A wide-angle camera end to end: the simulator's fisheye (equidistant,
+// 150 degrees across) writes its camera_info into the log, and the replay
+// draws the robot where the lens projects its true pose (independently:
+// OpenCV's cv::fisheye with the crop as a change of pixel coordinates).
+TEST(ReplayFisheye, OriginMatchesTheLensProjectionOfTheTruth) {
+  SimSettings settings;
+  settings.duration = 12.0;
+  settings.seed = 1;
+  settings.lens = SimSettings::Lens::kFisheye;
+  settings.horizontal_fov = 150.0 * M_PI / 180.0;
+  Simulator sim(settings);
+  const fs::path dir = fs::path(testing::TempDir()) / ("spir_fisheye_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  sim.writeLog(dir / "log");
+  const Log log = readLog(dir / "log");
+  ASSERT_EQ(log.camera.distortion().model, DistortionModel::kEquidistant);
+  ReplayOptions o;
+  o.log = dir / "log";
+  o.out = dir / "out";
+  o.preset = "ideal";
+  o.width = 640;
+  o.height = 480;
+  o.fps = 5.0;
+  runReplay(o);
+  const CameraModel& camera = log.camera;
+  const Pose3 robot_T_camera = log.robot.robot_T_camera;
+  int checked = 0;
+  double worst = 0.0;
+  for (const FramesCsvRecord& r : readFramesCsv(o.out / "frames.csv")) {
+    if (r.at("record_id").empty() || r.at("origin_u").empty()) continue;
+    const RobotState at_capture = sim.truthAt(robotTime(std::stod(r.at("record_stamp"))));
+    const RobotState now = sim.truthAt(robotTime(std::stod(r.at("pose_stamp"))));
+    const Pose3 camera_T_robot =
+        (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
+    const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
+    const double sx = o.width / std::stod(r.at("crop_w")), sy = o.height / std::stod(r.at("crop_h"));
+    const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
+                        (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
+    const Eigen::Vector3d t = camera_T_robot.translation();
+    std::vector<cv::Point2d> projected;
+    cv::fisheye::projectPoints(std::vector<cv::Point3d>{{t.x(), t.y(), t.z()}}, projected,
+                               cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, cv::Vec4d(0, 0, 0, 0));
+    worst = std::max(worst, std::hypot(projected[0].x - std::stod(r.at("origin_u")),
+                                       projected[0].y - std::stod(r.at("origin_v"))));
+    ++checked;
+  }
+  std::printf("fisheye: %d frames checked, worst origin error %.4f px\n", checked, worst);
+  EXPECT_GT(checked, 25);  // of 61 frames: the first image arrives, then every frame has one
+  EXPECT_LT(worst, 0.01);
+  fs::remove_all(dir);
+}
+
 // --robot takes the file a user has: here the Husky's URDF (real data),
 // drawn over the log's images with its own body box and wheel geometry.
 TEST_F(Replay, DrawsTheRobotAUrdfDescribes) {

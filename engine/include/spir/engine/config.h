@@ -44,9 +44,12 @@ std::string readConfigFile(const std::filesystem::path& path);
 
 /// Parses the ROS camera_info YAML layout (image_width, image_height,
 /// camera_matrix, distortion_model, distortion_coefficients,
-/// rectification_matrix, projection_matrix). distortion_model must be
-/// "plumb_bob" (5 coefficients; fewer are zero-filled) or empty/"none" with no
-/// coefficients. `source` names the input in errors.
+/// rectification_matrix, projection_matrix). distortion_model is
+/// "plumb_bob" (up to 5 coefficients, the rest zero-filled),
+/// "rational_polynomial" (up to 8, k1 k2 p1 p2 k3 k4 k5 k6), "equidistant"
+/// (fisheye, up to 4: k1 k2 k3 k4, as image_geometry and cv::fisheye read
+/// them), or empty / "none" with no non-zero coefficient. `source` names
+/// the input in errors.
 CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source);
 CameraModel loadCameraInfo(const std::filesystem::path& path);
 /// camera_info YAML for a model (identity rectification, P = [K | 0]).

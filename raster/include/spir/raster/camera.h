@@ -1,5 +1,7 @@
 #pragma once
-// Pinhole camera with OpenCV "plumb_bob" distortion.
+// Pinhole camera with lens distortion as ROS camera_info names it:
+// "plumb_bob" and "rational_polynomial" (OpenCV's cv::projectPoints with 5
+// and 8 coefficients) and "equidistant" (fisheye, OpenCV's cv::fisheye).
 //
 // Conventions (see SPEC §2):
 //  * Camera frame C: x right, y down, z forward (OpenCV optical frame), metres.
@@ -18,16 +20,46 @@
 
 namespace spir {
 
-/// OpenCV plumb_bob (Brown-Conrady) coefficients, in OpenCV's order.
+/// The lens models, by their camera_info names. On normalised coordinates
+/// (a, b) = (x/z, y/z), r^2 = a^2 + b^2:
+///  * kPlumbBob (Brown-Conrady): radial 1 + k1 r^2 + k2 r^4 + k3 r^6, and the
+///    tangential terms p1, p2;
+///  * kRationalPolynomial: radial (1 + k1 r^2 + k2 r^4 + k3 r^6) /
+///    (1 + k4 r^2 + k5 r^4 + k6 r^6), the same tangential terms;
+///  * kEquidistant (fisheye): theta = atan(r), theta_d = theta (1 + k1 theta^2
+///    + k2 theta^4 + k3 theta^6 + k4 theta^8), (a, b) scaled by theta_d / r;
+///    k5, k6, p1, p2 unused. Never the identity, even with every k zero.
+enum class DistortionModel { kPlumbBob, kRationalPolynomial, kEquidistant };
+
+/// camera_info's name of a model: "plumb_bob", "rational_polynomial",
+/// "equidistant".
+const char* toString(DistortionModel model);
+
+/// Distortion coefficients by name (OpenCV's order is k1 k2 p1 p2 k3 k4 k5 k6
+/// for the first two models, k1 k2 k3 k4 for the fisheye).
 struct Distortion {
   double k1 = 0.0;
   double k2 = 0.0;
   double p1 = 0.0;
   double p2 = 0.0;
   double k3 = 0.0;
+  double k4 = 0.0;
+  double k5 = 0.0;
+  double k6 = 0.0;
+  DistortionModel model = DistortionModel::kPlumbBob;
 
-  bool isZero() const { return k1 == 0.0 && k2 == 0.0 && p1 == 0.0 && p2 == 0.0 && k3 == 0.0; }
+  /// True when distortion is the identity map: a plumb-bob or rational model
+  /// with every coefficient zero.
+  bool isZero() const {
+    return model != DistortionModel::kEquidistant && k1 == 0.0 && k2 == 0.0 && p1 == 0.0 &&
+           p2 == 0.0 && k3 == 0.0 && k4 == 0.0 && k5 == 0.0 && k6 == 0.0;
+  }
   friend bool operator==(const Distortion&, const Distortion&) = default;
+
+  static Distortion plumbBob(double k1, double k2, double p1, double p2, double k3 = 0.0);
+  static Distortion rationalPolynomial(double k1, double k2, double p1, double p2, double k3,
+                                       double k4, double k5, double k6);
+  static Distortion equidistant(double k1, double k2, double k3, double k4);
 };
 
 /// Axis-aligned rectangle in continuous pixel coordinates: x, y is the outer
@@ -90,8 +122,9 @@ class CameraModel {
 
   /// Projects the eight corners of `box` (given in a frame B, metres) placed
   /// in C by camera_T_box; a corner counts as in front when its depth
-  /// exceeds min_depth. With distortion the box's edges may bulge beyond the
-  /// corners' bounds: callers add their own margin.
+  /// exceeds min_depth. With distortion, points along the twelve edges are
+  /// projected too (the edges bend outwards), so the bounds are tight to a
+  /// fraction of a pixel for a box in front of the camera.
   BoxProjection projectBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& camera_T_box,
                            double min_depth = 1e-6) const;
 
@@ -101,6 +134,8 @@ class CameraModel {
   /// Normalised coordinates (x/z, y/z) to distorted normalised coordinates.
   Eigen::Vector2d distort(const Eigen::Vector2d& normalised) const;
   /// Inverse of distort(), by Newton iteration (exact for no distortion).
+  /// For the fisheye, distorted radii beyond the lens's reach (theta_d past
+  /// its maximum below 90 degrees) come back at that maximum.
   Eigen::Vector2d undistort(const Eigen::Vector2d& distorted) const;
 
   /// True when the pixel lies within the image, shrunk by margin pixels.
