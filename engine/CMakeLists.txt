@@ -5,6 +5,7 @@ add_library(spir_engine
   src/engine.cpp
   src/frame_source.cpp
   src/guide_lines.cpp
+  src/hud.cpp
   src/image_cache.cpp
   src/jpeg.cpp
   src/link_model.cpp

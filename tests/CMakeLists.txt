@@ -45,6 +45,7 @@ spir_add_test_suite(spir_engine_tests
   engine/engine_test.cpp
   engine/frame_source_test.cpp
   engine/guide_lines_test.cpp
+  engine/hud_test.cpp
   engine/jpeg_test.cpp
   engine/link_model_test.cpp
   engine/pose_history_test.cpp

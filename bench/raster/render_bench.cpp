@@ -185,7 +185,7 @@ struct ComposeScene {
   spir::LineLayer lines;
   cv::Mat background;
   cv::Mat out;
-  spir::HudInfo hud{1.9, 0.5, 1.9, 1.6, "paper-spir", false};
+  spir::HudText hud{"background 1.9 s old   pose 0.50 s old   zoom 1.60x", "paper-spir", "", "", ""};
   spir::PixelRect crop;
 
   ComposeScene(int w, int h)

@@ -345,7 +345,8 @@ void Engine::plan(StationTime now, FrameWork& work) {
   hud.predicted = info.prediction != PredictionMode::kOff;
   hud.prediction_horizon = info.horizon.count();
   noticeFarFuture(now, hud);
-  info.stale = compositor_.stale(hud);
+  info.stale = isStale(hud, settings_.stale);
+  writeHudText(hud, settings_.stale, work.hud_text);
 }
 
 void Engine::noticeFarFuture(StationTime now, HudInfo& hud) {
@@ -382,9 +383,7 @@ bool Engine::fetch(FrameWork& work) const {
   work.info.zoom.reset();
   work.info.origin_px.reset();
   work.info.stale = true;
-  frame.setTo(cv::Scalar::all(40));
-  cv::putText(frame, work.waiting, {frame.cols / 20, frame.rows / 2}, cv::FONT_HERSHEY_SIMPLEX,
-              std::max(0.5, frame.rows / 700.0), cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
+  paintWaitingScreen(work.waiting, frame);
   return false;
 }
 
@@ -421,7 +420,8 @@ void Engine::finish(FrameWork& work) const {
       mergeGhost(work.ghost_layer, g.downscale,
                  {g.style == GhostStyle::kOutline, g.opacity, g.colour, g.tint}, work.robot_layer);
     }
-    compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud : nullptr, frame);
+    compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud_text : nullptr,
+                        frame);
   }
   if (work.target && work.target->type() == CV_8UC4) {
     cv::cvtColor(frame, *work.target, cv::COLOR_BGR2BGRA);

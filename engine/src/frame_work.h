@@ -31,6 +31,7 @@ struct FrameWork {
   Pose3 camera_T_robot = Pose3::Identity();
   Pose3 camera_T_ghost = Pose3::Identity();
   HudInfo hud;
+  HudText hud_text;  // hud worded, for the compositor
   // prepare()
   DecodedImage background;
   // cast() and finish()

@@ -19,39 +19,36 @@ inline cv::Vec3b over(const cv::Vec3b& top, float alpha, const cv::Vec3b& under)
                    static_cast<uchar>(top[2] * alpha + under[2] * keep + 0.5f));
 }
 
-void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
+}  // namespace
+
+void paintHud(const HudText& hud, cv::Mat& image) {
   const double scale = std::max(0.4, image.rows / 900.0);
   const int thickness = std::max(1, static_cast<int>(scale * 1.5));
   const int line = static_cast<int>(26 * scale);
-  char text[160];
-  if (hud.predicted) {
-    std::snprintf(text, sizeof text,
-                  "background %.1f s old   pose %.2f s old, predicted +%.2f s   zoom %.2fx",
-                  hud.background_age, hud.pose_age, hud.prediction_horizon, hud.zoom);
-  } else {
-    std::snprintf(text, sizeof text, "background %.1f s old   pose %.2f s old   zoom %.2fx",
-                  hud.background_age, hud.pose_age, hud.zoom);
+  const int top_lines = (hud.status.empty() ? 0 : 1) + (hud.label.empty() ? 0 : 1);
+  if (top_lines > 0) {
+    // Clipped to the image: a 16-row output is smaller than the text band.
+    const cv::Rect box(0, 0, image.cols, std::min(image.rows, line * top_lines + line / 3));
+    cv::Mat band = image(box);
+    band *= 0.45;  // darken behind the text
   }
-  // Clipped to the image: a 16-row output is smaller than the text band.
-  const cv::Rect box(0, 0, image.cols,
-                     std::min(image.rows, line * (hud.link.empty() ? 1 : 2) + line / 3));
-  cv::Mat band = image(box);
-  band *= 0.45;  // darken behind the text
-  cv::putText(image, text, {line / 3, line}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale,
-              cv::Scalar(255, 255, 255), thickness, cv::LINE_AA);
-  if (!hud.link.empty()) {
-    cv::putText(image, hud.link, {line / 3, 2 * line}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale,
-                cv::Scalar(220, 220, 220), thickness, cv::LINE_AA);
+  int y = line;
+  for (const std::string* text : {&hud.status, &hud.label}) {
+    if (text->empty()) continue;
+    cv::putText(image, *text, {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * scale,
+                text == &hud.status ? cv::Scalar(255, 255, 255) : cv::Scalar(220, 220, 220),
+                thickness, cv::LINE_AA);
+    y += line;
   }
-  int y = image.rows - line / 2;
-  if (stale) {
-    cv::putText(image, "STALE", {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX, 1.6 * scale,
+  y = image.rows - line / 2;
+  if (!hud.alarm.empty()) {
+    cv::putText(image, hud.alarm, {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX, 1.6 * scale,
                 cv::Scalar(0, 0, 255), thickness * 3, cv::LINE_AA);
-    y -= static_cast<int>(2 * line);
+    y -= 2 * line;
   }
-  if (hud.fallback) {
-    cv::putText(image, "robot may be out of view", {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX,
-                0.8 * scale, cv::Scalar(0, 200, 255), thickness, cv::LINE_AA);
+  if (!hud.warning.empty()) {
+    cv::putText(image, hud.warning, {line / 3, y}, cv::FONT_HERSHEY_SIMPLEX, 0.8 * scale,
+                cv::Scalar(0, 200, 255), thickness, cv::LINE_AA);
     y -= line;
   }
   if (!hud.notice.empty()) {
@@ -60,10 +57,15 @@ void drawHud(cv::Mat& image, const HudInfo& hud, bool stale) {
   }
 }
 
-}  // namespace
+void paintWaitingScreen(std::string_view message, cv::Mat& image) {
+  image.setTo(cv::Scalar::all(40));
+  cv::putText(image, std::string(message), {image.cols / 20, image.rows / 2},
+              cv::FONT_HERSHEY_SIMPLEX, std::max(0.5, image.rows / 700.0),
+              cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
+}
 
 void Compositor::compose(const cv::Mat& background, const PixelRect& crop, const RobotLayer* robot,
-                         const LineLayer* lines, const HudInfo* hud, cv::Mat& out) {
+                         const LineLayer* lines, const HudText* hud, cv::Mat& out) {
   if (out.empty()) throw std::invalid_argument("Compositor: give the output size (a sized buffer)");
   if (out.type() != CV_8UC3 && out.type() != CV_8UC4) {
     throw std::invalid_argument("Compositor: the output must be CV_8UC3 or CV_8UC4");
@@ -85,7 +87,7 @@ void Compositor::resample(const cv::Mat& background, const PixelRect& crop, cv::
   detail::resampleBilinear(background, crop, settings_.border, out);
 }
 
-void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const HudInfo* hud,
+void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const HudText* hud,
                          cv::Mat& out) const {
   if (out.empty() || out.type() != CV_8UC3) {
     throw std::invalid_argument("Compositor: overlay needs a CV_8UC3 image");
@@ -150,7 +152,7 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
       pixel[x] = c;
     }
   }
-  if (hud && settings_.show_hud) drawHud(out, *hud, stale(*hud));
+  if (hud && settings_.show_hud) paintHud(*hud, out);
 }
 
 namespace {

@@ -15,7 +15,13 @@ PixelRect letterboxCrop(cv::Size image, cv::Size output) {
 void drawFrontView(const Compositor& compositor, const cv::Mat& image, const HudInfo& hud,
                    cv::Mat& out) {
   compositor.resample(image, letterboxCrop(image.size(), out.size()), out);
-  compositor.overlay(nullptr, nullptr, &hud, out);
+  HudText text;
+  writeHudText(hud, StaleLimits{}, text);
+  compositor.overlay(nullptr, nullptr, &text, out);
+}
+
+void drawFrontWaiting(cv::Mat& out) {
+  paintWaitingScreen("waiting for the front camera", out);
 }
 
 bool parseSize(const std::string& text, int& width, int& height) {

@@ -498,10 +498,7 @@ class Run {
   void renderFront(StationTime now, cv::Mat& out) {
     if (out.empty()) out.create(options_.height, options_.width, CV_8UC3);
     if (front_image_.empty()) {
-      out.setTo(cv::Scalar::all(40));
-      cv::putText(out, "waiting for the front camera", {out.cols / 20, out.rows / 2},
-                  cv::FONT_HERSHEY_SIMPLEX, std::max(0.5, out.rows / 700.0),
-                  cv::Scalar(220, 220, 220), 2, cv::LINE_AA);
+      drawFrontWaiting(out);
       return;
     }
     front_crop_ = letterboxCrop(front_image_.size(), out.size());

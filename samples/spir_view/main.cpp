@@ -295,7 +295,7 @@ int main(int argc, char** argv) {
       if (!source.running()) source.stop();  // a source that died: rethrow why
       if (condition == 'A') {
         if (front_image.empty()) {
-          view.setTo(cv::Scalar::all(40));
+          spir::samples::drawFrontWaiting(view);
         } else {
           spir::HudInfo hud;
           hud.background_age = toSeconds(spir::robotTime(t)) - toSeconds(front_stamp);

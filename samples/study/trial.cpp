@@ -43,7 +43,7 @@ struct FrontScreen {
   }
   void draw(double now, const std::string& label, cv::Mat& out) const {
     if (!stamp || image.empty()) {
-      out.setTo(cv::Scalar::all(40));
+      samples::drawFrontWaiting(out);
       return;
     }
     HudInfo hud;
@@ -329,7 +329,7 @@ void TrialRun::displayFrame(double now) {
     display.front_stamp = screen_.stamp;
     display.front_world_T_robot = screen_.world_T_robot;
     display.stale = !screen_.stamp ||
-                    now - toSeconds(*screen_.stamp) > CompositorSettings{}.image_stale_after;
+                    now - toSeconds(*screen_.stamp) > StaleLimits{}.image_after;
   }
   if (pixels_) display.image = &frame_;
   ++out_.frames;

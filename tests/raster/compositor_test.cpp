@@ -203,23 +203,59 @@ TEST(Compositor, GhostOutlineIsItsSilhouetteOnly) {
   EXPECT_THROW(mergeGhost(scene.ghost, 1, {}, scene.robot), std::invalid_argument);  // too small
 }
 
-TEST(Compositor, HudShowsThePredictionHorizon) {
+// The HUD paints text where each part belongs: the status and label in a
+// darkened band at the top, the alarm in red at the bottom, the warning
+// above it; nothing elsewhere.
+TEST(Compositor, HudPaintsEachPartInItsPlace) {
   const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
   Compositor compositor;
-  HudInfo plain{5.5, 0.4, 2.0, 1.8, "paper-spir", false};
-  HudInfo predicted = plain;
-  predicted.predicted = true;
-  predicted.prediction_horizon = 0.52;
-  cv::Mat a(480, 640, CV_8UC3);
-  cv::Mat b(480, 640, CV_8UC3);
-  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &plain, a);
-  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &predicted, b);
-  cv::Mat diff;
-  cv::absdiff(a, b, diff);
-  cv::Mat grey;
-  cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
-  EXPECT_GT(cv::countNonZero(grey(cv::Rect(0, 0, 640, 40))), 50);  // the top line's text
-  EXPECT_EQ(cv::countNonZero(grey(cv::Rect(0, 60, 640, 420))), 0);
+  const auto composed = [&](const HudText& hud) {
+    cv::Mat out(480, 640, CV_8UC3);
+    compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &hud, out);
+    return out;
+  };
+  const auto changed = [](const cv::Mat& a, const cv::Mat& b, const cv::Rect& where) {
+    cv::Mat diff, grey;
+    cv::absdiff(a(where), b(where), diff);
+    cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
+    return cv::countNonZero(grey);
+  };
+  const auto red = [](const cv::Mat& image) {
+    cv::Mat mask;
+    cv::inRange(image, cv::Scalar(0, 0, 200), cv::Scalar(60, 60, 255), mask);
+    return cv::countNonZero(mask);
+  };
+  const HudText status{"background 5.5 s old   pose 0.40 s old   zoom 1.80x", "paper-spir", "", "",
+                       ""};
+  HudText longer = status;
+  longer.status = "background 5.5 s old   pose 0.40 s old, predicted +0.52 s   zoom 1.80x";
+  HudText alarmed = status;
+  alarmed.alarm = "STALE";
+  HudText warned = status;
+  warned.warning = "robot may be out of view";
+  const cv::Mat plain = composed(status);
+  // The band is darkened behind the text: 90 * 0.45 = 40.
+  EXPECT_EQ(plain.at<cv::Vec3b>(28, 635), cv::Vec3b(40, 40, 40));
+  EXPECT_EQ(plain.at<cv::Vec3b>(200, 320), cv::Vec3b(90, 90, 90));
+  EXPECT_GT(changed(plain, composed(longer), {0, 0, 640, 30}), 50);  // the top line's text
+  EXPECT_EQ(changed(plain, composed(longer), {0, 40, 640, 440}), 0);
+  EXPECT_EQ(red(plain), 0);
+  EXPECT_GT(red(composed(alarmed)), 200);  // the red STALE banner
+  EXPECT_EQ(changed(plain, composed(alarmed), {0, 0, 640, 400}), 0);
+  EXPECT_GT(changed(plain, composed(warned), {0, 400, 640, 80}), 50);
+  // An empty HUD paints nothing at all.
+  EXPECT_EQ(changed(background, composed(HudText{}), {0, 0, 640, 480}), 0);
+}
+
+TEST(Compositor, WaitingScreenSaysWhatIsMissing) {
+  cv::Mat screen(240, 320, CV_8UC3, cv::Scalar(0, 128, 255));
+  paintWaitingScreen("waiting for images", screen);
+  EXPECT_EQ(screen.size(), cv::Size(320, 240));
+  EXPECT_EQ(screen.at<cv::Vec3b>(10, 10), cv::Vec3b(40, 40, 40));
+  cv::Mat text;
+  cv::inRange(screen, cv::Scalar(100, 100, 100), cv::Scalar(255, 255, 255), text);
+  EXPECT_GT(cv::countNonZero(text(cv::Rect(0, 100, 320, 40))), 50);  // the message, mid-height
+  EXPECT_EQ(cv::countNonZero(text(cv::Rect(0, 0, 320, 80))), 0);
 }
 
 TEST(Compositor, WritesIntoTheCallersBufferBgrOrBgra) {
@@ -239,30 +275,6 @@ TEST(Compositor, WritesIntoTheCallersBufferBgrOrBgra) {
   EXPECT_THROW(
       compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, nullptr, wrong),
       std::invalid_argument);
-}
-
-TEST(Compositor, StaleDataIsFlaggedOnScreen) {
-  const cv::Mat background(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
-  Compositor compositor;
-  HudInfo fresh{5.5, 0.4, 2.0, 1.8, "paper-spir", false};  // an old background is normal
-  HudInfo old = fresh;
-  old.newest_image_age = 7.5;  // but no image for 7.5 s is not
-  HudInfo frozen = fresh;
-  frozen.pose_age = 2.0;
-  EXPECT_FALSE(compositor.stale(fresh));
-  EXPECT_TRUE(compositor.stale(old));
-  EXPECT_TRUE(compositor.stale(frozen));
-  cv::Mat a(480, 640, CV_8UC3);
-  cv::Mat b(480, 640, CV_8UC3);
-  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &fresh, a);
-  compositor.compose(background, {-0.5, -0.5, 640, 480}, nullptr, nullptr, &old, b);
-  const auto red = [](const cv::Mat& image) {
-    cv::Mat mask;
-    cv::inRange(image, cv::Scalar(0, 0, 200), cv::Scalar(60, 60, 255), mask);
-    return cv::countNonZero(mask);
-  };
-  EXPECT_EQ(red(a), 0);
-  EXPECT_GT(red(b), 200);  // the red STALE banner
 }
 
 // The whole raster path on a fixed scene: textured ground, the built-in UGV
@@ -317,7 +329,8 @@ TEST(Compositor, GoldenUgvComposite) {
     polylines.push_back(arc);
   }
   drawLines(camera, robot_T_camera.inverse(), polylines, lines);
-  HudInfo hud{1.9, 0.5, 1.9, 1.33, "paper-spir  images 12  rejected 0", false};
+  const HudText hud{"background 1.9 s old   pose 0.50 s old   zoom 1.33x",
+                    "paper-spir  images 12  rejected 0", "", "", ""};
   cv::Mat out(480, 640, CV_8UC3);
   Compositor compositor;
   compositor.compose(background, crop, &robot, &lines, &hud, out);

@@ -456,21 +456,21 @@ class LinkFaults : public Replay {
   }
 
   // The HUD says STALE exactly when the documented thresholds say so
-  // (CompositorSettings: pose older than 1.5 s, newest image older than 6 s).
+  // (StaleLimits: pose older than 1.5 s, newest image older than 6 s).
   static void expectStaleFollowsTheThresholds(const Result& r) {
-    const CompositorSettings thresholds;
+    const StaleLimits thresholds;
     int checked = 0;
     for (const auto& row : r.rows) {
       if (row.at("record_id").empty()) continue;
       const double t = at(row, "t");
       const double pose_age = t - at(row, "pose_stamp");
       const double image_age = t - at(row, "newest_image_stamp");
-      if (std::abs(pose_age - thresholds.pose_stale_after) < 1e-3 ||
-          std::abs(image_age - thresholds.image_stale_after) < 1e-3) {
+      if (std::abs(pose_age - thresholds.pose_after) < 1e-3 ||
+          std::abs(image_age - thresholds.image_after) < 1e-3) {
         continue;  // on the threshold, to the CSV's 4 decimals
       }
       const bool expected =
-          pose_age > thresholds.pose_stale_after || image_age > thresholds.image_stale_after;
+          pose_age > thresholds.pose_after || image_age > thresholds.image_after;
       EXPECT_EQ(row.at("stale") == "1", expected) << "t " << t;
       ++checked;
     }
@@ -510,7 +510,7 @@ TEST_F(LinkFaults, OutageGoesStaleOnTimeAndRecovers) {
     if (!pose_back && !row.at("pose_stamp").empty() && at(row, "pose_stamp") >= 25.0) pose_back = t;
   }
   ASSERT_TRUE(first_stale && pose_back && last_stale);
-  const double threshold = CompositorSettings{}.pose_stale_after;
+  const double threshold = StaleLimits{}.pose_after;
   EXPECT_GT(*first_stale - last_before, threshold);
   EXPECT_LE(*first_stale - last_before, threshold + kFrame + 1e-6);
   EXPECT_LE(*pose_back, 25.0 + 0.02 + 0.5 + kFrame + 1e-6);

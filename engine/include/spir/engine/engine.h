@@ -27,6 +27,7 @@
 #include "spir/engine/command.h"
 #include "spir/engine/config.h"
 #include "spir/engine/guide_lines.h"
+#include "spir/engine/hud.h"
 #include "spir/engine/pose_history.h"
 #include "spir/engine/prediction.h"
 #include "spir/engine/record_store.h"
@@ -97,6 +98,7 @@ struct EngineSettings {
   PoseHistory::Options poses;
   CommandHistory::Options commands;
   CompositorSettings compositor;
+  StaleLimits stale;          ///< when the HUD says STALE (hud.h)
   ClockOffset clock;          ///< robot = station + offset
   Seconds uplink_delay{0.0};  ///< a command's trip from the station to the robot
   ViewSettings view;          ///< the initial view
@@ -120,9 +122,8 @@ struct FrameInfo {
   std::optional<Eigen::Vector2d> origin_px;  ///< R's origin in the output image
   cv::Rect robot_bbox;   ///< bounding box of the robot's drawn pixels (alpha > 0.5)
   int robot_pixels = 0;  ///< pixels with alpha > 0.5
-  /// The HUD's STALE: the newest pose older than pose_stale_after or the
-  /// newest image older than image_stale_after (CompositorSettings), at the
-  /// display time in robot time.
+  /// The HUD's STALE: the newest pose or the newest image older than its
+  /// limit (EngineSettings::stale, hud.h), at the display time in robot time.
   bool stale = false;
   RobotTime newest_image_stamp;  ///< of the newest stored image (with a background)
   double render_ms = 0.0;

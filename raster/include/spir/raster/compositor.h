@@ -17,23 +17,32 @@
 #include <opencv2/core/mat.hpp>
 
 #include <string>
+#include <string_view>
+#include <string_view>
 
 namespace spir {
 
 /// What the HUD shows. Ages in seconds.
-struct HudInfo {
-  double background_age = 0.0;    ///< display time minus the background's capture stamp
-  double pose_age = 0.0;          ///< display time minus the drawn pose's stamp
-  double newest_image_age = 0.0;  ///< display time minus the newest received image's stamp
-  double zoom = 1.0;              ///< the zoom factor s
-  std::string link;               ///< e.g. "paper-spir, 12 images, 0 rejected"
-  bool fallback = false;          ///< the selection found no record with the robot in view
-  /// s the drawn pose was predicted past the newest received state; shown
-  /// when `predicted`.
-  double prediction_horizon = 0.0;
-  bool predicted = false;
-  std::string notice = {};  ///< a warning line above the bottom (e.g. refused stamps); empty: none
+/// The HUD as plain text: a band at the top (status, and a label under it),
+/// and from the bottom up an alarm (large, red), a warning and a notice
+/// (amber). Empty strings are not drawn. raster knows nothing of what the
+/// words mean; the engine (spir/engine/hud.h) or a GUI writes them.
+struct HudText {
+  std::string status;   ///< e.g. "background 2.1 s old   pose 0.50 s old   zoom 2.77x"
+  std::string label;    ///< e.g. "C SPIR | link paper-spir"
+  std::string alarm;    ///< e.g. "STALE"
+  std::string warning;  ///< e.g. "robot may be out of view"
+  std::string notice;   ///< e.g. a count of refused stamps
 };
+
+/// Paints `hud` over `image` (CV_8UC3), darkening the band behind the top
+/// lines; sized to the image's height.
+void paintHud(const HudText& hud, cv::Mat& image);
+
+/// A plain dark screen that says what is missing (e.g. "waiting for
+/// images"), for a view with nothing to show yet. `image` keeps its size and
+/// type (CV_8UC3).
+void paintWaitingScreen(std::string_view message, cv::Mat& image);
 
 /// How a second rendering of a model (e.g. where the robot was last seen) is
 /// laid over the first (see mergeGhost).
@@ -52,14 +61,8 @@ struct GhostLook {
 /// grows to cover them. Pure on its arguments; one thread per `robot`.
 void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, RobotLayer& robot);
 
-/// STALE means the data stopped coming, not that the background is old: SPIR
-/// shows old backgrounds on purpose (over the paper's link they are 2-3 s old
-/// on arrival and kept for metres). The robot's pose and the newest image are
-/// what must keep arriving.
 struct CompositorSettings {
-  cv::Vec3b border{48, 48, 48};    ///< where the crop runs past the image (BGR)
-  double pose_stale_after = 1.5;   ///< s; the paper's poses come every 0.02 s, 0.5 s late
-  double image_stale_after = 6.0;  ///< s; the paper's images come every 1.4 s, 1.9 s late
+  cv::Vec3b border{48, 48, 48};  ///< where the crop runs past the image (BGR)
   bool show_hud = true;
 };
 
@@ -72,7 +75,7 @@ class Compositor {
   /// out must be CV_8UC3 or CV_8UC4 of the output size (it is created as
   /// CV_8UC3 when empty); the layers must match that size.
   void compose(const cv::Mat& background, const PixelRect& crop, const RobotLayer* robot,
-               const LineLayer* lines, const HudInfo* hud, cv::Mat& out);
+               const LineLayer* lines, const HudText* hud, cv::Mat& out);
 
   /// compose() in two steps, for a pipeline that runs them as separate
   /// stages. Both are const and may run on several threads at once (each
@@ -82,14 +85,8 @@ class Compositor {
   void resample(const cv::Mat& background, const PixelRect& crop, cv::Mat& out) const;
   /// overlay(): robot and lines over `out` (CV_8UC3) ordered by depth, then
   /// the HUD. Layers may be null and must have out's size.
-  void overlay(const RobotLayer* robot, const LineLayer* lines, const HudInfo* hud,
+  void overlay(const RobotLayer* robot, const LineLayer* lines, const HudText* hud,
                cv::Mat& out) const;
-
-  /// True when the HUD would show STALE for these ages.
-  bool stale(const HudInfo& hud) const {
-    return hud.pose_age > settings_.pose_stale_after ||
-           hud.newest_image_age > settings_.image_stale_after;
-  }
 
  private:
   CompositorSettings settings_;
