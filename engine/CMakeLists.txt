@@ -7,6 +7,7 @@ add_library(spir_engine
   src/guide_lines.cpp
   src/hud.cpp
   src/image_cache.cpp
+  src/kinematics.cpp
   src/jpeg.cpp
   src/link_model.cpp
   src/link_scenario.cpp

@@ -15,16 +15,6 @@
 
 namespace spir {
 
-std::pair<double, double> ackermannWheelAngles(const Kinematics& kinematics, double steering) {
-  if (kinematics.type != DriveType::kAckermann) return {0.0, 0.0};
-  const CentreOfRotation c =
-      ackermannCentre(kinematics.wheelbase,
-                      std::clamp(steering, -kinematics.max_steering, kinematics.max_steering));
-  if (c.straight) return {0.0, 0.0};
-  const double half = 0.5 * kinematics.track;
-  return {std::atan(kinematics.wheelbase / (c.radius - half)),
-          std::atan(kinematics.wheelbase / (c.radius + half))};
-}
 
 namespace {
 

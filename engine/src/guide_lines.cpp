@@ -8,34 +8,6 @@
 
 namespace spir {
 
-CentreOfRotation ackermannCentre(double wheelbase, double steering) {
-  CentreOfRotation c;
-  const double t = std::tan(steering);
-  if (std::abs(t) < 1e-9) return c;
-  c.straight = false;
-  c.radius = wheelbase / t;
-  c.point_R = {0.0, c.radius};
-  return c;
-}
-
-CentreOfRotation skidSteerCentre(double speed, double yaw_rate) {
-  CentreOfRotation c;
-  if (std::abs(yaw_rate) < 1e-9) return c;
-  const double radius = speed / yaw_rate;
-  if (std::abs(radius) > 1e6) return c;
-  c.straight = false;
-  c.radius = radius;
-  c.point_R = {0.0, radius};
-  return c;
-}
-
-CentreOfRotation centreOfRotation(const Kinematics& kinematics, const RobotState& state) {
-  if (kinematics.type == DriveType::kSkidSteer) {
-    return skidSteerCentre(state.speed, state.yaw_rate);
-  }
-  const double limit = kinematics.max_steering;
-  return ackermannCentre(kinematics.wheelbase, std::clamp(state.steering, -limit, limit));
-}
 
 Eigen::Vector2d wheelPosition(const Kinematics& kinematics, Wheel wheel) {
   const bool front = wheel == Wheel::kFrontLeft || wheel == Wheel::kFrontRight;

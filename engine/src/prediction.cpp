@@ -25,31 +25,6 @@ std::optional<PredictionMode> predictionModeFromString(std::string_view name) {
   return std::nullopt;
 }
 
-DriveInputs inputsOf(const Kinematics& kinematics, const RobotState& state) {
-  return {state.speed, kinematics.type == DriveType::kSkidSteer ? state.yaw_rate : state.steering};
-}
-
-double turnRate(const Kinematics& kinematics, const DriveInputs& inputs) {
-  if (kinematics.type == DriveType::kSkidSteer) return inputs.steering;
-  return inputs.speed * std::tan(inputs.steering) / kinematics.wheelbase;
-}
-
-DriveInputs respond(const Kinematics& kinematics, const Dynamics& dynamics,
-                    const DriveInputs& current, const DriveInputs& target, double dt) {
-  DriveInputs next = current;
-  const double lag =
-      dynamics.speed_time_constant > 0.0 ? 1.0 - std::exp(-dt / dynamics.speed_time_constant) : 1.0;
-  const double dv = dynamics.max_acceleration * dt;
-  next.speed += std::clamp((target.speed - current.speed) * lag, -dv, dv);
-  double goal = target.steering;
-  if (kinematics.type == DriveType::kAckermann) {
-    goal = std::clamp(goal, -kinematics.max_steering, kinematics.max_steering);
-  }
-  const double ds = dynamics.max_steering_rate * dt;
-  next.steering += std::clamp(goal - current.steering, -ds, ds);
-  return next;
-}
-
 namespace {
 
 // A planar motion relative to a start frame: position and heading.

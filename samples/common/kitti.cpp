@@ -1,5 +1,7 @@
 #include "kitti.h"
 
+#include <spir/engine/kinematics.h>
+
 #include <spir/engine/jpeg.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -174,10 +176,9 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
     const double dt = times[b] - times[a];
     states[i].speed = step.translation().x() / dt;
     states[i].yaw_rate = std::atan2(step.linear()(1, 0), step.linear()(0, 0)) / dt;
-    states[i].steering =
-        std::abs(states[i].speed) > 0.5
-            ? std::atan(robot.kinematics.wheelbase * states[i].yaw_rate / states[i].speed)
-            : 0.0;
+    // Below walking pace the angle is noise over a near-zero step.
+    states[i].steering = bicycleSteering(robot.kinematics.wheelbase, states[i].speed,
+                                         states[i].yaw_rate, 0.5);
     if (i > 0) {
       result.length += (states[i].world_T_robot.translation() -
                         states[i - 1].world_T_robot.translation()).norm();

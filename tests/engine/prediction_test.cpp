@@ -245,5 +245,24 @@ TEST(CommandHistory, WindowStartsWithTheCommandInForceAndIsBounded) {
   EXPECT_THROW(CommandHistory(CommandHistory::Options{0, 1.0, 1.0}), std::invalid_argument);
 }
 
+// The bicycle model both ways: the angle that makes a yaw rate makes it.
+TEST(Kinematics, BicycleSteeringInvertsTheTurnRate) {
+  const Kinematics k{DriveType::kAckermann, 1.2, 0.6, 0.6};
+  for (double v : {0.5, 1.0, -0.8, 3.0}) {
+    for (double omega : {0.0, 0.1, -0.4}) {
+      const double steering = bicycleSteering(k.wheelbase, v, omega);
+      EXPECT_NEAR(turnRate(k, {v, steering}), omega, 1e-12) << v << " " << omega;
+    }
+  }
+  EXPECT_EQ(bicycleSteering(k.wheelbase, 0.0, 0.3), 0.0);  // not defined at rest
+  EXPECT_EQ(bicycleSteering(k.wheelbase, 0.4, 0.3, 0.5), 0.0);
+  // The steered wheels: the inner one turns more, and a straight line or a
+  // skid-steer robot turns none.
+  const auto [left, right] = ackermannWheelAngles(k, 0.3);
+  EXPECT_GT(left, 0.3);
+  EXPECT_LT(right, 0.3);
+  EXPECT_NEAR(std::tan(left), k.wheelbase / (k.wheelbase / std::tan(0.3) - 0.3), 1e-12);
+}
+
 }  // namespace
 }  // namespace spir

@@ -28,6 +28,7 @@
 #include "spir/engine/config.h"
 #include "spir/engine/guide_lines.h"
 #include "spir/engine/hud.h"
+#include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
 #include "spir/engine/prediction.h"
 #include "spir/engine/record_store.h"
@@ -238,9 +239,5 @@ RobotModel robotModelFor(const RobotDescription& robot);
 /// Throws ConfigError or MeshError naming the file.
 RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base);
 
-/// Per-wheel steering angles (left, right) of an Ackermann robot for a
-/// bicycle-model angle: atan(L / (R -+ track / 2)); zero when straight or
-/// skid-steer.
-std::pair<double, double> ackermannWheelAngles(const Kinematics& kinematics, double steering);
 
 }  // namespace spir

@@ -12,6 +12,7 @@
 // All functions are pure and thread-safe.
 
 #include "spir/engine/config.h"
+#include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
 
 #include <Eigen/Core>
@@ -21,23 +22,6 @@
 
 namespace spir {
 
-struct CentreOfRotation {
-  bool straight = true;  ///< driving straight: no finite centre
-  /// Signed turning radius at R's origin (m; > 0 turning left). 0: turning on
-  /// the spot (skid-steer). Meaningless when straight.
-  double radius = 0.0;
-  Eigen::Vector2d point_R = Eigen::Vector2d::Zero();  ///< (0, radius) in R
-};
-
-/// Bicycle model: R = L / tan(delta); straight when |tan(delta)| < 1e-9.
-CentreOfRotation ackermannCentre(double wheelbase, double steering);
-/// Skid-steer: R = v / omega; straight when |omega| < 1e-9 (or R > 1e6 m);
-/// radius 0 when turning on the spot (v = 0, omega != 0).
-CentreOfRotation skidSteerCentre(double speed, double yaw_rate);
-/// The centre for the robot's drive type and state (steering for Ackermann,
-/// speed and yaw rate for skid-steer). Steering is clamped to the kinematic
-/// limit.
-CentreOfRotation centreOfRotation(const Kinematics& kinematics, const RobotState& state);
 
 enum class GuideKind {
   kAxleExtension,  ///< (a) through the wheel centre along its axle, to the centre

@@ -27,6 +27,7 @@
 
 #include "spir/engine/command.h"
 #include "spir/engine/config.h"
+#include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
 
 #include <optional>
@@ -44,25 +45,6 @@ struct PredictionSettings {
   Seconds max_horizon{2.0};  ///< s, >= 0
 };
 
-/// The two inputs a controller tracks. steering: the bicycle-model angle (rad)
-/// for Ackermann robots, the yaw rate (rad/s) for skid-steer ones.
-struct DriveInputs {
-  double speed = 0.0;
-  double steering = 0.0;
-};
-
-/// The reported inputs of a state (steering or yaw rate, by drive type).
-DriveInputs inputsOf(const Kinematics& kinematics, const RobotState& state);
-/// The yaw rate (rad/s) the inputs make.
-double turnRate(const Kinematics& kinematics, const DriveInputs& inputs);
-/// One controller tick of `dt` s: the inputs moved towards `target` by the
-/// response model; an Ackermann angle is kept within max_steering.
-DriveInputs respond(const Kinematics& kinematics, const Dynamics& dynamics,
-                    const DriveInputs& current, const DriveInputs& target, double dt);
-/// The pose after driving `distance` m along an arc that turns the heading by
-/// `turn` rad (exact; a straight line when turn = 0, on the spot when
-/// distance = 0), in the pose's own ground plane.
-Pose3 advanceArc(const Pose3& world_T_robot, double distance, double turn);
 
 /// How the operator's commands reach the robot.
 struct CommandTiming {
