@@ -64,6 +64,45 @@ TEST(Lines, PixelsLieOnTheAnalyticProjection) {
   expectAllPixelsNear(layer, pa, pb, 0.5 * style.width_px + 1.0);
 }
 
+// Through a fisheye a straight 3D line is a curve: drawn column by column, it
+// follows the lens's projection of the line, not the chord between its ends.
+TEST(Lines, AStraightLineBendsThroughAFisheye) {
+  const CameraModel fisheye(640, 480, 260.0, 260.5, 319.5, 239.5,
+                            Distortion::equidistant(-0.013, 0.0021, -0.0008, 0.0001));
+  LineLayer layer;
+  layer.clear(640, 480);
+  // A line across the view 2 m ahead and 1 m up: 90 degrees wide.
+  const Eigen::Vector3d a(-2.0, -1.0, 2.0);
+  const Eigen::Vector3d b(2.0, -1.0, 2.0);
+  LineStyle style;
+  style.width_px = 3.0f;
+  drawLines(fisheye, kIdentity, {line({a, b}, style)}, layer);
+  const Eigen::Vector2d pa = *fisheye.project(a);
+  const Eigen::Vector2d pb = *fisheye.project(b);
+  const Eigen::Vector2d pm = *fisheye.project(0.5 * (a + b));
+  ASSERT_GT(std::abs(pm.y() - 0.5 * (pa.y() + pb.y())), 20.0);  // the lens bends it this much
+  int columns = 0;
+  for (int x = static_cast<int>(pa.x()) + 5; x < static_cast<int>(pb.x()) - 5; x += 7) {
+    // Where the lens puts the line in this column: the 3D point whose
+    // projection has this x (bisection along the line).
+    double lo = 0.0, hi = 1.0;
+    for (int i = 0; i < 60; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (fisheye.project(a + mid * (b - a))->x() < x ? lo : hi) = mid;
+    }
+    const double expected_y = fisheye.project(a + lo * (b - a))->y();
+    double sum = 0.0, weighted = 0.0;
+    for (int y = 0; y < 480; ++y) {
+      sum += layer.alpha.at<float>(y, x);
+      weighted += layer.alpha.at<float>(y, x) * y;
+    }
+    ASSERT_GT(sum, 0.0) << "column " << x;
+    EXPECT_NEAR(weighted / sum, expected_y, 0.3) << "column " << x;
+    ++columns;
+  }
+  EXPECT_GT(columns, 40);
+}
+
 TEST(Lines, DepthIsPerspectiveCorrect) {
   LineLayer layer;
   layer.clear(320, 240);
