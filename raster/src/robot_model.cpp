@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 
 namespace spir {
 
@@ -105,7 +106,13 @@ PartRole roleOf(const std::string& link) {
 
 }  // namespace
 
-RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options) {
+namespace {
+
+// The URDF's text: a regular file within the budget, UTF-8 (TinyXML, under
+// liburdfdom, reads a UTF-8 sequence cut short by the end of the text past
+// its buffer: found by the URDF fuzz target).
+urdf::ModelInterfaceSharedPtr parseUrdfFile(const std::filesystem::path& path,
+                                            const UrdfOptions& options) {
   const std::string what = path.string();
   if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
   if (std::filesystem::file_size(path) > options.max_bytes) {
@@ -114,123 +121,170 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
   }
   std::ifstream in(path, std::ios::binary);
   const std::string xml{std::istreambuf_iterator<char>(in), {}};
-  // TinyXML (under liburdfdom) reads a UTF-8 sequence cut short by the end
-  // of the text past its buffer (found by the URDF fuzz target).
   if (!isWellFormedUtf8(xml, true)) throw MeshError(what + ": not UTF-8 text");
-  const urdf::ModelInterfaceSharedPtr urdf_model = urdf::parseURDF(xml);
-  if (!urdf_model || !urdf_model->getRoot()) throw MeshError(what + ": not a valid URDF");
+  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
+  if (!model || !model->getRoot()) throw MeshError(what + ": not a valid URDF");
+  return model;
+}
 
-  // Every link's pose in the root frame at zero joint positions. A link met
-  // twice closes a cycle (root -> a -> b -> c -> a walked forever).
+// Every link's pose in the root frame at zero joint positions, and the links
+// root first.
+struct LinkTree {
   std::map<std::string, Eigen::Isometry3d> root_T_link;
-  std::vector<urdf::LinkConstSharedPtr> order{urdf_model->getRoot()};
-  root_T_link[order.front()->name] = Eigen::Isometry3d::Identity();
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    for (const urdf::LinkSharedPtr& child : order[i]->child_links) {
-      if (root_T_link.count(child->name)) {
-        // The links own their children: a cycle of them would never be freed.
-        for (auto& [name, link] : urdf_model->links_) {
+  std::vector<urdf::LinkConstSharedPtr> order;
+};
+
+// Walks the tree from the root. A link met twice closes a cycle (root -> a
+// -> b -> c -> a walked forever); the links own their children, so a cycle
+// of them would never be freed: it is broken before the error is thrown.
+LinkTree walkLinks(urdf::ModelInterface& model, const std::string& what, std::size_t max_links) {
+  LinkTree tree;
+  tree.order.push_back(model.getRoot());
+  tree.root_T_link[tree.order.front()->name] = Eigen::Isometry3d::Identity();
+  for (std::size_t i = 0; i < tree.order.size(); ++i) {
+    for (const urdf::LinkSharedPtr& child : tree.order[i]->child_links) {
+      if (tree.root_T_link.count(child->name)) {
+        for (auto& [name, link] : model.links_) {
           link->child_links.clear();
           link->child_joints.clear();
         }
         throw MeshError(what + ": the joints form a cycle at link '" + child->name + "'");
       }
-      if (order.size() >= options.max_links) {
-        throw MeshError(what + ": more than " + std::to_string(options.max_links) + " links");
+      if (tree.order.size() >= max_links) {
+        throw MeshError(what + ": more than " + std::to_string(max_links) + " links");
       }
-      root_T_link[child->name] = root_T_link[order[i]->name] *
-                                 toIsometry(child->parent_joint->parent_to_joint_origin_transform);
-      order.push_back(child);
+      tree.root_T_link[child->name] =
+          tree.root_T_link[tree.order[i]->name] *
+          toIsometry(child->parent_joint->parent_to_joint_origin_transform);
+      tree.order.push_back(child);
     }
   }
-  std::string frame = options.frame_link;
-  if (frame.empty())
-    frame = root_T_link.count("base_footprint") ? "base_footprint" : order.front()->name;
-  if (!root_T_link.count(frame)) throw MeshError(what + ": no link named '" + frame + "'");
-  const Eigen::Isometry3d robot_T_root = root_T_link[frame].inverse();
+  return tree;
+}
 
-  const auto resolve = [&](const std::string& filename, const std::string& link) {
-    const std::string scheme = "package://";
-    if (filename.rfind(scheme, 0) == 0) {
-      const std::string rest = filename.substr(scheme.size());
-      const std::string package = rest.substr(0, rest.find('/'));
-      for (const auto& [name, dir] : options.packages) {
-        if (name == package) return dir / rest.substr(rest.find('/') + 1);
-      }
-      throw MeshError(what + ": link '" + link + "': package '" + package +
-                      "' is not in the search path");
+// R's link: the one asked for, else base_footprint when there is one, else
+// the root. Returns robot_T_root.
+Eigen::Isometry3d robotFrame(const LinkTree& tree, const std::string& asked,
+                             const std::string& what) {
+  std::string frame = asked;
+  if (frame.empty()) {
+    frame = tree.root_T_link.count("base_footprint") ? "base_footprint" : tree.order.front()->name;
+  }
+  const auto it = tree.root_T_link.find(frame);
+  if (it == tree.root_T_link.end()) throw MeshError(what + ": no link named '" + frame + "'");
+  return it->second.inverse();
+}
+
+// A mesh file a visual names: package://NAME/ from the options' search path,
+// file:// as an absolute path, else relative to the URDF.
+std::filesystem::path resolveMeshFile(const std::string& filename, const std::string& link,
+                                      const std::filesystem::path& urdf,
+                                      const UrdfOptions& options) {
+  const std::string scheme = "package://";
+  if (filename.rfind(scheme, 0) == 0) {
+    const std::string rest = filename.substr(scheme.size());
+    const std::string package = rest.substr(0, rest.find('/'));
+    for (const auto& [name, dir] : options.packages) {
+      if (name == package) return dir / rest.substr(rest.find('/') + 1);
     }
-    if (filename.rfind("file://", 0) == 0) return std::filesystem::path(filename.substr(7));
-    std::filesystem::path p(filename);
-    return p.is_relative() ? path.parent_path() / p : p;
-  };
+    throw MeshError(urdf.string() + ": link '" + link + "': package '" + package +
+                    "' is not in the search path");
+  }
+  if (filename.rfind("file://", 0) == 0) return std::filesystem::path(filename.substr(7));
+  std::filesystem::path p(filename);
+  return p.is_relative() ? urdf.parent_path() / p : p;
+}
 
+// The meshes of a URDF's visuals, each file (at each scale) loaded once.
+class UrdfMeshes {
+ public:
+  UrdfMeshes(const std::filesystem::path& urdf, const UrdfOptions& options, RobotModel& model)
+      : urdf_(urdf), options_(options), model_(model) {}
+
+  // The index in model.meshes of a visual's geometry.
+  std::size_t meshFor(const urdf::Geometry& geometry, const std::string& link) {
+    if (geometry.type == urdf::Geometry::MESH) {
+      return fileMesh(static_cast<const urdf::Mesh&>(geometry), link);
+    }
+    model_.meshes.push_back(primitive(geometry));
+    return model_.meshes.size() - 1;
+  }
+
+ private:
+  std::size_t fileMesh(const urdf::Mesh& m, const std::string& link) {
+    const std::filesystem::path file = resolveMeshFile(m.filename, link, urdf_, options_);
+    const std::string key = file.string() + "@" + std::to_string(m.scale.x) + "," +
+                            std::to_string(m.scale.y) + "," + std::to_string(m.scale.z);
+    if (const auto it = loaded_.find(key); it != loaded_.end()) return it->second;
+    TriangleMesh mesh;
+    try {
+      mesh = loadMesh(file, options_.mesh);
+    } catch (const MeshError& e) {
+      throw MeshError(urdf_.string() + ": link '" + link + "': " + e.what());
+    }
+    for (auto& p : mesh.positions) {
+      p = p.cwiseProduct(Eigen::Vector3f(m.scale.x, m.scale.y, m.scale.z));
+    }
+    model_.meshes.push_back(std::move(mesh));
+    return loaded_[key] = model_.meshes.size() - 1;
+  }
+
+  // Boxes, cylinders (along z in URDF) and spheres, grey.
+  static TriangleMesh primitive(const urdf::Geometry& geometry) {
+    const Eigen::Vector3f grey(0.5f, 0.5f, 0.5f);
+    switch (geometry.type) {
+      case urdf::Geometry::BOX: {
+        const auto& b = static_cast<const urdf::Box&>(geometry);
+        return boxMesh(Eigen::Vector3f(b.dim.x, b.dim.y, b.dim.z), grey);
+      }
+      case urdf::Geometry::CYLINDER: {
+        const auto& c = static_cast<const urdf::Cylinder&>(geometry);
+        TriangleMesh along_z;  // cylinderMesh runs along y
+        along_z.append(cylinderMesh(c.radius, c.length, 32, grey),
+                       Eigen::Affine3f(Eigen::AngleAxisf(M_PI / 2, Eigen::Vector3f::UnitX())));
+        return along_z;
+      }
+      case urdf::Geometry::SPHERE:
+        return sphereMesh(static_cast<const urdf::Sphere&>(geometry).radius, 24, grey);
+      default:
+        return {};
+    }
+  }
+
+  const std::filesystem::path& urdf_;
+  const UrdfOptions& options_;
+  RobotModel& model_;
+  std::map<std::string, std::size_t> loaded_;  // mesh file + scale -> mesh index
+};
+
+// A visual's material colour (linear), its own or the URDF's named one.
+std::optional<Eigen::Vector3f> visualColour(const urdf::ModelInterface& model,
+                                            const urdf::Visual& visual) {
+  urdf::MaterialSharedPtr material = visual.material;
+  if (!material && !visual.material_name.empty()) material = model.getMaterial(visual.material_name);
+  if (!material) return std::nullopt;
+  return srgbToLinear(Eigen::Vector3f(material->color.r, material->color.g, material->color.b));
+}
+
+}  // namespace
+
+RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options) {
+  const std::string what = path.string();
+  const urdf::ModelInterfaceSharedPtr urdf_model = parseUrdfFile(path, options);
+  const LinkTree tree = walkLinks(*urdf_model, what, options.max_links);
+  const Eigen::Isometry3d robot_T_root = robotFrame(tree, options.frame_link, what);
   RobotModel model;
   model.name = urdf_model->getName();
-  std::map<std::string, std::size_t> loaded;  // mesh file + scale -> mesh index
-  for (const urdf::LinkConstSharedPtr& link : order) {
+  UrdfMeshes meshes(path, options, model);
+  for (const urdf::LinkConstSharedPtr& link : tree.order) {
     for (const urdf::VisualSharedPtr& visual : link->visual_array) {
       if (!visual || !visual->geometry) continue;
       RobotPart part;
       part.name = link->name;
       part.role = roleOf(link->name);
-      part.robot_T_part = robot_T_root * root_T_link[link->name] * toIsometry(visual->origin);
-      urdf::MaterialSharedPtr material = visual->material;
-      if (!material && !visual->material_name.empty()) {
-        material = urdf_model->getMaterial(visual->material_name);
-      }
-      if (material) {
-        const Eigen::Vector3f c(material->color.r, material->color.g, material->color.b);
-        part.colour = srgbToLinear(c);
-      }
-      const urdf::Geometry& geometry = *visual->geometry;
-      std::string key;
-      TriangleMesh mesh;
-      switch (geometry.type) {
-        case urdf::Geometry::MESH: {
-          const auto& m = static_cast<const urdf::Mesh&>(geometry);
-          const std::filesystem::path file = resolve(m.filename, link->name);
-          key = file.string() + "@" + std::to_string(m.scale.x) + "," + std::to_string(m.scale.y) +
-                "," + std::to_string(m.scale.z);
-          if (!loaded.count(key)) {
-            try {
-              mesh = loadMesh(file, options.mesh);
-            } catch (const MeshError& e) {
-              throw MeshError(what + ": link '" + link->name + "': " + e.what());
-            }
-            for (auto& p : mesh.positions) {
-              p = p.cwiseProduct(Eigen::Vector3f(m.scale.x, m.scale.y, m.scale.z));
-            }
-          }
-          break;
-        }
-        case urdf::Geometry::BOX: {
-          const auto& b = static_cast<const urdf::Box&>(geometry);
-          mesh = boxMesh(Eigen::Vector3f(b.dim.x, b.dim.y, b.dim.z), {0.5f, 0.5f, 0.5f});
-          break;
-        }
-        case urdf::Geometry::CYLINDER: {
-          // URDF cylinders run along z; cylinderMesh runs along y.
-          const auto& c = static_cast<const urdf::Cylinder&>(geometry);
-          const TriangleMesh along_y =
-              cylinderMesh(c.radius, c.length, 32, {0.5f, 0.5f, 0.5f});
-          mesh.append(along_y,
-                      Eigen::Affine3f(Eigen::AngleAxisf(M_PI / 2, Eigen::Vector3f::UnitX())));
-          break;
-        }
-        case urdf::Geometry::SPHERE: {
-          const auto& s = static_cast<const urdf::Sphere&>(geometry);
-          mesh = sphereMesh(s.radius, 24, {0.5f, 0.5f, 0.5f});
-          break;
-        }
-      }
-      if (key.empty() || !loaded.count(key)) {
-        model.meshes.push_back(std::move(mesh));
-        if (!key.empty()) loaded[key] = model.meshes.size() - 1;
-        part.mesh = model.meshes.size() - 1;
-      } else {
-        part.mesh = loaded[key];
-      }
+      part.robot_T_part = robot_T_root * tree.root_T_link.at(link->name) * toIsometry(visual->origin);
+      part.colour = visualColour(*urdf_model, *visual);
+      part.mesh = meshes.meshFor(*visual->geometry, link->name);
       model.parts.push_back(part);
     }
   }
