@@ -255,10 +255,11 @@ void readCommands(const YAML::Node& manifest, const fs::path& manifest_path, Log
 LogError::LogError(fs::path file, int line, const std::string& problem)
     : std::runtime_error(where(file, line) + ": " + problem), file_(std::move(file)), line_(line) {}
 
-Log readLog(const fs::path& dir) {
-  Log log;
-  log.dir = dir;
-  const fs::path manifest_path = dir / "manifest.yaml";
+namespace {
+
+// manifest.yaml: a mapping without repeated keys, format spir-log, a known
+// version; the log's version and source are taken from it.
+YAML::Node readManifest(const fs::path& dir, const fs::path& manifest_path, Log& log) {
   if (!fs::is_regular_file(manifest_path)) {
     throw LogError(manifest_path, 0, "not found: is '" + dir.string() + "' a spir log?");
   }
@@ -274,72 +275,91 @@ Log readLog(const fs::path& dir) {
   if (manifestString(manifest, manifest_path, "format") != "spir-log") {
     throw LogError(manifest_path, manifest["format"].Mark().line + 1, "format must be 'spir-log'");
   }
-  {
-    const std::string version = manifestString(manifest, manifest_path, "version");
-    const int line = manifest["version"].Mark().line + 1;
-    if (version != "1" && version != "2") {
-      throw LogError(manifest_path, line,
-                     "unknown version '" + version + "' (this reader knows versions 1 and 2)");
-    }
-    log.version = version == "1" ? 1 : 2;
+  const std::string version = manifestString(manifest, manifest_path, "version");
+  if (version != "1" && version != "2") {
+    throw LogError(manifest_path, manifest["version"].Mark().line + 1,
+                   "unknown version '" + version + "' (this reader knows versions 1 and 2)");
   }
-  if (manifest["source"].IsDefined())
-    log.source = manifestString(manifest, manifest_path, "source");
+  log.version = version == "1" ? 1 : 2;
+  if (manifest["source"].IsDefined()) log.source = manifestString(manifest, manifest_path, "source");
+  return manifest;
+}
 
-  const fs::path robot_path = logFile(manifest, manifest_path, dir, "robot");
+// robot.yaml (its mesh, URDF and camera_info kept inside the log) and
+// camera.yaml.
+void readRobotAndCamera(const YAML::Node& manifest, const fs::path& manifest_path, Log& log) {
+  const fs::path robot_path = logFile(manifest, manifest_path, log.dir, "robot");
   checkFile(robot_path, kMaxLogYamlBytes, manifest_path, manifest["robot"].Mark().line + 1);
-  confineRobotPaths(robot_path, dir);
+  confineRobotPaths(robot_path, log.dir);
   try {
     log.robot = loadRobotDescription(robot_path);
   } catch (const ConfigError& e) {
     throw LogError(robot_path, 0, e.what());
   }
-  const fs::path camera_path = logFile(manifest, manifest_path, dir, "camera");
+  const fs::path camera_path = logFile(manifest, manifest_path, log.dir, "camera");
   checkFile(camera_path, kMaxLogYamlBytes, manifest_path, manifest["camera"].Mark().line + 1);
   try {
     log.camera = loadCameraInfo(camera_path);
   } catch (const ConfigError& e) {
     throw LogError(camera_path, 0, e.what());
   }
+}
 
-  {
-    CsvReader csv(logFile(manifest, manifest_path, dir, "images"), kImagesHeader);
-    while (csv.next()) {
-      LogImage image;
-      image.id = csv.integer(0);
-      image.stamp = robotTime(csv.number(1));
-      image.file = insideLog(dir, csv.text(2), csv.path(), csv.line());
-      if (!fs::exists(image.file)) csv.fail("image " + quote(csv.text(2)) + " is missing");
-      checkFile(image.file, kMaxLogImageBytes, csv.path(), csv.line());
-      image.world_T_robot = poseFrom(csv, 3);
-      if (!log.images.empty()) {
-        if (image.id <= log.images.back().id) csv.fail("id must increase");
-        if (image.stamp <= log.images.back().stamp) csv.fail("stamp must increase");
-      }
-      log.images.push_back(std::move(image));
+// images.csv: ids and stamps increasing, each file present, bounded and
+// inside the log.
+void readImages(const YAML::Node& manifest, const fs::path& manifest_path, Log& log) {
+  CsvReader csv(logFile(manifest, manifest_path, log.dir, "images"), kImagesHeader);
+  while (csv.next()) {
+    LogImage image;
+    image.id = csv.integer(0);
+    image.stamp = robotTime(csv.number(1));
+    image.file = insideLog(log.dir, csv.text(2), csv.path(), csv.line());
+    if (!fs::exists(image.file)) csv.fail("image " + quote(csv.text(2)) + " is missing");
+    checkFile(image.file, kMaxLogImageBytes, csv.path(), csv.line());
+    image.world_T_robot = poseFrom(csv, 3);
+    if (!log.images.empty()) {
+      if (image.id <= log.images.back().id) csv.fail("id must increase");
+      if (image.stamp <= log.images.back().stamp) csv.fail("stamp must increase");
     }
+    log.images.push_back(std::move(image));
   }
-  {
-    CsvReader csv(logFile(manifest, manifest_path, dir, "poses"), kPosesHeader);
-    while (csv.next()) {
-      RobotState state;
-      state.stamp = robotTime(csv.number(0));
-      state.world_T_robot = poseFrom(csv, 1);
-      state.speed = csv.number(7);
-      state.steering = csv.number(8);
-      state.yaw_rate = csv.number(9);
-      if (!log.poses.empty() && state.stamp <= log.poses.back().stamp) {
-        csv.fail("stamp must increase");
-      }
-      log.poses.push_back(state);
-    }
-    if (log.poses.empty()) csv.fail("no pose rows");
+}
+
+// poses.csv: at least one row, stamps increasing.
+void readPoses(const YAML::Node& manifest, const fs::path& manifest_path, Log& log) {
+  CsvReader csv(logFile(manifest, manifest_path, log.dir, "poses"), kPosesHeader);
+  while (csv.next()) {
+    RobotState state;
+    state.stamp = robotTime(csv.number(0));
+    state.world_T_robot = poseFrom(csv, 1);
+    state.speed = csv.number(7);
+    state.steering = csv.number(8);
+    state.yaw_rate = csv.number(9);
+    if (!log.poses.empty() && state.stamp <= log.poses.back().stamp) csv.fail("stamp must increase");
+    log.poses.push_back(state);
   }
-  if (manifest["centre_line"].IsDefined()) {
-    CsvReader csv(logFile(manifest, manifest_path, dir, "centre_line"), kCentreHeader);
-    while (csv.next()) log.centre_line.emplace_back(csv.number(0), csv.number(1));
-    if (log.centre_line.size() < 2) csv.fail("a centre line needs at least 2 points");
-  }
+  if (log.poses.empty()) csv.fail("no pose rows");
+}
+
+// centre_line.csv, when the manifest names one: at least 2 points.
+void readCentreLine(const YAML::Node& manifest, const fs::path& manifest_path, Log& log) {
+  if (!manifest["centre_line"].IsDefined()) return;
+  CsvReader csv(logFile(manifest, manifest_path, log.dir, "centre_line"), kCentreHeader);
+  while (csv.next()) log.centre_line.emplace_back(csv.number(0), csv.number(1));
+  if (log.centre_line.size() < 2) csv.fail("a centre line needs at least 2 points");
+}
+
+}  // namespace
+
+Log readLog(const fs::path& dir) {
+  Log log;
+  log.dir = dir;
+  const fs::path manifest_path = dir / "manifest.yaml";
+  const YAML::Node manifest = readManifest(dir, manifest_path, log);
+  readRobotAndCamera(manifest, manifest_path, log);
+  readImages(manifest, manifest_path, log);
+  readPoses(manifest, manifest_path, log);
+  readCentreLine(manifest, manifest_path, log);
   if (log.version >= 2) readCommands(manifest, manifest_path, log);
   return log;
 }
