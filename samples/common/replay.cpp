@@ -594,70 +594,119 @@ void checkOptions(const ReplayOptions& o) {
   }
 }
 
-json runReplay(const ReplayOptions& options,
-               const std::function<void(const ReplayFrame&)>& on_frame) {
-  checkOptions(options);
-  const Log log = readLog(options.log);
-  RobotDescription robot = log.robot;
-  if (!options.robot.empty()) {
-    try {
-      robot = loadRobot(options.robot, log.robot);
-    } catch (const std::runtime_error& e) {
-      throw std::runtime_error(std::string("--robot: ") + e.what());
-    }
-    // The images were taken where the log's camera was: only the drawn
-    // robot (model, body, kinematics) changes.
-    robot.robot_T_camera = log.robot.robot_T_camera;
-    robot.camera = log.robot.camera;
-  }
+namespace {
 
-  std::vector<std::string> names;
-  if (options.side_by_side) {
-    names = {"paper-front", "existing-spir", "paper-spir", "spir-predict"};
-  } else {
-    names = {options.preset};
+// The robot to draw: the log's, or --robot's file (loadRobot: a YAML, URDF
+// or mesh) at the log's camera mount, where the images were taken.
+RobotDescription replayRobot(const ReplayOptions& options, const Log& log) {
+  if (options.robot.empty()) return log.robot;
+  RobotDescription robot;
+  try {
+    robot = loadRobot(options.robot, log.robot);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("--robot: ") + e.what());
   }
-  std::vector<std::unique_ptr<Run>> runs;
-  for (const std::string& name : names) {
-    const Condition condition = conditionFor(name, options);
-    runs.push_back(std::make_unique<Run>(condition, log, robot, options,
-                                         options.side_by_side ? options.out / name : options.out));
-  }
+  robot.robot_T_camera = log.robot.robot_T_camera;
+  robot.camera = log.robot.camera;
+  return robot;
+}
 
-  const int W = options.width;
-  const int H = options.height;
-  const cv::Size video_size(W * static_cast<int>(runs.size()), H);
+cv::VideoWriter openVideo(const ReplayOptions& options, cv::Size size) {
   cv::VideoWriter video;
-  if (!options.video.empty()) {
-    if (options.video.has_parent_path()) fs::create_directories(options.video.parent_path());
-    video.open(options.video.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), options.fps,
-               video_size);
-    if (!video.isOpened()) {
-      throw std::runtime_error("cannot open a video writer for " + options.video.string() +
-                               " (mp4v through OpenCV's FFmpeg backend)");
-    }
+  if (options.video.empty()) return video;
+  if (options.video.has_parent_path()) fs::create_directories(options.video.parent_path());
+  video.open(options.video.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), options.fps,
+             size);
+  if (!video.isOpened()) {
+    throw std::runtime_error("cannot open a video writer for " + options.video.string() +
+                             " (mp4v through OpenCV's FFmpeg backend)");
   }
-  const fs::path stills = options.out / "stills";
-  if (options.stills_every > 0) fs::create_directories(stills);
+  return video;
+}
 
-  // Display frames on the station clock, from the first to the last log stamp.
-  const ClockOffset clock = runs.front()->clock();
+// Display frames on the station clock from the first to the last log stamp:
+// the first frame's time and the count, bounded by kMaxReplayFrames.
+std::pair<double, int> displayFrames(const ClockOffset& clock, const Log& log, double fps) {
   const double begin = toSeconds(clock.toStation(log.poses.front().stamp));
   const double end = toSeconds(clock.toStation(log.poses.back().stamp));
-  const double span_frames = std::floor((end - begin) * options.fps) + 1.0;
+  const double span_frames = std::floor((end - begin) * fps) + 1.0;
   if (!(span_frames <= static_cast<double>(kMaxReplayFrames))) {
     char text[200];
     std::snprintf(text, sizeof text,
                   "the log spans %.6g s: %.4g frames at %g fps, more than the %d a replay renders "
                   "(lower --fps)",
-                  end - begin, span_frames, options.fps, kMaxReplayFrames);
+                  end - begin, span_frames, fps, kMaxReplayFrames);
     throw std::invalid_argument(text);
   }
-  const int frames = static_cast<int>(span_frames);
+  return {begin, static_cast<int>(span_frames)};
+}
+
+void writeStill(const fs::path& folder, const std::string& prefix, int frame, const cv::Mat& image) {
+  char name[64];
+  std::snprintf(name, sizeof name, "%s_%06d.png", prefix.c_str(), frame);
+  if (!cv::imwrite((folder / name).string(), image)) {
+    throw std::runtime_error("cannot write " + (folder / name).string());
+  }
+}
+
+// A progress line on stderr at most every 2 s.
+class Progress {
+ public:
+  explicit Progress(bool on) : on_(on) {}
+  void frame(int done, int total) {
+    if (!on_ || std::chrono::steady_clock::now() - last_ < std::chrono::seconds(2)) return;
+    last_ = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "\rspir_replay: frame %d of %d (%.0f %%)", done, total,
+                 100.0 * done / total);
+  }
+  void finish(int total) const {
+    if (on_) std::fprintf(stderr, "\rspir_replay: %d frames done%20s\n", total, "");
+  }
+
+ private:
+  bool on_;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+// summary.json: one condition's, or every condition's under "conditions"
+// (written beside their folders) side by side.
+json summarise(const ReplayOptions& options, std::vector<std::unique_ptr<Run>>& runs) {
+  if (!options.side_by_side) return runs.front()->summary(options.log);
+  json summary;
+  summary["conditions"] = json::object();
+  for (auto& run : runs) summary["conditions"][run->name()] = run->summary(options.log);
+  std::ofstream out(options.out / "summary.json");
+  out << summary.dump(2) << '\n';
+  if (!out) throw std::runtime_error("cannot write " + (options.out / "summary.json").string());
+  return summary;
+}
+
+}  // namespace
+
+json runReplay(const ReplayOptions& options,
+               const std::function<void(const ReplayFrame&)>& on_frame) {
+  checkOptions(options);
+  const Log log = readLog(options.log);
+  const RobotDescription robot = replayRobot(options, log);
+  const std::vector<std::string> names =
+      options.side_by_side
+          ? std::vector<std::string>{"paper-front", "existing-spir", "paper-spir", "spir-predict"}
+          : std::vector<std::string>{options.preset};
+  std::vector<std::unique_ptr<Run>> runs;
+  for (const std::string& name : names) {
+    runs.push_back(std::make_unique<Run>(conditionFor(name, options), log, robot, options,
+                                         options.side_by_side ? options.out / name : options.out));
+  }
+  const int W = options.width;
+  const int H = options.height;
+  cv::VideoWriter video = openVideo(options, {W * static_cast<int>(runs.size()), H});
+  const fs::path stills = options.out / "stills";
+  if (options.stills_every > 0) fs::create_directories(stills);
+  const auto [begin, frames] = displayFrames(runs.front()->clock(), log, options.fps);
   std::vector<cv::Mat> views(runs.size());
   for (cv::Mat& v : views) v.create(H, W, CV_8UC3);
-  cv::Mat row(H, video_size.width, CV_8UC3);
-  auto last_progress = std::chrono::steady_clock::now();
+  cv::Mat row(H, W * static_cast<int>(runs.size()), CV_8UC3);
+  Progress progress(options.progress);
   for (int f = 0; f < frames; ++f) {
     const StationTime now = stationTime(begin + f / options.fps);
     for (std::size_t r = 0; r < runs.size(); ++r) {
@@ -667,33 +716,12 @@ json runReplay(const ReplayOptions& options,
     }
     if (video.isOpened()) video.write(row);
     if (options.stills_every > 0 && f % options.stills_every == 0) {
-      char name[64];
-      std::snprintf(name, sizeof name, "%s_%06d.png",
-                    options.side_by_side ? "side_by_side" : runs.front()->name().c_str(), f);
-      if (!cv::imwrite((stills / name).string(), row)) {
-        throw std::runtime_error("cannot write " + (stills / name).string());
-      }
+      writeStill(stills, options.side_by_side ? "side_by_side" : runs.front()->name(), f, row);
     }
-    if (options.progress &&
-        std::chrono::steady_clock::now() - last_progress > std::chrono::seconds(2)) {
-      last_progress = std::chrono::steady_clock::now();
-      std::fprintf(stderr, "\rspir_replay: frame %d of %d (%.0f %%)", f + 1, frames,
-                   100.0 * (f + 1) / frames);
-    }
+    progress.frame(f + 1, frames);
   }
-  if (options.progress) std::fprintf(stderr, "\rspir_replay: %d frames done%20s\n", frames, "");
-
-  json summary;
-  if (options.side_by_side) {
-    summary["conditions"] = json::object();
-    for (auto& run : runs) summary["conditions"][run->name()] = run->summary(options.log);
-    std::ofstream out(options.out / "summary.json");
-    out << summary.dump(2) << '\n';
-    if (!out) throw std::runtime_error("cannot write " + (options.out / "summary.json").string());
-  } else {
-    summary = runs.front()->summary(options.log);
-  }
-  return summary;
+  progress.finish(frames);
+  return summarise(options, runs);
 }
 
 }  // namespace spir::samples
