@@ -14,16 +14,16 @@
 #include <spir/engine/frame_source.h>
 
 #include <benchmark/benchmark.h>
-#include <opencv2/imgproc.hpp>
 #include <tbb/global_control.h>
+#include <opencv2/imgproc.hpp>
 
-#include <filesystem>
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <map>
+#include <memory>
 #include <thread>
 #include <vector>
-#include <memory>
 
 namespace {
 
@@ -56,10 +56,9 @@ std::optional<spir::RobotModel> model(int which) {
 
 // An engine on a gentle left curve at 1 m/s: states at 50 Hz for 20 s,
 // 640x480 images at 10 Hz. Null (and the benchmark skipped) without the model.
-std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, bool antialias,
-                                            spir::PredictionMode prediction =
-                                                spir::PredictionMode::kOff,
-                                            bool ghost = false) {
+std::unique_ptr<spir::Engine> drivingEngine(
+    benchmark::State& state, int which, bool antialias,
+    spir::PredictionMode prediction = spir::PredictionMode::kOff, bool ghost = false) {
   std::optional<spir::RobotModel> robot_model = model(which);
   if (!robot_model) {
     state.SkipWithError("../shared/data/husky is absent: Husky benchmark skipped");
@@ -92,8 +91,10 @@ std::unique_ptr<spir::Engine> drivingEngine(benchmark::State& state, int which, 
     s.steering = 0.1;
     engine->pushState(s);
     // The operator's commands at 25 Hz, a slow weave (what prediction reads).
-    if (i % 2 == 0) engine->pushCommand({spir::stationTime(0.02 * i), 1.0, 0.1 + 0.1 * std::sin(0.02 * i)});
-    if (i % 5 == 0) engine->pushImage({s.stamp, jpeg, camera, robot.robot_T_camera, s.world_T_robot});
+    if (i % 2 == 0)
+      engine->pushCommand({spir::stationTime(0.02 * i), 1.0, 0.1 + 0.1 * std::sin(0.02 * i)});
+    if (i % 5 == 0)
+      engine->pushImage({s.stamp, jpeg, camera, robot.robot_T_camera, s.world_T_robot});
   }
   return engine;
 }
@@ -181,7 +182,8 @@ void BM_StateToSinkLatency(benchmark::State& state) {
     spir::FrameSource source(*engine, settings, [&](const cv::Mat&, const spir::FrameInfo& info) {
       render_ms += info.render_ms;
       ++rendered;
-      const int sample = static_cast<int>(std::lround((toSeconds(info.pose_stamp) - 20.0) / 0.02)) - 1;
+      const int sample =
+          static_cast<int>(std::lround((toSeconds(info.pose_stamp) - 20.0) / 0.02)) - 1;
       if (sample > shown && sample < kSamples) {
         latency_ms.push_back(
             std::chrono::duration<double, std::milli>(Clock::now() - pushed[sample]).count());
@@ -205,8 +207,9 @@ void BM_StateToSinkLatency(benchmark::State& state) {
   }
   std::sort(latency_ms.begin(), latency_ms.end());
   const auto at = [&](double p) {
-    return latency_ms[std::min(latency_ms.size() - 1,
-                               static_cast<std::size_t>(p * static_cast<double>(latency_ms.size())))];
+    return latency_ms[std::min(
+        latency_ms.size() - 1,
+        static_cast<std::size_t>(p * static_cast<double>(latency_ms.size())))];
   };
   const double mean_render = render_ms / static_cast<double>(std::max<std::uint64_t>(rendered, 1));
   state.counters["p50_ms"] = at(0.50);

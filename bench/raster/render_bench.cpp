@@ -185,7 +185,8 @@ struct ComposeScene {
   spir::LineLayer lines;
   cv::Mat background;
   cv::Mat out;
-  spir::HudText hud{"background 1.9 s old   pose 0.50 s old   zoom 1.60x", "paper-spir", "", "", ""};
+  spir::HudText hud{"background 1.9 s old   pose 0.50 s old   zoom 1.60x", "paper-spir", "", "",
+                    ""};
   spir::PixelRect crop;
 
   ComposeScene(int w, int h)
@@ -227,9 +228,15 @@ void BM_ComposeStage(benchmark::State& state) {
   compositor.resample(scene.background, scene.crop, scene.out);
   for (auto _ : state) {
     switch (state.range(2)) {
-      case 0: compositor.resample(scene.background, scene.crop, scene.out); break;
-      case 1: compositor.overlay(&scene.robot, &scene.lines, nullptr, scene.out); break;
-      default: compositor.overlay(nullptr, nullptr, &scene.hud, scene.out); break;
+      case 0:
+        compositor.resample(scene.background, scene.crop, scene.out);
+        break;
+      case 1:
+        compositor.overlay(&scene.robot, &scene.lines, nullptr, scene.out);
+        break;
+      default:
+        compositor.overlay(nullptr, nullptr, &scene.hud, scene.out);
+        break;
     }
     benchmark::DoNotOptimize(scene.out.data);
   }

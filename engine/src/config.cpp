@@ -37,7 +37,8 @@ std::string joinNumbers(const std::vector<double>& values) {
 // coefficients, the rest 0), rational_polynomial (up to 8), equidistant (4),
 // or none / empty with every coefficient 0.
 Distortion parseDistortion(const Field& root) {
-  const std::string model = root.has("distortion_model") ? root.child("distortion_model").text() : "";
+  const std::string model =
+      root.has("distortion_model") ? root.child("distortion_model").text() : "";
   std::vector<double> d;
   if (root.has("distortion_coefficients")) {
     d = root.child("distortion_coefficients").child("data").numbers(0, 8);
@@ -130,8 +131,8 @@ std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camer
       << "camera_matrix:\n  rows: 3\n  cols: 3\n  data: "
       << joinNumbers({camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1}) << "\n"
       << "distortion_model: " << toString(d.model) << "\n"
-      << "distortion_coefficients:\n  rows: 1\n  cols: " << coefficients.size() << "\n  data: "
-      << joinNumbers(coefficients) << "\n"
+      << "distortion_coefficients:\n  rows: 1\n  cols: " << coefficients.size()
+      << "\n  data: " << joinNumbers(coefficients) << "\n"
       << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: "
       << joinNumbers({1, 0, 0, 0, 1, 0, 0, 0, 1}) << "\n"
       << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: "
@@ -168,7 +169,8 @@ Dynamics parseDynamics(const Field& field) {
       field.child("speed_time_constant").fail("must lie in [0, 60] s");
     }
   }
-  if (field.has("max_acceleration")) d.max_acceleration = field.child("max_acceleration").positive();
+  if (field.has("max_acceleration"))
+    d.max_acceleration = field.child("max_acceleration").positive();
   if (field.has("max_steering_rate")) {
     d.max_steering_rate = field.child("max_steering_rate").positive();
   }
@@ -183,13 +185,16 @@ Dynamics parseDynamics(const Field& field) {
 
 MeshPlacement parsePlacement(const Field& mesh) {
   MeshPlacement placement;
-  const Eigen::Vector3d xyz = mesh.has("xyz") ? mesh.child("xyz").vector3() : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d rpy = mesh.has("rpy") ? mesh.child("rpy").vector3() : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d xyz =
+      mesh.has("xyz") ? mesh.child("xyz").vector3() : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d rpy =
+      mesh.has("rpy") ? mesh.child("rpy").vector3() : Eigen::Vector3d::Zero();
   if (xyz.cwiseAbs().maxCoeff() > 1e3) mesh.child("xyz").fail("must lie within 1000 m");
   placement.robot_T_mesh = poseFromXyzRpy(xyz, rpy);
   if (mesh.has("scale")) {
     const Field scale = mesh.child("scale");
-    placement.scale = scale.node.IsSequence() ? scale.vector3() : Eigen::Vector3d::Constant(scale.number());
+    placement.scale =
+        scale.node.IsSequence() ? scale.vector3() : Eigen::Vector3d::Constant(scale.number());
     if (!(placement.scale.minCoeff() >= 1e-6 && placement.scale.maxCoeff() <= 1e6)) {
       scale.fail("must lie in [1e-6, 1e6] on every axis");
     }
@@ -339,7 +344,8 @@ std::string toRobotDescriptionYaml(const RobotDescription& robot,
   out << YAML::Key << "rpy" << YAML::Value;
   vec(rpyOf(robot_T_body.linear()));
   out << YAML::EndMap;
-  if (!camera_info.empty()) out << YAML::Key << "camera_info" << YAML::Value << camera_info.string();
+  if (!camera_info.empty())
+    out << YAML::Key << "camera_info" << YAML::Value << camera_info.string();
   if (!robot.mesh.empty() && robot.mesh_placement.isIdentity()) {
     out << YAML::Key << "mesh" << YAML::Value << robot.mesh.string();
   } else if (!robot.mesh.empty()) {

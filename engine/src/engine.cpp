@@ -15,7 +15,6 @@
 
 namespace spir {
 
-
 namespace {
 
 // Every package://NAME/ the URDF names resolves to the folder above the
@@ -27,7 +26,8 @@ UrdfOptions rosPackageLayout(const std::filesystem::path& urdf) {
   UrdfOptions options;
   const std::filesystem::path package_root = urdf.parent_path().parent_path();
   const std::string marker = "package://";
-  for (std::size_t at = text.find(marker); at != std::string::npos; at = text.find(marker, at + 1)) {
+  for (std::size_t at = text.find(marker); at != std::string::npos;
+       at = text.find(marker, at + 1)) {
     const std::size_t begin = at + marker.size();
     const std::size_t end = text.find('/', begin);
     if (end == std::string::npos) break;

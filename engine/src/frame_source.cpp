@@ -29,7 +29,8 @@ FrameSourceSettings checked(FrameSourceSettings s) {
   if (s.type != CV_8UC3 && s.type != CV_8UC4) {
     throw std::invalid_argument("FrameSource: type must be CV_8UC3 or CV_8UC4");
   }
-  if (s.max_live_frames < 1) throw std::invalid_argument("FrameSource: max_live_frames must be >= 1");
+  if (s.max_live_frames < 1)
+    throw std::invalid_argument("FrameSource: max_live_frames must be >= 1");
   if (!s.clock) s.clock = [] { return StationClock::now(); };
   return s;
 }

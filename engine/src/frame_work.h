@@ -22,7 +22,7 @@ struct FrameWork {
   // plan()
   std::chrono::steady_clock::time_point started;
   FrameInfo info;
-  const char* waiting = nullptr;  ///< the waiting screen's text, or null
+  const char* waiting = nullptr;           ///< the waiting screen's text, or null
   std::shared_ptr<const EngineView> view;  ///< the view this frame uses, throughout
   RecordPtr record;
   RobotState latest;  ///< the newest received state

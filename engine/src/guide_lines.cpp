@@ -8,7 +8,6 @@
 
 namespace spir {
 
-
 Eigen::Vector2d wheelPosition(const Kinematics& kinematics, Wheel wheel) {
   const bool front = wheel == Wheel::kFrontLeft || wheel == Wheel::kFrontRight;
   const bool left = wheel == Wheel::kFrontLeft || wheel == Wheel::kRearLeft;

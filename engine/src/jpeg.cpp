@@ -31,7 +31,9 @@ tjhandle decompressor() {
 // later call fails ("Improper call to JPEG library in state ..."): a hostile
 // packet must cost that packet only, so the handle is dropped and the next
 // call makes a fresh one.
-void discardDecompressor() { decompressorSlot().reset(); }
+void discardDecompressor() {
+  decompressorSlot().reset();
+}
 
 tjhandle compressor() {
   thread_local Handle handle(tjInitCompress());

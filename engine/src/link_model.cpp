@@ -24,7 +24,8 @@ void validate(const StreamSettings& s) {
     throw std::invalid_argument("link: times must lie in [0, 86400] s and the bit rate be >= 0");
   }
   for (const OutageWindow& w : s.outages) {
-    if (!std::isfinite(toSeconds(w.begin)) || !std::isfinite(toSeconds(w.end)) || !(w.begin < w.end)) {
+    if (!std::isfinite(toSeconds(w.begin)) || !std::isfinite(toSeconds(w.end)) ||
+        !(w.begin < w.end)) {
       throw std::invalid_argument("link: an outage needs finite begin < end");
     }
   }

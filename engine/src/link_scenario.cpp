@@ -87,14 +87,16 @@ LinkScenario parseLinkScenario(const std::string& yaml_text, const std::string& 
     link.jpeg_quality = q.positiveInt();
     if (link.jpeg_quality > 100) q.fail("must lie in 1..100");
   }
-  if (root.has("clock_offset")) link.clock = ClockOffset(Seconds(offset(root.child("clock_offset"))));
+  if (root.has("clock_offset"))
+    link.clock = ClockOffset(Seconds(offset(root.child("clock_offset"))));
   if (root.has("command_delay")) link.command_delay = time(root.child("command_delay"));
   if (root.has("images")) readStream(root.child("images"), link.images);
   if (root.has("poses")) readStream(root.child("poses"), link.poses);
   if (root.has("clock_jump")) {
     const Field jump = root.child("clock_jump");
     jump.onlyKeys({"at", "by"});
-    scenario.clock_jump = ClockJump{robotTime(offset(jump.child("at"))), Seconds(offset(jump.child("by")))};
+    scenario.clock_jump =
+        ClockJump{robotTime(offset(jump.child("at"))), Seconds(offset(jump.child("by")))};
   }
   return scenario;
 }

@@ -328,7 +328,8 @@ DecodedImage RecordStore::decoded(RecordId id) const {
   if (!record) return nullptr;
   // Decoding happens outside every lock; the record's bytes are immutable.
   JpegDecodeResult result = decodeJpeg(record->jpeg, options_.jpeg);
-  SPIR_CHECK_EQ(toString(result.error), std::string(toString(JpegError::kNone)));  // validated at insert
+  SPIR_CHECK_EQ(toString(result.error),
+                std::string(toString(JpegError::kNone)));  // validated at insert
   auto image = std::make_shared<const cv::Mat>(std::move(result.image));
   cache_.put(id, image);
   return image;

@@ -21,7 +21,9 @@ namespace spir::detail {
 
 // Names and paths: well-formed UTF-8 without control characters, so that
 // what is read writes back as it was.
-inline bool isPlainText(const std::string& text) { return isWellFormedUtf8(text, false); }
+inline bool isPlainText(const std::string& text) {
+  return isWellFormedUtf8(text, false);
+}
 
 // A YAML node with the dotted key path that reached it, so that every error
 // can say where it is.
@@ -143,8 +145,9 @@ inline std::string readFileBounded(const std::filesystem::path& path) {
   // larger than any configuration.
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) {
-    throw ConfigError(path.string(), "",
-                      std::filesystem::exists(path, error) ? "not a regular file" : "cannot open file");
+    throw ConfigError(
+        path.string(), "",
+        std::filesystem::exists(path, error) ? "not a regular file" : "cannot open file");
   }
   const std::uintmax_t bytes = std::filesystem::file_size(path, error);
   if (error || bytes > kMaxConfigBytes) {

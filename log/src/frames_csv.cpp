@@ -7,13 +7,42 @@
 namespace spir {
 namespace {
 
-constexpr const char* kColumns[] = {
-    "frame",     "t",          "record_id", "record_stamp", "pose_stamp", "robot_x",      "robot_y",
-    "robot_yaw", "d",          "theta",     "zoom",         "crop_x",     "crop_y",       "crop_w",
-    "crop_h",    "origin_u",   "origin_v",  "bbox_u0",      "bbox_v0",    "bbox_u1",      "bbox_v1",
-    "robot_px",  "prediction", "horizon",   "received_x",   "received_y", "received_yaw", "true_x",
-    "true_y",    "true_yaw",   "err_pos",   "err_yaw",      "err_px",     "stale",
-    "newest_image_stamp", "frame_ms"};
+constexpr const char* kColumns[] = {"frame",
+                                    "t",
+                                    "record_id",
+                                    "record_stamp",
+                                    "pose_stamp",
+                                    "robot_x",
+                                    "robot_y",
+                                    "robot_yaw",
+                                    "d",
+                                    "theta",
+                                    "zoom",
+                                    "crop_x",
+                                    "crop_y",
+                                    "crop_w",
+                                    "crop_h",
+                                    "origin_u",
+                                    "origin_v",
+                                    "bbox_u0",
+                                    "bbox_v0",
+                                    "bbox_u1",
+                                    "bbox_v1",
+                                    "robot_px",
+                                    "prediction",
+                                    "horizon",
+                                    "received_x",
+                                    "received_y",
+                                    "received_yaw",
+                                    "true_x",
+                                    "true_y",
+                                    "true_yaw",
+                                    "err_pos",
+                                    "err_yaw",
+                                    "err_px",
+                                    "stale",
+                                    "newest_image_stamp",
+                                    "frame_ms"};
 
 constexpr std::size_t kMaxLine = 64 << 10;
 constexpr std::uintmax_t kMaxFile = 1ull << 30;

@@ -281,7 +281,8 @@ YAML::Node readManifest(const fs::path& dir, const fs::path& manifest_path, Log&
                    "unknown version '" + version + "' (this reader knows versions 1 and 2)");
   }
   log.version = version == "1" ? 1 : 2;
-  if (manifest["source"].IsDefined()) log.source = manifestString(manifest, manifest_path, "source");
+  if (manifest["source"].IsDefined())
+    log.source = manifestString(manifest, manifest_path, "source");
   return manifest;
 }
 
@@ -335,7 +336,8 @@ void readPoses(const YAML::Node& manifest, const fs::path& manifest_path, Log& l
     state.speed = csv.number(7);
     state.steering = csv.number(8);
     state.yaw_rate = csv.number(9);
-    if (!log.poses.empty() && state.stamp <= log.poses.back().stamp) csv.fail("stamp must increase");
+    if (!log.poses.empty() && state.stamp <= log.poses.back().stamp)
+      csv.fail("stamp must increase");
     log.poses.push_back(state);
   }
   if (log.poses.empty()) csv.fail("no pose rows");

@@ -62,7 +62,9 @@ std::optional<PlaybackEvent> LogPlayer::next(StationTime now) {
   }
   if (next_arrival_ >= arrivals_.size() || arrivals_[next_arrival_].at > now) return std::nullopt;
   const Arrival& a = arrivals_[next_arrival_++];
-  const auto received = [&](RobotTime stamp) { return clock_jump_ ? clock_jump_->apply(stamp) : stamp; };
+  const auto received = [&](RobotTime stamp) {
+    return clock_jump_ ? clock_jump_->apply(stamp) : stamp;
+  };
   if (a.stream == Stream::kPoses) {
     event.kind = PlaybackEvent::Kind::kState;
     event.state = log_.poses[a.index];
@@ -93,8 +95,9 @@ void LogPlayer::pushArrived(Engine& engine, StationTime now, const Pose3& robot_
       case PlaybackEvent::Kind::kImage: {
         ++counts.images;
         if (e->jpeg.empty()) break;  // refused from the log (counted there)
-        const RecordStore::InsertResult r = engine.pushImage(
-            {e->image_stamp, std::move(e->jpeg), log_.camera, robot_T_camera, e->image->world_T_robot});
+        const RecordStore::InsertResult r =
+            engine.pushImage({e->image_stamp, std::move(e->jpeg), log_.camera, robot_T_camera,
+                              e->image->world_T_robot});
         if (!r.ok()) ++counts.images_rejected[toString(r.outcome)];
         break;
       }

@@ -38,9 +38,8 @@ CameraModel::CameraModel(int width, int height, double fx, double fy, double cx,
   // cannot take): fields of view outside about (0.01, 179.9) degrees, a
   // principal point far outside the image, an absurd size or distortion.
   if (width > kMaxCameraSize || height > kMaxCameraSize) {
-    throw std::invalid_argument("CameraModel: image size beyond " +
-                                std::to_string(kMaxCameraSize) + " px, got " +
-                                std::to_string(width) + "x" + std::to_string(height));
+    throw std::invalid_argument("CameraModel: image size beyond " + std::to_string(kMaxCameraSize) +
+                                " px, got " + std::to_string(width) + "x" + std::to_string(height));
   }
   const double size = std::max(width, height);
   const auto sane_focal = [size](double f) {
@@ -56,7 +55,8 @@ CameraModel::CameraModel(int width, int height, double fx, double fy, double cx,
       std::abs(cy - 0.5 * height) > kMaxPrincipalOffset * height) {
     throw std::invalid_argument(
         "CameraModel: the principal point must lie within 100 image sizes of the centre, got "
-        "cx=" + std::to_string(cx) + " cy=" + std::to_string(cy));
+        "cx=" +
+        std::to_string(cx) + " cy=" + std::to_string(cy));
   }
   for (double k : {distortion.k1, distortion.k2, distortion.p1, distortion.p2, distortion.k3,
                    distortion.k4, distortion.k5, distortion.k6}) {
@@ -87,7 +87,8 @@ double CameraModel::verticalFov() const {
 namespace {
 
 Eigen::Vector2d tangential(const Distortion& d, double x, double y, double r2) {
-  return {2.0 * d.p1 * x * y + d.p2 * (r2 + 2.0 * x * x), d.p1 * (r2 + 2.0 * y * y) + 2.0 * d.p2 * x * y};
+  return {2.0 * d.p1 * x * y + d.p2 * (r2 + 2.0 * x * x),
+          d.p1 * (r2 + 2.0 * y * y) + 2.0 * d.p2 * x * y};
 }
 
 double plumbBobRadial(const Distortion& d, double r2) {
@@ -177,8 +178,8 @@ Eigen::Vector2d CameraModel::distort(const Eigen::Vector2d& n) const {
   const Distortion& d = distortion_;
   if (d.model == DistortionModel::kEquidistant) return distortFisheye(d, n);
   const double r2 = n.squaredNorm();
-  const double radial =
-      d.model == DistortionModel::kRationalPolynomial ? rationalRadial(d, r2) : plumbBobRadial(d, r2);
+  const double radial = d.model == DistortionModel::kRationalPolynomial ? rationalRadial(d, r2)
+                                                                        : plumbBobRadial(d, r2);
   return n * radial + tangential(d, n.x(), n.y(), r2);
 }
 
@@ -238,7 +239,8 @@ BoxProjection CameraModel::projectBox(const Eigen::AlignedBox3d& box,
       const Eigen::Vector3d q = box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(a | bit));
       for (int k = 1; k < kSteps; ++k) {
         const Eigen::Vector3d point = p + (q - p) * (static_cast<double>(k) / kSteps);
-        if (const auto pixel = project(camera_T_box * point, min_depth)) result.pixels.extend(*pixel);
+        if (const auto pixel = project(camera_T_box * point, min_depth))
+          result.pixels.extend(*pixel);
       }
     }
   }

@@ -95,7 +95,8 @@ std::filesystem::path texturePath(const std::string& written) {
   std::string text = written.rfind("file://", 0) == 0 ? written.substr(7) : written;
   std::string decoded;
   for (std::size_t i = 0; i < text.size(); ++i) {
-    if (text[i] == '%' && i + 2 < text.size() && std::isxdigit(static_cast<unsigned char>(text[i + 1])) &&
+    if (text[i] == '%' && i + 2 < text.size() &&
+        std::isxdigit(static_cast<unsigned char>(text[i + 1])) &&
         std::isxdigit(static_cast<unsigned char>(text[i + 2]))) {
       decoded += static_cast<char>(std::stoi(text.substr(i + 1, 2), nullptr, 16));
       i += 2;
@@ -122,7 +123,8 @@ std::optional<std::filesystem::path> findTextureFile(const std::string& written,
     if (exists(beside)) return beside;
   }
   const fs::path folders[] = {directory, directory / "textures", directory / "images",
-                              directory / ".." / "textures", directory / ".." / "materials" / "textures"};
+                              directory / ".." / "textures",
+                              directory / ".." / "materials" / "textures"};
   std::vector<fs::path> names;
   if (given.has_filename()) names.push_back(given.filename());
   if (!material.empty() && material.find_first_of("/\\") == std::string::npos) {
@@ -153,7 +155,8 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::strin
     cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
     return bgr;
   }
-  const std::optional<std::filesystem::path> file = findTextureFile(name.C_Str(), material, directory);
+  const std::optional<std::filesystem::path> file =
+      findTextureFile(name.C_Str(), material, directory);
   return file ? cv::imread(file->string(), cv::IMREAD_COLOR) : cv::Mat();
 }
 

@@ -27,9 +27,9 @@ struct RayCaster::Impl {
   std::vector<RTCGeometry> instances;
   std::vector<std::vector<float>> vertices;  // padded copies Embree reads in place
   std::vector<std::vector<unsigned>> indices;
-  std::vector<Eigen::Matrix3f> part_rotation;  // R_part, for normals
+  std::vector<Eigen::Matrix3f> part_rotation;      // R_part, for normals
   std::vector<Eigen::Isometry3d> part_transforms;  // as last committed
-  Eigen::AlignedBox3d bounds;                  // all parts, current transforms
+  Eigen::AlignedBox3d bounds;                      // all parts, current transforms
   SrgbTables srgb;
   // Written by Embree's error callback from any thread, render() included.
   mutable std::mutex error_mutex;
@@ -270,7 +270,9 @@ class RayGenerator {
 
   RayGenerator(const CameraModel& camera, bool exact, cv::Mat& grid)
       : camera_(camera),
-        kind_(camera.distortion().isZero() ? Kind::kPinhole : exact ? Kind::kExact : Kind::kGrid),
+        kind_(camera.distortion().isZero() ? Kind::kPinhole
+              : exact                      ? Kind::kExact
+                                           : Kind::kGrid),
         step_(camera.distortion().model == DistortionModel::kEquidistant ? 4 : 8),
         cx_(static_cast<float>(camera.cx())),
         cy_(static_cast<float>(camera.cy())),
@@ -398,8 +400,8 @@ void cast16(const RenderContext& c, const std::array<Eigen::Vector2f, 16>& at, i
 }
 
 // The texel under a hit's barycentric (u, v), as linear RGB.
-Eigen::Vector3f textureAt(const RenderContext& c, const TriangleMesh& mesh, const Material& material,
-                          unsigned prim, float u, float v) {
+Eigen::Vector3f textureAt(const RenderContext& c, const TriangleMesh& mesh,
+                          const Material& material, unsigned prim, float u, float v) {
   const Eigen::Vector3i& t = mesh.triangles[prim];
   const Eigen::Vector2f uv = (1 - u - v) * mesh.uvs[t[0]] + u * mesh.uvs[t[1]] + v * mesh.uvs[t[2]];
   const cv::Mat& tex = mesh.textures[static_cast<std::size_t>(material.texture)];
@@ -426,7 +428,8 @@ void gatherHit(const RenderContext& c, const RTCRayHit16& rh, int lane, Shaded& 
   const Material& material = mesh.materials[material_id];
   Eigen::Vector3f albedo = part.colour ? *part.colour : material.diffuse;
   if (material.texture >= 0 && !mesh.uvs.empty() && !part.colour) {
-    albedo = albedo.cwiseProduct(textureAt(c, mesh, material, prim, rh.hit.u[lane], rh.hit.v[lane]));
+    albedo =
+        albedo.cwiseProduct(textureAt(c, mesh, material, prim, rh.hit.u[lane], rh.hit.v[lane]));
   }
   n = c.part_rotation[static_cast<std::size_t>(part_index)] *
       Eigen::Vector3f(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]);
@@ -461,8 +464,8 @@ void shadePacket(const RenderContext& c, const RTCRayHit16& rh, int count, Shade
   const float ambient = c.shading.ambient;
   const Eigen::Vector3f& light = c.light;
   for (int lane = 0; lane < 16; ++lane) {
-    const float facing =
-        nx[lane] * rh.ray.dir_x[lane] + ny[lane] * rh.ray.dir_y[lane] + nz[lane] * rh.ray.dir_z[lane];
+    const float facing = nx[lane] * rh.ray.dir_x[lane] + ny[lane] * rh.ray.dir_y[lane] +
+                         nz[lane] * rh.ray.dir_z[lane];
     const float towards = nx[lane] * light.x() + ny[lane] * light.y() + nz[lane] * light.z();
     const float length2 = nx[lane] * nx[lane] + ny[lane] * ny[lane] + nz[lane] * nz[lane];
     // A miss or a degenerate normal has length2 = 0: no light, black.
@@ -689,7 +692,8 @@ RenderStats RayCaster::render(const CameraModel& camera, const Eigen::Isometry3d
   const tbb::blocked_range2d<int> tiles(region->y, region->y + region->height, 16, region->x,
                                         region->x + region->width, 16);
   std::atomic<std::size_t> primary{0};
-  detail::parallelFor(tiles, [&](const tbb::blocked_range2d<int>& r) { primary += primaryPass(c, r); });
+  detail::parallelFor(tiles,
+                      [&](const tbb::blocked_range2d<int>& r) { primary += primaryPass(c, r); });
   std::atomic<std::size_t> outline{0};
   std::atomic<std::size_t> interior{0};
   if (shading.antialias || shading.supersample_everything) {

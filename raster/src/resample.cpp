@@ -77,8 +77,8 @@ thread_local std::vector<std::vector<Tap>> ColumnTable::tables_;
 // Blends two interpolated rows into an output row. Separate, with restrict
 // pointers, so that the compiler vectorises it (a uint8_t store may
 // otherwise alias the inputs).
-void vertical(const std::uint8_t* __restrict top, const std::uint8_t* __restrict bottom,
-              int weight, std::size_t n, std::uint8_t* __restrict out) {
+void vertical(const std::uint8_t* __restrict top, const std::uint8_t* __restrict bottom, int weight,
+              std::size_t n, std::uint8_t* __restrict out) {
   // 16-bit lanes: 255 * 256 + 128 fits.
   const std::uint16_t w1 = static_cast<std::uint16_t>(weight);
   const std::uint16_t w0 = static_cast<std::uint16_t>(kOne - weight);

@@ -261,7 +261,8 @@ class UrdfMeshes {
 std::optional<Eigen::Vector3f> visualColour(const urdf::ModelInterface& model,
                                             const urdf::Visual& visual) {
   urdf::MaterialSharedPtr material = visual.material;
-  if (!material && !visual.material_name.empty()) material = model.getMaterial(visual.material_name);
+  if (!material && !visual.material_name.empty())
+    material = model.getMaterial(visual.material_name);
   if (!material) return std::nullopt;
   return srgbToLinear(Eigen::Vector3f(material->color.r, material->color.g, material->color.b));
 }
@@ -282,7 +283,8 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
       RobotPart part;
       part.name = link->name;
       part.role = roleOf(link->name);
-      part.robot_T_part = robot_T_root * tree.root_T_link.at(link->name) * toIsometry(visual->origin);
+      part.robot_T_part =
+          robot_T_root * tree.root_T_link.at(link->name) * toIsometry(visual->origin);
       part.colour = visualColour(*urdf_model, *visual);
       part.mesh = meshes.meshFor(*visual->geometry, link->name);
       model.parts.push_back(part);

@@ -67,9 +67,9 @@ class Driver {
   double speed_;
   double lookahead_;
   double arc_ = 0.0;
-  double wander_amplitude_ = 0.0;  // m
+  double wander_amplitude_ = 0.0;    // m
   double wander_wavelength_ = 40.0;  // m
-  double wander_phase_ = 0.0;  // rad
+  double wander_phase_ = 0.0;        // rad
 };
 
 }  // namespace spir::samples

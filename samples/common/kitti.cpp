@@ -40,7 +40,8 @@ std::vector<double> numbers(const fs::path& file, int line, std::string text) {
 std::ifstream openText(const fs::path& path) {
   std::error_code error;
   if (!fs::is_regular_file(path, error)) {
-    throw LogError(path, 0, fs::exists(path, error) ? "not a regular file" : "cannot open (missing?)");
+    throw LogError(path, 0,
+                   fs::exists(path, error) ? "not a regular file" : "cannot open (missing?)");
   }
   if (fs::file_size(path, error) > kMaxKittiTextBytes) {
     throw LogError(path, 0, "larger than " + std::to_string(kMaxKittiTextBytes >> 20) + " MiB");
@@ -70,7 +71,8 @@ std::vector<Pose3> readKittiPoses(const fs::path& path) {
     if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::vector<double> v = numbers(path, line, text);
     if (v.size() != 12) {
-      throw LogError(path, line, "expected 12 numbers (a 3x4 pose), got " + std::to_string(v.size()));
+      throw LogError(path, line,
+                     "expected 12 numbers (a 3x4 pose), got " + std::to_string(v.size()));
     }
     Eigen::Matrix3d r;
     r << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
@@ -104,7 +106,8 @@ CameraModel readKittiCalib(const fs::path& path, int width, int height) {
     // A rectified pinhole: no skew, and a last row of 0 0 1.
     if (std::abs(p[1]) > 1e-9 * p[0] || std::abs(p[4]) > 1e-9 || std::abs(p[8]) > 1e-9 ||
         std::abs(p[9]) > 1e-9 || std::abs(p[10] - 1.0) > 1e-9) {
-      throw LogError(path, line, "P0 is not a rectified pinhole [fx 0 cx tx; 0 fy cy ty; 0 0 1 tz]");
+      throw LogError(path, line,
+                     "P0 is not a rectified pinhole [fx 0 cx tx; 0 fy cy ty; 0 0 1 tz]");
     }
     try {
       return CameraModel(width, height, p[0], p[5], p[2], p[6]);  // the first line is P0
@@ -177,11 +180,12 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
     states[i].speed = step.translation().x() / dt;
     states[i].yaw_rate = std::atan2(step.linear()(1, 0), step.linear()(0, 0)) / dt;
     // Below walking pace the angle is noise over a near-zero step.
-    states[i].steering = bicycleSteering(robot.kinematics.wheelbase, states[i].speed,
-                                         states[i].yaw_rate, 0.5);
+    states[i].steering =
+        bicycleSteering(robot.kinematics.wheelbase, states[i].speed, states[i].yaw_rate, 0.5);
     if (i > 0) {
-      result.length += (states[i].world_T_robot.translation() -
-                        states[i - 1].world_T_robot.translation()).norm();
+      result.length +=
+          (states[i].world_T_robot.translation() - states[i - 1].world_T_robot.translation())
+              .norm();
     }
   }
 

@@ -180,7 +180,7 @@ double percentile(std::vector<double> values, double p) {
 }
 
 json channelStats(const ChannelStats& c) {
-  return {{"offered", c.offered}, {"sent", c.sent},           {"lost", c.lost},
+  return {{"offered", c.offered},       {"sent", c.sent},           {"lost", c.lost},
           {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"delivered", c.delivered}};
 }
 
@@ -193,8 +193,10 @@ class Run {
         log_(log),
         robot_(robot),
         options_(options),
-        player_(log, LinkModel(options.link ? options.link->link : linkPreset(condition.link), options.seed),
-                options.link ? options.link->clock_jump : std::nullopt) {
+        player_(
+            log,
+            LinkModel(options.link ? options.link->link : linkPreset(condition.link), options.seed),
+            options.link ? options.link->clock_jump : std::nullopt) {
     fs::create_directories(out_dir);
     csv_path_ = out_dir / "frames.csv";
     summary_path_ = out_dir / "summary.json";
@@ -334,8 +336,9 @@ class Run {
                   {"rejected_by_reason", counts_.states_rejected},
                   {"clock_jumps_followed", engine_ ? engine_->poses().switches() : 0}};
     s["stale_frames"] = stale_frames_;
-    s["link_stats"] = {{"images", channelStats(player_.linkModel().channel(Stream::kImages).stats())},
-                       {"poses", channelStats(player_.linkModel().channel(Stream::kPoses).stats())}};
+    s["link_stats"] = {
+        {"images", channelStats(player_.linkModel().channel(Stream::kImages).stats())},
+        {"poses", channelStats(player_.linkModel().channel(Stream::kPoses).stats())}};
     s["link_stats"]["images"]["arrived_after_end"] = player_.pending(Stream::kImages);
     s["link_stats"]["poses"]["arrived_after_end"] = player_.pending(Stream::kPoses);
     if (const std::optional<ClockJump>& jump = player_.clockJump()) {
@@ -641,7 +644,8 @@ std::pair<double, int> displayFrames(const ClockOffset& clock, const Log& log, d
   return {begin, static_cast<int>(span_frames)};
 }
 
-void writeStill(const fs::path& folder, const std::string& prefix, int frame, const cv::Mat& image) {
+void writeStill(const fs::path& folder, const std::string& prefix, int frame,
+                const cv::Mat& image) {
   char name[64];
   std::snprintf(name, sizeof name, "%s_%06d.png", prefix.c_str(), frame);
   if (!cv::imwrite((folder / name).string(), image)) {

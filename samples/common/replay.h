@@ -52,35 +52,35 @@ struct ReplayOptions {
   std::filesystem::path log;
   std::filesystem::path out;
   std::string preset = "paper-spir";
-  bool side_by_side = false;         ///< paper-front | existing-spir | paper-spir | spir-predict
-  std::filesystem::path video;       ///< MP4 to write; empty: none
-  int stills_every = 0;              ///< a PNG every N frames; 0: none
+  bool side_by_side = false;    ///< paper-front | existing-spir | paper-spir | spir-predict
+  std::filesystem::path video;  ///< MP4 to write; empty: none
+  int stills_every = 0;         ///< a PNG every N frames; 0: none
   int width = 1280;
   int height = 720;
-  double fps = 30.0;                 ///< display frames per second of log time
+  double fps = 30.0;  ///< display frames per second of log time
   /// A robot description to draw instead of the log's (model, body box,
   /// kinematics); the camera mount stays the log's, where the images were taken.
   std::filesystem::path robot;
-  std::optional<SelectionRule> selection;  ///< overrides SPIR's rule (not existing-spir's)
-  std::optional<ZoomMode> zoom;            ///< overrides SPIR's zoom (not existing-spir's)
+  std::optional<SelectionRule> selection;    ///< overrides SPIR's rule (not existing-spir's)
+  std::optional<ZoomMode> zoom;              ///< overrides SPIR's zoom (not existing-spir's)
   std::optional<PredictionMode> prediction;  ///< overrides C's and D's prediction
   std::optional<bool> ghost;                 ///< overrides C's and D's ghost
-  double distance_threshold = 8.0;   ///< m, the distance rule's D
-  std::uint64_t seed = 7;            ///< of the link model
+  double distance_threshold = 8.0;           ///< m, the distance rule's D
+  std::uint64_t seed = 7;                    ///< of the link model
   /// Replaces every condition's link preset (spir_replay --link FILE), and
   /// steps the robot's clock if the scenario says so: the stamps of the
   /// poses and images pushed from then on carry the jump.
   std::optional<LinkScenario> link;
-  bool progress = false;             ///< a progress line on stderr
+  bool progress = false;  ///< a progress line on stderr
 };
 
 /// One display frame as frames.csv has it, for the callback.
 struct ReplayFrame {
   std::string condition;
   int frame = 0;
-  const FrameInfo* info = nullptr;   ///< SPIR conditions; null for paper-front
-  const Engine* engine = nullptr;    ///< SPIR conditions: robotLayer() is this frame's
-  const cv::Mat* image = nullptr;    ///< the rendered frame (BGR, the output size)
+  const FrameInfo* info = nullptr;        ///< SPIR conditions; null for paper-front
+  const Engine* engine = nullptr;         ///< SPIR conditions: robotLayer() is this frame's
+  const cv::Mat* image = nullptr;         ///< the rendered frame (BGR, the output size)
   std::optional<std::uint64_t> image_id;  ///< the log id of the shown image
 };
 

@@ -73,8 +73,7 @@ Simulator::Simulator(SimSettings settings)
   state.stamp = robotTime(0.0);
   state.world_T_robot = course_.poseAt(0.0);
   state.speed = settings_.speed;
-  RobotPlant plant(robot_, settings_.disturbance, state,
-                   {ClockOffset{}, settings_.command_delay});
+  RobotPlant plant(robot_, settings_.disturbance, state, {ClockOffset{}, settings_.command_delay});
   const long every = std::lround(settings_.pose_rate / settings_.command_rate);
   const long samples = std::lround(settings_.duration * settings_.pose_rate);
   truth_.reserve(static_cast<std::size_t>(samples) + 1);
@@ -92,7 +91,9 @@ Simulator::Simulator(SimSettings settings)
   }
 }
 
-RobotState Simulator::truthAt(RobotTime t) const { return spir::truthAt(truth_, t); }
+RobotState Simulator::truthAt(RobotTime t) const {
+  return spir::truthAt(truth_, t);
+}
 
 void Simulator::renderOnboard(const RobotState& state, cv::Mat& out) {
   renderWorld(world_, camera_, state.world_T_robot * robot_.robot_T_camera, world_layer_, out);
@@ -130,7 +131,7 @@ void Simulator::renderThirdPerson(const CameraModel& camera, const Pose3& world_
 }
 
 std::size_t Simulator::writeLog(const std::filesystem::path& dir,
-                         const std::function<void(double)>& progress) {
+                                const std::function<void(double)>& progress) {
   char source[160];
   std::snprintf(source, sizeof source,
                 "spir_sim: driving-school course, seed %llu, %.1f s at %.2f m/s, %dx%d %.0f deg",
@@ -140,7 +141,8 @@ std::size_t Simulator::writeLog(const std::filesystem::path& dir,
   LogWriter log(dir, robot_, camera_, source, true, settings_.command_delay);
   log.setCentreLine(course_.centreLine());
   for (const OperatorCommand& command : commands_) log.addCommand(command);
-  const std::size_t every = static_cast<std::size_t>(std::lround(settings_.pose_rate / settings_.image_rate));
+  const std::size_t every =
+      static_cast<std::size_t>(std::lround(settings_.pose_rate / settings_.image_rate));
   cv::Mat frame;
   std::size_t images = 0;
   for (std::size_t i = 0; i < truth_.size(); ++i) {

@@ -14,8 +14,8 @@
 // Thread safety: a Simulator is read-only after construction except for the
 // render scratch; call render*() from one thread at a time.
 
-#include "course.h"
 #include <spir/log/log.h>
+#include "course.h"
 #include "plant.h"
 
 #include <spir/raster/ray_caster.h>
@@ -31,19 +31,19 @@
 namespace spir::samples {
 
 struct SimSettings {
-  double duration = 267.0;    ///< s of driving (one 252.8 m lap at 1 m/s with 5 % slip)
-  double speed = 1.0;         ///< m/s, the robot's top speed
-  std::uint64_t seed = 1;     ///< the driver's wander (0: exactly on the centre line)
-  int width = 640;            ///< onboard camera, pixels
+  double duration = 267.0;  ///< s of driving (one 252.8 m lap at 1 m/s with 5 % slip)
+  double speed = 1.0;       ///< m/s, the robot's top speed
+  std::uint64_t seed = 1;   ///< the driver's wander (0: exactly on the centre line)
+  int width = 640;          ///< onboard camera, pixels
   int height = 480;
   double horizontal_fov = 60.0 * M_PI / 180.0;  ///< rad (the paper's front camera: 60 deg)
   /// kPinhole: an undistorted camera (fov below 180 deg); kFisheye: an
   /// equidistant lens (theta_d = theta: f = (width / 2) / (fov / 2)), a wide
   /// angle camera up to 180 deg across its width.
   enum class Lens { kPinhole, kFisheye } lens = Lens::kPinhole;
-  double image_rate = 10.0;   ///< Hz
-  double pose_rate = 50.0;    ///< Hz (a multiple of image_rate)
-  int jpeg_quality = 90;      ///< of the logged images (the link re-encodes)
+  double image_rate = 10.0;    ///< Hz
+  double pose_rate = 50.0;     ///< Hz (a multiple of image_rate)
+  int jpeg_quality = 90;       ///< of the logged images (the link re-encodes)
   double command_rate = 25.0;  ///< Hz, the driver's commands (the pose rate a multiple)
   Seconds command_delay{0.5};  ///< station to robot (the paper links' preset)
   Disturbance disturbance = Disturbance::typical();
@@ -81,7 +81,7 @@ class Simulator {
   /// rate, the centre line). `progress` (optional) gets the fraction done.
   /// Returns the number of images written.
   std::size_t writeLog(const std::filesystem::path& dir,
-                const std::function<void(double)>& progress = {});
+                       const std::function<void(double)>& progress = {});
 
  private:
   SimSettings settings_;

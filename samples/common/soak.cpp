@@ -25,9 +25,9 @@ using Clock = std::chrono::steady_clock;
 struct InFlight {
   StationTime at;
   bool image = false;
-  RobotState state;           // poses
-  RobotTime stamp;            // images
-  Pose3 world_T_robot;        // images
+  RobotState state;     // poses
+  RobotTime stamp;      // images
+  Pose3 world_T_robot;  // images
   std::vector<std::uint8_t> jpeg;
   bool operator>(const InFlight& other) const { return at > other.at; }
 };
@@ -45,8 +45,8 @@ class RobotSide {
   // Everything the robot does up to robot time t.
   void advanceTo(double t) {
     const double pose_dt = 1.0 / sim_.settings().pose_rate;
-    const int per_image = static_cast<int>(std::lround(sim_.settings().pose_rate /
-                                                       sim_.settings().image_rate));
+    const int per_image =
+        static_cast<int>(std::lround(sim_.settings().pose_rate / sim_.settings().image_rate));
     for (; next_tick_ * pose_dt <= t; ++next_tick_) {
       const double at = static_cast<double>(next_tick_) * pose_dt;
       const RobotState state = stateAt(at);
@@ -162,7 +162,8 @@ void pushHostile(Engine& engine, const RobotSide& robot, double t0, double t1, s
   const Pose3 mount = robot.sim().robot().robot_T_camera;
   if (std::floor(t1 / 7.0) > std::floor(t0 / 7.0)) {
     std::vector<std::uint8_t> junk = {0xFF, 0xD8, 0xFF};
-    for (int i = 0; i < 300; ++i) junk.push_back(static_cast<std::uint8_t>((seed + i) * 2654435761u >> 13));
+    for (int i = 0; i < 300; ++i)
+      junk.push_back(static_cast<std::uint8_t>((seed + i) * 2654435761u >> 13));
     engine.pushImage({robotTime(t1), junk, robot.sim().camera(), mount, std::nullopt});
     RobotState nan = robot.stateAt(t1);
     nan.world_T_robot.translation().x() = std::nan("");
@@ -269,8 +270,8 @@ SoakReport runSoak(const SoakOptions& o, const std::function<void(const SoakSamp
       s.record_bytes = engine.records().bytes();
       s.cache_bytes = engine.records().cache().bytes();
       s.poses = engine.poses().size();
-      s.rejected = engine.records().rejected() + engine.poses().rejected() +
-                   engine.commands().rejected();
+      s.rejected =
+          engine.records().rejected() + engine.poses().rejected() + engine.commands().rejected();
       window.clear();
       report.samples.push_back(s);
       if (on_sample) on_sample(s);
@@ -297,7 +298,8 @@ SoakReport runSoak(const SoakOptions& o, const std::function<void(const SoakSamp
     report.warm_sample = warm;
     report.rss_warm_mib = samples[warm].rss_mib;
     report.rss_end_mib = samples.back().rss_mib;
-    report.flat = report.rss_end_mib - report.rss_warm_mib <= std::max(8.0, 0.03 * report.rss_warm_mib);
+    report.flat =
+        report.rss_end_mib - report.rss_warm_mib <= std::max(8.0, 0.03 * report.rss_warm_mib);
   }
   return report;
 }

@@ -25,14 +25,14 @@
 namespace spir::samples {
 
 struct SoakOptions {
-  double duration = 3600.0;   ///< s of robot time to drive (at most)
-  double wall_limit = 0.0;    ///< s of wall time to stop after (0: none)
-  double speedup = 0.0;       ///< run at most this multiple of real time (0: as fast as it goes)
-  double fps = 30.0;          ///< display frames per second of robot time
-  int width = 640;            ///< display frame size
+  double duration = 3600.0;  ///< s of robot time to drive (at most)
+  double wall_limit = 0.0;   ///< s of wall time to stop after (0: none)
+  double speedup = 0.0;      ///< run at most this multiple of real time (0: as fast as it goes)
+  double fps = 30.0;         ///< display frames per second of robot time
+  int width = 640;           ///< display frame size
   int height = 480;
-  std::size_t max_records = 300;  ///< the record store's bound (fills in minutes at 1.4 s)
-  double sample_every = 10.0;     ///< s of robot time between samples
+  std::size_t max_records = 300;     ///< the record store's bound (fills in minutes at 1.4 s)
+  double sample_every = 10.0;        ///< s of robot time between samples
   std::optional<LinkScenario> link;  ///< instead of soakLink() (its clock jump is applied too)
   std::uint64_t seed = 11;
 };
@@ -60,7 +60,7 @@ struct SoakReport {
   std::size_t warm_sample = 0;  ///< index of the first sample after the stores filled
   double rss_warm_mib = 0.0;    ///< at warm_sample
   double rss_end_mib = 0.0;
-  bool flat = false;            ///< end - warm <= max(8 MiB, 3 % of warm)
+  bool flat = false;  ///< end - warm <= max(8 MiB, 3 % of warm)
   std::uint64_t images_rejected = 0, states_rejected = 0, commands_rejected = 0;
   std::uint64_t clock_jumps = 0;
 };

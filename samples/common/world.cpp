@@ -20,14 +20,16 @@ TriangleMesh strip(const std::vector<Eigen::Vector2d>& points, double half_width
     const Eigen::Vector2d next = points[(i + 1) % n];
     const Eigen::Vector2d prev = points[(i + n - 1) % n];
     Eigen::Vector2d dir = (closed || (i > 0 && i + 1 < n)) ? Eigen::Vector2d(next - prev)
-                          : i == 0 ? Eigen::Vector2d(next - points[i])
-                                   : Eigen::Vector2d(points[i] - prev);
+                          : i == 0                         ? Eigen::Vector2d(next - points[i])
+                                                           : Eigen::Vector2d(points[i] - prev);
     dir.normalize();
     const Eigen::Vector2d left(-dir.y(), dir.x());
     const Eigen::Vector2d a = points[i] + half_width * left;
     const Eigen::Vector2d b = points[i] - half_width * left;
-    mesh.positions.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()), static_cast<float>(z));
-    mesh.positions.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()), static_cast<float>(z));
+    mesh.positions.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()),
+                                static_cast<float>(z));
+    mesh.positions.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()),
+                                static_cast<float>(z));
   }
   const std::size_t segments = closed ? n : n - 1;
   for (std::size_t i = 0; i < segments; ++i) {
@@ -92,8 +94,8 @@ RobotModel drivingSchoolWorld(const Course& course) {
   RobotModel world;
   world.name = "driving-school";
   // The 120 m x 80 m area: textured grass, in 2 m tiles.
-  addPart(world, groundPlane(120.0, 80.0, 2.0, noiseTexture(128, {40, 110, 60}, 60, 11)),
-          "grass", Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.001)));
+  addPart(world, groundPlane(120.0, 80.0, 2.0, noiseTexture(128, {40, 110, 60}, 60, 11)), "grass",
+          Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.001)));
   const std::vector<Eigen::Vector2d>& line = course.centreLine();
   // Asphalt 4 m wide, textured along the lap (a tile every 4 m).
   TriangleMesh road = strip(line, 2.0, 0.003, true, {1.0f, 1.0f, 1.0f});
@@ -114,8 +116,10 @@ RobotModel drivingSchoolWorld(const Course& course) {
   const std::size_t per_dash = static_cast<std::size_t>(std::round(1.0 / spacing));
   const std::size_t period = static_cast<std::size_t>(std::round(3.0 / spacing));
   for (std::size_t start = 0; start + per_dash < line.size(); start += period) {
-    const std::vector<Eigen::Vector2d> piece(line.begin() + start, line.begin() + start + per_dash + 1);
-    dashes.append(strip(piece, 0.07, 0.004, false, {0.85f, 0.85f, 0.75f}), Eigen::Affine3f::Identity());
+    const std::vector<Eigen::Vector2d> piece(line.begin() + start,
+                                             line.begin() + start + per_dash + 1);
+    dashes.append(strip(piece, 0.07, 0.004, false, {0.85f, 0.85f, 0.75f}),
+                  Eigen::Affine3f::Identity());
   }
   dashes.materials.resize(1);
   for (auto& m : dashes.material_ids) m = 0;

@@ -25,14 +25,18 @@ int main(int argc, char** argv) {
   app.add_option("--sequence", sequence, "the sequence folder")->required();
   app.add_option("--out", out, "the log folder to write")->required();
   app.add_option("--camera-mount", mount, "camera 0 in the car frame, m: x,y,z")
-      ->delimiter(',')->expected(3)->capture_default_str();
+      ->delimiter(',')
+      ->expected(3)
+      ->capture_default_str();
   app.add_option("--quality", quality, "JPEG quality of the logged images")
-      ->capture_default_str()->check(CLI::Range(1, 100));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
   for (double v : mount) {
     if (!std::isfinite(v) || std::abs(v) > 100.0) {
-      std::fprintf(stderr, "spir_import_kitti: --camera-mount: each value must be finite and "
-                           "within 100 m\n");
+      std::fprintf(stderr,
+                   "spir_import_kitti: --camera-mount: each value must be finite and "
+                   "within 100 m\n");
       return 2;
     }
   }

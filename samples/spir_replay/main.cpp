@@ -13,12 +13,12 @@
 // records received and rejected, the robot's on-screen height CV, average
 // speed, position error), PNG stills every N frames and the video.
 
-#include "replay.h"
 #include "front_view.h"
+#include "replay.h"
 #include "simulator.h"
 
-#include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <exception>
@@ -28,13 +28,13 @@ namespace {
 
 void printSummary(const std::string& name, const nlohmann::json& s) {
   const auto& ms = s["frame_ms"];
-  std::printf("%-14s frames %6d  frame ms p50 %6.2f p95 %6.2f p99 %6.2f max %6.2f  "
-              "height CV %.3f (%d frames)  records %d received, %d rejected (%d of them in the log)\n",
-              name.c_str(), s["frames"].get<int>(), ms["p50"].get<double>(),
-              ms["p95"].get<double>(), ms["p99"].get<double>(), ms["max"].get<double>(),
-              s["robot_height"]["cv"].get<double>(), s["robot_height"]["frames"].get<int>(),
-              s["records"]["received"].get<int>(), s["records"]["rejected"].get<int>(),
-              s["records"]["rejected_in_log"].get<int>());
+  std::printf(
+      "%-14s frames %6d  frame ms p50 %6.2f p95 %6.2f p99 %6.2f max %6.2f  "
+      "height CV %.3f (%d frames)  records %d received, %d rejected (%d of them in the log)\n",
+      name.c_str(), s["frames"].get<int>(), ms["p50"].get<double>(), ms["p95"].get<double>(),
+      ms["p99"].get<double>(), ms["max"].get<double>(), s["robot_height"]["cv"].get<double>(),
+      s["robot_height"]["frames"].get<int>(), s["records"]["received"].get<int>(),
+      s["records"]["rejected"].get<int>(), s["records"]["rejected_in_log"].get<int>());
   for (const auto& [reason, count] : s["records"]["rejected_by_reason"].items()) {
     std::printf("%-14s   image rejected: %s x%d\n", "", reason.c_str(), count.get<int>());
   }
@@ -46,11 +46,12 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
   }
   if (s["truth_error"].is_null()) return;
   const auto& e = s["truth_error"];
-  std::printf("%-14s drawn-minus-true pose (prediction %s): position mean %.3f p95 %.3f max %.3f m"
-              "  heading p95 %.4f rad  on screen p95 %.1f px\n",
-              "", s["prediction"].get<std::string>().c_str(), e["position_m"]["mean"].get<double>(),
-              e["position_m"]["p95"].get<double>(), e["position_m"]["max"].get<double>(),
-              e["heading_rad"]["p95"].get<double>(), e["screen_px"]["p95"].get<double>());
+  std::printf(
+      "%-14s drawn-minus-true pose (prediction %s): position mean %.3f p95 %.3f max %.3f m"
+      "  heading p95 %.4f rad  on screen p95 %.1f px\n",
+      "", s["prediction"].get<std::string>().c_str(), e["position_m"]["mean"].get<double>(),
+      e["position_m"]["p95"].get<double>(), e["position_m"]["max"].get<double>(),
+      e["heading_rad"]["p95"].get<double>(), e["screen_px"]["p95"].get<double>());
 }
 
 }  // namespace
@@ -82,18 +83,22 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--video", video, "MP4 file to write");
   app.add_option("--stills", o.stills_every, "a PNG still every N frames (0: none)")
-      ->capture_default_str()->check(CLI::Range(0, 10'000'000));
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10'000'000));
   app.add_option("--size", size, "output size WxH")->capture_default_str();
   app.add_option("--fps", o.fps, "display frames per second of log time, [0.01, 1000]")
-      ->capture_default_str()->check(CLI::Range(spir::samples::kMinReplayFps,
-                                                spir::samples::kMaxReplayFps));
-  app.add_option("--robot", robot, "the robot to draw instead of the log's: a description YAML, a URDF or a mesh file");
+      ->capture_default_str()
+      ->check(CLI::Range(spir::samples::kMinReplayFps, spir::samples::kMaxReplayFps));
+  app.add_option(
+      "--robot", robot,
+      "the robot to draw instead of the log's: a description YAML, a URDF or a mesh file");
   app.add_option("--selection", selection, "SPIR's background rule: in-view or distance")
       ->check(CLI::IsMember({"in-view", "distance"}));
   app.add_option("--zoom", zoom, "SPIR's zoom: robot-centred, paper or off")
       ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
-      ->capture_default_str()->check(CLI::Range(0.01, 1e4));
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1e4));
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
   std::string link;
   app.add_option("--link", link,
@@ -101,7 +106,8 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   int threads = 0;
   app.add_option("--threads", threads, "threads the engine may use, [0, 256] (0: one per core)")
-      ->capture_default_str()->check(CLI::Range(0, 256));
+      ->capture_default_str()
+      ->check(CLI::Range(0, 256));
   CLI11_PARSE(app, argc, argv);
   // The engine's loops (ray casting tiles, resample rows) run on TBB's threads.
   std::optional<tbb::global_control> limit;

@@ -19,8 +19,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const spir::study::ReportSummary r = spir::study::writeReport(study, out);
-    std::printf("spir_report: %s, %d figures, %d paths drawn, %d logs unreadable\n",
-                r.page.c_str(), r.figures, r.paths_drawn, r.paths_missing);
+    std::printf("spir_report: %s, %d figures, %d paths drawn, %d logs unreadable\n", r.page.c_str(),
+                r.figures, r.paths_drawn, r.paths_missing);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_report: %s\n", e.what());
     return 1;

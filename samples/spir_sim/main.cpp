@@ -31,34 +31,42 @@ int main(int argc, char** argv) {
   std::vector<double> camera_pose;
   double at = 0.0;
   app.add_option("--out", out, "log directory to write");
-  app.add_option("--duration", settings.duration, "seconds of driving (one lap: 253 s at 1 m/s, 267 s with the typical 5 % slip)")
-      ->capture_default_str()->check(CLI::Range(0.1, 1e6));
+  app.add_option("--duration", settings.duration,
+                 "seconds of driving (one lap: 253 s at 1 m/s, 267 s with the typical 5 % slip)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 1e6));
   app.add_option("--seed", settings.seed, "the driver's seed (0: exactly on the centre line)")
       ->capture_default_str();
   app.add_option("--size", size, "onboard camera size WxH")->capture_default_str();
   app.add_option("--fov", fov_deg, "horizontal field of view, degrees")
-      ->capture_default_str()->check(CLI::Range(1.0, 170.0));
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 170.0));
   std::string lens = "pinhole";
   app.add_option("--lens", lens,
                  "pinhole, or fisheye: an equidistant wide-angle lens (camera_info 'equidistant')")
       ->capture_default_str()
       ->check(CLI::IsMember({"pinhole", "fisheye"}));
   app.add_option("--speed", settings.speed, "top speed, m/s (0, 100]")
-      ->capture_default_str()->check(CLI::Range(1e-3, 100.0));
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 100.0));
   app.add_option("--quality", settings.jpeg_quality, "JPEG quality of the logged images")
-      ->capture_default_str()->check(CLI::Range(1, 100));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   std::string disturbance = "typical";
   double command_delay = settings.command_delay.count();
   app.add_option("--disturbance", disturbance,
                  "what the ground adds to the robot's response: typical (5 % slip, 0.02 rad "
                  "steering bias, noise) or none")
-      ->capture_default_str()->check(CLI::IsMember({"typical", "none"}));
+      ->capture_default_str()
+      ->check(CLI::IsMember({"typical", "none"}));
   app.add_option("--command-delay", command_delay,
                  "s a command takes to reach the robot (the paper links' preset: 0.5)")
-      ->capture_default_str()->check(CLI::Range(0.0, 60.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 60.0));
   app.add_option("--third-person", third_person, "write the true third-person view to this PNG");
   app.add_option("--camera", camera_pose, "camera body pose in W: x,y,z,roll,pitch,yaw")
-      ->delimiter(',')->expected(6);
+      ->delimiter(',')
+      ->expected(6);
   app.add_option("--at", at, "robot time of the third-person view, s")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
@@ -106,9 +114,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "\n");
     const spir::RobotState& end = sim.truth().back();
     std::printf("log: %s (%.1f s, %zu poses, %zu images, %dx%d); the robot ended at (%.2f, %.2f)\n",
-                out.c_str(), settings.duration, sim.truth().size(),
-                images,
-                settings.width, settings.height, end.world_T_robot.translation().x(),
+                out.c_str(), settings.duration, sim.truth().size(), images, settings.width,
+                settings.height, end.world_T_robot.translation().x(),
                 end.world_T_robot.translation().y());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_sim: %s\n", e.what());

@@ -19,15 +19,21 @@ int main(int argc, char** argv) {
   spir::samples::SoakOptions o;
   std::string out;
   std::string link;
-  app.add_option("--duration", o.duration, "s of robot time to drive, (0, 1e7]")->capture_default_str();
+  app.add_option("--duration", o.duration, "s of robot time to drive, (0, 1e7]")
+      ->capture_default_str();
   app.add_option("--wall", o.wall_limit, "stop after this many s of wall time (0: none)");
-  app.add_option("--speedup", o.speedup, "at most this multiple of real time (0: as fast as it goes)");
-  app.add_option("--fps", o.fps, "display frames per s of robot time, [1, 1000]")->capture_default_str();
+  app.add_option("--speedup", o.speedup,
+                 "at most this multiple of real time (0: as fast as it goes)");
+  app.add_option("--fps", o.fps, "display frames per s of robot time, [1, 1000]")
+      ->capture_default_str();
   app.add_option("--width", o.width, "display width, [16, 4096]")->capture_default_str();
   app.add_option("--height", o.height, "display height, [16, 4096]")->capture_default_str();
-  app.add_option("--max-records", o.max_records, "the record store's count bound")->capture_default_str();
-  app.add_option("--sample-every", o.sample_every, "s of robot time between samples")->capture_default_str();
-  app.add_option("--link", link, "a link scenario YAML instead of the soak's own (docs/link-faults.md)")
+  app.add_option("--max-records", o.max_records, "the record store's count bound")
+      ->capture_default_str();
+  app.add_option("--sample-every", o.sample_every, "s of robot time between samples")
+      ->capture_default_str();
+  app.add_option("--link", link,
+                 "a link scenario YAML instead of the soak's own (docs/link-faults.md)")
       ->check(CLI::ExistingFile);
   app.add_option("--out", out, "CSV of the samples");
   CLI11_PARSE(app, argc, argv);
@@ -46,29 +52,35 @@ int main(int argc, char** argv) {
             << s.window_p99_ms << ',' << s.records << ',' << s.record_bytes << ',' << s.cache_bytes
             << ',' << s.poses << ',' << s.rejected << '\n';
       }
-      std::fprintf(stderr, "spir_soak: %8.0f s robot, %6.0f s wall, RSS %7.1f MiB, %zu records, p99 %.2f ms\r",
-                   s.robot_s, s.wall_s, s.rss_mib, s.records, s.window_p99_ms);
+      std::fprintf(
+          stderr,
+          "spir_soak: %8.0f s robot, %6.0f s wall, RSS %7.1f MiB, %zu records, p99 %.2f ms\r",
+          s.robot_s, s.wall_s, s.rss_mib, s.records, s.window_p99_ms);
     };
     const spir::samples::SoakReport r = spir::samples::runSoak(o, on_sample);
     std::fprintf(stderr, "\n");
-    std::printf("spir_soak: %.0f s of robot time in %.0f s (%.1fx real time), %llu frames at %dx%d\n",
-                r.robot_s, r.wall_s, r.robot_s / r.wall_s, static_cast<unsigned long long>(r.frames),
-                o.width, o.height);
+    std::printf(
+        "spir_soak: %.0f s of robot time in %.0f s (%.1fx real time), %llu frames at %dx%d\n",
+        r.robot_s, r.wall_s, r.robot_s / r.wall_s, static_cast<unsigned long long>(r.frames),
+        o.width, o.height);
     std::printf("spir_soak: frame ms p50 %.2f p99 %.2f max %.2f\n", r.p50_ms, r.p99_ms, r.max_ms);
-    std::printf("spir_soak: rejected %llu images, %llu states, %llu commands; %llu clock jumps followed\n",
-                static_cast<unsigned long long>(r.images_rejected),
-                static_cast<unsigned long long>(r.states_rejected),
-                static_cast<unsigned long long>(r.commands_rejected),
-                static_cast<unsigned long long>(r.clock_jumps));
+    std::printf(
+        "spir_soak: rejected %llu images, %llu states, %llu commands; %llu clock jumps followed\n",
+        static_cast<unsigned long long>(r.images_rejected),
+        static_cast<unsigned long long>(r.states_rejected),
+        static_cast<unsigned long long>(r.commands_rejected),
+        static_cast<unsigned long long>(r.clock_jumps));
     if (r.samples.empty() || r.rss_warm_mib == 0.0) {
-      std::printf("spir_soak: FAIL: the record store never filled (%zu of %zu records); run longer "
-                  "or lower --max-records\n",
-                  r.samples.empty() ? std::size_t{0} : r.samples.back().records, o.max_records);
+      std::printf(
+          "spir_soak: FAIL: the record store never filled (%zu of %zu records); run longer "
+          "or lower --max-records\n",
+          r.samples.empty() ? std::size_t{0} : r.samples.back().records, o.max_records);
       return 1;
     }
-    std::printf("spir_soak: RSS at start %.1f MiB, after warm-up (%.0f s) %.1f MiB, at end %.1f MiB: %s\n",
-                r.samples.front().rss_mib, r.samples[r.warm_sample].robot_s, r.rss_warm_mib,
-                r.rss_end_mib, r.flat ? "flat" : "GROWING");
+    std::printf(
+        "spir_soak: RSS at start %.1f MiB, after warm-up (%.0f s) %.1f MiB, at end %.1f MiB: %s\n",
+        r.samples.front().rss_mib, r.samples[r.warm_sample].robot_s, r.rss_warm_mib, r.rss_end_mib,
+        r.flat ? "flat" : "GROWING");
     std::printf("spir_soak: %s\n", r.flat ? "PASS" : "FAIL: memory grew after warm-up");
     return r.flat ? 0 : 1;
   } catch (const std::exception& e) {

@@ -68,9 +68,11 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol_file, "study protocol (YAML)");
   app.add_option("--out", out, "output folder");
   app.add_option("--threads", threads, "modelled trials at once")
-      ->capture_default_str()->check(CLI::Range(1, 64));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   app.add_option("--joystick", joystick, "SDL joystick to drive with (-1: the keyboard)")
-      ->capture_default_str()->check(CLI::Range(-1, 63));
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 63));
   app.add_option("--operators", operators, "override the protocol: model or person")
       ->check(CLI::IsMember({"model", "person"}));
   app.add_option("--model-render", model_render,
@@ -107,9 +109,9 @@ int main(int argc, char** argv) {
           std::printf("input: no joystick %d; the keyboard drives\n", joystick);
         }
       }
-      const int per_subject = protocol.practice_laps +
-                              protocol.trials_per_condition *
-                                  static_cast<int>(protocol.conditions.size());
+      const int per_subject =
+          protocol.practice_laps +
+          protocol.trials_per_condition * static_cast<int>(protocol.conditions.size());
       options.person = [&protocol, &joysticks,
                         per_subject](int) -> std::unique_ptr<spir::study::Operator> {
         return std::make_unique<spir::study::PersonOperator>(
@@ -120,18 +122,19 @@ int main(int argc, char** argv) {
     }
     options.on_trial = [](const spir::study::PlannedTrial&, const spir::study::TrialRow& r) {
       const auto& m = r.outcome.lap;
-      std::printf("%s order %d %s%s: %s, lap %.1f s, %.3f m/s, position error mean %.3f m "
-                  "(sum %.0f m), off road %.1f s (%d), %.1f s wall\n",
-                  r.subject.c_str(), r.order, r.condition.c_str(),
-                  r.practice ? " practice" : "", m.completed ? "completed" : "not completed",
-                  m.lap_time, m.average_speed, m.position_error_mean, m.position_error_sum,
-                  m.off_road_time, m.off_road_count, r.outcome.wall_seconds);
+      std::printf(
+          "%s order %d %s%s: %s, lap %.1f s, %.3f m/s, position error mean %.3f m "
+          "(sum %.0f m), off road %.1f s (%d), %.1f s wall\n",
+          r.subject.c_str(), r.order, r.condition.c_str(), r.practice ? " practice" : "",
+          m.completed ? "completed" : "not completed", m.lap_time, m.average_speed,
+          m.position_error_mean, m.position_error_sum, m.off_road_time, m.off_road_count,
+          r.outcome.wall_seconds);
       std::fflush(stdout);
     };
     const auto rows = spir::study::runStudy(protocol, options);
     if (protocol.operators == "person") cv::destroyAllWindows();
-    std::printf("spir_study: %zu trials in %s (next: spir_stats %s; spir_report %s)\n",
-                rows.size(), out.c_str(), out.c_str(), out.c_str());
+    std::printf("spir_study: %zu trials in %s (next: spir_stats %s; spir_report %s)\n", rows.size(),
+                out.c_str(), out.c_str(), out.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_study: %s\n", e.what());
     return 1;

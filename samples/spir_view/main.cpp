@@ -177,9 +177,8 @@ class Session {
         front_link_("paper-front", 8),
         plant_(robot_, spir::samples::Disturbance::typical(), startState(sim_),
                {spir::ClockOffset{}, engine_.settings().uplink_delay}),
-        source_(engine_, sourceSettings(o, start_), [this](const cv::Mat& f, const spir::FrameInfo& i) {
-          mailbox_.put(f, i);
-        }),
+        source_(engine_, sourceSettings(o, start_),
+                [this](const cv::Mat& f, const spir::FrameInfo& i) { mailbox_.put(f, i); }),
         width_(o.width),
         height_(o.height),
         view_(o.height, o.width, CV_8UC3) {
@@ -348,31 +347,53 @@ class Session {
     const double limit = robot_.kinematics.max_steering;
     bool running = true;
     switch (c) {
-      case 'w': speed_ = std::min(1.0, speed_ + 0.25); break;
-      case 's': speed_ = std::max(-0.5, speed_ - 0.25); break;
-      case 'a': steering_ = std::min(limit, steering_ + 0.1); break;
-      case 'd': steering_ = std::max(-limit, steering_ - 0.1); break;
-      case ' ': speed_ = 0.0; steering_ = 0.0; break;
+      case 'w':
+        speed_ = std::min(1.0, speed_ + 0.25);
+        break;
+      case 's':
+        speed_ = std::max(-0.5, speed_ - 0.25);
+        break;
+      case 'a':
+        steering_ = std::min(limit, steering_ + 0.1);
+        break;
+      case 'd':
+        steering_ = std::max(-limit, steering_ - 0.1);
+        break;
+      case ' ':
+        speed_ = 0.0;
+        steering_ = 0.0;
+        break;
       case 'c':
         choice_.condition = choice_.condition == 'C' ? 'A' : choice_.condition == 'A' ? 'B' : 'C';
         break;
-      case 'z': choice_.zoom = !choice_.zoom; break;
-      case 'l': choice_.lines = !choice_.lines; break;
-      case 'g': choice_.ghost = !choice_.ghost; break;
+      case 'z':
+        choice_.zoom = !choice_.zoom;
+        break;
+      case 'l':
+        choice_.lines = !choice_.lines;
+        break;
+      case 'g':
+        choice_.ghost = !choice_.ghost;
+        break;
       case 'p':
         choice_.prediction =
             static_cast<spir::PredictionMode>((static_cast<int>(choice_.prediction) + 1) % 3);
         break;
-      case 'q': case 27: running = false; break;
-      default: break;
+      case 'q':
+      case 27:
+        running = false;
+        break;
+      default:
+        break;
     }
     engine_.setView(choice_.settings(options_.link_preset));  // takes effect at the next frame
     mailbox_.discard();  // a frame of the old view is not shown
-    std::printf("key '%c': condition %c, zoom %s, lines %s, prediction %s, ghost %s, "
-                "speed %.2f m/s, steering %.2f rad\n",
-                c == 27 ? 'E' : c, choice_.condition, choice_.zoom ? "on" : "off",
-                choice_.lines ? "on" : "off", spir::toString(choice_.prediction),
-                choice_.ghost ? "on" : "off", speed_, steering_);
+    std::printf(
+        "key '%c': condition %c, zoom %s, lines %s, prediction %s, ghost %s, "
+        "speed %.2f m/s, steering %.2f rad\n",
+        c == 27 ? 'E' : c, choice_.condition, choice_.zoom ? "on" : "off",
+        choice_.lines ? "on" : "off", spir::toString(choice_.prediction),
+        choice_.ghost ? "on" : "off", speed_, steering_);
     std::fflush(stdout);
     return running;
   }
@@ -380,12 +401,12 @@ class Session {
   void report() const {
     const spir::FrameSourceStats stats = source_.stats();
     const spir::PlanarPose end = spir::toPlanar(plant_.state().world_T_robot);
-    std::printf("spir_view: %d window frames, %llu SPIR frames rendered (%.2f ms each), "
-                "the source dropped %llu; the robot at (%.2f, %.2f), records: %zu\n",
-                frames_, static_cast<unsigned long long>(mailbox_.frames),
-                mailbox_.frames ? mailbox_.render_ms / static_cast<double>(mailbox_.frames) : 0.0,
-                static_cast<unsigned long long>(stats.dropped), end.x, end.y,
-                engine_.records().size());
+    std::printf(
+        "spir_view: %d window frames, %llu SPIR frames rendered (%.2f ms each), "
+        "the source dropped %llu; the robot at (%.2f, %.2f), records: %zu\n",
+        frames_, static_cast<unsigned long long>(mailbox_.frames),
+        mailbox_.frames ? mailbox_.render_ms / static_cast<double>(mailbox_.frames) : 0.0,
+        static_cast<unsigned long long>(stats.dropped), end.x, end.y, engine_.records().size());
   }
 
   const ViewOptions options_;

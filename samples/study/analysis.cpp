@@ -31,9 +31,15 @@ const MeasureSpec kMeasures[] = {
      [](const LapMeasures& m) { return m.position_error_sum; }},
 };
 
-std::string num(double v, int decimals) { return formatNumber(v, decimals); }
-std::string pText(double p) { return formatP(p); }
-const char* stars(double p) { return significanceMarks(p); }
+std::string num(double v, int decimals) {
+  return formatNumber(v, decimals);
+}
+std::string pText(double p) {
+  return formatP(p);
+}
+const char* stars(double p) {
+  return significanceMarks(p);
+}
 
 MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialRow>& rows) {
   MeasureAnalysis a;
@@ -105,10 +111,10 @@ std::string comparisonsMarkdown(const MeasureAnalysis& a) {
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
     const PairedTest& t = a.paired[i];
-    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | "
-      << num(d.difference, 4) << " | " << (d.at_05 ? "*" : "n.s.") << " | "
-      << (d.at_01 ? "**" : "n.s.") << " | " << num(t.t, 3) << " | " << t.df << " | "
-      << pText(t.p) << " | " << pText(t.p_holm) << stars(t.p_holm) << " |\n";
+    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | " << num(d.difference, 4)
+      << " | " << (d.at_05 ? "*" : "n.s.") << " | " << (d.at_01 ? "**" : "n.s.") << " | "
+      << num(t.t, 3) << " | " << t.df << " | " << pText(t.p) << " | " << pText(t.p_holm)
+      << stars(t.p_holm) << " |\n";
   }
   return s.str() + "\n";
 }
@@ -129,7 +135,9 @@ std::string formatP(double p) {
   return formatNumber(p, 4);
 }
 
-const char* significanceMarks(double p) { return p < 0.01 ? " **" : p < 0.05 ? " *" : ""; }
+const char* significanceMarks(double p) {
+  return p < 0.01 ? " **" : p < 0.05 ? " *" : "";
+}
 
 StudyAnalysis analyse(const std::vector<TrialRow>& rows) {
   StudyAnalysis a;
@@ -168,7 +176,8 @@ std::string toMarkdown(const StudyAnalysis& study) {
       continue;
     }
     s << "Within-subjects ANOVA, " << a.anova.subjects << " subjects x " << a.anova.conditions
-      << " conditions:\n\n" << anovaMarkdown(a) << comparisonsMarkdown(a);
+      << " conditions:\n\n"
+      << anovaMarkdown(a) << comparisonsMarkdown(a);
   }
   return s.str();
 }
@@ -177,18 +186,24 @@ nlohmann::json toJson(const StudyAnalysis& study) {
   using nlohmann::json;
   const auto value = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   const auto row = [&](const AnovaRow& r) {
-    return json{{"ss", value(r.ss)}, {"df", r.df}, {"ms", value(r.ms)}, {"f", value(r.f)},
+    return json{{"ss", value(r.ss)},
+                {"df", r.df},
+                {"ms", value(r.ms)},
+                {"f", value(r.f)},
                 {"p", value(r.p)}};
   };
-  json out{{"trials", study.trials}, {"practice", study.practice},
-           {"incomplete", study.incomplete}, {"modelled_operators", study.modelled}};
+  json out{{"trials", study.trials},
+           {"practice", study.practice},
+           {"incomplete", study.incomplete},
+           {"modelled_operators", study.modelled}};
   if (study.modelled) out["disclaimer"] = kModelDisclaimer;
   for (const MeasureAnalysis& a : study.measures) {
-    json m{{"title", a.title}, {"unit", a.unit}, {"conditions", a.conditions},
+    json m{{"title", a.title},       {"unit", a.unit},       {"conditions", a.conditions},
            {"subjects", a.subjects}, {"dropped", a.dropped}, {"analysed", a.analysed}};
     json summary = json::array();
     for (std::size_t j = 0; j < a.summary.size(); ++j) {
-      summary.push_back({{"condition", a.conditions[j]}, {"mean", a.summary[j].mean},
+      summary.push_back({{"condition", a.conditions[j]},
+                         {"mean", a.summary[j].mean},
                          {"standard_error", a.summary[j].standard_error}});
     }
     m["summary"] = summary;
@@ -200,17 +215,22 @@ nlohmann::json toJson(const StudyAnalysis& study) {
     }
     m["data"] = data;
     if (a.analysed) {
-      m["anova"] = {{"conditions", row(a.anova.condition)}, {"subjects", row(a.anova.subject)},
-                    {"residual", row(a.anova.residual)}, {"total", row(a.anova.total)},
-                    {"f_critical_05", a.anova.f_critical_05},
-                    {"f_critical_01", a.anova.f_critical_01}};
+      m["anova"] = {
+          {"conditions", row(a.anova.condition)},   {"subjects", row(a.anova.subject)},
+          {"residual", row(a.anova.residual)},      {"total", row(a.anova.total)},
+          {"f_critical_05", a.anova.f_critical_05}, {"f_critical_01", a.anova.f_critical_01}};
       json pairs = json::array();
       for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
         const PairDifference& d = a.lsd.pairs[i];
         const PairedTest& t = a.paired[i];
-        pairs.push_back({{"a", a.conditions[d.a]}, {"b", a.conditions[d.b]},
-                         {"difference", d.difference}, {"lsd_05", d.at_05}, {"lsd_01", d.at_01},
-                         {"t", value(t.t)}, {"df", t.df}, {"p", value(t.p)},
+        pairs.push_back({{"a", a.conditions[d.a]},
+                         {"b", a.conditions[d.b]},
+                         {"difference", d.difference},
+                         {"lsd_05", d.at_05},
+                         {"lsd_01", d.at_01},
+                         {"t", value(t.t)},
+                         {"df", t.df},
+                         {"p", value(t.p)},
                          {"p_holm", value(t.p_holm)}});
       }
       m["lsd"] = {{"lsd_05", a.lsd.lsd_05}, {"lsd_01", a.lsd.lsd_01}, {"pairs", pairs}};

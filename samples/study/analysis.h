@@ -17,26 +17,27 @@
 namespace spir::study {
 
 struct MeasureAnalysis {
-  std::string name;   ///< the trials.csv column
-  std::string title;  ///< "Average speed"
-  std::string unit;   ///< "m/s"
+  std::string name;                     ///< the trials.csv column
+  std::string title;                    ///< "Average speed"
+  std::string unit;                     ///< "m/s"
   std::vector<std::string> conditions;  ///< letters, A..D, those present
   std::vector<std::string> subjects;    ///< included, in order
   std::vector<std::string> dropped;     ///< subjects missing a condition
   Eigen::MatrixXd data;                 ///< subjects x conditions
   std::vector<ConditionSummary> summary;
-  bool analysed = false;                ///< at least 2 subjects and 2 conditions
+  bool analysed = false;  ///< at least 2 subjects and 2 conditions
   WithinSubjectsAnova anova;
   Lsd lsd;
   std::vector<PairedTest> paired;
 };
 
 struct StudyAnalysis {
-  int trials = 0;       ///< rows read
-  int practice = 0;     ///< practice rows (not analysed)
-  int incomplete = 0;   ///< measured rows without a completed lap (not analysed)
+  int trials = 0;         ///< rows read
+  int practice = 0;       ///< practice rows (not analysed)
+  int incomplete = 0;     ///< measured rows without a completed lap (not analysed)
   bool modelled = false;  ///< any row by a modelled operator
-  std::vector<MeasureAnalysis> measures;  ///< average_speed, position_error_mean, position_error_sum
+  std::vector<MeasureAnalysis>
+      measures;  ///< average_speed, position_error_mean, position_error_sum
 };
 
 StudyAnalysis analyse(const std::vector<TrialRow>& rows);

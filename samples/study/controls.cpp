@@ -48,22 +48,27 @@ DriveInputs inputsFromAxes(const AxisMapping& m, const std::vector<double>& axes
 bool KeyboardControls::press(int key) {
   const double step_speed = 0.25, step_steering = 0.1;
   switch (key) {
-    case 'w': case kUp:
+    case 'w':
+    case kUp:
       inputs_.speed = std::min(limits_.max_speed, inputs_.speed + step_speed);
       return true;
-    case 's': case kDown:
+    case 's':
+    case kDown:
       inputs_.speed = std::max(-limits_.max_reverse, inputs_.speed - step_speed);
       return true;
-    case 'a': case kLeft:
+    case 'a':
+    case kLeft:
       inputs_.steering = std::min(limits_.max_steering, inputs_.steering + step_steering);
       return true;
-    case 'd': case kRight:
+    case 'd':
+    case kRight:
       inputs_.steering = std::max(-limits_.max_steering, inputs_.steering - step_steering);
       return true;
     case ' ':
       inputs_ = {};
       return true;
-    case 'q': case kEscape:
+    case 'q':
+    case kEscape:
       quit_ = true;
       return true;
     default:

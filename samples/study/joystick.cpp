@@ -63,7 +63,9 @@ bool Joysticks::open(int index) {
   return true;
 }
 
-bool Joysticks::isOpen() const { return device_ != nullptr; }
+bool Joysticks::isOpen() const {
+  return device_ != nullptr;
+}
 
 void Joysticks::update() {
   pressed_ = false;

@@ -31,18 +31,19 @@ inline constexpr double kRoadHalfWidth = 2.0;  ///< m, the driving-school road (
 
 struct LapMeasures {
   bool completed = false;
-  double lap_time = 0.0;        ///< s (0 when not completed)
-  double driving_time = 0.0;    ///< s from leaving the line to the lap's end or the time limit
-  double progress = 0.0;        ///< m along the centre line
-  double path_length = 0.0;     ///< m driven by the robot (ground plane)
-  double average_speed = 0.0;   ///< m/s, course length / lap time (progress / time when not completed)
-  double path_speed = 0.0;      ///< m/s, path length / driving time
+  double lap_time = 0.0;      ///< s (0 when not completed)
+  double driving_time = 0.0;  ///< s from leaving the line to the lap's end or the time limit
+  double progress = 0.0;      ///< m along the centre line
+  double path_length = 0.0;   ///< m driven by the robot (ground plane)
+  double average_speed =
+      0.0;                  ///< m/s, course length / lap time (progress / time when not completed)
+  double path_speed = 0.0;  ///< m/s, path length / driving time
   double position_error_sum = 0.0;   ///< m, over the samples
   double position_error_mean = 0.0;  ///< m
   double max_position_error = 0.0;   ///< m
   int samples = 0;
-  double off_road_time = 0.0;   ///< s
-  int off_road_count = 0;       ///< excursions
+  double off_road_time = 0.0;  ///< s
+  int off_road_count = 0;      ///< excursions
 };
 
 class LapMeter {
@@ -60,8 +61,8 @@ class LapMeter {
   const samples::Course& course_;
   samples::PolylineDistance distance_;
   double threshold_;
-  double arc_ = 0.0;       // wrapped arc length of the last sample
-  double progress_ = 0.0;  // unwrapped
+  double arc_ = 0.0;             // wrapped arc length of the last sample
+  double progress_ = 0.0;        // unwrapped
   std::optional<double> start_;  // robot time the robot left the line
   std::optional<Eigen::Vector2d> last_;
   double last_t_ = 0.0;

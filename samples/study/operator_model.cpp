@@ -115,9 +115,9 @@ ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
   p.pose = toPlanar(guess);
   const double v = std::abs(current_.speed);
   const double drift = params_.lag_uncertainty * (lag - span + 0.5 * span) * v;
-  p.uncertainty = std::sqrt(sigma_position * sigma_position +
-                            std::pow(params_.lookahead * sigma_heading, 2) + drift * drift +
-                            switch_shock_ * switch_shock_);
+  p.uncertainty =
+      std::sqrt(sigma_position * sigma_position + std::pow(params_.lookahead * sigma_heading, 2) +
+                drift * drift + switch_shock_ * switch_shock_);
   p.kind = Percept::kSeen;
   return p;
 }
@@ -161,10 +161,11 @@ DriveInputs ModelledOperator::decide(const Percept& p) {
   // since, less certain with every metre; it keeps the robot moving (at no
   // less than blind_speed) to bring it back into view.
   if (!last_seen_) return {params_.blind_speed, 0.0};
-  const PlanarPose guess = toPlanar(deadReckon(
-      planarPose(last_seen_->pose.x, last_seen_->pose.y, last_seen_->pose.yaw), last_seen_->t,
-      p.t));
-  const double blind_metres = std::hypot(guess.x - last_seen_->pose.x, guess.y - last_seen_->pose.y);
+  const PlanarPose guess =
+      toPlanar(deadReckon(planarPose(last_seen_->pose.x, last_seen_->pose.y, last_seen_->pose.yaw),
+                          last_seen_->t, p.t));
+  const double blind_metres =
+      std::hypot(guess.x - last_seen_->pose.x, guess.y - last_seen_->pose.y);
   const double u = last_seen_->uncertainty + params_.blind_drift * blind_metres;
   return {std::max(params_.blind_speed, speedFor(u)), steerFor(guess)};
 }

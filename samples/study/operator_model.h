@@ -57,20 +57,20 @@
 namespace spir::study {
 
 struct OperatorModelParams {
-  double reaction_delay = 0.45;     ///< s
-  double pixel_noise = 3.0;         ///< px (on the protocol's display), reading the robot
-  double base_noise = 0.05;         ///< m
-  double front_noise = 0.25;        ///< m, reading the lateral place from a front image
+  double reaction_delay = 0.45;       ///< s
+  double pixel_noise = 3.0;           ///< px (on the protocol's display), reading the robot
+  double base_noise = 0.05;           ///< m
+  double front_noise = 0.25;          ///< m, reading the lateral place from a front image
   double front_heading_noise = 0.06;  ///< rad
-  double noise_time = 1.5;          ///< s, correlation time of the misreading
-  double lookahead = 3.5;           ///< m, pure pursuit
-  double lag_compensation = 0.5;    ///< [0, 1], share of the shown age it extrapolates
-  double lag_uncertainty = 0.3;     ///< share of the distance driven during the lag it is unsure of
-  double tolerance = 0.3;           ///< m, the uncertainty at which it halves its speed
-  double max_speed = 1.0;           ///< m/s, the robot's top speed
-  double blind_speed = 0.5;         ///< m/s, the least it drives while the robot is out of view
-  double blind_drift = 0.1;         ///< m of uncertainty per metre driven out of view
-  double switch_penalty = 0.3;      ///< m of uncertainty per e-fold jump of the drawn size
+  double noise_time = 1.5;            ///< s, correlation time of the misreading
+  double lookahead = 3.5;             ///< m, pure pursuit
+  double lag_compensation = 0.5;      ///< [0, 1], share of the shown age it extrapolates
+  double lag_uncertainty = 0.3;  ///< share of the distance driven during the lag it is unsure of
+  double tolerance = 0.3;        ///< m, the uncertainty at which it halves its speed
+  double max_speed = 1.0;        ///< m/s, the robot's top speed
+  double blind_speed = 0.5;      ///< m/s, the least it drives while the robot is out of view
+  double blind_drift = 0.1;      ///< m of uncertainty per metre driven out of view
+  double switch_penalty = 0.3;   ///< m of uncertainty per e-fold jump of the drawn size
 };
 
 /// The population's means and spreads: subject i's parameters are the means
@@ -82,8 +82,7 @@ OperatorModelParams sampleSubject(const OperatorModelParams& means, double sprea
 
 class ModelledOperator : public Operator {
  public:
-  ModelledOperator(const samples::Course& course, OperatorModelParams params,
-                   std::uint64_t seed);
+  ModelledOperator(const samples::Course& course, OperatorModelParams params, std::uint64_t seed);
   void begin(const PlannedTrial& trial, const RobotDescription& robot) override;
   DriveInputs act(const Display& display) override;
   bool wantsPixels() const override { return false; }
@@ -115,7 +114,7 @@ class ModelledOperator : public Operator {
   std::optional<Percept> last_seen_;
   std::optional<RecordId> last_record_;
   double last_metres_per_pixel_ = 0.0;
-  double switch_shock_ = 0.0;  // m
+  double switch_shock_ = 0.0;                        // m
   std::deque<std::pair<double, DriveInputs>> sent_;  // its own recent commands
   DriveInputs current_;
   double noise_x_ = 0.0, noise_y_ = 0.0, noise_heading_ = 0.0;  // unit Gauss-Markov states

@@ -63,8 +63,7 @@ void readInt(const YAML::Node& node, const char* key, int& value, int lo, int hi
              const std::string& where = {}) {
   read(node, key, value, where);
   if (value < lo || value > hi) {
-    fail(path(where, key),
-         "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    fail(path(where, key), "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
 }
 
@@ -78,9 +77,9 @@ void readPreset(const YAML::Node& node, const char* key, std::string& value) {
 
 AxisMapping readInput(const YAML::Node& node) {
   AxisMapping m;
-  onlyKeys(node, "input",
-           {"steering_axis", "throttle_axis", "brake_axis", "pedals", "invert_steering",
-            "deadzone"});
+  onlyKeys(
+      node, "input",
+      {"steering_axis", "throttle_axis", "brake_axis", "pedals", "invert_steering", "deadzone"});
   readInt(node, "steering_axis", m.steering_axis, -1, 63, "input");
   readInt(node, "throttle_axis", m.throttle_axis, -1, 63, "input");
   readInt(node, "brake_axis", m.brake_axis, -1, 63, "input");
@@ -94,27 +93,35 @@ AxisMapping readInput(const YAML::Node& node) {
 
 const char* letter(Condition c) {
   switch (c) {
-    case Condition::kFront: return "A";
-    case Condition::kExisting: return "B";
-    case Condition::kSpir: return "C";
-    case Condition::kPredict: return "D";
+    case Condition::kFront:
+      return "A";
+    case Condition::kExisting:
+      return "B";
+    case Condition::kSpir:
+      return "C";
+    case Condition::kPredict:
+      return "D";
   }
   return "?";
 }
 
 const char* describe(Condition c) {
   switch (c) {
-    case Condition::kFront: return "A front camera";
-    case Condition::kExisting: return "B existing SPIR";
-    case Condition::kSpir: return "C SPIR, zoom and lines";
-    case Condition::kPredict: return "D SPIR with prediction";
+    case Condition::kFront:
+      return "A front camera";
+    case Condition::kExisting:
+      return "B existing SPIR";
+    case Condition::kSpir:
+      return "C SPIR, zoom and lines";
+    case Condition::kPredict:
+      return "D SPIR with prediction";
   }
   return "?";
 }
 
 Condition conditionFromLetter(const std::string& text) {
-  for (Condition c : {Condition::kFront, Condition::kExisting, Condition::kSpir,
-                      Condition::kPredict}) {
+  for (Condition c :
+       {Condition::kFront, Condition::kExisting, Condition::kSpir, Condition::kPredict}) {
     if (text == letter(c)) return c;
   }
   throw std::invalid_argument("unknown condition '" + text + "' (known: A, B, C, D)");
@@ -129,10 +136,10 @@ Protocol parseProtocol(const std::string& yaml_text) {
                                 std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   Protocol p;
-  onlyKeys(root, "",
-           {"name", "seed", "operators", "subjects", "conditions", "trials_per_condition",
-            "practice_laps", "time_limit", "front_link", "spir_link", "display", "log_images",
-            "input"});
+  onlyKeys(
+      root, "",
+      {"name", "seed", "operators", "subjects", "conditions", "trials_per_condition",
+       "practice_laps", "time_limit", "front_link", "spir_link", "display", "log_images", "input"});
   read(root, "name", p.name);
   if (p.name.empty() || p.name.size() > 100 || !isWellFormedUtf8(p.name, false)) {
     fail("name", "must be 1 to 100 bytes of UTF-8 text without control characters");

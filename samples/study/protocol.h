@@ -34,12 +34,12 @@ Condition conditionFromLetter(const std::string& text);
 /// How a joystick (a game controller, a wheel and pedals) drives: SDL axis
 /// numbers, -1 for none. Axis values are read as [-1, 1].
 struct AxisMapping {
-  int steering_axis = 0;       ///< full left (-1) .. full right (+1)
-  int throttle_axis = 1;       ///< a stick: forward (-1) is full speed
-  int brake_axis = -1;         ///< a pedal that slows and reverses
-  bool pedals = false;         ///< throttle/brake are pedals: released +1 (wheel sets) .. pressed -1
+  int steering_axis = 0;  ///< full left (-1) .. full right (+1)
+  int throttle_axis = 1;  ///< a stick: forward (-1) is full speed
+  int brake_axis = -1;    ///< a pedal that slows and reverses
+  bool pedals = false;    ///< throttle/brake are pedals: released +1 (wheel sets) .. pressed -1
   bool invert_steering = false;
-  double deadzone = 0.08;      ///< share of the axis ignored around rest
+  double deadzone = 0.08;  ///< share of the axis ignored around rest
 };
 
 struct Protocol {
@@ -51,13 +51,13 @@ struct Protocol {
                                     Condition::kPredict};
   int trials_per_condition = 1;
   int practice_laps = 0;
-  double time_limit = 900.0;      ///< s of robot time per lap
+  double time_limit = 900.0;               ///< s of robot time per lap
   std::string front_link = "paper-front";  ///< link preset of condition A
   std::string spir_link = "paper-spir";    ///< link preset of B, C and D
-  int display_width = 1280;       ///< the screen a person sees; modelled operators
-  int display_height = 720;       ///< read pixel sizes as if on it
-  double display_rate = 30.0;     ///< Hz
-  bool log_images = true;         ///< write the received images into each trial's log
+  int display_width = 1280;                ///< the screen a person sees; modelled operators
+  int display_height = 720;                ///< read pixel sizes as if on it
+  double display_rate = 30.0;              ///< Hz
+  bool log_images = true;                  ///< write the received images into each trial's log
   AxisMapping input;
 };
 
@@ -76,10 +76,10 @@ std::string toYaml(const Protocol& protocol);
 std::vector<std::vector<int>> balancedLatinSquare(int k);
 
 struct PlannedTrial {
-  int subject = 0;         ///< 0-based; named "S1", "S2", ...
-  int order = 0;           ///< 1-based place in the subject's session
+  int subject = 0;  ///< 0-based; named "S1", "S2", ...
+  int order = 0;    ///< 1-based place in the subject's session
   Condition condition = Condition::kSpir;
-  int repetition = 0;      ///< 1-based among the subject's trials of this condition; 0: practice
+  int repetition = 0;  ///< 1-based among the subject's trials of this condition; 0: practice
   bool practice = false;
   int square_row = 0;
   std::uint64_t seed = 0;  ///< of this trial's link, plant and operator noise

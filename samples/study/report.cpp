@@ -1,8 +1,8 @@
 #include "report.h"
 
+#include <spir/log/log.h>
 #include "analysis.h"
 #include "course.h"
-#include <spir/log/log.h>
 
 #include <algorithm>
 #include <cmath>
@@ -25,17 +25,28 @@ std::string escape(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
 }
 
-std::string num(double v, int decimals) { return formatNumber(v, decimals); }
+std::string num(double v, int decimals) {
+  return formatNumber(v, decimals);
+}
 
 std::string readText(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -90,8 +101,8 @@ std::string barChart(const MeasureAnalysis& a) {
     const ConditionSummary& c = a.summary[j];
     const double x = left + slot * (j + 0.5);
     const double bar = slot * 0.5;
-    s << "<rect class=\"bar\" x=\"" << x - bar / 2 << "\" y=\"" << y(c.mean) << "\" width=\""
-      << bar << "\" height=\"" << y(0) - y(c.mean) << "\" fill=\"#7a9cc6\"/>\n";
+    s << "<rect class=\"bar\" x=\"" << x - bar / 2 << "\" y=\"" << y(c.mean) << "\" width=\"" << bar
+      << "\" height=\"" << y(0) - y(c.mean) << "\" fill=\"#7a9cc6\"/>\n";
     const double lo = y(std::max(0.0, c.mean - c.standard_error)),
                  hi = y(c.mean + c.standard_error);
     s << "<path d=\"M" << x << " " << lo << "V" << hi << "M" << x - 8 << " " << lo << "h16M"
@@ -171,8 +182,12 @@ std::string htmlTable(const std::vector<std::string>& header,
   return s.str();
 }
 
-const char* stars(double p) { return significanceMarks(p); }
-std::string pText(double p) { return formatP(p); }
+const char* stars(double p) {
+  return significanceMarks(p);
+}
+std::string pText(double p) {
+  return formatP(p);
+}
 
 std::string analysisHtml(const MeasureAnalysis& a) {
   std::ostringstream s;
@@ -185,24 +200,29 @@ std::string analysisHtml(const MeasureAnalysis& a) {
   if (!a.analysed) return s.str() + "<p>Not analysed: too few complete subjects.</p>\n";
   const WithinSubjectsAnova& t = a.anova;
   const auto r = [&](const char* name, const AnovaRow& row, bool f) {
-    return std::vector<std::string>{name, num(row.ss, 4), num(row.df, 0),
+    return std::vector<std::string>{name,
+                                    num(row.ss, 4),
+                                    num(row.df, 0),
                                     std::isnan(row.ms) ? "" : num(row.ms, 4),
-                                    f ? num(row.f, 2) + stars(row.p) : "", f ? pText(row.p) : ""};
+                                    f ? num(row.f, 2) + stars(row.p) : "",
+                                    f ? pText(row.p) : ""};
   };
   s << htmlTable({"SV", "SS", "df", "MS", "F", "p"},
                  {r("A (conditions)", t.condition, true), r("Sub (subjects)", t.subject, false),
                   r("SxA (residual)", t.residual, false), r("Total", t.total, false)});
-  s << "<p>Critical F(" << t.condition.df << ", " << t.residual.df << ") = "
-    << num(t.f_critical_05, 2) << " at 5 %, " << num(t.f_critical_01, 2)
-    << " at 1 %. Fisher's LSD = " << num(a.lsd.lsd_05, 4) << " at 5 %, "
-    << num(a.lsd.lsd_01, 4) << " at 1 % (" << escape(a.unit) << ").</p>\n";
+  s << "<p>Critical F(" << t.condition.df << ", " << t.residual.df
+    << ") = " << num(t.f_critical_05, 2) << " at 5 %, " << num(t.f_critical_01, 2)
+    << " at 1 %. Fisher's LSD = " << num(a.lsd.lsd_05, 4) << " at 5 %, " << num(a.lsd.lsd_01, 4)
+    << " at 1 % (" << escape(a.unit) << ").</p>\n";
   std::vector<std::vector<std::string>> pairs;
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
     const PairedTest& p = a.paired[i];
     pairs.push_back({a.conditions[d.a] + " - " + a.conditions[d.b], num(d.difference, 4),
-                     d.at_01 ? "** (1 %)" : d.at_05 ? "* (5 %)" : "n.s.", num(p.t, 3),
-                     num(p.df, 0), pText(p.p), pText(p.p_holm) + stars(p.p_holm)});
+                     d.at_01   ? "** (1 %)"
+                     : d.at_05 ? "* (5 %)"
+                               : "n.s.",
+                     num(p.t, 3), num(p.df, 0), pText(p.p), pText(p.p_holm) + stars(p.p_holm)});
   }
   s << htmlTable({"pair", "difference", "LSD", "paired t", "df", "p", "p (Holm)"}, pairs);
   return s.str();
@@ -268,7 +288,8 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
     << "<title>spir study report</title><style>" << kStyle << "</style></head>\n"
     << "<body data-figures=\"" << figures.size() << "\">\n<h1>Study report</h1>\n";
-  if (analysis.modelled) h << "<p class=\"model\"><strong>" << kModelDisclaimer << "</strong></p>\n";
+  if (analysis.modelled)
+    h << "<p class=\"model\"><strong>" << kModelDisclaimer << "</strong></p>\n";
   h << "<p>" << analysis.trials << " trials (" << analysis.practice << " practice, "
     << analysis.incomplete << " measured without a completed lap). Measures (docs/study.md): "
     << "average speed = course length (252.8 m) / lap time; position error = the distance from "
@@ -302,10 +323,10 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
                           std::to_string(m.off_road_count)});
   }
   h << "<h2>Trials, in the counterbalanced order</h2>\n"
-    << htmlTable({"subject", "order", "condition", "repetition", "lap time (s)",
-                  "average speed (m/s)", "position error mean (m)", "sum (m)",
-                  "off road (s)", "excursions"},
-                 trial_rows);
+    << htmlTable(
+           {"subject", "order", "condition", "repetition", "lap time (s)", "average speed (m/s)",
+            "position error mean (m)", "sum (m)", "off road (s)", "excursions"},
+           trial_rows);
   if (fs::exists(study / "operators.csv")) {
     h << "<h2>Modelled operators' parameters</h2>\n<pre>"
       << escape(readText(study / "operators.csv")) << "</pre>\n";

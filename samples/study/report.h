@@ -17,8 +17,8 @@ namespace spir::study {
 
 struct ReportSummary {
   std::filesystem::path page;
-  int figures = 0;      ///< SVG files written and referenced by the page
-  int paths_drawn = 0;  ///< trial paths read from their logs
+  int figures = 0;        ///< SVG files written and referenced by the page
+  int paths_drawn = 0;    ///< trial paths read from their logs
   int paths_missing = 0;  ///< trials whose log could not be read
 };
 

@@ -29,17 +29,17 @@ double ratio(double ms_effect, double ms_residual) {
 
 void checkShape(int subjects, int conditions) {
   if (subjects < 2 || conditions < 2) {
-    throw std::invalid_argument("a within-subjects ANOVA needs at least 2 subjects and 2 "
-                                "conditions, got " + std::to_string(subjects) + " x " +
-                                std::to_string(conditions));
+    throw std::invalid_argument(
+        "a within-subjects ANOVA needs at least 2 subjects and 2 "
+        "conditions, got " +
+        std::to_string(subjects) + " x " + std::to_string(conditions));
   }
 }
 
 }  // namespace
 
 double tCritical(double alpha, double df) {
-  return boost::math::quantile(
-      boost::math::complement(boost::math::students_t(df), alpha / 2.0));
+  return boost::math::quantile(boost::math::complement(boost::math::students_t(df), alpha / 2.0));
 }
 
 double fCritical(double alpha, double df1, double df2) {
@@ -106,9 +106,8 @@ std::vector<double> holmAdjust(const std::vector<double>& p) {
   const std::size_t m = p.size();
   std::vector<std::size_t> order(m);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return p[a] < p[b];
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return p[a] < p[b]; });
   std::vector<double> adjusted(m);
   double running = 0.0;  // step-down: an adjusted p never falls below the one before
   for (std::size_t rank = 0; rank < m; ++rank) {
@@ -133,8 +132,8 @@ std::vector<PairedTest> pairedTests(const Eigen::MatrixXd& data) {
       PairedTest t{a, b, mean, 0.0, double(n - 1), 0.0, 0.0};
       if (sd > 0.0) {
         t.t = mean / (sd / std::sqrt(double(n)));
-        t.p = 2.0 * boost::math::cdf(boost::math::complement(boost::math::students_t(t.df),
-                                                             std::abs(t.t)));
+        t.p = 2.0 * boost::math::cdf(
+                        boost::math::complement(boost::math::students_t(t.df), std::abs(t.t)));
       } else {
         t.t = mean == 0.0 ? kNaN : std::copysign(std::numeric_limits<double>::infinity(), mean);
         t.p = mean == 0.0 ? 1.0 : 0.0;
@@ -154,8 +153,7 @@ std::vector<ConditionSummary> summarise(const Eigen::MatrixXd& data) {
   const double n = static_cast<double>(data.rows());
   for (Eigen::Index c = 0; c < data.cols(); ++c) {
     const double mean = data.col(c).mean();
-    const double var =
-        n > 1 ? (data.col(c).array() - mean).square().sum() / (n - 1) : 0.0;
+    const double var = n > 1 ? (data.col(c).array() - mean).square().sum() / (n - 1) : 0.0;
     out.push_back({mean, std::sqrt(var / n)});
   }
   return out;

@@ -19,13 +19,29 @@ namespace spir::study {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kTrialsCsvColumns = {
-    "subject",       "condition",        "order",          "repetition",
-    "practice",      "operator",         "completed",      "lap_time",
-    "average_speed", "path_speed",       "path_length",    "progress",
-    "position_error_sum", "position_error_mean", "max_position_error", "samples",
-    "off_road_time", "off_road_count",   "frames",         "frames_with_background",
-    "images_received", "mean_pose_age",  "log"};
+const std::vector<std::string> kTrialsCsvColumns = {"subject",
+                                                    "condition",
+                                                    "order",
+                                                    "repetition",
+                                                    "practice",
+                                                    "operator",
+                                                    "completed",
+                                                    "lap_time",
+                                                    "average_speed",
+                                                    "path_speed",
+                                                    "path_length",
+                                                    "progress",
+                                                    "position_error_sum",
+                                                    "position_error_mean",
+                                                    "max_position_error",
+                                                    "samples",
+                                                    "off_road_time",
+                                                    "off_road_count",
+                                                    "frames",
+                                                    "frames_with_background",
+                                                    "images_received",
+                                                    "mean_pose_age",
+                                                    "log"};
 
 namespace {
 
@@ -92,12 +108,11 @@ std::string paramsCsv(const std::vector<OperatorModelParams>& subjects) {
        "blind_drift,switch_penalty\n";
   for (std::size_t i = 0; i < subjects.size(); ++i) {
     const OperatorModelParams& p = subjects[i];
-    s << subjectName(static_cast<int>(i)) << std::setprecision(6) << ',' << p.reaction_delay
-      << ',' << p.pixel_noise << ',' << p.base_noise << ',' << p.front_noise << ','
+    s << subjectName(static_cast<int>(i)) << std::setprecision(6) << ',' << p.reaction_delay << ','
+      << p.pixel_noise << ',' << p.base_noise << ',' << p.front_noise << ','
       << p.front_heading_noise << ',' << p.noise_time << ',' << p.lookahead << ','
-      << p.lag_compensation << ',' << p.lag_uncertainty << ',' << p.tolerance << ','
-      << p.max_speed << ',' << p.blind_speed << ',' << p.blind_drift << ',' << p.switch_penalty
-      << '\n';
+      << p.lag_compensation << ',' << p.lag_uncertainty << ',' << p.tolerance << ',' << p.max_speed
+      << ',' << p.blind_speed << ',' << p.blind_drift << ',' << p.switch_penalty << '\n';
   }
   return s.str();
 }
@@ -131,7 +146,8 @@ void writeTrials(const fs::path& file, const std::vector<TrialRow>& rows) {
 
 std::vector<TrialRow> readTrials(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw std::runtime_error(file.string() + ": not a regular file");
+  if (!fs::is_regular_file(file, ec))
+    throw std::runtime_error(file.string() + ": not a regular file");
   if (fs::file_size(file, ec) > kMaxTrialsCsvBytes) {
     throw std::runtime_error(file.string() + ": larger than 64 MiB");
   }
@@ -189,7 +205,8 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
       const std::string t = text(column);
       if (t.size() > 200 || !isWellFormedUtf8(t, false)) {
         throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
-                                 column + "': not UTF-8 text of at most 200 bytes without "
+                                 column +
+                                 "': not UTF-8 text of at most 200 bytes without "
                                  "control characters");
       }
       return t;

@@ -39,7 +39,7 @@ struct TrialRow {
   bool practice = false;
   std::string operator_kind;  ///< "model" or "person"
   TrialOutcome outcome;
-  std::string log;            ///< relative to the study folder
+  std::string log;  ///< relative to the study folder
 };
 
 /// What readTrials() accepts: a regular file of at most 64 MiB whose numbers
@@ -54,9 +54,9 @@ void writeTrials(const std::filesystem::path& file, const std::vector<TrialRow>&
 
 struct StudyOptions {
   std::filesystem::path out;
-  int threads = 2;                 ///< modelled trials at once
-  int model_render_width = 320;    ///< modelled operators' frames (pixels never read;
-  int model_render_height = 180;   ///< sizes on screen refer to the protocol's display)
+  int threads = 2;                ///< modelled trials at once
+  int model_render_width = 320;   ///< modelled operators' frames (pixels never read;
+  int model_render_height = 180;  ///< sizes on screen refer to the protocol's display)
   OperatorModelParams model_means;
   double model_spread = 0.3;
   /// A person's operator for a subject (spir_study's SDL/keyboard input);

@@ -1,8 +1,8 @@
 #include "trial.h"
 
+#include <spir/log/log.h>
 #include "front_view.h"
 #include "in_flight.h"
-#include <spir/log/log.h>
 #include "plant.h"
 #include "simulator.h"
 
@@ -56,8 +56,7 @@ struct FrontScreen {
 
 // Metres per pixel at the robot's place, as on a display `display_height`
 // high: a 1 m bar across the view direction at R's origin, projected.
-std::optional<double> metresPerPixel(const FrameInfo& info, int render_height,
-                                     int display_height) {
+std::optional<double> metresPerPixel(const FrameInfo& info, int render_height, int display_height) {
   if (!info.has_background) return std::nullopt;
   const Eigen::Vector3d origin = info.world_T_robot.translation();
   const Eigen::Vector3d across = info.world_T_camera.rotation().col(0);
@@ -328,8 +327,7 @@ void TrialRun::displayFrame(double now) {
     if (pixels_) screen_.draw(now, label_, frame_);
     display.front_stamp = screen_.stamp;
     display.front_world_T_robot = screen_.world_T_robot;
-    display.stale = !screen_.stamp ||
-                    now - toSeconds(*screen_.stamp) > StaleLimits{}.image_after;
+    display.stale = !screen_.stamp || now - toSeconds(*screen_.stamp) > StaleLimits{}.image_after;
   }
   if (pixels_) display.image = &frame_;
   ++out_.frames;

@@ -38,7 +38,7 @@ namespace spir::study {
 
 /// What the operator's screen shows at one display frame.
 struct Display {
-  double t = 0.0;                 ///< s, display time
+  double t = 0.0;  ///< s, display time
   Condition condition = Condition::kSpir;
   /// The frame as drawn (BGR, render size); null when the operator does not
   /// want pixels (Operator::wantsPixels).
@@ -54,8 +54,8 @@ struct Display {
   /// protocol's display size (from this frame's view); empty without a
   /// background or with the robot behind the camera.
   std::optional<double> metres_per_pixel;
-  bool guide_lines = false;       ///< the view shows guide lines (C, D)
-  bool stale = false;             ///< the HUD says STALE
+  bool guide_lines = false;  ///< the view shows guide lines (C, D)
+  bool stale = false;        ///< the HUD says STALE
 };
 
 /// Who drives: a person at the controls or a modelled operator. act() is
@@ -77,24 +77,24 @@ class Operator {
 enum class RunPace { kAsFastAsPossible, kRealTime };
 
 struct TrialSettings {
-  double time_limit = 900.0;         ///< s
+  double time_limit = 900.0;  ///< s
   std::string front_link = "paper-front";
   std::string spir_link = "paper-spir";
-  int render_width = 1280;           ///< the frames drawn (for a person: the window)
+  int render_width = 1280;  ///< the frames drawn (for a person: the window)
   int render_height = 720;
-  int display_width = 1280;          ///< the display metres_per_pixel refers to
+  int display_width = 1280;  ///< the display metres_per_pixel refers to
   int display_height = 720;
-  double display_rate = 30.0;        ///< Hz
+  double display_rate = 30.0;  ///< Hz
   RunPace pace = RunPace::kAsFastAsPossible;
-  std::filesystem::path log;         ///< the session log (and display.csv) to write; empty: none
+  std::filesystem::path log;  ///< the session log (and display.csv) to write; empty: none
   bool log_images = true;
 };
 
 struct TrialOutcome {
   LapMeasures lap;
-  bool started = true;       ///< false: the operator quit before it began (nothing ran)
-  bool quit = false;         ///< the operator stopped it
-  int frames = 0;            ///< display frames
+  bool started = true;  ///< false: the operator quit before it began (nothing ran)
+  bool quit = false;    ///< the operator stopped it
+  int frames = 0;       ///< display frames
   int frames_with_background = 0;
   int images_received = 0;
   double mean_pose_age = 0.0;  ///< s, over the SPIR frames with a background

@@ -209,7 +209,8 @@ TEST(RobotDescription, NamesAndPathsArePlainUtf8) {
   EXPECT_EQ(parse("ugv.stl", "ugv\xc0\xaf.stl"), "robot.yaml: mesh: " + refused);  // overlong '/'
   EXPECT_EQ(parse("ugv.stl", "ugv\xed\xa0\x80.stl"), "robot.yaml: mesh: " + refused);  // surrogate
   const RobotDescription robot = parseRobotDescription(
-      replaced(kRobot, "test-ugv", "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97"), "robot.yaml", ".");
+      replaced(kRobot, "test-ugv", "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97"), "robot.yaml",
+      ".");
   EXPECT_EQ(robot.name, "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97");
 }
 
@@ -235,7 +236,8 @@ TEST(LinkScenario, StartsFromItsBaseAndNamesBadKeys) {
   EXPECT_EQ(error("images: {loss: 1.5}"), "s.yaml: images.loss: must lie in [0, 1]");
   EXPECT_EQ(error("poses: {latency: .nan}"), "s.yaml: poses.latency: must be finite");
   EXPECT_EQ(error("images: {outages: [[25, 15]]}"), "s.yaml: images.outages[0]: needs begin < end");
-  EXPECT_EQ(error("clock_jump: {at: 1, by: 1e300}"), "s.yaml: clock_jump.by: must lie within 1e9 s");
+  EXPECT_EQ(error("clock_jump: {at: 1, by: 1e300}"),
+            "s.yaml: clock_jump.by: must lie within 1e9 s");
   EXPECT_NE(error("base: paper-xyz").find("s.yaml: base: unknown link preset 'paper-xyz'"),
             std::string::npos);
   EXPECT_EQ(error("jpeg_quality: 101"), "s.yaml: jpeg_quality: must lie in 1..100");

@@ -83,11 +83,10 @@ TEST(FrameSource, PipelinedFramesEqualRenderFrame) {
 TEST(FrameSourceTiming, RunsAtTheTargetRateUntilStopped) {
   const std::unique_ptr<Engine> engine = fedEngine();
   std::atomic<int> frames{0};
-  FrameSource source(*engine, small(50.0, true),
-                     [&](const cv::Mat& frame, const FrameInfo&) {
-                       EXPECT_EQ(frame.cols, 320);
-                       ++frames;
-                     });
+  FrameSource source(*engine, small(50.0, true), [&](const cv::Mat& frame, const FrameInfo&) {
+    EXPECT_EQ(frame.cols, 320);
+    ++frames;
+  });
   const auto begin = std::chrono::steady_clock::now();
   source.start();
   EXPECT_TRUE(source.running());
@@ -143,8 +142,8 @@ TEST(FrameSource, ProducersAndPipelineTogether) {
   });
   std::thread images([&] {
     for (int i = 0; i < 8 && !done; ++i) {
-      engine.pushImage({robotTime(i * 0.5), frameJpeg(), kCamera, s.robot.robot_T_camera,
-                        std::nullopt});
+      engine.pushImage(
+          {robotTime(i * 0.5), frameJpeg(), kCamera, s.robot.robot_T_camera, std::nullopt});
       std::this_thread::sleep_for(std::chrono::milliseconds(30));
     }
   });

@@ -22,7 +22,8 @@ fs::path scratch(const std::string& name) {
 }
 
 // A box as a Wavefront OBJ, corners lo..hi in the file's own units and axes.
-fs::path writeBoxObj(const std::string& name, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+fs::path writeBoxObj(const std::string& name, const Eigen::Vector3d& lo,
+                     const Eigen::Vector3d& hi) {
   const fs::path file = scratch(name);
   std::ofstream out(file);
   for (int i = 0; i < 8; ++i) {
@@ -49,7 +50,8 @@ void expectBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& lo, const 
                double tolerance) {
   EXPECT_TRUE(box.min().isApprox(lo, tolerance) || (box.min() - lo).norm() < tolerance)
       << box.min().transpose() << " vs " << lo.transpose();
-  EXPECT_TRUE((box.max() - hi).norm() < tolerance) << box.max().transpose() << " vs " << hi.transpose();
+  EXPECT_TRUE((box.max() - hi).norm() < tolerance)
+      << box.max().transpose() << " vs " << hi.transpose();
 }
 
 // A glTF-style Y-up file in millimetres (x left, y up, z forward) lands as

@@ -12,20 +12,20 @@
 
 #include <opencv2/core.hpp>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
-#include <unistd.h>
 #include <vector>
 
 namespace spir::fuzz {
@@ -60,7 +60,8 @@ inline const std::filesystem::path& scratchDir() {
 
 inline void writeFile(const std::filesystem::path& path, std::span<const std::uint8_t> bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   if (!out) fail("cannot write the scratch file " + path.string());
 }
 
@@ -95,9 +96,8 @@ class Bytes {
   /// A double: one byte picks a plain value (small, negative, zero, huge,
   /// NaN, infinite) or, for 0xFF, the next eight bytes as they are.
   double number() {
-    static constexpr double kPlain[] = {0.0,   1.0,    -1.0,   0.5,    1e-9,  1e6,
-                                        1e9,   1e300,  -1e300, 1e-300, 2.5,   -0.25,
-                                        100.0, 1e18,   3.0e8,  0.02};
+    static constexpr double kPlain[] = {0.0,    1.0,    -1.0, 0.5,   1e-9,  1e6,  1e9,   1e300,
+                                        -1e300, 1e-300, 2.5,  -0.25, 100.0, 1e18, 3.0e8, 0.02};
     const std::uint8_t pick = byte();
     if (pick == 0xFF) {
       double value = 0.0;

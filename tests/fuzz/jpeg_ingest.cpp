@@ -7,9 +7,9 @@
 #include "fuzz_support.h"
 
 #include <spir/engine/config.h>
+#include <spir/engine/jpeg.h>
 #include <spir/engine/pose_history.h>
 #include <spir/engine/record_store.h>
-#include <spir/engine/jpeg.h>
 
 #include <opencv2/core.hpp>
 
@@ -32,9 +32,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::span<const std::uint8_t> bytes(data, size);
   const JpegLimits limits{512, 512};
   const JpegDecodeResult decoded = decodeJpeg(bytes, limits);
-  if (decoded.ok() != !decoded.image.empty()) fuzz::fail("decodeJpeg: ok() disagrees with the image");
-  if (decoded.ok() && (decoded.image.cols != decoded.header.width ||
-                       decoded.image.rows != decoded.header.height)) {
+  if (decoded.ok() != !decoded.image.empty())
+    fuzz::fail("decodeJpeg: ok() disagrees with the image");
+  if (decoded.ok() &&
+      (decoded.image.cols != decoded.header.width || decoded.image.rows != decoded.header.height)) {
     fuzz::fail("decodeJpeg: the image's size is not the header's");
   }
 
@@ -50,17 +51,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // The camera model the robot would send with a frame of the header's size,
   // so that the fuzzed stream reaches the decoder.
   const JpegHeaderResult header = readJpegHeader(bytes, limits);
-  const CameraModel camera = header.ok() ? CameraModel::fromVerticalFov(header.header.width,
-                                                                        header.header.height, 1.0)
-                                         : kValidCamera;
-  const auto fuzzed = store.insert({robotTime(1.0), std::vector<std::uint8_t>(bytes.begin(), bytes.end()),
-                                    camera, robot_T_camera, std::nullopt},
-                                   &poses);
+  const CameraModel camera =
+      header.ok() ? CameraModel::fromVerticalFov(header.header.width, header.header.height, 1.0)
+                  : kValidCamera;
+  const auto fuzzed =
+      store.insert({robotTime(1.0), std::vector<std::uint8_t>(bytes.begin(), bytes.end()), camera,
+                    robot_T_camera, std::nullopt},
+                   &poses);
   if (fuzzed.ok() != decoded.ok()) fuzz::fail("insert and decodeJpeg disagree on the same bytes");
   if (store.rejected() != (fuzzed.ok() ? 0u : 1u)) fuzz::fail("a rejection was not counted");
 
-  const auto valid =
-      store.insert({robotTime(1.5), fuzz::smallJpeg(), kValidCamera, robot_T_camera, std::nullopt}, &poses);
-  if (!valid.ok()) fuzz::fail(std::string("a valid frame after the input was refused: ") + valid.detail);
+  const auto valid = store.insert(
+      {robotTime(1.5), fuzz::smallJpeg(), kValidCamera, robot_T_camera, std::nullopt}, &poses);
+  if (!valid.ok())
+    fuzz::fail(std::string("a valid frame after the input was refused: ") + valid.detail);
   return 0;
 }

@@ -19,9 +19,12 @@ namespace fs = std::filesystem;
 using namespace spir;
 using namespace spir::samples;
 
-
-fs::path sequenceDir() { return fuzz::scratchDir() / "sequence"; }
-fs::path outDir() { return fuzz::scratchDir() / "log"; }
+fs::path sequenceDir() {
+  return fuzz::scratchDir() / "sequence";
+}
+fs::path outDir() {
+  return fuzz::scratchDir() / "log";
+}
 
 std::optional<fuzz::TemplateFiles>& files() {
   static std::optional<fuzz::TemplateFiles> files;
@@ -33,7 +36,8 @@ void writeTemplate() {
   cv::Mat frame(24, 32, CV_8UC1);
   for (int i = 0; i < 2; ++i) {
     cv::randu(frame, 0, 255);
-    cv::imwrite((sequenceDir() / "image_0" / ("00000" + std::to_string(i) + ".png")).string(), frame);
+    cv::imwrite((sequenceDir() / "image_0" / ("00000" + std::to_string(i) + ".png")).string(),
+                frame);
   }
   fuzz::writeFile(sequenceDir() / "poses.txt",
                   "1 0 0 0 0 1 0 0 0 0 1 0\n"
@@ -43,7 +47,6 @@ void writeTemplate() {
                   "P1: 30 0 16 -16 0 30 12 0 0 0 1 0\n");
   fuzz::writeFile(sequenceDir() / "times.txt", "0.0\n0.1\n");
 }
-
 
 }  // namespace
 

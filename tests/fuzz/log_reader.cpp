@@ -14,18 +14,19 @@
 
 #include <opencv2/core.hpp>
 
-
 namespace {
 
 namespace fs = std::filesystem;
 using namespace spir;
 
-
-fs::path logDir() { return fuzz::scratchDir() / "log"; }
+fs::path logDir() {
+  return fuzz::scratchDir() / "log";
+}
 
 void writeTemplate() {
   const CameraModel camera = CameraModel::fromVerticalFov(32, 24, 1.0);
-  LogWriter writer(logDir(), defaultRobotDescription(), camera, "fuzz template", true, Seconds(0.5));
+  LogWriter writer(logDir(), defaultRobotDescription(), camera, "fuzz template", true,
+                   Seconds(0.5));
   const std::vector<std::uint8_t>& jpeg = fuzz::smallJpeg();
   for (int i = 0; i < 3; ++i) {
     RobotState state;
@@ -48,7 +49,8 @@ std::optional<fuzz::TemplateFiles>& files() {
 bool inside(const fs::path& file) {
   const fs::path dir = fs::weakly_canonical(logDir());
   const fs::path canonical = fs::weakly_canonical(file);
-  const auto [end, ignored] = std::mismatch(dir.begin(), dir.end(), canonical.begin(), canonical.end());
+  const auto [end, ignored] =
+      std::mismatch(dir.begin(), dir.end(), canonical.begin(), canonical.end());
   return end == dir.end();
 }
 
@@ -69,7 +71,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const Log log = readLog(logDir());
     for (const LogImage& image : log.images) {
-      if (!inside(image.file)) fuzz::fail("an accepted image lies outside the log: " + image.file.string());
+      if (!inside(image.file))
+        fuzz::fail("an accepted image lies outside the log: " + image.file.string());
       try {
         decodeJpeg(readImageBytes(image), JpegLimits{});
       } catch (const LogError&) {
@@ -77,7 +80,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   } catch (const LogError& error) {
-    if (!inside(error.file())) fuzz::fail("a LogError names a file outside the log: " + error.file().string());
+    if (!inside(error.file()))
+      fuzz::fail("a LogError names a file outside the log: " + error.file().string());
   }
   files()->restore();
   return 0;

@@ -27,7 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const MeshError&) {
     return 0;
   }
-  if (mesh->triangles.size() > options.max_triangles) fuzz::fail("the triangle budget did not hold");
+  if (mesh->triangles.size() > options.max_triangles)
+    fuzz::fail("the triangle budget did not hold");
   try {
     mesh->validate("fuzzed mesh");
   } catch (const MeshError& error) {

@@ -47,17 +47,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const Kinematics& k2 = again.kinematics;
   const Dynamics& d = robot->dynamics;
   const Dynamics& d2 = again.dynamics;
-  const bool same =
-      again.name == robot->name && allNear(again.body.min(), robot->body.min()) &&
-      allNear(again.body.max(), robot->body.max()) && k2.type == k.type &&
-      near(k2.wheelbase, k.wheelbase) && near(k2.track, k.track) &&
-      (k.type != DriveType::kAckermann || near(k2.max_steering, k.max_steering)) &&
-      near(again.wheel_radius, robot->wheel_radius) &&
-      near(d2.speed_time_constant, d.speed_time_constant) &&
-      near(d2.max_acceleration, d.max_acceleration) &&
-      near(d2.max_steering_rate, d.max_steering_rate) && near(d2.control_period, d.control_period) &&
-      allNear(again.robot_T_camera.matrix(), robot->robot_T_camera.matrix()) &&
-      again.mesh == robot->mesh && again.urdf == robot->urdf;
+  const bool same = again.name == robot->name && allNear(again.body.min(), robot->body.min()) &&
+                    allNear(again.body.max(), robot->body.max()) && k2.type == k.type &&
+                    near(k2.wheelbase, k.wheelbase) && near(k2.track, k.track) &&
+                    (k.type != DriveType::kAckermann || near(k2.max_steering, k.max_steering)) &&
+                    near(again.wheel_radius, robot->wheel_radius) &&
+                    near(d2.speed_time_constant, d.speed_time_constant) &&
+                    near(d2.max_acceleration, d.max_acceleration) &&
+                    near(d2.max_steering_rate, d.max_steering_rate) &&
+                    near(d2.control_period, d.control_period) &&
+                    allNear(again.robot_T_camera.matrix(), robot->robot_T_camera.matrix()) &&
+                    again.mesh == robot->mesh && again.urdf == robot->urdf;
   if (!same) fuzz::fail("robot description round trip changed a value\n" + yaml);
   return 0;
 }

@@ -31,8 +31,10 @@ Pose3 poseFrom(fuzz::Bytes& in) {
 
 void checkFinite(const FrameInfo& info) {
   if (!info.has_background) return;
-  if (!info.world_T_robot.matrix().allFinite()) fuzz::fail("a frame drew the robot at a non-finite pose");
-  if (!info.world_T_camera.matrix().allFinite()) fuzz::fail("a frame's background camera is not finite");
+  if (!info.world_T_robot.matrix().allFinite())
+    fuzz::fail("a frame drew the robot at a non-finite pose");
+  if (!info.world_T_camera.matrix().allFinite())
+    fuzz::fail("a frame's background camera is not finite");
   if (!std::isfinite(info.horizon.count()) || info.horizon.count() < 0.0) {
     fuzz::fail("a prediction horizon that is negative or not finite");
   }
@@ -75,7 +77,8 @@ void checkRecovers(Engine& engine) {
     engine.pushState(state);
   }
   const std::optional<RobotState> after = engine.poses().newest();
-  if (!after || after->stamp != state.stamp) fuzz::fail("a consistent later run of states was not taken");
+  if (!after || after->stamp != state.stamp)
+    fuzz::fail("a consistent later run of states was not taken");
 }
 
 }  // namespace

@@ -19,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const std::string yaml = toYaml(p);
   try {
-    if (toYaml(parseProtocol(yaml)) != yaml) spir::fuzz::fail("the protocol changed on a round trip");
+    if (toYaml(parseProtocol(yaml)) != yaml)
+      spir::fuzz::fail("the protocol changed on a round trip");
   } catch (const std::invalid_argument& e) {
     spir::fuzz::fail(std::string("its own YAML is refused: ") + e.what());
   }
@@ -32,7 +33,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   for (int s = 0; s < p.subjects; ++s) {
     for (Condition c : p.conditions) {
-      if (count[{s, c}] != p.trials_per_condition) spir::fuzz::fail("a condition is not driven as often as planned");
+      if (count[{s, c}] != p.trials_per_condition)
+        spir::fuzz::fail("a condition is not driven as often as planned");
     }
   }
   return 0;

@@ -75,7 +75,8 @@ TEST(LogPlayer, AnIdealLinkDeliversEverythingAtItsStampCommandsFirst) {
         EXPECT_LE(toSeconds(e.command.stamp), p.at[i] + 1e-9);
         // Yielded before anything else that had arrived by the same time.
         if (i > 0) {
-          EXPECT_TRUE(p.at[i - 1] < p.at[i] || p.events[i - 1].kind == PlaybackEvent::Kind::kCommand)
+          EXPECT_TRUE(p.at[i - 1] < p.at[i] ||
+                      p.events[i - 1].kind == PlaybackEvent::Kind::kCommand)
               << i;
         }
         ++commands;

@@ -175,15 +175,16 @@ TEST(Log, PathsStayInsideTheLogAndFilesAreBounded) {
 TEST(Log, MissingImageNamesTheCsvLine) {
   const fs::path dir = writeSmallLog("missing_image");
   fs::remove(dir / "images" / "000001.jpg");
-  EXPECT_EQ(readError(dir), (dir / "images.csv").string() + ":3: image 'images/000001.jpg' is missing");
+  EXPECT_EQ(readError(dir),
+            (dir / "images.csv").string() + ":3: image 'images/000001.jpg' is missing");
 }
 
 TEST(Log, BadRowsNameTheFileLineAndColumn) {
   {
     const fs::path dir = writeSmallLog("bad_number");
     replaceLine(dir / "poses.csv", 3, "0.02,1,2,x,0,0,0,1,0,0");
-    EXPECT_EQ(readError(dir), (dir / "poses.csv").string() +
-                                  ":3: column 'z': expected a number, got 'x'");
+    EXPECT_EQ(readError(dir),
+              (dir / "poses.csv").string() + ":3: column 'z': expected a number, got 'x'");
   }
   {
     const fs::path dir = writeSmallLog("short_row");

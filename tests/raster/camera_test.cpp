@@ -78,9 +78,9 @@ TEST(CameraModel, UndistortMatchesOpenCv) {
 // degrees across the diagonal): values of the kind real calibrations give,
 // each map monotonic over its image (so it has one inverse there).
 CameraModel rationalCamera() {
-  return CameraModel(1280, 720, 800.0, 801.0, 639.5, 359.25,
-                     Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002, 2.45, 0.85,
-                                                    0.05));
+  return CameraModel(
+      1280, 720, 800.0, 801.0, 639.5, 359.25,
+      Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002, 2.45, 0.85, 0.05));
 }
 
 CameraModel fisheyeCamera() {
@@ -97,7 +97,8 @@ std::vector<cv::Point3d> pointsWithin(double half_angle, int n) {
   std::vector<cv::Point3d> points;
   for (int i = 0; i < n; ++i) {
     const double t = polar(rng), a = azimuth(rng), r = range(rng);
-    points.emplace_back(r * std::sin(t) * std::cos(a), r * std::sin(t) * std::sin(a), r * std::cos(t));
+    points.emplace_back(r * std::sin(t) * std::cos(a), r * std::sin(t) * std::sin(a),
+                        r * std::cos(t));
   }
   return points;
 }
@@ -161,7 +162,8 @@ TEST(CameraModel, EveryModelUndistortsAsOpenCvDoes) {
     std::vector<cv::Point2d> normalised;
     cv::fisheye::undistortPoints(
         pixels, normalised, kOf(camera), cv::Vec4d(d.k1, d.k2, d.k3, d.k4), cv::noArray(),
-        cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-15));
+        cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-15));
     for (std::size_t i = 0; i < pixels.size(); ++i) {
       const Eigen::Vector3d ray = camera.unproject({pixels[i].x, pixels[i].y});
       // Relative: towards 90 degrees x/z grows fast.
@@ -265,7 +267,8 @@ TEST(CameraModel, ProjectBoxBoundsTheCornersInFront) {
   EXPECT_TRUE(half.anyInFront());
   EXPECT_FALSE(half.allInFront());
   // Behind: nothing, and empty bounds.
-  const BoxProjection behind = camera.projectBox(box, Eigen::Isometry3d(Eigen::Translation3d(0, 0, -5)));
+  const BoxProjection behind =
+      camera.projectBox(box, Eigen::Isometry3d(Eigen::Translation3d(0, 0, -5)));
   EXPECT_FALSE(behind.anyInFront());
   EXPECT_TRUE(behind.pixels.isEmpty());
   // min_depth moves the limit: at 0.6 m, the corners at 0.5 m are not in front.
@@ -341,10 +344,9 @@ TEST(CameraModel, RejectsInvalidIntrinsics) {
   EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, -1e9), std::invalid_argument);
   EXPECT_THROW(CameraModel(640, 480, 1e12, 1e12, 320, 240), std::invalid_argument);
   EXPECT_THROW(CameraModel(100000, 480, 500, 500, 320, 240), std::invalid_argument);
-  EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, 240, {1e9, 0, 0, 0, 0}),
-               std::invalid_argument);
-  EXPECT_NO_THROW(CameraModel(640, 480, 0.7, 0.7, 320, 240));      // 179.8 deg
-  EXPECT_NO_THROW(CameraModel(640, 480, 6e6, 6e6, -3e4, 240));     // 0.006 deg, far off-centre
+  EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, 240, {1e9, 0, 0, 0, 0}), std::invalid_argument);
+  EXPECT_NO_THROW(CameraModel(640, 480, 0.7, 0.7, 320, 240));   // 179.8 deg
+  EXPECT_NO_THROW(CameraModel(640, 480, 6e6, 6e6, -3e4, 240));  // 0.006 deg, far off-centre
   EXPECT_THROW(distortedCamera().cropped({0, 0, 0, 10}, 640, 480), std::invalid_argument);
   EXPECT_THROW(distortedCamera().cropped({0, 0, 10, 10}, 0, 480), std::invalid_argument);
 }

@@ -13,11 +13,11 @@ namespace {
 TEST(Colour, SrgbCurveMatchesTheStandardsValues) {
   EXPECT_FLOAT_EQ(srgbToLinear(0.0f), 0.0f);
   EXPECT_FLOAT_EQ(srgbToLinear(1.0f), 1.0f);
-  EXPECT_NEAR(srgbToLinear(0.04045f), 0.04045 / 12.92, 1e-7);    // the linear segment's end
-  EXPECT_NEAR(srgbToLinear(0.5f), 0.2140411, 1e-6);              // ((0.555) / 1.055)^2.4
+  EXPECT_NEAR(srgbToLinear(0.04045f), 0.04045 / 12.92, 1e-7);  // the linear segment's end
+  EXPECT_NEAR(srgbToLinear(0.5f), 0.2140411, 1e-6);            // ((0.555) / 1.055)^2.4
   EXPECT_NEAR(srgbToLinear(0.2f), 0.0331048, 1e-6);
   EXPECT_NEAR(linearToSrgb(0.0031308f), 0.0404499, 1e-6);
-  EXPECT_NEAR(linearToSrgb(0.18f), 0.4613561, 1e-6);             // mid grey
+  EXPECT_NEAR(linearToSrgb(0.18f), 0.4613561, 1e-6);  // mid grey
   // A 2.2 gamma, which this replaced, is 0.7 % off at mid grey and 7x off
   // in the darks.
   EXPECT_GT(std::abs(srgbToLinear(0.5f) - std::pow(0.5f, 2.2f)), 1e-3);

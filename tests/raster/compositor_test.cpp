@@ -92,11 +92,11 @@ TEST(Compositor, ResampleIsBilinearWithinOneLevel) {
     cv::Size out;
   };
   const Case cases[] = {
-      {{-0.5, -0.5, 160, 120}, {160, 120}},       // identity
+      {{-0.5, -0.5, 160, 120}, {160, 120}},              // identity
       {{30.3, 20.7, 160 / 2.7, 120 / 2.7}, {320, 180}},  // zoom 2.7 off centre, other aspect
-      {{-12.25, 90.6, 64.0, 48.0}, {97, 61}},     // past the left and bottom edges
-      {{10.1, 5.9, 150.0, 110.0}, {61, 47}},      // shrinking
-      {{200.0, -80.0, 20.0, 20.0}, {16, 16}},     // wholly outside: border only
+      {{-12.25, 90.6, 64.0, 48.0}, {97, 61}},            // past the left and bottom edges
+      {{10.1, 5.9, 150.0, 110.0}, {61, 47}},             // shrinking
+      {{200.0, -80.0, 20.0, 20.0}, {16, 16}},            // wholly outside: border only
   };
   for (const Case& c : cases) {
     cv::Mat out(c.out, CV_8UC3);
@@ -106,8 +106,8 @@ TEST(Compositor, ResampleIsBilinearWithinOneLevel) {
     int worst = 0;
     for (int y = 0; y < out.rows; ++y) {
       for (int x = 0; x < out.cols; ++x) {
-        const cv::Vec3b expected = bilinearReference(
-            background, c.crop.x + (x + 0.5) * sx, c.crop.y + (y + 0.5) * sy, settings.border);
+        const cv::Vec3b expected = bilinearReference(background, c.crop.x + (x + 0.5) * sx,
+                                                     c.crop.y + (y + 0.5) * sy, settings.border);
         for (int k = 0; k < 3; ++k) {
           worst = std::max(worst, std::abs(out.at<cv::Vec3b>(y, x)[k] - expected[k]));
         }

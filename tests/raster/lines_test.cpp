@@ -268,7 +268,8 @@ TEST(Lines, RefusesStylesThatCannotBeDrawn) {
   dashed.dash_m = 0.0f;
   dashed.gap_m = 0.0f;
   const std::vector<Polyline3> lines = {line({{-1, 0, 5}, {1, 0, 5}}, dashed)};
-  EXPECT_THROW(drawLines(kCamera, Eigen::Isometry3d::Identity(), lines, layer), std::invalid_argument);
+  EXPECT_THROW(drawLines(kCamera, Eigen::Isometry3d::Identity(), lines, layer),
+               std::invalid_argument);
   LineStyle wide;
   wide.width_px = std::nanf("");
   EXPECT_THROW(validate(wide), std::invalid_argument);

@@ -90,8 +90,9 @@ TEST(Mesh, LoadsStlAndPly) {
   // ever on a damaged file: only the formats robots are described in load.
   EXPECT_NE(errorOf([&] { loadMesh(ply); }).find("mesh format '.ply' is not accepted"),
             std::string::npos);
-  const auto upper = writeFile("TRI.STL", "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
-                                          "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n");
+  const auto upper = writeFile("TRI.STL",
+                               "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+                               "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n");
   EXPECT_EQ(loadMesh(upper).triangleCount(), 1u);
 }
 
@@ -159,14 +160,15 @@ std::string texturedGltf(const std::string& image) {
     buffer.append(reinterpret_cast<const char*>(&value), sizeof value);
   };
   for (float p : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f}) put(p);  // 48 B
-  for (float t : {0.f, 1.f, 1.f, 1.f, 1.f, 0.f, 0.f, 0.f}) put(t);                     // 32 B
-  for (std::uint16_t i : {0, 1, 2, 0, 2, 3}) put(i);                                   // 12 B
+  for (float t : {0.f, 1.f, 1.f, 1.f, 1.f, 0.f, 0.f, 0.f}) put(t);                      // 32 B
+  for (std::uint16_t i : {0, 1, 2, 0, 2, 3}) put(i);                                    // 12 B
   return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
  "meshes":[{"primitives":[{"attributes":{"POSITION":0,"TEXCOORD_0":1},"indices":2,"material":0}]}],
  "materials":[{"name":"checker","pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}],
  "textures":[{"source":0}],"images":[)" +
          image + R"(],
- "buffers":[{"byteLength":92,"uri":"data:application/octet-stream;base64,)" + base64(buffer) +
+ "buffers":[{"byteLength":92,"uri":"data:application/octet-stream;base64,)" +
+         base64(buffer) +
          R"("}],
  "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":32},
                 {"buffer":0,"byteOffset":80,"byteLength":12}],
@@ -190,8 +192,8 @@ TEST(Mesh, TexturesLoadFromEveryPlaceFormatsKeepThem) {
     return dir / name;
   };
   expectQuadrantTexture(
-      loadMesh(write("embedded.gltf",
-                     texturedGltf(R"({"uri":"data:image/png;base64,)" + base64(png_bytes) + "\"}"))),
+      loadMesh(write("embedded.gltf", texturedGltf(R"({"uri":"data:image/png;base64,)" +
+                                                   base64(png_bytes) + "\"}"))),
       "glTF, embedded");
   expectQuadrantTexture(loadMesh(write("uri.gltf", texturedGltf(R"({"uri":"my%20texture.png"})"))),
                         "glTF, a URI with an escaped space");
@@ -224,8 +226,8 @@ TEST(Mesh, TheRayCasterDrawsTheTexture) {
   cv::imencode(".png", quadrantTexture(), png);
   const auto dir = scratch("textured_render");
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "checker.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()),
-                                                             static_cast<std::streamsize>(png.size()));
+  std::ofstream(dir / "checker.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
   std::ofstream(dir / "quad.gltf") << texturedGltf(R"({"uri":"checker.png"})");
   RayCaster caster(meshRobotModel(loadMesh(dir / "quad.gltf"), "quad"));
   // Looking down -z at the square in z = 0 from 2 m: camera x = model x,
@@ -282,8 +284,9 @@ TEST(Mesh, AnImportThatDoesNotEndIsGivenUp) {
   EXPECT_NE(error.find("the import did not finish within 1 s"), std::string::npos) << error;
   EXPECT_LT(took, 30.0);  // the deadline, not the hang (generous: a loaded machine)
   // A good file still loads with the same deadline.
-  EXPECT_EQ(loadMesh(writeFile("ok.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
-                                         "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n"),
+  EXPECT_EQ(loadMesh(writeFile("ok.stl",
+                               "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+                               "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n"),
                      options)
                 .triangleCount(),
             1u);
@@ -422,7 +425,8 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
   // Found by the URDF fuzz target: a UTF-8 lead byte at the very end made
   // TinyXML read past its buffer (ASan: heap-buffer-overflow).
   const auto cut = writeFile("cut.urdf", "<robot name='r'><link name='base'/></robot>\xf0");
-  EXPECT_NE(errorOf([&] { loadUrdfModel(cut); }).find("cut.urdf: not UTF-8 text"), std::string::npos);
+  EXPECT_NE(errorOf([&] { loadUrdfModel(cut); }).find("cut.urdf: not UTF-8 text"),
+            std::string::npos);
   const auto primitives = writeFile("primitives.urdf",
                                     "<robot name='r'><link name='base'><visual><geometry>"
                                     "<box size='1 2 3'/></geometry></visual><visual>"

@@ -220,9 +220,9 @@ TEST(RayCaster, WideLensesMatchExactUndistortion) {
   RayCaster caster(defaultRobotModel());
   const CameraModel fisheye(640, 480, 260.0, 260.5, 319.5, 239.5,
                             Distortion::equidistant(-0.013, 0.0021, -0.0008, 0.0001));
-  const CameraModel rational(640, 480, 400.0, 400.5, 319.5, 239.5,
-                             Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002,
-                                                            2.45, 0.85, 0.05));
+  const CameraModel rational(
+      640, 480, 400.0, 400.5, 319.5, 239.5,
+      Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002, 2.45, 0.85, 0.05));
   // Looking 50 degrees to the robot's left: it sits towards the image's right.
   const Eigen::Isometry3d robot_T_camera = lookAt({-2.0, 2.6, 1.4}, {2.5, 3.4, 0.3});
   for (const CameraModel& lens : {fisheye, rational}) {
@@ -238,9 +238,9 @@ TEST(RayCaster, WideLensesMatchExactUndistortion) {
     double worst = 0.0;
     cv::minMaxLoc(diff, nullptr, &worst);
     const double mean = cv::mean(diff)[0];
-    std::printf("%s grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d, bounds %dx%d\n",
-                what, mean, worst, cv::countNonZero(exact.alpha > 0), exact.bounds.width,
-                exact.bounds.height);
+    std::printf(
+        "%s grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d, bounds %dx%d\n", what,
+        mean, worst, cv::countNonZero(exact.alpha > 0), exact.bounds.width, exact.bounds.height);
     EXPECT_GT(cv::countNonZero(exact.alpha > 0.5f), 500) << what;
     EXPECT_LT(mean, 1e-4) << what;
     EXPECT_LE(worst, 0.13) << what;
@@ -259,7 +259,8 @@ TEST(RayCaster, ProjectsThroughAFisheyeWithinATenthOfAPixel) {
                             Distortion::equidistant(-0.013, 0.0021, -0.0008, 0.0001));
   ShadingSettings exact;
   exact.exact_distortion = true;
-  for (const Eigen::Vector3d& off : {Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 2.5, 1.0)}) {
+  for (const Eigen::Vector3d& off :
+       {Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.0, 2.5, 1.0)}) {
     // The camera 3 m behind, looking along +x: `off` moves the ball away
     // from the axis (2.5 m left, 1 m up: 42 degrees off).
     const Eigen::Isometry3d robot_T_camera =
@@ -337,7 +338,6 @@ TEST(RayCaster, HandlesCamerasBehindInsideAndGhosts) {
   EXPECT_THROW(caster.setPartTransforms({}), RasterError);
   EXPECT_THROW(RayCaster(RobotModel{}), RasterError);
 }
-
 
 // Hardening, defect 2: a pose that would make non-finite rays is refused
 // with an error, never handed to Embree (whose assertion aborted the process).

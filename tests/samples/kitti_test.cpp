@@ -48,7 +48,8 @@ TEST(Kitti, ImportedPosesReproducePosesTxt) {
     const Pose3 kitti_T_camera =
         robot_T_camera.inverse() * log.poses[i].world_T_robot * robot_T_camera;
     worst_t = std::max(worst_t, (kitti_T_camera.translation() - expected[i].col(3)).norm());
-    worst_r = std::max(worst_r, (kitti_T_camera.linear() - expected[i].leftCols<3>()).cwiseAbs().maxCoeff());
+    worst_r = std::max(worst_r,
+                       (kitti_T_camera.linear() - expected[i].leftCols<3>()).cwiseAbs().maxCoeff());
     EXPECT_TRUE(log.images[i].world_T_robot.isApprox(log.poses[i].world_T_robot, 1e-12));
   }
   EXPECT_LT(worst_t, 1e-5) << "m";

@@ -2,8 +2,8 @@
 // replayed through the link and the engine, checked against what the
 // simulator knows (where the robot really was, and what a camera there sees).
 
-#include "course.h"
 #include "replay.h"
+#include "course.h"
 #include "simulator.h"
 
 #include "test_support.h"
@@ -127,7 +127,8 @@ TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
         (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
     // OpenCV's projection with the crop as a change of pixel coordinates.
     const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
-    const double sx = o.width / std::stod(r.at("crop_w")), sy = o.height / std::stod(r.at("crop_h"));
+    const double sx = o.width / std::stod(r.at("crop_w")),
+                 sy = o.height / std::stod(r.at("crop_h"));
     const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
                         (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
     const Eigen::Vector3d t = camera_T_robot.translation();
@@ -141,7 +142,8 @@ TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
   }
   EXPECT_GT(checked, 300);
   EXPECT_LT(worst, 0.5) << "px, worst over " << checked << " frames";
-  std::printf("origin vs the true robot's projection: worst %.4f px over %d frames\n", worst, checked);
+  std::printf("origin vs the true robot's projection: worst %.4f px over %d frames\n", worst,
+              checked);
 }
 
 TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
@@ -154,10 +156,9 @@ TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
   runReplay(o, [&](const ReplayFrame& f) {
     if (!f.info || !f.info->has_background || f.info->robot_pixels < 400) return;
     // The simulator's view of the real robot from the same past camera.
-    const Pose3 world_T_camera =
-        sim_->truthAt(f.info->record_stamp).world_T_robot * robot_T_camera;
-    sim_->renderThirdPerson(f.info->zoom->output, world_T_camera,
-                            sim_->truthAt(f.info->pose_stamp), truth_image, &truth_mask);
+    const Pose3 world_T_camera = sim_->truthAt(f.info->record_stamp).world_T_robot * robot_T_camera;
+    sim_->renderThirdPerson(f.info->zoom->output, world_T_camera, sim_->truthAt(f.info->pose_stamp),
+                            truth_image, &truth_mask);
     const cv::Mat drawn = f.engine->robotLayer().alpha > 0.5f;
     const double inter = cv::countNonZero(drawn & truth_mask);
     const double uni = cv::countNonZero(drawn | truth_mask);
@@ -207,10 +208,11 @@ TEST_F(Replay, PapersZoomSteadiesTheHeightWithThePapersSelection) {
   literal.zoom = ZoomMode::kPaper;
   const nlohmann::json b = runReplay(existing)["robot_height"];
   const nlohmann::json c = runReplay(literal)["robot_height"];
-  std::printf("height CV: existing-spir %.3f, paper-spir (distance, paper zoom) %.3f; mean jump at "
-              "a switch %.3f and %.3f\n",
-              b["cv"].get<double>(), c["cv"].get<double>(), b["switch_jump_mean"].get<double>(),
-              c["switch_jump_mean"].get<double>());
+  std::printf(
+      "height CV: existing-spir %.3f, paper-spir (distance, paper zoom) %.3f; mean jump at "
+      "a switch %.3f and %.3f\n",
+      b["cv"].get<double>(), c["cv"].get<double>(), b["switch_jump_mean"].get<double>(),
+      c["switch_jump_mean"].get<double>());
   EXPECT_GT(c["frames"].get<int>(), 250);
   EXPECT_LT(c["cv"].get<double>(), 0.75 * b["cv"].get<double>());
   EXPECT_GT(b["switch_jump_mean"].get<double>(), 0.0);
@@ -252,7 +254,8 @@ TEST(ReplayFisheye, OriginMatchesTheLensProjectionOfTheTruth) {
     const Pose3 camera_T_robot =
         (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
     const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
-    const double sx = o.width / std::stod(r.at("crop_w")), sy = o.height / std::stod(r.at("crop_h"));
+    const double sx = o.width / std::stod(r.at("crop_w")),
+                 sy = o.height / std::stod(r.at("crop_h"));
     const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
                         (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
     const Eigen::Vector3d t = camera_T_robot.translation();
@@ -402,7 +405,8 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
     out.write(reinterpret_cast<const char*>(good.data()), 3000);
   }
   cv::imwrite((dir / "png.png").string(), test::testCard(64, 48));  // a PNG renamed .jpg
-  fs::copy_file(dir / "png.png", dir / "images" / "000004.jpg", fs::copy_options::overwrite_existing);
+  fs::copy_file(dir / "png.png", dir / "images" / "000004.jpg",
+                fs::copy_options::overwrite_existing);
   std::vector<std::uint8_t> huge = good;  // a header that says 30000x30000
   for (std::size_t i = 2; i + 9 < huge.size(); ++i) {
     if (huge[i] == 0xFF && huge[i + 1] == 0xC0) {
@@ -469,8 +473,7 @@ class LinkFaults : public Replay {
           std::abs(image_age - thresholds.image_after) < 1e-3) {
         continue;  // on the threshold, to the CSV's 4 decimals
       }
-      const bool expected =
-          pose_age > thresholds.pose_after || image_age > thresholds.image_after;
+      const bool expected = pose_age > thresholds.pose_after || image_age > thresholds.image_after;
       EXPECT_EQ(row.at("stale") == "1", expected) << "t " << t;
       ++checked;
     }
@@ -546,11 +549,10 @@ TEST_F(LinkFaults, DuplicatesAreCountedByReason) {
   // Every copy that arrived before the replay ended (its last arrivals may
   // be copies or originals: between the two counts).
   for (const char* stream : {"images", "poses"}) {
-    const nlohmann::json& rejected = std::string(stream) == "images" ? r.summary["records"]
-                                                                     : r.summary["poses"];
-    const std::string reason = std::string(stream) == "images"
-                                   ? toString(RecordInsert::kDuplicate)
-                                   : toString(StateInsert::kDuplicate);
+    const nlohmann::json& rejected =
+        std::string(stream) == "images" ? r.summary["records"] : r.summary["poses"];
+    const std::string reason = std::string(stream) == "images" ? toString(RecordInsert::kDuplicate)
+                                                               : toString(StateInsert::kDuplicate);
     const std::uint64_t duplicated = link[stream]["duplicated"].get<std::uint64_t>();
     const std::uint64_t late = link[stream]["arrived_after_end"].get<std::uint64_t>();
     const std::uint64_t counted = count(rejected["rejected_by_reason"], reason);

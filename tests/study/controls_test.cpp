@@ -45,7 +45,7 @@ TEST(Controls, PedalsAddThrottleAndSubtractBrake) {
   const ControlLimits limits{1.0, 0.5, 0.6};
   EXPECT_EQ(inputsFromAxes(m, {0.0, 1.0, 1.0}, limits).speed, 0.0);  // both released
   EXPECT_NEAR(inputsFromAxes(m, {0.0, -1.0, 1.0}, limits).speed, 1.0, 1e-12);
-  EXPECT_NEAR(inputsFromAxes(m, {0.0, 0.0, 1.0}, limits).speed, 0.5, 1e-12);  // half throttle
+  EXPECT_NEAR(inputsFromAxes(m, {0.0, 0.0, 1.0}, limits).speed, 0.5, 1e-12);    // half throttle
   EXPECT_NEAR(inputsFromAxes(m, {0.0, 1.0, -1.0}, limits).speed, -0.5, 1e-12);  // brake alone
 }
 

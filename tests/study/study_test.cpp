@@ -3,13 +3,13 @@
 // trials and studies end to end (the modelled operators are models, see
 // operator_model.h).
 
+#include "study.h"
+#include <spir/log/log.h>
 #include "analysis.h"
 #include "course.h"
-#include <spir/log/log.h>
 #include "operator_model.h"
 #include "protocol.h"
 #include "simulator.h"
-#include "study.h"
 
 #include <gtest/gtest.h>
 
@@ -336,8 +336,8 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
     // Logged as sent; the last one or two may still be on the way at the end.
     EXPECT_GE(log.images.size(), static_cast<std::size_t>(r.outcome.images_received));
     EXPECT_LE(log.images.size(), static_cast<std::size_t>(r.outcome.images_received) + 2);
-    EXPECT_EQ(log.poses.size(), 2000u);                    // 40 s at 50 Hz
-    EXPECT_EQ(log.commands.size(), 1000u);                 // 25 Hz
+    EXPECT_EQ(log.poses.size(), 2000u);     // 40 s at 50 Hz
+    EXPECT_EQ(log.commands.size(), 1000u);  // 25 Hz
     EXPECT_FALSE(log.centre_line.empty());
     // What the operator saw, a row a display frame (30 Hz), beside the log.
     std::ifstream display(out / r.log / "display.csv");
@@ -350,7 +350,8 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
     EXPECT_NEAR(frames, 40 * 30, 2);
     // The log's true path is what was measured.
     EXPECT_NEAR((log.poses.back().world_T_robot.translation() -
-                 log.poses.front().world_T_robot.translation()).norm(),
+                 log.poses.front().world_T_robot.translation())
+                    .norm(),
                 r.outcome.lap.progress, 1.0);
   }
   const auto back = readTrials(out / "trials.csv");
@@ -400,7 +401,8 @@ TEST(Study, TrialsCsvRefusesWhatCannotBeItsOwn) {
   const auto refuses = [&](const std::string& row, const std::string& says) {
     std::ofstream(dir / "trials.csv")
         << "subject,condition,order,practice,completed,average_speed,position_error_sum,"
-           "position_error_mean\n" << row << "\n";
+           "position_error_mean\n"
+        << row << "\n";
     try {
       readTrials(dir / "trials.csv");
       ADD_FAILURE() << "accepted: " << row;
@@ -430,11 +432,12 @@ TEST(Study, AnalysisUsesSubjectMeansAndLeavesOutIncompleteSubjects) {
     rows.push_back(r);
   };
   // Hand data (stats_test): S1..S4 x A, B, C, with S1's A split in two trials.
-  add("S1", "A", 2, true), add("S1", "A", 4, true), add("S1", "B", 5, true), add("S1", "C", 7, true);
+  add("S1", "A", 2, true), add("S1", "A", 4, true), add("S1", "B", 5, true),
+      add("S1", "C", 7, true);
   add("S2", "A", 4, true), add("S2", "B", 6, true), add("S2", "C", 9, true);
   add("S3", "A", 2, true), add("S3", "B", 5, true), add("S3", "C", 6, true);
   add("S4", "A", 5, true), add("S4", "B", 7, true), add("S4", "C", 10, true);
-  add("S4", "C", 99, true, true);  // practice: not analysed
+  add("S4", "C", 99, true, true);                     // practice: not analysed
   add("S5", "A", 1, true), add("S5", "B", 1, false);  // incomplete: S5 left out
   const StudyAnalysis a = analyse(rows);
   EXPECT_EQ(a.practice, 1);

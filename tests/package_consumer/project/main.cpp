@@ -34,10 +34,11 @@ bool recordAndReplay(const spir::RobotDescription& robot, const spir::CameraMode
   player.pushArrived(replayed, spir::stationTime(1.0), log.robot.robot_T_camera, counts);
   spir::FramesCsvRow row;
   row.set("frame", "0");
-  std::printf("spir consumer: log of %zu states and %zu image replayed, %zu record; frames.csv "
-              "has %zu columns\n",
-              log.poses.size(), log.images.size(), replayed.records().size(),
-              spir::framesCsvColumns().size());
+  std::printf(
+      "spir consumer: log of %zu states and %zu image replayed, %zu record; frames.csv "
+      "has %zu columns\n",
+      log.poses.size(), log.images.size(), replayed.records().size(),
+      spir::framesCsvColumns().size());
   return log.poses.size() == 51 && counts.images == 1 && replayed.records().size() == 1 &&
          row.text().rfind("0,", 0) == 0;
 }
@@ -71,10 +72,11 @@ int main() {
   view.prediction.mode = spir::PredictionMode::kCommands;
   engine.setView(view);
   const spir::FrameInfo predicted = engine.renderFrame(spir::stationTime(6.5), frame);
-  std::printf("spir consumer: record %llu at x=%.3f, frame with %d robot pixels, predicted "
-              "%.2f s to x=%.2f\n",
-              static_cast<unsigned long long>(result.id), x, info.robot_pixels,
-              predicted.horizon.count(), predicted.world_T_robot.translation().x());
+  std::printf(
+      "spir consumer: record %llu at x=%.3f, frame with %d robot pixels, predicted "
+      "%.2f s to x=%.2f\n",
+      static_cast<unsigned long long>(result.id), x, info.robot_pixels, predicted.horizon.count(),
+      predicted.world_T_robot.translation().x());
   const bool ahead = predicted.world_T_robot.translation().x() > 6.4;
   const bool replayed = recordAndReplay(robot, camera, spir::encodeJpeg(image, 50));
   return (x > 0.549 && x < 0.551 && info.has_background && info.robot_pixels > 0 && ahead &&

@@ -66,9 +66,10 @@ enum class DriveType {
 
 struct Kinematics {
   DriveType type = DriveType::kAckermann;
-  double wheelbase = UgvShape{}.wheelbase;  ///< m, rear to front axle (Ackermann); axle spacing (skid-steer)
-  double track = UgvShape{}.track;          ///< m, between left and right wheel centres
-  double max_steering = 0.6;  ///< rad, bicycle-model limit (Ackermann only)
+  double wheelbase =
+      UgvShape{}.wheelbase;  ///< m, rear to front axle (Ackermann); axle spacing (skid-steer)
+  double track = UgvShape{}.track;  ///< m, between left and right wheel centres
+  double max_steering = 0.6;        ///< rad, bicycle-model limit (Ackermann only)
 };
 
 /// How the robot answers a command (SPEC §9): the model the simulator drives
@@ -118,7 +119,7 @@ struct RobotDescription {
   /// the zoom (SPEC §5), measured from the ground.
   Eigen::AlignedBox3d body = UgvShape{}.body;
   Kinematics kinematics;
-  Dynamics dynamics;          ///< the response to commands (defaults when not given)
+  Dynamics dynamics;  ///< the response to commands (defaults when not given)
   double wheel_radius = UgvShape{}.wheel_radius;  ///< m
   /// Camera mount, optical frame C to R.
   Pose3 robot_T_camera = Pose3::Identity();

@@ -239,5 +239,4 @@ RobotModel robotModelFor(const RobotDescription& robot);
 /// Throws ConfigError or MeshError naming the file.
 RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base);
 
-
 }  // namespace spir

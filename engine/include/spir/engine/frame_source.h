@@ -45,8 +45,8 @@
 namespace spir {
 
 struct FrameSourceSettings {
-  double rate = 30.0;               ///< Hz, display ticks (> 0)
-  int width = 1280;                 ///< output size, pixels
+  double rate = 30.0;  ///< Hz, display ticks (> 0)
+  int width = 1280;    ///< output size, pixels
   int height = 720;
   int type = CV_8UC3;               ///< CV_8UC3 (BGR) or CV_8UC4 (BGRA)
   std::size_t max_live_frames = 3;  ///< frames in flight, >= 1

@@ -22,7 +22,6 @@
 
 namespace spir {
 
-
 enum class GuideKind {
   kAxleExtension,  ///< (a) through the wheel centre along its axle, to the centre
   kWheelPath,      ///< (b) the predicted path of a wheel's contact point

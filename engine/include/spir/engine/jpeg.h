@@ -25,11 +25,11 @@ struct JpegLimits {
 
 enum class JpegError {
   kNone,
-  kEmpty,               ///< no bytes
-  kNotJpeg,             ///< does not start with the JPEG SOI marker FF D8 FF
-  kBadHeader,           ///< the header cannot be parsed, or declares no size
-  kDimensionsTooLarge,  ///< header declares a size beyond JpegLimits
-  kCorruptData,         ///< decoding failed or libjpeg warned (truncated, corrupt)
+  kEmpty,                   ///< no bytes
+  kNotJpeg,                 ///< does not start with the JPEG SOI marker FF D8 FF
+  kBadHeader,               ///< the header cannot be parsed, or declares no size
+  kDimensionsTooLarge,      ///< header declares a size beyond JpegLimits
+  kCorruptData,             ///< decoding failed or libjpeg warned (truncated, corrupt)
   kUnsupportedColourSpace,  ///< CMYK or YCCK: not a camera frame, and no BGR decode
 };
 const char* toString(JpegError error);

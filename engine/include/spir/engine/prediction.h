@@ -45,7 +45,6 @@ struct PredictionSettings {
   Seconds max_horizon{2.0};  ///< s, >= 0
 };
 
-
 /// How the operator's commands reach the robot.
 struct CommandTiming {
   ClockOffset clock;          ///< robot = station + offset

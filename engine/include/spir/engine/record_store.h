@@ -79,19 +79,20 @@ enum class RecordInsert {
   kCorruptData,         ///< truncated or corrupt JPEG stream
   kCameraSizeMismatch,  ///< camera model size differs from the JPEG's
   kNonFiniteStamp,
-  kNonFinitePose,    ///< world_T_robot or robot_T_camera has NaN/inf
-  kNonUnitRotation,  ///< world_T_robot or robot_T_camera not a rigid motion
-  kNoPose,           ///< no pose given and none in the history at the stamp
-  kDuplicate,        ///< same stamp and same bytes as a stored record: dropped
-  kConflict,         ///< same stamp as a stored record, different bytes
-  kTooLarge,         ///< the image alone exceeds the byte budget
-  kOlderThanStore,   ///< store full and the image older than all it could evict
-  kPoseOutOfRange,   ///< world_T_robot or robot_T_camera farther than 1e6 m
-  kFarFuture,        ///< stamped after the pose history's aheadLimit()
+  kNonFinitePose,           ///< world_T_robot or robot_T_camera has NaN/inf
+  kNonUnitRotation,         ///< world_T_robot or robot_T_camera not a rigid motion
+  kNoPose,                  ///< no pose given and none in the history at the stamp
+  kDuplicate,               ///< same stamp and same bytes as a stored record: dropped
+  kConflict,                ///< same stamp as a stored record, different bytes
+  kTooLarge,                ///< the image alone exceeds the byte budget
+  kOlderThanStore,          ///< store full and the image older than all it could evict
+  kPoseOutOfRange,          ///< world_T_robot or robot_T_camera farther than 1e6 m
+  kFarFuture,               ///< stamped after the pose history's aheadLimit()
   kUnsupportedColourSpace,  ///< a CMYK or YCCK JPEG
 };
 inline constexpr std::size_t kRecordInsertCount = 18;
-static_assert(static_cast<std::size_t>(RecordInsert::kUnsupportedColourSpace) + 1 == kRecordInsertCount,
+static_assert(static_cast<std::size_t>(RecordInsert::kUnsupportedColourSpace) + 1 ==
+                  kRecordInsertCount,
               "kRecordInsertCount counts RecordInsert's outcomes");
 const char* toString(RecordInsert outcome);
 

@@ -36,10 +36,10 @@ namespace spir {
 /// What readLog() accepts of a log: data from elsewhere, so every file is a
 /// regular file inside the log directory (no absolute paths, no '..' or
 /// symbolic link out of it), of bounded size, and every line bounded.
-inline constexpr std::uintmax_t kMaxLogYamlBytes = 1 << 20;     ///< manifest, robot, camera
-inline constexpr std::uintmax_t kMaxLogCsvBytes = 1ull << 30;   ///< each CSV file
-inline constexpr std::uintmax_t kMaxLogImageBytes = 64 << 20;   ///< each image file
-inline constexpr std::size_t kMaxLogLine = 4096;                ///< characters in a CSV line
+inline constexpr std::uintmax_t kMaxLogYamlBytes = 1 << 20;    ///< manifest, robot, camera
+inline constexpr std::uintmax_t kMaxLogCsvBytes = 1ull << 30;  ///< each CSV file
+inline constexpr std::uintmax_t kMaxLogImageBytes = 64 << 20;  ///< each image file
+inline constexpr std::size_t kMaxLogLine = 4096;               ///< characters in a CSV line
 
 /// The version LogWriter writes; readLog() reads 1 (no commands) and 2.
 inline constexpr int kLogFormatVersion = 2;
@@ -70,10 +70,10 @@ struct Log {
   std::string source;  ///< who wrote it, free text
   RobotDescription robot;
   CameraModel camera = CameraModel::fromVerticalFov(640, 480, 0.8);  ///< replaced on read
-  std::vector<LogImage> images;               ///< by strictly increasing stamp and id
-  std::vector<RobotState> poses;              ///< by strictly increasing stamp
-  std::vector<Eigen::Vector2d> centre_line;   ///< closed polyline in W; empty if none
-  std::vector<OperatorCommand> commands;      ///< by strictly increasing stamp; v2, may be empty
+  std::vector<LogImage> images;              ///< by strictly increasing stamp and id
+  std::vector<RobotState> poses;             ///< by strictly increasing stamp
+  std::vector<Eigen::Vector2d> centre_line;  ///< closed polyline in W; empty if none
+  std::vector<OperatorCommand> commands;     ///< by strictly increasing stamp; v2, may be empty
   /// How long the commands took to reach the robot when the log was made
   /// (manifest `command_delay`, s), when the writer knew it.
   std::optional<Seconds> command_delay;

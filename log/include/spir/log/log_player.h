@@ -29,10 +29,10 @@ namespace spir {
 struct PlaybackEvent {
   enum class Kind { kCommand, kState, kImage };
   Kind kind = Kind::kState;
-  OperatorCommand command;            ///< kCommand: as the operator sent it
-  RobotState state;                   ///< kState: as received (stamp after any clock jump)
-  const LogImage* image = nullptr;    ///< kImage: the log's row (id, capture pose)
-  RobotTime image_stamp;              ///< kImage: the stamp as received (after any clock jump)
+  OperatorCommand command;          ///< kCommand: as the operator sent it
+  RobotState state;                 ///< kState: as received (stamp after any clock jump)
+  const LogImage* image = nullptr;  ///< kImage: the log's row (id, capture pose)
+  RobotTime image_stamp;            ///< kImage: the stamp as received (after any clock jump)
   /// kImage: the JPEG as the link delivered it. Empty when the log could not
   /// supply the image (an unreadable file or a JPEG that does not decode,
   /// counted in LogPlayer::refusedFromLog()).

@@ -74,11 +74,11 @@ struct PixelRect {
 };
 
 /// Bounds a CameraModel's values must keep (beyond positive and finite).
-inline constexpr int kMaxCameraSize = 32768;         ///< px, each side
-inline constexpr double kMinFocalPerPixel = 1e-3;    ///< f / max(width, height)
-inline constexpr double kMaxFocalPerPixel = 1e4;     ///< f / max(width, height)
+inline constexpr int kMaxCameraSize = 32768;          ///< px, each side
+inline constexpr double kMinFocalPerPixel = 1e-3;     ///< f / max(width, height)
+inline constexpr double kMaxFocalPerPixel = 1e4;      ///< f / max(width, height)
 inline constexpr double kMaxPrincipalOffset = 100.0;  ///< |c - size / 2| / size
-inline constexpr double kMaxDistortion = 1e4;        ///< |coefficient|
+inline constexpr double kMaxDistortion = 1e4;         ///< |coefficient|
 
 /// The eight corners of a box seen through a camera (CameraModel::projectBox).
 struct BoxProjection {

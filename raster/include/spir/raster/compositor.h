@@ -18,7 +18,6 @@
 
 #include <string>
 #include <string_view>
-#include <string_view>
 
 namespace spir {
 

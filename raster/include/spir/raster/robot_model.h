@@ -64,7 +64,7 @@ struct UrdfOptions {
   /// The link whose frame is R; empty: base_footprint if present, else the root.
   std::string frame_link;
   MeshLoadOptions mesh;
-  std::size_t max_links = 1000;        ///< a larger tree is refused
+  std::size_t max_links = 1000;         ///< a larger tree is refused
   std::uintmax_t max_bytes = 16 << 20;  ///< a larger URDF file is refused, unread
 };
 
