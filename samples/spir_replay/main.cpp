@@ -54,115 +54,130 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
       e["heading_rad"]["p95"].get<double>(), e["screen_px"]["p95"].get<double>());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"spir_replay: a log through the link model and the SPIR engine"};
+// The command line's text values, turned into ReplayOptions after parsing.
+struct CommandLine {
   spir::samples::ReplayOptions o;
-  std::string log;
-  std::string out;
-  std::string size = "1280x720";
-  std::string selection;
-  std::string zoom;
-  std::string video;
-  std::string robot;
-  app.add_option("--log", log, "log directory (default: simulate one lap into OUT/log)");
-  app.add_option("--out", out, "output directory")->required();
+  std::string log, out, size = "1280x720", selection, zoom, video, robot, prediction, ghost, link;
+  int threads = 0;
+};
+
+void addOptions(CLI::App& app, CommandLine& c) {
+  spir::samples::ReplayOptions& o = c.o;
+  app.add_option("--log", c.log, "log directory (default: simulate one lap into OUT/log)");
+  app.add_option("--out", c.out, "output directory")->required();
   app.add_option("--preset", o.preset,
                  "paper-spir (C), existing-spir (B), paper-front (A), spir-predict (D) or ideal")
       ->capture_default_str()
       ->check(CLI::IsMember(spir::samples::replayPresets()));
   app.add_flag("--side-by-side", o.side_by_side,
                "paper-front | existing-spir | paper-spir | spir-predict in one video");
-  std::string prediction;
-  app.add_option("--prediction", prediction,
+  app.add_option("--prediction", c.prediction,
                  "C's and D's prediction: off, dead-reckoning or commands")
       ->check(CLI::IsMember({"off", "dead-reckoning", "commands"}));
-  std::string ghost;
-  app.add_option("--ghost", ghost, "C's and D's ghost of the received pose: on or off")
+  app.add_option("--ghost", c.ghost, "C's and D's ghost of the received pose: on or off")
       ->check(CLI::IsMember({"on", "off"}));
-  app.add_option("--video", video, "MP4 file to write");
+  app.add_option("--video", c.video, "MP4 file to write");
   app.add_option("--stills", o.stills_every, "a PNG still every N frames (0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0, 10'000'000));
-  app.add_option("--size", size, "output size WxH")->capture_default_str();
+  app.add_option("--size", c.size, "output size WxH")->capture_default_str();
   app.add_option("--fps", o.fps, "display frames per second of log time, [0.01, 1000]")
       ->capture_default_str()
       ->check(CLI::Range(spir::samples::kMinReplayFps, spir::samples::kMaxReplayFps));
   app.add_option(
-      "--robot", robot,
+      "--robot", c.robot,
       "the robot to draw instead of the log's: a description YAML, a URDF or a mesh file");
-  app.add_option("--selection", selection, "SPIR's background rule: in-view or distance")
+  app.add_option("--selection", c.selection, "SPIR's background rule: in-view or distance")
       ->check(CLI::IsMember({"in-view", "distance"}));
-  app.add_option("--zoom", zoom, "SPIR's zoom: robot-centred, paper or off")
+  app.add_option("--zoom", c.zoom, "SPIR's zoom: robot-centred, paper or off")
       ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1e4));
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
-  std::string link;
-  app.add_option("--link", link,
+  app.add_option("--link", c.link,
                  "a link scenario YAML replacing every condition's link (docs/link-faults.md)")
       ->check(CLI::ExistingFile);
-  int threads = 0;
-  app.add_option("--threads", threads, "threads the engine may use, [0, 256] (0: one per core)")
+  app.add_option("--threads", c.threads, "threads the engine may use, [0, 256] (0: one per core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
+}
+
+// The parsed text into c.o; false (after saying why) for a bad value.
+bool resolveOptions(CommandLine& c) {
+  spir::samples::ReplayOptions& o = c.o;
+  if (!spir::samples::parseSize(c.size, o.width, o.height)) {
+    std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", c.size.c_str());
+    return false;
+  }
+  if (!c.selection.empty()) {
+    o.selection = c.selection == "distance" ? spir::SelectionRule::kDistanceThreshold
+                                            : spir::SelectionRule::kInView;
+  }
+  if (!c.zoom.empty()) {
+    o.zoom = c.zoom == "paper" ? spir::ZoomMode::kPaper
+             : c.zoom == "off" ? spir::ZoomMode::kOff
+                               : spir::ZoomMode::kRobotCentred;
+  }
+  if (!c.prediction.empty()) o.prediction = spir::predictionModeFromString(c.prediction);
+  if (!c.ghost.empty()) o.ghost = c.ghost == "on";
+  o.out = c.out;
+  o.video = c.video;
+  if (!c.link.empty()) {
+    try {
+      o.link = spir::loadLinkScenario(c.link);
+    } catch (const spir::ConfigError& e) {
+      std::fprintf(stderr, "spir_replay: --link: %s\n", e.what());
+      return false;
+    }
+  }
+  o.robot = c.robot;
+  o.progress = true;
+  return true;
+}
+
+// Simulates the default lap first when no log is given, replays, and prints
+// each condition's summary.
+void replay(CommandLine& c) {
+  spir::samples::ReplayOptions& o = c.o;
+  if (c.log.empty()) {
+    o.log = o.out / "log";
+    std::fprintf(stderr, "spir_replay: no --log; simulating one lap into %s\n",
+                 o.log.string().c_str());
+    spir::samples::Simulator sim{spir::samples::SimSettings{}};
+    sim.writeLog(o.log);
+  } else {
+    o.log = c.log;
+  }
+  const nlohmann::json summary = spir::samples::runReplay(o);
+  if (o.side_by_side) {
+    for (const char* name : {"paper-front", "existing-spir", "paper-spir", "spir-predict"}) {
+      printSummary(name, summary["conditions"][name]);
+    }
+  } else {
+    printSummary(o.preset, summary);
+  }
+  std::printf("outputs in %s: frames.csv and summary.json%s%s%s\n", c.out.c_str(),
+              o.side_by_side ? " per condition" : "", o.stills_every > 0 ? ", stills/" : "",
+              c.video.empty() ? "" : (", video " + c.video).c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spir_replay: a log through the link model and the SPIR engine"};
+  CommandLine c;
+  addOptions(app, c);
   CLI11_PARSE(app, argc, argv);
   // The engine's loops (ray casting tiles, resample rows) run on TBB's threads.
   std::optional<tbb::global_control> limit;
-  if (threads > 0) {
-    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  if (c.threads > 0) {
+    limit.emplace(tbb::global_control::max_allowed_parallelism,
+                  static_cast<std::size_t>(c.threads));
   }
-
-  if (!spir::samples::parseSize(size, o.width, o.height)) {
-    std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", size.c_str());
-    return 2;
-  }
-  if (!selection.empty()) {
-    o.selection = selection == "distance" ? spir::SelectionRule::kDistanceThreshold
-                                          : spir::SelectionRule::kInView;
-  }
-  if (!zoom.empty()) {
-    o.zoom = zoom == "paper" ? spir::ZoomMode::kPaper
-             : zoom == "off" ? spir::ZoomMode::kOff
-                             : spir::ZoomMode::kRobotCentred;
-  }
-  if (!prediction.empty()) o.prediction = spir::predictionModeFromString(prediction);
-  if (!ghost.empty()) o.ghost = ghost == "on";
-  o.out = out;
-  o.video = video;
-  if (!link.empty()) {
-    try {
-      o.link = spir::loadLinkScenario(link);
-    } catch (const spir::ConfigError& e) {
-      std::fprintf(stderr, "spir_replay: --link: %s\n", e.what());
-      return 2;
-    }
-  }
-  o.robot = robot;
-  o.progress = true;
+  if (!resolveOptions(c)) return 2;
   try {
-    if (log.empty()) {
-      o.log = o.out / "log";
-      std::fprintf(stderr, "spir_replay: no --log; simulating one lap into %s\n",
-                   o.log.string().c_str());
-      spir::samples::Simulator sim{spir::samples::SimSettings{}};
-      sim.writeLog(o.log);
-    } else {
-      o.log = log;
-    }
-    const nlohmann::json summary = spir::samples::runReplay(o);
-    if (o.side_by_side) {
-      for (const char* name : {"paper-front", "existing-spir", "paper-spir", "spir-predict"}) {
-        printSummary(name, summary["conditions"][name]);
-      }
-    } else {
-      printSummary(o.preset, summary);
-    }
-    std::printf("outputs in %s: frames.csv and summary.json%s%s%s\n", out.c_str(),
-                o.side_by_side ? " per condition" : "", o.stills_every > 0 ? ", stills/" : "",
-                video.empty() ? "" : (", video " + video).c_str());
+    replay(c);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_replay: %s\n", e.what());
     return 1;
