@@ -188,13 +188,13 @@ TEST(RayCaster, ProjectsWithinATenthOfAPixelThroughZoomedIntrinsics) {
   }
 }
 
-// A real lens: the interpolated undistortion grid agrees with undistorting
-// every ray exactly.
-TEST(RayCaster, DistortedCamerasMatchExactUndistortion) {
-  RayCaster caster(defaultRobotModel());
-  const CameraModel lens(640, 480, 520.0, 515.0, 318.5, 242.25,
-                         {-0.28, 0.09, 0.0012, -0.0008, -0.01});
-  const Eigen::Isometry3d robot_T_camera = lookAt({-3.0, 1.5, 1.6}, {0.6, 0.0, 0.3});
+// The interpolated undistortion grid against undistorting every ray exactly,
+// for `lens` seen from robot_T_camera: coverage within a mean of 1e-4 and at
+// most two of 16 samples flipped at an edge, and nothing drawn outside the
+// screen region the box gave.
+void expectGridMatchesExact(const RayCaster& caster, const CameraModel& lens,
+                            const Eigen::Isometry3d& robot_T_camera, int min_pixels) {
+  const char* what = toString(lens.distortion().model);
   RobotLayer grid;
   RobotLayer exact;
   caster.render(lens, robot_T_camera, {}, grid);
@@ -206,16 +206,28 @@ TEST(RayCaster, DistortedCamerasMatchExactUndistortion) {
   double worst = 0.0;
   cv::minMaxLoc(diff, nullptr, &worst);
   const double mean = cv::mean(diff)[0];
-  std::printf("distortion grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d\n", mean,
-              worst, cv::countNonZero(exact.alpha > 0));
-  EXPECT_GT(cv::countNonZero(exact.alpha > 0.5f), 5000);
-  EXPECT_LT(mean, 1e-4);
-  EXPECT_LE(worst, 0.13);  // at most two of 16 samples flip at an edge
+  std::printf("%s grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d, bounds %dx%d\n",
+              what, mean, worst, cv::countNonZero(exact.alpha > 0), exact.bounds.width,
+              exact.bounds.height);
+  EXPECT_GT(cv::countNonZero(exact.alpha > 0.5f), min_pixels) << what;
+  EXPECT_LT(mean, 1e-4) << what;
+  EXPECT_LE(worst, 0.13) << what;
+  cv::Mat outside = exact.alpha > 0;
+  outside(exact.bounds).setTo(0);
+  EXPECT_EQ(cv::countNonZero(outside), 0) << what;
 }
 
-// The wide lenses camera_info names, through the same grid: a fisheye
-// (equidistant) and a rational-polynomial lens, with the robot near the
-// image's edge where they bend most.
+// A real lens (plumb_bob, k1 -0.28).
+TEST(RayCaster, DistortedCamerasMatchExactUndistortion) {
+  RayCaster caster(defaultRobotModel());
+  const CameraModel lens(640, 480, 520.0, 515.0, 318.5, 242.25,
+                         {-0.28, 0.09, 0.0012, -0.0008, -0.01});
+  expectGridMatchesExact(caster, lens, lookAt({-3.0, 1.5, 1.6}, {0.6, 0.0, 0.3}), 5000);
+}
+
+// The wide lenses camera_info names: a fisheye (equidistant) and a
+// rational-polynomial lens, with the robot near the image's edge where they
+// bend most (looking 50 degrees to its left).
 TEST(RayCaster, WideLensesMatchExactUndistortion) {
   RayCaster caster(defaultRobotModel());
   const CameraModel fisheye(640, 480, 260.0, 260.5, 319.5, 239.5,
@@ -223,32 +235,9 @@ TEST(RayCaster, WideLensesMatchExactUndistortion) {
   const CameraModel rational(
       640, 480, 400.0, 400.5, 319.5, 239.5,
       Distortion::rationalPolynomial(2.1, 0.35, 0.0007, -0.0004, 0.002, 2.45, 0.85, 0.05));
-  // Looking 50 degrees to the robot's left: it sits towards the image's right.
   const Eigen::Isometry3d robot_T_camera = lookAt({-2.0, 2.6, 1.4}, {2.5, 3.4, 0.3});
-  for (const CameraModel& lens : {fisheye, rational}) {
-    const char* what = toString(lens.distortion().model);
-    RobotLayer grid;
-    RobotLayer exact;
-    caster.render(lens, robot_T_camera, {}, grid);
-    ShadingSettings reference;
-    reference.exact_distortion = true;
-    caster.render(lens, robot_T_camera, reference, exact);
-    cv::Mat diff;
-    cv::absdiff(grid.alpha, exact.alpha, diff);
-    double worst = 0.0;
-    cv::minMaxLoc(diff, nullptr, &worst);
-    const double mean = cv::mean(diff)[0];
-    std::printf(
-        "%s grid vs exact: mean |d alpha| %.6f, worst %.4f, robot pixels %d, bounds %dx%d\n", what,
-        mean, worst, cv::countNonZero(exact.alpha > 0), exact.bounds.width, exact.bounds.height);
-    EXPECT_GT(cv::countNonZero(exact.alpha > 0.5f), 500) << what;
-    EXPECT_LT(mean, 1e-4) << what;
-    EXPECT_LE(worst, 0.13) << what;
-    // Nothing is drawn outside the screen region the box gave.
-    cv::Mat outside = exact.alpha > 0;
-    outside(exact.bounds).setTo(0);
-    EXPECT_EQ(cv::countNonZero(outside), 0) << what;
-  }
+  expectGridMatchesExact(caster, fisheye, robot_T_camera, 2000);
+  expectGridMatchesExact(caster, rational, robot_T_camera, 500);
 }
 
 // A small ball drawn through a fisheye lands where the lens projects its

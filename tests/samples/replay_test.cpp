@@ -109,6 +109,45 @@ TEST_F(Replay, WritesTheSharedLog) {
   EXPECT_TRUE(log.poses[1234].world_T_robot.isApprox(sim_->truth()[1234].world_T_robot, 1e-9));
 }
 
+// Over the frames with a background: how far the drawn robot's origin lies
+// from an independent projection of the truth (where the background camera
+// really was, where the robot really is), by OpenCV (cv::projectPoints, or
+// cv::fisheye for an equidistant lens with zero coefficients) with the crop
+// as a change of pixel coordinates. Returns the frames checked and the worst
+// error (px).
+std::pair<int, double> originErrors(const std::vector<FramesCsvRecord>& rows, const Simulator& sim,
+                                    const Pose3& robot_T_camera, const CameraModel& camera,
+                                    const ReplayOptions& o, bool fisheye) {
+  int checked = 0;
+  double worst = 0.0;
+  for (const auto& r : rows) {
+    if (r.at("record_id").empty() || r.at("origin_u").empty()) continue;
+    const RobotState at_capture = sim.truthAt(robotTime(std::stod(r.at("record_stamp"))));
+    const RobotState now = sim.truthAt(robotTime(std::stod(r.at("pose_stamp"))));
+    const Pose3 camera_T_robot =
+        (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
+    const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
+    const double sx = o.width / std::stod(r.at("crop_w")),
+                 sy = o.height / std::stod(r.at("crop_h"));
+    const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
+                        (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
+    const Eigen::Vector3d t = camera_T_robot.translation();
+    const std::vector<cv::Point3d> origin{{t.x(), t.y(), t.z()}};
+    std::vector<cv::Point2d> projected;
+    if (fisheye) {
+      cv::fisheye::projectPoints(origin, projected, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K,
+                                 cv::Vec4d(0, 0, 0, 0));
+    } else {
+      cv::projectPoints(origin, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, cv::noArray(),
+                        projected);
+    }
+    worst = std::max(worst, std::hypot(projected[0].x - std::stod(r.at("origin_u")),
+                                       projected[0].y - std::stod(r.at("origin_v"))));
+    ++checked;
+  }
+  return {checked, worst};
+}
+
 TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
   const ReplayOptions o = options("ideal");
   runReplay(o);
@@ -116,30 +155,7 @@ TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
   ASSERT_EQ(rows.size(), 401u);
   const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
   const CameraModel& camera = sim_->camera();
-  int checked = 0;
-  double worst = 0.0;
-  for (const auto& r : rows) {
-    if (r.at("record_id").empty() || r.at("origin_u").empty()) continue;
-    // Where the background camera really was, and where the robot really is.
-    const RobotState at_capture = sim_->truthAt(robotTime(std::stod(r.at("record_stamp"))));
-    const RobotState now = sim_->truthAt(robotTime(std::stod(r.at("pose_stamp"))));
-    const Pose3 camera_T_robot =
-        (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
-    // OpenCV's projection with the crop as a change of pixel coordinates.
-    const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
-    const double sx = o.width / std::stod(r.at("crop_w")),
-                 sy = o.height / std::stod(r.at("crop_h"));
-    const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
-                        (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
-    const Eigen::Vector3d t = camera_T_robot.translation();
-    std::vector<cv::Point2d> projected;
-    cv::projectPoints(std::vector<cv::Point3d>{{t.x(), t.y(), t.z()}}, cv::Vec3d(0, 0, 0),
-                      cv::Vec3d(0, 0, 0), K, cv::noArray(), projected);
-    const double du = projected[0].x - std::stod(r.at("origin_u"));
-    const double dv = projected[0].y - std::stod(r.at("origin_v"));
-    worst = std::max(worst, std::hypot(du, dv));
-    ++checked;
-  }
+  const auto [checked, worst] = originErrors(rows, *sim_, robot_T_camera, camera, o, false);
   EXPECT_GT(checked, 300);
   EXPECT_LT(worst, 0.5) << "px, worst over " << checked << " frames";
   std::printf("origin vs the true robot's projection: worst %.4f px over %d frames\n", worst,
@@ -243,29 +259,8 @@ TEST(ReplayFisheye, OriginMatchesTheLensProjectionOfTheTruth) {
   o.height = 480;
   o.fps = 5.0;
   runReplay(o);
-  const CameraModel& camera = log.camera;
-  const Pose3 robot_T_camera = log.robot.robot_T_camera;
-  int checked = 0;
-  double worst = 0.0;
-  for (const FramesCsvRecord& r : readFramesCsv(o.out / "frames.csv")) {
-    if (r.at("record_id").empty() || r.at("origin_u").empty()) continue;
-    const RobotState at_capture = sim.truthAt(robotTime(std::stod(r.at("record_stamp"))));
-    const RobotState now = sim.truthAt(robotTime(std::stod(r.at("pose_stamp"))));
-    const Pose3 camera_T_robot =
-        (at_capture.world_T_robot * robot_T_camera).inverse() * now.world_T_robot;
-    const double cx = std::stod(r.at("crop_x")), cy = std::stod(r.at("crop_y"));
-    const double sx = o.width / std::stod(r.at("crop_w")),
-                 sy = o.height / std::stod(r.at("crop_h"));
-    const cv::Matx33d K(camera.fx() * sx, 0, (camera.cx() - cx) * sx - 0.5, 0, camera.fy() * sy,
-                        (camera.cy() - cy) * sy - 0.5, 0, 0, 1);
-    const Eigen::Vector3d t = camera_T_robot.translation();
-    std::vector<cv::Point2d> projected;
-    cv::fisheye::projectPoints(std::vector<cv::Point3d>{{t.x(), t.y(), t.z()}}, projected,
-                               cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, cv::Vec4d(0, 0, 0, 0));
-    worst = std::max(worst, std::hypot(projected[0].x - std::stod(r.at("origin_u")),
-                                       projected[0].y - std::stod(r.at("origin_v"))));
-    ++checked;
-  }
+  const auto [checked, worst] = originErrors(readFramesCsv(o.out / "frames.csv"), sim,
+                                             log.robot.robot_T_camera, log.camera, o, true);
   std::printf("fisheye: %d frames checked, worst origin error %.4f px\n", checked, worst);
   EXPECT_GT(checked, 25);  // of 61 frames: the first image arrives, then every frame has one
   EXPECT_LT(worst, 0.01);
