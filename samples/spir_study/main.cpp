@@ -26,6 +26,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <optional>
 #include <thread>
 
@@ -54,90 +55,108 @@ int listInputs(int index, double seconds) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"spir_study: the paper's experiment, with modelled operators or a person"};
-  std::string protocol_file;
-  std::string out;
+struct CommandLine {
+  std::string protocol_file, out, model_render = "320x180";
   int threads = 2;
   int joystick = 0;
   bool list_inputs = false;
   std::optional<std::string> operators;
-  std::string model_render = "320x180";
-  app.add_option("--protocol", protocol_file, "study protocol (YAML)");
-  app.add_option("--out", out, "output folder");
-  app.add_option("--threads", threads, "modelled trials at once")
+};
+
+void addOptions(CLI::App& app, CommandLine& c) {
+  app.add_option("--protocol", c.protocol_file, "study protocol (YAML)");
+  app.add_option("--out", c.out, "output folder");
+  app.add_option("--threads", c.threads, "modelled trials at once")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
-  app.add_option("--joystick", joystick, "SDL joystick to drive with (-1: the keyboard)")
+  app.add_option("--joystick", c.joystick, "SDL joystick to drive with (-1: the keyboard)")
       ->capture_default_str()
       ->check(CLI::Range(-1, 63));
-  app.add_option("--operators", operators, "override the protocol: model or person")
+  app.add_option("--operators", c.operators, "override the protocol: model or person")
       ->check(CLI::IsMember({"model", "person"}));
-  app.add_option("--model-render", model_render,
+  app.add_option("--model-render", c.model_render,
                  "modelled operators' frames, WxH (sizes on screen refer to the protocol's "
                  "display; smaller is faster)")
       ->capture_default_str();
-  app.add_flag("--list-inputs", list_inputs, "list joysticks and show one's axes for 10 s");
+  app.add_flag("--list-inputs", c.list_inputs, "list joysticks and show one's axes for 10 s");
+}
+
+// A person at the controls: the joystick opened (or the keyboard), and a
+// factory of their Operator for every subject.
+std::function<std::unique_ptr<spir::study::Operator>(int)> personAt(
+    const spir::study::Protocol& protocol, int joystick,
+    std::optional<spir::study::Joysticks>& joysticks) {
+  if (joystick >= 0) {
+    joysticks.emplace();
+    if (joysticks->open(joystick)) {
+      std::printf("input: joystick %d, %s (%d axes)\n", joystick, joysticks->opened().name.c_str(),
+                  joysticks->opened().axes);
+    } else {
+      std::printf("input: no joystick %d; the keyboard drives\n", joystick);
+    }
+  }
+  const int per_subject = protocol.practice_laps + protocol.trials_per_condition *
+                                                       static_cast<int>(protocol.conditions.size());
+  return [&protocol, &joysticks, per_subject](int) -> std::unique_ptr<spir::study::Operator> {
+    return std::make_unique<spir::study::PersonOperator>(
+        protocol, joysticks ? &*joysticks : nullptr, per_subject);
+  };
+}
+
+void printTrial(const spir::study::PlannedTrial&, const spir::study::TrialRow& r) {
+  const auto& m = r.outcome.lap;
+  std::printf(
+      "%s order %d %s%s: %s, lap %.1f s, %.3f m/s, position error mean %.3f m "
+      "(sum %.0f m), off road %.1f s (%d), %.1f s wall\n",
+      r.subject.c_str(), r.order, r.condition.c_str(), r.practice ? " practice" : "",
+      m.completed ? "completed" : "not completed", m.lap_time, m.average_speed,
+      m.position_error_mean, m.position_error_sum, m.off_road_time, m.off_road_count,
+      r.outcome.wall_seconds);
+  std::fflush(stdout);
+}
+
+int runStudy(const CommandLine& c) {
+  spir::study::Protocol protocol = spir::study::loadProtocol(c.protocol_file);
+  if (c.operators) protocol.operators = *c.operators;
+  spir::study::StudyOptions options;
+  options.out = c.out;
+  options.threads = c.threads;
+  if (!spir::samples::parseSize(c.model_render, options.model_render_width,
+                                options.model_render_height) ||
+      options.model_render_width < 16 || options.model_render_height < 16) {
+    std::fprintf(stderr, "spir_study: --model-render must look like 320x180 (16 or more)\n");
+    return 2;
+  }
+  std::optional<spir::study::Joysticks> joysticks;
+  if (protocol.operators == "person") {
+    options.person = personAt(protocol, c.joystick, joysticks);
+  } else {
+    std::printf("modelled operators: a model of an operator, not people (docs/study.md)\n");
+  }
+  options.on_trial = printTrial;
+  const auto rows = spir::study::runStudy(protocol, options);
+  if (protocol.operators == "person") cv::destroyAllWindows();
+  std::printf("spir_study: %zu trials in %s (next: spir_stats %s; spir_report %s)\n", rows.size(),
+              c.out.c_str(), c.out.c_str(), c.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spir_study: the paper's experiment, with modelled operators or a person"};
+  CommandLine c;
+  addOptions(app, c);
   CLI11_PARSE(app, argc, argv);
   try {
-    if (list_inputs) return listInputs(std::max(0, joystick), 10.0);
-    if (protocol_file.empty() || out.empty()) {
+    if (c.list_inputs) return listInputs(std::max(0, c.joystick), 10.0);
+    if (c.protocol_file.empty() || c.out.empty()) {
       std::fprintf(stderr, "spir_study: --protocol and --out are required\n");
       return 2;
     }
-    spir::study::Protocol protocol = spir::study::loadProtocol(protocol_file);
-    if (operators) protocol.operators = *operators;
-    spir::study::StudyOptions options;
-    options.out = out;
-    options.threads = threads;
-    if (!spir::samples::parseSize(model_render, options.model_render_width,
-                                  options.model_render_height) ||
-        options.model_render_width < 16 || options.model_render_height < 16) {
-      std::fprintf(stderr, "spir_study: --model-render must look like 320x180 (16 or more)\n");
-      return 2;
-    }
-    std::optional<spir::study::Joysticks> joysticks;
-    if (protocol.operators == "person") {
-      if (joystick >= 0) {
-        joysticks.emplace();
-        if (joysticks->open(joystick)) {
-          std::printf("input: joystick %d, %s (%d axes)\n", joystick,
-                      joysticks->opened().name.c_str(), joysticks->opened().axes);
-        } else {
-          std::printf("input: no joystick %d; the keyboard drives\n", joystick);
-        }
-      }
-      const int per_subject =
-          protocol.practice_laps +
-          protocol.trials_per_condition * static_cast<int>(protocol.conditions.size());
-      options.person = [&protocol, &joysticks,
-                        per_subject](int) -> std::unique_ptr<spir::study::Operator> {
-        return std::make_unique<spir::study::PersonOperator>(
-            protocol, joysticks ? &*joysticks : nullptr, per_subject);
-      };
-    } else {
-      std::printf("modelled operators: a model of an operator, not people (docs/study.md)\n");
-    }
-    options.on_trial = [](const spir::study::PlannedTrial&, const spir::study::TrialRow& r) {
-      const auto& m = r.outcome.lap;
-      std::printf(
-          "%s order %d %s%s: %s, lap %.1f s, %.3f m/s, position error mean %.3f m "
-          "(sum %.0f m), off road %.1f s (%d), %.1f s wall\n",
-          r.subject.c_str(), r.order, r.condition.c_str(), r.practice ? " practice" : "",
-          m.completed ? "completed" : "not completed", m.lap_time, m.average_speed,
-          m.position_error_mean, m.position_error_sum, m.off_road_time, m.off_road_count,
-          r.outcome.wall_seconds);
-      std::fflush(stdout);
-    };
-    const auto rows = spir::study::runStudy(protocol, options);
-    if (protocol.operators == "person") cv::destroyAllWindows();
-    std::printf("spir_study: %zu trials in %s (next: spir_stats %s; spir_report %s)\n", rows.size(),
-                out.c_str(), out.c_str(), out.c_str());
+    return runStudy(c);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_study: %s\n", e.what());
     return 1;
   }
-  return 0;
 }
