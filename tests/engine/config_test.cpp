@@ -63,7 +63,7 @@ TEST(CameraInfo, ParsesTheRosLayout) {
 TEST(CameraInfo, SaveLoadRoundTripIsExact) {
   const CameraModel camera(1226, 370, 707.0912, 707.0912, 601.8873, 183.1104,
                            {0.1, -0.2, 1e-3, -2e-3, 0.05});
-  const auto path = std::filesystem::temp_directory_path() / "spir_camera_info_test.yaml";
+  const auto path = test::scratchPath("spir_camera_info_test.yaml");
   saveCameraInfo(path, camera, "kitti_cam0");
   EXPECT_EQ(loadCameraInfo(path), camera);
   EXPECT_EQ(parseCameraInfo(toCameraInfoYaml(camera, "x"), "mem"), camera);
@@ -138,7 +138,7 @@ TEST(RobotDescription, ParsesAndResolvesPaths) {
 }
 
 TEST(RobotDescription, SkidSteerAndCameraInfoFromFile) {
-  const auto dir = std::filesystem::temp_directory_path() / "spir_robot_test";
+  const auto dir = test::scratchPath("spir_robot_test");
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "cam.yaml") << kCameraInfo;
   std::ofstream(dir / "robot.yaml")
@@ -178,7 +178,7 @@ TEST(CameraInfo, EveryDistortionModelRoundTrips) {
 TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
   EXPECT_NE(errorOf([] { loadCameraInfo("/dev/zero"); }).find("/dev/zero: not a regular file"),
             std::string::npos);
-  const auto dir = std::filesystem::temp_directory_path() / "spir_config_bounds_test";
+  const auto dir = test::scratchPath("spir_config_bounds_test");
   std::filesystem::create_directories(dir);
   EXPECT_NE(errorOf([&] { loadCameraInfo(dir); }).find("not a regular file"), std::string::npos);
   std::ofstream(dir / "big.yaml") << std::string(kMaxConfigBytes + 1, '#');

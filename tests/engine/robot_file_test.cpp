@@ -16,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / "spir_robot_file_test";
+  const fs::path dir = test::scratchPath("spir_robot_file_test");
   fs::create_directories(dir);
   return dir / name;
 }

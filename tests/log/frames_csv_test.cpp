@@ -1,5 +1,7 @@
 #include <spir/log/frames_csv.h>
 
+#include "test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -10,7 +12,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path scratch(const std::string& name) {
-  return fs::path(testing::TempDir()) / ("spir_frames_csv_" + name + ".csv");
+  return test::scratchPath("spir_frames_csv_" + name + ".csv");
 }
 
 std::string readError(const fs::path& file) {
@@ -67,8 +69,9 @@ TEST(FramesCsv, ReaderFollowsTheHeaderAndNamesBadLines) {
 
   const fs::path short_row = scratch("short_row");
   std::ofstream(short_row) << "frame,t\n1,0.5\n2\n";
-  EXPECT_NE(readError(short_row).find("short_row.csv:3: 1 fields, the header has 2"),
-            std::string::npos)
+  EXPECT_NE(
+      readError(short_row).find(short_row.filename().string() + ":3: 1 fields, the header has 2"),
+      std::string::npos)
       << readError(short_row);
   const fs::path twice = scratch("twice");
   std::ofstream(twice) << "frame,frame\n1,2\n";

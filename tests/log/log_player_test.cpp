@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 // (sent 0.01 s before the state of the same time).
 const Log& drive() {
   static const Log log = [] {
-    const fs::path dir = fs::path(testing::TempDir()) / "spir_log_player_drive";
+    const fs::path dir = test::scratchPath("spir_log_player_drive");
     fs::remove_all(dir);
     const CameraModel camera = CameraModel::fromVerticalFov(64, 48, 0.8);
     LogWriter writer(dir, defaultRobotDescription(), camera, "log player test");
@@ -139,7 +139,7 @@ TEST(LogPlayer, AnImageTheLogCannotSupplyIsCountedNotPushed) {
   const Log& log = drive();
   Log damaged = log;
   // The first image's file replaced by bytes that are no JPEG.
-  const fs::path bad = fs::path(testing::TempDir()) / "spir_log_player_bad.jpg";
+  const fs::path bad = test::scratchPath("spir_log_player_bad.jpg");
   std::ofstream(bad) << "not a jpeg";
   damaged.images[0].file = bad;
   LogPlayer player(damaged, LinkModel(linkPreset("ideal"), 1));

@@ -15,7 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("spir_log_" + name);
+  const fs::path dir = test::scratchPath("spir_log_" + name);
   fs::remove_all(dir);
   return dir;
 }

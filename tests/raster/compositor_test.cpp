@@ -348,8 +348,7 @@ TEST(Compositor, GoldenUgvComposite) {
   cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
   const int off = cv::countNonZero(grey > 24);
   if (mean >= 0.5 || off >= 307) {
-    cv::imwrite((std::filesystem::temp_directory_path() / "ugv_composite_actual.png").string(),
-                out);
+    cv::imwrite((test::scratchPath("ugv_composite_actual.png")).string(), out);
   }
   EXPECT_LT(mean, 0.5) << "actual image written to /tmp/ugv_composite_actual.png";
   EXPECT_LT(off, 307);  // 0.1 % of 640 x 480

@@ -16,7 +16,7 @@ namespace spir {
 namespace {
 
 std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "spir_mesh_test";
+  const auto dir = test::scratchPath("spir_mesh_test");
   std::filesystem::create_directories(dir);
   return dir / name;
 }

@@ -8,8 +8,6 @@
 
 #include <functional>
 
-#include <unistd.h>
-
 #include <fstream>
 #include <sstream>
 
@@ -19,8 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path importSequence() {
-  const fs::path out =
-      fs::path(testing::TempDir()) / ("spir_kitti06_log_" + std::to_string(getpid()));
+  const fs::path out = test::scratchPath("spir_kitti06_log");
   fs::remove_all(out);
   importKitti(test::sharedData() / "kitti06", out, kittiCar());
   return out;
@@ -95,8 +92,8 @@ TEST(Kitti, LaterRobotOriginsFallOnTheRoadAhead) {
 TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
   const fs::path kitti = test::sharedData() / "kitti06";
-  const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_hostile";
-  const fs::path out = fs::path(testing::TempDir()) / "spir_kitti_hostile_out";
+  const fs::path seq = test::scratchPath("spir_kitti_hostile");
+  const fs::path out = test::scratchPath("spir_kitti_hostile_out");
   const auto fresh = [&] {
     fs::remove_all(seq);
     fs::remove_all(out);
@@ -146,7 +143,7 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
 // A sequence is data from elsewhere: its text files are refused unread when
 // they are not regular files (a link to /dev/zero was read for ever).
 TEST(Kitti, ReadsOnlyRegularBoundedFiles) {
-  const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_devices";
+  const fs::path seq = test::scratchPath("spir_kitti_devices");
   fs::remove_all(seq);
   fs::create_directories(seq / "calib.txt");
   fs::create_symlink("/dev/zero", seq / "poses.txt");
@@ -169,7 +166,7 @@ TEST(Kitti, ReadsOnlyRegularBoundedFiles) {
 
 TEST(Kitti, BrokenSequenceNamesTheFileAndLine) {
   SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");
-  const fs::path seq = fs::path(testing::TempDir()) / "spir_kitti_broken";
+  const fs::path seq = test::scratchPath("spir_kitti_broken");
   fs::remove_all(seq);
   fs::create_directories(seq / "image_l");
   fs::copy(test::sharedData() / "kitti06" / "calib.txt", seq / "calib.txt");
@@ -182,7 +179,7 @@ TEST(Kitti, BrokenSequenceNamesTheFileAndLine) {
               (seq / "poses.txt").string() + ":2: expected 12 numbers (a 3x4 pose), got 11");
   }
   try {
-    importKitti(seq, fs::path(testing::TempDir()) / "spir_kitti_broken_out", kittiCar());
+    importKitti(seq, test::scratchPath("spir_kitti_broken_out"), kittiCar());
     ADD_FAILURE() << "a sequence without images was imported";
   } catch (const LogError& e) {
     EXPECT_NE(std::string(e.what()).find("poses.txt:2"), std::string::npos) << e.what();

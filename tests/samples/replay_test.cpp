@@ -74,8 +74,7 @@ class Replay : public testing::Test {
   static ReplayOptions options(const std::string& preset) {
     ReplayOptions o;
     o.log = log_dir_;
-    o.out = fs::path(testing::TempDir()) /
-            ("spir_replay_test_" + preset + "_" + std::to_string(getpid()));
+    o.out = test::scratchPath("spir_replay_test_" + preset);
     fs::remove_all(o.out);
     o.preset = preset;
     o.width = 640;
@@ -246,7 +245,7 @@ TEST(ReplayFisheye, OriginMatchesTheLensProjectionOfTheTruth) {
   settings.lens = SimSettings::Lens::kFisheye;
   settings.horizontal_fov = 150.0 * M_PI / 180.0;
   Simulator sim(settings);
-  const fs::path dir = fs::path(testing::TempDir()) / ("spir_fisheye_" + std::to_string(getpid()));
+  const fs::path dir = test::scratchPath("spir_fisheye");
   fs::remove_all(dir);
   sim.writeLog(dir / "log");
   const Log log = readLog(dir / "log");
@@ -370,8 +369,7 @@ TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
   EXPECT_FALSE(fs::exists(o.out / "frames.csv"));  // nothing started
 
   // A final stamp of 1e10 s: more frames than any replay renders.
-  const fs::path dir =
-      fs::path(testing::TempDir()) / ("spir_replay_test_far_" + std::to_string(getpid()));
+  const fs::path dir = test::scratchPath("spir_replay_test_far");
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
   std::ofstream(dir / "poses.csv", std::ios::app) << "1e10,0,0,0,0,0,0,1,0,0\n";
@@ -390,8 +388,7 @@ TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
 // showed what the engine would refuse. The log's bytes now go through the
 // engine's validation, and every refusal is counted by reason.
 TEST_F(Replay, LogImagesPassTheEnginesValidation) {
-  const fs::path dir =
-      fs::path(testing::TempDir()) / ("spir_replay_test_hostile_" + std::to_string(getpid()));
+  const fs::path dir = test::scratchPath("spir_replay_test_hostile");
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
   const std::vector<std::uint8_t> good = readImageBytes({0, {}, dir / "images" / "000010.jpg", {}});
@@ -619,8 +616,7 @@ TEST(PolylineDistance, AgreesWithTheFullScanEverywhere) {
 }
 
 TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
-  const fs::path dir =
-      fs::path(testing::TempDir()) / ("spir_replay_test_broken_" + std::to_string(getpid()));
+  const fs::path dir = test::scratchPath("spir_replay_test_broken");
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
   fs::remove(dir / "images" / "000005.jpg");

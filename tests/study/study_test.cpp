@@ -10,6 +10,7 @@
 #include "operator_model.h"
 #include "protocol.h"
 #include "simulator.h"
+#include "test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -25,7 +26,7 @@ namespace fs = std::filesystem;
 using namespace spir::study;
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("spir_study_test_" + name);
+  const fs::path dir = spir::test::scratchPath("spir_study_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

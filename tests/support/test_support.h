@@ -5,6 +5,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <string>
 
@@ -14,6 +16,16 @@ namespace spir::test {
 inline std::filesystem::path sharedData() {
   const std::filesystem::path dir = SPIR_SHARED_DATA_DIR;
   return std::filesystem::is_directory(dir) ? dir : std::filesystem::path();
+}
+
+/// A path in the test temporary directory that no other test process uses:
+/// `name` with this process's id before its extension ("a.csv" -> "a_123.csv").
+/// CTest runs the tests of one suite as parallel processes, so a fixed name
+/// would be shared between them.
+inline std::filesystem::path scratchPath(const std::string& name) {
+  const std::filesystem::path file(name);
+  return std::filesystem::path(testing::TempDir()) /
+         (file.stem().string() + "_" + std::to_string(::getpid()) + file.extension().string());
 }
 
 /// Skips the calling test, saying what is missing, when shared data is absent.
