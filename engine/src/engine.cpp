@@ -172,6 +172,7 @@ Engine::Engine(EngineSettings settings, RobotModel model)
       records_(settings_.store),
       commands_(settings_.commands),
       view_(makeView(settings_.view, settings_.robot)),
+      clock_offset_s_(settings_.clock.robotMinusStation().count()),
       caster_(std::move(model)),
       compositor_(settings_.compositor),
       work_(std::make_unique<FrameWork>()) {
@@ -243,13 +244,23 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
   return work.info;
 }
 
-RobotState Engine::predictNow(const EngineView& view, const RobotState& latest,
-                              RobotTime robot_now) {
+void Engine::setClockOffset(ClockOffset clock) {
+  if (!std::isfinite(clock.robotMinusStation().count())) {
+    throw std::invalid_argument("Engine::setClockOffset: the offset must be finite");
+  }
+  clock_offset_s_.store(clock.robotMinusStation().count());
+}
+
+ClockOffset Engine::clockOffset() const {
+  return ClockOffset(Seconds(clock_offset_s_.load()));
+}
+
+RobotState Engine::predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now,
+                              const ClockOffset& clock) {
   const PredictionSettings& prediction = view.settings.prediction;
   if (prediction.mode == PredictionMode::kCommands) {
     // The commands that can act between the state's stamp and now: sent
     // from (stamp - uplink) on, plus the one in force then.
-    const ClockOffset& clock = settings_.clock;
     commands_.window(clock.toStation(latest.stamp - settings_.uplink_delay),
                      clock.toStation(robot_now - settings_.uplink_delay), command_window_);
   } else {
@@ -257,7 +268,7 @@ RobotState Engine::predictNow(const EngineView& view, const RobotState& latest,
   }
   const Prediction p =
       predict(settings_.robot.kinematics, settings_.robot.dynamics, latest, robot_now, prediction,
-              command_window_, {settings_.clock, settings_.uplink_delay});
+              command_window_, {clock, settings_.uplink_delay});
   return p.state;
 }
 
@@ -270,14 +281,15 @@ void Engine::plan(StationTime now, FrameWork& work) {
   work.waiting = nullptr;
   work.view = currentView();
   const EngineView& view = *work.view;
-  const RobotTime robot_now = settings_.clock.toRobot(now);
+  const ClockOffset clock = clockOffset();
+  const RobotTime robot_now = clock.toRobot(now);
   poses_.expectNow(robot_now);
 
   const std::optional<RobotState> latest = poses_.newest();
   Selection selection;
   if (latest) {
     work.latest = *latest;
-    work.drawn = predictNow(view, *latest, robot_now);
+    work.drawn = predictNow(view, *latest, robot_now, clock);
     selection =
         view.policy->select({records_, work.drawn.world_T_robot, work.drawn.stamp, current_});
   }

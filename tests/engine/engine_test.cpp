@@ -264,6 +264,24 @@ TEST(Engine, PredictsTheDrawnPoseToTheDisplayTime) {
   EXPECT_LT((*info.origin_px - *info.project({6.5, 0.0, 0.0})).norm(), 1e-9);
 }
 
+TEST(Engine, AClockOffsetSetWhileRunningMovesTheDisplayTimeOnTheRobotClock) {
+  EngineSettings s = settings(ZoomMode::kPaper);
+  s.view.prediction.mode = PredictionMode::kDeadReckoning;
+  s.clock = ClockOffset(Seconds(-100.0));  // robot = station - 100 s
+  const std::unique_ptr<Engine> engine = fedEngine(s);
+  EXPECT_DOUBLE_EQ(engine->clockOffset().robotMinusStation().count(), -100.0);
+  cv::Mat out(240, 320, CV_8UC3);
+  EXPECT_NEAR(engine->renderFrame(stationTime(106.5), out).horizon.count(), 0.5, 1e-9);
+  // A better estimate arrives: the same station time is now 0.3 s later on the robot.
+  engine->setClockOffset(ClockOffset(Seconds(-99.7)));
+  EXPECT_DOUBLE_EQ(engine->clockOffset().robotMinusStation().count(), -99.7);
+  const FrameInfo info = engine->renderFrame(stationTime(106.5), out);
+  EXPECT_NEAR(info.horizon.count(), 0.8, 1e-9);
+  EXPECT_NEAR(info.world_T_robot.translation().x(), 6.8, 1e-9);
+  EXPECT_THROW(engine->setClockOffset(ClockOffset(Seconds(std::nan("")))), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(engine->clockOffset().robotMinusStation().count(), -99.7);
+}
+
 TEST(Engine, CommandsSteerThePredictionAfterTheUplinkDelay) {
   EngineSettings s = settings(ZoomMode::kPaper);
   s.view.prediction.mode = PredictionMode::kCommands;

@@ -14,8 +14,8 @@
 // replaced at any time (setView) and takes effect at the next frame that
 // starts. The output size is the size of each frame's buffer.
 //
-// Thread safety: pushImage(), pushState(), pushCommand(), setView() and
-// view() may be called from any threads at any time, also while a frame
+// Thread safety: pushImage(), pushState(), pushCommand(), setView(), view(),
+// setClockOffset() and clockOffset() may be called from any threads at any time, also while a frame
 // renders (the stores are internally synchronised; JPEG validation runs
 // outside their locks). renderFrame() must be called from one thread at a
 // time, and not while a FrameSource (frame_source.h) runs this engine: both
@@ -42,6 +42,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <atomic>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -160,6 +161,14 @@ class Engine {
   /// The view the next frame will use. Thread-safe.
   ViewSettings view() const;
 
+  /// Replaces the robot-minus-station clock offset (EngineSettings::clock),
+  /// e.g. as a round-trip estimate over the link improves; the next frame to
+  /// start converts its display time with it. Throws std::invalid_argument
+  /// for a non-finite offset. Thread-safe.
+  void setClockOffset(ClockOffset clock);
+  /// The offset the next frame will use. Thread-safe.
+  ClockOffset clockOffset() const;
+
   /// Renders the SPIR view for station time `now` into `out` (CV_8UC3 or
   /// CV_8UC4, any size from kMinOutputSize up; created as CV_8UC3 1280x720
   /// when empty). Without a pose or a background it draws a waiting screen
@@ -195,7 +204,8 @@ class Engine {
   void cast(FrameWork& work);
   void finish(FrameWork& work) const;
   // plan(): the drawn state at robot time `robot_now` (prediction).
-  RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now);
+  RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now,
+                        const ClockOffset& clock);
   void noticeFarFuture(StationTime now, HudInfo& hud);                 // plan()
   void drawGuideLines(FrameWork& work) const;                          // finish()
   static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()
@@ -208,6 +218,7 @@ class Engine {
   CommandHistory commands_;
   mutable std::mutex view_mutex_;
   std::shared_ptr<const EngineView> view_;
+  std::atomic<double> clock_offset_s_;  // robot minus station, s (setClockOffset)
   RayCaster caster_;
   Compositor compositor_;
   // Serial-stage state.
