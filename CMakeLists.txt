@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(spir VERSION 0.1.0 DESCRIPTION "GPU-free SPIR compositing engine" LANGUAGES CXX)
+project(spir VERSION 0.1.0 DESCRIPTION "GPU-free SPIR compositing engine" LANGUAGES C CXX)
 
 option(SPIR_BUILD_TESTS "Build the GoogleTest suites (CTest)" ON)
 option(SPIR_BUILD_BENCH "Build the Google Benchmark suites" ON)
@@ -56,6 +56,7 @@ if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZ
 endif()
 if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZERS)
   add_subdirectory(samples/study)
+  add_subdirectory(samples/live)
 endif()
 if(SPIR_BUILD_SAMPLES)
   add_subdirectory(samples)

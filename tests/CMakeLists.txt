@@ -144,3 +144,20 @@ endif()
 
 # The installed package from an outside project (the README's embedding promise).
 add_subdirectory(package_consumer)
+
+# The live link: wire forms, the clock exchange and the shaping; then
+# spir_robot and spir_station as two processes over DDS on loopback, each
+# test on its own domain (samples/live/cyclonedds-loopback.xml).
+set(SPIR_TEST_LIBS spir_live)
+spir_add_test_suite(spir_live_tests live/live_test.cpp)
+if(SPIR_BUILD_SAMPLES)
+  add_executable(spir_live_loopback_tests live/loopback_test.cpp)
+  target_link_libraries(spir_live_loopback_tests PRIVATE spir_test_support spir_live)
+  target_compile_definitions(spir_live_loopback_tests PRIVATE
+    SPIR_ROBOT="$<TARGET_FILE:spir_robot>" SPIR_STATION="$<TARGET_FILE:spir_station>")
+  spir_set_warnings(spir_live_loopback_tests)
+  add_dependencies(spir_live_loopback_tests spir_robot spir_station)
+  gtest_discover_tests(spir_live_loopback_tests DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 180 ENVIRONMENT
+      "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml;${SPIR_TEST_ENVIRONMENT}")
+endif()

@@ -61,6 +61,11 @@ RobotDescription simRobot(const CameraModel& camera, double pose_rate) {
 
 }  // namespace
 
+RobotDescription Simulator::robotFor(const SimSettings& settings) {
+  const SimSettings s = checked(settings);
+  return simRobot(cameraFor(s), s.pose_rate);
+}
+
 Simulator::Simulator(SimSettings settings)
     : settings_(checked(settings)),
       course_(Course::drivingSchool()),

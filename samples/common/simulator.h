@@ -55,6 +55,10 @@ class Simulator {
   /// a pose rate that is not a whole multiple of the image rate.
   explicit Simulator(SimSettings settings);
 
+  /// The robot a simulator with `settings` drives (the default UGV with the
+  /// settings' camera, a controller tick per pose), without building one.
+  static RobotDescription robotFor(const SimSettings& settings);
+
   const SimSettings& settings() const { return settings_; }
   const Course& course() const { return course_; }
   const RobotDescription& robot() const { return robot_; }

@@ -1,0 +1,267 @@
+#include "robot_node.h"
+
+#include <front_view.h>
+
+#include <spir/engine/config.h>
+#include <spir/engine/jpeg.h>
+#include <spir/engine/pose.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+namespace spir::live {
+namespace {
+
+// The CDR size of an Odometry with its frame names (bytes), for the shaper.
+constexpr std::size_t kOdometryBytes = 4 + 8 + 12 + 16 + 7 * 8 + 36 * 8 + 6 * 8 + 36 * 8;
+
+double wallClock() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+samples::SimSettings simSettings(const RobotOptions& o) {
+  samples::SimSettings s;
+  if (!samples::parseSize(o.size, s.width, s.height)) {
+    throw std::invalid_argument("--size '" + o.size + "': expected WIDTHxHEIGHT");
+  }
+  s.duration = 1.0;  // the Simulator's own scripted drive is not used live
+  s.speed = o.speed;
+  return s;
+}
+
+std::uint64_t newSession() {
+  std::random_device device;
+  return (static_cast<std::uint64_t>(device()) << 32) ^ device() ^
+         static_cast<std::uint64_t>(wallClock() * 1e6);
+}
+
+}  // namespace
+
+LinkSettings liveLink(const std::string& preset_or_file) {
+  for (const std::string& name : linkPresetNames()) {
+    if (name == preset_or_file) return linkPreset(name);
+  }
+  if (std::filesystem::exists(preset_or_file)) return loadLinkScenario(preset_or_file).link;
+  return linkPreset(preset_or_file);  // throws, naming the presets
+}
+
+std::uint32_t domainId(const std::optional<std::uint32_t>& option) {
+  if (option) return *option;
+  if (const char* env = std::getenv("ROS_DOMAIN_ID"); env && *env) {
+    char* end = nullptr;
+    const unsigned long id = std::strtoul(env, &end, 10);
+    if (*end != '\0' || id > 232) {
+      throw std::invalid_argument(std::string("ROS_DOMAIN_ID '") + env + "': expected 0..232");
+    }
+    return static_cast<std::uint32_t>(id);
+  }
+  return 0;
+}
+
+RobotNode::RobotNode(const RobotOptions& options)
+    : options_(options),
+      link_(liveLink(options.link)),
+      session_(newSession()),
+      topics_(topicsFor(options.ros_namespace)),
+      sim_(simSettings(options)),
+      robot_(sim_.robot()),
+      uplink_(link_, options.seed),
+      downlink_(link_.command_delay.count()),
+      participant_(domainId(options.domain)),
+      states_out_(participant_, nav_msgs_msg_dds__Odometry__desc, topics_.states,
+                  StreamQos::kStates),
+      images_out_(participant_, sensor_msgs_msg_dds__CompressedImage__desc, topics_.images,
+                  StreamQos::kImages),
+      replies_out_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.replies,
+                   StreamQos::kClock),
+      commands_in_(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
+                   StreamQos::kCommands),
+      probes_in_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.probes,
+                 StreamQos::kClock) {
+  if (options.driver != "commands" && options.driver != "script") {
+    throw std::invalid_argument("--driver: commands or script");
+  }
+  RobotState start;
+  start.stamp = robotTime(0.0);
+  start.world_T_robot = sim_.course().poseAt(0.0);
+  plant_ = std::make_unique<samples::RobotPlant>(robot_, samples::Disturbance::typical(), start,
+                                                 CommandTiming{});
+  if (options.driver == "script") {
+    driver_.emplace(sim_.course(), robot_.kinematics, options.speed, 4.0, 0);
+  }
+  if (!options.out.empty()) {
+    std::filesystem::create_directories(options.out);
+    log_ = std::make_unique<LogWriter>(options.out / "log", robot_, sim_.camera(),
+                                       "spir_robot (live, link " + link_.name + ")", true,
+                                       link_.command_delay);
+    log_->setCentreLine(sim_.course().centreLine());
+  }
+}
+
+RobotNode::~RobotNode() {
+  if (camera_.valid()) camera_.wait();
+}
+
+void RobotNode::run(const std::function<bool()>& stop) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
+  epoch_ = wallClock();
+  const double period = plant_->period();
+  long ticks = 0;
+  double t = 0.0;
+  while (!stop() && (options_.duration <= 0.0 || t < options_.duration)) {
+    t = std::chrono::duration<double>(Clock::now() - start).count();
+    takeInbound(t);
+    downlink_.run(t);
+    // Tick k ends at (k + 1) periods: its state is stamped and sent then.
+    while ((ticks + 1) * period <= t) tick(static_cast<double>(++ticks) * period);
+    uplink_.run(t);
+    // Sleep to the next tick or send, at most 2 ms, to poll DDS as often.
+    double next = static_cast<double>(ticks + 1) * period;
+    if (const std::optional<double> due = uplink_.nextDue()) next = std::min(next, *due);
+    const double sleep = std::clamp(next - t, 0.0, 0.002);
+    std::this_thread::sleep_for(std::chrono::duration<double>(sleep));
+  }
+  ran_for_ = t;
+  if (log_) log_->close();
+}
+
+// One controller tick ending at run time t (the new state's stamp).
+void RobotNode::tick(double t) {
+  watchdog(t);
+  if (driver_) {
+    const DriveInputs inputs = driver_->command(plant_->state());
+    plant_->send({stationTime(t), inputs.speed, inputs.steering});
+  }
+  const Eigen::Vector3d before = plant_->state().world_T_robot.translation();
+  const RobotState& state = plant_->step();
+  distance_ += (state.world_T_robot.translation() - before).norm();
+  const Eigen::Vector2d p = state.world_T_robot.translation().head<2>();
+  arc_hint_ = sim_.course().nearestArcLength(p, arc_hint_);
+  const double off = sim_.course().distanceTo(p, arc_hint_);
+  off_line_max_ = std::max(off_line_max_, off);
+  off_line_sum_ += off;
+  ++off_line_samples_;
+  if (log_) log_->addPose(state);
+  uplink_.offerState(t, kOdometryBytes, [this, state] { publishState(state); });
+  capture(t);
+}
+
+// Commands and probes wait out the downlink's delay before the robot sees them.
+void RobotNode::takeInbound(double t) {
+  commands_in_.take([&](const geometry_msgs_msg_dds__Twist_& m) {
+    ++commands_received_;
+    const Decoded<DriveInputs> d = decodeTwist(m, robot_.kinematics, last_steering_);
+    if (!d.value) {
+      ++commands_refused_;
+      return;
+    }
+    last_steering_ = d.value->steering;
+    downlink_.received(t, [this, inputs = *d.value](double at) { applyCommand(at, inputs); });
+  });
+  probes_in_.take([&](const spir_msgs_msg_dds__ClockProbe_& m) {
+    downlink_.received(t, [this, m](double at) { answerProbe(at, m); });
+  });
+}
+
+void RobotNode::applyCommand(double t, const DriveInputs& inputs) {
+  if (driver_) return;  // the script drives
+  // The plant takes commands in increasing stamps; two in one poll get 1 us apart.
+  const double stamp = std::max(t, last_command_stamp_ + 1e-6);
+  last_command_stamp_ = stamp;
+  last_command_t_ = t;
+  stopped_by_watchdog_ = false;
+  plant_->send({stationTime(stamp), inputs.speed, inputs.steering});
+  if (log_) log_->addCommand({stationTime(stamp), inputs.speed, inputs.steering});
+  ++commands_applied_;
+}
+
+// A robot whose operator has gone quiet stops (a teleoperated robot's watchdog).
+void RobotNode::watchdog(double t) {
+  if (driver_ || options_.command_timeout <= 0.0 || stopped_by_watchdog_) return;
+  if (last_command_t_ < 0.0 || t - last_command_t_ < options_.command_timeout) return;
+  const double stamp = std::max(t, last_command_stamp_ + 1e-6);
+  last_command_stamp_ = stamp;
+  plant_->send({stationTime(stamp), 0.0, last_steering_});
+  stopped_by_watchdog_ = true;
+  ++watchdog_stops_;
+}
+
+void RobotNode::answerProbe(double t, spir_msgs_msg_dds__ClockProbe_ probe) {
+  probe.robot_session = session_;
+  probe.robot_received = toTime(wire(t));
+  probe.robot_sent = toTime(wire(t));
+  ++probes_answered_;
+  uplink_.offerReply(t, [this, probe] { replies_out_.write(probe); });
+}
+
+// A frame is rendered off the loop; when it is done the link takes it.
+void RobotNode::capture(double t) {
+  if (camera_.valid()) {
+    if (camera_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+    std::shared_ptr<Capture> done = camera_.get();
+    if (log_) log_->addImage(done->state.stamp, done->jpeg, done->state.world_T_robot);
+    uplink_.offerImage(t, done->jpeg.size(), [this, done] { publishImage(*done); });
+  }
+  if (!uplink_.wantsImage(t)) return;
+  ++captures_;
+  auto job = std::make_shared<Capture>();
+  job->t = t;
+  job->state = plant_->state();
+  const int quality = options_.jpeg_quality.value_or(link_.jpeg_quality);
+  camera_ = std::async(std::launch::async, [this, job, quality] {
+    cv::Mat frame;
+    sim_.renderOnboard(job->state, frame);
+    job->jpeg = encodeJpeg(frame, quality);
+    return job;
+  });
+}
+
+void RobotNode::publishState(const RobotState& state) {
+  states_out_.write(encodeOdometry(state, wire(toSeconds(state.stamp)), robot_.kinematics));
+  ++states_published_;
+}
+
+void RobotNode::publishImage(const Capture& capture) {
+  std::vector<std::uint8_t> bytes = capture.jpeg;  // the C struct points into it
+  images_out_.write(encodeImage(wire(toSeconds(capture.state.stamp)), bytes));
+  ++images_published_;
+}
+
+nlohmann::json RobotNode::summary() const {
+  const ShaperStats& s = uplink_.stats();
+  const auto channel = [](const ChannelStats& c) {
+    return nlohmann::json{{"offered", c.offered},
+                          {"sent", c.sent},
+                          {"lost", c.lost},
+                          {"delivered", c.delivered},
+                          {"duplicated", c.duplicated}};
+  };
+  nlohmann::json j;
+  j["link"] = link_.name;
+  j["session"] = session_;
+  j["driver"] = options_.driver;
+  j["ran_s"] = ran_for_;
+  j["states"] = {{"published", states_published_}, {"link", channel(s.states)}};
+  j["images"] = {{"captured", captures_},
+                 {"offered", s.images_offered},
+                 {"superseded", s.images_superseded},
+                 {"published", images_published_},
+                 {"link", channel(s.images)}};
+  j["commands"] = {{"received", commands_received_},
+                   {"applied", commands_applied_},
+                   {"refused", commands_refused_},
+                   {"watchdog_stops", watchdog_stops_}};
+  j["clock"] = {{"probes_answered", probes_answered_}, {"clock_offset_s", options_.clock_offset}};
+  j["drive"] = {{"distance_m", distance_},
+                {"off_centre_line_mean_m",
+                 off_line_samples_ ? off_line_sum_ / static_cast<double>(off_line_samples_) : 0.0},
+                {"off_centre_line_max_m", off_line_max_},
+                {"note", "the robot's true drive; the centre line is the course's"}};
+  return j;
+}
+
+}  // namespace spir::live

@@ -1,0 +1,132 @@
+#pragma once
+// The robot side of the live link (spir_robot): the simulated robot, its
+// camera, the link shaping (shaper.h) and the DDS endpoints, in one loop.
+//
+// Each controller tick (the plant's period, 20 ms) the robot steps, offers
+// its state to the uplink, and acts on the commands and clock probes whose
+// downlink delay has passed. A camera frame is rendered and JPEG-encoded on a
+// worker thread whenever the link would take an image, stamped with the
+// capture time; the loop never waits for it. Stamps on the wire are the
+// robot's wall clock (system_clock, seconds since 1970) plus clock_offset.
+//
+// Not thread-safe: run() drives everything from the calling thread (plus the
+// one camera worker it owns).
+#include "clock_sync.h"
+#include "dds.h"
+#include "messages.h"
+#include "shaper.h"
+
+#include <course.h>
+#include <plant.h>
+#include <simulator.h>
+
+#include <spir/engine/link_model.h>
+#include <spir/log/log.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <future>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace spir::live {
+
+struct RobotOptions {
+  std::string link = "paper-spir";  ///< preset name or scenario file
+  double duration = 0.0;            ///< s; 0: until stopped
+  std::string driver = "commands";  ///< "commands" or "script"
+  double speed = 1.0;               ///< m/s, the scripted driver
+  std::string size = "640x480";     ///< camera
+  std::optional<int> jpeg_quality;  ///< default: the link's
+  double command_timeout = 1.0;     ///< s; stop when commands stop (0: never)
+  double clock_offset = 0.0;        ///< s added to the wire stamps
+  std::optional<std::uint32_t> domain;
+  std::string ros_namespace;
+  std::uint64_t seed = 7;
+  std::filesystem::path out;
+};
+
+/// The link a --link value names: a preset, else a scenario file (its clock
+/// jump is not applied live). Throws std::invalid_argument / ConfigError.
+LinkSettings liveLink(const std::string& preset_or_file);
+/// --domain, else $ROS_DOMAIN_ID, else 0.
+std::uint32_t domainId(const std::optional<std::uint32_t>& option);
+
+class RobotNode {
+ public:
+  /// Throws for bad options, a link the model refuses, or DDS failing to start.
+  explicit RobotNode(const RobotOptions& options);
+  ~RobotNode();
+
+  /// Runs in real time until the duration has passed or stop() returns true.
+  void run(const std::function<bool()>& stop);
+  nlohmann::json summary() const;
+
+  const std::string& linkName() const { return link_.name; }
+  std::uint64_t session() const { return session_; }
+  const Topics& topics() const { return topics_; }
+
+ private:
+  struct Capture {
+    double t = 0.0;  // run time of the capture
+    RobotState state;
+    std::vector<std::uint8_t> jpeg;
+  };
+
+  double wire(double t) const { return epoch_ + t + options_.clock_offset; }
+  void tick(double t);
+  void takeInbound(double t);
+  void applyCommand(double t, const DriveInputs& inputs);
+  void answerProbe(double t, spir_msgs_msg_dds__ClockProbe_ probe);
+  void capture(double t);
+  void publishState(const RobotState& state);
+  void publishImage(const Capture& capture);
+  void watchdog(double t);
+
+  RobotOptions options_;
+  LinkSettings link_;
+  std::uint64_t session_;
+  Topics topics_;
+  samples::Simulator sim_;
+  RobotDescription robot_;
+  std::unique_ptr<samples::RobotPlant> plant_;
+  std::optional<samples::Driver> driver_;
+  Uplink uplink_;
+  Downlink downlink_;
+  double epoch_ = 0.0;  // wall clock at run time 0, s since 1970
+
+  Participant participant_;
+  Writer<nav_msgs_msg_dds__Odometry_> states_out_;
+  Writer<sensor_msgs_msg_dds__CompressedImage_> images_out_;
+  Writer<spir_msgs_msg_dds__ClockProbe_> replies_out_;
+  Reader<geometry_msgs_msg_dds__Twist_> commands_in_;
+  Reader<spir_msgs_msg_dds__ClockProbe_> probes_in_;
+
+  std::future<std::shared_ptr<Capture>> camera_;  // the frame being rendered
+  std::unique_ptr<LogWriter> log_;
+  double last_command_t_ = -1.0;
+  double last_command_stamp_ = -1.0;
+  double last_steering_ = 0.0;
+  bool stopped_by_watchdog_ = false;
+
+  // Counts for the summary.
+  double ran_for_ = 0.0;
+  std::uint64_t states_published_ = 0;
+  std::uint64_t images_published_ = 0;
+  std::uint64_t captures_ = 0;
+  std::uint64_t commands_received_ = 0;
+  std::uint64_t commands_applied_ = 0;
+  std::uint64_t commands_refused_ = 0;
+  std::uint64_t probes_answered_ = 0;
+  std::uint64_t watchdog_stops_ = 0;
+  double distance_ = 0.0;
+  double off_line_max_ = 0.0;
+  double off_line_sum_ = 0.0;
+  std::uint64_t off_line_samples_ = 0;
+  double arc_hint_ = 0.0;
+};
+
+}  // namespace spir::live

@@ -1,0 +1,345 @@
+#include "station_node.h"
+
+#include "robot_node.h"
+
+#include <controls.h>
+#include <course.h>
+#include <front_view.h>
+#include <joystick.h>
+#include <simulator.h>
+
+#include <spir/engine/pose.h>
+#include <spir/log/frames_csv.h>
+
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+namespace spir::live {
+namespace {
+
+ViewSettings viewFor(const std::string& preset) {
+  ViewSettings v;
+  v.selection = SelectionRule::kInView;
+  v.zoom.mode = ZoomMode::kRobotCentred;
+  if (preset == "existing-spir") {
+    v.selection = SelectionRule::kDistanceThreshold;
+    v.zoom.mode = ZoomMode::kOff;
+    v.guide_lines = false;
+  } else if (preset == "spir-predict") {
+    v.prediction.mode = PredictionMode::kCommands;
+    v.ghost.enabled = true;
+  } else if (preset != "paper-spir") {
+    throw std::invalid_argument("--preset '" + preset +
+                                "': existing-spir, paper-spir or spir-predict");
+  }
+  v.link_label = "live " + preset;
+  return v;
+}
+
+std::string num(double value, int decimals) {
+  char text[48];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return text;
+}
+
+nlohmann::json stats(std::vector<double> values) {
+  if (values.empty()) return {{"count", 0}};
+  std::sort(values.begin(), values.end());
+  const auto at = [&](double p) {
+    return values[static_cast<std::size_t>(p * static_cast<double>(values.size() - 1) + 0.5)];
+  };
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  return {{"count", values.size()}, {"p50", at(0.50)},
+          {"p95", at(0.95)},        {"p99", at(0.99)},
+          {"max", values.back()},   {"mean", sum / static_cast<double>(values.size())}};
+}
+
+double rate(std::uint64_t count, double first, double last) {
+  return count > 1 && last > first ? static_cast<double>(count - 1) / (last - first) : 0.0;
+}
+
+}  // namespace
+
+struct StationNode::Inputs {
+  samples::Course course = samples::Course::drivingSchool();
+  study::KeyboardControls keyboard{study::ControlLimits{}};
+  std::unique_ptr<study::Joysticks> joysticks;
+  std::optional<samples::Driver> pursuit;
+  bool quit = false;
+};
+
+StationNode::StationNode(const StationOptions& options)
+    : options_(options),
+      link_(liveLink(options.link)),
+      topics_(topicsFor(options.ros_namespace)),
+      robot_(options.robot.empty()
+                 ? samples::Simulator::robotFor(samples::SimSettings{})
+                 : loadRobot(options.robot, samples::Simulator::robotFor(samples::SimSettings{}))),
+      participant_(domainId(options.domain)),
+      states_in_(participant_, nav_msgs_msg_dds__Odometry__desc, topics_.states,
+                 StreamQos::kStates),
+      images_in_(participant_, sensor_msgs_msg_dds__CompressedImage__desc, topics_.images,
+                 StreamQos::kImages),
+      replies_in_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.replies,
+                  StreamQos::kClock),
+      commands_out_(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
+                    StreamQos::kCommands),
+      probes_out_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.probes,
+                  StreamQos::kClock),
+      waitset_(participant_),
+      inputs_(std::make_unique<Inputs>()) {
+  if (!robot_.camera) {
+    throw std::invalid_argument("--robot: the description has no camera intrinsics");
+  }
+  if (!(options.fps >= 1.0 && options.fps <= 240.0)) {
+    throw std::invalid_argument("--fps: must lie in [1, 240]");
+  }
+  EngineSettings settings;
+  settings.robot = robot_;
+  settings.view = viewFor(options.preset);
+  settings.uplink_delay = link_.command_delay;
+  engine_ = std::make_unique<Engine>(settings, robotModelFor(robot_));
+  if (options.driver == "pursuit") {
+    inputs_->pursuit.emplace(inputs_->course, robot_.kinematics, options.speed, 4.0, 0);
+  } else if (options.driver == "joystick") {
+    inputs_->joysticks = std::make_unique<study::Joysticks>();
+    if (!inputs_->joysticks->open(0)) throw std::runtime_error("--driver joystick: no joystick");
+  } else if (options.driver != "keyboard" && options.driver != "none") {
+    throw std::invalid_argument("--driver: keyboard, joystick, pursuit or none");
+  }
+  if (!options.out.empty()) {
+    std::filesystem::create_directories(options.out);
+    csv_.open(options.out / "frames.csv");
+    if (!csv_) throw std::runtime_error("cannot write " + (options.out / "frames.csv").string());
+    csv_ << framesCsvHeader() << '\n';
+    if (options.stills_every > 0) std::filesystem::create_directories(options.out / "stills");
+  }
+  waitset_.attach(states_in_.id());
+  waitset_.attach(images_in_.id());
+  waitset_.attach(replies_in_.id());
+  start_ = toSeconds(StationClock::now());
+  receiver_ = std::thread([this] { receive(); });
+}
+
+StationNode::~StationNode() {
+  receiving_ = false;
+  waitset_.wake();
+  if (receiver_.joinable()) receiver_.join();
+}
+
+double StationNode::now() const {
+  return toSeconds(StationClock::now());
+}
+
+void StationNode::receive() {
+  while (receiving_) {
+    waitset_.wait(0.1);
+    states_in_.take([this](const nav_msgs_msg_dds__Odometry_& m) { onState(m, now()); });
+    images_in_.take([this](const sensor_msgs_msg_dds__CompressedImage_& m) { onImage(m, now()); });
+    replies_in_.take([this](const spir_msgs_msg_dds__ClockProbe_& m) { onReply(m, now()); });
+  }
+}
+
+void StationNode::refuse(std::map<std::string, std::uint64_t>& counts, const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  ++counts[reason];
+}
+
+void StationNode::onState(const nav_msgs_msg_dds__Odometry_& m, double now) {
+  const Decoded<RobotState> d = decodeOdometry(m, robot_.kinematics);
+  std::optional<ClockOffset> clock;
+  {
+    std::lock_guard lock(mutex_);
+    ++states_received_;
+    clock = clock_.offset();
+  }
+  if (!d.value) return refuse(states_refused_, d.refused);
+  if (!clock) return refuse(states_refused_, "before_clock_sync");
+  const StateInsert outcome = engine_->pushState(*d.value);
+  if (outcome != StateInsert::kStored) return refuse(states_refused_, toString(outcome));
+  std::lock_guard lock(mutex_);
+  ++states_stored_;
+  ages_.pose.push_back(now - toSeconds(clock->toStation(d.value->stamp)));
+  if (first_state_at_ < 0.0) first_state_at_ = now;
+  last_state_at_ = now;
+}
+
+void StationNode::onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now) {
+  Decoded<ImageMessage> d = decodeImage(m, *robot_.camera, robot_.robot_T_camera);
+  std::optional<ClockOffset> clock;
+  {
+    std::lock_guard lock(mutex_);
+    ++images_received_;
+    clock = clock_.offset();
+  }
+  if (!d.value) return refuse(images_refused_, d.refused);
+  if (!clock) return refuse(images_refused_, "before_clock_sync");
+  const RobotTime stamp = d.value->stamp;
+  const RecordStore::InsertResult r = engine_->pushImage(std::move(*d.value));
+  if (!r.ok()) return refuse(images_refused_, toString(r.outcome));
+  std::lock_guard lock(mutex_);
+  ++images_stored_;
+  ages_.image.push_back(now - toSeconds(clock->toStation(stamp)));
+  if (first_image_at_ < 0.0) first_image_at_ = now;
+  last_image_at_ = now;
+}
+
+void StationNode::onReply(const spir_msgs_msg_dds__ClockProbe_& m, double now) {
+  const std::optional<double> t1 = fromTime(m.station_sent);
+  const std::optional<double> t2 = fromTime(m.robot_received);
+  const std::optional<double> t3 = fromTime(m.robot_sent);
+  std::lock_guard lock(mutex_);
+  if (!t1 || !t2 || !t3 || !clock_.add(m.robot_session, *t1, *t2, *t3, now)) return;
+  engine_->setClockOffset(*clock_.offset());
+}
+
+void StationNode::sendProbe(double now) {
+  spir_msgs_msg_dds__ClockProbe_ probe{};
+  probe.seq = ++probe_seq_;
+  probe.station_sent = toTime(now);
+  probes_out_.write(probe);
+  next_probe_ = now + options_.probe_interval;
+}
+
+DriveInputs StationNode::operatorInputs(const FrameInfo& info, int key) {
+  Inputs& in = *inputs_;
+  if (key >= 0) in.keyboard.press(key);
+  if (in.keyboard.quit()) in.quit = true;
+  if (in.pursuit) {
+    if (!info.has_background) return {};  // nothing to steer by yet
+    RobotState drawn;
+    drawn.world_T_robot = info.world_T_robot;
+    return in.pursuit->command(drawn);
+  }
+  if (in.joysticks) {
+    in.joysticks->update();
+    return study::inputsFromAxes(study::AxisMapping{}, in.joysticks->axes(),
+                                 study::ControlLimits{});
+  }
+  if (options_.driver == "none") return {};
+  return in.keyboard.inputs();
+}
+
+void StationNode::sendCommand(double now, const DriveInputs& inputs) {
+  commands_out_.write(encodeTwist(inputs, robot_.kinematics));
+  engine_->pushCommand({StationTime(Seconds(now)), inputs.speed, inputs.steering});
+  ++commands_sent_;
+}
+
+void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
+  ++frames_;
+  if (info.has_background) ++frames_with_background_;
+  if (info.stale) ++stale_frames_;
+  if (was_stale_ && !info.stale) ++stale_recoveries_;
+  was_stale_ = info.stale;
+  frame_ms_.push_back(info.render_ms);
+  if (info.has_background)
+    shown_age_.push_back(toSeconds(engine_->clockOffset().toRobot(info.t)) -
+                         toSeconds(info.record_stamp));
+  if (csv_.is_open()) {
+    FramesCsvRow row;
+    row.set("frame", std::to_string(frames_ - 1));
+    row.set("t", num(toSeconds(info.t) - start_, 4));
+    if (info.has_background) {
+      row.set("record_id", std::to_string(info.record_id));
+      row.set("record_stamp", num(toSeconds(info.record_stamp), 4));
+      row.set("pose_stamp", num(toSeconds(info.pose_stamp), 4));
+      const Eigen::Vector3d p = info.world_T_robot.translation();
+      row.set("robot_x", num(p.x(), 4));
+      row.set("robot_y", num(p.y(), 4));
+      row.set("robot_yaw", num(yawOf(info.world_T_robot), 5));
+      if (info.zoom) row.set("zoom", num(info.zoom->s, 4));
+      row.set("robot_px", std::to_string(info.robot_pixels));
+      row.set("prediction", toString(info.prediction));
+      row.set("horizon", num(info.horizon.count(), 4));
+      row.set("newest_image_stamp", num(toSeconds(info.newest_image_stamp), 4));
+    }
+    row.set("stale", info.stale ? "1" : "0");
+    row.set("frame_ms", num(info.render_ms, 3));
+    csv_ << row.text() << '\n';
+  }
+  if (options_.stills_every > 0 && (frames_ - 1) % options_.stills_every == 0) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06d.png", frames_ - 1);
+    cv::imwrite((options_.out / "stills" / name).string(), frame);
+  }
+  if (!options_.video.empty()) {
+    if (!video_.isOpened()) {
+      video_.open(options_.video.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
+                  options_.fps, frame.size());
+      if (!video_.isOpened()) throw std::runtime_error("cannot write " + options_.video.string());
+    }
+    video_.write(frame);
+  }
+}
+
+void StationNode::run(const std::function<bool()>& stop) {
+  int width = 0;
+  int height = 0;
+  if (!samples::parseSize(options_.size, width, height)) {
+    throw std::invalid_argument("--size '" + options_.size + "': expected WIDTHxHEIGHT");
+  }
+  cv::Mat frame(height, width, CV_8UC3);
+  const double period = 1.0 / options_.fps;
+  double next = now();
+  while (!stop() && !inputs_->quit &&
+         (options_.duration <= 0.0 || now() - start_ < options_.duration)) {
+    const double t = now();
+    if (t >= next_probe_) sendProbe(t);
+    const FrameInfo info = engine_->renderFrame(StationTime(Seconds(t)), frame);
+    int key = -1;
+    if (options_.window) {
+      cv::imshow("spir_station", frame);
+      key = cv::waitKeyEx(1);
+    }
+    sendCommand(t, operatorInputs(info, key));
+    record(info, frame);
+    next = std::max(next + period, now());
+    std::this_thread::sleep_for(std::chrono::duration<double>(next - now()));
+  }
+  ran_for_ = now() - start_;
+  sendCommand(now(), {});  // leave the robot stopped
+  if (csv_.is_open()) csv_.close();
+  if (video_.isOpened()) video_.release();
+}
+
+nlohmann::json StationNode::summary() const {
+  std::lock_guard lock(mutex_);
+  nlohmann::json j;
+  j["preset"] = options_.preset;
+  j["link"] = link_.name;
+  j["ran_s"] = ran_for_;
+  j["frames"] = frames_;
+  j["frames_with_background"] = frames_with_background_;
+  j["stale_frames"] = stale_frames_;
+  j["stale_recoveries"] = stale_recoveries_;
+  j["frame_ms"] = stats(frame_ms_);
+  j["states"] = {{"received", states_received_},
+                 {"stored", states_stored_},
+                 {"rejected_by_reason", states_refused_},
+                 {"rate_hz", rate(states_stored_, first_state_at_, last_state_at_)},
+                 {"age_at_arrival_s", stats(ages_.pose)}};
+  j["images"] = {{"received", images_received_},
+                 {"stored", images_stored_},
+                 {"rejected_by_reason", images_refused_},
+                 {"rate_hz", rate(images_stored_, first_image_at_, last_image_at_)},
+                 {"age_at_arrival_s", stats(ages_.image)},
+                 {"shown_age_s", stats(shown_age_)}};
+  j["commands"] = {{"sent", commands_sent_}, {"driver", options_.driver}};
+  const std::optional<ClockSample> best = clock_.best();
+  j["clock"] = {{"offset_s", best ? best->offset : 0.0},
+                {"round_trip_s", best ? best->delay : 0.0},
+                {"exchanges", clock_.accepted()},
+                {"refused", clock_.refused()},
+                {"robot_sessions", clock_.sessions()},
+                {"note", "robot minus station; ages use the estimate current at each arrival"}};
+  return j;
+}
+
+}  // namespace spir::live

@@ -1,0 +1,83 @@
+// spir_robot: the robot side of the live link. A simulated robot on the
+// driving-school course, driven by the operator's commands from DDS (or by
+// the samples' scripted driver), publishing its odometry and its camera's
+// JPEGs as ROS 2 messages, shaped in this process to a link preset or
+// scenario file (docs/live-link.md). A real robot's camera and odometry would
+// replace the Simulator and the RobotPlant here; the rest stays.
+//
+//   spir_robot [--link paper-spir] [--duration 0] [--out DIR]
+//
+// Runs until --duration s have passed, or SIGINT / SIGTERM; then writes
+// DIR/summary.json and DIR/log (the true drive as a session log) when --out
+// is given.
+#include "robot_node.h"
+
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <iostream>
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) {
+  g_stop = 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  spir::live::RobotOptions o;
+  CLI::App app{"spir_robot: the simulated robot, publishing over DDS (ROS 2 messages)"};
+  app.add_option("--link", o.link, "link preset or scenario file the robot shapes its sending to")
+      ->capture_default_str();
+  app.add_option("--duration", o.duration, "s to run; 0: until SIGINT / SIGTERM")
+      ->check(CLI::Range(0.0, 86400.0));
+  app.add_option("--driver", o.driver, "commands (the station's) or script (the samples' driver)")
+      ->check(CLI::IsMember({"commands", "script"}))
+      ->capture_default_str();
+  app.add_option("--speed", o.speed, "m/s, the scripted driver's speed")
+      ->check(CLI::Range(0.1, 5.0));
+  app.add_option("--size", o.size, "camera WIDTHxHEIGHT")->capture_default_str();
+  app.add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality (default: the link's)")
+      ->check(CLI::Range(1, 100));
+  app.add_option("--command-timeout", o.command_timeout,
+                 "s without a command after which the robot stops (0: never)")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--clock-offset", o.clock_offset,
+                 "s added to the robot's wall clock in its stamps (to test the estimate)")
+      ->check(CLI::Range(-1e6, 1e6));
+  app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
+  app.add_option("--seed", o.seed, "the link model's seed");
+  app.add_option("--out", o.out, "folder for summary.json and the true drive's log");
+  CLI11_PARSE(app, argc, argv);
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  try {
+    spir::live::RobotNode robot(o);
+    std::fprintf(stderr, "spir_robot: link %s, session %016llx, publishing on %s\n",
+                 robot.linkName().c_str(), static_cast<unsigned long long>(robot.session()),
+                 robot.topics().states.c_str());
+    robot.run([] { return g_stop != 0; });
+    const nlohmann::json summary = robot.summary();
+    if (!o.out.empty()) {
+      std::ofstream out(o.out / "summary.json");
+      out << summary.dump(2) << '\n';
+      if (!out) throw std::runtime_error("cannot write " + (o.out / "summary.json").string());
+    }
+    std::fprintf(stderr, "spir_robot: %llu states, %llu images published, %llu commands applied\n",
+                 summary["states"]["published"].get<unsigned long long>(),
+                 summary["images"]["published"].get<unsigned long long>(),
+                 summary["commands"]["applied"].get<unsigned long long>());
+  } catch (const std::exception& e) {
+    std::cerr << "spir_robot: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,80 @@
+// spir_station: the operator's side of the live link. Subscribes to a robot's
+// images and odometry over DDS (ROS 2 messages; spir_robot or a ROS 2 robot),
+// shows the SPIR view in a window (or offscreen), and publishes the
+// operator's commands (docs/live-link.md).
+//
+//   spir_station [--preset paper-spir] [--driver keyboard] [--out DIR]
+//
+// Keys in the window: w/s faster/slower, a/d steer, space stops, q quits.
+#include "station_node.h"
+
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <iostream>
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) {
+  g_stop = 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  spir::live::StationOptions o;
+  bool offscreen = false;
+  CLI::App app{"spir_station: the SPIR view of a robot on DDS (ROS 2 messages)"};
+  app.add_option("--preset", o.preset, "view: existing-spir, paper-spir or spir-predict")
+      ->check(CLI::IsMember({"existing-spir", "paper-spir", "spir-predict"}))
+      ->capture_default_str();
+  app.add_option("--link", o.link, "link preset or scenario file: its command delay")
+      ->capture_default_str();
+  app.add_option("--driver", o.driver,
+                 "keyboard, joystick (SDL2), pursuit (the samples' driver) or none")
+      ->check(CLI::IsMember({"keyboard", "joystick", "pursuit", "none"}))
+      ->capture_default_str();
+  app.add_option("--speed", o.speed, "m/s, the pursuit driver")->check(CLI::Range(0.1, 5.0));
+  app.add_option("--size", o.size, "view WIDTHxHEIGHT")->capture_default_str();
+  app.add_option("--fps", o.fps, "display frames per second")->check(CLI::Range(1.0, 240.0));
+  app.add_option("--duration", o.duration, "s to run; 0: until q, SIGINT or SIGTERM")
+      ->check(CLI::Range(0.0, 86400.0));
+  app.add_flag("--offscreen", offscreen, "no window (use --out, --stills-every, --video)");
+  app.add_option("--out", o.out, "folder for frames.csv, summary.json and stills/");
+  app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
+      ->check(CLI::Range(0, 1000000));
+  app.add_option("--video", o.video, "video file to write (mp4v)");
+  app.add_option("--robot", o.robot, "robot description (YAML, URDF or mesh)");
+  app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
+  CLI11_PARSE(app, argc, argv);
+  o.window = !offscreen;
+  if (!o.window && o.driver == "keyboard") o.driver = "none";  // no window, no keys
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  try {
+    spir::live::StationNode station(o);
+    std::fprintf(stderr, "spir_station: %s, driver %s, listening on %s\n", o.preset.c_str(),
+                 o.driver.c_str(), station.topics().states.c_str());
+    station.run([] { return g_stop != 0; });
+    const nlohmann::json summary = station.summary();
+    if (!o.out.empty()) {
+      std::ofstream out(o.out / "summary.json");
+      out << summary.dump(2) << '\n';
+      if (!out) throw std::runtime_error("cannot write " + (o.out / "summary.json").string());
+    }
+    std::fprintf(stderr, "spir_station: %d frames (%d with a background, %d stale)\n",
+                 summary["frames"].get<int>(), summary["frames_with_background"].get<int>(),
+                 summary["stale_frames"].get<int>());
+  } catch (const std::exception& e) {
+    std::cerr << "spir_station: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,258 @@
+// spir_robot and spir_station as two processes over Cyclone DDS on the
+// loopback interface (CYCLONEDDS_URI: samples/live/cyclonedds-loopback.xml),
+// each test on its own DDS domain. Bounded: every process has a duration and
+// is killed if it overruns.
+#include "dds.h"
+#include "messages.h"
+#include "test_support.h"
+
+#include <spir/engine/jpeg.h>
+
+#include <spir/log/frames_csv.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace spir::live {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// One child process, killed if still running when destroyed.
+class Process {
+ public:
+  explicit Process(std::vector<std::string> argv) {
+    std::vector<char*> args;
+    for (std::string& a : argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    if (posix_spawn(&pid_, args[0], nullptr, nullptr, args.data(), environ) != 0) pid_ = -1;
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+  ~Process() {
+    if (pid_ > 0 && !done_) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  bool started() const { return pid_ > 0; }
+  void kill() {
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, nullptr, 0);
+    done_ = true;
+  }
+  /// The exit code, or -1 when it had to be killed after `timeout_s`.
+  int wait(double timeout_s) {
+    const Clock::time_point end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                     std::chrono::duration<double>(timeout_s));
+    while (Clock::now() < end) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        done_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    kill();
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool done_ = false;
+};
+
+// A domain no other test process uses at the same time.
+std::string domain() {
+  return std::to_string(10 + ::getpid() % 200);
+}
+
+std::vector<std::string> station(const fs::path& out, double duration) {
+  return {SPIR_STATION, "--offscreen",
+          "--driver",   "pursuit",
+          "--preset",   "spir-predict",
+          "--size",     "320x240",
+          "--fps",      "15",
+          "--domain",   domain(),
+          "--duration", std::to_string(duration),
+          "--out",      out.string()};
+}
+
+std::vector<std::string> robot(const fs::path& out, double duration,
+                               const std::string& clock_offset = "0") {
+  return {SPIR_ROBOT, "--domain",   domain(),         "--duration", std::to_string(duration),
+          "--out",    out.string(), "--clock-offset", clock_offset};
+}
+
+nlohmann::json readJson(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) return {};
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+// The true robot-minus-station offset of a robot on this machine: its wall
+// clock (plus what it was told to add) against the station's steady clock.
+double trueOffset(double added) {
+  const double wall =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return wall + added - toSeconds(StationClock::now());
+}
+
+class LiveLink : public testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_NE(std::getenv("CYCLONEDDS_URI"), nullptr) << "CTest sets the loopback config";
+    dir_ = test::scratchPath(
+        "spir_live_" + std::string(testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  fs::path dir_;
+};
+
+TEST_F(LiveLink, ThirtySecondsOfDrivingOverThePapersLink) {
+  Process s(station(dir_ / "station", 36.0));
+  Process r(robot(dir_ / "robot", 33.0, "1000"));
+  ASSERT_TRUE(s.started() && r.started());
+  EXPECT_EQ(r.wait(60.0), 0);
+  EXPECT_EQ(s.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  const nlohmann::json ro = readJson(dir_ / "robot" / "summary.json");
+  ASSERT_TRUE(st.is_object() && ro.is_object());
+
+  // The paper's link: states every 0.02 s, 0.5 s late; images every 1.4 s, 1.9 s late.
+  EXPECT_NEAR(st["states"]["rate_hz"].get<double>(), 50.0, 2.5);
+  EXPECT_NEAR(st["images"]["rate_hz"].get<double>(), 1.0 / 1.4, 0.08);
+  EXPECT_GT(st["states"]["stored"].get<int>(), 25 * 50);
+  EXPECT_GE(st["images"]["stored"].get<int>(), 15);
+  EXPECT_NEAR(st["states"]["age_at_arrival_s"]["p50"].get<double>(), 0.5, 0.05);
+  EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9, 0.1);
+  // The round trip found the robot's clock, 1000 s off its wall clock.
+  EXPECT_NEAR(st["clock"]["offset_s"].get<double>(), trueOffset(1000.0), 0.05);
+  EXPECT_EQ(st["clock"]["robot_sessions"].get<int>(), 1);
+  // Frames with a background for most of the drive.
+  EXPECT_GT(st["frames_with_background"].get<double>(), 0.7 * st["frames"].get<double>());
+  const std::vector<FramesCsvRecord> frames = readFramesCsv(dir_ / "station" / "frames.csv");
+  EXPECT_EQ(static_cast<int>(frames.size()), st["frames"].get<int>());
+
+  // The robot drove the course by the station's commands alone.
+  EXPECT_GT(ro["commands"]["applied"].get<int>(), 300);
+  EXPECT_EQ(ro["commands"]["refused"].get<int>(), 0);
+  EXPECT_GT(ro["drive"]["distance_m"].get<double>(), 20.0);
+  EXPECT_LT(ro["drive"]["off_centre_line_max_m"].get<double>(), 1.0);
+}
+
+TEST_F(LiveLink, TheStationShowsStaleWhenTheRobotDiesAndRecoversWithANewOne) {
+  const Clock::time_point t0 = Clock::now();
+  Process s(station(dir_ / "station", 40.0));
+  Process first(robot(dir_ / "first", 60.0));
+  ASSERT_TRUE(s.started() && first.started());
+  std::this_thread::sleep_for(std::chrono::seconds(12));
+  first.kill();
+  const double killed = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::this_thread::sleep_for(std::chrono::seconds(9));
+  Process second(robot(dir_ / "second", 15.0));
+  const double restarted = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_TRUE(second.started());
+  EXPECT_EQ(second.wait(40.0), 0);
+  EXPECT_EQ(s.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  ASSERT_TRUE(st.is_object());
+  EXPECT_EQ(st["clock"]["robot_sessions"].get<int>(), 2);
+
+  // The station's t runs from its own start, within a second of t0.
+  int stale_in_gap = 0;
+  int frames_in_gap = 0;
+  int fresh_after = 0;
+  for (const FramesCsvRecord& f : readFramesCsv(dir_ / "station" / "frames.csv")) {
+    const double t = std::stod(f.at("t"));
+    if (t > killed + 3.0 && t < restarted - 1.0) {
+      ++frames_in_gap;
+      stale_in_gap += f.at("stale") == "1";
+    }
+    if (t > restarted + 6.0 && t < restarted + 14.0) fresh_after += f.at("stale") == "0";
+  }
+  EXPECT_GT(frames_in_gap, 4 * 15);        // it kept rendering...
+  EXPECT_EQ(stale_in_gap, frames_in_gap);  // ...and said STALE
+  EXPECT_GT(fresh_after, 5 * 15);          // the new robot's data brought it back
+  EXPECT_GE(st["stale_recoveries"].get<int>(), 2);
+}
+
+TEST_F(LiveLink, HostileMessagesAreRefusedAndCountedTheViewGoesOn) {
+  Process s(station(dir_ / "station", 24.0));
+  Process r(robot(dir_ / "robot", 22.0));
+  ASSERT_TRUE(s.started() && r.started());
+  std::this_thread::sleep_for(std::chrono::seconds(8));
+  {
+    // A second publisher on the robot's topics, as a broken or hostile node would be.
+    Participant p(static_cast<std::uint32_t>(std::stoul(domain())));
+    const Topics topics = topicsFor();
+    Writer<sensor_msgs_msg_dds__CompressedImage_> images(
+        p, sensor_msgs_msg_dds__CompressedImage__desc, topics.images, StreamQos::kImages);
+    Writer<nav_msgs_msg_dds__Odometry_> states(p, nav_msgs_msg_dds__Odometry__desc, topics.states,
+                                               StreamQos::kStates);
+    std::this_thread::sleep_for(std::chrono::seconds(2));  // discovery
+    const double wall =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    // A JPEG of the robot camera's size, cut off after its first third; stamped
+    // a second ago, where the station holds the robot's poses.
+    std::vector<std::uint8_t> garbage = encodeJpeg(test::testCard(640, 480), 80);
+    garbage.resize(garbage.size() / 3);
+    char png[] = "png";
+    for (int i = 0; i < 5; ++i) {
+      images.write(encodeImage(wall - 1.0 + 0.01 * i, garbage));
+      std::this_thread::sleep_for(std::chrono::milliseconds(150));
+      sensor_msgs_msg_dds__CompressedImage_ other = encodeImage(wall - 0.5 + 0.01 * i, garbage);
+      other.format = png;
+      images.write(other);
+      std::this_thread::sleep_for(std::chrono::milliseconds(150));
+      RobotState bad;
+      bad.world_T_robot.translation().x() = std::numeric_limits<double>::quiet_NaN();
+      states.write(encodeOdometry(bad, wall + 0.01 * i, Kinematics{}));
+      nav_msgs_msg_dds__Odometry_ stamp = encodeOdometry(RobotState{}, wall, Kinematics{});
+      stamp.header.stamp.nanosec = 1'500'000'000u;
+      states.write(stamp);
+      states.write(encodeOdometry(RobotState{}, wall + 1e6, Kinematics{}));  // far future
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  EXPECT_EQ(r.wait(40.0), 0);
+  EXPECT_EQ(s.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  ASSERT_TRUE(st.is_object());
+  const nlohmann::json& images = st["images"]["rejected_by_reason"];
+  const nlohmann::json& states = st["states"]["rejected_by_reason"];
+  EXPECT_GE(images.value("unsupported_format", 0), 4) << images.dump();
+  EXPECT_GE(images.value(toString(RecordInsert::kCorruptData), 0), 4) << images.dump();
+  EXPECT_GE(states.value("bad_stamp", 0), 1) << states.dump();
+  EXPECT_GE(states.value(toString(StateInsert::kNonFinitePose), 0), 1) << states.dump();
+  EXPECT_GE(states.value(toString(StateInsert::kFarFuture), 0), 1) << states.dump();
+  // The robot's own data went on being shown.
+  EXPECT_GT(st["frames_with_background"].get<double>(), 0.6 * st["frames"].get<double>());
+  EXPECT_NEAR(st["states"]["rate_hz"].get<double>(), 50.0, 3.0);
+  int fresh_late = 0;
+  for (const FramesCsvRecord& f : readFramesCsv(dir_ / "station" / "frames.csv")) {
+    if (std::stod(f.at("t")) > 16.0 && !f.at("record_id").empty())
+      fresh_late += f.at("stale") == "0";
+  }
+  EXPECT_GT(fresh_late, 3 * 15);
+}
+
+}  // namespace
+}  // namespace spir::live
