@@ -154,10 +154,10 @@ if(SPIR_BUILD_SAMPLES)
   add_executable(spir_live_loopback_tests live/loopback_test.cpp)
   target_link_libraries(spir_live_loopback_tests PRIVATE spir_test_support spir_live)
   target_compile_definitions(spir_live_loopback_tests PRIVATE
-    SPIR_ROBOT="$<TARGET_FILE:spir_robot>" SPIR_STATION="$<TARGET_FILE:spir_station>")
+    SPIR_ROBOT="$<TARGET_FILE:spir_robot>" SPIR_STATION="$<TARGET_FILE:spir_station>"
+    SPIR_LOOPBACK_CONFIG="${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml")
   spir_set_warnings(spir_live_loopback_tests)
   add_dependencies(spir_live_loopback_tests spir_robot spir_station)
   gtest_discover_tests(spir_live_loopback_tests DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 180 ENVIRONMENT
-      "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml;${SPIR_TEST_ENVIRONMENT}")
+    PROPERTIES TIMEOUT 180 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()

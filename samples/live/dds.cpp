@@ -3,6 +3,15 @@
 #include <cmath>
 #include <memory>
 
+#if defined(__SANITIZE_ADDRESS__)
+// LeakSanitizer's built-in suppressions for the programs on DDS: what Cyclone
+// DDS (an uninstrumented system library) keeps until exit is its own; leaks
+// in spir's code are still reported.
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libddsc.so\n";
+}
+#endif
+
 namespace spir::live {
 namespace {
 

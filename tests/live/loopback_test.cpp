@@ -1,6 +1,7 @@
 // spir_robot and spir_station as two processes over Cyclone DDS on the
-// loopback interface (CYCLONEDDS_URI: samples/live/cyclonedds-loopback.xml),
-// each test on its own DDS domain. Bounded: every process has a duration and
+// loopback interface (CYCLONEDDS_URI, set here for this process and its
+// children: samples/live/cyclonedds-loopback.xml), each test on its own DDS
+// domain. Bounded: every process has a duration and
 // is killed if it overruns.
 #include "dds.h"
 #include "messages.h"
@@ -117,7 +118,7 @@ double trueOffset(double added) {
 class LiveLink : public testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_NE(std::getenv("CYCLONEDDS_URI"), nullptr) << "CTest sets the loopback config";
+    ::setenv("CYCLONEDDS_URI", "file://" SPIR_LOOPBACK_CONFIG, 1);
     dir_ = test::scratchPath(
         "spir_live_" + std::string(testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
