@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <random>
 #include <stdexcept>
 #include <thread>
@@ -46,6 +47,13 @@ LinkSettings liveLink(const std::string& preset_or_file) {
   }
   if (std::filesystem::exists(preset_or_file)) return loadLinkScenario(preset_or_file).link;
   return linkPreset(preset_or_file);  // throws, naming the presets
+}
+
+void writeSummary(const std::filesystem::path& dir, const nlohmann::json& json) {
+  const std::filesystem::path file = dir / "summary.json";
+  std::ofstream out(file);
+  out << json.dump(2) << '\n';
+  if (!out) throw std::runtime_error("cannot write " + file.string());
 }
 
 std::uint32_t domainId(const std::optional<std::uint32_t>& option) {

@@ -52,6 +52,10 @@ struct RobotOptions {
 /// The link a --link value names: a preset, else a scenario file (its clock
 /// jump is not applied live). Throws std::invalid_argument / ConfigError.
 LinkSettings liveLink(const std::string& preset_or_file);
+/// Writes `json` to dir/summary.json (indented). Throws std::runtime_error
+/// naming the file when it cannot.
+void writeSummary(const std::filesystem::path& dir, const nlohmann::json& json);
+
 /// --domain, else $ROS_DOMAIN_ID, else 0.
 std::uint32_t domainId(const std::optional<std::uint32_t>& option);
 

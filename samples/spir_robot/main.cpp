@@ -17,7 +17,6 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <iostream>
 
 namespace {
@@ -66,11 +65,7 @@ int main(int argc, char** argv) {
                  robot.topics().states.c_str());
     robot.run([] { return g_stop != 0; });
     const nlohmann::json summary = robot.summary();
-    if (!o.out.empty()) {
-      std::ofstream out(o.out / "summary.json");
-      out << summary.dump(2) << '\n';
-      if (!out) throw std::runtime_error("cannot write " + (o.out / "summary.json").string());
-    }
+    if (!o.out.empty()) spir::live::writeSummary(o.out, summary);
     std::fprintf(stderr, "spir_robot: %llu states, %llu images published, %llu commands applied\n",
                  summary["states"]["published"].get<unsigned long long>(),
                  summary["images"]["published"].get<unsigned long long>(),

@@ -6,6 +6,7 @@
 //   spir_station [--preset paper-spir] [--driver keyboard] [--out DIR]
 //
 // Keys in the window: w/s faster/slower, a/d steer, space stops, q quits.
+#include "robot_node.h"
 #include "station_node.h"
 
 #include <CLI/CLI.hpp>
@@ -13,7 +14,6 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <iostream>
 
 namespace {
@@ -64,11 +64,7 @@ int main(int argc, char** argv) {
                  o.driver.c_str(), station.topics().states.c_str());
     station.run([] { return g_stop != 0; });
     const nlohmann::json summary = station.summary();
-    if (!o.out.empty()) {
-      std::ofstream out(o.out / "summary.json");
-      out << summary.dump(2) << '\n';
-      if (!out) throw std::runtime_error("cannot write " + (o.out / "summary.json").string());
-    }
+    if (!o.out.empty()) spir::live::writeSummary(o.out, summary);
     std::fprintf(stderr, "spir_station: %d frames (%d with a background, %d stale)\n",
                  summary["frames"].get<int>(), summary["frames_with_background"].get<int>(),
                  summary["stale_frames"].get<int>());
