@@ -146,48 +146,44 @@ void StationNode::receive() {
   }
 }
 
-void StationNode::refuse(std::map<std::string, std::uint64_t>& counts, const std::string& reason) {
+std::optional<ClockOffset> StationNode::arrived(Stream& stream) {
   std::lock_guard lock(mutex_);
-  ++counts[reason];
+  ++stream.received;
+  return clock_.offset();
+}
+
+void StationNode::refuse(Stream& stream, const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  ++stream.refused[reason];
+}
+
+void StationNode::stored(Stream& stream, double now, RobotTime stamp, const ClockOffset& clock) {
+  std::lock_guard lock(mutex_);
+  ++stream.stored;
+  stream.ages.push_back(now - toSeconds(clock.toStation(stamp)));
+  if (stream.first < 0.0) stream.first = now;
+  stream.last = now;
 }
 
 void StationNode::onState(const nav_msgs_msg_dds__Odometry_& m, double now) {
   const Decoded<RobotState> d = decodeOdometry(m, robot_.kinematics);
-  std::optional<ClockOffset> clock;
-  {
-    std::lock_guard lock(mutex_);
-    ++states_received_;
-    clock = clock_.offset();
-  }
-  if (!d.value) return refuse(states_refused_, d.refused);
-  if (!clock) return refuse(states_refused_, "before_clock_sync");
+  const std::optional<ClockOffset> clock = arrived(states_);
+  if (!d.value) return refuse(states_, d.refused);
+  if (!clock) return refuse(states_, "before_clock_sync");
   const StateInsert outcome = engine_->pushState(*d.value);
-  if (outcome != StateInsert::kStored) return refuse(states_refused_, toString(outcome));
-  std::lock_guard lock(mutex_);
-  ++states_stored_;
-  ages_.pose.push_back(now - toSeconds(clock->toStation(d.value->stamp)));
-  if (first_state_at_ < 0.0) first_state_at_ = now;
-  last_state_at_ = now;
+  if (outcome != StateInsert::kStored) return refuse(states_, toString(outcome));
+  stored(states_, now, d.value->stamp, *clock);
 }
 
 void StationNode::onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now) {
   Decoded<ImageMessage> d = decodeImage(m, *robot_.camera, robot_.robot_T_camera);
-  std::optional<ClockOffset> clock;
-  {
-    std::lock_guard lock(mutex_);
-    ++images_received_;
-    clock = clock_.offset();
-  }
-  if (!d.value) return refuse(images_refused_, d.refused);
-  if (!clock) return refuse(images_refused_, "before_clock_sync");
+  const std::optional<ClockOffset> clock = arrived(images_);
+  if (!d.value) return refuse(images_, d.refused);
+  if (!clock) return refuse(images_, "before_clock_sync");
   const RobotTime stamp = d.value->stamp;
   const RecordStore::InsertResult r = engine_->pushImage(std::move(*d.value));
-  if (!r.ok()) return refuse(images_refused_, toString(r.outcome));
-  std::lock_guard lock(mutex_);
-  ++images_stored_;
-  ages_.image.push_back(now - toSeconds(clock->toStation(stamp)));
-  if (first_image_at_ < 0.0) first_image_at_ = now;
-  last_image_at_ = now;
+  if (!r.ok()) return refuse(images_, toString(r.outcome));
+  stored(images_, now, stamp, *clock);
 }
 
 void StationNode::onReply(const spir_msgs_msg_dds__ClockProbe_& m, double now) {
@@ -309,6 +305,14 @@ void StationNode::run(const std::function<bool()>& stop) {
   if (video_.isOpened()) video_.release();
 }
 
+nlohmann::json StationNode::Stream::summary() const {
+  return {{"received", received},
+          {"stored", stored},
+          {"rejected_by_reason", refused},
+          {"rate_hz", rate(stored, first, last)},
+          {"age_at_arrival_s", stats(ages)}};
+}
+
 nlohmann::json StationNode::summary() const {
   std::lock_guard lock(mutex_);
   nlohmann::json j;
@@ -320,17 +324,9 @@ nlohmann::json StationNode::summary() const {
   j["stale_frames"] = stale_frames_;
   j["stale_recoveries"] = stale_recoveries_;
   j["frame_ms"] = stats(frame_ms_);
-  j["states"] = {{"received", states_received_},
-                 {"stored", states_stored_},
-                 {"rejected_by_reason", states_refused_},
-                 {"rate_hz", rate(states_stored_, first_state_at_, last_state_at_)},
-                 {"age_at_arrival_s", stats(ages_.pose)}};
-  j["images"] = {{"received", images_received_},
-                 {"stored", images_stored_},
-                 {"rejected_by_reason", images_refused_},
-                 {"rate_hz", rate(images_stored_, first_image_at_, last_image_at_)},
-                 {"age_at_arrival_s", stats(ages_.image)},
-                 {"shown_age_s", stats(shown_age_)}};
+  j["states"] = states_.summary();
+  j["images"] = images_.summary();
+  j["images"]["shown_age_s"] = stats(shown_age_);
   j["commands"] = {{"sent", commands_sent_}, {"driver", options_.driver}};
   const std::optional<ClockSample> best = clock_.best();
   j["clock"] = {{"offset_s", best ? best->offset : 0.0},

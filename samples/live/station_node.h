@@ -72,16 +72,25 @@ class StationNode {
   const Topics& topics() const { return topics_; }
 
  private:
-  struct Ages {
-    std::vector<double> pose;  // s at arrival: station time - stamp on the station clock
-    std::vector<double> image;
+  // What arrived on one stream (states or images), guarded by mutex_.
+  struct Stream {
+    std::uint64_t received = 0;
+    std::uint64_t stored = 0;
+    std::map<std::string, std::uint64_t> refused;  // by reason
+    std::vector<double> ages;  // s at arrival: station time - stamp on the station clock
+    double first = -1.0;       // station time of the first and last stored
+    double last = -1.0;
+    nlohmann::json summary() const;
   };
 
   void receive();
   void onState(const nav_msgs_msg_dds__Odometry_& m, double now);
   void onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now);
   void onReply(const spir_msgs_msg_dds__ClockProbe_& m, double now);
-  void refuse(std::map<std::string, std::uint64_t>& counts, const std::string& reason);
+  // Counts an arrival; the clock estimate (empty before the first exchange).
+  std::optional<ClockOffset> arrived(Stream& stream);
+  void refuse(Stream& stream, const std::string& reason);
+  void stored(Stream& stream, double now, RobotTime stamp, const ClockOffset& clock);
   void sendProbe(double now);
   DriveInputs operatorInputs(const FrameInfo& info, int key);
   void sendCommand(double now, const DriveInputs& inputs);
@@ -107,17 +116,8 @@ class StationNode {
 
   mutable std::mutex mutex_;  // guards what the receiver writes below
   ClockSync clock_;
-  Ages ages_;
-  std::map<std::string, std::uint64_t> states_refused_;
-  std::map<std::string, std::uint64_t> images_refused_;
-  std::uint64_t states_received_ = 0;
-  std::uint64_t images_received_ = 0;
-  std::uint64_t states_stored_ = 0;
-  std::uint64_t images_stored_ = 0;
-  double first_state_at_ = -1.0;
-  double last_state_at_ = -1.0;
-  double first_image_at_ = -1.0;
-  double last_image_at_ = -1.0;
+  Stream states_;
+  Stream images_;
 
   // The display thread's own.
   struct Inputs;
