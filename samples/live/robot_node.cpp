@@ -1,7 +1,5 @@
 #include "robot_node.h"
 
-#include <front_view.h>
-
 #include <spir/engine/config.h>
 #include <spir/engine/jpeg.h>
 #include <spir/engine/pose.h>
@@ -21,16 +19,6 @@ constexpr std::size_t kOdometryBytes = 4 + 8 + 12 + 16 + 7 * 8 + 36 * 8 + 6 * 8 
 
 double wallClock() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-samples::SimSettings simSettings(const RobotOptions& o) {
-  samples::SimSettings s;
-  if (!samples::parseSize(o.size, s.width, s.height)) {
-    throw std::invalid_argument("--size '" + o.size + "': expected WIDTHxHEIGHT");
-  }
-  s.duration = 1.0;  // the Simulator's own scripted drive is not used live
-  s.speed = o.speed;
-  return s;
 }
 
 std::uint64_t newSession() {
@@ -69,13 +57,12 @@ std::uint32_t domainId(const std::optional<std::uint32_t>& option) {
   return 0;
 }
 
-RobotNode::RobotNode(const RobotOptions& options)
+RobotNode::RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> body)
     : options_(options),
+      body_(std::move(body)),
       link_(liveLink(options.link)),
       session_(newSession()),
       topics_(topicsFor(options.ros_namespace)),
-      sim_(simSettings(options)),
-      robot_(sim_.robot()),
       uplink_(link_, options.seed),
       downlink_(link_.command_delay.count()),
       participant_(domainId(options.domain)),
@@ -89,23 +76,15 @@ RobotNode::RobotNode(const RobotOptions& options)
                    StreamQos::kCommands),
       probes_in_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.probes,
                  StreamQos::kClock) {
-  if (options.driver != "commands" && options.driver != "script") {
-    throw std::invalid_argument("--driver: commands or script");
-  }
-  RobotState start;
-  start.stamp = robotTime(0.0);
-  start.world_T_robot = sim_.course().poseAt(0.0);
-  plant_ = std::make_unique<samples::RobotPlant>(robot_, samples::Disturbance::typical(), start,
-                                                 CommandTiming{});
-  if (options.driver == "script") {
-    driver_.emplace(sim_.course(), robot_.kinematics, options.speed, 4.0, 0);
-  }
+  const RobotDescription& robot = body_->description();
+  if (!robot.camera) throw std::invalid_argument("the robot's description has no camera");
   if (!options.out.empty()) {
     std::filesystem::create_directories(options.out);
-    log_ = std::make_unique<LogWriter>(options.out / "log", robot_, sim_.camera(),
-                                       "spir_robot (live, link " + link_.name + ")", true,
+    const std::vector<Eigen::Vector2d> line = body_->centreLine();
+    log_ = std::make_unique<LogWriter>(options.out / "log", robot, *robot.camera,
+                                       "spir_robot (live, link " + link_.name + ")", !line.empty(),
                                        link_.command_delay);
-    log_->setCentreLine(sim_.course().centreLine());
+    if (!line.empty()) log_->setCentreLine(line);
   }
 }
 
@@ -117,7 +96,7 @@ void RobotNode::run(const std::function<bool()>& stop) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = Clock::now();
   epoch_ = wallClock();
-  const double period = plant_->period();
+  const double period = body_->period();
   long ticks = 0;
   double t = 0.0;
   while (!stop() && (options_.duration <= 0.0 || t < options_.duration)) {
@@ -140,21 +119,9 @@ void RobotNode::run(const std::function<bool()>& stop) {
 // One controller tick ending at run time t (the new state's stamp).
 void RobotNode::tick(double t) {
   watchdog(t);
-  if (driver_) {
-    const DriveInputs inputs = driver_->command(plant_->state());
-    plant_->send({stationTime(t), inputs.speed, inputs.steering});
-  }
-  const Eigen::Vector3d before = plant_->state().world_T_robot.translation();
-  const RobotState& state = plant_->step();
-  distance_ += (state.world_T_robot.translation() - before).norm();
-  const Eigen::Vector2d p = state.world_T_robot.translation().head<2>();
-  arc_hint_ = sim_.course().nearestArcLength(p, arc_hint_);
-  const double off = sim_.course().distanceTo(p, arc_hint_);
-  off_line_max_ = std::max(off_line_max_, off);
-  off_line_sum_ += off;
-  ++off_line_samples_;
-  if (log_) log_->addPose(state);
-  uplink_.offerState(t, kOdometryBytes, [this, state] { publishState(state); });
+  state_ = body_->tick(t);
+  if (log_) log_->addPose(state_);
+  uplink_.offerState(t, kOdometryBytes, [this, state = state_] { publishState(state); });
   capture(t);
 }
 
@@ -162,7 +129,7 @@ void RobotNode::tick(double t) {
 void RobotNode::takeInbound(double t) {
   commands_in_.take([&](const geometry_msgs_msg_dds__Twist_& m) {
     ++commands_received_;
-    const Decoded<DriveInputs> d = decodeTwist(m, robot_.kinematics, last_steering_);
+    const Decoded<DriveInputs> d = decodeTwist(m, body_->description().kinematics, last_steering_);
     if (!d.value) {
       ++commands_refused_;
       return;
@@ -176,24 +143,18 @@ void RobotNode::takeInbound(double t) {
 }
 
 void RobotNode::applyCommand(double t, const DriveInputs& inputs) {
-  if (driver_) return;  // the script drives
-  // The plant takes commands in increasing stamps; two in one poll get 1 us apart.
-  const double stamp = std::max(t, last_command_stamp_ + 1e-6);
-  last_command_stamp_ = stamp;
   last_command_t_ = t;
   stopped_by_watchdog_ = false;
-  plant_->send({stationTime(stamp), inputs.speed, inputs.steering});
-  if (log_) log_->addCommand({stationTime(stamp), inputs.speed, inputs.steering});
+  body_->drive(t, inputs);
+  if (log_) log_->addCommand({stationTime(t), inputs.speed, inputs.steering});
   ++commands_applied_;
 }
 
 // A robot whose operator has gone quiet stops (a teleoperated robot's watchdog).
 void RobotNode::watchdog(double t) {
-  if (driver_ || options_.command_timeout <= 0.0 || stopped_by_watchdog_) return;
+  if (options_.command_timeout <= 0.0 || stopped_by_watchdog_) return;
   if (last_command_t_ < 0.0 || t - last_command_t_ < options_.command_timeout) return;
-  const double stamp = std::max(t, last_command_stamp_ + 1e-6);
-  last_command_stamp_ = stamp;
-  plant_->send({stationTime(stamp), 0.0, last_steering_});
+  body_->drive(t, {0.0, last_steering_});
   stopped_by_watchdog_ = true;
   ++watchdog_stops_;
 }
@@ -218,18 +179,17 @@ void RobotNode::capture(double t) {
   ++captures_;
   auto job = std::make_shared<Capture>();
   job->t = t;
-  job->state = plant_->state();
+  job->state = state_;
   const int quality = options_.jpeg_quality.value_or(link_.jpeg_quality);
   camera_ = std::async(std::launch::async, [this, job, quality] {
-    cv::Mat frame;
-    sim_.renderOnboard(job->state, frame);
-    job->jpeg = encodeJpeg(frame, quality);
+    job->jpeg = encodeJpeg(body_->capture(job->state), quality);
     return job;
   });
 }
 
 void RobotNode::publishState(const RobotState& state) {
-  states_out_.write(encodeOdometry(state, wire(toSeconds(state.stamp)), robot_.kinematics));
+  states_out_.write(
+      encodeOdometry(state, wire(toSeconds(state.stamp)), body_->description().kinematics));
   ++states_published_;
 }
 
@@ -251,7 +211,6 @@ nlohmann::json RobotNode::summary() const {
   nlohmann::json j;
   j["link"] = link_.name;
   j["session"] = session_;
-  j["driver"] = options_.driver;
   j["ran_s"] = ran_for_;
   j["states"] = {{"published", states_published_}, {"link", channel(s.states)}};
   j["images"] = {{"captured", captures_},
@@ -264,11 +223,7 @@ nlohmann::json RobotNode::summary() const {
                    {"refused", commands_refused_},
                    {"watchdog_stops", watchdog_stops_}};
   j["clock"] = {{"probes_answered", probes_answered_}, {"clock_offset_s", options_.clock_offset}};
-  j["drive"] = {{"distance_m", distance_},
-                {"off_centre_line_mean_m",
-                 off_line_samples_ ? off_line_sum_ / static_cast<double>(off_line_samples_) : 0.0},
-                {"off_centre_line_max_m", off_line_max_},
-                {"note", "the robot's true drive; the centre line is the course's"}};
+  j.update(body_->summary());
   return j;
 }
 

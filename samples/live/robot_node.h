@@ -1,8 +1,9 @@
 #pragma once
-// The robot side of the live link (spir_robot): the simulated robot, its
-// camera, the link shaping (shaper.h) and the DDS endpoints, in one loop.
+// The robot side of the live link (spir_robot): a RobotBody (robot_body.h;
+// the simulated robot, or a real one), the link shaping (shaper.h) and the
+// DDS endpoints, in one loop.
 //
-// Each controller tick (the plant's period, 20 ms) the robot steps, offers
+// Each controller tick (the body's period, 20 ms) the robot steps, offers
 // its state to the uplink, and acts on the commands and clock probes whose
 // downlink delay has passed. A camera frame is rendered and JPEG-encoded on a
 // worker thread whenever the link would take an image, stamped with the
@@ -16,9 +17,7 @@
 #include "messages.h"
 #include "shaper.h"
 
-#include <course.h>
-#include <plant.h>
-#include <simulator.h>
+#include "robot_body.h"
 
 #include <spir/engine/link_model.h>
 #include <spir/log/log.h>
@@ -37,9 +36,6 @@ namespace spir::live {
 struct RobotOptions {
   std::string link = "paper-spir";  ///< preset name or scenario file
   double duration = 0.0;            ///< s; 0: until stopped
-  std::string driver = "commands";  ///< "commands" or "script"
-  double speed = 1.0;               ///< m/s, the scripted driver
-  std::string size = "640x480";     ///< camera
   std::optional<int> jpeg_quality;  ///< default: the link's
   double command_timeout = 1.0;     ///< s; stop when commands stop (0: never)
   double clock_offset = 0.0;        ///< s added to the wire stamps
@@ -62,7 +58,7 @@ std::uint32_t domainId(const std::optional<std::uint32_t>& option);
 class RobotNode {
  public:
   /// Throws for bad options, a link the model refuses, or DDS failing to start.
-  explicit RobotNode(const RobotOptions& options);
+  RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> body);
   ~RobotNode();
 
   /// Runs in real time until the duration has passed or stop() returns true.
@@ -91,13 +87,10 @@ class RobotNode {
   void watchdog(double t);
 
   RobotOptions options_;
+  std::unique_ptr<RobotBody> body_;
   LinkSettings link_;
   std::uint64_t session_;
   Topics topics_;
-  samples::Simulator sim_;
-  RobotDescription robot_;
-  std::unique_ptr<samples::RobotPlant> plant_;
-  std::optional<samples::Driver> driver_;
   Uplink uplink_;
   Downlink downlink_;
   double epoch_ = 0.0;  // wall clock at run time 0, s since 1970
@@ -109,10 +102,10 @@ class RobotNode {
   Reader<geometry_msgs_msg_dds__Twist_> commands_in_;
   Reader<spir_msgs_msg_dds__ClockProbe_> probes_in_;
 
+  RobotState state_;                              // the newest tick's
   std::future<std::shared_ptr<Capture>> camera_;  // the frame being rendered
   std::unique_ptr<LogWriter> log_;
   double last_command_t_ = -1.0;
-  double last_command_stamp_ = -1.0;
   double last_steering_ = 0.0;
   bool stopped_by_watchdog_ = false;
 
@@ -126,11 +119,6 @@ class RobotNode {
   std::uint64_t commands_refused_ = 0;
   std::uint64_t probes_answered_ = 0;
   std::uint64_t watchdog_stops_ = 0;
-  double distance_ = 0.0;
-  double off_line_max_ = 0.0;
-  double off_line_sum_ = 0.0;
-  std::uint64_t off_line_samples_ = 0;
-  double arc_hint_ = 0.0;
 };
 
 }  // namespace spir::live

@@ -11,6 +11,7 @@
 // DIR/summary.json and DIR/log (the true drive as a session log) when --out
 // is given.
 #include "robot_node.h"
+#include "simulated_robot.h"
 
 #include <CLI/CLI.hpp>
 
@@ -30,17 +31,19 @@ void onSignal(int) {
 
 int main(int argc, char** argv) {
   spir::live::RobotOptions o;
+  std::string driver = "commands";
+  double speed = 1.0;
+  std::string size = "640x480";
   CLI::App app{"spir_robot: the simulated robot, publishing over DDS (ROS 2 messages)"};
   app.add_option("--link", o.link, "link preset or scenario file the robot shapes its sending to")
       ->capture_default_str();
   app.add_option("--duration", o.duration, "s to run; 0: until SIGINT / SIGTERM")
       ->check(CLI::Range(0.0, 86400.0));
-  app.add_option("--driver", o.driver, "commands (the station's) or script (the samples' driver)")
+  app.add_option("--driver", driver, "commands (the station's) or script (the samples' driver)")
       ->check(CLI::IsMember({"commands", "script"}))
       ->capture_default_str();
-  app.add_option("--speed", o.speed, "m/s, the scripted driver's speed")
-      ->check(CLI::Range(0.1, 5.0));
-  app.add_option("--size", o.size, "camera WIDTHxHEIGHT")->capture_default_str();
+  app.add_option("--speed", speed, "m/s, the scripted driver's speed")->check(CLI::Range(0.1, 5.0));
+  app.add_option("--size", size, "camera WIDTHxHEIGHT")->capture_default_str();
   app.add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality (default: the link's)")
       ->check(CLI::Range(1, 100));
   app.add_option("--command-timeout", o.command_timeout,
@@ -59,7 +62,8 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   try {
-    spir::live::RobotNode robot(o);
+    spir::live::RobotNode robot(
+        o, std::make_unique<spir::live::SimulatedRobot>(size, driver == "script", speed));
     std::fprintf(stderr, "spir_robot: link %s, session %016llx, publishing on %s\n",
                  robot.linkName().c_str(), static_cast<unsigned long long>(robot.session()),
                  robot.topics().states.c_str());

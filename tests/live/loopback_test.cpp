@@ -3,6 +3,7 @@
 // children: samples/live/cyclonedds-loopback.xml), each test on its own DDS
 // domain. Bounded: every process has a duration and
 // is killed if it overruns.
+#include "course.h"
 #include "dds.h"
 #include "messages.h"
 #include "test_support.h"
@@ -10,6 +11,7 @@
 #include <spir/engine/jpeg.h>
 
 #include <spir/log/frames_csv.h>
+#include <spir/log/log.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -157,6 +159,13 @@ TEST_F(LiveLink, ThirtySecondsOfDrivingOverThePapersLink) {
   EXPECT_EQ(ro["commands"]["refused"].get<int>(), 0);
   EXPECT_GT(ro["drive"]["distance_m"].get<double>(), 20.0);
   EXPECT_LT(ro["drive"]["off_centre_line_max_m"].get<double>(), 1.0);
+
+  // Its true drive is a session log spir_replay can play.
+  const Log log = readLog(dir_ / "robot" / "log");
+  EXPECT_NEAR(static_cast<double>(log.poses.size()), 50.0 * ro["ran_s"].get<double>(), 5.0);
+  EXPECT_EQ(log.commands.size(), ro["commands"]["applied"].get<std::size_t>());
+  EXPECT_GE(log.images.size(), ro["images"]["published"].get<std::size_t>());
+  EXPECT_EQ(log.centre_line.size(), samples::Course::drivingSchool().centreLine().size());
 }
 
 TEST_F(LiveLink, TheStationShowsStaleWhenTheRobotDiesAndRecoversWithANewOne) {
