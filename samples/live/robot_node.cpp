@@ -81,9 +81,10 @@ RobotNode::RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> bod
   if (!options.out.empty()) {
     std::filesystem::create_directories(options.out);
     const std::vector<Eigen::Vector2d> line = body_->centreLine();
+    // Commands are logged as they reach the robot, so the log's command delay is 0.
     log_ = std::make_unique<LogWriter>(options.out / "log", robot, *robot.camera,
                                        "spir_robot (live, link " + link_.name + ")", !line.empty(),
-                                       link_.command_delay);
+                                       Seconds(0.0));
     if (!line.empty()) log_->setCentreLine(line);
   }
 }
@@ -146,7 +147,11 @@ void RobotNode::applyCommand(double t, const DriveInputs& inputs) {
   last_command_t_ = t;
   stopped_by_watchdog_ = false;
   body_->drive(t, inputs);
-  if (log_) log_->addCommand({stationTime(t), inputs.speed, inputs.steering});
+  if (log_) {
+    // commands.csv wants increasing stamps; two arrivals in one poll are 1 us apart.
+    last_logged_command_ = std::max(t, last_logged_command_ + 1e-6);
+    log_->addCommand({stationTime(last_logged_command_), inputs.speed, inputs.steering});
+  }
   ++commands_applied_;
 }
 

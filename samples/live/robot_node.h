@@ -106,6 +106,7 @@ class RobotNode {
   std::future<std::shared_ptr<Capture>> camera_;  // the frame being rendered
   std::unique_ptr<LogWriter> log_;
   double last_command_t_ = -1.0;
+  double last_logged_command_ = -1.0;
   double last_steering_ = 0.0;
   bool stopped_by_watchdog_ = false;
 
