@@ -177,6 +177,7 @@ void RobotNode::capture(double t) {
   if (camera_.valid()) {
     if (camera_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
     std::shared_ptr<Capture> done = camera_.get();
+    capture_to_offer_s_ += t - done->t;  // rendering and encoding
     if (log_) log_->addImage(done->state.stamp, done->jpeg, done->state.world_T_robot);
     uplink_.offerImage(t, done->jpeg.size(), [this, done] { publishImage(*done); });
   }
@@ -218,11 +219,14 @@ nlohmann::json RobotNode::summary() const {
   j["session"] = session_;
   j["ran_s"] = ran_for_;
   j["states"] = {{"published", states_published_}, {"link", channel(s.states)}};
-  j["images"] = {{"captured", captures_},
-                 {"offered", s.images_offered},
-                 {"superseded", s.images_superseded},
-                 {"published", images_published_},
-                 {"link", channel(s.images)}};
+  j["images"] = {
+      {"captured", captures_},
+      {"offered", s.images_offered},
+      {"superseded", s.images_superseded},
+      {"capture_to_offer_mean_s",
+       s.images_offered ? capture_to_offer_s_ / static_cast<double>(s.images_offered) : 0.0},
+      {"published", images_published_},
+      {"link", channel(s.images)}};
   j["commands"] = {{"received", commands_received_},
                    {"applied", commands_applied_},
                    {"refused", commands_refused_},

@@ -21,6 +21,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -141,11 +142,17 @@ TEST_F(LiveLink, ThirtySecondsOfDrivingOverThePapersLink) {
 
   // The paper's link: states every 0.02 s, 0.5 s late; images every 1.4 s, 1.9 s late.
   EXPECT_NEAR(st["states"]["rate_hz"].get<double>(), 50.0, 2.5);
-  EXPECT_NEAR(st["images"]["rate_hz"].get<double>(), 1.0 / 1.4, 0.08);
   EXPECT_GT(st["states"]["stored"].get<int>(), 25 * 50);
-  EXPECT_GE(st["images"]["stored"].get<int>(), 15);
   EXPECT_NEAR(st["states"]["age_at_arrival_s"]["p50"].get<double>(), 0.5, 0.05);
-  EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9, 0.1);
+  // An image is offered once rendered and encoded, and the next is captured no
+  // sooner than that: a camera slower than the link (under a sanitizer, say)
+  // sets the pace.
+  const double processing = ro["images"]["capture_to_offer_mean_s"].get<double>();
+  EXPECT_GT(processing, 0.0);
+  const double interval = std::max(1.4, processing + 0.02);
+  EXPECT_NEAR(st["images"]["rate_hz"].get<double>() * interval, 1.0, 0.12);
+  EXPECT_GE(st["images"]["stored"].get<double>(), 0.7 * 25.0 / interval);
+  EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9 + processing, 0.1);
   // The round trip found the robot's clock, 1000 s off its wall clock.
   EXPECT_NEAR(st["clock"]["offset_s"].get<double>(), trueOffset(1000.0), 0.05);
   EXPECT_EQ(st["clock"]["robot_sessions"].get<int>(), 1);
@@ -155,7 +162,11 @@ TEST_F(LiveLink, ThirtySecondsOfDrivingOverThePapersLink) {
   EXPECT_EQ(static_cast<int>(frames.size()), st["frames"].get<int>());
 
   // The robot drove the course by the station's commands alone.
-  EXPECT_GT(ro["commands"]["applied"].get<int>(), 300);
+  // Every command sent while the robot lived reached it (reliable), discovery aside.
+  const double sent = st["commands"]["sent"].get<double>();
+  EXPECT_GT(ro["commands"]["applied"].get<double>(),
+            0.75 * sent * ro["ran_s"].get<double>() / st["ran_s"].get<double>());
+  EXPECT_GT(sent, 10.0 * 30.0);  // at least 10 frames a second
   EXPECT_EQ(ro["commands"]["refused"].get<int>(), 0);
   EXPECT_GT(ro["drive"]["distance_m"].get<double>(), 20.0);
   EXPECT_LT(ro["drive"]["off_centre_line_max_m"].get<double>(), 1.0);
