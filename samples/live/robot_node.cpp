@@ -4,6 +4,7 @@
 #include <spir/engine/jpeg.h>
 #include <spir/engine/pose.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -16,6 +17,12 @@ namespace {
 
 // The CDR size of an Odometry with its frame names (bytes), for the shaper.
 constexpr std::size_t kOdometryBytes = 4 + 8 + 12 + 16 + 7 * 8 + 36 * 8 + 6 * 8 + 36 * 8;
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
 
 double wallClock() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -177,7 +184,7 @@ void RobotNode::capture(double t) {
   if (camera_.valid()) {
     if (camera_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
     std::shared_ptr<Capture> done = camera_.get();
-    capture_to_offer_s_ += t - done->t;  // rendering and encoding
+    capture_to_offer_s_.push_back(t - done->t);  // rendering and encoding
     if (log_) log_->addImage(done->state.stamp, done->jpeg, done->state.world_T_robot);
     uplink_.offerImage(t, done->jpeg.size(), [this, done] { publishImage(*done); });
   }
@@ -219,14 +226,12 @@ nlohmann::json RobotNode::summary() const {
   j["session"] = session_;
   j["ran_s"] = ran_for_;
   j["states"] = {{"published", states_published_}, {"link", channel(s.states)}};
-  j["images"] = {
-      {"captured", captures_},
-      {"offered", s.images_offered},
-      {"superseded", s.images_superseded},
-      {"capture_to_offer_mean_s",
-       s.images_offered ? capture_to_offer_s_ / static_cast<double>(s.images_offered) : 0.0},
-      {"published", images_published_},
-      {"link", channel(s.images)}};
+  j["images"] = {{"captured", captures_},
+                 {"offered", s.images_offered},
+                 {"superseded", s.images_superseded},
+                 {"capture_to_offer_p50_s", median(capture_to_offer_s_)},
+                 {"published", images_published_},
+                 {"link", channel(s.images)}};
   j["commands"] = {{"received", commands_received_},
                    {"applied", commands_applied_},
                    {"refused", commands_refused_},

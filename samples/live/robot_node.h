@@ -115,7 +115,7 @@ class RobotNode {
   std::uint64_t states_published_ = 0;
   std::uint64_t images_published_ = 0;
   std::uint64_t captures_ = 0;
-  double capture_to_offer_s_ = 0.0;  // summed over the images offered
+  std::vector<double> capture_to_offer_s_;  // per image offered
   std::uint64_t commands_received_ = 0;
   std::uint64_t commands_applied_ = 0;
   std::uint64_t commands_refused_ = 0;

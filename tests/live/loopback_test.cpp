@@ -144,15 +144,20 @@ TEST_F(LiveLink, ThirtySecondsOfDrivingOverThePapersLink) {
   EXPECT_NEAR(st["states"]["rate_hz"].get<double>(), 50.0, 2.5);
   EXPECT_GT(st["states"]["stored"].get<int>(), 25 * 50);
   EXPECT_NEAR(st["states"]["age_at_arrival_s"]["p50"].get<double>(), 0.5, 0.05);
-  // An image is offered once rendered and encoded, and the next is captured no
-  // sooner than that: a camera slower than the link (under a sanitizer, say)
-  // sets the pace.
-  const double processing = ro["images"]["capture_to_offer_mean_s"].get<double>();
+  // The link takes an image every 1.4 s at most, and everything the robot
+  // offered arrived (but what was still in flight at the end, or came before
+  // the clock was known). A camera slower than the link (under a sanitizer,
+  // say) sets the pace, and an image is offered once rendered and encoded.
+  const double ran = ro["ran_s"].get<double>();
+  const double offered = ro["images"]["offered"].get<double>();
+  EXPECT_LE(offered, ran / 1.4 + 1.0);
+  EXPECT_GE(offered, 0.5 * ran / 1.4);
+  EXPECT_LE(st["images"]["stored"].get<double>(), offered);
+  EXPECT_GE(st["images"]["stored"].get<double>(), offered - 3.0);
+  EXPECT_LE(st["images"]["rate_hz"].get<double>(), 1.05 / 1.4);
+  const double processing = ro["images"]["capture_to_offer_p50_s"].get<double>();
   EXPECT_GT(processing, 0.0);
-  const double interval = std::max(1.4, processing + 0.02);
-  EXPECT_NEAR(st["images"]["rate_hz"].get<double>() * interval, 1.0, 0.12);
-  EXPECT_GE(st["images"]["stored"].get<double>(), 0.7 * 25.0 / interval);
-  EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9 + processing, 0.1);
+  EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9 + processing, 0.08);
   // The round trip found the robot's clock, 1000 s off its wall clock.
   EXPECT_NEAR(st["clock"]["offset_s"].get<double>(), trueOffset(1000.0), 0.05);
   EXPECT_EQ(st["clock"]["robot_sessions"].get<int>(), 1);
