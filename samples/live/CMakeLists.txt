@@ -26,7 +26,7 @@ target_include_directories(spir_live_types SYSTEM PUBLIC ${out_dir})
 target_link_libraries(spir_live_types PUBLIC CycloneDDS::ddsc)
 
 add_library(spir_live STATIC messages.cpp clock_sync.cpp dds.cpp shaper.cpp robot_node.cpp
-                             simulated_robot.cpp station_node.cpp)
+                             signals.cpp simulated_robot.cpp station_node.cpp)
 spir_set_warnings(spir_live)
 target_include_directories(spir_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spir_live PUBLIC spir_live_types spir_sample_common spir_study_input

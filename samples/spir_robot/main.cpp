@@ -13,21 +13,14 @@
 #include "robot_node.h"
 #include "simulated_robot.h"
 
+#include "signals.h"
+
 #include <CLI/CLI.hpp>
 
-#include <csignal>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <iostream>
-
-namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) {
-  g_stop = 1;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   spir::live::RobotOptions o;
@@ -59,15 +52,14 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "folder for summary.json and the true drive's log");
   CLI11_PARSE(app, argc, argv);
 
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  const std::function<bool()> stop = spir::live::stopOnSignals();
   try {
     spir::live::RobotNode robot(
         o, std::make_unique<spir::live::SimulatedRobot>(size, driver == "script", speed));
     std::fprintf(stderr, "spir_robot: link %s, session %016llx, publishing on %s\n",
                  robot.linkName().c_str(), static_cast<unsigned long long>(robot.session()),
                  robot.topics().states.c_str());
-    robot.run([] { return g_stop != 0; });
+    robot.run(stop);
     const nlohmann::json summary = robot.summary();
     if (!o.out.empty()) spir::live::writeSummary(o.out, summary);
     std::fprintf(stderr, "spir_robot: %llu states, %llu images published, %llu commands applied\n",

@@ -9,21 +9,14 @@
 #include "robot_node.h"
 #include "station_node.h"
 
+#include "signals.h"
+
 #include <CLI/CLI.hpp>
 
-#include <csignal>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <iostream>
-
-namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) {
-  g_stop = 1;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   spir::live::StationOptions o;
@@ -56,13 +49,12 @@ int main(int argc, char** argv) {
   o.window = !offscreen;
   if (!o.window && o.driver == "keyboard") o.driver = "none";  // no window, no keys
 
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  const std::function<bool()> stop = spir::live::stopOnSignals();
   try {
     spir::live::StationNode station(o);
     std::fprintf(stderr, "spir_station: %s, driver %s, listening on %s\n", o.preset.c_str(),
                  o.driver.c_str(), station.topics().states.c_str());
-    station.run([] { return g_stop != 0; });
+    station.run(stop);
     const nlohmann::json summary = station.summary();
     if (!o.out.empty()) spir::live::writeSummary(o.out, summary);
     std::fprintf(stderr, "spir_station: %d frames (%d with a background, %d stale)\n",
