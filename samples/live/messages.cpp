@@ -116,12 +116,13 @@ Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& m,
   return {s, {}};
 }
 
-sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp, std::vector<std::uint8_t>& jpeg) {
+sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp,
+                                                  const std::vector<std::uint8_t>& jpeg) {
   sensor_msgs_msg_dds__CompressedImage_ m{};
   m.header.stamp = toTime(stamp);
   m.header.frame_id = text("camera");
   m.format = text("jpeg");
-  m.data._buffer = jpeg.data();
+  m.data._buffer = const_cast<std::uint8_t*>(jpeg.data());  // the C struct is not const
   m.data._length = static_cast<std::uint32_t>(jpeg.size());
   m.data._maximum = m.data._length;
   m.data._release = false;

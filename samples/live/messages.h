@@ -80,8 +80,9 @@ nav_msgs_msg_dds__Odometry_ encodeOdometry(const RobotState& state, double stamp
 Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& message,
                                    const Kinematics& kinematics);
 
-/// Points into `jpeg`, which must outlive the message.
-sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp, std::vector<std::uint8_t>& jpeg);
+/// Points into `jpeg`, which must outlive the message (DDS only reads it).
+sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp,
+                                                  const std::vector<std::uint8_t>& jpeg);
 /// An ImageMessage without a pose (looked up at its stamp); refused:
 /// "bad_stamp", "unsupported_format", "too_large".
 Decoded<ImageMessage> decodeImage(const sensor_msgs_msg_dds__CompressedImage_& message,

@@ -207,8 +207,7 @@ void RobotNode::publishState(const RobotState& state) {
 }
 
 void RobotNode::publishImage(const Capture& capture) {
-  std::vector<std::uint8_t> bytes = capture.jpeg;  // the C struct points into it
-  images_out_.write(encodeImage(wire(toSeconds(capture.state.stamp)), bytes));
+  images_out_.write(encodeImage(wire(toSeconds(capture.state.stamp)), capture.jpeg));
   ++images_published_;
 }
 
