@@ -14,6 +14,8 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <future>
 #include <memory>
 #include <optional>
@@ -164,10 +166,15 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::strin
 // described in are handed to it: the others' importers were not fuzzed, and
 // the PLY one loops for ever on some damaged files (found by the mesh fuzz
 // target on Debian's Assimp 5.2).
-void checkMeshFormat(const std::filesystem::path& path) {
+std::string lowerExtension(const std::filesystem::path& path) {
   std::string extension = path.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension;
+}
+
+void checkMeshFormat(const std::filesystem::path& path) {
+  const std::string extension = lowerExtension(path);
   for (const char* accepted : {".stl", ".obj", ".dae", ".gltf", ".glb"}) {
     if (extension == accepted) return;
   }
@@ -207,9 +214,35 @@ std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& pa
   return import;
 }
 
-}  // namespace
+// Assimp tells a binary STL from an ASCII one by `count * 50 + 84 == size`
+// in 32-bit arithmetic, so a declared count that wraps round to the file's
+// size passes for binary. Such a count is refused here, in 64 bits, with both
+// numbers; and a true binary STL's count is held to the triangle budget
+// before Assimp reads and post-processes every triangle. The count is read
+// as Assimp reads it (little-endian, the hosts spir runs on).
+void checkBinaryStl(const std::filesystem::path& path, std::uintmax_t size,
+                    std::size_t max_triangles) {
+  std::ifstream in(path, std::ios::binary);
+  char header[84];
+  if (size < sizeof header || !in.read(header, sizeof header)) return;  // not binary to Assimp
+  std::uint32_t count = 0;
+  std::memcpy(&count, header + 80, sizeof count);
+  const std::uint64_t declared = 84 + 50ull * count;
+  if (static_cast<std::uint32_t>(declared) != static_cast<std::uint32_t>(size)) return;
+  const std::string what = path.string();
+  if (declared != size) {
+    throw MeshError(what + ": the binary STL header declares " + std::to_string(count) +
+                    " triangles (" + std::to_string(declared) + " bytes) in a file of " +
+                    std::to_string(size) + " bytes");
+  }
+  if (count > max_triangles) {
+    throw MeshError(what + ": " + std::to_string(count) + " triangles, beyond the budget of " +
+                    std::to_string(max_triangles));
+  }
+}
 
-TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+// What can be refused before Assimp reads a byte.
+void checkBeforeImport(const std::filesystem::path& path, const MeshLoadOptions& options) {
   const std::string what = path.string();
   if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
   if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
@@ -218,79 +251,101 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
   if (!(options.max_seconds > 0.0 && options.max_seconds <= 86400.0)) {
     throw MeshError(what + ": max_seconds must lie in (0, 86400]");
   }
-  if (std::filesystem::file_size(path) > options.max_bytes) {
+  const std::uintmax_t size = std::filesystem::file_size(path);
+  if (size > options.max_bytes) {
     throw MeshError(what + ": larger than the mesh budget of " + std::to_string(options.max_bytes) +
                     " bytes");
   }
   checkMeshFormat(path);
-  const std::shared_ptr<const Import> import = importWithDeadline(path, options.max_seconds);
-  const aiScene* scene = import->scene;
+  if (lowerExtension(path) == ".stl") checkBinaryStl(path, size, options.max_triangles);
+}
+
+void checkImported(const std::filesystem::path& path, const Import& import,
+                   std::size_t max_triangles) {
+  const aiScene* scene = import.scene;
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
-    throw MeshError(what + ": cannot read mesh: " + import->importer.GetErrorString());
+    throw MeshError(path.string() + ": cannot read mesh: " + import.importer.GetErrorString());
   }
   std::size_t triangles = 0;
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) triangles += scene->mMeshes[i]->mNumFaces;
-  if (triangles > options.max_triangles) {
-    throw MeshError(what + ": " + std::to_string(triangles) + " triangles, beyond the budget of " +
-                    std::to_string(options.max_triangles));
+  if (triangles > max_triangles) {
+    throw MeshError(path.string() + ": " + std::to_string(triangles) +
+                    " triangles, beyond the budget of " + std::to_string(max_triangles));
   }
+}
+
+// One material: its diffuse or base colour, or its base-colour texture.
+Material readMaterial(const aiScene* scene, const aiMaterial* source,
+                      const std::filesystem::path& directory, std::vector<cv::Mat>& textures) {
+  Material material;
+  aiColor4D colour;
+  if (source->Get(AI_MATKEY_BASE_COLOR, colour) == AI_SUCCESS ||
+      source->Get(AI_MATKEY_COLOR_DIFFUSE, colour) == AI_SUCCESS) {
+    material.diffuse = srgbToLinear(Eigen::Vector3f(colour.r, colour.g, colour.b));
+  }
+  aiString texture;
+  aiString name;
+  source->Get(AI_MATKEY_NAME, name);
+  if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
+      source->GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
+    cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory);
+    if (!image.empty()) {
+      material.texture = static_cast<int>(textures.size());
+      textures.push_back(image);
+      material.diffuse = Eigen::Vector3f::Ones();  // the texture carries the colour
+    }
+  }
+  return material;
+}
+
+// One Assimp mesh's vertices (scaled; texture coordinates when any mesh has
+// them) and triangles, appended to `mesh`.
+void appendMesh(const aiMesh* source, float scale, bool any_uvs, TriangleMesh& mesh) {
+  const int base = static_cast<int>(mesh.positions.size());
+  for (unsigned v = 0; v < source->mNumVertices; ++v) {
+    const aiVector3D& p = source->mVertices[v];
+    mesh.positions.emplace_back(p.x * scale, p.y * scale, p.z * scale);
+    if (any_uvs) {
+      mesh.uvs.push_back(
+          source->HasTextureCoords(0)
+              ? Eigen::Vector2f(source->mTextureCoords[0][v].x, source->mTextureCoords[0][v].y)
+              : Eigen::Vector2f::Zero());
+    }
+  }
+  const std::uint32_t material =
+      source->mMaterialIndex < mesh.materials.size() ? source->mMaterialIndex : 0;
+  for (unsigned f = 0; f < source->mNumFaces; ++f) {
+    const aiFace& face = source->mFaces[f];
+    if (face.mNumIndices != 3) continue;
+    mesh.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
+                                base + static_cast<int>(face.mIndices[1]),
+                                base + static_cast<int>(face.mIndices[2]));
+    mesh.material_ids.push_back(material);
+  }
+}
+
+}  // namespace
+
+TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+  checkBeforeImport(path, options);
+  const std::shared_ptr<const Import> import = importWithDeadline(path, options.max_seconds);
+  checkImported(path, *import, options.max_triangles);
+  const aiScene* scene = import->scene;
 
   TriangleMesh mesh;
-  const std::filesystem::path directory = path.parent_path();
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
-    const aiMaterial* source = scene->mMaterials[i];
-    Material material;
-    aiColor4D colour;
-    if (source->Get(AI_MATKEY_BASE_COLOR, colour) == AI_SUCCESS ||
-        source->Get(AI_MATKEY_COLOR_DIFFUSE, colour) == AI_SUCCESS) {
-      material.diffuse = srgbToLinear(Eigen::Vector3f(colour.r, colour.g, colour.b));
-    }
-    aiString texture;
-    aiString name;
-    source->Get(AI_MATKEY_NAME, name);
-    if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
-        source->GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
-      cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory);
-      if (!image.empty()) {
-        material.texture = static_cast<int>(mesh.textures.size());
-        mesh.textures.push_back(image);
-        material.diffuse = Eigen::Vector3f::Ones();  // the texture carries the colour
-      }
-    }
-    mesh.materials.push_back(material);
+    mesh.materials.push_back(
+        readMaterial(scene, scene->mMaterials[i], path.parent_path(), mesh.textures));
   }
   if (mesh.materials.empty()) mesh.materials.push_back({});
-
-  const float scale = static_cast<float>(options.unit_scale);
   bool any_uvs = false;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m)
     any_uvs |= scene->mMeshes[m]->HasTextureCoords(0);
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh* source = scene->mMeshes[m];
-    if (!(source->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-    const int base = static_cast<int>(mesh.positions.size());
-    for (unsigned v = 0; v < source->mNumVertices; ++v) {
-      const aiVector3D& p = source->mVertices[v];
-      mesh.positions.emplace_back(p.x * scale, p.y * scale, p.z * scale);
-      if (any_uvs) {
-        mesh.uvs.push_back(
-            source->HasTextureCoords(0)
-                ? Eigen::Vector2f(source->mTextureCoords[0][v].x, source->mTextureCoords[0][v].y)
-                : Eigen::Vector2f::Zero());
-      }
-    }
-    const std::uint32_t material =
-        source->mMaterialIndex < mesh.materials.size() ? source->mMaterialIndex : 0;
-    for (unsigned f = 0; f < source->mNumFaces; ++f) {
-      const aiFace& face = source->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      mesh.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
-                                  base + static_cast<int>(face.mIndices[1]),
-                                  base + static_cast<int>(face.mIndices[2]));
-      mesh.material_ids.push_back(material);
-    }
+    if (!(scene->mMeshes[m]->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    appendMesh(scene->mMeshes[m], static_cast<float>(options.unit_scale), any_uvs, mesh);
   }
-  mesh.validate(what);
+  mesh.validate(path.string());
   return mesh;
 }
 

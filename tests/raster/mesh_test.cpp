@@ -315,6 +315,45 @@ TEST(Mesh, BudgetsBoundFileSizeAndTriangles) {
             std::string::npos);
 }
 
+// A binary STL: 80-byte header, the declared triangle count, 50 bytes a
+// triangle (normal, three vertices, attribute).
+std::string binaryStl(int triangles, std::uint32_t declared) {
+  std::string bytes(80, ' ');
+  bytes.append(reinterpret_cast<const char*>(&declared), 4);
+  for (int t = 0; t < triangles; ++t) {
+    const float values[12] = {0, 0, 1, float(t), 0, 0, float(t) + 1, 0, 0, float(t), 1, 0};
+    bytes.append(reinterpret_cast<const char*>(values), sizeof values);
+    bytes.append(2, '\0');
+  }
+  return bytes;
+}
+
+// A binary STL's declared count is checked in 64 bits before Assimp sees the
+// file: Assimp compares `count * 50 + 84` with the size in 32 bits to tell
+// binary from ASCII, and 2^31 + 2 triangles in a 184-byte file pass that
+// comparison. A count over the budget is refused before the import.
+TEST(Mesh, ABinaryStlsDeclaredCountIsCheckedBeforeTheImport) {
+  const auto good = writeFile("two.stl", binaryStl(2, 2));
+  EXPECT_EQ(loadMesh(good).triangleCount(), 2u);
+  const std::uint32_t wraps = (1u << 31) + 2;
+  ASSERT_EQ(static_cast<std::uint32_t>(84 + 50u * wraps), 184u);  // what Assimp computes
+  const auto lying = writeFile("lying.stl", binaryStl(2, wraps));
+  EXPECT_EQ(errorOf([&] { loadMesh(lying); }),
+            lying.string() +
+                ": the binary STL header declares 2147483650 triangles (107374182584 bytes) in a "
+                "file of 184 bytes");
+  MeshLoadOptions tight;
+  tight.max_triangles = 1;
+  EXPECT_EQ(errorOf([&] { loadMesh(good, tight); }),
+            good.string() + ": 2 triangles, beyond the budget of 1");
+  // An ASCII STL is not taken for binary.
+  EXPECT_EQ(loadMesh(writeFile("ascii.stl",
+                               "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+                               "vertex 2 0 0\nvertex 0 3 0\nendloop\nendfacet\nendsolid t\n"))
+                .triangleCount(),
+            1u);
+}
+
 TEST(RobotModel, DefaultUgvHasFourWheelsAndSteersOnlyTheFront) {
   const RobotModel model = defaultRobotModel();
   int wheels = 0;
