@@ -233,53 +233,45 @@ bool MeshPlacement::isIdentity() const {
          robot_T_mesh.matrix() == Pose3::Identity().matrix();
 }
 
-RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
-                                       const std::filesystem::path& base_dir) {
-  const Field root{source, parseYaml(yaml_text, source), ""};
-  RobotDescription robot;
-  robot.name = root.child("name").text();
+namespace {
 
-  const Field body = root.child("body");
+Kinematics parseKinematics(const Field& kinematics) {
+  Kinematics k;
+  const std::string type = kinematics.child("type").text();
+  if (type == "ackermann") {
+    k.type = DriveType::kAckermann;
+    k.wheelbase = kinematics.child("wheelbase").positive();
+    k.max_steering = kinematics.child("max_steering").positive();
+    if (k.max_steering >= M_PI / 2) kinematics.child("max_steering").fail("must be below pi/2 rad");
+  } else if (type == "skid_steer") {
+    k.type = DriveType::kSkidSteer;
+    k.wheelbase = kinematics.has("wheelbase") ? kinematics.child("wheelbase").positive() : 0.0;
+    k.max_steering = 0.0;
+  } else {
+    kinematics.child("type").fail("expected 'ackermann' or 'skid_steer', got '" + type + "'");
+  }
+  k.track = kinematics.child("track").positive();
+  return k;
+}
+
+Eigen::AlignedBox3d parseBody(const Field& body) {
   const Eigen::Vector3d min = body.child("min").vector3();
   const Eigen::Vector3d max = body.child("max").vector3();
   if (!(max.array() > min.array()).all()) body.fail("max must exceed min on every axis");
   if (!(max.z() > 0.0)) body.child("max").fail("the body top (z) must be above the ground");
-  robot.body = Eigen::AlignedBox3d(min, max);
+  return Eigen::AlignedBox3d(min, max);
+}
 
-  const Field kinematics = root.child("kinematics");
-  const std::string type = kinematics.child("type").text();
-  if (type == "ackermann") {
-    robot.kinematics.type = DriveType::kAckermann;
-    robot.kinematics.wheelbase = kinematics.child("wheelbase").positive();
-    robot.kinematics.max_steering = kinematics.child("max_steering").positive();
-    if (robot.kinematics.max_steering >= M_PI / 2) {
-      kinematics.child("max_steering").fail("must be below pi/2 rad");
-    }
-  } else if (type == "skid_steer") {
-    robot.kinematics.type = DriveType::kSkidSteer;
-    robot.kinematics.wheelbase =
-        kinematics.has("wheelbase") ? kinematics.child("wheelbase").positive() : 0.0;
-    robot.kinematics.max_steering = 0.0;
-  } else {
-    kinematics.child("type").fail("expected 'ackermann' or 'skid_steer', got '" + type + "'");
-  }
-  robot.kinematics.track = kinematics.child("track").positive();
-  robot.wheel_radius = root.child("wheel_radius").positive();
-  if (root.has("dynamics")) robot.dynamics = parseDynamics(root.child("dynamics"));
-
-  const Field mount = root.child("camera_mount");
-  robot.robot_T_camera =
-      poseFromXyzRpy(mount.child("xyz").vector3(), mount.child("rpy").vector3()) * bodyToOptical();
-
+// camera_info, mesh and urdf: files named relative to the description.
+void parseFiles(const Field& root, const std::filesystem::path& base_dir, RobotDescription& robot) {
   const auto resolvePath = [&](std::filesystem::path path) {
     if (path.is_relative()) path = base_dir / path;
     return path.lexically_normal();
   };
   const auto resolve = [&](const std::string& key) { return resolvePath(root.child(key).text()); };
   if (root.has("camera_info")) {
-    const std::filesystem::path path = resolve("camera_info");
     try {
-      robot.camera = loadCameraInfo(path);
+      robot.camera = loadCameraInfo(resolve("camera_info"));
     } catch (const ConfigError& e) {
       root.child("camera_info").fail(e.what());
     }
@@ -296,6 +288,23 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
     }
   }
   if (root.has("urdf")) robot.urdf = resolve("urdf");
+}
+
+}  // namespace
+
+RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
+                                       const std::filesystem::path& base_dir) {
+  const Field root{source, parseYaml(yaml_text, source), ""};
+  RobotDescription robot;
+  robot.name = root.child("name").text();
+  robot.body = parseBody(root.child("body"));
+  robot.kinematics = parseKinematics(root.child("kinematics"));
+  robot.wheel_radius = root.child("wheel_radius").positive();
+  if (root.has("dynamics")) robot.dynamics = parseDynamics(root.child("dynamics"));
+  const Field mount = root.child("camera_mount");
+  robot.robot_T_camera =
+      poseFromXyzRpy(mount.child("xyz").vector3(), mount.child("rpy").vector3()) * bodyToOptical();
+  parseFiles(root, base_dir, robot);
   return robot;
 }
 
@@ -303,67 +312,88 @@ RobotDescription loadRobotDescription(const std::filesystem::path& path) {
   return parseRobotDescription(readConfigFile(path), path.string(), path.parent_path());
 }
 
+namespace {
+
+// Writes robot.yaml's keys, each block a flow map, in parseRobotDescription's
+// terms.
+class DescriptionWriter {
+ public:
+  DescriptionWriter() { out_.SetDoublePrecision(15); }
+
+  void vector(const char* key, const Eigen::Vector3d& v) {
+    out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y()
+         << v.z() << YAML::EndSeq;
+  }
+  template <typename T>
+  void value(const char* key, const T& v) {
+    out_ << YAML::Key << key << YAML::Value << v;
+  }
+  void beginBlock(const char* key) {
+    out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
+  }
+  void endBlock() { out_ << YAML::EndMap; }
+
+  void kinematics(const Kinematics& k) {
+    beginBlock("kinematics");
+    value("type", k.type == DriveType::kAckermann ? "ackermann" : "skid_steer");
+    if (k.wheelbase > 0.0) value("wheelbase", k.wheelbase);
+    value("track", k.track);
+    if (k.type == DriveType::kAckermann) value("max_steering", k.max_steering);
+    endBlock();
+  }
+  void dynamics(const Dynamics& d) {
+    beginBlock("dynamics");
+    value("speed_time_constant", d.speed_time_constant);
+    value("max_acceleration", d.max_acceleration);
+    value("max_steering_rate", d.max_steering_rate);
+    value("control_period", d.control_period);
+    endBlock();
+  }
+  void mesh(const std::filesystem::path& file, const MeshPlacement& m) {
+    if (m.isIdentity()) {
+      value("mesh", file.string());
+      return;
+    }
+    beginBlock("mesh");
+    value("file", file.string());
+    value("up", m.up == UpAxis::kY ? "y" : "z");
+    vector("scale", m.scale);
+    vector("xyz", m.robot_T_mesh.translation());
+    vector("rpy", rpyOf(m.robot_T_mesh.linear()));
+    endBlock();
+  }
+
+  YAML::Emitter& out() { return out_; }
+
+ private:
+  YAML::Emitter out_;
+};
+
+}  // namespace
+
 std::string toRobotDescriptionYaml(const RobotDescription& robot,
                                    const std::filesystem::path& camera_info) {
-  YAML::Emitter out;
-  out.SetDoublePrecision(15);
-  const auto vec = [&out](const Eigen::Vector3d& v) {
-    out << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
-  };
-  out << YAML::BeginMap;
-  out << YAML::Key << "name" << YAML::Value << robot.name;
-  out << YAML::Key << "body" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "min" << YAML::Value;
-  vec(robot.body.min());
-  out << YAML::Key << "max" << YAML::Value;
-  vec(robot.body.max());
-  out << YAML::EndMap;
-  const Kinematics& k = robot.kinematics;
-  out << YAML::Key << "kinematics" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "type" << YAML::Value
-      << (k.type == DriveType::kAckermann ? "ackermann" : "skid_steer");
-  if (k.wheelbase > 0.0) out << YAML::Key << "wheelbase" << YAML::Value << k.wheelbase;
-  out << YAML::Key << "track" << YAML::Value << k.track;
-  if (k.type == DriveType::kAckermann) {
-    out << YAML::Key << "max_steering" << YAML::Value << k.max_steering;
-  }
-  out << YAML::EndMap;
-  out << YAML::Key << "wheel_radius" << YAML::Value << robot.wheel_radius;
-  const Dynamics& d = robot.dynamics;
-  out << YAML::Key << "dynamics" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "speed_time_constant" << YAML::Value << d.speed_time_constant;
-  out << YAML::Key << "max_acceleration" << YAML::Value << d.max_acceleration;
-  out << YAML::Key << "max_steering_rate" << YAML::Value << d.max_steering_rate;
-  out << YAML::Key << "control_period" << YAML::Value << d.control_period;
-  out << YAML::EndMap;
+  DescriptionWriter w;
+  w.out() << YAML::BeginMap;
+  w.value("name", robot.name);
+  w.beginBlock("body");
+  w.vector("min", robot.body.min());
+  w.vector("max", robot.body.max());
+  w.endBlock();
+  w.kinematics(robot.kinematics);
+  w.value("wheel_radius", robot.wheel_radius);
+  w.dynamics(robot.dynamics);
   // The mount as the camera body frame in R (the optical frame is implied).
   const Pose3 robot_T_body = robot.robot_T_camera * bodyToOptical().inverse();
-  out << YAML::Key << "camera_mount" << YAML::Value << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "xyz" << YAML::Value;
-  vec(robot_T_body.translation());
-  out << YAML::Key << "rpy" << YAML::Value;
-  vec(rpyOf(robot_T_body.linear()));
-  out << YAML::EndMap;
-  if (!camera_info.empty())
-    out << YAML::Key << "camera_info" << YAML::Value << camera_info.string();
-  if (!robot.mesh.empty() && robot.mesh_placement.isIdentity()) {
-    out << YAML::Key << "mesh" << YAML::Value << robot.mesh.string();
-  } else if (!robot.mesh.empty()) {
-    const MeshPlacement& m = robot.mesh_placement;
-    out << YAML::Key << "mesh" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    out << YAML::Key << "file" << YAML::Value << robot.mesh.string();
-    out << YAML::Key << "up" << YAML::Value << (m.up == UpAxis::kY ? "y" : "z");
-    out << YAML::Key << "scale" << YAML::Value;
-    vec(m.scale);
-    out << YAML::Key << "xyz" << YAML::Value;
-    vec(m.robot_T_mesh.translation());
-    out << YAML::Key << "rpy" << YAML::Value;
-    vec(rpyOf(m.robot_T_mesh.linear()));
-    out << YAML::EndMap;
-  }
-  if (!robot.urdf.empty()) out << YAML::Key << "urdf" << YAML::Value << robot.urdf.string();
-  out << YAML::EndMap;
-  return std::string(out.c_str()) + "\n";
+  w.beginBlock("camera_mount");
+  w.vector("xyz", robot_T_body.translation());
+  w.vector("rpy", rpyOf(robot_T_body.linear()));
+  w.endBlock();
+  if (!camera_info.empty()) w.value("camera_info", camera_info.string());
+  if (!robot.mesh.empty()) w.mesh(robot.mesh, robot.mesh_placement);
+  if (!robot.urdf.empty()) w.value("urdf", robot.urdf.string());
+  w.out() << YAML::EndMap;
+  return std::string(w.out().c_str()) + "\n";
 }
 
 }  // namespace spir
