@@ -16,7 +16,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <random>
 
 namespace {
 
@@ -43,20 +42,9 @@ std::vector<std::uint8_t> cameraFrame(int index, const spir::CameraModel& camera
   return spir::encodeJpeg(image, 50);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const double duration = argc > 1 ? std::atof(argv[1]) : 20.0;
-  if (!(duration > 0.0)) {
-    std::fprintf(stderr, "usage: spir_ingest [seconds > 0]\n");
-    return 2;
-  }
-  const spir::RobotDescription robot = spir::defaultRobotDescription();
-  const spir::CameraModel camera = spir::CameraModel::fromVerticalFov(640, 480, 60.0 * M_PI / 180);
-
-  // Step 1: the pose stream. Every 97th sample arrives with a NaN, every 50th
-  // twice, and every 13th one 0.3 s late (out of order).
-  spir::PoseHistory poses(spir::PoseHistory::Options{spir::Seconds(30.0)});
+// Step 1: the pose stream. Every 97th sample arrives with a NaN, every 50th
+// twice, and every 13th one 0.3 s late (out of order).
+void feedPoses(double duration, spir::PoseHistory& poses) {
   std::vector<spir::RobotState> late;
   for (int i = 0; i <= static_cast<int>(duration * 50); ++i) {
     spir::RobotState s = truth(i * 0.02);
@@ -73,17 +61,16 @@ int main(int argc, char** argv) {
     }
   }
   for (const auto& l : late) poses.insert(l);
+}
 
-  // Step 2: the images. The capture pose is looked up in the history at the
-  // capture stamp. Every 17th is cut short in transit, every 23rd is a PNG by
-  // mistake, and the store keeps at most 64 records.
-  spir::RecordStore::Options options;
-  options.max_records = 64;
-  spir::RecordStore store(options);
-  std::mt19937 rng(1);
+// Step 2: the images. The capture pose is looked up in the history at the
+// capture stamp. Every 17th is cut short in transit and every 23rd is a PNG
+// by mistake.
+void feedImages(double duration, const spir::CameraModel& camera, const spir::Pose3& mount,
+                const spir::PoseHistory& poses, spir::RecordStore& store) {
   for (int i = 0; i < static_cast<int>(duration * 10); ++i) {
-    spir::ImageMessage message{spir::robotTime(i * 0.1), cameraFrame(i, camera), camera,
-                               robot.robot_T_camera, std::nullopt};
+    spir::ImageMessage message{spir::robotTime(i * 0.1), cameraFrame(i, camera), camera, mount,
+                               std::nullopt};
     if (i % 17 == 16) message.jpeg.resize(message.jpeg.size() * 2 / 3);
     if (i % 23 == 22) message.jpeg = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     const auto result = store.insert(std::move(message), &poses);
@@ -93,8 +80,10 @@ int main(int argc, char** argv) {
     // Step 3: pin what would be on screen (here simply the newest record).
     if (result.ok() && i % 20 == 0) store.setOnScreen(result.id);
   }
+}
 
-  // Step 4: what each kept and refused.
+// Step 4: what each kept and refused.
+void printCounts(const spir::PoseHistory& poses, const spir::RecordStore& store) {
   std::printf("\npose history: %zu samples kept, %llu refused\n", poses.size(),
               static_cast<unsigned long long>(poses.rejected()));
   for (auto outcome : {spir::StateInsert::kDuplicate, spir::StateInsert::kNonFinitePose,
@@ -111,14 +100,38 @@ int main(int argc, char** argv) {
     std::printf("  %-45s %llu\n", spir::toString(outcome),
                 static_cast<unsigned long long>(store.count(outcome)));
   }
+}
 
-  // Step 5: the records are geometry, checked against the ground truth.
+// Step 5: the records are geometry: the worst capture position against the
+// ground truth, in m.
+double worstCaptureError(const spir::RecordStore& store) {
   double worst = 0.0;
   for (const spir::RecordPtr& record : store.snapshot()) {
     const double t = spir::toSeconds(record->stamp);
     worst = std::max(
         worst, (record->world_T_robot.translation() - truth(t).world_T_robot.translation()).norm());
   }
+  return worst;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double duration = argc > 1 ? std::atof(argv[1]) : 20.0;
+  if (!(duration > 0.0)) {
+    std::fprintf(stderr, "usage: spir_ingest [seconds > 0]\n");
+    return 2;
+  }
+  const spir::RobotDescription robot = spir::defaultRobotDescription();
+  const spir::CameraModel camera = spir::CameraModel::fromVerticalFov(640, 480, 60.0 * M_PI / 180);
+  spir::PoseHistory poses(spir::PoseHistory::Options{spir::Seconds(30.0)});
+  feedPoses(duration, poses);
+  spir::RecordStore::Options options;
+  options.max_records = 64;  // the store keeps at most 64 records
+  spir::RecordStore store(options);
+  feedImages(duration, camera, robot.robot_T_camera, poses, store);
+  printCounts(poses, store);
+  const double worst = worstCaptureError(store);
   std::printf("capture poses vs ground truth: worst error %.2e m over %zu records\n", worst,
               store.size());
   if (const auto on_screen = store.onScreen()) {

@@ -14,11 +14,16 @@
 #include <cstdio>
 #include <fstream>
 
-int main(int argc, char** argv) {
-  CLI::App app{"spir_soak: the engine under faults for a long run; memory must stay flat"};
-  spir::samples::SoakOptions o;
+namespace {
+
+struct Arguments {
+  spir::samples::SoakOptions soak;
   std::string out;
   std::string link;
+};
+
+void addOptions(CLI::App& app, Arguments& a) {
+  spir::samples::SoakOptions& o = a.soak;
   app.add_option("--duration", o.duration, "s of robot time to drive, (0, 1e7]")
       ->capture_default_str();
   app.add_option("--wall", o.wall_limit, "stop after this many s of wall time (0: none)");
@@ -32,57 +37,79 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--sample-every", o.sample_every, "s of robot time between samples")
       ->capture_default_str();
-  app.add_option("--link", link,
+  app.add_option("--link", a.link,
                  "a link scenario YAML instead of the soak's own (docs/link-faults.md)")
       ->check(CLI::ExistingFile);
-  app.add_option("--out", out, "CSV of the samples");
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--out", a.out, "CSV of the samples");
+}
 
+// Each sample as a CSV row (when --out is given) and a progress line.
+class SampleWriter {
+ public:
+  explicit SampleWriter(const std::string& out) {
+    if (out.empty()) return;
+    csv_.open(out);
+    csv_ << "robot_s,wall_s,rss_mib,frames,window_p99_ms,records,record_bytes,cache_bytes,poses,"
+            "rejected\n";
+  }
+
+  void operator()(const spir::samples::SoakSample& s) {
+    if (csv_.is_open()) {
+      csv_ << s.robot_s << ',' << s.wall_s << ',' << s.rss_mib << ',' << s.frames << ','
+           << s.window_p99_ms << ',' << s.records << ',' << s.record_bytes << ',' << s.cache_bytes
+           << ',' << s.poses << ',' << s.rejected << '\n';
+    }
+    std::fprintf(stderr,
+                 "spir_soak: %8.0f s robot, %6.0f s wall, RSS %7.1f MiB, %zu records, p99 %.2f "
+                 "ms\r",
+                 s.robot_s, s.wall_s, s.rss_mib, s.records, s.window_p99_ms);
+  }
+
+ private:
+  std::ofstream csv_;
+};
+
+// The report, and the exit code: 0 when memory stayed flat after warm-up.
+int report(const spir::samples::SoakReport& r, const spir::samples::SoakOptions& o) {
+  std::printf("spir_soak: %.0f s of robot time in %.0f s (%.1fx real time), %llu frames at %dx%d\n",
+              r.robot_s, r.wall_s, r.robot_s / r.wall_s, static_cast<unsigned long long>(r.frames),
+              o.width, o.height);
+  std::printf("spir_soak: frame ms p50 %.2f p99 %.2f max %.2f\n", r.p50_ms, r.p99_ms, r.max_ms);
+  std::printf(
+      "spir_soak: rejected %llu images, %llu states, %llu commands; %llu clock jumps followed\n",
+      static_cast<unsigned long long>(r.images_rejected),
+      static_cast<unsigned long long>(r.states_rejected),
+      static_cast<unsigned long long>(r.commands_rejected),
+      static_cast<unsigned long long>(r.clock_jumps));
+  if (r.samples.empty() || r.rss_warm_mib == 0.0) {
+    std::printf(
+        "spir_soak: FAIL: the record store never filled (%zu of %zu records); run longer "
+        "or lower --max-records\n",
+        r.samples.empty() ? std::size_t{0} : r.samples.back().records, o.max_records);
+    return 1;
+  }
+  std::printf(
+      "spir_soak: RSS at start %.1f MiB, after warm-up (%.0f s) %.1f MiB, at end %.1f MiB: %s\n",
+      r.samples.front().rss_mib, r.samples[r.warm_sample].robot_s, r.rss_warm_mib, r.rss_end_mib,
+      r.flat ? "flat" : "GROWING");
+  std::printf("spir_soak: %s\n", r.flat ? "PASS" : "FAIL: memory grew after warm-up");
+  return r.flat ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spir_soak: the engine under faults for a long run; memory must stay flat"};
+  Arguments a;
+  addOptions(app, a);
+  CLI11_PARSE(app, argc, argv);
   try {
-    if (!link.empty()) o.link = spir::loadLinkScenario(link);
-    std::ofstream csv;
-    if (!out.empty()) {
-      csv.open(out);
-      csv << "robot_s,wall_s,rss_mib,frames,window_p99_ms,records,record_bytes,cache_bytes,poses,"
-             "rejected\n";
-    }
-    const auto on_sample = [&](const spir::samples::SoakSample& s) {
-      if (csv.is_open()) {
-        csv << s.robot_s << ',' << s.wall_s << ',' << s.rss_mib << ',' << s.frames << ','
-            << s.window_p99_ms << ',' << s.records << ',' << s.record_bytes << ',' << s.cache_bytes
-            << ',' << s.poses << ',' << s.rejected << '\n';
-      }
-      std::fprintf(
-          stderr,
-          "spir_soak: %8.0f s robot, %6.0f s wall, RSS %7.1f MiB, %zu records, p99 %.2f ms\r",
-          s.robot_s, s.wall_s, s.rss_mib, s.records, s.window_p99_ms);
-    };
-    const spir::samples::SoakReport r = spir::samples::runSoak(o, on_sample);
+    if (!a.link.empty()) a.soak.link = spir::loadLinkScenario(a.link);
+    SampleWriter writer(a.out);
+    const spir::samples::SoakReport r = spir::samples::runSoak(
+        a.soak, [&writer](const spir::samples::SoakSample& s) { writer(s); });
     std::fprintf(stderr, "\n");
-    std::printf(
-        "spir_soak: %.0f s of robot time in %.0f s (%.1fx real time), %llu frames at %dx%d\n",
-        r.robot_s, r.wall_s, r.robot_s / r.wall_s, static_cast<unsigned long long>(r.frames),
-        o.width, o.height);
-    std::printf("spir_soak: frame ms p50 %.2f p99 %.2f max %.2f\n", r.p50_ms, r.p99_ms, r.max_ms);
-    std::printf(
-        "spir_soak: rejected %llu images, %llu states, %llu commands; %llu clock jumps followed\n",
-        static_cast<unsigned long long>(r.images_rejected),
-        static_cast<unsigned long long>(r.states_rejected),
-        static_cast<unsigned long long>(r.commands_rejected),
-        static_cast<unsigned long long>(r.clock_jumps));
-    if (r.samples.empty() || r.rss_warm_mib == 0.0) {
-      std::printf(
-          "spir_soak: FAIL: the record store never filled (%zu of %zu records); run longer "
-          "or lower --max-records\n",
-          r.samples.empty() ? std::size_t{0} : r.samples.back().records, o.max_records);
-      return 1;
-    }
-    std::printf(
-        "spir_soak: RSS at start %.1f MiB, after warm-up (%.0f s) %.1f MiB, at end %.1f MiB: %s\n",
-        r.samples.front().rss_mib, r.samples[r.warm_sample].robot_s, r.rss_warm_mib, r.rss_end_mib,
-        r.flat ? "flat" : "GROWING");
-    std::printf("spir_soak: %s\n", r.flat ? "PASS" : "FAIL: memory grew after warm-up");
-    return r.flat ? 0 : 1;
+    return report(r, a.soak);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_soak: %s\n", e.what());
     return 2;
