@@ -272,6 +272,28 @@ RobotState Engine::predictNow(const EngineView& view, const RobotState& latest, 
   return p.state;
 }
 
+namespace {
+
+// plan(): the record's past camera sees the robot at its drawn pose (and the
+// ghost at the received one); the zoom, where the robot's origin falls, and
+// whether the ghost is far enough off to draw.
+void placeRobot(const RobotDescription& robot, const ViewSettings& view,
+                const PastImageRecord& record, FrameWork& work) {
+  FrameInfo& info = work.info;
+  const Pose3 camera_T_world = info.world_T_camera.inverse();
+  work.camera_T_robot = camera_T_world * work.drawn.world_T_robot;
+  work.camera_T_ghost = camera_T_world * work.latest.world_T_robot;
+  info.zoom = computeZoom(record.camera, work.camera_T_robot, robot.body, robot.height(), view.zoom,
+                          work.width(), work.height());
+  info.origin_px = info.zoom->output.project(work.camera_T_robot.translation());
+  const GhostSettings& ghost = view.ghost;
+  const Pose3 offset = work.latest.world_T_robot.inverse() * work.drawn.world_T_robot;
+  info.ghost_drawn = ghost.enabled && (offset.translation().head<2>().norm() > ghost.min_offset ||
+                                       std::abs(yawOf(offset)) > ghost.min_turn);
+}
+
+}  // namespace
+
 void Engine::plan(StationTime now, FrameWork& work) {
   work.started = std::chrono::steady_clock::now();
   work.info = FrameInfo{};
@@ -317,32 +339,23 @@ void Engine::plan(StationTime now, FrameWork& work) {
   info.selection = selection.kind;
   work.command = view.settings.prediction.mode == PredictionMode::kCommands ? commands_.newest()
                                                                             : std::nullopt;
+  placeRobot(settings_.robot, view.settings, record, work);
+  fillHud(now, robot_now, selection, work);
+}
 
-  // The past camera sees the robot at its current pose.
-  const Pose3 camera_T_world = info.world_T_camera.inverse();
-  work.camera_T_robot = camera_T_world * work.drawn.world_T_robot;
-  work.camera_T_ghost = camera_T_world * latest->world_T_robot;
-  const RobotDescription& robot = settings_.robot;
-  const int W = work.width();
-  const int H = work.height();
-  info.zoom = computeZoom(record.camera, work.camera_T_robot, robot.body, robot.height(),
-                          view.settings.zoom, W, H);
-  info.origin_px = info.zoom->output.project(work.camera_T_robot.translation());
-  const GhostSettings& ghost = view.settings.ghost;
-  const Pose3 offset = latest->world_T_robot.inverse() * work.drawn.world_T_robot;
-  info.ghost_drawn = ghost.enabled && (offset.translation().head<2>().norm() > ghost.min_offset ||
-                                       std::abs(yawOf(offset)) > ghost.min_turn);
-
+void Engine::fillHud(StationTime now, RobotTime robot_now, const Selection& selection,
+                     FrameWork& work) {
+  FrameInfo& info = work.info;
   HudInfo& hud = work.hud;
   // Field by field, not `hud = HudInfo{}`: the label's string keeps its
   // buffer from frame to frame instead of reallocating it.
-  hud.background_age = (robot_now - record.stamp).count();
-  hud.pose_age = (robot_now - latest->stamp).count();
+  hud.background_age = (robot_now - work.record->stamp).count();
+  hud.pose_age = (robot_now - work.latest.stamp).count();
   const RecordPtr newest = records_.newest();
   hud.newest_image_age = newest ? (robot_now - newest->stamp).count() : 0.0;
   if (newest) info.newest_image_stamp = newest->stamp;
   hud.zoom = info.zoom->s;
-  hud.link.assign(view.settings.link_label);
+  hud.link.assign(work.view->settings.link_label);
   hud.fallback = selection.fallback();
   hud.predicted = info.prediction != PredictionMode::kOff;
   hud.prediction_horizon = info.horizon.count();

@@ -104,68 +104,87 @@ RecordStore::InsertResult RecordStore::finish(InsertResult result) {
   return result;
 }
 
-RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHistory* poses) {
-  // Cheap checks first, then the decode, all outside the lock.
-  if (!isFinite(message.stamp)) return finish({RecordInsert::kNonFiniteStamp, 0, {}});
-  if (message.jpeg.size() > options_.max_bytes) return finish({RecordInsert::kTooLarge, 0, {}});
-  // One image stamped 1e9 s would stay the newest, and the background, for good.
-  if (const std::optional<RobotTime> limit = poses ? poses->aheadLimit() : std::nullopt;
-      limit && message.stamp > *limit) {
-    return finish({RecordInsert::kFarFuture, 0, {}});
-  }
-  if (const PoseDefect d = checkPose(message.robot_T_camera); d != PoseDefect::kNone) {
-    return finish({fromPose(d), 0, std::string("camera mount: ") + toString(d)});
-  }
-  Pose3 world_T_robot;
-  if (message.world_T_robot) {
-    if (const PoseDefect d = checkPose(*message.world_T_robot); d != PoseDefect::kNone) {
-      return finish({fromPose(d), 0, std::string("world_T_robot: ") + toString(d)});
-    }
-    world_T_robot = *message.world_T_robot;
-  } else {
-    const StateQuery query = poses ? poses->at(message.stamp) : StateQuery{StateLookup::kEmpty, {}};
-    if (!query.ok()) {
-      return finish({RecordInsert::kNoPose, 0,
-                     std::string("no pose at the capture stamp: ") + toString(query.status)});
-    }
-    world_T_robot = query.state.world_T_robot;
-  }
-  JpegDecodeResult decoded = decodeJpeg(message.jpeg, options_.jpeg);
+namespace {
+
+// The image against its camera model: the decoded size must be the model's.
+std::optional<RecordStore::InsertResult> checkDecoded(const ImageMessage& message,
+                                                      const JpegDecodeResult& decoded) {
   if (!decoded.ok()) {
     std::string detail = toString(decoded.error);
     if (!decoded.detail.empty()) detail += ": " + decoded.detail;
-    return finish({fromJpeg(decoded.error), 0, detail});
+    return RecordStore::InsertResult{fromJpeg(decoded.error), 0, detail};
   }
   if (message.camera.width() != decoded.header.width ||
       message.camera.height() != decoded.header.height) {
-    return finish({RecordInsert::kCameraSizeMismatch, 0,
-                   "camera " + std::to_string(message.camera.width()) + "x" +
-                       std::to_string(message.camera.height()) + ", image " +
-                       std::to_string(decoded.header.width) + "x" +
-                       std::to_string(decoded.header.height)});
+    return RecordStore::InsertResult{RecordInsert::kCameraSizeMismatch, 0,
+                                     "camera " + std::to_string(message.camera.width()) + "x" +
+                                         std::to_string(message.camera.height()) + ", image " +
+                                         std::to_string(decoded.header.width) + "x" +
+                                         std::to_string(decoded.header.height)};
   }
+  return std::nullopt;
+}
 
-  std::unique_lock lock(mutex_);
+}  // namespace
+
+std::optional<RecordStore::InsertResult> RecordStore::checkMessage(const ImageMessage& message,
+                                                                   const PoseHistory* poses,
+                                                                   Pose3& world_T_robot) const {
+  if (!isFinite(message.stamp)) return InsertResult{RecordInsert::kNonFiniteStamp, 0, {}};
+  if (message.jpeg.size() > options_.max_bytes) return InsertResult{RecordInsert::kTooLarge, 0, {}};
+  // One image stamped 1e9 s would stay the newest, and the background, for good.
+  if (const std::optional<RobotTime> limit = poses ? poses->aheadLimit() : std::nullopt;
+      limit && message.stamp > *limit) {
+    return InsertResult{RecordInsert::kFarFuture, 0, {}};
+  }
+  if (const PoseDefect d = checkPose(message.robot_T_camera); d != PoseDefect::kNone) {
+    return InsertResult{fromPose(d), 0, std::string("camera mount: ") + toString(d)};
+  }
+  if (message.world_T_robot) {
+    if (const PoseDefect d = checkPose(*message.world_T_robot); d != PoseDefect::kNone) {
+      return InsertResult{fromPose(d), 0, std::string("world_T_robot: ") + toString(d)};
+    }
+    world_T_robot = *message.world_T_robot;
+    return std::nullopt;
+  }
+  const StateQuery query = poses ? poses->at(message.stamp) : StateQuery{StateLookup::kEmpty, {}};
+  if (!query.ok()) {
+    return InsertResult{RecordInsert::kNoPose, 0,
+                        std::string("no pose at the capture stamp: ") + toString(query.status)};
+  }
+  world_T_robot = query.state.world_T_robot;
+  return std::nullopt;
+}
+
+std::optional<RecordInsert> RecordStore::refusalLocked(const ImageMessage& message) const {
   if (auto it = by_stamp_.find(message.stamp); it != by_stamp_.end()) {
-    const bool same = it->second->jpeg == message.jpeg;
-    return finish({same ? RecordInsert::kDuplicate : RecordInsert::kConflict, 0, {}});
+    return it->second->jpeg == message.jpeg ? RecordInsert::kDuplicate : RecordInsert::kConflict;
   }
   // Dry run of the eviction, oldest first, with the new record in its place:
   // if the new record itself would be the first to go, refuse it and keep all.
-  {
-    Usage usage = usageLocked();
-    usage.records += 1;
-    usage.bytes += message.jpeg.size();
-    for (auto it = by_stamp_.begin(); overBudget(usage); ++it) {
-      if (it == by_stamp_.end() || message.stamp < it->first) {
-        return finish({RecordInsert::kOlderThanStore, 0, {}});
-      }
-      if (it->second->id == on_screen_) continue;
-      usage.records -= 1;
-      usage.bytes -= it->second->bytes();
-    }
+  Usage usage = usageLocked();
+  usage.records += 1;
+  usage.bytes += message.jpeg.size();
+  for (auto it = by_stamp_.begin(); overBudget(usage); ++it) {
+    if (it == by_stamp_.end() || message.stamp < it->first) return RecordInsert::kOlderThanStore;
+    if (it->second->id == on_screen_) continue;
+    usage.records -= 1;
+    usage.bytes -= it->second->bytes();
   }
+  return std::nullopt;
+}
 
+RecordStore::InsertResult RecordStore::insert(ImageMessage message, const PoseHistory* poses) {
+  // Cheap checks first, then the decode, all outside the lock.
+  Pose3 world_T_robot;
+  if (auto refused = checkMessage(message, poses, world_T_robot)) return finish(*refused);
+  JpegDecodeResult decoded = decodeJpeg(message.jpeg, options_.jpeg);
+  if (auto refused = checkDecoded(message, decoded)) return finish(*refused);
+
+  std::unique_lock lock(mutex_);
+  if (const std::optional<RecordInsert> refused = refusalLocked(message)) {
+    return finish({*refused, 0, {}});
+  }
   auto record = std::make_shared<PastImageRecord>(
       PastImageRecord{next_id_++, message.stamp, std::move(message.jpeg), decoded.header,
                       message.camera, message.robot_T_camera, world_T_robot});

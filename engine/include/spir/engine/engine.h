@@ -206,6 +206,8 @@ class Engine {
   // plan(): the drawn state at robot time `robot_now` (prediction).
   RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now,
                         const ClockOffset& clock);
+  void fillHud(StationTime now, RobotTime robot_now, const Selection& selection,
+               FrameWork& work);                                       // plan()
   void noticeFarFuture(StationTime now, HudInfo& hud);                 // plan()
   void drawGuideLines(FrameWork& work) const;                          // finish()
   static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()

@@ -162,6 +162,12 @@ class RecordStore {
 
  private:
   InsertResult finish(InsertResult result);
+  // insert(): the refusals before the decode (setting the capture pose when
+  // there is none), and those under the lock (a stamp already held, or a
+  // record that would be the first evicted).
+  std::optional<InsertResult> checkMessage(const ImageMessage& message, const PoseHistory* poses,
+                                           Pose3& world_T_robot) const;
+  std::optional<RecordInsert> refusalLocked(const ImageMessage& message) const;
   struct Usage {
     std::size_t records;
     std::size_t bytes;
