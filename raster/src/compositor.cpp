@@ -87,6 +87,67 @@ void Compositor::resample(const cv::Mat& background, const PixelRect& crop, cv::
   detail::resampleBilinear(background, crop, settings_.border, out);
 }
 
+namespace {
+
+// The columns [begin, end) that row y can hold a layer pixel in: the robot's
+// bounds and the lines' span on that row (or their bounds), within `region`.
+struct Columns {
+  int begin;
+  int end;
+};
+
+Columns layerColumns(int y, const cv::Rect& region, const cv::Rect& robot_bounds,
+                     const LineLayer* lines, bool line_spans) {
+  Columns c{region.x + region.width, region.x};
+  if (y >= robot_bounds.y && y < robot_bounds.y + robot_bounds.height) {
+    c = {robot_bounds.x, robot_bounds.x + robot_bounds.width};
+  }
+  if (line_spans) {
+    c.begin = std::min(c.begin, lines->span_begin[static_cast<std::size_t>(y)]);
+    c.end = std::max(c.end, lines->span_end[static_cast<std::size_t>(y)]);
+  } else if (lines && y >= lines->bounds.y && y < lines->bounds.y + lines->bounds.height) {
+    c.begin = std::min(c.begin, lines->bounds.x);
+    c.end = std::max(c.end, lines->bounds.x + lines->bounds.width);
+  }
+  return {std::max(c.begin, region.x), std::min(c.end, region.x + region.width)};
+}
+
+// One row's layers, in depth order, over the row's pixels.
+void overlayRow(int y, Columns columns, const RobotLayer* robot, const LineLayer* lines,
+                cv::Mat& out) {
+  cv::Vec3b* pixel = out.ptr<cv::Vec3b>(y);
+  const float* ra = robot ? robot->alpha.ptr<float>(y) : nullptr;
+  const float* rd = robot ? robot->depth.ptr<float>(y) : nullptr;
+  const cv::Vec3b* rc = robot ? robot->colour.ptr<cv::Vec3b>(y) : nullptr;
+  const float* la = lines ? lines->alpha.ptr<float>(y) : nullptr;
+  const float* ld = lines ? lines->depth.ptr<float>(y) : nullptr;
+  const cv::Vec3b* lc = lines ? lines->colour.ptr<cv::Vec3b>(y) : nullptr;
+  for (int x = columns.begin; x < columns.end; ++x) {
+    const float robot_alpha = ra ? ra[x] : 0.0f;
+    const float line_alpha = la ? la[x] : 0.0f;
+    if (line_alpha <= 0.0f) {
+      // The common cases: nothing here, or only the robot; an opaque robot
+      // pixel is its colour (what over() gives at alpha 1).
+      if (robot_alpha >= 1.0f) {
+        pixel[x] = rc[x];
+      } else if (robot_alpha > 0.0f) {
+        pixel[x] = over(rc[x], robot_alpha, pixel[x]);
+      }
+      continue;
+    }
+    cv::Vec3b c = pixel[x];
+    if (robot_alpha > 0.0f && ld[x] < rd[x]) {
+      c = over(lc[x], line_alpha, over(rc[x], robot_alpha, c));  // line in front
+    } else {
+      c = over(lc[x], line_alpha, c);
+      if (robot_alpha > 0.0f) c = over(rc[x], robot_alpha, c);
+    }
+    pixel[x] = c;
+  }
+}
+
+}  // namespace
+
 void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const HudText* hud,
                          cv::Mat& out) const {
   if (out.empty() || out.type() != CV_8UC3) {
@@ -105,52 +166,7 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
                           lines->span_end.size() == static_cast<std::size_t>(size.height);
   const cv::Rect robot_bounds = robot ? robot->bounds : cv::Rect();
   for (int y = region.y; y < region.y + region.height; ++y) {
-    // The columns this row can hold a layer pixel in: the robot's bounds and
-    // the lines' span (or their bounds).
-    int x_begin = region.x + region.width;
-    int x_end = region.x;
-    if (y >= robot_bounds.y && y < robot_bounds.y + robot_bounds.height) {
-      x_begin = robot_bounds.x;
-      x_end = robot_bounds.x + robot_bounds.width;
-    }
-    if (line_spans) {
-      x_begin = std::min(x_begin, lines->span_begin[static_cast<std::size_t>(y)]);
-      x_end = std::max(x_end, lines->span_end[static_cast<std::size_t>(y)]);
-    } else if (lines && y >= lines->bounds.y && y < lines->bounds.y + lines->bounds.height) {
-      x_begin = std::min(x_begin, lines->bounds.x);
-      x_end = std::max(x_end, lines->bounds.x + lines->bounds.width);
-    }
-    x_begin = std::max(x_begin, region.x);
-    x_end = std::min(x_end, region.x + region.width);
-    cv::Vec3b* pixel = out.ptr<cv::Vec3b>(y);
-    const float* ra = robot ? robot->alpha.ptr<float>(y) : nullptr;
-    const float* rd = robot ? robot->depth.ptr<float>(y) : nullptr;
-    const cv::Vec3b* rc = robot ? robot->colour.ptr<cv::Vec3b>(y) : nullptr;
-    const float* la = lines ? lines->alpha.ptr<float>(y) : nullptr;
-    const float* ld = lines ? lines->depth.ptr<float>(y) : nullptr;
-    const cv::Vec3b* lc = lines ? lines->colour.ptr<cv::Vec3b>(y) : nullptr;
-    for (int x = x_begin; x < x_end; ++x) {
-      const float robot_alpha = ra ? ra[x] : 0.0f;
-      const float line_alpha = la ? la[x] : 0.0f;
-      if (line_alpha <= 0.0f) {
-        // The common cases: nothing here, or only the robot; an opaque robot
-        // pixel is its colour (what over() gives at alpha 1).
-        if (robot_alpha >= 1.0f) {
-          pixel[x] = rc[x];
-        } else if (robot_alpha > 0.0f) {
-          pixel[x] = over(rc[x], robot_alpha, pixel[x]);
-        }
-        continue;
-      }
-      cv::Vec3b c = pixel[x];
-      if (line_alpha > 0.0f && robot_alpha > 0.0f && ld[x] < rd[x]) {
-        c = over(lc[x], line_alpha, over(rc[x], robot_alpha, c));  // line in front
-      } else {
-        if (line_alpha > 0.0f) c = over(lc[x], line_alpha, c);
-        if (robot_alpha > 0.0f) c = over(rc[x], robot_alpha, c);
-      }
-      pixel[x] = c;
-    }
+    overlayRow(y, layerColumns(y, region, robot_bounds, lines, line_spans), robot, lines, out);
   }
   if (hud && settings_.show_hud) paintHud(*hud, out);
 }
