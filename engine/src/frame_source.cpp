@@ -7,7 +7,9 @@
 #include <cmath>
 #include <condition_variable>
 #include <deque>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 namespace spir {
 
@@ -195,66 +197,96 @@ void FrameSource::runTbb(std::uint64_t limit) {
                                          [this](Token* t) { deliver(*t); }));
 }
 
+namespace {
+
+// runThreads()'s bounded queue of frames between its two threads: at most
+// `capacity` in flight, from push() until the consumer's release().
+template <typename T>
+class Handoff {
+ public:
+  explicit Handoff(std::size_t capacity) : capacity_(capacity) {}
+
+  void waitForRoom() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return in_flight_ < capacity_; });
+  }
+  void push(T* item) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++in_flight_;
+    ready_.push_back(item);
+    changed_.notify_all();
+  }
+  /// The next item; null once closed and drained.
+  T* pop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return !ready_.empty() || closed_; });
+    if (ready_.empty()) return nullptr;
+    T* item = ready_.front();
+    ready_.pop_front();
+    return item;
+  }
+  void release() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    --in_flight_;
+    changed_.notify_all();
+  }
+  void close() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+    changed_.notify_all();
+  }
+  /// The consumer has failed: what waits is dropped and the producer freed.
+  void abandon() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    in_flight_ = 0;
+    ready_.clear();
+    changed_.notify_all();
+  }
+
+ private:
+  const std::size_t capacity_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<T*> ready_;
+  std::size_t in_flight_ = 0;
+  bool closed_ = false;
+};
+
+}  // namespace
+
 void FrameSource::runThreads(std::uint64_t limit) {
-  // Two stages on two threads, handing tokens over a bounded queue: snapshot,
-  // prepare and cast here; finish and the sink on the helper.
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::deque<Token*> ready;
-  std::size_t in_flight = 0;
-  bool done = false;
+  // Two stages on two threads: snapshot, prepare and cast here; finish and
+  // the sink on the helper.
+  Handoff<Token> handoff(settings_.max_live_frames);
   std::exception_ptr helper_error;
   std::thread helper([&] {
     try {
-      for (;;) {
-        Token* t = nullptr;
-        {
-          std::unique_lock<std::mutex> lock(mutex);
-          changed.wait(lock, [&] { return !ready.empty() || done; });
-          if (ready.empty()) return;
-          t = ready.front();
-          ready.pop_front();
-        }
+      while (Token* t = handoff.pop()) {
         engine_.finish(t->work);
         newest_finished_ = t->index + 1;
         deliver(*t);
-        std::lock_guard<std::mutex> lock(mutex);
-        --in_flight;
-        changed.notify_all();
+        handoff.release();
       }
     } catch (...) {
       helper_error = std::current_exception();
-      stop_ = true;
-      std::lock_guard<std::mutex> lock(mutex);
-      in_flight = 0;
-      ready.clear();
-      changed.notify_all();
+      stop_ = true;  // admit() starts no more frames
+      handoff.abandon();
     }
   });
   std::exception_ptr error;
   try {
     for (;;) {
-      {
-        std::unique_lock<std::mutex> lock(mutex);
-        changed.wait(lock, [&] { return in_flight < settings_.max_live_frames; });
-      }
+      handoff.waitForRoom();
       Token* t = admit(limit);
       if (!t) break;
       engine_.prepare(t->work);
       engine_.cast(t->work);
-      std::lock_guard<std::mutex> lock(mutex);
-      ++in_flight;
-      ready.push_back(t);
-      changed.notify_all();
+      handoff.push(t);
     }
   } catch (...) {
     error = std::current_exception();
   }
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    done = true;
-    changed.notify_all();
-  }
+  handoff.close();
   helper.join();
   if (error) std::rethrow_exception(error);
   if (helper_error) std::rethrow_exception(helper_error);
