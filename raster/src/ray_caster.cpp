@@ -53,6 +53,10 @@ struct RayCaster::Impl {
     }
   }
 
+  void createDevice();
+  void addMeshScene(const TriangleMesh& mesh);  // one BVH a mesh, built once
+  void buildTopScene();                         // an instance a part, over the mesh BVHs
+
   ~Impl() {
     for (RTCGeometry g : instances) rtcReleaseGeometry(g);
     if (top) rtcReleaseScene(top);
@@ -75,6 +79,59 @@ void setTransform(RTCGeometry instance, const Eigen::Isometry3d& t) {
 
 }  // namespace
 
+void RayCaster::Impl::createDevice() {
+#if defined(__SANITIZE_THREAD__)
+  // Embree's TBB workers take up work the creating thread set up, through the
+  // uninstrumented libtbb; under TSan Embree works on the calling thread (see
+  // parallel.h for spir's own loops).
+  device = rtcNewDevice("threads=1");
+#else
+  device = rtcNewDevice(nullptr);
+#endif
+  if (!device) {
+    throw RasterError("Embree: cannot create a device (error " +
+                      std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+  }
+  // Registered the moment the device exists, so no error goes unseen.
+  rtcSetDeviceErrorFunction(device, &Impl::onError, this);
+}
+
+void RayCaster::Impl::addMeshScene(const TriangleMesh& mesh) {
+  RTCScene scene = rtcNewScene(device);
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  std::vector<float>& v = vertices.emplace_back(mesh.positions.size() * 3 + 1, 0.0f);
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    for (int k = 0; k < 3; ++k) v[i * 3 + k] = mesh.positions[i][k];
+  }
+  std::vector<unsigned>& idx = indices.emplace_back(mesh.triangles.size() * 3 + 1, 0u);
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    for (int k = 0; k < 3; ++k) idx[i * 3 + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+  }
+  rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, v.data(), 0,
+                             3 * sizeof(float), mesh.positions.size());
+  rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, idx.data(), 0,
+                             3 * sizeof(unsigned), mesh.triangles.size());
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometryByID(scene, geometry, 0);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(scene);
+  mesh_scenes.push_back(scene);
+}
+
+void RayCaster::Impl::buildTopScene() {
+  top = rtcNewScene(device);
+  rtcSetSceneFlags(top, RTC_SCENE_FLAG_DYNAMIC);
+  rtcSetSceneBuildQuality(top, RTC_BUILD_QUALITY_LOW);
+  for (std::size_t p = 0; p < model.parts.size(); ++p) {
+    RTCGeometry instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(instance, mesh_scenes[model.parts[p].mesh]);
+    rtcSetGeometryTimeStepCount(instance, 1);
+    rtcAttachGeometryByID(top, instance, static_cast<unsigned>(p));
+    instances.push_back(instance);
+  }
+}
+
 RayCaster::RayCaster(RobotModel model) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.model = std::move(model);
@@ -82,56 +139,10 @@ RayCaster::RayCaster(RobotModel model) : impl_(std::make_unique<Impl>()) {
   for (std::size_t i = 0; i < m.model.meshes.size(); ++i) {
     m.model.meshes[i].validate(m.model.name + " mesh " + std::to_string(i));
   }
-
-#if defined(__SANITIZE_THREAD__)
-  // Embree's TBB workers take up work the creating thread set up, through the
-  // uninstrumented libtbb; under TSan Embree works on the calling thread (see
-  // parallel.h for spir's own loops).
-  m.device = rtcNewDevice("threads=1");
-#else
-  m.device = rtcNewDevice(nullptr);
-#endif
-  if (!m.device) {
-    throw RasterError("Embree: cannot create a device (error " +
-                      std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
-  }
-  // Registered the moment the device exists, so no error goes unseen.
-  rtcSetDeviceErrorFunction(m.device, &Impl::onError, &m);
-
-  for (const TriangleMesh& mesh : m.model.meshes) {
-    RTCScene scene = rtcNewScene(m.device);
-    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
-    RTCGeometry geometry = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    std::vector<float>& v = m.vertices.emplace_back(mesh.positions.size() * 3 + 1, 0.0f);
-    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-      for (int k = 0; k < 3; ++k) v[i * 3 + k] = mesh.positions[i][k];
-    }
-    std::vector<unsigned>& idx = m.indices.emplace_back(mesh.triangles.size() * 3 + 1, 0u);
-    for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
-      for (int k = 0; k < 3; ++k) idx[i * 3 + k] = static_cast<unsigned>(mesh.triangles[i][k]);
-    }
-    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, v.data(), 0,
-                               3 * sizeof(float), mesh.positions.size());
-    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, idx.data(), 0,
-                               3 * sizeof(unsigned), mesh.triangles.size());
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometryByID(scene, geometry, 0);
-    rtcReleaseGeometry(geometry);
-    rtcCommitScene(scene);
-    m.mesh_scenes.push_back(scene);
-  }
+  m.createDevice();
+  for (const TriangleMesh& mesh : m.model.meshes) m.addMeshScene(mesh);
   m.throwIfError("building the mesh BVHs");
-
-  m.top = rtcNewScene(m.device);
-  rtcSetSceneFlags(m.top, RTC_SCENE_FLAG_DYNAMIC);
-  rtcSetSceneBuildQuality(m.top, RTC_BUILD_QUALITY_LOW);
-  for (std::size_t p = 0; p < m.model.parts.size(); ++p) {
-    RTCGeometry instance = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_INSTANCE);
-    rtcSetGeometryInstancedScene(instance, m.mesh_scenes[m.model.parts[p].mesh]);
-    rtcSetGeometryTimeStepCount(instance, 1);
-    rtcAttachGeometryByID(m.top, instance, static_cast<unsigned>(p));
-    m.instances.push_back(instance);
-  }
+  m.buildTopScene();
   std::vector<Eigen::Isometry3d> rest;
   for (const RobotPart& part : m.model.parts) rest.push_back(part.robot_T_part);
   setPartTransforms(rest);
