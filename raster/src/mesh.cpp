@@ -2,6 +2,7 @@
 
 #include "spir/raster/colour.h"
 
+#include <assimp/BaseImporter.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -19,6 +20,7 @@
 #include <future>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -192,9 +194,29 @@ struct Import {
   const aiScene* scene = nullptr;
 };
 
+// Assimp picks the importers that claim the file's extension and, when they
+// all decline the file, tries every importer it has on the content. A
+// ".gltf" holding Collada reached the Collada importer that way (found by the
+// mesh fuzz target: a 288 MB allocation), so the importers that do not claim
+// the extension are taken out of this import's importer.
+void keepOnlyImportersFor(Assimp::Importer& importer, const std::string& extension) {
+  std::vector<Assimp::BaseImporter*> others;
+  for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) {
+    Assimp::BaseImporter* candidate = importer.GetImporter(i);
+    std::set<std::string> claimed;  // lower case, without the dot
+    candidate->GetExtensionList(claimed);
+    if (claimed.count(extension.substr(1)) == 0) others.push_back(candidate);
+  }
+  for (Assimp::BaseImporter* other : others) {
+    importer.UnregisterLoader(other);
+    delete other;  // unregistering hands the importer back to its caller
+  }
+}
+
 std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& path,
                                                  double seconds) {
   auto import = std::make_shared<Import>();
+  keepOnlyImportersFor(import->importer, lowerExtension(path));
   // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
   import->importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   import->importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,

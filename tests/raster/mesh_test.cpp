@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <map>
 
 namespace spir {
@@ -290,6 +291,24 @@ TEST(Mesh, AnImportThatDoesNotEndIsGivenUp) {
                      options)
                 .triangleCount(),
             1u);
+}
+
+// Found by the mesh fuzz target: Assimp tries all its importers on a file the
+// extension's importers decline, so a ".gltf" holding Collada reached the
+// Collada importer (and this file would have looped there until the
+// deadline). Only the extension's importers see the file.
+TEST(Mesh, OnlyTheExtensionsImportersReadTheFile) {
+  std::ifstream hang(std::string(SPIR_TEST_DATA_DIR) + "/collada_hang.dae", std::ios::binary);
+  const std::string collada((std::istreambuf_iterator<char>(hang)), {});
+  ASSERT_FALSE(collada.empty());
+  MeshLoadOptions options;
+  options.max_seconds = 20.0;
+  for (const char* name : {"collada.gltf", "collada.glb", "collada.obj", "collada.stl"}) {
+    const auto path = writeFile(name, collada);
+    const std::string error = errorOf([&] { loadMesh(path, options); });
+    EXPECT_EQ(error.find("did not finish"), std::string::npos) << error;
+    EXPECT_NE(error.find(path.string() + ": "), std::string::npos) << error;
+  }
 }
 
 TEST(Mesh, BudgetsBoundFileSizeAndTriangles) {
