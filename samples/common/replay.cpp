@@ -3,6 +3,7 @@
 #include <spir/log/log_player.h>
 
 #include "front_view.h"
+#include "paper_views.h"
 
 #include <spir/engine/jpeg.h>
 #include <spir/engine/link_model.h>
@@ -120,11 +121,7 @@ struct Condition {
   std::string name;
   std::string link;  // link preset
   bool front = false;
-  SelectionRule selection = SelectionRule::kInView;
-  ZoomMode zoom = ZoomMode::kRobotCentred;
-  bool lines = true;
-  PredictionMode prediction = PredictionMode::kOff;
-  bool ghost = false;
+  ViewSettings view;  // SPIR conditions (paper_views.h)
   std::string label;  // HUD
 };
 
@@ -137,18 +134,16 @@ Condition conditionFor(const std::string& name, const ReplayOptions& o) {
     c.label = "A front camera | link paper-front";
   } else if (name == "existing-spir") {
     c.link = "paper-spir";
-    c.selection = SelectionRule::kDistanceThreshold;
-    c.zoom = ZoomMode::kOff;
-    c.lines = false;
+    c.view = paperView(PaperView::kExistingSpir);
     c.label = "B existing SPIR | link paper-spir";
   } else if (name == "paper-spir" || name == "ideal" || name == "spir-predict") {
     const bool predict = name == "spir-predict";
     c.link = predict ? "paper-spir" : name;
-    c.selection = o.selection.value_or(SelectionRule::kInView);
-    c.zoom = o.zoom.value_or(ZoomMode::kRobotCentred);
-    c.prediction =
-        o.prediction.value_or(predict ? PredictionMode::kCommands : PredictionMode::kOff);
-    c.ghost = o.ghost.value_or(predict);
+    c.view = paperView(predict ? PaperView::kSpirPredict : PaperView::kSpir);
+    if (o.selection) c.view.selection = *o.selection;
+    if (o.zoom) c.view.zoom.mode = *o.zoom;
+    if (o.prediction) c.view.prediction.mode = *o.prediction;
+    if (o.ghost) c.view.ghost.enabled = *o.ghost;
     c.label = predict           ? "D SPIR + prediction | link paper-spir"
               : name == "ideal" ? "C SPIR | ideal link"
                                 : "C SPIR | link paper-spir";
@@ -207,13 +202,9 @@ class Run {
     if (!condition.front) {
       EngineSettings settings;
       settings.robot = robot;
-      settings.view.selection = condition.selection;
+      settings.view = condition.view;
       settings.view.distance_threshold = options.distance_threshold;
-      settings.view.zoom.mode = condition.zoom;
-      settings.view.guide_lines = condition.lines;
       settings.view.link_label = condition.label;
-      settings.view.prediction.mode = condition.prediction;
-      settings.view.ghost.enabled = condition.ghost;
       settings.clock = player_.link().clock;
       settings.uplink_delay = player_.link().command_delay;
       engine_ = std::make_unique<Engine>(settings, robotModelFor(robot));
@@ -348,7 +339,7 @@ class Run {
                      {"rejected", counts_.commands_rejected},
                      {"uplink_delay_s", player_.link().command_delay.count()},
                      {"in_log", log_.commands.size()}};
-    s["prediction"] = toString(condition_.prediction);
+    s["prediction"] = toString(condition_.view.prediction.mode);
     if (engine_) {
       s["truth_error"] = {{"frames", error_position_.size()},
                           {"position_m", stats(error_position_)},

@@ -6,6 +6,7 @@
 #include <course.h>
 #include <front_view.h>
 #include <joystick.h>
+#include <paper_views.h>
 #include <simulator.h>
 
 #include <spir/engine/pose.h>
@@ -23,20 +24,12 @@ namespace spir::live {
 namespace {
 
 ViewSettings viewFor(const std::string& preset) {
-  ViewSettings v;
-  v.selection = SelectionRule::kInView;
-  v.zoom.mode = ZoomMode::kRobotCentred;
-  if (preset == "existing-spir") {
-    v.selection = SelectionRule::kDistanceThreshold;
-    v.zoom.mode = ZoomMode::kOff;
-    v.guide_lines = false;
-  } else if (preset == "spir-predict") {
-    v.prediction.mode = PredictionMode::kCommands;
-    v.ghost.enabled = true;
-  } else if (preset != "paper-spir") {
+  const std::optional<samples::PaperView> which = samples::paperViewNamed(preset);
+  if (!which) {
     throw std::invalid_argument("--preset '" + preset +
                                 "': existing-spir, paper-spir or spir-predict");
   }
+  ViewSettings v = samples::paperView(*which);
   v.link_label = "live " + preset;
   return v;
 }

@@ -3,6 +3,7 @@
 #include <spir/log/log.h>
 #include "front_view.h"
 #include "in_flight.h"
+#include "paper_views.h"
 #include "plant.h"
 #include "simulator.h"
 
@@ -81,25 +82,12 @@ void checkSettings(const TrialSettings& s) {
 }  // namespace
 
 ViewSettings viewFor(Condition condition, const std::string& link) {
-  ViewSettings v;
+  const samples::PaperView view =
+      condition == Condition::kExisting  ? samples::PaperView::kExistingSpir
+      : condition == Condition::kPredict ? samples::PaperView::kSpirPredict
+                                         : samples::PaperView::kSpir;
+  ViewSettings v = samples::paperView(view);  // kFront: not drawn by the engine
   v.link_label = std::string(describe(condition)) + " | link " + link;
-  switch (condition) {
-    case Condition::kExisting:
-      v.selection = SelectionRule::kDistanceThreshold;
-      v.zoom.mode = ZoomMode::kOff;
-      v.guide_lines = false;
-      break;
-    case Condition::kPredict:
-      v.prediction.mode = PredictionMode::kCommands;
-      v.ghost.enabled = true;
-      [[fallthrough]];
-    case Condition::kSpir:
-    case Condition::kFront:  // not drawn by the engine
-      v.selection = SelectionRule::kInView;
-      v.zoom.mode = ZoomMode::kRobotCentred;
-      v.guide_lines = true;
-      break;
-  }
   return v;
 }
 
