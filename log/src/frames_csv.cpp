@@ -1,5 +1,7 @@
 #include "spir/log/frames_csv.h"
 
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <stdexcept>
@@ -97,6 +99,56 @@ void FramesCsvRow::set(std::string_view column, std::string value) {
 
 std::string FramesCsvRow::text() const {
   return join(fields_);
+}
+
+std::string framesCsvNumber(double value, int decimals) {
+  if (std::isnan(value)) return "";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return text;
+}
+
+void setFrameInfo(FramesCsvRow& row, const FrameInfo& info) {
+  const auto number = framesCsvNumber;
+  row.set("robot_px", std::to_string(info.robot_pixels));
+  row.set("stale", info.stale ? "1" : "0");
+  if (!info.has_background) return;
+  row.set("record_id", std::to_string(info.record_id));
+  row.set("record_stamp", number(toSeconds(info.record_stamp), 4));
+  row.set("pose_stamp", number(toSeconds(info.pose_stamp), 4));
+  const Eigen::Vector3d p = info.world_T_robot.translation();
+  row.set("robot_x", number(p.x(), 4));
+  row.set("robot_y", number(p.y(), 4));
+  row.set("robot_yaw", number(yawOf(info.world_T_robot), 5));
+  if (info.zoom) {
+    const Zoom& z = *info.zoom;
+    row.set("d", number(z.d, 4));
+    row.set("theta", number(z.theta, 6));
+    row.set("zoom", number(z.s, 4));
+    row.set("crop_x", number(z.crop.x, 3));
+    row.set("crop_y", number(z.crop.y, 3));
+    row.set("crop_w", number(z.crop.width, 3));
+    row.set("crop_h", number(z.crop.height, 3));
+  }
+  if (info.origin_px) {
+    row.set("origin_u", number(info.origin_px->x(), 3));
+    row.set("origin_v", number(info.origin_px->y(), 3));
+  }
+  if (info.robot_pixels > 0) {
+    const cv::Rect& b = info.robot_bbox;
+    row.set("bbox_u0", std::to_string(b.x));
+    row.set("bbox_v0", std::to_string(b.y));
+    row.set("bbox_u1", std::to_string(b.x + b.width - 1));
+    row.set("bbox_v1", std::to_string(b.y + b.height - 1));
+  }
+  row.set("prediction", toString(info.prediction));
+  row.set("horizon", number(info.horizon.count(), 4));
+  const Eigen::Vector3d received = info.received_world_T_robot.translation();
+  row.set("received_x", number(received.x(), 4));
+  row.set("received_y", number(received.y(), 4));
+  row.set("received_yaw", number(yawOf(info.received_world_T_robot), 5));
+  row.set("newest_image_stamp", number(toSeconds(info.newest_image_stamp), 4));
 }
 
 std::vector<FramesCsvRecord> readFramesCsv(const std::filesystem::path& file) {

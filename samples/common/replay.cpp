@@ -159,10 +159,9 @@ Condition conditionFor(const std::string& name, const ReplayOptions& o) {
   return c;
 }
 
+// Numbers as frames.csv and summary.json hold them.
 std::string num(double value, int decimals) {
-  char text[48];
-  std::snprintf(text, sizeof text, "%.*f", decimals, value);
-  return text;
+  return framesCsvNumber(value, decimals);
 }
 
 // p in [0, 1] of sorted values, nearest rank.
@@ -266,13 +265,11 @@ class Run {
         rf.image_id = imageIdAt(info.record_stamp);
         countShown(info.record_id, toSeconds(info.pose_stamp) - toSeconds(info.record_stamp));
         if (info.selection == SelectionKind::kFallback) ++fallbacks_;
+      }
+      setFrameInfo(row, info);
+      if (info.has_background) {
         writeSpirFields(info, rf.image_id, out.size(), row);
         writeTruthFields(info, clock().toRobot(now), row);
-      }
-      row.set("robot_px", std::to_string(info.robot_pixels));
-      row.set("stale", info.stale ? "1" : "0");
-      if (info.has_background) {
-        row.set("newest_image_stamp", num(toSeconds(info.newest_image_stamp), 4));
         stale_frames_ += info.stale ? 1 : 0;
       }
     } else {
@@ -385,43 +382,17 @@ class Run {
     age_sum_ += age;
   }
 
+  // After setFrameInfo: the record as the log's image id, and the drawn
+  // height when the robot lies wholly inside the frame.
   void writeSpirFields(const FrameInfo& info, const std::optional<std::uint64_t>& image_id,
                        cv::Size size, FramesCsvRow& row) {
-    const Zoom& z = *info.zoom;
-    const Eigen::Vector3d p = info.world_T_robot.translation();
-    const Eigen::Vector3d received = info.received_world_T_robot.translation();
     row.set("record_id", image_id ? std::to_string(*image_id) : "");
-    row.set("record_stamp", num(toSeconds(info.record_stamp), 4));
-    row.set("pose_stamp", num(toSeconds(info.pose_stamp), 4));
-    row.set("robot_x", num(p.x(), 4));
-    row.set("robot_y", num(p.y(), 4));
-    row.set("robot_yaw", num(yawOf(info.world_T_robot), 5));
-    row.set("d", num(z.d, 4));
-    row.set("theta", num(z.theta, 6));
-    row.set("zoom", num(z.s, 4));
-    row.set("crop_x", num(z.crop.x, 3));
-    row.set("crop_y", num(z.crop.y, 3));
-    row.set("crop_w", num(z.crop.width, 3));
-    row.set("crop_h", num(z.crop.height, 3));
-    if (info.origin_px) {
-      row.set("origin_u", num(info.origin_px->x(), 3));
-      row.set("origin_v", num(info.origin_px->y(), 3));
-    }
     if (info.robot_pixels > 0) {
       const cv::Rect& b = info.robot_bbox;
-      row.set("bbox_u0", std::to_string(b.x));
-      row.set("bbox_v0", std::to_string(b.y));
-      row.set("bbox_u1", std::to_string(b.x + b.width - 1));
-      row.set("bbox_v1", std::to_string(b.y + b.height - 1));
       const bool inside =
           b.x > 0 && b.y > 0 && b.x + b.width < size.width && b.y + b.height < size.height;
       if (inside) heights_.add(b.height, info.record_id);
     }
-    row.set("prediction", toString(info.prediction));
-    row.set("horizon", num(info.horizon.count(), 4));
-    row.set("received_x", num(received.x(), 4));
-    row.set("received_y", num(received.y(), 4));
-    row.set("received_yaw", num(yawOf(info.received_world_T_robot), 5));
   }
 
   // The log's poses are the robot's true states (SPEC §9): what is drawn

@@ -34,10 +34,9 @@ ViewSettings viewFor(const std::string& preset) {
   return v;
 }
 
+// Numbers as frames.csv and summary.json hold them.
 std::string num(double value, int decimals) {
-  char text[48];
-  std::snprintf(text, sizeof text, "%.*f", decimals, value);
-  return text;
+  return framesCsvNumber(value, decimals);
 }
 
 nlohmann::json stats(std::vector<double> values) {
@@ -235,21 +234,7 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
     FramesCsvRow row;
     row.set("frame", std::to_string(frames_ - 1));
     row.set("t", num(toSeconds(info.t) - start_, 4));
-    if (info.has_background) {
-      row.set("record_id", std::to_string(info.record_id));
-      row.set("record_stamp", num(toSeconds(info.record_stamp), 4));
-      row.set("pose_stamp", num(toSeconds(info.pose_stamp), 4));
-      const Eigen::Vector3d p = info.world_T_robot.translation();
-      row.set("robot_x", num(p.x(), 4));
-      row.set("robot_y", num(p.y(), 4));
-      row.set("robot_yaw", num(yawOf(info.world_T_robot), 5));
-      if (info.zoom) row.set("zoom", num(info.zoom->s, 4));
-      row.set("robot_px", std::to_string(info.robot_pixels));
-      row.set("prediction", toString(info.prediction));
-      row.set("horizon", num(info.horizon.count(), 4));
-      row.set("newest_image_stamp", num(toSeconds(info.newest_image_stamp), 4));
-    }
-    row.set("stale", info.stale ? "1" : "0");
+    setFrameInfo(row, info);
     row.set("frame_ms", num(info.render_ms, 3));
     csv_ << row.text() << '\n';
   }

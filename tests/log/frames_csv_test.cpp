@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 namespace spir {
@@ -47,6 +48,62 @@ TEST(FramesCsv, RowsAreWrittenAndReadByColumnName) {
   // The header is the columns joined, first and last as documented.
   EXPECT_EQ(framesCsvHeader().rfind("frame,t,record_id,", 0), 0u);
   EXPECT_EQ(std::string(framesCsvColumns().back()), "frame_ms");
+}
+
+// A row written and read back, as column name -> field.
+FramesCsvRecord roundTrip(const FramesCsvRow& row, const std::string& name) {
+  const fs::path file = scratch(name);
+  std::ofstream(file) << framesCsvHeader() << '\n' << row.text() << '\n';
+  return readFramesCsv(file).at(0);
+}
+
+TEST(FramesCsv, AFramesInfoFillsItsColumns) {
+  FrameInfo waiting;
+  waiting.stale = true;
+  FramesCsvRow row;
+  setFrameInfo(row, waiting);
+  const FramesCsvRecord w = roundTrip(row, "waiting");
+  EXPECT_EQ(w.at("robot_px"), "0");
+  EXPECT_EQ(w.at("stale"), "1");
+  EXPECT_EQ(w.at("record_id"), "");
+  EXPECT_EQ(w.at("robot_x"), "");
+
+  FrameInfo info;
+  info.has_background = true;
+  info.record_id = 42;
+  info.record_stamp = robotTime(10.0);
+  info.pose_stamp = robotTime(11.5);
+  info.world_T_robot = planarPose(2.0, -3.0, 0.5);
+  info.received_world_T_robot = planarPose(1.5, -3.0, 0.25);
+  info.prediction = PredictionMode::kCommands;
+  info.horizon = Seconds(0.5);
+  info.origin_px = Eigen::Vector2d(320.25, 240.5);
+  info.robot_bbox = cv::Rect(100, 50, 20, 10);
+  info.robot_pixels = 150;
+  info.newest_image_stamp = robotTime(11.0);
+  FramesCsvRow full;
+  setFrameInfo(full, info);
+  const FramesCsvRecord f = roundTrip(full, "background");
+  EXPECT_EQ(f.at("record_id"), "42");
+  EXPECT_EQ(f.at("record_stamp"), "10.0000");
+  EXPECT_EQ(f.at("pose_stamp"), "11.5000");
+  EXPECT_EQ(f.at("robot_x"), "2.0000");
+  EXPECT_EQ(f.at("robot_y"), "-3.0000");
+  EXPECT_EQ(f.at("robot_yaw"), "0.50000");
+  EXPECT_EQ(f.at("received_x"), "1.5000");
+  EXPECT_EQ(f.at("received_yaw"), "0.25000");
+  EXPECT_EQ(f.at("prediction"), "commands");
+  EXPECT_EQ(f.at("horizon"), "0.5000");
+  EXPECT_EQ(f.at("origin_u"), "320.250");
+  EXPECT_EQ(f.at("bbox_u0"), "100");
+  EXPECT_EQ(f.at("bbox_v1"), "59");
+  EXPECT_EQ(f.at("robot_px"), "150");
+  EXPECT_EQ(f.at("stale"), "0");
+  EXPECT_EQ(f.at("newest_image_stamp"), "11.0000");
+  EXPECT_EQ(f.at("zoom"), "");   // no zoom in this FrameInfo
+  EXPECT_EQ(f.at("frame"), "");  // the caller's
+  EXPECT_EQ(framesCsvNumber(std::nan(""), 3), "");
+  EXPECT_EQ(framesCsvNumber(-HUGE_VAL, 3), "-inf");
 }
 
 TEST(FramesCsv, AWriterCannotNameAMissingColumnOrBreakTheFormat) {

@@ -14,6 +14,8 @@
 //
 // Plain values and free functions; no shared state.
 
+#include <spir/engine/engine.h>
+
 #include <filesystem>
 #include <map>
 #include <span>
@@ -42,6 +44,19 @@ class FramesCsvRow {
  private:
   std::vector<std::string> fields_;
 };
+
+/// `value` with `decimals` digits after the point, as frames.csv holds
+/// numbers; "" for NaN, "inf" / "-inf" for infinities.
+std::string framesCsvNumber(double value, int decimals);
+
+/// Sets the fields an engine frame's FrameInfo gives: robot_px and stale;
+/// with a background also record_id (the engine's record id), record_stamp,
+/// pose_stamp, the drawn pose (robot_x, robot_y, robot_yaw), the zoom (d,
+/// theta, zoom, crop_*), origin_u and origin_v, the robot's bounding box
+/// (bbox_*, when it was drawn), prediction, horizon, the received pose
+/// (received_*) and newest_image_stamp. frame, t, frame_ms and the truth
+/// are the caller's.
+void setFrameInfo(FramesCsvRow& row, const FrameInfo& info);
 
 /// A frames.csv row as column name -> field.
 using FramesCsvRecord = std::map<std::string, std::string, std::less<>>;
