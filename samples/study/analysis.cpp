@@ -1,5 +1,7 @@
 #include "analysis.h"
 
+#include <spir/log/frames_csv.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -122,11 +124,7 @@ std::string comparisonsMarkdown(const MeasureAnalysis& a) {
 }  // namespace
 
 std::string formatNumber(double v, int decimals) {
-  if (std::isnan(v)) return "";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, v);
-  return text;
+  return framesCsvNumber(v, decimals);  // one number format for every output
 }
 
 std::string formatP(double p) {
