@@ -175,10 +175,11 @@ std::string lowerExtension(const std::filesystem::path& path) {
   return extension;
 }
 
-void checkMeshFormat(const std::filesystem::path& path) {
-  const std::string extension = lowerExtension(path);
+// Returns the extension, in lower case.
+std::string checkMeshFormat(const std::filesystem::path& path) {
+  std::string extension = lowerExtension(path);
   for (const char* accepted : {".stl", ".obj", ".dae", ".gltf", ".glb"}) {
-    if (extension == accepted) return;
+    if (extension == accepted) return extension;
   }
   throw MeshError(path.string() + ": mesh format '" + extension +
                   "' is not accepted (use STL, OBJ, Collada or glTF)");
@@ -214,9 +215,9 @@ void keepOnlyImportersFor(Assimp::Importer& importer, const std::string& extensi
 }
 
 std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& path,
-                                                 double seconds) {
+                                                 const std::string& extension, double seconds) {
   auto import = std::make_shared<Import>();
-  keepOnlyImportersFor(import->importer, lowerExtension(path));
+  keepOnlyImportersFor(import->importer, extension);
   // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
   import->importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   import->importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
@@ -236,6 +237,14 @@ std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& pa
   return import;
 }
 
+void checkTriangleBudget(const std::filesystem::path& path, std::uint64_t triangles,
+                         std::size_t max_triangles) {
+  if (triangles > max_triangles) {
+    throw MeshError(path.string() + ": " + std::to_string(triangles) +
+                    " triangles, beyond the budget of " + std::to_string(max_triangles));
+  }
+}
+
 // Assimp tells a binary STL from an ASCII one by `count * 50 + 84 == size`
 // in 32-bit arithmetic, so a declared count that wraps round to the file's
 // size passes for binary. Such a count is refused here, in 64 bits, with both
@@ -251,20 +260,17 @@ void checkBinaryStl(const std::filesystem::path& path, std::uintmax_t size,
   std::memcpy(&count, header + 80, sizeof count);
   const std::uint64_t declared = 84 + 50ull * count;
   if (static_cast<std::uint32_t>(declared) != static_cast<std::uint32_t>(size)) return;
-  const std::string what = path.string();
   if (declared != size) {
-    throw MeshError(what + ": the binary STL header declares " + std::to_string(count) +
+    throw MeshError(path.string() + ": the binary STL header declares " + std::to_string(count) +
                     " triangles (" + std::to_string(declared) + " bytes) in a file of " +
                     std::to_string(size) + " bytes");
   }
-  if (count > max_triangles) {
-    throw MeshError(what + ": " + std::to_string(count) + " triangles, beyond the budget of " +
-                    std::to_string(max_triangles));
-  }
+  checkTriangleBudget(path, count, max_triangles);
 }
 
-// What can be refused before Assimp reads a byte.
-void checkBeforeImport(const std::filesystem::path& path, const MeshLoadOptions& options) {
+// What can be refused before Assimp reads a byte. Returns the extension, in
+// lower case.
+std::string checkBeforeImport(const std::filesystem::path& path, const MeshLoadOptions& options) {
   const std::string what = path.string();
   if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
   if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
@@ -278,8 +284,9 @@ void checkBeforeImport(const std::filesystem::path& path, const MeshLoadOptions&
     throw MeshError(what + ": larger than the mesh budget of " + std::to_string(options.max_bytes) +
                     " bytes");
   }
-  checkMeshFormat(path);
-  if (lowerExtension(path) == ".stl") checkBinaryStl(path, size, options.max_triangles);
+  std::string extension = checkMeshFormat(path);
+  if (extension == ".stl") checkBinaryStl(path, size, options.max_triangles);
+  return extension;
 }
 
 void checkImported(const std::filesystem::path& path, const Import& import,
@@ -288,12 +295,9 @@ void checkImported(const std::filesystem::path& path, const Import& import,
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
     throw MeshError(path.string() + ": cannot read mesh: " + import.importer.GetErrorString());
   }
-  std::size_t triangles = 0;
+  std::uint64_t triangles = 0;
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) triangles += scene->mMeshes[i]->mNumFaces;
-  if (triangles > max_triangles) {
-    throw MeshError(path.string() + ": " + std::to_string(triangles) +
-                    " triangles, beyond the budget of " + std::to_string(max_triangles));
-  }
+  checkTriangleBudget(path, triangles, max_triangles);
 }
 
 // One material: its diffuse or base colour, or its base-colour texture.
@@ -349,8 +353,9 @@ void appendMesh(const aiMesh* source, float scale, bool any_uvs, TriangleMesh& m
 }  // namespace
 
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
-  checkBeforeImport(path, options);
-  const std::shared_ptr<const Import> import = importWithDeadline(path, options.max_seconds);
+  const std::string extension = checkBeforeImport(path, options);
+  const std::shared_ptr<const Import> import =
+      importWithDeadline(path, extension, options.max_seconds);
   checkImported(path, *import, options.max_triangles);
   const aiScene* scene = import->scene;
 

@@ -268,7 +268,7 @@ class Run {
       }
       setFrameInfo(row, info);
       if (info.has_background) {
-        writeSpirFields(info, rf.image_id, out.size(), row);
+        writeImageIdAndHeight(info, rf.image_id, out.size(), row);
         writeTruthFields(info, clock().toRobot(now), row);
         stale_frames_ += info.stale ? 1 : 0;
       }
@@ -384,8 +384,8 @@ class Run {
 
   // After setFrameInfo: the record as the log's image id, and the drawn
   // height when the robot lies wholly inside the frame.
-  void writeSpirFields(const FrameInfo& info, const std::optional<std::uint64_t>& image_id,
-                       cv::Size size, FramesCsvRow& row) {
+  void writeImageIdAndHeight(const FrameInfo& info, const std::optional<std::uint64_t>& image_id,
+                             cv::Size size, FramesCsvRow& row) {
     row.set("record_id", image_id ? std::to_string(*image_id) : "");
     if (info.robot_pixels > 0) {
       const cv::Rect& b = info.robot_bbox;
