@@ -44,6 +44,7 @@ if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH OR SPIR_BUILD_FUZZERS)
   enable_testing()
 endif()
 
+add_subdirectory(util)
 add_subdirectory(raster)
 add_subdirectory(engine)
 add_subdirectory(log)
@@ -52,10 +53,13 @@ if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_BENCH OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZ
   # The samples' own dependencies (not the libraries'): command lines, JSON.
   find_package(CLI11 CONFIG REQUIRED)
   find_package(nlohmann_json 3 CONFIG REQUIRED)
-  add_subdirectory(samples/common)
+  # The samples' parts, each included as "<part>/<name>.h" from samples/.
+  add_subdirectory(samples/sim)
+  add_subdirectory(samples/replay)
 endif()
 if(SPIR_BUILD_SAMPLES OR SPIR_BUILD_TESTS OR SPIR_BUILD_FUZZERS)
   add_subdirectory(samples/study)
+  add_subdirectory(samples/input)
   add_subdirectory(samples/live)
 endif()
 if(SPIR_BUILD_SAMPLES)

@@ -18,7 +18,7 @@ endfunction()
 
 set(SPIR_BENCH_LIBS spir::engine opencv_imgproc)
 spir_add_benchmark(spir_engine_bench engine/ingest_bench.cpp engine/prediction_bench.cpp)
-set(SPIR_BENCH_LIBS spir::engine spir_sample_common)
+set(SPIR_BENCH_LIBS spir::engine spir_sample_replay)
 spir_add_benchmark(spir_selection_bench engine/selection_bench.cpp)
 
 set(SPIR_BENCH_LIBS spir::raster TBB::tbb)

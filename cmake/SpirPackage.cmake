@@ -1,17 +1,17 @@
 # Installs the libraries, their public headers and an exported CMake package so
 # that an outside project can `find_package(spir CONFIG REQUIRED)` and link
-# `spir::engine`, `spir::raster` and `spir::log`.
+# `spir::engine`, `spir::raster`, `spir::log` and the ground floor `spir::util`.
 include(CMakePackageConfigHelpers)
 
 set(SPIR_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/spir")
 
-install(TARGETS spir_raster spir_engine spir_log
+install(TARGETS spir_util spir_raster spir_engine spir_log
         EXPORT spirTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY raster/include/ engine/include/ log/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY util/include/ raster/include/ engine/include/ log/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 install(EXPORT spirTargets NAMESPACE spir:: DESTINATION ${SPIR_INSTALL_CMAKEDIR})
 configure_package_config_file(cmake/spirConfig.cmake.in

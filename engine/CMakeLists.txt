@@ -25,6 +25,6 @@ target_include_directories(spir_engine PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spir_engine
   PUBLIC spir::raster Eigen3::Eigen opencv_core Threads::Threads
-  PRIVATE yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc TBB::tbb)
+  PRIVATE $<BUILD_INTERFACE:spir_util_parallel> yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc TBB::tbb)
 target_compile_features(spir_engine PUBLIC cxx_std_20)
 spir_set_warnings(spir_engine)

@@ -6,7 +6,6 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(spir_raster
   src/camera.cpp
-  src/check.cpp
   src/colour.cpp
   src/compositor.cpp
   src/lines.cpp
@@ -14,7 +13,6 @@ add_library(spir_raster
   src/resample.cpp
   src/ray_caster.cpp
   src/robot_model.cpp
-  src/utf8.cpp
 )
 add_library(spir::raster ALIAS spir_raster)
 set_target_properties(spir_raster PROPERTIES EXPORT_NAME raster OUTPUT_NAME spir_raster)
@@ -22,7 +20,7 @@ target_include_directories(spir_raster PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spir_raster
-  PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE embree TBB::tbb assimp::assimp urdfdom::urdfdom_model opencv_imgproc opencv_imgcodecs)
+  PUBLIC spir::util Eigen3::Eigen opencv_core
+  PRIVATE $<BUILD_INTERFACE:spir_util_parallel> embree TBB::tbb assimp::assimp urdfdom::urdfdom_model opencv_imgproc opencv_imgcodecs)
 target_compile_features(spir_raster PUBLIC cxx_std_20)
 spir_set_warnings(spir_raster)

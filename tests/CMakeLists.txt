@@ -28,11 +28,19 @@ function(spir_add_test_suite name)
                                   ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endfunction()
 
+set(SPIR_TEST_LIBS spir::util)
+spir_add_test_suite(spir_util_tests
+  util/check_test.cpp
+  util/csv_test.cpp
+  util/file_test.cpp
+  util/format_test.cpp
+  util/percentile_test.cpp
+)
+
 set(SPIR_TEST_LIBS spir::raster)
 spir_add_test_suite(spir_raster_tests
   raster/camera_test.cpp
   raster/colour_test.cpp
-  raster/check_test.cpp
   raster/compositor_test.cpp
   raster/lines_test.cpp
   raster/mesh_test.cpp
@@ -73,7 +81,7 @@ spir_add_test_suite(spir_log_tests
 set(SPIR_SAMPLE_TEST_LOG ${CMAKE_CURRENT_BINARY_DIR}/sample_tests_log)
 add_executable(spir_sample_tests samples/kitti_test.cpp samples/plant_test.cpp
                                  samples/replay_test.cpp samples/paper_views_test.cpp)
-target_link_libraries(spir_sample_tests PRIVATE spir_test_support spir_sample_common)
+target_link_libraries(spir_sample_tests PRIVATE spir_test_support spir_sample_replay)
 target_compile_definitions(spir_sample_tests PRIVATE SPIR_SAMPLE_TEST_LOG="${SPIR_SAMPLE_TEST_LOG}"
   SPIR_FAULTS_DIR="${PROJECT_SOURCE_DIR}/samples/spir_replay/faults")
 spir_set_warnings(spir_sample_tests)
@@ -87,11 +95,11 @@ gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
 
 # The study harness: statistics against the paper's tables and known
 # results, protocols, lap measures, modelled operators, short studies.
-set(SPIR_TEST_LIBS spir_study_common)
+set(SPIR_TEST_LIBS spir_sample_study)
 spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp)
 find_package(SDL2 REQUIRED)
-set(SPIR_TEST_LIBS spir_study_input SDL2::SDL2)
-spir_add_test_suite(spir_study_input_tests study/controls_test.cpp)
+set(SPIR_TEST_LIBS spir_sample_input SDL2::SDL2)
+spir_add_test_suite(spir_sample_input_tests input/controls_test.cpp)
 if(SPIR_BUILD_SAMPLES)
   # The three programs end to end on a tiny modelled study, then the report
   # in headless Chromium (skipped, saying so, without Chromium).

@@ -4,7 +4,7 @@
 // The store holds laps of the samples' 253 m driving-school course recorded
 // at 10 Hz and 1 m/s, so a long mission crowds the same road many times over.
 
-#include "course.h"
+#include "sim/course.h"
 
 #include <spir/engine/config.h>
 #include <spir/engine/selection.h>

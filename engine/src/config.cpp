@@ -2,6 +2,9 @@
 
 #include "yaml_field.h"
 
+#include "spir/util/file.h"
+#include "spir/util/format.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -16,21 +19,11 @@ namespace {
 
 using detail::Field;
 using detail::parseYaml;
-using detail::readFileBounded;
-
-void writeFile(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  if (!out) throw ConfigError(path.string(), "", "cannot write file");
-}
 
 std::string joinNumbers(const std::vector<double>& values) {
-  std::ostringstream out;
-  out.precision(17);
-  out << "[";
-  for (std::size_t i = 0; i < values.size(); ++i) out << (i ? ", " : "") << values[i];
-  out << "]";
-  return out.str();
+  std::string out = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) out += (i ? ", " : "") + formatExact(values[i]);
+  return out + "]";
 }
 
 // distortion_model and distortion_coefficients: plumb_bob (up to 5
@@ -81,13 +74,12 @@ Distortion parseDistortion(const Field& root) {
 
 }  // namespace
 
-ConfigError::ConfigError(std::string source, std::string key, const std::string& problem)
-    : std::runtime_error(source + ": " + (key.empty() ? "" : key + ": ") + problem),
-      source_(std::move(source)),
-      key_(std::move(key)) {}
-
 std::string readConfigFile(const std::filesystem::path& path) {
-  return readFileBounded(path);
+  try {
+    return readBoundedFile(path, kMaxConfigBytes);
+  } catch (const InputError& e) {
+    throw ConfigError(e.source(), "", e.problem());
+  }
 }
 
 CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source) {
@@ -143,7 +135,7 @@ std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camer
 
 void saveCameraInfo(const std::filesystem::path& path, const CameraModel& camera,
                     const std::string& camera_name) {
-  writeFile(path, toCameraInfoYaml(camera, camera_name));
+  writeFileAtomically(path, toCameraInfoYaml(camera, camera_name));
 }
 
 RobotDescription defaultRobotDescription() {

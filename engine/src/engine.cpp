@@ -2,7 +2,9 @@
 
 #include "frame_work.h"
 
-#include <tbb/parallel_invoke.h>
+#include "spir/util/file.h"
+#include "spir/util/parallel.h"
+
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -20,9 +22,7 @@ namespace {
 // Every package://NAME/ the URDF names resolves to the folder above the
 // URDF's own (ROS's package layout: NAME/urdf/robot.urdf, NAME/meshes/...).
 UrdfOptions rosPackageLayout(const std::filesystem::path& urdf) {
-  std::ifstream in(urdf);
-  if (!in) throw MeshError(urdf.string() + ": cannot open the URDF");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = readUrdfText(urdf, UrdfOptions{}.max_bytes);
   UrdfOptions options;
   const std::filesystem::path package_root = urdf.parent_path().parent_path();
   const std::string marker = "package://";
@@ -68,13 +68,6 @@ void kinematicsFromWheels(const RobotModel& model, RobotDescription& robot) {
   if (radius > 0.0) robot.wheel_radius = radius;
 }
 
-std::string lowerExtension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
 }  // namespace
 
 RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base) {
@@ -89,7 +82,7 @@ RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescrip
   const RobotModel model = robotModelFor(robot);
   const Eigen::AlignedBox3d bounds = model.bounds();
   if (!(bounds.max().z() > 0.0)) {
-    throw MeshError(path.string() + ": the model lies below the ground (its top at z = " +
+    throw MeshError(path.string(), "the model lies below the ground (its top at z = " +
                     std::to_string(bounds.max().z()) + " m in R)");
   }
   robot.body = bounds;
@@ -232,12 +225,7 @@ FrameInfo Engine::renderFrame(StationTime now, cv::Mat& out) {
     const auto resample = [&] {
       compositor_.resample(*work.background, work.info.zoom->crop, work.bgr());
     };
-#if defined(__SANITIZE_THREAD__)
-    resample();
-    cast(work);  // TSan cannot see libtbb's hand-offs (raster/src/parallel.h)
-#else
-    tbb::parallel_invoke(resample, [&] { cast(work); });
-#endif
+    detail::parallelInvoke(resample, [&] { cast(work); });
   }
   finish(work);
   work.target = nullptr;

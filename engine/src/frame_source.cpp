@@ -1,6 +1,7 @@
 #include "spir/engine/frame_source.h"
 
 #include "frame_work.h"
+#include "spir/util/parallel.h"
 
 #include <tbb/parallel_pipeline.h>
 
@@ -108,11 +109,11 @@ void FrameSource::run(std::uint64_t frames) {
 
 void FrameSource::loop(std::uint64_t limit) {
   have_tick_ = false;
-#if defined(__SANITIZE_THREAD__)
-  runThreads(limit);
-#else
-  runTbb(limit);
-#endif
+  if constexpr (detail::kThreadSanitizer) {
+    runThreads(limit);  // TSan cannot see libtbb's hand-offs (spir/util/parallel.h)
+  } else {
+    runTbb(limit);
+  }
 }
 
 FrameSource::Token* FrameSource::admit(std::uint64_t limit) {

@@ -102,7 +102,7 @@ LinkScenario parseLinkScenario(const std::string& yaml_text, const std::string& 
 }
 
 LinkScenario loadLinkScenario(const std::filesystem::path& path) {
-  return parseLinkScenario(detail::readFileBounded(path), path.string());
+  return parseLinkScenario(readConfigFile(path), path.string());
 }
 
 }  // namespace spir

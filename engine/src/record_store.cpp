@@ -1,6 +1,6 @@
 #include "spir/engine/record_store.h"
 
-#include "spir/raster/check.h"
+#include "spir/util/check.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 // the source and the dotted key (config.cpp, link_scenario.cpp).
 
 #include "spir/engine/config.h"
-#include "spir/raster/utf8.h"
+#include "spir/util/utf8.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -138,27 +138,6 @@ inline YAML::Node parseYaml(const std::string& text, const std::string& source) 
     throw ConfigError(
         source, "", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
-}
-
-inline std::string readFileBounded(const std::filesystem::path& path) {
-  // Refused unread: a device or FIFO (/dev/zero never ends) and a file
-  // larger than any configuration.
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) {
-    throw ConfigError(
-        path.string(), "",
-        std::filesystem::exists(path, error) ? "not a regular file" : "cannot open file");
-  }
-  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
-  if (error || bytes > kMaxConfigBytes) {
-    throw ConfigError(path.string(), "",
-                      "larger than " + std::to_string(kMaxConfigBytes >> 20) + " MiB");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path.string(), "", "cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 }  // namespace spir::detail

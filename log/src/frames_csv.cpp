@@ -1,5 +1,9 @@
 #include "spir/log/frames_csv.h"
 
+#include "spir/util/csv.h"
+#include "spir/util/file.h"
+#include "spir/util/format.h"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -49,26 +53,6 @@ constexpr const char* kColumns[] = {"frame",
 constexpr std::size_t kMaxLine = 64 << 10;
 constexpr std::uintmax_t kMaxFile = 1ull << 30;
 
-std::string join(const std::vector<std::string>& fields) {
-  std::string line;
-  for (std::size_t i = 0; i < fields.size(); ++i) {
-    if (i > 0) line += ',';
-    line += fields[i];
-  }
-  return line;
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> fields(1);
-  for (char c : line) {
-    if (c == ',') {
-      fields.emplace_back();
-    } else {
-      fields.back() += c;
-    }
-  }
-  return fields;
-}
 
 }  // namespace
 
@@ -77,7 +61,7 @@ std::span<const char* const> framesCsvColumns() {
 }
 
 const std::string& framesCsvHeader() {
-  static const std::string header = join({std::begin(kColumns), std::end(kColumns)});
+  static const std::string header = joinCsvLine({std::begin(kColumns), std::end(kColumns)});
   return header;
 }
 
@@ -98,19 +82,11 @@ void FramesCsvRow::set(std::string_view column, std::string value) {
 }
 
 std::string FramesCsvRow::text() const {
-  return join(fields_);
-}
-
-std::string framesCsvNumber(double value, int decimals) {
-  if (std::isnan(value)) return "";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, value);
-  return text;
+  return joinCsvLine(fields_);
 }
 
 void setFrameInfo(FramesCsvRow& row, const FrameInfo& info) {
-  const auto number = framesCsvNumber;
+  const auto number = formatFixed;
   row.set("robot_px", std::to_string(info.robot_pixels));
   row.set("stale", info.stale ? "1" : "0");
   if (!info.has_background) return;
@@ -153,27 +129,21 @@ void setFrameInfo(FramesCsvRow& row, const FrameInfo& info) {
 
 std::vector<FramesCsvRecord> readFramesCsv(const std::filesystem::path& file) {
   const auto fail = [&](int line, const std::string& problem) {
-    std::string message = file.string();
-    if (line > 0) message += ":" + std::to_string(line);
-    message += ": ";
-    message += problem;
-    return std::runtime_error(message);
+    return InputError(file.string(), line, "", problem);
   };
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) throw fail(0, "not a regular file");
-  if (std::filesystem::file_size(file, ec) > kMaxFile) throw fail(0, "larger than 1 GiB");
+  checkBoundedFile(file, kMaxFile);
   std::ifstream in(file, std::ios::binary);
   std::string line;
   if (!std::getline(in, line) || line.empty()) throw fail(1, "no header");
   if (line.size() > kMaxLine) throw fail(1, "line longer than 64 KiB");
-  const std::vector<std::string> names = split(line);
+  const std::vector<std::string> names = splitCsvLine(line);
   if (std::set<std::string>(names.begin(), names.end()).size() != names.size()) {
     throw fail(1, "a column is named twice");
   }
   std::vector<FramesCsvRecord> rows;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.size() > kMaxLine) throw fail(number, "line longer than 64 KiB");
-    const std::vector<std::string> fields = split(line);
+    const std::vector<std::string> fields = splitCsvLine(line);
     if (fields.size() != names.size()) {
       throw fail(number, std::to_string(fields.size()) + " fields, the header has " +
                              std::to_string(names.size()));

@@ -1,5 +1,8 @@
 #include "spir/log/log.h"
 
+#include "spir/util/csv.h"
+#include "spir/util/file.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -20,10 +23,6 @@ constexpr const char* kPosesHeader = "stamp,x,y,z,roll,pitch,yaw,speed,steering,
 constexpr const char* kCentreHeader = "x,y";
 constexpr const char* kCommandsHeader = "stamp,speed,steering";
 
-std::string where(const fs::path& file, int line) {
-  return line > 0 ? file.string() + ":" + std::to_string(line) : file.string();
-}
-
 // Text from a log, quoted in a message: at most a bounded prefix of it.
 std::string quote(const std::string& text) {
   constexpr std::size_t kMax = 80;
@@ -31,19 +30,14 @@ std::string quote(const std::string& text) {
 }
 
 // A file the log names must be a regular file of bounded size.
+// (spir/util/file.h's rules; the error names the line that named the file).
 void checkFile(const fs::path& path, std::uintmax_t max_bytes, const fs::path& named_in, int line) {
-  std::error_code error;
-  const fs::file_status status = fs::status(path, error);
-  const std::string what = named_in == path ? "the file" : quote(path.string());
-  if (error || !fs::exists(status)) throw LogError(named_in, line, what + " is missing");
-  if (!fs::is_regular_file(status)) {
-    throw LogError(named_in, line, what + " is not a regular file");
-  }
-  const std::uintmax_t size = fs::file_size(path, error);
-  if (error || size > max_bytes) {
-    throw LogError(
-        named_in, line,
-        what + " is larger than the " + std::to_string(max_bytes) + "-byte limit for it");
+  try {
+    checkBoundedFile(path, max_bytes);
+  } catch (const InputError& e) {
+    const std::string what = named_in == path ? "the file" : quote(path.string());
+    const bool missing = e.problem() == "no such file";
+    throw LogError(named_in, line, what + (missing ? " is missing" : ": " + e.problem()));
   }
 }
 
@@ -80,7 +74,7 @@ class CsvReader {
     if (first != header) {
       fail("header is " + quote(first) + ", expected '" + std::string(header) + "'");
     }
-    names_ = split(first);
+    names_ = splitCsvLine(first);
   }
 
   // The next non-empty row's fields, or false at the end.
@@ -93,7 +87,7 @@ class CsvReader {
       }
       strip(text);
       if (text.empty()) continue;
-      fields_ = split(text);
+      fields_ = splitCsvLine(text);
       if (fields_.size() != names_.size()) {
         fail("expected " + std::to_string(names_.size()) + " columns, got " +
              std::to_string(fields_.size()));
@@ -135,14 +129,6 @@ class CsvReader {
  private:
   static void strip(std::string& s) {
     while (!s.empty() && (s.back() == '\r' || s.back() == ' ')) s.pop_back();
-  }
-  static std::vector<std::string> split(const std::string& s) {
-    std::vector<std::string> out;
-    std::string field;
-    std::istringstream in(s);
-    while (std::getline(in, field, ',')) out.push_back(field);
-    if (!s.empty() && s.back() == ',') out.emplace_back();
-    return out;
   }
 
   fs::path path_;
@@ -253,7 +239,7 @@ void readCommands(const YAML::Node& manifest, const fs::path& manifest_path, Log
 }  // namespace
 
 LogError::LogError(fs::path file, int line, const std::string& problem)
-    : std::runtime_error(where(file, line) + ": " + problem), file_(std::move(file)), line_(line) {}
+    : InputError(file.string(), line, "", problem), file_(std::move(file)) {}
 
 namespace {
 

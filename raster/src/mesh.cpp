@@ -1,6 +1,7 @@
 #include "spir/raster/mesh.h"
 
 #include "spir/raster/colour.h"
+#include "spir/util/file.h"
 
 #include <assimp/BaseImporter.h>
 #include <assimp/postprocess.h>
@@ -55,38 +56,38 @@ void TriangleMesh::append(const TriangleMesh& other, const Eigen::Affine3f& tran
 }
 
 void TriangleMesh::validate(const std::string& what) const {
-  if (triangles.empty()) throw MeshError(what + ": the mesh has no triangles");
+  if (triangles.empty()) throw MeshError(what, "the mesh has no triangles");
   if (material_ids.size() != triangles.size()) {
-    throw MeshError(what + ": one material id per triangle is required");
+    throw MeshError(what, "one material id per triangle is required");
   }
   if (!uvs.empty() && uvs.size() != positions.size()) {
-    throw MeshError(what + ": one texture coordinate per vertex is required");
+    throw MeshError(what, "one texture coordinate per vertex is required");
   }
   const int n = static_cast<int>(positions.size());
   for (const Eigen::Vector3i& t : triangles) {
     if ((t.array() < 0).any() || (t.array() >= n).any()) {
-      throw MeshError(what + ": a triangle indexes a missing vertex");
+      throw MeshError(what, "a triangle indexes a missing vertex");
     }
   }
   for (const Eigen::Vector3f& p : positions) {
-    if (!p.allFinite()) throw MeshError(what + ": a vertex is NaN or infinite");
+    if (!p.allFinite()) throw MeshError(what, "a vertex is NaN or infinite");
   }
   // Texture lookups wrap the coordinates: they must be finite, and small
   // enough that a float keeps their fraction.
   for (const Eigen::Vector2f& uv : uvs) {
     if (!uv.allFinite() || uv.cwiseAbs().maxCoeff() > 1e4f) {
-      throw MeshError(what + ": a texture coordinate is NaN, infinite or beyond +-1e4");
+      throw MeshError(what, "a texture coordinate is NaN, infinite or beyond +-1e4");
     }
   }
   for (const cv::Mat& t : textures) {
-    if (t.empty() || t.type() != CV_8UC3) throw MeshError(what + ": a texture is not 8-bit BGR");
+    if (t.empty() || t.type() != CV_8UC3) throw MeshError(what, "a texture is not 8-bit BGR");
   }
   for (std::uint32_t m : material_ids) {
-    if (m >= materials.size()) throw MeshError(what + ": a triangle names a missing material");
+    if (m >= materials.size()) throw MeshError(what, "a triangle names a missing material");
   }
   for (const Material& m : materials) {
     if (m.texture >= static_cast<int>(textures.size())) {
-      throw MeshError(what + ": a material names a missing texture");
+      throw MeshError(what, "a material names a missing texture");
     }
   }
 }
@@ -168,20 +169,13 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::strin
 // described in are handed to it: the others' importers were not fuzzed, and
 // the PLY one loops for ever on some damaged files (found by the mesh fuzz
 // target on Debian's Assimp 5.2).
-std::string lowerExtension(const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return extension;
-}
-
 // Returns the extension, in lower case.
 std::string checkMeshFormat(const std::filesystem::path& path) {
   std::string extension = lowerExtension(path);
   for (const char* accepted : {".stl", ".obj", ".dae", ".gltf", ".glb"}) {
     if (extension == accepted) return extension;
   }
-  throw MeshError(path.string() + ": mesh format '" + extension +
+  throw MeshError(path.string(), "mesh format '" + extension +
                   "' is not accepted (use STL, OBJ, Collada or glTF)");
 }
 
@@ -231,7 +225,7 @@ std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& pa
     done->set_value();
   }).detach();
   if (finished.wait_for(std::chrono::duration<double>(seconds)) != std::future_status::ready) {
-    throw MeshError(path.string() + ": the import did not finish within " +
+    throw MeshError(path.string(), "the import did not finish within " +
                     std::to_string(static_cast<int>(seconds)) + " s (a damaged file?)");
   }
   return import;
@@ -240,7 +234,7 @@ std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& pa
 void checkTriangleBudget(const std::filesystem::path& path, std::uint64_t triangles,
                          std::size_t max_triangles) {
   if (triangles > max_triangles) {
-    throw MeshError(path.string() + ": " + std::to_string(triangles) +
+    throw MeshError(path.string(), std::to_string(triangles) +
                     " triangles, beyond the budget of " + std::to_string(max_triangles));
   }
 }
@@ -261,7 +255,7 @@ void checkBinaryStl(const std::filesystem::path& path, std::uintmax_t size,
   const std::uint64_t declared = 84 + 50ull * count;
   if (static_cast<std::uint32_t>(declared) != static_cast<std::uint32_t>(size)) return;
   if (declared != size) {
-    throw MeshError(path.string() + ": the binary STL header declares " + std::to_string(count) +
+    throw MeshError(path.string(), "the binary STL header declares " + std::to_string(count) +
                     " triangles (" + std::to_string(declared) + " bytes) in a file of " +
                     std::to_string(size) + " bytes");
   }
@@ -272,17 +266,17 @@ void checkBinaryStl(const std::filesystem::path& path, std::uintmax_t size,
 // lower case.
 std::string checkBeforeImport(const std::filesystem::path& path, const MeshLoadOptions& options) {
   const std::string what = path.string();
-  if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
+  std::uintmax_t size = 0;
+  try {
+    size = checkBoundedFile(path, options.max_bytes);
+  } catch (const InputError& e) {
+    throw MeshError(what, e.problem());
+  }
   if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
-    throw MeshError(what + ": unit scale must be a positive number");
+    throw MeshError(what, "unit scale must be a positive number");
   }
   if (!(options.max_seconds > 0.0 && options.max_seconds <= 86400.0)) {
-    throw MeshError(what + ": max_seconds must lie in (0, 86400]");
-  }
-  const std::uintmax_t size = std::filesystem::file_size(path);
-  if (size > options.max_bytes) {
-    throw MeshError(what + ": larger than the mesh budget of " + std::to_string(options.max_bytes) +
-                    " bytes");
+    throw MeshError(what, "max_seconds must lie in (0, 86400]");
   }
   std::string extension = checkMeshFormat(path);
   if (extension == ".stl") checkBinaryStl(path, size, options.max_triangles);
@@ -293,7 +287,7 @@ void checkImported(const std::filesystem::path& path, const Import& import,
                    std::size_t max_triangles) {
   const aiScene* scene = import.scene;
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
-    throw MeshError(path.string() + ": cannot read mesh: " + import.importer.GetErrorString());
+    throw MeshError(path.string(), std::string("cannot read mesh: ") + import.importer.GetErrorString());
   }
   std::uint64_t triangles = 0;
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) triangles += scene->mMeshes[i]->mNumFaces;

@@ -5,7 +5,7 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
-#include "parallel.h"
+#include "spir/util/parallel.h"
 
 #include <algorithm>
 #include <array>
@@ -80,14 +80,10 @@ void setTransform(RTCGeometry instance, const Eigen::Isometry3d& t) {
 }  // namespace
 
 void RayCaster::Impl::createDevice() {
-#if defined(__SANITIZE_THREAD__)
   // Embree's TBB workers take up work the creating thread set up, through the
-  // uninstrumented libtbb; under TSan Embree works on the calling thread (see
-  // parallel.h for spir's own loops).
-  device = rtcNewDevice("threads=1");
-#else
-  device = rtcNewDevice(nullptr);
-#endif
+  // uninstrumented libtbb; under TSan Embree works on the calling thread
+  // (spir/util/parallel.h).
+  device = rtcNewDevice(detail::kThreadSanitizer ? "threads=1" : nullptr);
   if (!device) {
     throw RasterError("Embree: cannot create a device (error " +
                       std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");

@@ -1,6 +1,6 @@
 #include "resample.h"
 
-#include "parallel.h"
+#include "spir/util/parallel.h"
 
 #include <tbb/blocked_range.h>
 

@@ -1,7 +1,8 @@
 #include "spir/raster/robot_model.h"
 
 #include "spir/raster/colour.h"
-#include "spir/raster/utf8.h"
+#include "spir/util/file.h"
+#include "spir/util/utf8.h"
 
 #include <urdf_parser/urdf_parser.h>
 
@@ -113,17 +114,8 @@ namespace {
 // its buffer: found by the URDF fuzz target).
 urdf::ModelInterfaceSharedPtr parseUrdfFile(const std::filesystem::path& path,
                                             const UrdfOptions& options) {
-  const std::string what = path.string();
-  if (!std::filesystem::is_regular_file(path)) throw MeshError(what + ": no such file");
-  if (std::filesystem::file_size(path) > options.max_bytes) {
-    throw MeshError(what + ": larger than the URDF budget of " + std::to_string(options.max_bytes) +
-                    " bytes");
-  }
-  std::ifstream in(path, std::ios::binary);
-  const std::string xml{std::istreambuf_iterator<char>(in), {}};
-  if (!isWellFormedUtf8(xml, true)) throw MeshError(what + ": not UTF-8 text");
-  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
-  if (!model || !model->getRoot()) throw MeshError(what + ": not a valid URDF");
+  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(readUrdfText(path, options.max_bytes));
+  if (!model || !model->getRoot()) throw MeshError(path.string(), "not a valid URDF");
   return model;
 }
 
@@ -148,10 +140,10 @@ LinkTree walkLinks(urdf::ModelInterface& model, const std::string& what, std::si
           link->child_links.clear();
           link->child_joints.clear();
         }
-        throw MeshError(what + ": the joints form a cycle at link '" + child->name + "'");
+        throw MeshError(what, "the joints form a cycle at link '" + child->name + "'");
       }
       if (tree.order.size() >= max_links) {
-        throw MeshError(what + ": more than " + std::to_string(max_links) + " links");
+        throw MeshError(what, "more than " + std::to_string(max_links) + " links");
       }
       tree.root_T_link[child->name] =
           tree.root_T_link[tree.order[i]->name] *
@@ -171,7 +163,7 @@ Eigen::Isometry3d robotFrame(const LinkTree& tree, const std::string& asked,
     frame = tree.root_T_link.count("base_footprint") ? "base_footprint" : tree.order.front()->name;
   }
   const auto it = tree.root_T_link.find(frame);
-  if (it == tree.root_T_link.end()) throw MeshError(what + ": no link named '" + frame + "'");
+  if (it == tree.root_T_link.end()) throw MeshError(what, "no link named '" + frame + "'");
   return it->second.inverse();
 }
 
@@ -187,7 +179,7 @@ std::filesystem::path resolveMeshFile(const std::string& filename, const std::st
     for (const auto& [name, dir] : options.packages) {
       if (name == package) return dir / rest.substr(rest.find('/') + 1);
     }
-    throw MeshError(urdf.string() + ": link '" + link + "': package '" + package +
+    throw MeshError(urdf.string(), "link '" + link + "': package '" + package +
                     "' is not in the search path");
   }
   if (filename.rfind("file://", 0) == 0) return std::filesystem::path(filename.substr(7));
@@ -220,7 +212,7 @@ class UrdfMeshes {
     try {
       mesh = loadMesh(file, options_.mesh);
     } catch (const MeshError& e) {
-      throw MeshError(urdf_.string() + ": link '" + link + "': " + e.what());
+      throw MeshError(urdf_.string(), "link '" + link + "': " + e.what());
     }
     for (auto& p : mesh.positions) {
       p = p.cwiseProduct(Eigen::Vector3f(m.scale.x, m.scale.y, m.scale.z));
@@ -269,6 +261,17 @@ std::optional<Eigen::Vector3f> visualColour(const urdf::ModelInterface& model,
 
 }  // namespace
 
+std::string readUrdfText(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  std::string xml;
+  try {
+    xml = readBoundedFile(path, max_bytes);
+  } catch (const InputError& e) {
+    throw MeshError(path.string(), "the URDF: " + e.problem());
+  }
+  if (!isWellFormedUtf8(xml, true)) throw MeshError(path.string(), "not UTF-8 text");
+  return xml;
+}
+
 RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options) {
   const std::string what = path.string();
   const urdf::ModelInterfaceSharedPtr urdf_model = parseUrdfFile(path, options);
@@ -290,7 +293,7 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
       model.parts.push_back(part);
     }
   }
-  if (model.parts.empty()) throw MeshError(what + ": the URDF has no visual elements");
+  if (model.parts.empty()) throw MeshError(what, "the URDF has no visual elements");
   return model;
 }
 

@@ -25,9 +25,12 @@ add_library(spir_live_types STATIC ${generated})
 target_include_directories(spir_live_types SYSTEM PUBLIC ${out_dir})
 target_link_libraries(spir_live_types PUBLIC CycloneDDS::ddsc)
 
-add_library(spir_live STATIC messages.cpp clock_sync.cpp dds.cpp shaper.cpp robot_node.cpp
+# The wire part (messages, DDS, the clock exchange, link settings, signals)
+# under both nodes; the robot node (shaping, the simulated body) and the
+# station node on it.
+add_library(spir_live STATIC messages.cpp clock_sync.cpp dds.cpp wire.cpp shaper.cpp robot_node.cpp
                              signals.cpp simulated_robot.cpp station_node.cpp)
 spir_set_warnings(spir_live)
-target_include_directories(spir_live PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(spir_live PUBLIC spir_live_types spir_sample_common spir_study_input
+target_include_directories(spir_live PUBLIC ${PROJECT_SOURCE_DIR}/samples)
+target_link_libraries(spir_live PUBLIC spir_live_types spir_sample_replay spir_sample_input
                                        nlohmann_json::nlohmann_json opencv_highgui opencv_videoio)

@@ -1,4 +1,4 @@
-#include "clock_sync.h"
+#include "live/clock_sync.h"
 
 #include <algorithm>
 #include <cmath>

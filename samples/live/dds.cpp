@@ -1,4 +1,4 @@
-#include "dds.h"
+#include "live/dds.h"
 
 #include <cmath>
 #include <memory>

@@ -1,4 +1,4 @@
-#include "messages.h"
+#include "live/messages.h"
 
 #include <spir/engine/pose.h>
 

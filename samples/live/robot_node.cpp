@@ -1,8 +1,9 @@
-#include "robot_node.h"
+#include "live/robot_node.h"
 
 #include <spir/engine/config.h>
 #include <spir/engine/jpeg.h>
 #include <spir/engine/pose.h>
+#include <spir/util/percentile.h>
 
 #include <algorithm>
 #include <chrono>
@@ -19,9 +20,7 @@ namespace {
 constexpr std::size_t kOdometryBytes = 4 + 8 + 12 + 16 + 7 * 8 + 36 * 8 + 6 * 8 + 36 * 8;
 
 double median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
+  return values.empty() ? 0.0 : percentile(std::move(values), 0.5);
 }
 
 double wallClock() {
@@ -35,34 +34,6 @@ std::uint64_t newSession() {
 }
 
 }  // namespace
-
-LinkSettings liveLink(const std::string& preset_or_file) {
-  for (const std::string& name : linkPresetNames()) {
-    if (name == preset_or_file) return linkPreset(name);
-  }
-  if (std::filesystem::exists(preset_or_file)) return loadLinkScenario(preset_or_file).link;
-  return linkPreset(preset_or_file);  // throws, naming the presets
-}
-
-void writeSummary(const std::filesystem::path& dir, const nlohmann::json& json) {
-  const std::filesystem::path file = dir / "summary.json";
-  std::ofstream out(file);
-  out << json.dump(2) << '\n';
-  if (!out) throw std::runtime_error("cannot write " + file.string());
-}
-
-std::uint32_t domainId(const std::optional<std::uint32_t>& option) {
-  if (option) return *option;
-  if (const char* env = std::getenv("ROS_DOMAIN_ID"); env && *env) {
-    char* end = nullptr;
-    const unsigned long id = std::strtoul(env, &end, 10);
-    if (*end != '\0' || id > 232) {
-      throw std::invalid_argument(std::string("ROS_DOMAIN_ID '") + env + "': expected 0..232");
-    }
-    return static_cast<std::uint32_t>(id);
-  }
-  return 0;
-}
 
 RobotNode::RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> body)
     : options_(options),

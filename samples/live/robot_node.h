@@ -12,12 +12,13 @@
 //
 // Not thread-safe: run() drives everything from the calling thread (plus the
 // one camera worker it owns).
-#include "clock_sync.h"
-#include "dds.h"
-#include "messages.h"
-#include "shaper.h"
+#include "live/clock_sync.h"
+#include "live/dds.h"
+#include "live/messages.h"
+#include "live/shaper.h"
+#include "live/wire.h"
 
-#include "robot_body.h"
+#include "live/robot_body.h"
 
 #include <spir/engine/link_model.h>
 #include <spir/log/log.h>
@@ -44,16 +45,6 @@ struct RobotOptions {
   std::uint64_t seed = 7;
   std::filesystem::path out;
 };
-
-/// The link a --link value names: a preset, else a scenario file (its clock
-/// jump is not applied live). Throws std::invalid_argument / ConfigError.
-LinkSettings liveLink(const std::string& preset_or_file);
-/// Writes `json` to dir/summary.json (indented). Throws std::runtime_error
-/// naming the file when it cannot.
-void writeSummary(const std::filesystem::path& dir, const nlohmann::json& json);
-
-/// --domain, else $ROS_DOMAIN_ID, else 0.
-std::uint32_t domainId(const std::optional<std::uint32_t>& option);
 
 class RobotNode {
  public:

@@ -1,4 +1,4 @@
-#include "shaper.h"
+#include "live/shaper.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "signals.h"
+#include "live/signals.h"
 
 #include <csignal>
 

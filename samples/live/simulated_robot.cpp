@@ -1,6 +1,6 @@
-#include "simulated_robot.h"
+#include "live/simulated_robot.h"
 
-#include <front_view.h>
+#include "replay/front_view.h"
 
 #include <algorithm>
 #include <stdexcept>

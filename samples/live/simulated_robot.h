@@ -7,11 +7,11 @@
 //
 // Thread safety: as RobotBody says (the camera renders with the Simulator's
 // own scratch, which tick() does not touch).
-#include "robot_body.h"
+#include "live/robot_body.h"
 
-#include <course.h>
-#include <plant.h>
-#include <simulator.h>
+#include "sim/course.h"
+#include "sim/plant.h"
+#include "sim/simulator.h"
 
 #include <memory>
 #include <optional>

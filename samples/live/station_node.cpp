@@ -1,13 +1,14 @@
-#include "station_node.h"
+#include "live/station_node.h"
+#include <spir/util/format.h>
 
-#include "robot_node.h"
+#include "live/wire.h"
 
-#include <controls.h>
-#include <course.h>
-#include <front_view.h>
-#include <joystick.h>
-#include <paper_views.h>
-#include <simulator.h>
+#include "input/controls.h"
+#include "sim/course.h"
+#include "replay/front_view.h"
+#include "input/joystick.h"
+#include "replay/paper_views.h"
+#include "sim/simulator.h"
 
 #include <spir/engine/pose.h>
 #include <spir/log/frames_csv.h>
@@ -34,23 +35,6 @@ ViewSettings viewFor(const std::string& preset) {
   return v;
 }
 
-// Numbers as frames.csv and summary.json hold them.
-std::string num(double value, int decimals) {
-  return framesCsvNumber(value, decimals);
-}
-
-nlohmann::json stats(std::vector<double> values) {
-  if (values.empty()) return {{"count", 0}};
-  std::sort(values.begin(), values.end());
-  const auto at = [&](double p) {
-    return values[static_cast<std::size_t>(p * static_cast<double>(values.size() - 1) + 0.5)];
-  };
-  double sum = 0.0;
-  for (double v : values) sum += v;
-  return {{"count", values.size()}, {"p50", at(0.50)},
-          {"p95", at(0.95)},        {"p99", at(0.99)},
-          {"max", values.back()},   {"mean", sum / static_cast<double>(values.size())}};
-}
 
 double rate(std::uint64_t count, double first, double last) {
   return count > 1 && last > first ? static_cast<double>(count - 1) / (last - first) : 0.0;
@@ -222,20 +206,18 @@ void StationNode::sendCommand(double now, const DriveInputs& inputs) {
 
 void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
   ++frames_;
-  if (info.has_background) ++frames_with_background_;
-  if (info.stale) ++stale_frames_;
+  metrics_.addEngineFrame(info, frame.size());
   if (was_stale_ && !info.stale) ++stale_recoveries_;
   was_stale_ = info.stale;
-  frame_ms_.push_back(info.render_ms);
   if (info.has_background)
     shown_age_.push_back(toSeconds(engine_->clockOffset().toRobot(info.t)) -
                          toSeconds(info.record_stamp));
   if (csv_.is_open()) {
     FramesCsvRow row;
     row.set("frame", std::to_string(frames_ - 1));
-    row.set("t", num(toSeconds(info.t) - start_, 4));
+    row.set("t", formatFixed(toSeconds(info.t) - start_, 4));
     setFrameInfo(row, info);
-    row.set("frame_ms", num(info.render_ms, 3));
+    row.set("frame_ms", formatFixed(info.render_ms, 3));
     csv_ << row.text() << '\n';
   }
   if (options_.stills_every > 0 && (frames_ - 1) % options_.stills_every == 0) {
@@ -288,7 +270,7 @@ nlohmann::json StationNode::Stream::summary() const {
           {"stored", stored},
           {"rejected_by_reason", refused},
           {"rate_hz", rate(stored, first, last)},
-          {"age_at_arrival_s", stats(ages)}};
+          {"age_at_arrival_s", samples::distribution(ages)}};
 }
 
 nlohmann::json StationNode::summary() const {
@@ -297,14 +279,11 @@ nlohmann::json StationNode::summary() const {
   j["preset"] = options_.preset;
   j["link"] = link_.name;
   j["ran_s"] = ran_for_;
-  j["frames"] = frames_;
-  j["frames_with_background"] = frames_with_background_;
-  j["stale_frames"] = stale_frames_;
+  metrics_.writeTo(j);
   j["stale_recoveries"] = stale_recoveries_;
-  j["frame_ms"] = stats(frame_ms_);
   j["states"] = states_.summary();
   j["images"] = images_.summary();
-  j["images"]["shown_age_s"] = stats(shown_age_);
+  j["images"]["shown_age_s"] = samples::distribution(shown_age_);
   j["commands"] = {{"sent", commands_sent_}, {"driver", options_.driver}};
   const std::optional<ClockSample> best = clock_.best();
   j["clock"] = {{"offset_s", best ? best->offset : 0.0},

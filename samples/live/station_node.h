@@ -17,9 +17,10 @@
 // summary.json; stills and a video when asked.
 //
 // Not thread-safe: run() from one thread; summary() after it returns.
-#include "clock_sync.h"
-#include "dds.h"
-#include "messages.h"
+#include "live/clock_sync.h"
+#include "live/dds.h"
+#include "live/messages.h"
+#include "replay/summary.h"
 
 #include <spir/engine/engine.h>
 #include <spir/engine/link_model.h>
@@ -128,11 +129,9 @@ class StationNode {
   std::ofstream csv_;
   cv::VideoWriter video_;
   int frames_ = 0;
-  int frames_with_background_ = 0;
-  int stale_frames_ = 0;
   int stale_recoveries_ = 0;
   bool was_stale_ = false;
-  std::vector<double> frame_ms_;
+  samples::FrameMetrics metrics_;
   std::vector<double> shown_age_;
   double ran_for_ = 0.0;
 };

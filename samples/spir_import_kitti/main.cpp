@@ -8,7 +8,7 @@
 // 2.7 m) with camera 0 at --camera-mount in the car frame (rear axle on the
 // ground; default 1.3,0,1.65: KITTI's published 1.65 m camera height).
 
-#include "kitti.h"
+#include "sim/kitti.h"
 
 #include <CLI/CLI.hpp>
 

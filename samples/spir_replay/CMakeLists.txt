@@ -1,6 +1,6 @@
 find_package(TBB REQUIRED)
 add_executable(spir_replay main.cpp)
-target_link_libraries(spir_replay PRIVATE spir_sample_common CLI11::CLI11 TBB::tbb)
+target_link_libraries(spir_replay PRIVATE spir_sample_replay CLI11::CLI11 TBB::tbb)
 spir_set_warnings(spir_replay)
 if(SPIR_BUILD_TESTS)
   # The command lines, end to end: a short simulated log, replayed with video.

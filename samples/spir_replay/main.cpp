@@ -13,9 +13,9 @@
 // records received and rejected, the robot's on-screen height CV, average
 // speed, position error), PNG stills every N frames and the video.
 
-#include "front_view.h"
-#include "replay.h"
-#include "simulator.h"
+#include "replay/front_view.h"
+#include "replay/replay.h"
+#include "sim/simulator.h"
 
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>

@@ -4,7 +4,7 @@
 //
 //   spir_report STUDY_FOLDER [--out DIR]     (default DIR: STUDY_FOLDER/report)
 
-#include "report.h"
+#include "study/report.h"
 
 #include <CLI/CLI.hpp>
 

@@ -10,10 +10,11 @@
 // Runs until --duration s have passed, or SIGINT / SIGTERM; then writes
 // DIR/summary.json and DIR/log (the true drive as a session log) when --out
 // is given.
-#include "robot_node.h"
-#include "simulated_robot.h"
+#include "live/robot_node.h"
+#include "replay/summary.h"
+#include "live/simulated_robot.h"
 
-#include "signals.h"
+#include "live/signals.h"
 
 #include <CLI/CLI.hpp>
 
@@ -61,7 +62,7 @@ int main(int argc, char** argv) {
                  robot.topics().states.c_str());
     robot.run(stop);
     const nlohmann::json summary = robot.summary();
-    if (!o.out.empty()) spir::live::writeSummary(o.out, summary);
+    if (!o.out.empty()) spir::samples::writeSummaryJson(o.out / "summary.json", summary);
     std::fprintf(stderr, "spir_robot: %llu states, %llu images published, %llu commands applied\n",
                  summary["states"]["published"].get<unsigned long long>(),
                  summary["images"]["published"].get<unsigned long long>(),

@@ -10,8 +10,8 @@
 // robot at time T, seen by a camera of the onboard intrinsics whose *body*
 // frame (x forward, z up, as in URDF) is at the given world pose.
 
-#include "front_view.h"
-#include "simulator.h"
+#include "replay/front_view.h"
+#include "sim/simulator.h"
 
 #include <spir/engine/pose.h>
 

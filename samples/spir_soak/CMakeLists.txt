@@ -1,3 +1,3 @@
 add_executable(spir_soak main.cpp)
-target_link_libraries(spir_soak PRIVATE spir_sample_common CLI11::CLI11)
+target_link_libraries(spir_soak PRIVATE spir_sample_replay CLI11::CLI11)
 spir_set_warnings(spir_soak)

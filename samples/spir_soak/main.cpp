@@ -5,7 +5,7 @@
 //
 //   spir_soak --duration 3600 --out soak.csv            # an hour of robot time
 //   spir_soak --wall 60 --max-records 100               # CI's short run
-#include "soak.h"
+#include "replay/soak.h"
 
 #include <spir/engine/config.h>
 

@@ -6,10 +6,10 @@
 //   spir_station [--preset paper-spir] [--driver keyboard] [--out DIR]
 //
 // Keys in the window: w/s faster/slower, a/d steer, space stops, q quits.
-#include "robot_node.h"
-#include "station_node.h"
+#include "live/wire.h"
+#include "live/station_node.h"
 
-#include "signals.h"
+#include "live/signals.h"
 
 #include <CLI/CLI.hpp>
 
@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
                  o.driver.c_str(), station.topics().states.c_str());
     station.run(stop);
     const nlohmann::json summary = station.summary();
-    if (!o.out.empty()) spir::live::writeSummary(o.out, summary);
+    if (!o.out.empty()) spir::samples::writeSummaryJson(o.out / "summary.json", summary);
     std::fprintf(stderr, "spir_station: %d frames (%d with a background, %d stale)\n",
                  summary["frames"].get<int>(), summary["frames_with_background"].get<int>(),
                  summary["stale_frames"].get<int>());

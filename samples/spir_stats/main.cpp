@@ -7,7 +7,7 @@
 // Writes stats.md and stats.json into DIR (default: the study folder) and
 // prints the Markdown.
 
-#include "analysis.h"
+#include "study/analysis.h"
 
 #include <CLI/CLI.hpp>
 

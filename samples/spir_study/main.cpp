@@ -17,9 +17,9 @@
 // Writes DIR/protocol.yaml, order.csv, trials.csv, logs/ (study.h); then
 // `spir_stats DIR` and `spir_report DIR`.
 
-#include "front_view.h"
+#include "replay/front_view.h"
 #include "person.h"
-#include "study.h"
+#include "study/study.h"
 
 #include <CLI/CLI.hpp>
 #include <opencv2/highgui.hpp>

@@ -4,10 +4,10 @@
 // and an instruction screen before each trial. Runs on the main thread (the
 // window's); not thread-safe.
 
-#include "controls.h"
-#include "joystick.h"
-#include "protocol.h"
-#include "trial.h"
+#include "input/controls.h"
+#include "input/joystick.h"
+#include "study/protocol.h"
+#include "study/trial.h"
 
 #include <string>
 

@@ -26,10 +26,10 @@
 // --autopilot drives the course with the scripted driver (keys still switch
 // views); --max-seconds ends the session by itself (for tests and demos).
 
-#include "front_view.h"
-#include "in_flight.h"
-#include "plant.h"
-#include "simulator.h"
+#include "replay/front_view.h"
+#include "sim/in_flight.h"
+#include "sim/plant.h"
+#include "sim/simulator.h"
 
 #include <spir/engine/engine.h>
 #include <spir/engine/frame_source.h>

@@ -1,4 +1,5 @@
-#include "analysis.h"
+#include "study/analysis.h"
+#include <spir/util/format.h>
 
 #include <spir/log/frames_csv.h>
 
@@ -33,9 +34,6 @@ const MeasureSpec kMeasures[] = {
      [](const LapMeasures& m) { return m.position_error_sum; }},
 };
 
-std::string num(double v, int decimals) {
-  return formatNumber(v, decimals);
-}
 std::string pText(double p) {
   return formatP(p);
 }
@@ -91,31 +89,31 @@ std::string anovaMarkdown(const MeasureAnalysis& a) {
   const WithinSubjectsAnova& t = a.anova;
   std::ostringstream s;
   s << "| SV | SS | df | MS | F | p |\n|---|---:|---:|---:|---:|---:|\n";
-  s << "| A (conditions) | " << num(t.condition.ss, 4) << " | " << t.condition.df << " | "
-    << num(t.condition.ms, 4) << " | " << num(t.condition.f, 2) << stars(t.condition.p) << " | "
+  s << "| A (conditions) | " << formatFixed(t.condition.ss, 4) << " | " << t.condition.df << " | "
+    << formatFixed(t.condition.ms, 4) << " | " << formatFixed(t.condition.f, 2) << stars(t.condition.p) << " | "
     << pText(t.condition.p) << " |\n";
-  s << "| Sub (subjects) | " << num(t.subject.ss, 4) << " | " << t.subject.df << " | "
-    << num(t.subject.ms, 4) << " | | |\n";
-  s << "| SxA (residual) | " << num(t.residual.ss, 4) << " | " << t.residual.df << " | "
-    << num(t.residual.ms, 4) << " | | |\n";
-  s << "| Total | " << num(t.total.ss, 4) << " | " << t.total.df << " | | | |\n\n";
-  s << "Critical F(" << t.condition.df << ", " << t.residual.df << "): " << num(t.f_critical_05, 2)
-    << " at 5 %, " << num(t.f_critical_01, 2) << " at 1 %. ** p < .01, * p < .05.\n\n";
+  s << "| Sub (subjects) | " << formatFixed(t.subject.ss, 4) << " | " << t.subject.df << " | "
+    << formatFixed(t.subject.ms, 4) << " | | |\n";
+  s << "| SxA (residual) | " << formatFixed(t.residual.ss, 4) << " | " << t.residual.df << " | "
+    << formatFixed(t.residual.ms, 4) << " | | |\n";
+  s << "| Total | " << formatFixed(t.total.ss, 4) << " | " << t.total.df << " | | | |\n\n";
+  s << "Critical F(" << t.condition.df << ", " << t.residual.df << "): " << formatFixed(t.f_critical_05, 2)
+    << " at 5 %, " << formatFixed(t.f_critical_01, 2) << " at 1 %. ** p < .01, * p < .05.\n\n";
   return s.str();
 }
 
 std::string comparisonsMarkdown(const MeasureAnalysis& a) {
   std::ostringstream s;
-  s << "Fisher's LSD: " << num(a.lsd.lsd_05, 4) << " " << a.unit << " at 5 %, "
-    << num(a.lsd.lsd_01, 4) << " " << a.unit << " at 1 %.\n\n";
+  s << "Fisher's LSD: " << formatFixed(a.lsd.lsd_05, 4) << " " << a.unit << " at 5 %, "
+    << formatFixed(a.lsd.lsd_01, 4) << " " << a.unit << " at 1 %.\n\n";
   s << "| pair | difference | LSD 5 % | LSD 1 % | paired t | df | p | p (Holm) |\n"
        "|---|---:|:---:|:---:|---:|---:|---:|---:|\n";
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
     const PairedTest& t = a.paired[i];
-    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | " << num(d.difference, 4)
+    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | " << formatFixed(d.difference, 4)
       << " | " << (d.at_05 ? "*" : "n.s.") << " | " << (d.at_01 ? "**" : "n.s.") << " | "
-      << num(t.t, 3) << " | " << t.df << " | " << pText(t.p) << " | " << pText(t.p_holm)
+      << formatFixed(t.t, 3) << " | " << t.df << " | " << pText(t.p) << " | " << pText(t.p_holm)
       << stars(t.p_holm) << " |\n";
   }
   return s.str() + "\n";
@@ -123,14 +121,10 @@ std::string comparisonsMarkdown(const MeasureAnalysis& a) {
 
 }  // namespace
 
-std::string formatNumber(double v, int decimals) {
-  return framesCsvNumber(v, decimals);  // one number format for every output
-}
-
 std::string formatP(double p) {
   if (std::isnan(p)) return "";
   if (p < 0.0001) return "< 0.0001";
-  return formatNumber(p, 4);
+  return formatFixed(p, 4);
 }
 
 const char* significanceMarks(double p) {
@@ -160,8 +154,8 @@ std::string toMarkdown(const StudyAnalysis& study) {
     s << "## " << a.title << " (" << a.unit << ")\n\n";
     s << "| condition | mean | standard error |\n|---|---:|---:|\n";
     for (std::size_t j = 0; j < a.summary.size(); ++j) {
-      s << "| " << a.conditions[j] << " | " << num(a.summary[j].mean, 4) << " | "
-        << num(a.summary[j].standard_error, 4) << " |\n";
+      s << "| " << a.conditions[j] << " | " << formatFixed(a.summary[j].mean, 4) << " | "
+        << formatFixed(a.summary[j].standard_error, 4) << " |\n";
     }
     s << "\n";
     if (!a.dropped.empty()) {

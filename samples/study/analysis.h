@@ -6,8 +6,8 @@
 // report. A subject missing a condition (no completed trial of it) is left
 // out of that measure's analysis, and listed.
 
-#include "stats.h"
-#include "study.h"
+#include "study/stats.h"
+#include "study/study.h"
 
 #include <nlohmann/json.hpp>
 
@@ -44,9 +44,8 @@ StudyAnalysis analyse(const std::vector<TrialRow>& rows);
 std::string toMarkdown(const StudyAnalysis& analysis);
 nlohmann::json toJson(const StudyAnalysis& analysis);
 
-/// How the tables print numbers: `decimals` places, "" for NaN, "inf";
+/// The tables print numbers with spir::formatFixed (spir/util/format.h);
 /// p values to 4 places or "< 0.0001"; " **" below 0.01, " *" below 0.05.
-std::string formatNumber(double value, int decimals);
 std::string formatP(double p);
 const char* significanceMarks(double p);
 

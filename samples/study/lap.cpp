@@ -1,4 +1,4 @@
-#include "lap.h"
+#include "study/lap.h"
 
 #include <algorithm>
 #include <cmath>

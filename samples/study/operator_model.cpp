@@ -1,4 +1,4 @@
-#include "operator_model.h"
+#include "study/operator_model.h"
 
 #include <spir/engine/guide_lines.h>
 

@@ -46,8 +46,8 @@
 // Parameters are drawn per subject from the population below (seeded by the
 // study seed and the subject); docs/study.md lists them.
 
-#include "course.h"
-#include "trial.h"
+#include "sim/course.h"
+#include "study/trial.h"
 
 #include <cstdint>
 #include <deque>

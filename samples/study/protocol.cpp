@@ -1,7 +1,8 @@
-#include "protocol.h"
+#include "study/protocol.h"
 
 #include <spir/engine/link_model.h>
-#include <spir/raster/utf8.h>
+#include <spir/util/file.h>
+#include <spir/util/utf8.h>
 
 #include <yaml-cpp/yaml.h>
 
@@ -184,20 +185,11 @@ Protocol parseProtocol(const std::string& yaml_text) {
 }
 
 Protocol loadProtocol(const std::filesystem::path& file) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) {
-    throw std::invalid_argument(file.string() + ": not a regular file");
-  }
-  if (std::filesystem::file_size(file, ec) > kMaxProtocolBytes) {
-    throw std::invalid_argument(file.string() + ": larger than 1 MiB");
-  }
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = readBoundedFile(file, kMaxProtocolBytes);
   try {
-    return parseProtocol(text.str());
+    return parseProtocol(text);
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(file.string() + ": " + e.what());
+    throw InputError(file.string(), 0, "", e.what());
   }
 }
 

@@ -68,6 +68,8 @@ inline constexpr double kMaxTimeLimit = 7200.0;
 /// Throws std::invalid_argument naming the key (and "line N" of the text)
 /// for a syntax error, an unknown key or a value out of range.
 Protocol parseProtocol(const std::string& yaml_text);
+/// A protocol file (a regular file of at most 1 MiB). Throws InputError
+/// naming the file, with parseProtocol's reason when its text is refused.
 Protocol loadProtocol(const std::filesystem::path& file);
 /// The protocol as YAML that parseProtocol reads back to the same values.
 std::string toYaml(const Protocol& protocol);

@@ -1,8 +1,10 @@
-#include "report.h"
+#include "study/report.h"
+#include <spir/util/format.h>
 
 #include <spir/log/log.h>
-#include "analysis.h"
-#include "course.h"
+#include <spir/util/file.h>
+#include "study/analysis.h"
+#include "sim/course.h"
 
 #include <algorithm>
 #include <cmath>
@@ -44,21 +46,12 @@ std::string escape(const std::string& text) {
   return out;
 }
 
-std::string num(double v, int decimals) {
-  return formatNumber(v, decimals);
-}
+// The study's side files (protocol.yaml, operators.csv) are shown in the
+// report as text, and held to a budget like every file a program opens.
+constexpr std::uintmax_t kMaxSideFileBytes = 1 << 20;
 
 std::string readText(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void writeText(const fs::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-  if (!out) throw std::runtime_error(file.string() + ": cannot write");
+  return readBoundedFile(file, kMaxSideFileBytes);
 }
 
 // A "nice" axis step for a range: 1, 2 or 5 times a power of ten.
@@ -92,7 +85,7 @@ std::string barChart(const MeasureAnalysis& a) {
     s << "<line x1=\"" << left << "\" x2=\"" << width - right << "\" y1=\"" << y(v) << "\" y2=\""
       << y(v) << "\" stroke=\"#ddd\"/>\n";
     s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
-      << "\" text-anchor=\"end\" font-size=\"12\">" << num(v, step < 0.1 ? 2 : 1) << "</text>\n";
+      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1) << "</text>\n";
   }
   s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" font-size=\"12\" text-anchor=\"middle\" "
     << "transform=\"rotate(-90 16 " << top + plot_h / 2 << ")\">" << escape(a.unit) << "</text>\n";
@@ -132,7 +125,7 @@ std::string pathMap(const samples::Course& course, const std::string& condition,
   const double width = (x1 - x0) * scale, height = (y1 - y0) * scale + 30;
   const auto pt = [&](const Eigen::Vector2d& p) {
     std::ostringstream s;
-    s << num((p.x() - x0) * scale, 1) << "," << num((y1 - p.y()) * scale + 30, 1);
+    s << formatFixed((p.x() - x0) * scale, 1) << "," << formatFixed((y1 - p.y()) * scale + 30, 1);
     return s.str();
   };
   const auto polyline = [&](const std::vector<Eigen::Vector2d>& points, bool closed) {
@@ -201,28 +194,28 @@ std::string analysisHtml(const MeasureAnalysis& a) {
   const WithinSubjectsAnova& t = a.anova;
   const auto r = [&](const char* name, const AnovaRow& row, bool f) {
     return std::vector<std::string>{name,
-                                    num(row.ss, 4),
-                                    num(row.df, 0),
-                                    std::isnan(row.ms) ? "" : num(row.ms, 4),
-                                    f ? num(row.f, 2) + stars(row.p) : "",
+                                    formatFixed(row.ss, 4),
+                                    formatFixed(row.df, 0),
+                                    std::isnan(row.ms) ? "" : formatFixed(row.ms, 4),
+                                    f ? formatFixed(row.f, 2) + stars(row.p) : "",
                                     f ? pText(row.p) : ""};
   };
   s << htmlTable({"SV", "SS", "df", "MS", "F", "p"},
                  {r("A (conditions)", t.condition, true), r("Sub (subjects)", t.subject, false),
                   r("SxA (residual)", t.residual, false), r("Total", t.total, false)});
   s << "<p>Critical F(" << t.condition.df << ", " << t.residual.df
-    << ") = " << num(t.f_critical_05, 2) << " at 5 %, " << num(t.f_critical_01, 2)
-    << " at 1 %. Fisher's LSD = " << num(a.lsd.lsd_05, 4) << " at 5 %, " << num(a.lsd.lsd_01, 4)
+    << ") = " << formatFixed(t.f_critical_05, 2) << " at 5 %, " << formatFixed(t.f_critical_01, 2)
+    << " at 1 %. Fisher's LSD = " << formatFixed(a.lsd.lsd_05, 4) << " at 5 %, " << formatFixed(a.lsd.lsd_01, 4)
     << " at 1 % (" << escape(a.unit) << ").</p>\n";
   std::vector<std::vector<std::string>> pairs;
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
     const PairedTest& p = a.paired[i];
-    pairs.push_back({a.conditions[d.a] + " - " + a.conditions[d.b], num(d.difference, 4),
+    pairs.push_back({a.conditions[d.a] + " - " + a.conditions[d.b], formatFixed(d.difference, 4),
                      d.at_01   ? "** (1 %)"
                      : d.at_05 ? "* (5 %)"
                                : "n.s.",
-                     num(p.t, 3), num(p.df, 0), pText(p.p), pText(p.p_holm) + stars(p.p_holm)});
+                     formatFixed(p.t, 3), formatFixed(p.df, 0), pText(p.p), pText(p.p_holm) + stars(p.p_holm)});
   }
   s << htmlTable({"pair", "difference", "LSD", "paired t", "df", "p", "p (Holm)"}, pairs);
   return s.str();
@@ -249,7 +242,7 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
   for (const MeasureAnalysis& a : analysis.measures) {
     if (a.name == "position_error_sum" || a.summary.empty()) continue;
     const std::string file = a.name == "average_speed" ? "speed.svg" : "position_error.svg";
-    writeText(out / file, barChart(a));
+    writeFileAtomically(out / file, barChart(a));
     figures.push_back(file);
   }
 
@@ -279,7 +272,7 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
   std::sort(conditions.begin(), conditions.end());
   for (const std::string& c : conditions) {
     const std::string file = "paths_" + c + ".svg";
-    writeText(out / file, pathMap(course, c, by_condition[c], subjects));
+    writeFileAtomically(out / file, pathMap(course, c, by_condition[c], subjects));
     figures.push_back(file);
   }
   summary.figures = static_cast<int>(figures.size());
@@ -317,9 +310,9 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
     const LapMeasures& m = r.outcome.lap;
     trial_rows.push_back({r.subject, std::to_string(r.order), r.condition,
                           r.practice ? "practice" : std::to_string(r.repetition),
-                          m.completed ? num(m.lap_time, 1) : "not completed",
-                          num(m.average_speed, 3), num(m.position_error_mean, 3),
-                          num(m.position_error_sum, 1), num(m.off_road_time, 1),
+                          m.completed ? formatFixed(m.lap_time, 1) : "not completed",
+                          formatFixed(m.average_speed, 3), formatFixed(m.position_error_mean, 3),
+                          formatFixed(m.position_error_sum, 1), formatFixed(m.off_road_time, 1),
                           std::to_string(m.off_road_count)});
   }
   h << "<h2>Trials, in the counterbalanced order</h2>\n"
@@ -336,7 +329,7 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
        "document.querySelectorAll('img').forEach(function(i){if(i.complete&&i.naturalWidth>0)"
        "n++;});document.body.setAttribute('data-figures-loaded',String(n));});</script>\n"
     << "</body></html>\n";
-  writeText(summary.page, h.str());
+  writeFileAtomically(summary.page, h.str());
   return summary;
 }
 

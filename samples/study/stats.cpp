@@ -1,4 +1,4 @@
-#include "stats.h"
+#include "study/stats.h"
 
 #include <boost/math/distributions/fisher_f.hpp>
 #include <boost/math/distributions/students_t.hpp>

@@ -1,8 +1,11 @@
-#include "study.h"
+#include "study/study.h"
 
-#include "course.h"
+#include "sim/course.h"
 
-#include <spir/raster/utf8.h>
+#include <spir/util/csv.h>
+#include <spir/util/file.h>
+#include <spir/util/format.h>
+#include <spir/util/utf8.h>
 
 #include <algorithm>
 #include <atomic>
@@ -45,12 +48,6 @@ const std::vector<std::string> kTrialsCsvColumns = {"subject",
 
 namespace {
 
-std::string fixed(double v, int decimals) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(decimals) << v;
-  return s.str();
-}
-
 // One CSV row by column name, written in kTrialsCsvColumns' order.
 std::string formatRow(const TrialRow& r) {
   const LapMeasures& m = r.outcome.lap;
@@ -62,43 +59,26 @@ std::string formatRow(const TrialRow& r) {
       {"practice", r.practice ? "1" : "0"},
       {"operator", r.operator_kind},
       {"completed", m.completed ? "1" : "0"},
-      {"lap_time", fixed(m.lap_time, 3)},
-      {"average_speed", fixed(m.average_speed, 5)},
-      {"path_speed", fixed(m.path_speed, 5)},
-      {"path_length", fixed(m.path_length, 3)},
-      {"progress", fixed(m.progress, 3)},
-      {"position_error_sum", fixed(m.position_error_sum, 3)},
-      {"position_error_mean", fixed(m.position_error_mean, 5)},
-      {"max_position_error", fixed(m.max_position_error, 4)},
+      {"lap_time", formatFixed(m.lap_time, 3)},
+      {"average_speed", formatFixed(m.average_speed, 5)},
+      {"path_speed", formatFixed(m.path_speed, 5)},
+      {"path_length", formatFixed(m.path_length, 3)},
+      {"progress", formatFixed(m.progress, 3)},
+      {"position_error_sum", formatFixed(m.position_error_sum, 3)},
+      {"position_error_mean", formatFixed(m.position_error_mean, 5)},
+      {"max_position_error", formatFixed(m.max_position_error, 4)},
       {"samples", std::to_string(m.samples)},
-      {"off_road_time", fixed(m.off_road_time, 2)},
+      {"off_road_time", formatFixed(m.off_road_time, 2)},
       {"off_road_count", std::to_string(m.off_road_count)},
       {"frames", std::to_string(r.outcome.frames)},
       {"frames_with_background", std::to_string(r.outcome.frames_with_background)},
       {"images_received", std::to_string(r.outcome.images_received)},
-      {"mean_pose_age", fixed(r.outcome.mean_pose_age, 4)},
+      {"mean_pose_age", formatFixed(r.outcome.mean_pose_age, 4)},
       {"log", r.log},
   };
-  std::string line;
-  for (const std::string& column : kTrialsCsvColumns) {
-    line += (line.empty() ? "" : ",") + cell.at(column);
-  }
-  return line;
-}
-
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream in(line);
-  std::string cell;
-  while (std::getline(in, cell, ',')) cells.push_back(cell);
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
-  return cells;
-}
-
-void writeText(const fs::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-  if (!out) throw std::runtime_error(file.string() + ": cannot write");
+  std::vector<std::string> fields;
+  for (const std::string& column : kTrialsCsvColumns) fields.push_back(cell.at(column));
+  return joinCsvLine(fields);
 }
 
 std::string paramsCsv(const std::vector<OperatorModelParams>& subjects) {
@@ -141,21 +121,16 @@ void writeTrials(const fs::path& file, const std::vector<TrialRow>& rows) {
   for (const std::string& c : kTrialsCsvColumns) text += (text.empty() ? "" : ",") + c;
   text += '\n';
   for (const TrialRow& r : rows) text += formatRow(r) + '\n';
-  writeText(file, text);
+  writeFileAtomically(file, text);
 }
 
 std::vector<TrialRow> readTrials(const fs::path& file) {
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec))
-    throw std::runtime_error(file.string() + ": not a regular file");
-  if (fs::file_size(file, ec) > kMaxTrialsCsvBytes) {
-    throw std::runtime_error(file.string() + ": larger than 64 MiB");
-  }
+  checkBoundedFile(file, kMaxTrialsCsvBytes);
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot read");
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(file.string() + ": empty");
-  const std::vector<std::string> header = splitCsv(line);
+  const std::vector<std::string> header = splitCsvLine(line);
   std::map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < header.size(); ++i) index[header[i]] = i;
   for (const char* needed : {"subject", "condition", "practice", "completed", "average_speed",
@@ -167,7 +142,7 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
   std::vector<TrialRow> rows;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
-    const std::vector<std::string> cells = splitCsv(line);
+    const std::vector<std::string> cells = splitCsvLine(line);
     const auto text = [&](const std::string& column) -> std::string {
       const auto it = index.find(column);
       if (it == index.end()) return "";
@@ -251,15 +226,15 @@ std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) 
   if (o.out.empty()) throw std::invalid_argument("study: no output folder");
   fs::create_directories(o.out / "logs");
   const std::vector<PlannedTrial> plan = planStudy(protocol);
-  writeText(o.out / "protocol.yaml", toYaml(protocol));
-  writeText(o.out / "order.csv", orderCsv(plan));
+  writeFileAtomically(o.out / "protocol.yaml", toYaml(protocol));
+  writeFileAtomically(o.out / "order.csv", orderCsv(plan));
 
   const samples::Course course = samples::Course::drivingSchool();
   std::vector<OperatorModelParams> subjects;
   for (int s = 0; s < protocol.subjects && !person; ++s) {
     subjects.push_back(sampleSubject(o.model_means, o.model_spread, protocol.seed, s));
   }
-  if (!person) writeText(o.out / "operators.csv", paramsCsv(subjects));
+  if (!person) writeFileAtomically(o.out / "operators.csv", paramsCsv(subjects));
 
   TrialSettings base;
   base.time_limit = protocol.time_limit;

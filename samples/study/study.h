@@ -14,9 +14,9 @@
 // Thread safety: runStudy() runs modelled trials on `threads` threads, each
 // trial on one; a person's trials run one after another.
 
-#include "operator_model.h"
-#include "protocol.h"
-#include "trial.h"
+#include "study/operator_model.h"
+#include "study/protocol.h"
+#include "study/trial.h"
 
 #include <filesystem>
 #include <functional>

@@ -1,11 +1,11 @@
-#include "trial.h"
+#include "study/trial.h"
 
 #include <spir/log/log.h>
-#include "front_view.h"
-#include "in_flight.h"
-#include "paper_views.h"
-#include "plant.h"
-#include "simulator.h"
+#include "replay/front_view.h"
+#include "sim/in_flight.h"
+#include "replay/paper_views.h"
+#include "sim/plant.h"
+#include "sim/simulator.h"
 
 #include <spir/engine/jpeg.h>
 #include <spir/engine/link_model.h>

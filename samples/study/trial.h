@@ -22,8 +22,8 @@
 //
 // Frames: W z up, R at the rear axle; metres, radians, seconds.
 
-#include "lap.h"
-#include "protocol.h"
+#include "study/lap.h"
+#include "study/protocol.h"
 
 #include <spir/engine/engine.h>
 #include <spir/engine/prediction.h>

@@ -6,7 +6,7 @@
 // one leaves no partial log behind (hardening issue, defect 9).
 #include "fuzz_support.h"
 
-#include <kitti.h>
+#include "sim/kitti.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>

@@ -7,8 +7,8 @@
 // offset; every frame drawn is finite.
 #include "fuzz_support.h"
 
-#include "clock_sync.h"
-#include "messages.h"
+#include "live/clock_sync.h"
+#include "live/messages.h"
 
 #include <spir/engine/engine.h>
 

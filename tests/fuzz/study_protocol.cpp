@@ -5,7 +5,7 @@
 // of times.
 #include "fuzz_support.h"
 
-#include "protocol.h"
+#include "study/protocol.h"
 
 #include <map>
 

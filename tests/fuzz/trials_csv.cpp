@@ -4,8 +4,8 @@
 // same rows (written the same again).
 #include "fuzz_support.h"
 
-#include "analysis.h"
-#include "study.h"
+#include "study/analysis.h"
+#include "study/study.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace spir::study;

@@ -1,8 +1,8 @@
 // The live link's pieces without a network: ROS 2 wire forms, the clock
 // exchange and the robot-side link shaping.
-#include "clock_sync.h"
-#include "messages.h"
-#include "shaper.h"
+#include "live/clock_sync.h"
+#include "live/messages.h"
+#include "live/shaper.h"
 
 #include <spir/engine/pose.h>
 

@@ -3,9 +3,9 @@
 // children: samples/live/cyclonedds-loopback.xml), each test on its own DDS
 // domain. Bounded: every process has a duration and
 // is killed if it overruns.
-#include "course.h"
-#include "dds.h"
-#include "messages.h"
+#include "sim/course.h"
+#include "live/dds.h"
+#include "live/messages.h"
 #include "test_support.h"
 
 #include <spir/engine/jpeg.h>

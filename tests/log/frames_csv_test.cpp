@@ -1,4 +1,5 @@
 #include <spir/log/frames_csv.h>
+#include <spir/util/format.h>
 
 #include "test_support.h"
 
@@ -102,8 +103,8 @@ TEST(FramesCsv, AFramesInfoFillsItsColumns) {
   EXPECT_EQ(f.at("newest_image_stamp"), "11.0000");
   EXPECT_EQ(f.at("zoom"), "");   // no zoom in this FrameInfo
   EXPECT_EQ(f.at("frame"), "");  // the caller's
-  EXPECT_EQ(framesCsvNumber(std::nan(""), 3), "");
-  EXPECT_EQ(framesCsvNumber(-HUGE_VAL, 3), "-inf");
+  EXPECT_EQ(formatFixed(std::nan(""), 3), "");
+  EXPECT_EQ(formatFixed(-HUGE_VAL, 3), "-inf");
 }
 
 TEST(FramesCsv, AWriterCannotNameAMissingColumnOrBreakTheFormat) {
@@ -136,7 +137,7 @@ TEST(FramesCsv, ReaderFollowsTheHeaderAndNamesBadLines) {
   const fs::path empty = scratch("empty");
   std::ofstream(empty) << "";
   EXPECT_NE(readError(empty).find(":1: no header"), std::string::npos);
-  EXPECT_NE(readError(scratch("absent")).find("not a regular file"), std::string::npos);
+  EXPECT_NE(readError(scratch("absent")).find("no such file"), std::string::npos);
   EXPECT_NE(readError(fs::path(testing::TempDir())).find("not a regular file"), std::string::npos);
   const fs::path long_line = scratch("long_line");
   std::ofstream(long_line) << "frame\n" << std::string(70000, '1') << '\n';

@@ -330,7 +330,7 @@ TEST(Mesh, BudgetsBoundFileSizeAndTriangles) {
       std::string::npos);
   tight = MeshLoadOptions{};
   tight.max_bytes = 1000;
-  EXPECT_NE(errorOf([&] { loadMesh(strip, tight); }).find("larger than the mesh budget"),
+  EXPECT_NE(errorOf([&] { loadMesh(strip, tight); }).find("larger than the 1000-byte limit"),
             std::string::npos);
 }
 
@@ -476,7 +476,7 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
   EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("more than 10 links"),
             std::string::npos);
   small.max_bytes = 100;
-  EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("larger than the URDF budget"),
+  EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("the URDF: larger than the 100-byte limit"),
             std::string::npos);
   const auto malformed = writeFile("malformed.urdf", "<robot name='r'><link name=");
   EXPECT_NE(errorOf([&] { loadUrdfModel(malformed); }).find("not a valid URDF"), std::string::npos);

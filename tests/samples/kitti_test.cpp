@@ -1,6 +1,6 @@
 // Real data: KITTI odometry sequence 06 (frames 0-50) through the importer.
 
-#include "kitti.h"
+#include "sim/kitti.h"
 
 #include "test_support.h"
 
@@ -160,7 +160,7 @@ TEST(Kitti, ReadsOnlyRegularBoundedFiles) {
   EXPECT_EQ(error([&] { readKittiCalib(seq / "calib.txt", 32, 24); }),
             (seq / "calib.txt").string() + ": not a regular file");
   EXPECT_EQ(error([&] { readKittiPoses(seq / "absent.txt"); }),
-            (seq / "absent.txt").string() + ": cannot open (missing?)");
+            (seq / "absent.txt").string() + ": no such file");
   fs::remove_all(seq);
 }
 

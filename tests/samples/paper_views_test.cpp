@@ -1,4 +1,4 @@
-#include "paper_views.h"
+#include "replay/paper_views.h"
 
 #include <gtest/gtest.h>
 

@@ -3,9 +3,9 @@
 // truth; with one, it stays within a stated bound; and with the step inputs
 // of a keyboard, predicting from commands beats holding the reported inputs.
 
-#include "plant.h"
-#include "replay.h"
-#include "simulator.h"
+#include "sim/plant.h"
+#include "replay/replay.h"
+#include "sim/simulator.h"
 
 #include <spir/engine/prediction.h>
 

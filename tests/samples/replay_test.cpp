@@ -2,9 +2,9 @@
 // replayed through the link and the engine, checked against what the
 // simulator knows (where the robot really was, and what a camera there sees).
 
-#include "replay.h"
-#include "course.h"
-#include "simulator.h"
+#include "replay/replay.h"
+#include "sim/course.h"
+#include "sim/simulator.h"
 
 #include "test_support.h"
 

@@ -4,7 +4,7 @@
 // worked out by hand in exact fractions (cell residuals, not the difference
 // formula the code uses).
 
-#include "stats.h"
+#include "study/stats.h"
 
 #include <gtest/gtest.h>
 

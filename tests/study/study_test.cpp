@@ -3,13 +3,13 @@
 // trials and studies end to end (the modelled operators are models, see
 // operator_model.h).
 
-#include "study.h"
+#include "study/study.h"
 #include <spir/log/log.h>
-#include "analysis.h"
-#include "course.h"
-#include "operator_model.h"
-#include "protocol.h"
-#include "simulator.h"
+#include "study/analysis.h"
+#include "sim/course.h"
+#include "study/operator_model.h"
+#include "study/protocol.h"
+#include "sim/simulator.h"
 #include "test_support.h"
 
 #include <gtest/gtest.h>

@@ -10,6 +10,7 @@
 #include "spir/engine/pose.h"
 #include "spir/raster/camera.h"
 #include "spir/raster/robot_model.h"
+#include "spir/util/input_error.h"
 
 #include <Eigen/Geometry>
 
@@ -25,15 +26,12 @@ namespace spir {
 /// refuse others unread.
 inline constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
 
-class ConfigError : public std::runtime_error {
+/// A configuration file or text that cannot be taken: source() names the
+/// file (or source), key() the dotted key, as "source: key: problem".
+class ConfigError : public InputError {
  public:
-  ConfigError(std::string source, std::string key, const std::string& problem);
-  const std::string& source() const { return source_; }
-  const std::string& key() const { return key_; }
-
- private:
-  std::string source_;
-  std::string key_;
+  ConfigError(std::string source, std::string key, const std::string& problem)
+      : InputError(std::move(source), 0, std::move(key), problem) {}
 };
 
 /// The text of a configuration file: a regular file of at most

@@ -19,8 +19,8 @@
 // (Engine::pushImage), off the frame path.
 //
 // In ThreadSanitizer builds the same stages run on two std::threads with the
-// same token bound (Debian's oneTBB is not instrumented; see raster's
-// parallel.h for the same choice).
+// same token bound (Debian's oneTBB is not instrumented: spir's one policy
+// for it, util's parallel.h).
 //
 // Thread safety: start(), stop(), run() and stats() may be called from any
 // thread; run() and start() must not overlap. While a source runs, the

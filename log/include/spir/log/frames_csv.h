@@ -15,6 +15,8 @@
 // Plain values and free functions; no shared state.
 
 #include <spir/engine/engine.h>
+#include <spir/util/format.h>
+#include <spir/util/input_error.h>
 
 #include <filesystem>
 #include <map>
@@ -45,9 +47,12 @@ class FramesCsvRow {
   std::vector<std::string> fields_;
 };
 
-/// `value` with `decimals` digits after the point, as frames.csv holds
-/// numbers; "" for NaN, "inf" / "-inf" for infinities.
-std::string framesCsvNumber(double value, int decimals);
+/// frames.csv holds numbers as spir::formatFixed writes them
+/// (spir/util/format.h). This name for it goes in the next release.
+[[deprecated("use spir::formatFixed (spir/util/format.h)")]] inline std::string framesCsvNumber(
+    double value, int decimals) {
+  return formatFixed(value, decimals);
+}
 
 /// Sets the fields an engine frame's FrameInfo gives: robot_px and stale;
 /// with a background also record_id (the engine's record id), record_stamp,
@@ -62,8 +67,8 @@ void setFrameInfo(FramesCsvRow& row, const FrameInfo& info);
 using FramesCsvRecord = std::map<std::string, std::string, std::less<>>;
 
 /// Reads a frames.csv written by any version: the header names the columns
-/// (unknown ones are kept), every row must have as many fields. Throws
-/// std::runtime_error naming the file and line for a missing file, an empty
+/// (unknown ones are kept), every row must have as many fields; CRLF lines
+/// read as LF ones. Throws InputError naming the file and line for a missing file, an empty
 /// header, a repeated column, a row of the wrong width, a line beyond 64 KiB
 /// or a file beyond 1 GiB.
 std::vector<FramesCsvRecord> readFramesCsv(const std::filesystem::path& file);

@@ -20,6 +20,7 @@
 #include <spir/engine/command.h>
 #include <spir/engine/config.h>
 #include <spir/engine/pose_history.h>
+#include <spir/util/input_error.h>
 
 #include <Eigen/Core>
 
@@ -46,15 +47,13 @@ inline constexpr int kLogFormatVersion = 2;
 
 /// A log that cannot be read: "DIR/images.csv:12: column 'stamp': ...".
 /// line() is 0 when the problem is not on one line (a missing file).
-class LogError : public std::runtime_error {
+class LogError : public InputError {
  public:
   LogError(std::filesystem::path file, int line, const std::string& problem);
   const std::filesystem::path& file() const { return file_; }
-  int line() const { return line_; }
 
  private:
   std::filesystem::path file_;
-  int line_;
 };
 
 struct LogImage {

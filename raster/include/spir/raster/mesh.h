@@ -7,6 +7,8 @@
 // RGB in [0, 1]. A mesh is a plain value: copy it, share it read-only between
 // threads.
 
+#include "spir/util/input_error.h"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <opencv2/core/mat.hpp>
@@ -21,10 +23,12 @@
 namespace spir {
 
 /// A file could not be turned into a mesh: missing, unreadable, corrupt,
-/// empty, or in a format Assimp does not know. The message names the file.
-class MeshError : public std::runtime_error {
+/// empty, or in a format Assimp does not know. source() names the file (or
+/// the mesh), as "source: problem".
+class MeshError : public InputError {
  public:
-  using std::runtime_error::runtime_error;
+  MeshError(std::string source, const std::string& problem)
+      : InputError(std::move(source), 0, "", problem) {}
 };
 
 struct Material {

@@ -76,6 +76,11 @@ struct UrdfOptions {
 /// joints, or a file or tree beyond the options' budgets.
 RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options = {});
 
+/// A URDF file's text as loadUrdfModel reads it: a regular file of at most
+/// `max_bytes` (spir/util/file.h's rules), well-formed UTF-8, else MeshError
+/// naming the file. It never blocks on a FIFO or reads a device.
+std::string readUrdfText(const std::filesystem::path& path, std::uintmax_t max_bytes);
+
 /// Part transforms for one frame: every part at rest, front wheels turned
 /// about their vertical axes by the given angles (radians, left positive).
 std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,

@@ -1,0 +1,126 @@
+#include "spir/util/file.h"
+#include "spir/util/utf8.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <chrono>
+#include <fstream>
+#include <future>
+
+namespace spir {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The refusal's problem, or "" when the read succeeded.
+std::string refusal(const fs::path& path, std::uintmax_t limit) {
+  try {
+    readBoundedFile(path, limit);
+    return "";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), path.string());
+    return e.problem();
+  }
+}
+
+void writeBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+  ASSERT_TRUE(out.good());
+}
+
+TEST(BoundedFile, ReadsARegularFileWithinItsLimitWhole) {
+  const fs::path file = test::scratchPath("bounded.bin");
+  const std::string bytes("a\0b\r\nc", 6);
+  writeBytes(file, bytes);
+  EXPECT_EQ(readBoundedFile(file, 6), bytes);  // the limit is inclusive
+  EXPECT_EQ(checkBoundedFile(file, 100), 6u);
+  fs::remove(file);
+}
+
+TEST(BoundedFile, RefusesAFileOverItsLimitUnread) {
+  const fs::path file = test::scratchPath("bounded_big.bin");
+  writeBytes(file, std::string(1001, 'x'));
+  EXPECT_EQ(refusal(file, 1000), "larger than the 1000-byte limit");
+  fs::remove(file);
+}
+
+TEST(BoundedFile, RefusesAFifoWithoutBlocking) {
+  const fs::path fifo = test::scratchPath("bounded.urdf");
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // Opening a FIFO with no writer blocks for ever; the refusal must come first.
+  auto result = std::async(std::launch::async, [&] { return refusal(fifo, 1 << 20); });
+  ASSERT_EQ(result.wait_for(std::chrono::seconds(5)), std::future_status::ready)
+      << "readBoundedFile blocked on a FIFO";
+  EXPECT_EQ(result.get(), "not a regular file");
+  fs::remove(fifo);
+}
+
+TEST(BoundedFile, RefusesDevZero) {
+  EXPECT_EQ(refusal("/dev/zero", 1 << 20), "not a regular file");
+}
+
+TEST(BoundedFile, RefusesADirectory) {
+  EXPECT_EQ(refusal(testing::TempDir(), 1 << 20), "not a regular file");
+}
+
+TEST(BoundedFile, RefusesAMissingFile) {
+  EXPECT_EQ(refusal(test::scratchPath("no_such_file.yaml"), 1 << 20), "no such file");
+}
+
+TEST(BoundedFile, InputErrorNamesSourceLineAndKey) {
+  const InputError e("robot.yaml", 7, "kinematics.wheelbase", "must be positive");
+  EXPECT_STREQ(e.what(), "robot.yaml:7: kinematics.wheelbase: must be positive");
+  EXPECT_STREQ(InputError("a.csv", 0, "", "empty").what(), "a.csv: empty");
+  EXPECT_STREQ(InputError("", 0, "", "bad").what(), "bad");
+}
+
+TEST(AtomicWrite, ReplacesTheTargetWholeAndLeavesNoTemporary) {
+  const fs::path dir = test::scratchPath("atomic_dir");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  writeFileAtomically(dir / "out.txt", "first");
+  writeFileAtomically(dir / "out.txt", "second");
+  EXPECT_EQ(readBoundedFile(dir / "out.txt", 100), "second");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+  fs::remove_all(dir);
+}
+
+TEST(AtomicWrite, AFailedWriteThrowsAndLeavesNothing) {
+  const fs::path dir = test::scratchPath("atomic_missing");
+  fs::remove_all(dir);
+  EXPECT_THROW(writeFileAtomically(dir / "out.txt", "x"), std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+TEST(AtomicWrite, AFullDiskIsAFailedWrite) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "/dev/full is absent on this machine";
+  // A device is never replaced by a file: /dev/full stays /dev/full.
+  EXPECT_THROW(writeFileAtomically("/dev/full", "x"), std::runtime_error);
+  EXPECT_TRUE(fs::is_character_file("/dev/full"));
+}
+
+TEST(FileName, LowerExtensionLowersAsciiOnly) {
+  EXPECT_EQ(lowerExtension("Robot.STL"), ".stl");
+  EXPECT_EQ(lowerExtension("dir.d/mesh"), "");
+  EXPECT_EQ(lowerExtension("a.tar.GZ"), ".gz");
+}
+
+TEST(Utf8, AcceptsWellFormedTextAndRefusesTheRest) {
+  EXPECT_TRUE(isWellFormedUtf8("plain ascii", false));
+  EXPECT_TRUE(isWellFormedUtf8("\xC3\xA9t\xC3\xA9 \xE2\x82\xAC \xF0\x9F\x9A\x97", false));
+  EXPECT_FALSE(isWellFormedUtf8("\xC0\xAF", false));          // overlong '/'
+  EXPECT_FALSE(isWellFormedUtf8("\xED\xA0\x80", false));      // a surrogate
+  EXPECT_FALSE(isWellFormedUtf8("\xF4\x90\x80\x80", false));  // past U+10FFFF
+  EXPECT_FALSE(isWellFormedUtf8("\xE2\x82", false));          // cut short
+  EXPECT_FALSE(isWellFormedUtf8("tab\there", false));
+  EXPECT_TRUE(isWellFormedUtf8("tab\there\r\n", true));
+}
+
+}  // namespace
+}  // namespace spir

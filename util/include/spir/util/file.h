@@ -1,0 +1,47 @@
+#pragma once
+// Files from elsewhere, read with a budget, and files written whole.
+//
+// Reading: a program never opens what it did not mean to. Only a regular
+// file is read (a FIFO or a device such as /dev/zero would block or never
+// end, a directory has no text), and only one no larger than the caller's
+// limit; anything else is refused unread, with an InputError whose source is
+// the path and whose problem says which rule refused it.
+//
+// Writing: the text goes to a temporary name beside the target, is flushed
+// and checked, and is then renamed over the target, so a reader sees the old
+// file or the new one, never half of one; a failed write throws and leaves
+// no temporary behind.
+//
+// Pure functions of the file system; thread-safe where the files are not
+// shared between threads.
+
+#include "spir/util/input_error.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace spir {
+
+/// Throws InputError unless `path` names a regular file (symbolic links
+/// followed) of at most `max_bytes` bytes: "no such file", "not a regular
+/// file", "larger than the N-byte limit". Returns its size in bytes.
+std::uintmax_t checkBoundedFile(const std::filesystem::path& path, std::uintmax_t max_bytes);
+
+/// The whole content of a file that checkBoundedFile accepts, as bytes.
+/// Throws InputError as checkBoundedFile does, and "cannot read" when the
+/// file cannot be opened or read, or grew past `max_bytes` while it was read.
+std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t max_bytes);
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and
+/// a rename. Throws std::runtime_error naming the path when any step fails
+/// (the folder missing, the disk full, no permission); the temporary is
+/// removed then. An existing target that is not a regular file (a device,
+/// a FIFO, a folder) is refused, never replaced.
+void writeFileAtomically(const std::filesystem::path& path, const std::string& bytes);
+
+/// The file name's extension with its dot, in ASCII lower case (".stl" for
+/// "Robot.STL"); empty when there is none.
+std::string lowerExtension(const std::filesystem::path& path);
+
+}  // namespace spir

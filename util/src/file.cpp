@@ -1,0 +1,84 @@
+#include "spir/util/file.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace spir {
+
+namespace fs = std::filesystem;
+
+std::uintmax_t checkBoundedFile(const fs::path& path, std::uintmax_t max_bytes) {
+  std::error_code error;
+  const fs::file_status status = fs::status(path, error);
+  if (!fs::exists(status)) throw InputError(path.string(), 0, "", "no such file");
+  if (!fs::is_regular_file(status)) throw InputError(path.string(), 0, "", "not a regular file");
+  const std::uintmax_t bytes = fs::file_size(path, error);
+  if (error) throw InputError(path.string(), 0, "", "cannot read its size");
+  if (bytes > max_bytes) {
+    throw InputError(path.string(), 0, "",
+                     "larger than the " + std::to_string(max_bytes) + "-byte limit");
+  }
+  return bytes;
+}
+
+std::string readBoundedFile(const fs::path& path, std::uintmax_t max_bytes) {
+  const std::uintmax_t bytes = checkBoundedFile(path, max_bytes);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), 0, "", "cannot read");
+  std::string text(static_cast<std::size_t>(bytes), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (static_cast<std::uintmax_t>(in.gcount()) != bytes) {
+    throw InputError(path.string(), 0, "", "cannot read");
+  }
+  // A file that grew since its size was taken is refused, not cut short.
+  if (in.peek() != std::ifstream::traits_type::eof()) {
+    throw InputError(path.string(), 0, "",
+                     "larger than the " + std::to_string(max_bytes) + "-byte limit");
+  }
+  return text;
+}
+
+void writeFileAtomically(const fs::path& path, const std::string& bytes) {
+  static std::atomic<unsigned> serial{0};
+  std::error_code status_error;
+  const fs::file_status status = fs::status(path, status_error);
+  if (fs::exists(status) && !fs::is_regular_file(status)) {
+    // A device or FIFO is not replaced by a file (/dev/full stays a device).
+    throw std::runtime_error(path.string() + ": cannot write (not a regular file)");
+  }
+  std::string name = ".";
+  name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
+  name.append(".").append(std::to_string(serial++));
+  const fs::path temporary = path.parent_path() / name;
+  const auto fail = [&](const std::string& what) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw std::runtime_error(path.string() + ": " + what);
+  };
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) fail("cannot write (cannot create a file in its folder)");
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) fail("cannot write (" + std::to_string(bytes.size()) + " bytes)");
+    out.close();
+    if (!out) fail("cannot write (closing the file failed)");
+  }
+  std::error_code error;
+  fs::rename(temporary, path, error);
+  if (error) fail("cannot write (rename: " + error.message() + ")");
+}
+
+std::string lowerExtension(const fs::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension;
+}
+
+}  // namespace spir
