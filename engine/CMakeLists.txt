@@ -9,12 +9,12 @@ add_library(spir_engine
   src/image_cache.cpp
   src/kinematics.cpp
   src/jpeg.cpp
-  src/link_model.cpp
-  src/link_scenario.cpp
   src/pose.cpp
   src/pose_history.cpp
   src/prediction.cpp
   src/record_store.cpp
+  src/robot_description.cpp
+  src/robot_file.cpp
   src/selection.cpp
   src/zoom.cpp
 )
@@ -25,6 +25,13 @@ target_include_directories(spir_engine PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spir_engine
   PUBLIC spir::raster Eigen3::Eigen opencv_core Threads::Threads
-  PRIVATE $<BUILD_INTERFACE:spir_util_parallel> yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc TBB::tbb)
+  PRIVATE $<BUILD_INTERFACE:spir_util_parallel> $<BUILD_INTERFACE:spir_engine_yaml> yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc TBB::tbb)
 target_compile_features(spir_engine PUBLIC cxx_std_20)
 spir_set_warnings(spir_engine)
+
+# Reading YAML with errors that name the file and the dotted key: internal to
+# spir (not installed), shared by the engine's configuration files and the
+# log's link scenarios.
+add_library(spir_engine_yaml INTERFACE)
+target_include_directories(spir_engine_yaml INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/internal)
+target_link_libraries(spir_engine_yaml INTERFACE yaml-cpp)

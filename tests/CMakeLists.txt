@@ -55,7 +55,6 @@ spir_add_test_suite(spir_engine_tests
   engine/guide_lines_test.cpp
   engine/hud_test.cpp
   engine/jpeg_test.cpp
-  engine/link_model_test.cpp
   engine/pose_history_test.cpp
   engine/pose_test.cpp
   engine/prediction_test.cpp
@@ -71,6 +70,7 @@ target_link_libraries(spir_engine_tests PRIVATE libjpeg-turbo::turbojpeg)
 set(SPIR_TEST_LIBS spir::log)
 spir_add_test_suite(spir_log_tests
   log/frames_csv_test.cpp
+  log/link_model_test.cpp
   log/log_player_test.cpp
   log/log_test.cpp
 )

@@ -1,4 +1,4 @@
-// Prediction's cost per frame (SPEC §9): the newest state integrated to the
+// Prediction's cost per frame (docs/spec.md §9): the newest state integrated to the
 // display time, with the window of commands the engine copies out each frame.
 // Target: well under 0.1 ms a frame.
 

@@ -168,7 +168,7 @@ void Compositor::overlay(const RobotLayer* robot, const LineLayer* lines, const 
   for (int y = region.y; y < region.y + region.height; ++y) {
     overlayRow(y, layerColumns(y, region, robot_bounds, lines, line_spans), robot, lines, out);
   }
-  if (hud && settings_.show_hud) paintHud(*hud, out);
+  if (hud) paintHud(*hud, out);
 }
 
 namespace {
@@ -202,8 +202,8 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
       cv::Rect(g.x * downscale, g.y * downscale, g.width * downscale, g.height * downscale) &
       cv::Rect(0, 0, robot.alpha.cols, robot.alpha.rows);
   if (area.area() <= 0) return;
-  const float opacity = look.outline ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
-  const float tint = look.outline ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
+  const float opacity = (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
+  const float tint = (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
   int x0 = area.x + area.width, y0 = area.y + area.height, x1 = -1, y1 = -1;
   for (int y = area.y; y < area.y + area.height; ++y) {
     const int gy = std::min(y / downscale, ghost.alpha.rows - 1);
@@ -217,7 +217,7 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
     for (int x = area.x; x < area.x + area.width; ++x) {
       const int gx = std::min(x / downscale, ghost.alpha.cols - 1);
       if (ga[gx] <= 0.5f) continue;
-      if (look.outline && !onSilhouette(ghost.alpha, gx, gy)) continue;
+      if ((look.style == GhostStyle::kOutline) && !onSilhouette(ghost.alpha, gx, gy)) continue;
       if (ra[x] > 0.0f && rd[x] <= gd[gx]) continue;  // the robot is in front
       // Ghost over robot: A = a + (1 - a) ra, C = (a cg + (1 - a) ra cr) / A.
       const float a = opacity;

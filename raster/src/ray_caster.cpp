@@ -513,7 +513,7 @@ std::size_t primaryPass(const RenderContext& c, const tbb::blocked_range2d<int>&
         out.id.at<int>(p) = shaded.part[i] + 1;
         if (shaded.key[i] != 0) {
           out.colour.at<cv::Vec3b>(p) = toSrgb(c, shaded.r[i], shaded.g[i], shaded.b[i]);
-          out.alpha.at<float>(p) = c.shading.opacity;
+          out.alpha.at<float>(p) = 1.0f;
           out.depth.at<float>(p) = shaded.depth[i];
         }
       }
@@ -631,8 +631,7 @@ class EdgeRefiner {
       depth = std::min(depth, shaded_.depth[i]);
       ++hits;
     }
-    out_.alpha.at<float>(p) =
-        c_.shading.opacity * static_cast<float>(hits) / static_cast<float>(count);
+    out_.alpha.at<float>(p) = static_cast<float>(hits) / static_cast<float>(count);
     out_.depth.at<float>(p) = depth;
     if (hits > 0) {
       const float n = static_cast<float>(hits);
@@ -655,10 +654,9 @@ class EdgeRefiner {
 
 void validate(const ShadingSettings& shading) {
   if (!shading.light_R.allFinite() || !(shading.light_R.norm() > 1e-9) ||
-      !(shading.ambient >= 0.0f && shading.ambient <= 1.0f) ||
-      !(shading.opacity > 0.0f && shading.opacity <= 1.0f)) {
+      !(shading.ambient >= 0.0f && shading.ambient <= 1.0f)) {
     throw std::invalid_argument(
-        "ShadingSettings: light_R finite and not zero, ambient in [0, 1], opacity in (0, 1]");
+        "ShadingSettings: light_R finite and not zero, ambient in [0, 1]");
   }
 }
 

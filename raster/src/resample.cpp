@@ -88,79 +88,107 @@ void vertical(const std::uint8_t* __restrict top, const std::uint8_t* __restrict
   }
 }
 
+// One piece of output rows on one thread: a source row with a border pixel
+// at each end, and two horizontally interpolated rows; cached[k] is the
+// padded row index (source row + 1) that lines[k] holds, -1 for none.
+class RowPiece {
+ public:
+  RowPiece(const cv::Mat& src, const cv::Vec3b& border, const std::vector<Tap>& columns,
+           std::size_t row_values, Scratch& scratch)
+      : src_(src),
+        border_(border),
+        columns_(columns),
+        w_(src.cols),
+        h_(src.rows),
+        padded_(scratch.padded),
+        lines_(scratch.lines) {
+    padded_.resize(static_cast<std::size_t>(w_ + 2) * 3);
+    for (int c = 0; c < 3; ++c) {
+      padded_[static_cast<std::size_t>(c)] = border[c];
+      padded_[static_cast<std::size_t>(w_ + 1) * 3 + c] = border[c];
+    }
+    lines_[0].resize(row_values);
+    lines_[1].resize(row_values);
+  }
+
+  // Output rows [begin, end) of `out`, taking rows of the crop `crop_y` by
+  // `sy` source rows an output row.
+  void rows(int begin, int end, double crop_y, double sy, std::size_t row_values, cv::Mat& out) {
+    for (int y = begin; y < end; ++y) {
+      const Tap t = tapAt(y, h_, crop_y, sy);
+      const std::uint8_t* top = line(t.first, -1);
+      const int top_slot = cached_[0] == t.first ? 0 : 1;
+      const std::uint8_t* bottom = line(t.first + 1, top_slot);
+      vertical(top, bottom, t.weight, row_values, out.ptr<std::uint8_t>(y));
+    }
+  }
+
+ private:
+  // Interpolates padded row `r` (0 and h + 1 are border) horizontally.
+  void horizontal(int r, std::uint8_t* line) {
+    const std::uint8_t* p = padded_.data();
+    if (r == 0 || r == h_ + 1) {
+      for (int x = 1; x <= w_; ++x) {
+        std::memcpy(&padded_[static_cast<std::size_t>(x) * 3], border_.val, 3);
+      }
+    } else {
+      std::memcpy(&padded_[3], src_.ptr<std::uint8_t>(r - 1), static_cast<std::size_t>(w_) * 3);
+    }
+    const std::size_t W = columns_.size();
+    for (std::size_t x = 0; x < W; ++x) {
+      const Tap t = columns_[x];
+      const std::uint8_t* a = p + static_cast<std::size_t>(t.first) * 3;
+      const int w1 = t.weight;
+      const int w0 = kOne - w1;
+      std::uint8_t* o = line + x * 3;
+      o[0] = static_cast<std::uint8_t>((a[0] * w0 + a[3] * w1 + kOne / 2) >> kBits);
+      o[1] = static_cast<std::uint8_t>((a[1] * w0 + a[4] * w1 + kOne / 2) >> kBits);
+      o[2] = static_cast<std::uint8_t>((a[2] * w0 + a[5] * w1 + kOne / 2) >> kBits);
+    }
+  }
+
+  // The cached line for padded row r, interpolating it if needed; `keep` is
+  // the slot the caller still needs.
+  const std::uint8_t* line(int r, int keep) {
+    for (int k = 0; k < 2; ++k) {
+      if (cached_[k] == r) return lines_[k].data();
+    }
+    const int slot = keep == 0 ? 1 : 0;
+    horizontal(r, lines_[slot].data());
+    cached_[slot] = r;
+    return lines_[slot].data();
+  }
+
+  const cv::Mat& src_;
+  const cv::Vec3b& border_;
+  const std::vector<Tap>& columns_;
+  const int w_;
+  const int h_;
+  std::vector<std::uint8_t>& padded_;
+  std::vector<std::uint8_t> (&lines_)[2];
+  int cached_[2] = {-1, -1};
+};
+
 }  // namespace
 
 void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b& border,
                       cv::Mat& out) {
   const int W = out.cols;
   const int H = out.rows;
-  const int w = src.cols;
-  const int h = src.rows;
   const double sx = crop.width / W;
   const double sy = crop.height / H;
   const std::size_t row_values = static_cast<std::size_t>(W) * 3;
   ColumnTable table;
   std::vector<Tap>& column_taps = table.taps();
   column_taps.resize(static_cast<std::size_t>(W));
-  for (int x = 0; x < W; ++x) column_taps[static_cast<std::size_t>(x)] = tapAt(x, w, crop.x, sx);
+  for (int x = 0; x < W; ++x) {
+    column_taps[static_cast<std::size_t>(x)] = tapAt(x, src.cols, crop.x, sx);
+  }
   const std::vector<Tap>& columns = column_taps;  // what the pieces read
-
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
-    // One source row with a border pixel at each end, and two horizontally
-    // interpolated rows; cached[k] is the padded row index (source row + 1)
-    // that lines[k] holds, -1 for none.
     thread_local Scratch scratch;
-    std::vector<std::uint8_t>& padded = scratch.padded;
-    std::vector<std::uint8_t>(&lines)[2] = scratch.lines;
-    padded.resize(static_cast<std::size_t>(w + 2) * 3);
-    for (int c = 0; c < 3; ++c) {
-      padded[static_cast<std::size_t>(c)] = border[c];
-      padded[static_cast<std::size_t>(w + 1) * 3 + c] = border[c];
-    }
-    lines[0].resize(row_values);
-    lines[1].resize(row_values);
-    int cached[2] = {-1, -1};
-
-    // Interpolates padded row `r` (0 and h + 1 are border) horizontally.
-    const auto horizontal = [&](int r, std::uint8_t* line) {
-      const std::uint8_t* p = padded.data();
-      if (r == 0 || r == h + 1) {
-        for (int x = 1; x <= w; ++x) {
-          std::memcpy(&padded[static_cast<std::size_t>(x) * 3], border.val, 3);
-        }
-      } else {
-        std::memcpy(&padded[3], src.ptr<std::uint8_t>(r - 1), static_cast<std::size_t>(w) * 3);
-      }
-      for (int x = 0; x < W; ++x) {
-        const Tap t = columns[static_cast<std::size_t>(x)];
-        const std::uint8_t* a = p + static_cast<std::size_t>(t.first) * 3;
-        const int w1 = t.weight;
-        const int w0 = kOne - w1;
-        std::uint8_t* o = line + static_cast<std::size_t>(x) * 3;
-        o[0] = static_cast<std::uint8_t>((a[0] * w0 + a[3] * w1 + kOne / 2) >> kBits);
-        o[1] = static_cast<std::uint8_t>((a[1] * w0 + a[4] * w1 + kOne / 2) >> kBits);
-        o[2] = static_cast<std::uint8_t>((a[2] * w0 + a[5] * w1 + kOne / 2) >> kBits);
-      }
-    };
-    // The cached line for padded row r, interpolating it if needed; `keep`
-    // is the slot the caller still needs.
-    const auto line = [&](int r, int keep) -> const std::uint8_t* {
-      for (int k = 0; k < 2; ++k) {
-        if (cached[k] == r) return lines[k].data();
-      }
-      const int slot = keep == 0 ? 1 : 0;
-      horizontal(r, lines[slot].data());
-      cached[slot] = r;
-      return lines[slot].data();
-    };
-
-    for (int y = range.begin(); y < range.end(); ++y) {
-      const Tap t = tapAt(y, h, crop.y, sy);
-      const std::uint8_t* top = line(t.first, -1);
-      const int top_slot = cached[0] == t.first ? 0 : 1;
-      const std::uint8_t* bottom = line(t.first + 1, top_slot);
-      vertical(top, bottom, t.weight, row_values, out.ptr<std::uint8_t>(y));
-    }
+    RowPiece(src, border, columns, row_values, scratch)
+        .rows(range.begin(), range.end(), crop.y, sy, row_values, out);
   });
 }
 

@@ -84,12 +84,6 @@ void RawWriter::write(const void* sample) {
   if (r < 0) throw DdsError(std::string("dds_write: ") + dds_strretcode(r));
 }
 
-std::uint32_t RawWriter::matched() const {
-  dds_publication_matched_status_t status{};
-  if (dds_get_publication_matched_status(entity_.id(), &status) < 0) return 0;
-  return status.current_count;
-}
-
 RawReader::RawReader(Participant& participant, const dds_topic_descriptor_t& type,
                      const std::string& topic, StreamQos qos)
     : entity_(checked(dds_create_reader(participant.id(), participant.topic(type, topic),

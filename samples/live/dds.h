@@ -77,8 +77,6 @@ class RawWriter {
   /// Writes one sample (`sample` points at the generated struct). Throws
   /// DdsError when DDS refuses it.
   void write(const void* sample);
-  /// Readers matched now.
-  std::uint32_t matched() const;
 
  private:
   Entity entity_;
@@ -91,7 +89,6 @@ class Writer {
          StreamQos qos)
       : raw_(participant, type, topic, qos) {}
   void write(const T& sample) { raw_.write(&sample); }
-  std::uint32_t matched() const { return raw_.matched(); }
 
  private:
   RawWriter raw_;

@@ -20,7 +20,7 @@
 
 #include "live/robot_body.h"
 
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 #include <spir/log/log.h>
 
 #include <nlohmann/json.hpp>

@@ -21,7 +21,7 @@
 //
 // Times are seconds of the robot's run (0 at its start), not wire stamps.
 // Not thread-safe: the robot's loop drives it.
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 
 #include <cstddef>
 #include <cstdint>

@@ -1,4 +1,5 @@
 #include "live/station_node.h"
+#include <spir/engine/robot_file.h>
 #include <spir/util/format.h>
 
 #include "live/wire.h"

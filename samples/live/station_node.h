@@ -23,7 +23,7 @@
 #include "replay/summary.h"
 
 #include <spir/engine/engine.h>
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>

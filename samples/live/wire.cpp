@@ -1,5 +1,6 @@
 #include "live/wire.h"
 
+#include <spir/log/link_scenario.h>
 #include <spir/engine/config.h>
 
 #include <cstdlib>

@@ -4,7 +4,7 @@
 // are messages.h, the DDS endpoints dds.h, the clock exchange clock_sync.h.)
 // Pure functions of their arguments and the environment; thread-safe.
 
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 
 #include <cstdint>
 #include <optional>

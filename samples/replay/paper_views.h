@@ -1,5 +1,5 @@
 // The study's display conditions, as the engine's view: B and C as the
-// paper compared them (SPEC.md section 7), and D, the closed loop's (section
+// paper compared them (docs/spec.md §7), and D, the closed loop's (section
 // 9). A, the delayed front camera, is not drawn by the engine. spir_replay's
 // presets, the study's conditions and spir_station's presets all take their
 // views from here.

@@ -4,11 +4,12 @@
 #include "replay/paper_views.h"
 #include "replay/summary.h"
 
+#include <spir/engine/robot_file.h>
 #include <spir/log/log_player.h>
 #include <spir/util/format.h>
 
 #include <spir/engine/jpeg.h>
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 #include <spir/raster/compositor.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -335,7 +336,7 @@ class Run {
   }
 
  private:
-  // The log's poses are the robot's true states (SPEC §9): what is drawn
+  // The log's poses are the robot's true states (docs/spec.md §9): what is drawn
   // against where the robot really is at the frame's display time.
   void writeTruthFields(const FrameInfo& info, RobotTime display, FramesCsvRow& row) {
     const Pose3 truth = truthAt(log_.poses, display).world_T_robot;

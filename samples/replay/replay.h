@@ -29,6 +29,7 @@
 
 #include <spir/engine/config.h>
 #include <spir/engine/engine.h>
+#include <spir/log/link_model.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>

@@ -1,5 +1,6 @@
 #include "replay/soak.h"
 
+#include <spir/engine/robot_file.h>
 #include <spir/util/percentile.h>
 
 #include "sim/simulator.h"
@@ -216,73 +217,57 @@ double residentMiB() {
   return pages_resident * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
-SoakReport runSoak(const SoakOptions& o, const std::function<void(const SoakSample&)>& on_sample) {
-  checkOptions(o);
-  const LinkScenario link = o.link ? *o.link : soakLink(o.duration);
-  RobotSide robot(link, o.seed);
+namespace {
+
+// The engine a soak drives: the simulated robot, a small store, the closed
+// loop's prediction and the ghost on.
+EngineSettings soakEngineSettings(const SoakOptions& o, const LinkScenario& link,
+                                  const RobotDescription& robot) {
   EngineSettings settings;
-  settings.robot = robot.sim().robot();
+  settings.robot = robot;
   settings.store.max_records = o.max_records;
   settings.clock = link.link.clock;
   settings.uplink_delay = link.link.command_delay;
   settings.view.prediction.mode = PredictionMode::kCommands;
   settings.view.ghost.enabled = true;
   settings.view.link_label = link.link.name;
-  Engine engine(settings, robotModelFor(settings.robot));
+  return settings;
+}
 
-  SoakReport report;
-  FrameTimes all, window;
-  cv::Mat out(o.height, o.width, CV_8UC3);
-  const auto started = Clock::now();
-  const double dt = 1.0 / o.fps;
-  double next_sample = o.sample_every;
-  double last_command = -1.0;
-  const double command_dt = 1.0 / robot.sim().settings().command_rate;
+// What has arrived by station time t goes into the engine.
+void pushArrivals(RobotSide& robot, double t, const EngineSettings& settings, Engine& engine) {
   InFlight m;
-  for (double t = 0.0; t <= o.duration; t += dt) {
-    const double wall = std::chrono::duration<double>(Clock::now() - started).count();
-    if (o.wall_limit > 0.0 && wall >= o.wall_limit) break;
-    if (o.speedup > 0.0 && t / o.speedup > wall) {
-      std::this_thread::sleep_for(std::chrono::duration<double>(t / o.speedup - wall));
-    }
-    robot.advanceTo(link.link.clock.toRobot(stationTime(t)).time_since_epoch().count());
-    while (robot.nextArrival(stationTime(t), m)) {
-      if (m.image) {
-        engine.pushImage({m.stamp, std::move(m.jpeg), robot.sim().camera(),
-                          settings.robot.robot_T_camera, m.world_T_robot});
-      } else {
-        engine.pushState(m.state);
-      }
-    }
-    for (; last_command + command_dt <= t; last_command += command_dt) {
-      engine.pushCommand(robot.commandAt(last_command + command_dt));
-    }
-    pushHostile(engine, robot, t - dt, t, report.frames);
-    const FrameInfo info = engine.renderFrame(stationTime(t), out);
-    all.add(info.render_ms);
-    window.add(info.render_ms);
-    ++report.frames;
-    report.robot_s = t;
-    if (t >= next_sample) {
-      next_sample += o.sample_every;
-      SoakSample s;
-      s.robot_s = t;
-      s.wall_s = std::chrono::duration<double>(Clock::now() - started).count();
-      s.rss_mib = residentMiB();
-      s.frames = report.frames;
-      s.window_p99_ms = window.percentile(0.99);
-      s.records = engine.records().size();
-      s.record_bytes = engine.records().bytes();
-      s.cache_bytes = engine.records().cache().bytes();
-      s.poses = engine.poses().size();
-      s.rejected =
-          engine.records().rejected() + engine.poses().rejected() + engine.commands().rejected();
-      window.clear();
-      report.samples.push_back(s);
-      if (on_sample) on_sample(s);
+  while (robot.nextArrival(stationTime(t), m)) {
+    if (m.image) {
+      engine.pushImage({m.stamp, std::move(m.jpeg), robot.sim().camera(),
+                        settings.robot.robot_T_camera, m.world_T_robot});
+    } else {
+      engine.pushState(m.state);
     }
   }
-  report.wall_s = std::chrono::duration<double>(Clock::now() - started).count();
+}
+
+SoakSample sampleNow(double t, double wall_s, const SoakReport& report, const FrameTimes& window,
+                     const Engine& engine) {
+  SoakSample s;
+  s.robot_s = t;
+  s.wall_s = wall_s;
+  s.rss_mib = residentMiB();
+  s.frames = report.frames;
+  s.window_p99_ms = window.percentile(0.99);
+  s.records = engine.records().size();
+  s.record_bytes = engine.records().bytes();
+  s.cache_bytes = engine.records().cache().bytes();
+  s.poses = engine.poses().size();
+  s.rejected =
+      engine.records().rejected() + engine.poses().rejected() + engine.commands().rejected();
+  return s;
+}
+
+// The engine's totals, and whether memory stayed flat once warm: the store
+// full (its count bound) and a quarter of the run behind.
+void finishReport(const SoakOptions& o, const FrameTimes& all, const Engine& engine,
+                  SoakReport& report) {
   report.p50_ms = all.percentile(0.50);
   report.p99_ms = all.percentile(0.99);
   report.max_ms = all.max();
@@ -290,7 +275,6 @@ SoakReport runSoak(const SoakOptions& o, const std::function<void(const SoakSamp
   report.states_rejected = engine.poses().rejected();
   report.commands_rejected = engine.commands().rejected();
   report.clock_jumps = engine.poses().switches();
-  // Warm: the store full (its count bound) and a quarter of the run behind.
   const std::vector<SoakSample>& samples = report.samples;
   std::size_t warm = samples.size();
   for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -306,6 +290,51 @@ SoakReport runSoak(const SoakOptions& o, const std::function<void(const SoakSamp
     report.flat =
         report.rss_end_mib - report.rss_warm_mib <= std::max(8.0, 0.03 * report.rss_warm_mib);
   }
+}
+
+}  // namespace
+
+SoakReport runSoak(const SoakOptions& o, const std::function<void(const SoakSample&)>& on_sample) {
+  checkOptions(o);
+  const LinkScenario link = o.link ? *o.link : soakLink(o.duration);
+  RobotSide robot(link, o.seed);
+  const EngineSettings settings = soakEngineSettings(o, link, robot.sim().robot());
+  Engine engine(settings, robotModelFor(settings.robot));
+
+  SoakReport report;
+  FrameTimes all, window;
+  cv::Mat out(o.height, o.width, CV_8UC3);
+  const auto started = Clock::now();
+  const auto wall = [&] { return std::chrono::duration<double>(Clock::now() - started).count(); };
+  const double dt = 1.0 / o.fps;
+  double next_sample = o.sample_every;
+  double last_command = -1.0;
+  const double command_dt = 1.0 / robot.sim().settings().command_rate;
+  for (double t = 0.0; t <= o.duration; t += dt) {
+    if (o.wall_limit > 0.0 && wall() >= o.wall_limit) break;
+    if (o.speedup > 0.0 && t / o.speedup > wall()) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(t / o.speedup - wall()));
+    }
+    robot.advanceTo(link.link.clock.toRobot(stationTime(t)).time_since_epoch().count());
+    pushArrivals(robot, t, settings, engine);
+    for (; last_command + command_dt <= t; last_command += command_dt) {
+      engine.pushCommand(robot.commandAt(last_command + command_dt));
+    }
+    pushHostile(engine, robot, t - dt, t, report.frames);
+    const FrameInfo info = engine.renderFrame(stationTime(t), out);
+    all.add(info.render_ms);
+    window.add(info.render_ms);
+    ++report.frames;
+    report.robot_s = t;
+    if (t >= next_sample) {
+      next_sample += o.sample_every;
+      report.samples.push_back(sampleNow(t, wall(), report, window, engine));
+      window.clear();
+      if (on_sample) on_sample(report.samples.back());
+    }
+  }
+  report.wall_s = wall();
+  finishReport(o, all, engine, report);
   return report;
 }
 

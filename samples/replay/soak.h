@@ -13,7 +13,7 @@
 //
 // Single-threaded driver (the engine's own loops use TBB); not thread-safe.
 
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 
 #include <cstdint>
 #include <filesystem>

@@ -1,5 +1,5 @@
 #pragma once
-// The driving-school course of the samples (SPEC §7): a closed road lap of
+// The driving-school course of the samples (docs/spec.md §7): a closed road lap of
 // about 250 m inside a 120 m x 80 m area, and a scripted driver for it.
 // Frames: world W, z up, metres, radians.
 

@@ -116,59 +116,52 @@ CameraModel readKittiCalib(const fs::path& path, int width, int height) {
   throw LogError(path, 0, "no P0 line");
 }
 
-KittiImport importKitti(const fs::path& sequence, const fs::path& out, const RobotDescription& car,
-                        int jpeg_quality) {
-  fs::path image_dir = sequence / "image_l";
-  if (!fs::is_directory(image_dir)) image_dir = sequence / "image_0";
-  if (!fs::is_directory(image_dir)) throw LogError(sequence, 0, "no image_l/ or image_0/ folder");
-  if (const PoseDefect d = checkPose(car.robot_T_camera); d != PoseDefect::kNone) {
-    throw std::invalid_argument(std::string("the camera mount: ") + toString(d));
-  }
-  const std::vector<Pose3> kitti_T_camera = readKittiPoses(sequence / "poses.txt");
-  const std::size_t n = kitti_T_camera.size();
+namespace {
 
+// times.txt: one increasing number a line, one per pose; without the file,
+// 10 Hz from 0.
+std::vector<double> readKittiTimes(const fs::path& sequence, std::size_t n) {
   std::vector<double> times;
-  if (fs::exists(sequence / "times.txt")) {
-    std::ifstream in = openText(sequence / "times.txt");
-    std::string text;
-    for (int line = 1; std::getline(in, text); ++line) {
-      if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
-      const std::vector<double> v = numbers(sequence / "times.txt", line, text);
-      if (v.size() != 1) throw LogError(sequence / "times.txt", line, "expected one number");
-      if (!times.empty() && v[0] <= times.back()) {
-        throw LogError(sequence / "times.txt", line, "times must increase");
-      }
-      times.push_back(v[0]);
-    }
-    if (times.size() != n) {
-      throw LogError(sequence / "times.txt", 0,
-                     std::to_string(times.size()) + " times for " + std::to_string(n) + " poses");
-    }
-  } else {
+  const fs::path file = sequence / "times.txt";
+  if (!fs::exists(file)) {
     for (std::size_t i = 0; i < n; ++i) times.push_back(0.1 * static_cast<double>(i));
+    return times;
   }
+  std::ifstream in = openText(file);
+  std::string text;
+  for (int line = 1; std::getline(in, text); ++line) {
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::vector<double> v = numbers(file, line, text);
+    if (v.size() != 1) throw LogError(file, line, "expected one number");
+    if (!times.empty() && v[0] <= times.back()) throw LogError(file, line, "times must increase");
+    times.push_back(v[0]);
+  }
+  if (times.size() != n) {
+    throw LogError(file, 0,
+                   std::to_string(times.size()) + " times for " + std::to_string(n) + " poses");
+  }
+  return times;
+}
 
-  const auto imagePath = [&](std::size_t i) {
-    char name[32];
-    std::snprintf(name, sizeof name, "%06zu.png", i);
-    return image_dir / name;
-  };
-  const cv::Mat first = cv::imread(imagePath(0).string(), cv::IMREAD_COLOR);
-  if (first.empty()) throw LogError(imagePath(0), 0, "missing or not an image");
-  RobotDescription robot = car;
-  robot.camera = readKittiCalib(sequence / "calib.txt", first.cols, first.rows);
+fs::path kittiImagePath(const fs::path& image_dir, std::size_t i) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%06zu.png", i);
+  return image_dir / name;
+}
 
-  // Robot poses in the z-up world, then speeds and yaw rates by central
-  // differences, and the bicycle steering angle that explains them.
+// Robot poses in the z-up world, then speeds and yaw rates by central
+// differences, and the bicycle steering angle that explains them; the
+// drive's length into `result`.
+std::vector<RobotState> kittiStates(const std::vector<Pose3>& kitti_T_camera,
+                                    const std::vector<double>& times, const RobotDescription& robot,
+                                    KittiImport& result) {
+  const std::size_t n = kitti_T_camera.size();
   const Pose3 robot_T_camera = robot.robot_T_camera;
   std::vector<RobotState> states(n);
   for (std::size_t i = 0; i < n; ++i) {
     states[i].stamp = robotTime(times[i]);
     states[i].world_T_robot = robot_T_camera * kitti_T_camera[i] * robot_T_camera.inverse();
   }
-  KittiImport result;
-  result.frames = n;
-  result.duration = times.back() - times.front();
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t a = i == 0 ? 0 : i - 1;
     const std::size_t b = std::min(n - 1, i + 1);
@@ -186,11 +179,16 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
               .norm();
     }
   }
+  return states;
+}
 
-  // Written to a folder beside `out`, read back by the log's own reader, and
-  // only then renamed: a failed import leaves no log that looks whole.
-  // The rename replaces `out`: only an empty folder or an earlier log, never
-  // a folder of someone's other files.
+// Written to a folder beside `out`, read back by the log's own reader, and
+// only then renamed: a failed import leaves no log that looks whole. The
+// rename replaces `out`: only an empty folder or an earlier log, never a
+// folder of someone's other files.
+void writeKittiLog(const fs::path& sequence, const fs::path& image_dir, const fs::path& out,
+                   const RobotDescription& robot, const std::vector<RobotState>& states,
+                   const cv::Mat& first, int jpeg_quality) {
   if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)) &&
       !fs::exists(out / "manifest.yaml")) {
     throw std::invalid_argument(out.string() +
@@ -201,12 +199,11 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
   try {
     LogWriter log(partial, robot, *robot.camera,
                   "spir_import_kitti: " + fs::absolute(sequence).lexically_normal().string());
-    for (std::size_t i = 0; i < n; ++i) {
-      cv::Mat image = i == 0 ? first : cv::imread(imagePath(i).string(), cv::IMREAD_COLOR);
-      if (image.empty()) throw LogError(imagePath(i), 0, "missing or not an image");
-      if (image.size() != first.size()) {
-        throw LogError(imagePath(i), 0, "size differs from frame 0");
-      }
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      const fs::path file = kittiImagePath(image_dir, i);
+      cv::Mat image = i == 0 ? first : cv::imread(file.string(), cv::IMREAD_COLOR);
+      if (image.empty()) throw LogError(file, 0, "missing or not an image");
+      if (image.size() != first.size()) throw LogError(file, 0, "size differs from frame 0");
       log.addPose(states[i]);
       log.addImage(states[i].stamp, encodeJpeg(image, jpeg_quality), states[i].world_T_robot);
     }
@@ -218,6 +215,30 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
   }
   fs::remove_all(out);
   fs::rename(partial, out);
+}
+
+}  // namespace
+
+KittiImport importKitti(const fs::path& sequence, const fs::path& out, const RobotDescription& car,
+                        int jpeg_quality) {
+  fs::path image_dir = sequence / "image_l";
+  if (!fs::is_directory(image_dir)) image_dir = sequence / "image_0";
+  if (!fs::is_directory(image_dir)) throw LogError(sequence, 0, "no image_l/ or image_0/ folder");
+  if (const PoseDefect d = checkPose(car.robot_T_camera); d != PoseDefect::kNone) {
+    throw std::invalid_argument(std::string("the camera mount: ") + toString(d));
+  }
+  const std::vector<Pose3> kitti_T_camera = readKittiPoses(sequence / "poses.txt");
+  const std::vector<double> times = readKittiTimes(sequence, kitti_T_camera.size());
+  const cv::Mat first = cv::imread(kittiImagePath(image_dir, 0).string(), cv::IMREAD_COLOR);
+  if (first.empty()) throw LogError(kittiImagePath(image_dir, 0), 0, "missing or not an image");
+  RobotDescription robot = car;
+  robot.camera = readKittiCalib(sequence / "calib.txt", first.cols, first.rows);
+
+  KittiImport result;
+  result.frames = kitti_T_camera.size();
+  result.duration = times.back() - times.front();
+  const std::vector<RobotState> states = kittiStates(kitti_T_camera, times, robot, result);
+  writeKittiLog(sequence, image_dir, out, robot, states, first, jpeg_quality);
   return result;
 }
 

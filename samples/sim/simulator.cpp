@@ -2,6 +2,7 @@
 
 #include "sim/world.h"
 
+#include <spir/engine/robot_file.h>
 #include <spir/engine/engine.h>
 #include <spir/engine/jpeg.h>
 

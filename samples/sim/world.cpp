@@ -90,14 +90,12 @@ TriangleMesh groundPlane(double size_x, double size_y, double tile, cv::Mat text
 
 }  // namespace
 
-RobotModel drivingSchoolWorld(const Course& course) {
-  RobotModel world;
-  world.name = "driving-school";
-  // The 120 m x 80 m area: textured grass, in 2 m tiles.
-  addPart(world, groundPlane(120.0, 80.0, 2.0, noiseTexture(128, {40, 110, 60}, 60, 11)), "grass",
-          Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.001)));
+namespace {
+
+// Asphalt 4 m wide, textured along the lap (a tile every 4 m), and its solid
+// edge markings: the 0.1 m of a wider white strip beside it.
+void addRoad(const Course& course, RobotModel& world) {
   const std::vector<Eigen::Vector2d>& line = course.centreLine();
-  // Asphalt 4 m wide, textured along the lap (a tile every 4 m).
   TriangleMesh road = strip(line, 2.0, 0.003, true, {1.0f, 1.0f, 1.0f});
   road.materials[0].texture = 0;
   road.textures.push_back(noiseTexture(128, {62, 60, 58}, 40, 12));
@@ -108,9 +106,12 @@ RobotModel drivingSchoolWorld(const Course& course) {
     road.uvs[2 * i + 1] = {u, 1.0f};
   }
   addPart(world, std::move(road), "road");
-  // Solid edge markings: the 0.1 m of a wider white strip beside the asphalt.
   addPart(world, strip(line, 2.12, 0.002, true, {0.8f, 0.8f, 0.8f}), "road-edge");
-  // Dashed centre marking: 1 m paint every 3 m.
+}
+
+// Dashed centre marking: 1 m paint every 3 m.
+void addCentreMarking(const Course& course, RobotModel& world) {
+  const std::vector<Eigen::Vector2d>& line = course.centreLine();
   TriangleMesh dashes;
   const double spacing = course.length() / line.size();
   const std::size_t per_dash = static_cast<std::size_t>(std::round(1.0 / spacing));
@@ -124,19 +125,22 @@ RobotModel drivingSchoolWorld(const Course& course) {
   dashes.materials.resize(1);
   for (auto& m : dashes.material_ids) m = 0;
   addPart(world, std::move(dashes), "centre-marking");
+}
 
-  // Instances of one mesh at several places.
-  const auto scatter = [&world](TriangleMesh mesh, const std::string& name,
-                                const std::vector<Eigen::Vector3d>& places) {
-    addPart(world, std::move(mesh), name, Eigen::Isometry3d(Eigen::Translation3d(places[0])));
-    for (std::size_t i = 1; i < places.size(); ++i) {
-      RobotPart part = world.parts.back();
-      part.robot_T_part = Eigen::Isometry3d(Eigen::Translation3d(places[i]));
-      world.parts.push_back(part);
-    }
-  };
-  // Cones on the outside edge every 12 m and white posts on the inside every
-  // 20 m: depth cues near the road.
+// Instances of one mesh at several places.
+void scatter(RobotModel& world, TriangleMesh mesh, const std::string& name,
+             const std::vector<Eigen::Vector3d>& places) {
+  addPart(world, std::move(mesh), name, Eigen::Isometry3d(Eigen::Translation3d(places[0])));
+  for (std::size_t i = 1; i < places.size(); ++i) {
+    RobotPart part = world.parts.back();
+    part.robot_T_part = Eigen::Isometry3d(Eigen::Translation3d(places[i]));
+    world.parts.push_back(part);
+  }
+}
+
+// Cones on the outside edge every 12 m and white posts on the inside every
+// 20 m: depth cues near the road.
+void addConesAndPosts(const Course& course, RobotModel& world) {
   std::vector<Eigen::Vector3d> cones;
   std::vector<Eigen::Vector3d> posts;
   for (double s = 0.0; s < course.length(); s += 12.0) {
@@ -149,9 +153,12 @@ RobotModel drivingSchoolWorld(const Course& course) {
     posts.push_back(p.translation() + 3.0 * (p.linear() * Eigen::Vector3d(0, 1, 0)) +
                     Eigen::Vector3d(0, 0, 0.6));
   }
-  scatter(boxMesh({0.3f, 0.3f, 0.5f}, {0.9f, 0.25f, 0.02f}), "cone", cones);
-  scatter(boxMesh({0.12f, 0.12f, 1.2f}, {0.92f, 0.92f, 0.9f}), "post", posts);
-  // A few buildings around the course and one in the infield.
+  scatter(world, boxMesh({0.3f, 0.3f, 0.5f}, {0.9f, 0.25f, 0.02f}), "cone", cones);
+  scatter(world, boxMesh({0.12f, 0.12f, 1.2f}, {0.92f, 0.92f, 0.9f}), "post", posts);
+}
+
+// A few buildings around the course and one in the infield.
+void addBuildings(RobotModel& world) {
   struct Building {
     Eigen::Vector3f size;
     Eigen::Vector3d at;
@@ -167,6 +174,20 @@ RobotModel drivingSchoolWorld(const Course& course) {
     addPart(world, boxMesh(b.size, b.colour), "building",
             Eigen::Isometry3d(Eigen::Translation3d(b.at)));
   }
+}
+
+}  // namespace
+
+RobotModel drivingSchoolWorld(const Course& course) {
+  RobotModel world;
+  world.name = "driving-school";
+  // The 120 m x 80 m area: textured grass, in 2 m tiles.
+  addPart(world, groundPlane(120.0, 80.0, 2.0, noiseTexture(128, {40, 110, 60}, 60, 11)), "grass",
+          Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.001)));
+  addRoad(course, world);
+  addCentreMarking(course, world);
+  addConesAndPosts(course, world);
+  addBuildings(world);
   return world;
 }
 

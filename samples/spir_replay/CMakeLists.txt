@@ -25,7 +25,7 @@ if(SPIR_BUILD_TESTS)
   set_tests_properties(Sample.Replay.MissingLogNamesTheFile PROPERTIES
     PASS_REGULAR_EXPRESSION "no_such_log/manifest.yaml: not found")
   # Out-of-range options are refused with their range, in plain numbers (a
-  # range to DBL_MAX printed 300 digits) -- hardening issue, defects 6 and 10.
+  # range to DBL_MAX printed 300 digits).
   add_test(NAME Sample.Cli.RangesAreStatedPlainly
            COMMAND ${CMAKE_COMMAND} -E env sh -c
                    "$<TARGET_FILE:spir_sim> --out x --duration -1 2>&1; \

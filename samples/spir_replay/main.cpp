@@ -17,6 +17,8 @@
 #include "replay/replay.h"
 #include "sim/simulator.h"
 
+#include <spir/log/link_scenario.h>
+
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 

@@ -31,10 +31,11 @@
 #include "sim/plant.h"
 #include "sim/simulator.h"
 
+#include <spir/engine/robot_file.h>
 #include <spir/engine/engine.h>
 #include <spir/engine/frame_source.h>
 #include <spir/engine/jpeg.h>
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 #include <spir/raster/compositor.h>
 
 #include <CLI/CLI.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// The study's measures of one lap (SPEC §10), from the robot's true states
+// The study's measures of one lap (docs/spec.md §10), from the robot's true states
 // at the state rate (50 Hz):
 //
 //   lap time        from leaving the start line (progress along the centre

@@ -1,6 +1,6 @@
 #include "study/protocol.h"
 
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 #include <spir/util/file.h>
 #include <spir/util/utf8.h>
 

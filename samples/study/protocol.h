@@ -10,7 +10,7 @@
 //   D  C with the pose predicted from the operator's commands, the received
 //      pose as a ghost
 //
-// Order (SPEC §10): a balanced Latin square over the conditions (Williams
+// Order (docs/spec.md §10): a balanced Latin square over the conditions (Williams
 // design): row r is (c0 + r, c1 + r, ...) mod k with c = 0, 1, k-1, 2, k-2,
 // ...; with an odd k the mirrored rows follow, making 2k rows. Subject i
 // takes row i mod rows, and runs that row `trials_per_condition` times over;

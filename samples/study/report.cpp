@@ -228,83 +228,70 @@ const char* const kStyle =
     ".model{background:#fff3cd;border:1px solid #e0c060;padding:.6em 1em}"
     "pre{background:#f6f6f6;padding:.6em}figure{display:inline-block;margin:.5em}";
 
-}  // namespace
+// The study's subjects and conditions (conditions sorted), and each
+// condition's paths from the measured trials' logs (5 Hz of the 50 Hz states).
+struct StudyPaths {
+  std::vector<std::string> subjects;
+  std::vector<std::string> conditions;
+  std::map<std::string, std::vector<TrialPath>> by_condition;
+};
 
-ReportSummary writeReport(const fs::path& study, fs::path out) {
-  if (out.empty()) out = study / "report";
-  const std::vector<TrialRow> rows = readTrials(study / "trials.csv");
-  const StudyAnalysis analysis = analyse(rows);
-  fs::create_directories(out);
-  ReportSummary summary;
-  summary.page = out / "index.html";
+StudyPaths readPaths(const fs::path& study, const std::vector<TrialRow>& rows,
+                     ReportSummary& summary) {
+  StudyPaths p;
+  for (const TrialRow& r : rows) {
+    if (std::find(p.subjects.begin(), p.subjects.end(), r.subject) == p.subjects.end()) {
+      p.subjects.push_back(r.subject);
+    }
+    if (std::find(p.conditions.begin(), p.conditions.end(), r.condition) == p.conditions.end()) {
+      p.conditions.push_back(r.condition);
+    }
+    if (r.practice) continue;
+    try {
+      const Log log = readLog(study / r.log);
+      TrialPath path{r.subject, {}};
+      for (std::size_t i = 0; i < log.poses.size(); i += 10) {
+        path.points.push_back(log.poses[i].world_T_robot.translation().head<2>());
+      }
+      p.by_condition[r.condition].push_back(std::move(path));
+      ++summary.paths_drawn;
+    } catch (const std::exception&) {
+      ++summary.paths_missing;
+    }
+  }
+  std::sort(p.conditions.begin(), p.conditions.end());
+  return p;
+}
+
+// The SVG figures: a bar chart per measure, then a path map per condition.
+std::vector<std::string> writeFigures(const fs::path& study, const fs::path& out,
+                                      const std::vector<TrialRow>& rows,
+                                      const StudyAnalysis& analysis, ReportSummary& summary) {
   std::vector<std::string> figures;
-
   for (const MeasureAnalysis& a : analysis.measures) {
     if (a.name == "position_error_sum" || a.summary.empty()) continue;
     const std::string file = a.name == "average_speed" ? "speed.svg" : "position_error.svg";
     writeFileAtomically(out / file, barChart(a));
     figures.push_back(file);
   }
-
   const samples::Course course = samples::Course::drivingSchool();
-  std::vector<std::string> subjects, conditions;
-  std::map<std::string, std::vector<TrialPath>> by_condition;
-  for (const TrialRow& r : rows) {
-    if (std::find(subjects.begin(), subjects.end(), r.subject) == subjects.end()) {
-      subjects.push_back(r.subject);
-    }
-    if (std::find(conditions.begin(), conditions.end(), r.condition) == conditions.end()) {
-      conditions.push_back(r.condition);
-    }
-    if (r.practice) continue;
-    try {
-      const Log log = readLog(study / r.log);
-      TrialPath path{r.subject, {}};
-      for (std::size_t i = 0; i < log.poses.size(); i += 10) {  // 5 Hz of the 50 Hz states
-        path.points.push_back(log.poses[i].world_T_robot.translation().head<2>());
-      }
-      by_condition[r.condition].push_back(std::move(path));
-      ++summary.paths_drawn;
-    } catch (const std::exception&) {
-      ++summary.paths_missing;
-    }
-  }
-  std::sort(conditions.begin(), conditions.end());
-  for (const std::string& c : conditions) {
+  StudyPaths paths = readPaths(study, rows, summary);
+  for (const std::string& c : paths.conditions) {
     const std::string file = "paths_" + c + ".svg";
-    writeFileAtomically(out / file, pathMap(course, c, by_condition[c], subjects));
+    writeFileAtomically(out / file, pathMap(course, c, paths.by_condition[c], paths.subjects));
     figures.push_back(file);
   }
-  summary.figures = static_cast<int>(figures.size());
+  return figures;
+}
 
-  std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-    << "<title>spir study report</title><style>" << kStyle << "</style></head>\n"
-    << "<body data-figures=\"" << figures.size() << "\">\n<h1>Study report</h1>\n";
-  if (analysis.modelled)
-    h << "<p class=\"model\"><strong>" << kModelDisclaimer << "</strong></p>\n";
-  h << "<p>" << analysis.trials << " trials (" << analysis.practice << " practice, "
-    << analysis.incomplete << " measured without a completed lap). Measures (docs/study.md): "
-    << "average speed = course length (252.8 m) / lap time; position error = the distance from "
-       "the robot's true position to the centre line at 50 Hz (sum and mean). Each condition's "
-       "value for a subject is the mean over its completed trials.</p>\n";
-  h << "<h2>Average speed and position error</h2>\n";
+void figureTags(std::ostringstream& h, const std::vector<std::string>& figures, bool paths) {
   for (const std::string& f : figures) {
-    if (f.rfind("paths_", 0) == 0) continue;
+    if ((f.rfind("paths_", 0) == 0) != paths) continue;
     h << "<figure><img src=\"" << f << "\" alt=\"" << f << "\"></figure>\n";
   }
-  h << "<h2>Statistics</h2>\n";
-  for (const MeasureAnalysis& a : analysis.measures) h << analysisHtml(a);
-  h << "<h2>Paths by condition</h2>\n";
-  if (summary.paths_missing > 0) {
-    h << "<p>" << summary.paths_missing << " trials' logs could not be read; their paths are "
-      << "not drawn.</p>\n";
-  }
-  for (const std::string& f : figures) {
-    if (f.rfind("paths_", 0) != 0) continue;
-    h << "<figure><img src=\"" << f << "\" alt=\"" << f << "\"></figure>\n";
-  }
-  h << "<h2>Protocol</h2>\n<pre>" << escape(readText(study / "protocol.yaml")) << "</pre>\n";
+}
+
+std::string trialsTable(const std::vector<TrialRow>& rows) {
   std::vector<std::vector<std::string>> trial_rows;
   for (const TrialRow& r : rows) {
     const LapMeasures& m = r.outcome.lap;
@@ -315,11 +302,43 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
                           formatFixed(m.position_error_sum, 1), formatFixed(m.off_road_time, 1),
                           std::to_string(m.off_road_count)});
   }
-  h << "<h2>Trials, in the counterbalanced order</h2>\n"
-    << htmlTable(
-           {"subject", "order", "condition", "repetition", "lap time (s)", "average speed (m/s)",
-            "position error mean (m)", "sum (m)", "off road (s)", "excursions"},
-           trial_rows);
+  return htmlTable(
+      {"subject", "order", "condition", "repetition", "lap time (s)", "average speed (m/s)",
+       "position error mean (m)", "sum (m)", "off road (s)", "excursions"},
+      trial_rows);
+}
+
+// The page's head, the disclaimer for modelled operators and the measures.
+void pageOpening(std::ostringstream& h, const StudyAnalysis& analysis, std::size_t figures) {
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+    << "<title>spir study report</title><style>" << kStyle << "</style></head>\n"
+    << "<body data-figures=\"" << figures << "\">\n<h1>Study report</h1>\n";
+  if (analysis.modelled)
+    h << "<p class=\"model\"><strong>" << kModelDisclaimer << "</strong></p>\n";
+  h << "<p>" << analysis.trials << " trials (" << analysis.practice << " practice, "
+    << analysis.incomplete << " measured without a completed lap). Measures (docs/study.md): "
+    << "average speed = course length (252.8 m) / lap time; position error = the distance from "
+       "the robot's true position to the centre line at 50 Hz (sum and mean). Each condition's "
+       "value for a subject is the mean over its completed trials.</p>\n";
+}
+
+std::string reportPage(const fs::path& study, const std::vector<TrialRow>& rows,
+                       const StudyAnalysis& analysis, const std::vector<std::string>& figures,
+                       const ReportSummary& summary) {
+  std::ostringstream h;
+  pageOpening(h, analysis, figures.size());
+  h << "<h2>Average speed and position error</h2>\n";
+  figureTags(h, figures, false);
+  h << "<h2>Statistics</h2>\n";
+  for (const MeasureAnalysis& a : analysis.measures) h << analysisHtml(a);
+  h << "<h2>Paths by condition</h2>\n";
+  if (summary.paths_missing > 0) {
+    h << "<p>" << summary.paths_missing << " trials' logs could not be read; their paths are "
+      << "not drawn.</p>\n";
+  }
+  figureTags(h, figures, true);
+  h << "<h2>Protocol</h2>\n<pre>" << escape(readText(study / "protocol.yaml")) << "</pre>\n";
+  h << "<h2>Trials, in the counterbalanced order</h2>\n" << trialsTable(rows);
   if (fs::exists(study / "operators.csv")) {
     h << "<h2>Modelled operators' parameters</h2>\n<pre>"
       << escape(readText(study / "operators.csv")) << "</pre>\n";
@@ -329,7 +348,21 @@ ReportSummary writeReport(const fs::path& study, fs::path out) {
        "document.querySelectorAll('img').forEach(function(i){if(i.complete&&i.naturalWidth>0)"
        "n++;});document.body.setAttribute('data-figures-loaded',String(n));});</script>\n"
     << "</body></html>\n";
-  writeFileAtomically(summary.page, h.str());
+  return h.str();
+}
+
+}  // namespace
+
+ReportSummary writeReport(const fs::path& study, fs::path out) {
+  if (out.empty()) out = study / "report";
+  const std::vector<TrialRow> rows = readTrials(study / "trials.csv");
+  const StudyAnalysis analysis = analyse(rows);
+  fs::create_directories(out);
+  ReportSummary summary;
+  summary.page = out / "index.html";
+  const std::vector<std::string> figures = writeFigures(study, out, rows, analysis, summary);
+  summary.figures = static_cast<int>(figures.size());
+  writeFileAtomically(summary.page, reportPage(study, rows, analysis, figures, summary));
   return summary;
 }
 

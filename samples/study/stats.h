@@ -1,5 +1,5 @@
 #pragma once
-// The paper's analysis (SPEC §8, §10): a within-subjects one-way ANOVA over
+// The paper's analysis (docs/spec.md §8, §10): a within-subjects one-way ANOVA over
 // subjects x conditions, Fisher's LSD with the residual mean square, and
 // paired t-tests with Holm's correction. Distribution functions come from
 // Boost.Math. Plain values and pure functions; thread-safe.

@@ -124,118 +124,127 @@ void writeTrials(const fs::path& file, const std::vector<TrialRow>& rows) {
   writeFileAtomically(file, text);
 }
 
+namespace {
+
+// One trials.csv row's cells, read by column name; every refusal names the
+// file, the line and the column.
+class TrialCells {
+ public:
+  TrialCells(const fs::path& file, int line, const std::map<std::string, std::size_t>& index,
+             std::vector<std::string> cells)
+      : file_(file), line_(line), index_(index), cells_(std::move(cells)) {}
+
+  [[noreturn]] void fail(const std::string& problem) const {
+    throw InputError(file_.string(), line_, "", problem);
+  }
+
+  std::string text(const std::string& column) const {
+    const auto it = index_.find(column);
+    if (it == index_.end()) return "";
+    if (it->second >= cells_.size()) fail("column '" + column + "' missing");
+    return cells_[it->second];
+  }
+
+  double number(const std::string& column) const {
+    const std::string t = text(column);
+    if (t.empty()) return 0.0;
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != t.size() || !std::isfinite(v) || std::abs(v) > kMaxTrialsCsvValue) {
+      fail("column '" + column + "': not a number within +-1e12: '" + t + "'");
+    }
+    return v;
+  }
+
+  int count(const std::string& column) const {  // a whole number of things
+    const double v = number(column);
+    if (v < 0.0 || v > 1e9 || v != std::floor(v)) {
+      fail("column '" + column + "': not a whole number in [0, 1e9]");
+    }
+    return static_cast<int>(v);
+  }
+
+  std::string name(const std::string& column) const {  // text that goes into reports
+    const std::string t = text(column);
+    if (t.size() > 200 || !isWellFormedUtf8(t, false)) {
+      fail("column '" + column +
+           "': not UTF-8 text of at most 200 bytes without control characters");
+    }
+    return t;
+  }
+
+ private:
+  const fs::path& file_;
+  int line_;
+  const std::map<std::string, std::size_t>& index_;
+  std::vector<std::string> cells_;
+};
+
+TrialRow parseTrialRow(const TrialCells& c) {
+  TrialRow r;
+  r.subject = c.name("subject");
+  r.condition = c.name("condition");
+  if (r.subject.empty() || r.condition.empty()) c.fail("subject and condition must not be empty");
+  r.order = c.count("order");
+  r.repetition = c.count("repetition");
+  r.practice = c.number("practice") != 0.0;
+  r.operator_kind = c.name("operator");
+  r.log = c.name("log");
+  LapMeasures& m = r.outcome.lap;
+  m.completed = c.number("completed") != 0.0;
+  m.lap_time = c.number("lap_time");
+  m.average_speed = c.number("average_speed");
+  m.path_speed = c.number("path_speed");
+  m.path_length = c.number("path_length");
+  m.progress = c.number("progress");
+  m.position_error_sum = c.number("position_error_sum");
+  m.position_error_mean = c.number("position_error_mean");
+  m.max_position_error = c.number("max_position_error");
+  m.samples = c.count("samples");
+  m.off_road_time = c.number("off_road_time");
+  m.off_road_count = c.count("off_road_count");
+  r.outcome.frames = c.count("frames");
+  r.outcome.frames_with_background = c.count("frames_with_background");
+  r.outcome.images_received = c.count("images_received");
+  r.outcome.mean_pose_age = c.number("mean_pose_age");
+  return r;
+}
+
+}  // namespace
+
 std::vector<TrialRow> readTrials(const fs::path& file) {
   checkBoundedFile(file, kMaxTrialsCsvBytes);
   std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot read");
+  if (!in) throw InputError(file.string(), 0, "", "cannot read");
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(file.string() + ": empty");
+  if (!std::getline(in, line)) throw InputError(file.string(), 0, "", "empty");
   const std::vector<std::string> header = splitCsvLine(line);
   std::map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < header.size(); ++i) index[header[i]] = i;
   for (const char* needed : {"subject", "condition", "practice", "completed", "average_speed",
                              "position_error_sum", "position_error_mean"}) {
     if (!index.count(needed)) {
-      throw std::runtime_error(file.string() + ":1: no column '" + needed + "'");
+      throw InputError(file.string(), 1, "", std::string("no column '") + needed + "'");
     }
   }
   std::vector<TrialRow> rows;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
-    const std::vector<std::string> cells = splitCsvLine(line);
-    const auto text = [&](const std::string& column) -> std::string {
-      const auto it = index.find(column);
-      if (it == index.end()) return "";
-      if (it->second >= cells.size()) {
-        throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
-                                 column + "' missing");
-      }
-      return cells[it->second];
-    };
-    const auto number_of = [&](const std::string& column) {
-      const std::string t = text(column);
-      if (t.empty()) return 0.0;
-      std::size_t used = 0;
-      double v = 0.0;
-      try {
-        v = std::stod(t, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != t.size() || !std::isfinite(v) || std::abs(v) > kMaxTrialsCsvValue) {
-        throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
-                                 column + "': not a number within +-1e12: '" + t + "'");
-      }
-      return v;
-    };
-    const auto count_of = [&](const std::string& column) {  // a whole number of things
-      const double v = number_of(column);
-      if (v < 0.0 || v > 1e9 || v != std::floor(v)) {
-        throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
-                                 column + "': not a whole number in [0, 1e9]");
-      }
-      return static_cast<int>(v);
-    };
-    const auto name_of = [&](const std::string& column) {  // text that goes into reports
-      const std::string t = text(column);
-      if (t.size() > 200 || !isWellFormedUtf8(t, false)) {
-        throw std::runtime_error(file.string() + ":" + std::to_string(number) + ": column '" +
-                                 column +
-                                 "': not UTF-8 text of at most 200 bytes without "
-                                 "control characters");
-      }
-      return t;
-    };
-    TrialRow r;
-    r.subject = name_of("subject");
-    r.condition = name_of("condition");
-    if (r.subject.empty() || r.condition.empty()) {
-      throw std::runtime_error(file.string() + ":" + std::to_string(number) +
-                               ": subject and condition must not be empty");
-    }
-    r.order = count_of("order");
-    r.repetition = count_of("repetition");
-    r.practice = number_of("practice") != 0.0;
-    r.operator_kind = name_of("operator");
-    r.log = name_of("log");
-    LapMeasures& m = r.outcome.lap;
-    m.completed = number_of("completed") != 0.0;
-    m.lap_time = number_of("lap_time");
-    m.average_speed = number_of("average_speed");
-    m.path_speed = number_of("path_speed");
-    m.path_length = number_of("path_length");
-    m.progress = number_of("progress");
-    m.position_error_sum = number_of("position_error_sum");
-    m.position_error_mean = number_of("position_error_mean");
-    m.max_position_error = number_of("max_position_error");
-    m.samples = count_of("samples");
-    m.off_road_time = number_of("off_road_time");
-    m.off_road_count = count_of("off_road_count");
-    r.outcome.frames = count_of("frames");
-    r.outcome.frames_with_background = count_of("frames_with_background");
-    r.outcome.images_received = count_of("images_received");
-    r.outcome.mean_pose_age = number_of("mean_pose_age");
-    rows.push_back(std::move(r));
+    rows.push_back(parseTrialRow(TrialCells(file, number, index, splitCsvLine(line))));
   }
   return rows;
 }
 
-std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) {
-  const bool person = protocol.operators == "person";
-  if (person && !o.person) throw std::invalid_argument("study: no input for a person");
-  if (o.out.empty()) throw std::invalid_argument("study: no output folder");
-  fs::create_directories(o.out / "logs");
-  const std::vector<PlannedTrial> plan = planStudy(protocol);
-  writeFileAtomically(o.out / "protocol.yaml", toYaml(protocol));
-  writeFileAtomically(o.out / "order.csv", orderCsv(plan));
+namespace {
 
-  const samples::Course course = samples::Course::drivingSchool();
-  std::vector<OperatorModelParams> subjects;
-  for (int s = 0; s < protocol.subjects && !person; ++s) {
-    subjects.push_back(sampleSubject(o.model_means, o.model_spread, protocol.seed, s));
-  }
-  if (!person) writeFileAtomically(o.out / "operators.csv", paramsCsv(subjects));
-
+// What every trial of a study shares: the protocol's links and display, and
+// how fast it runs (a person in real time, modelled operators flat out).
+TrialSettings baseTrialSettings(const Protocol& protocol, const StudyOptions& o, bool person) {
   TrialSettings base;
   base.time_limit = protocol.time_limit;
   base.front_link = protocol.front_link;
@@ -247,64 +256,115 @@ std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) 
   base.render_height = person ? protocol.display_height : o.model_render_height;
   base.pace = person ? RunPace::kRealTime : RunPace::kAsFastAsPossible;
   base.log_images = protocol.log_images;
+  return base;
+}
 
-  std::vector<TrialRow> rows(plan.size());
-  std::mutex mutex;  // rows' file and the callback
-  std::vector<TrialRow> done;
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr failure;
-  const auto worker = [&] {
-    for (std::size_t i; !stop && (i = next++) < plan.size();) {
-      const PlannedTrial& t = plan[i];
+// The trials of a plan, `threads` at once, each writing its log; trials.csv
+// is kept current as they finish. A person who quits before a trial starts
+// ends the study; the first failure stops it and is rethrown.
+class StudyRunner {
+ public:
+  StudyRunner(const Protocol& protocol, const StudyOptions& o,
+              const std::vector<PlannedTrial>& plan,
+              const std::vector<OperatorModelParams>& subjects)
+      : protocol_(protocol),
+        o_(o),
+        plan_(plan),
+        subjects_(subjects),
+        person_(protocol.operators == "person"),
+        course_(samples::Course::drivingSchool()),
+        base_(baseTrialSettings(protocol, o, person_)),
+        rows_(plan.size()) {}
+
+  std::vector<TrialRow> run() {
+    const int threads = person_ ? 1 : std::clamp(o_.threads, 1, 64);
+    std::vector<std::thread> pool;
+    for (int i = 1; i < threads; ++i) pool.emplace_back([this] { work(); });
+    work();
+    for (std::thread& th : pool) th.join();
+    if (failure_) std::rethrow_exception(failure_);
+    // In plan order (a person who quit leaves the trials not run out).
+    std::vector<TrialRow> ordered;
+    for (TrialRow& r : rows_) {
+      if (!r.subject.empty()) ordered.push_back(std::move(r));
+    }
+    return ordered;
+  }
+
+ private:
+  void work() {
+    for (std::size_t i; !stop_ && (i = next_++) < plan_.size();) {
       try {
-        std::unique_ptr<Operator> op;
-        if (person) {
-          op = o.person(t.subject);
-        } else {
-          op = std::make_unique<ModelledOperator>(course, subjects[t.subject],
-                                                  protocol.seed + 17ull * t.subject);
-        }
-        TrialSettings s = base;
-        const std::string name = trialLogName(t);
-        s.log = o.out / "logs" / name;
-        TrialRow row;
-        row.subject = subjectName(t.subject);
-        row.condition = letter(t.condition);
-        row.order = t.order;
-        row.repetition = t.repetition;
-        row.practice = t.practice;
-        row.operator_kind = protocol.operators;
-        row.outcome = runTrial(t, s, *op);
-        row.log = "logs/" + name;
-        std::lock_guard lock(mutex);
-        if (!row.outcome.started) {  // quit before it began: no row, no more trials
-          stop = true;
-          continue;
-        }
-        rows[i] = row;
-        done.push_back(row);
-        writeTrials(o.out / "trials.csv", done);  // kept current, for a long session
-        if (o.on_trial) o.on_trial(t, row);
-        if (row.outcome.quit) stop = true;
+        runOne(i);
       } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!failure) failure = std::current_exception();
-        stop = true;
+        std::lock_guard lock(mutex_);
+        if (!failure_) failure_ = std::current_exception();
+        stop_ = true;
       }
     }
-  };
-  const int threads = person ? 1 : std::clamp(o.threads, 1, 64);
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& th : pool) th.join();
-  if (failure) std::rethrow_exception(failure);
-  // In plan order (a person who quit leaves the trials not run out).
-  std::vector<TrialRow> ordered;
-  for (TrialRow& r : rows) {
-    if (!r.subject.empty()) ordered.push_back(std::move(r));
   }
+
+  void runOne(std::size_t i) {
+    const PlannedTrial& t = plan_[i];
+    std::unique_ptr<Operator> op =
+        person_ ? o_.person(t.subject)
+                : std::make_unique<ModelledOperator>(course_, subjects_[t.subject],
+                                                     protocol_.seed + 17ull * t.subject);
+    TrialSettings s = base_;
+    const std::string name = trialLogName(t);
+    s.log = o_.out / "logs" / name;
+    TrialRow row;
+    row.subject = subjectName(t.subject);
+    row.condition = letter(t.condition);
+    row.order = t.order;
+    row.repetition = t.repetition;
+    row.practice = t.practice;
+    row.operator_kind = protocol_.operators;
+    row.outcome = runTrial(t, s, *op);
+    row.log = "logs/" + name;
+    std::lock_guard lock(mutex_);
+    if (!row.outcome.started) {  // quit before it began: no row, no more trials
+      stop_ = true;
+      return;
+    }
+    rows_[i] = row;
+    done_.push_back(row);
+    writeTrials(o_.out / "trials.csv", done_);  // kept current, for a long session
+    if (o_.on_trial) o_.on_trial(t, row);
+    if (row.outcome.quit) stop_ = true;
+  }
+
+  const Protocol& protocol_;
+  const StudyOptions& o_;
+  const std::vector<PlannedTrial>& plan_;
+  const std::vector<OperatorModelParams>& subjects_;
+  const bool person_;
+  const samples::Course course_;
+  const TrialSettings base_;
+  std::vector<TrialRow> rows_;
+  std::mutex mutex_;  // rows_, done_, trials.csv and the callback
+  std::vector<TrialRow> done_;
+  std::atomic<std::size_t> next_{0};
+  std::atomic<bool> stop_{false};
+  std::exception_ptr failure_;
+};
+
+}  // namespace
+
+std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) {
+  const bool person = protocol.operators == "person";
+  if (person && !o.person) throw std::invalid_argument("study: no input for a person");
+  if (o.out.empty()) throw std::invalid_argument("study: no output folder");
+  fs::create_directories(o.out / "logs");
+  const std::vector<PlannedTrial> plan = planStudy(protocol);
+  writeFileAtomically(o.out / "protocol.yaml", toYaml(protocol));
+  writeFileAtomically(o.out / "order.csv", orderCsv(plan));
+  std::vector<OperatorModelParams> subjects;
+  for (int s = 0; s < protocol.subjects && !person; ++s) {
+    subjects.push_back(sampleSubject(o.model_means, o.model_spread, protocol.seed, s));
+  }
+  if (!person) writeFileAtomically(o.out / "operators.csv", paramsCsv(subjects));
+  const std::vector<TrialRow> ordered = StudyRunner(protocol, o, plan, subjects).run();
   writeTrials(o.out / "trials.csv", ordered);
   return ordered;
 }

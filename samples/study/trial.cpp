@@ -1,5 +1,6 @@
 #include "study/trial.h"
 
+#include <spir/engine/robot_file.h>
 #include <spir/log/log.h>
 #include "replay/front_view.h"
 #include "sim/in_flight.h"
@@ -8,7 +9,7 @@
 #include "sim/simulator.h"
 
 #include <spir/engine/jpeg.h>
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 
 #include <algorithm>
 #include <chrono>

@@ -72,7 +72,7 @@ TEST(CameraInfo, SaveLoadRoundTripIsExact) {
 
 TEST(CameraInfo, ErrorsNameTheFileAndTheKey) {
   EXPECT_EQ(errorOf([] { loadCameraInfo("/nonexistent/cam.yaml"); }),
-            "/nonexistent/cam.yaml: cannot open file");
+            "/nonexistent/cam.yaml: no such file");
   EXPECT_EQ(errorOf([] {
               parseCameraInfo(replaced(kCameraInfo, "image_width: 640", "image_width: -3"),
                               "cam.yaml");
@@ -182,7 +182,7 @@ TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
   std::filesystem::create_directories(dir);
   EXPECT_NE(errorOf([&] { loadCameraInfo(dir); }).find("not a regular file"), std::string::npos);
   std::ofstream(dir / "big.yaml") << std::string(kMaxConfigBytes + 1, '#');
-  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "big.yaml"); }).find("larger than 1 MiB"),
+  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "big.yaml"); }).find("larger than the 1048576-byte limit"),
             std::string::npos);
   std::ofstream(dir / "robot.yaml")
       << "name: r\nbody: {min: [-0.5, -0.3, 0], max: [0.5, 0.3, 0.4]}\n"
@@ -191,7 +191,7 @@ TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
          "camera_info: /dev/zero\n";
   EXPECT_NE(errorOf([&] { loadRobotDescription(dir / "robot.yaml"); }).find("not a regular file"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "absent.yaml"); }).find("cannot open file"),
+  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "absent.yaml"); }).find("no such file"),
             std::string::npos);
   std::filesystem::remove_all(dir);
 }
@@ -212,35 +212,6 @@ TEST(RobotDescription, NamesAndPathsArePlainUtf8) {
       replaced(kRobot, "test-ugv", "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97"), "robot.yaml",
       ".");
   EXPECT_EQ(robot.name, "Fahrzeug-\xc3\xa4\xe2\x82\xac\xf0\x9f\x9a\x97");
-}
-
-TEST(LinkScenario, StartsFromItsBaseAndNamesBadKeys) {
-  const LinkScenario s = parseLinkScenario(
-      "name: lossy\nbase: paper-spir\nimages: {loss: 0.3, outages: [[15, 25]]}\n"
-      "poses: {duplicate: 0.2}\nclock_jump: {at: 20, by: 3600}\n",
-      "s.yaml");
-  EXPECT_EQ(s.link.name, "lossy");
-  EXPECT_DOUBLE_EQ(s.link.images.interval.count(), 1.4);  // from paper-spir
-  EXPECT_DOUBLE_EQ(s.link.images.loss, 0.3);
-  ASSERT_EQ(s.link.images.outages.size(), 1u);
-  EXPECT_DOUBLE_EQ(toSeconds(s.link.images.outages[0].end), 25.0);
-  EXPECT_DOUBLE_EQ(s.link.poses.duplicate, 0.2);
-  ASSERT_TRUE(s.clock_jump.has_value());
-  EXPECT_DOUBLE_EQ(toSeconds(s.clock_jump->apply(robotTime(21.0))), 3621.0);
-  EXPECT_DOUBLE_EQ(toSeconds(s.clock_jump->apply(robotTime(19.0))), 19.0);
-  EXPECT_EQ(parseLinkScenario("{}", "s").link.name, "ideal");
-  const auto error = [](const std::string& yaml) {
-    return errorOf([&] { parseLinkScenario(yaml, "s.yaml"); });
-  };
-  EXPECT_EQ(error("images: {los: 0.3}"), "s.yaml: images.los: unknown key");
-  EXPECT_EQ(error("images: {loss: 1.5}"), "s.yaml: images.loss: must lie in [0, 1]");
-  EXPECT_EQ(error("poses: {latency: .nan}"), "s.yaml: poses.latency: must be finite");
-  EXPECT_EQ(error("images: {outages: [[25, 15]]}"), "s.yaml: images.outages[0]: needs begin < end");
-  EXPECT_EQ(error("clock_jump: {at: 1, by: 1e300}"),
-            "s.yaml: clock_jump.by: must lie within 1e9 s");
-  EXPECT_NE(error("base: paper-xyz").find("s.yaml: base: unknown link preset 'paper-xyz'"),
-            std::string::npos);
-  EXPECT_EQ(error("jpeg_quality: 101"), "s.yaml: jpeg_quality: must lie in 1..100");
 }
 
 TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
@@ -274,7 +245,7 @@ TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
               parseRobotDescription(std::string(kRobot) + "camera_info: missing.yaml\n",
                                     "robot.yaml", "/nowhere");
             }),
-            "robot.yaml: camera_info: /nowhere/missing.yaml: cannot open file");
+            "robot.yaml: camera_info: /nowhere/missing.yaml: no such file");
   EXPECT_EQ(errorOf([] { parseRobotDescription("- a\n- b\n", "robot.yaml", "."); }),
             "robot.yaml: expected a YAML mapping at the top level");
 }

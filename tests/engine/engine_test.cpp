@@ -146,7 +146,7 @@ TEST(Engine, BadInputIsRefusedAndTheLastGoodStateKept) {
   EXPECT_EQ(engine.poses().rejected(), 2u);
 }
 
-// Hardening, defect 5: one state and one image stamped 1e9 s froze the view
+// One state and one image stamped 1e9 s froze the view
 // (every later state "too old", the image the background for good).
 TEST(Engine, OneFarFutureStampDoesNotFreezeTheView) {
   Engine engine(settings(ZoomMode::kPaper), defaultRobotModel());

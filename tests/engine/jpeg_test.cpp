@@ -118,7 +118,7 @@ std::vector<std::uint8_t> cmykJpeg(int width, int height) {
   return bytes;
 }
 
-// Hardening issue, defect 10: a CMYK JPEG was called "corrupt or truncated".
+// A CMYK JPEG was called "corrupt or truncated".
 TEST(Jpeg, CmykIsRefusedAsAnUnsupportedColourSpace) {
   const std::vector<std::uint8_t> jpeg = cmykJpeg(64, 48);
   ASSERT_FALSE(jpeg.empty()) << "TurboJPEG could not write a CMYK JPEG";
@@ -206,7 +206,7 @@ TEST(Jpeg, BitFlipsInScanDataAreCaughtOrHarmless) {
   EXPECT_GE(rejected, 30) << "only " << rejected << " of " << trials << " caught";
 }
 
-// Hardening, defect 1: one JPEG whose header TurboJPEG cannot read used to
+// One JPEG whose header TurboJPEG cannot read used to
 // leave the thread's decompressor failed, so every later valid image on that
 // thread was refused too. Each hostile packet must cost itself only.
 TEST(Jpeg, ABadHeaderCostsOnlyItself) {

@@ -190,7 +190,7 @@ TEST(PoseHistory, ConcurrentInsertsAndQueriesStayConsistent) {
   EXPECT_DOUBLE_EQ(toSeconds(history.newest()->stamp), 1999 * 0.02);
 }
 
-// Hardening, defect 10: 1e308 is finite, and poisoned every metric downstream.
+// 1e308 is finite, and poisoned every metric downstream.
 TEST(PoseHistory, AbsurdValuesAreOutOfRange) {
   PoseHistory history;
   RobotState s;
@@ -212,7 +212,7 @@ TEST(PoseHistory, AbsurdValuesAreOutOfRange) {
   EXPECT_EQ(checkPose(planarPose(0.0, 1e7, 0.0)), PoseDefect::kOutOfRange);
 }
 
-// Hardening, defect 5: one state stamped 1e9 s made every later valid state
+// One state stamped 1e9 s made every later valid state
 // "too old", freezing the view for good.
 RobotState at(double t) {
   RobotState s;

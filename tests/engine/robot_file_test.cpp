@@ -1,5 +1,6 @@
 // Robots as users have them: a description YAML, a URDF or a mesh file, and
 // a mesh placed in R by the description (loadRobot, MeshPlacement).
+#include "spir/engine/robot_file.h"
 #include "spir/engine/config.h"
 #include "spir/engine/engine.h"
 
@@ -7,8 +8,12 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <chrono>
 #include <cmath>
 #include <fstream>
+#include <future>
 
 namespace spir {
 namespace {
@@ -171,6 +176,27 @@ TEST(RobotFile, HuskyUrdfGivesItsWheelGeometry) {
   EXPECT_LT(husky.body.sizes().x(), 1.1);
   EXPECT_FALSE(husky.urdf.empty());
   EXPECT_GT(robotModelFor(husky).triangleCount(), 1000u);
+}
+
+// The URDF's package layout is looked up from its text before the model is
+// loaded; that read is bounded too, so a FIFO named like a URDF is refused
+// at once instead of being read for ever.
+TEST(RobotFile, AFifoNamedUrdfIsRefusedWithinASecond) {
+  const fs::path fifo = scratch("robot.urdf");
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto refused = std::async(std::launch::async, [&]() -> std::string {
+    try {
+      loadRobot(fifo, defaultRobotDescription());
+      return "";
+    } catch (const MeshError& e) {
+      return e.what();
+    }
+  });
+  ASSERT_EQ(refused.wait_for(std::chrono::seconds(1)), std::future_status::ready)
+      << "loadRobot blocked on a FIFO";
+  EXPECT_EQ(refused.get(), fifo.string() + ": the URDF: not a regular file");
+  fs::remove(fifo);
 }
 
 }  // namespace

@@ -3,7 +3,7 @@
 // decode, pose lookup, store). Properties: nothing
 // escapes as an exception, an image is either stored or rejected with a
 // reason, and a rejection costs that image only: a valid frame pushed right
-// after is stored (hardening issue, defect 1).
+// after is stored.
 #include "fuzz_support.h"
 
 #include <spir/engine/config.h>

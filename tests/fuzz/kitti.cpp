@@ -3,7 +3,7 @@
 // calib.txt, times.txt, the first PNG), and the sequence is imported.
 // Properties: a refusal is a LogError or std::invalid_argument, nothing else
 // escapes, an accepted sequence makes a log readLog() accepts, and a refused
-// one leaves no partial log behind (hardening issue, defect 9).
+// one leaves no partial log behind.
 #include "fuzz_support.h"
 
 #include "sim/kitti.h"

@@ -4,7 +4,7 @@
 #include "fuzz_support.h"
 
 #include <spir/engine/config.h>
-#include <spir/engine/link_model.h>
+#include <spir/log/link_scenario.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace spir;

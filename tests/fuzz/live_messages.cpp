@@ -10,6 +10,7 @@
 #include "live/clock_sync.h"
 #include "live/messages.h"
 
+#include <spir/engine/robot_file.h>
 #include <spir/engine/engine.h>
 
 #include <cmath>

@@ -4,7 +4,7 @@
 // rendered at some time, a view change). Properties: nothing escapes as an
 // exception, every frame drawn is finite, and one far-future stamp does not
 // freeze the engine: a consistent run of states later than everything held
-// is taken up again (hardening issue, defect 5).
+// is taken up again.
 #include "fuzz_support.h"
 
 #include <spir/engine/engine.h>

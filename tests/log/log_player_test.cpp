@@ -90,7 +90,7 @@ TEST(LogPlayer, AnIdealLinkDeliversEverythingAtItsStampCommandsFirst) {
   EXPECT_EQ(player.pending(Stream::kPoses), 0u);
 }
 
-// The paper's SPIR link (SPEC §8): an image every 1.4 s, 1.9 s late; states
+// The paper's SPIR link (docs/spec.md §8): an image every 1.4 s, 1.9 s late; states
 // 0.5 s late.
 TEST(LogPlayer, ThePapersLinkDelaysAndThinsWhatArrives) {
   const Log& log = drive();

@@ -124,14 +124,14 @@ TEST(Log, CommandsMustBeOrderedAndTheDelaySane) {
   EXPECT_NE(readError(dir).find("command_delay: expected seconds in [0, 60]"), std::string::npos);
 }
 
-// Hardening, defect 10: a finite but absurd pose is refused with its line.
+// A finite but absurd pose is refused with its line.
 TEST(Log, AbsurdPosesAreRefused) {
   const fs::path dir = writeSmallLog("absurd_pose");
   replaceLine(dir / "poses.csv", 3, "0.100000,1e308,-2,0.05,0.01,-0.02,0.3,1,0.1,-0.2");
   EXPECT_EQ(readError(dir), (dir / "poses.csv").string() + ":3: pose: translation beyond 1e6 m");
 }
 
-// Hardening, defect 7: a log is data from elsewhere. Its paths stay inside
+// A log is data from elsewhere. Its paths stay inside
 // it, its files are regular and bounded, and messages quote a bounded prefix.
 TEST(Log, PathsStayInsideTheLogAndFilesAreBounded) {
   fs::path dir = writeSmallLog("climb");
@@ -158,7 +158,7 @@ TEST(Log, PathsStayInsideTheLogAndFilesAreBounded) {
   dir = writeSmallLog("directory_image");
   fs::remove(dir / "images" / "000001.jpg");
   fs::create_directories(dir / "images" / "000001.jpg");
-  EXPECT_NE(readError(dir).find("is not a regular file"), std::string::npos) << readError(dir);
+  EXPECT_NE(readError(dir).find(": not a regular file"), std::string::npos) << readError(dir);
   dir = writeSmallLog("long_line");
   replaceLine(dir / "poses.csv", 2, std::string(50000, '7'));
   const std::string long_line = readError(dir);

@@ -337,7 +337,7 @@ TEST(CameraModel, RejectsInvalidIntrinsics) {
   EXPECT_THROW(CameraModel(640, 480, 500, std::nan(""), 320, 240), std::invalid_argument);
   EXPECT_THROW(CameraModel(640, 480, 500, 500, 320, 240, {INFINITY, 0, 0, 0, 0}),
                std::invalid_argument);
-  // Hardening, defect 2: finite, positive values that make no camera (and
+  // Finite, positive values that make no camera (and
   // rays that made Embree abort the process).
   EXPECT_THROW(CameraModel(640, 480, 1e-20, 1e-20, 320, 240), std::invalid_argument);
   EXPECT_THROW(CameraModel(640, 480, 500, 500, 1e30, 240), std::invalid_argument);

@@ -169,7 +169,7 @@ struct GhostScene {
 };
 
 TEST(Compositor, GhostMergesByDepthWithItsOpacityAndTint) {
-  const GhostLook look{false, 0.25f, cv::Vec3b(0, 255, 0), 0.5f};
+  const GhostLook look{GhostStyle::kTranslucent, 0.25f, cv::Vec3b(0, 255, 0), 0.5f};
   GhostScene near(4.0f);
   mergeGhost(near.ghost, 2, look, near.robot);
   // Ghost only: its colour half-tinted (50, 177.5, 50) at alpha 0.25.
@@ -193,7 +193,7 @@ TEST(Compositor, GhostMergesByDepthWithItsOpacityAndTint) {
 
 TEST(Compositor, GhostOutlineIsItsSilhouetteOnly) {
   GhostScene scene(6.0f);
-  mergeGhost(scene.ghost, 2, {true, 0.3f, cv::Vec3b(255, 255, 255), 0.5f}, scene.robot);
+  mergeGhost(scene.ghost, 2, {GhostStyle::kOutline, 0.3f, cv::Vec3b(255, 255, 255), 0.5f}, scene.robot);
   // Ghost pixel (10, 10) is a corner: output pixels 20..21 are opaque white.
   EXPECT_FLOAT_EQ(scene.robot.alpha.at<float>(20, 20), 1.0f);
   EXPECT_EQ(scene.robot.colour.at<cv::Vec3b>(21, 30), cv::Vec3b(255, 255, 255));

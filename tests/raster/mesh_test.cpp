@@ -270,7 +270,7 @@ TEST(Mesh, BadFilesGiveClearErrors) {
             std::string::npos);
 }
 
-// Hardening, defect 8: a 10M-face OBJ took 55 s and 3.4 GB; budgets refuse
+// A 10M-face OBJ took 55 s and 3.4 GB; budgets refuse
 // such a file by its size before reading it, or by its triangle count.
 // Found by the mesh fuzz target: this damaged Collada file makes Debian's
 // Assimp 5.2 loop for ever. The import is given up at the deadline.
@@ -454,7 +454,7 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
                                  "</link></robot>");
   EXPECT_NE(errorOf([&] { loadUrdfModel(missing); }).find("no_such_mesh.stl: no such file"),
             std::string::npos);
-  // Hardening, defect 3: a cycle (root -> a -> b -> c -> a) walked forever.
+  // A cycle (root -> a -> b -> c -> a) walked forever.
   const auto cyclic = writeFile(
       "cyclic.urdf",
       "<robot name='r'><link name='root'/><link name='a'/><link name='b'/><link name='c'/>"

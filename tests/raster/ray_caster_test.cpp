@@ -308,7 +308,7 @@ TEST(RayCaster, SteeredWheelsMoveWithoutTouchingTheRest) {
   EXPECT_GT(changed, 20);
 }
 
-TEST(RayCaster, HandlesCamerasBehindInsideAndGhosts) {
+TEST(RayCaster, HandlesCamerasBehindAndInsideTheModel) {
   RayCaster caster(meshRobotModel(boxMesh({1, 1, 1}, {1, 1, 1}), "box"));
   RobotLayer layer;
   // Looking away from the box: nothing, and no rays.
@@ -319,16 +319,14 @@ TEST(RayCaster, HandlesCamerasBehindInsideAndGhosts) {
   stats = caster.render(kCamera, lookAt({0, 0, 0}, {1, 0.2, 0}), {}, layer);
   EXPECT_EQ(stats.bounds, cv::Rect(0, 0, 320, 240));
   EXPECT_EQ(cv::countNonZero(layer.alpha > 0.99f), 320 * 240);
-  // A ghost: half opacity inside the silhouette.
-  ShadingSettings ghost;
-  ghost.opacity = 0.5f;
-  caster.render(kCamera, lookAt({-5, 0, 0}, {0, 0, 0}), ghost, layer);
-  EXPECT_FLOAT_EQ(layer.alpha.at<float>(120, 160), 0.5f);
+  // Outside, looking at it: full coverage inside the silhouette.
+  caster.render(kCamera, lookAt({-5, 0, 0}, {0, 0, 0}), {}, layer);
+  EXPECT_FLOAT_EQ(layer.alpha.at<float>(120, 160), 1.0f);
   EXPECT_THROW(caster.setPartTransforms({}), RasterError);
   EXPECT_THROW(RayCaster(RobotModel{}), RasterError);
 }
 
-// Hardening, defect 2: a pose that would make non-finite rays is refused
+// A pose that would make non-finite rays is refused
 // with an error, never handed to Embree (whose assertion aborted the process).
 TEST(RayCaster, RefusesACameraPoseThatMakesNoRays) {
   RayCaster caster(defaultRobotModel());
@@ -355,7 +353,7 @@ TEST(RayCaster, RefusesACameraPoseThatMakesNoRays) {
   EXPECT_NO_THROW(caster.render(camera, fine, {}, layer));
 }
 
-// Hardening issue, defect 10: an error Embree reported during render() was
+// An error Embree reported during render() was
 // recorded and never thrown, so a broken layer was composited as if whole.
 TEST(RayCaster, ThrowsAnErrorEmbreeReportsWhileRendering) {
   RayCaster caster(defaultRobotModel());

@@ -87,7 +87,7 @@ TEST(Kitti, LaterRobotOriginsFallOnTheRoadAhead) {
   EXPECT_EQ(checked, 4 * 13);
 }
 
-// Hardening, defect 9: the importer wrote logs its own reader refused,
+// The importer wrote logs its own reader refused,
 // accepted shears and degenerate P0s, and left partial logs behind.
 TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   SPIR_REQUIRE_SHARED_DATA("kitti06/poses.txt");

@@ -107,7 +107,7 @@ TEST(Plant, CommandsBeatDeadReckoningForStepInputs) {
               by_commands.worst, held.mean, held.worst);
 }
 
-// Hardening, defect 2: `spir_sim --speed 1e20` aborted in Embree.
+// `spir_sim --speed 1e20` aborted in Embree.
 TEST(Plant, SimulatorRefusesAnAbsurdSpeed) {
   SimSettings s = sim(Disturbance{});
   s.speed = 1e20;

@@ -9,6 +9,7 @@
 #include "test_support.h"
 
 #include <spir/engine/config.h>
+#include <spir/log/link_scenario.h>
 #include <spir/raster/compositor.h>
 
 #include <gtest/gtest.h>
@@ -291,7 +292,7 @@ TEST_F(Replay, DrawsTheRobotAUrdfDescribes) {
   }
 }
 
-// SPEC §9 on the shared drive (typical disturbance, the paper's link): the
+// docs/spec.md §9 on the shared drive (typical disturbance, the paper's link): the
 // received pose is half a second behind; predicted from the commands, the
 // drawn robot is where the truth is, within the disturbance.
 TEST_F(Replay, PredictionFromCommandsCutsTheDrawnPoseError) {
@@ -346,7 +347,7 @@ TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
   EXPECT_TRUE(fs::is_regular_file(o.out / "stills" / "paper-spir_000200.png"));
 }
 
-// Hardening, defect 6: options and logs that cannot finish are refused before
+// Options and logs that cannot finish are refused before
 // any work, with the option and its range.
 TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
   const auto refusal = [](const ReplayOptions& o) -> std::string {
@@ -384,7 +385,7 @@ TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
   EXPECT_EQ(runReplay(o)["frames"].get<int>(), 41);
 }
 
-// Hardening, defect 4: the replay decoded log images with cv::imread, so it
+// The replay decoded log images with cv::imread, so it
 // showed what the engine would refuse. The log's bytes now go through the
 // engine's validation, and every refusal is counted by reason.
 TEST_F(Replay, LogImagesPassTheEnginesValidation) {
@@ -420,7 +421,7 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
   EXPECT_EQ(reasons.value("JPEG dimensions beyond the limit", 0), 1) << reasons.dump();
 }
 
-// Hardening, defect 10: the position error scanned the whole centre line per
+// The position error scanned the whole centre line per
 // pose (a 2.6M-row poses.csv did not finish). The grid search is exact.
 // The link scenarios of samples/spir_replay/faults through the replay of the
 // shared drive (paper-spir underneath: images every 1.4 s, 1.9 s late; poses

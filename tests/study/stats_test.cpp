@@ -1,4 +1,4 @@
-// The statistics against the paper's tables (SPEC §8) and against results
+// The statistics against the paper's tables (docs/spec.md §8) and against results
 // known independently of Boost: closed forms of the F and t distributions
 // for small degrees of freedom, and a data set whose sums of squares were
 // worked out by hand in exact fractions (cell residuals, not the difference

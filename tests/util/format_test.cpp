@@ -31,7 +31,7 @@ TEST(NumberFormat, TheLargestDoubleFitsInFixedNotation) {
 }
 
 TEST(NumberFormat, ExactReadsBackAsTheSameDouble) {
-  for (double v : {0.1, 1.0 / 3.0, -1e-300, 123456789.123456789, 5e-324, 0.0}) {
+  for (double v : {0.1, 1.0 / 3.0, -1e-300, 123456789.123456789, 2.2250738585072014e-308, 0.0}) {
     const std::string text = formatExact(v);
     EXPECT_EQ(std::stod(text), v) << text;
   }

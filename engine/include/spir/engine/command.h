@@ -1,5 +1,5 @@
 #pragma once
-// The operator's commands (SPEC §9) and the bounded history the engine keeps
+// The operator's commands (docs/spec.md §9) and the bounded history the engine keeps
 // of them for prediction.
 //
 // A command is stamped on the station clock when the operator station sends

@@ -4,10 +4,10 @@
 // Feed it what arrives from the robot (images with their capture stamps,
 // state samples), the operator's commands as they are sent, and ask it for
 // display frames. Each frame it takes the newest robot state, predicts where
-// the robot is at the display time (SPEC §9; off in the paper's view),
+// the robot is at the display time (docs/spec.md §9; off in the paper's view),
 // selects a past image record as the background, zooms, places the CG robot
 // at that pose as seen from the past camera, draws the guide lines, the last
-// received pose as a ghost if asked, and the HUD (SPEC §1-6).
+// received pose as a ghost if asked, and the HUD (docs/spec.md §1-6).
 //
 // What the engine *holds* (stores, the robot model and its BVHs) is fixed at
 // construction; how it *shows* it is a ViewSettings value that may be
@@ -52,18 +52,10 @@ namespace spir {
 
 enum class SelectionRule { kDistanceThreshold, kInView };
 
-/// The last received pose drawn beside the predicted one.
-enum class GhostStyle {
-  kTranslucent,  ///< the model, shaded, blended at `opacity` over what lies behind it
-  kOutline,      ///< only the model's silhouette, opaque, in `colour`
-};
-
-struct GhostSettings {
+/// The last received pose drawn beside the predicted one: its look (style,
+/// opacity, colour, tint: raster's GhostLook) and when and how it is cast.
+struct GhostSettings : GhostLook {
   bool enabled = false;
-  GhostStyle style = GhostStyle::kTranslucent;
-  float opacity = 0.35f;            ///< (0, 1], kTranslucent
-  cv::Vec3b colour{255, 255, 255};  ///< BGR; kOutline's colour, kTranslucent's tint
-  float tint = 0.5f;                ///< [0, 1], share of `colour` in a translucent ghost
   /// The ghost is cast at 1/downscale of the output resolution in each
   /// direction, without anti-aliasing (1, 2 or 4): a quarter of the rays at 2.
   int downscale = 2;
@@ -235,21 +227,5 @@ class Engine {
   // renderFrame()'s own frame in flight, reused frame after frame.
   std::unique_ptr<FrameWork> work_;
 };
-
-/// The visual model a description names: its URDF (package://NAME/ resolved
-/// to the folder above the URDF's own folder, ROS's package layout), its mesh
-/// file, or else the built-in UGV sized to its body box, wheelbase, track and
-/// wheel radius. Throws MeshError naming the file.
-RobotModel robotModelFor(const RobotDescription& robot);
-
-/// A robot from any file a user has: a robot description YAML (.yaml, .yml:
-/// loadRobotDescription), a URDF (.urdf) or a mesh file (any other extension
-/// Assimp reads). A URDF or mesh gives the drawn model and the body box (the
-/// model's bounds in R); a URDF with front and rear, left and right wheel
-/// links also gives the wheelbase, track and wheel radius (from where its
-/// joints place the wheels); everything else (drive type, dynamics, camera
-/// mount and intrinsics) comes from `base`, e.g. the log's description.
-/// Throws ConfigError or MeshError naming the file.
-RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base);
 
 }  // namespace spir

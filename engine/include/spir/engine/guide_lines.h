@@ -1,5 +1,5 @@
 #pragma once
-// Guide lines for a delayed robot (SPEC §6): the front-axle extensions through
+// Guide lines for a delayed robot (docs/spec.md §6): the front-axle extensions through
 // the centre of rotation, and the predicted paths of the wheels.
 //
 // All geometry is on the ground plane (z = 0) in the robot frame R at the
@@ -11,7 +11,7 @@
 //
 // All functions are pure and thread-safe.
 
-#include "spir/engine/config.h"
+#include "spir/engine/robot_description.h"
 #include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
 

@@ -35,7 +35,6 @@ class ImageCache {
 
   std::size_t bytes() const;
   std::size_t size() const;
-  std::size_t maxBytes() const { return max_bytes_; }
   std::uint64_t hits() const;
   std::uint64_t misses() const;
 

@@ -1,5 +1,5 @@
 #pragma once
-// The robot's kinematics (SPEC §6, §9): the centre of rotation, the inputs a
+// The robot's kinematics (docs/spec.md §6, §9): the centre of rotation, the inputs a
 // controller tracks and the yaw rate they make (the bicycle model for
 // Ackermann robots, speed and yaw rate for skid-steer ones), the response to
 // commands, the exact constant-curvature arc, and the steered wheels' angles.
@@ -7,7 +7,7 @@
 // centre of rotation, on the ground, x forward, y left; metres, radians,
 // seconds. All functions are pure and thread-safe.
 
-#include "spir/engine/config.h"
+#include "spir/engine/robot_description.h"
 #include "spir/engine/pose_history.h"
 
 #include <Eigen/Core>

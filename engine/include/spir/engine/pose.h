@@ -1,5 +1,5 @@
 #pragma once
-// Rigid poses, SE(3), on Eigen (SPEC §2).
+// Rigid poses, SE(3), on Eigen (docs/spec.md §2).
 //
 // A pose is named by the frames it maps between: `world_T_robot` maps
 // coordinates in the robot frame R to the world frame W, so

@@ -1,5 +1,5 @@
 #pragma once
-// PoseHistory: the robot's recent states on the robot clock (SPEC §2, §3).
+// PoseHistory: the robot's recent states on the robot clock (docs/spec.md §2, §3).
 //
 // Samples arrive over a delayed, lossy link: late, out of order, duplicated,
 // sometimes garbage. The history keeps a bounded time span of them sorted by

@@ -1,11 +1,11 @@
 #pragma once
-// Where the robot is now (SPEC §9): the newest received state integrated
+// Where the robot is now (docs/spec.md §9): the newest received state integrated
 // forward to the display time through the robot's kinematic and response
 // models.
 //
 // The robot's controller ticks every Dynamics::control_period, starting at
 // the state's stamp. At each tick it moves its inputs (speed, steering) from
-// their values towards a target by the response model (config.h, Dynamics),
+// their values towards a target by the response model (robot_description.h, Dynamics),
 // then drives one exact constant-curvature arc with them until the next tick:
 // no Euler drift, and a constant input is one exact circle.
 //
@@ -26,7 +26,7 @@
 // Everything here is a pure function and thread-safe.
 
 #include "spir/engine/command.h"
-#include "spir/engine/config.h"
+#include "spir/engine/robot_description.h"
 #include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Past image records and the bounded store that keeps them (SPEC §3).
+// Past image records and the bounded store that keeps them (docs/spec.md §3).
 //
 // A past image record is an image exactly as it arrived (JPEG bytes), its
 // capture stamp on the robot clock, the camera that took it and the robot's

@@ -1,5 +1,5 @@
 #pragma once
-// Background selection: which past image record to show (SPEC §3).
+// Background selection: which past image record to show (docs/spec.md §3).
 //
 // A policy looks at the store, the robot's current pose and the background
 // now on screen, and answers with a record and how it came to it. Policies

@@ -1,5 +1,5 @@
 #pragma once
-// Time on two named clocks (SPEC §2).
+// Time on two named clocks (docs/spec.md §2).
 //
 //  * RobotClock: the robot's clock. Every stamp that arrives over the link (an
 //    image's capture time, a pose sample) is a RobotTime. It has no now(): the

@@ -1,5 +1,5 @@
 #pragma once
-// The zoom that keeps the robot's on-screen size constant (SPEC §5).
+// The zoom that keeps the robot's on-screen size constant (docs/spec.md §5).
 //
 // d is the robot's distance from the background's viewpoint: the distance at
 // which the view's vertical extent H = 2 d tan(theta / 2) is measured. With k
@@ -86,13 +86,13 @@ Zoom computeZoom(const CameraModel& background, const Pose3& camera_T_robot,
                  const Eigen::AlignedBox3d& body, double robot_height, const ZoomSettings& settings,
                  int out_width, int out_height);
 
-/// theta = 2 atan(h / (2 d k)) (SPEC §5), radians.
+/// theta = 2 atan(h / (2 d k)) (docs/spec.md §5), radians.
 double zoomFieldOfView(double robot_height, double d, double k);
 /// s = tan(theta0 / 2) / tan(theta / 2), unclamped.
 double zoomFactor(double theta0, double theta);
 
 /// How steady the robot's on-screen size is over a drive, the quantity the
-/// zoom exists to hold (SPEC §5): the coefficient of variation of its height
+/// zoom exists to hold (docs/spec.md §5): the coefficient of variation of its height
 /// in pixels over the frames it was measured in, and the mean relative jump
 /// between consecutive measured frames on different backgrounds (a switch).
 /// Feed it one height per frame where the whole robot is on screen. Not

@@ -15,7 +15,7 @@
 #include "spir/log/log.h"
 
 #include <spir/engine/engine.h>
-#include <spir/engine/link_model.h>
+#include <spir/log/link_model.h>
 
 #include <cstdint>
 #include <map>

@@ -3,7 +3,7 @@
 // "plumb_bob" and "rational_polynomial" (OpenCV's cv::projectPoints with 5
 // and 8 coefficients) and "equidistant" (fisheye, OpenCV's cv::fisheye).
 //
-// Conventions (see SPEC §2):
+// Conventions (see docs/spec.md §2):
 //  * Camera frame C: x right, y down, z forward (OpenCV optical frame), metres.
 //  * Pixels: (0, 0) is the *centre* of the top-left pixel; the image spans
 //    [-0.5, width - 0.5] x [-0.5, height - 0.5] in continuous coordinates.
@@ -111,7 +111,7 @@ class CameraModel {
   const Distortion& distortion() const { return distortion_; }
   Eigen::Matrix3d K() const;
 
-  /// Vertical field of view theta0 = 2 atan(H / (2 fy)), radians (SPEC §5).
+  /// Vertical field of view theta0 = 2 atan(H / (2 fy)), radians (docs/spec.md §5).
   double verticalFov() const;
 
   /// Projects a point given in C to pixels. Empty when the point is not in

@@ -43,12 +43,19 @@ void paintHud(const HudText& hud, cv::Mat& image);
 /// type (CV_8UC3).
 void paintWaitingScreen(std::string_view message, cv::Mat& image);
 
-/// How a second rendering of a model (e.g. where the robot was last seen) is
-/// laid over the first (see mergeGhost).
+/// How a ghost (a second rendering of the model, e.g. where the robot was
+/// last seen) shows over the first.
+enum class GhostStyle {
+  kTranslucent,  ///< the model, shaded, blended at `opacity` over what lies behind it
+  kOutline,      ///< only the model's silhouette, opaque, in `colour`
+};
+
+/// How a ghost is laid over the first rendering (see mergeGhost). The
+/// engine's GhostSettings is this look plus when and how finely to cast it.
 struct GhostLook {
-  bool outline = false;             ///< only its silhouette pixels, opaque, in `colour`
-  float opacity = 0.35f;            ///< (0, 1], a translucent ghost's
-  cv::Vec3b colour{255, 255, 255};  ///< BGR
+  GhostStyle style = GhostStyle::kTranslucent;
+  float opacity = 0.35f;            ///< (0, 1], kTranslucent
+  cv::Vec3b colour{255, 255, 255};  ///< BGR; kOutline's colour, kTranslucent's tint
   float tint = 0.5f;                ///< [0, 1], share of `colour` in a translucent ghost
 };
 
@@ -62,7 +69,6 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
 
 struct CompositorSettings {
   cv::Vec3b border{48, 48, 48};  ///< where the crop runs past the image (BGR)
-  bool show_hud = true;
 };
 
 class Compositor {

@@ -1,5 +1,5 @@
 #pragma once
-// Anti-aliased guide lines drawn through a camera (SPEC §6).
+// Anti-aliased guide lines drawn through a camera (docs/spec.md §6).
 //
 // Polylines are given in 3D (any frame; a transform takes them to the camera
 // frame C). They are clipped at the near plane in 3D, so a path that passes

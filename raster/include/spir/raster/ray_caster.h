@@ -1,5 +1,5 @@
 #pragma once
-// Ray casting a robot model with Embree 3 (SPEC §4).
+// Ray casting a robot model with Embree 3 (docs/spec.md §4).
 //
 // The BVHs are built once, in the robot frame R, when the caster is made: one
 // per mesh, instanced once per part. Per frame only the part transforms (the
@@ -44,7 +44,6 @@ struct ShadingSettings {
   Eigen::Vector3d light_R =
       Eigen::Vector3d(0.4, 0.5, 1.0).normalized();  ///< towards the light, in R
   float ambient = 0.35f;  ///< share of light that ignores orientation, [0, 1]
-  float opacity = 1.0f;   ///< < 1 draws a "ghost" robot
   bool antialias = true;
   /// Test reference: 16 samples in every pixel (slow; what AA approximates).
   bool supersample_everything = false;
@@ -54,14 +53,15 @@ struct ShadingSettings {
 };
 
 /// Throws std::invalid_argument unless light_R is finite and not zero,
-/// ambient lies in [0, 1] and opacity in (0, 1].
+/// ambient lies in [0, 1]. (A translucent ghost is the compositor's
+/// mergeGhost with a GhostLook, not a shading setting.)
 void validate(const ShadingSettings& shading);
 
 /// What render() writes, at the camera's size. Owned by the caller and reused
 /// frame after frame: render() allocates only when the size changes.
 struct RobotLayer {
   cv::Mat colour;   ///< CV_8UC3 BGR (sRGB), valid where alpha > 0
-  cv::Mat alpha;    ///< CV_32FC1 coverage x opacity, [0, 1]
+  cv::Mat alpha;    ///< CV_32FC1 coverage, [0, 1]
   cv::Mat depth;    ///< CV_32FC1 camera depth z (m) of the nearest hit, +inf where none
   cv::Mat id;       ///< CV_32SC1 part index + 1 at the pixel centre, 0 where none
   cv::Mat key;      ///< CV_32SC1 scratch: surface key (part, material) for edge detection

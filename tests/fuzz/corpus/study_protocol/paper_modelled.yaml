@@ -1,7 +1,7 @@
 # The paper's experiment with modelled operators (docs/study.md): 8 subjects,
 # the paper's three displays and prediction (A front camera, B existing
 # SPIR, C SPIR with zoom and lines, D C with prediction), one lap each in a
-# balanced Latin-square order, over the paper's links (SPEC §7).
+# balanced Latin-square order, over the paper's links (docs/spec.md §7).
 # Modelled operators are a model of an operator, not people.
 name: paper-modelled
 seed: 1

@@ -1,4 +1,5 @@
-#include "spir/engine/link_model.h"
+#include "spir/log/link_model.h"
+#include "spir/log/link_scenario.h"
 
 #include "spir/engine/pose_history.h"
 #include "spir/engine/record_store.h"
@@ -7,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 namespace spir {
@@ -227,6 +229,44 @@ TEST(LinkModel, ReorderedAndDuplicatedStreamsDoNotCorruptTheEngine) {
   const std::vector<RecordPtr> records = store.snapshot();
   for (std::size_t i = 1; i < records.size(); ++i)
     ASSERT_LT(records[i - 1]->stamp, records[i]->stamp);
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LinkScenario, StartsFromItsBaseAndNamesBadKeys) {
+  const LinkScenario s = parseLinkScenario(
+      "name: lossy\nbase: paper-spir\nimages: {loss: 0.3, outages: [[15, 25]]}\n"
+      "poses: {duplicate: 0.2}\nclock_jump: {at: 20, by: 3600}\n",
+      "s.yaml");
+  EXPECT_EQ(s.link.name, "lossy");
+  EXPECT_DOUBLE_EQ(s.link.images.interval.count(), 1.4);  // from paper-spir
+  EXPECT_DOUBLE_EQ(s.link.images.loss, 0.3);
+  ASSERT_EQ(s.link.images.outages.size(), 1u);
+  EXPECT_DOUBLE_EQ(toSeconds(s.link.images.outages[0].end), 25.0);
+  EXPECT_DOUBLE_EQ(s.link.poses.duplicate, 0.2);
+  ASSERT_TRUE(s.clock_jump.has_value());
+  EXPECT_DOUBLE_EQ(toSeconds(s.clock_jump->apply(robotTime(21.0))), 3621.0);
+  EXPECT_DOUBLE_EQ(toSeconds(s.clock_jump->apply(robotTime(19.0))), 19.0);
+  EXPECT_EQ(parseLinkScenario("{}", "s").link.name, "ideal");
+  const auto error = [](const std::string& yaml) {
+    return errorOf([&] { parseLinkScenario(yaml, "s.yaml"); });
+  };
+  EXPECT_EQ(error("images: {los: 0.3}"), "s.yaml: images.los: unknown key");
+  EXPECT_EQ(error("images: {loss: 1.5}"), "s.yaml: images.loss: must lie in [0, 1]");
+  EXPECT_EQ(error("poses: {latency: .nan}"), "s.yaml: poses.latency: must be finite");
+  EXPECT_EQ(error("images: {outages: [[25, 15]]}"), "s.yaml: images.outages[0]: needs begin < end");
+  EXPECT_EQ(error("clock_jump: {at: 1, by: 1e300}"),
+            "s.yaml: clock_jump.by: must lie within 1e9 s");
+  EXPECT_NE(error("base: paper-xyz").find("s.yaml: base: unknown link preset 'paper-xyz'"),
+            std::string::npos);
+  EXPECT_EQ(error("jpeg_quality: 101"), "s.yaml: jpeg_quality: must lie in 1..100");
 }
 
 }  // namespace

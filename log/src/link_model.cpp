@@ -1,4 +1,4 @@
-#include "spir/engine/link_model.h"
+#include "spir/log/link_model.h"
 
 #include "spir/engine/jpeg.h"
 

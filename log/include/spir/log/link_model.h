@@ -1,5 +1,5 @@
 #pragma once
-// A deterministic, seeded model of the robot-to-operator link (SPEC §7).
+// A deterministic, seeded model of the robot-to-operator link (docs/spec.md §7).
 //
 // Each stream (images, poses) is a channel: the robot offers messages at robot
 // times; the channel sends at most one every `interval`, serialises them at a

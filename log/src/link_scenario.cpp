@@ -1,7 +1,6 @@
-// Link scenario files (config.h, docs/link-faults.md).
-#include "spir/engine/config.h"
+#include "spir/log/link_scenario.h"
 
-#include "yaml_field.h"
+#include "spir/engine/yaml_field.h"
 
 #include <cmath>
 
