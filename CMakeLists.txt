@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(spir VERSION 0.1.0 DESCRIPTION "GPU-free SPIR compositing engine" LANGUAGES C CXX)
+project(spir VERSION 0.2.0 DESCRIPTION "GPU-free SPIR compositing engine" LANGUAGES C CXX)
 
 option(SPIR_BUILD_TESTS "Build the GoogleTest suites (CTest)" ON)
 option(SPIR_BUILD_BENCH "Build the Google Benchmark suites" ON)

@@ -80,7 +80,7 @@ spir_add_test_suite(spir_log_tests
 # written once by a CTest fixture (each test case runs as its own process).
 set(SPIR_SAMPLE_TEST_LOG ${CMAKE_CURRENT_BINARY_DIR}/sample_tests_log)
 add_executable(spir_sample_tests samples/kitti_test.cpp samples/plant_test.cpp
-                                 samples/replay_test.cpp samples/paper_views_test.cpp)
+                                 samples/replay_test.cpp samples/conditions_test.cpp)
 target_link_libraries(spir_sample_tests PRIVATE spir_test_support spir_sample_replay)
 target_compile_definitions(spir_sample_tests PRIVATE SPIR_SAMPLE_TEST_LOG="${SPIR_SAMPLE_TEST_LOG}"
   SPIR_FAULTS_DIR="${PROJECT_SOURCE_DIR}/samples/spir_replay/faults")

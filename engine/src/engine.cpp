@@ -327,8 +327,7 @@ void Engine::finish(FrameWork& work) const {
     measureRobot(work.robot_layer, info);  // the drawn robot only, before the ghost joins it
     if (info.ghost_drawn) {
       const GhostSettings& g = view.ghost;
-      mergeGhost(work.ghost_layer, g.downscale,
-                 g, work.robot_layer);
+      mergeGhost(work.ghost_layer, g.downscale, g, work.robot_layer);
     }
     compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud_text : nullptr,
                         frame);

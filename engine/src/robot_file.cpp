@@ -73,7 +73,7 @@ RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescrip
   const Eigen::AlignedBox3d bounds = model.bounds();
   if (!(bounds.max().z() > 0.0)) {
     throw MeshError(path.string(), "the model lies below the ground (its top at z = " +
-                    std::to_string(bounds.max().z()) + " m in R)");
+                                       std::to_string(bounds.max().z()) + " m in R)");
   }
   robot.body = bounds;
   if (!robot.urdf.empty()) kinematicsFromWheels(model, robot);

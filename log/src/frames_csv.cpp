@@ -53,7 +53,6 @@ constexpr const char* kColumns[] = {"frame",
 constexpr std::size_t kMaxLine = 64 << 10;
 constexpr std::uintmax_t kMaxFile = 1ull << 30;
 
-
 }  // namespace
 
 std::span<const char* const> framesCsvColumns() {

@@ -3,6 +3,7 @@
 #include "spir/engine/yaml_field.h"
 
 #include <cmath>
+#include <filesystem>
 
 namespace spir {
 namespace {
@@ -102,6 +103,14 @@ LinkScenario parseLinkScenario(const std::string& yaml_text, const std::string& 
 
 LinkScenario loadLinkScenario(const std::filesystem::path& path) {
   return parseLinkScenario(readConfigFile(path), path.string());
+}
+
+LinkScenario linkNamed(const std::string& preset_or_file) {
+  for (const std::string& name : linkPresetNames()) {
+    if (name == preset_or_file) return LinkScenario{linkPreset(name), std::nullopt};
+  }
+  if (std::filesystem::exists(preset_or_file)) return loadLinkScenario(preset_or_file);
+  return LinkScenario{linkPreset(preset_or_file), std::nullopt};  // throws, naming the presets
 }
 
 }  // namespace spir

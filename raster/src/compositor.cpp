@@ -202,8 +202,10 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
       cv::Rect(g.x * downscale, g.y * downscale, g.width * downscale, g.height * downscale) &
       cv::Rect(0, 0, robot.alpha.cols, robot.alpha.rows);
   if (area.area() <= 0) return;
-  const float opacity = (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
-  const float tint = (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
+  const float opacity =
+      (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
+  const float tint =
+      (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
   int x0 = area.x + area.width, y0 = area.y + area.height, x1 = -1, y1 = -1;
   for (int y = area.y; y < area.y + area.height; ++y) {
     const int gy = std::min(y / downscale, ghost.alpha.rows - 1);

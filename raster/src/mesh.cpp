@@ -176,7 +176,7 @@ std::string checkMeshFormat(const std::filesystem::path& path) {
     if (extension == accepted) return extension;
   }
   throw MeshError(path.string(), "mesh format '" + extension +
-                  "' is not accepted (use STL, OBJ, Collada or glTF)");
+                                     "' is not accepted (use STL, OBJ, Collada or glTF)");
 }
 
 // One Assimp import. Its importers have loops a damaged file makes endless
@@ -226,7 +226,8 @@ std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& pa
   }).detach();
   if (finished.wait_for(std::chrono::duration<double>(seconds)) != std::future_status::ready) {
     throw MeshError(path.string(), "the import did not finish within " +
-                    std::to_string(static_cast<int>(seconds)) + " s (a damaged file?)");
+                                       std::to_string(static_cast<int>(seconds)) +
+                                       " s (a damaged file?)");
   }
   return import;
 }
@@ -234,8 +235,8 @@ std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& pa
 void checkTriangleBudget(const std::filesystem::path& path, std::uint64_t triangles,
                          std::size_t max_triangles) {
   if (triangles > max_triangles) {
-    throw MeshError(path.string(), std::to_string(triangles) +
-                    " triangles, beyond the budget of " + std::to_string(max_triangles));
+    throw MeshError(path.string(), std::to_string(triangles) + " triangles, beyond the budget of " +
+                                       std::to_string(max_triangles));
   }
 }
 
@@ -256,8 +257,8 @@ void checkBinaryStl(const std::filesystem::path& path, std::uintmax_t size,
   if (static_cast<std::uint32_t>(declared) != static_cast<std::uint32_t>(size)) return;
   if (declared != size) {
     throw MeshError(path.string(), "the binary STL header declares " + std::to_string(count) +
-                    " triangles (" + std::to_string(declared) + " bytes) in a file of " +
-                    std::to_string(size) + " bytes");
+                                       " triangles (" + std::to_string(declared) +
+                                       " bytes) in a file of " + std::to_string(size) + " bytes");
   }
   checkTriangleBudget(path, count, max_triangles);
 }
@@ -287,7 +288,8 @@ void checkImported(const std::filesystem::path& path, const Import& import,
                    std::size_t max_triangles) {
   const aiScene* scene = import.scene;
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
-    throw MeshError(path.string(), std::string("cannot read mesh: ") + import.importer.GetErrorString());
+    throw MeshError(path.string(),
+                    std::string("cannot read mesh: ") + import.importer.GetErrorString());
   }
   std::uint64_t triangles = 0;
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) triangles += scene->mMeshes[i]->mNumFaces;

@@ -655,8 +655,7 @@ class EdgeRefiner {
 void validate(const ShadingSettings& shading) {
   if (!shading.light_R.allFinite() || !(shading.light_R.norm() > 1e-9) ||
       !(shading.ambient >= 0.0f && shading.ambient <= 1.0f)) {
-    throw std::invalid_argument(
-        "ShadingSettings: light_R finite and not zero, ambient in [0, 1]");
+    throw std::invalid_argument("ShadingSettings: light_R finite and not zero, ambient in [0, 1]");
   }
 }
 

@@ -179,8 +179,8 @@ std::filesystem::path resolveMeshFile(const std::string& filename, const std::st
     for (const auto& [name, dir] : options.packages) {
       if (name == package) return dir / rest.substr(rest.find('/') + 1);
     }
-    throw MeshError(urdf.string(), "link '" + link + "': package '" + package +
-                    "' is not in the search path");
+    throw MeshError(urdf.string(),
+                    "link '" + link + "': package '" + package + "' is not in the search path");
   }
   if (filename.rfind("file://", 0) == 0) return std::filesystem::path(filename.substr(7));
   std::filesystem::path p(filename);

@@ -5,10 +5,10 @@
 #include "live/wire.h"
 
 #include "input/controls.h"
-#include "sim/course.h"
-#include "replay/front_view.h"
 #include "input/joystick.h"
-#include "replay/paper_views.h"
+#include "replay/conditions.h"
+#include "replay/front_view.h"
+#include "sim/course.h"
 #include "sim/simulator.h"
 
 #include <spir/engine/pose.h>
@@ -25,17 +25,14 @@
 namespace spir::live {
 namespace {
 
-ViewSettings viewFor(const std::string& preset) {
-  const std::optional<samples::PaperView> which = samples::paperViewNamed(preset);
-  if (!which) {
-    throw std::invalid_argument("--preset '" + preset +
-                                "': existing-spir, paper-spir or spir-predict");
+ViewSettings viewFor(samples::Condition condition, const std::string& link) {
+  if (condition == samples::Condition::kFrontCamera) {
+    throw std::invalid_argument("--condition A: the station draws B, C or D");
   }
-  ViewSettings v = samples::paperView(*which);
-  v.link_label = "live " + preset;
+  ViewSettings v = samples::conditionView(condition);
+  v.link_label = std::string(samples::describe(condition)) + " | live, link " + link;
   return v;
 }
-
 
 double rate(std::uint64_t count, double first, double last) {
   return count > 1 && last > first ? static_cast<double>(count - 1) / (last - first) : 0.0;
@@ -79,7 +76,7 @@ StationNode::StationNode(const StationOptions& options)
   }
   EngineSettings settings;
   settings.robot = robot_;
-  settings.view = viewFor(options.preset);
+  settings.view = viewFor(options.condition, options.link);
   settings.uplink_delay = link_.command_delay;
   engine_ = std::make_unique<Engine>(settings, robotModelFor(robot_));
   if (options.driver == "pursuit") {
@@ -277,7 +274,7 @@ nlohmann::json StationNode::Stream::summary() const {
 nlohmann::json StationNode::summary() const {
   std::lock_guard lock(mutex_);
   nlohmann::json j;
-  j["preset"] = options_.preset;
+  j["condition"] = samples::conditionName(options_.condition);
   j["link"] = link_.name;
   j["ran_s"] = ran_for_;
   metrics_.writeTo(j);

@@ -20,6 +20,7 @@
 #include "live/clock_sync.h"
 #include "live/dds.h"
 #include "live/messages.h"
+#include "replay/conditions.h"
 #include "replay/summary.h"
 
 #include <spir/engine/engine.h>
@@ -44,8 +45,8 @@
 namespace spir::live {
 
 struct StationOptions {
-  std::string preset = "paper-spir";  ///< existing-spir, paper-spir or spir-predict
-  std::string link = "paper-spir";    ///< the link the operator is told of: its command delay
+  samples::Condition condition = samples::Condition::kSpir;  ///< B, C or D
+  std::string link = "paper-spir";  ///< the link the operator is told of: its command delay
   std::string size = "640x480";
   double fps = 15.0;
   double duration = 0.0;            ///< s; 0: until stopped

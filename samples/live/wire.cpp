@@ -1,7 +1,7 @@
 #include "live/wire.h"
 
-#include <spir/log/link_scenario.h>
 #include <spir/engine/config.h>
+#include <spir/log/link_scenario.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -10,11 +10,7 @@
 namespace spir::live {
 
 LinkSettings liveLink(const std::string& preset_or_file) {
-  for (const std::string& name : linkPresetNames()) {
-    if (name == preset_or_file) return linkPreset(name);
-  }
-  if (std::filesystem::exists(preset_or_file)) return loadLinkScenario(preset_or_file).link;
-  return linkPreset(preset_or_file);  // throws, naming the presets
+  return linkNamed(preset_or_file).link;
 }
 
 std::uint32_t domainId(const std::optional<std::uint32_t>& option) {

@@ -1,7 +1,7 @@
 #include "replay/replay.h"
 
+#include "replay/conditions.h"
 #include "replay/front_view.h"
-#include "replay/paper_views.h"
 #include "replay/summary.h"
 
 #include <spir/engine/robot_file.h>
@@ -30,10 +30,6 @@ namespace spir::samples {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::vector<std::string> replayPresets() {
-  return {"paper-spir", "existing-spir", "paper-front", "spir-predict", "ideal"};
-}
 
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p) {
   double best = std::numeric_limits<double>::infinity();
@@ -120,45 +116,31 @@ double PolylineDistance::operator()(const Eigen::Vector2d& p) const {
 
 namespace {
 
-struct Condition {
-  std::string name;
-  std::string link;  // link preset
+// One condition as the replay runs it: its link, its view (B, C, D) or the
+// front view (A), and its HUD label.
+struct RunCondition {
+  std::string name;  // the condition's letter
+  std::string link;  // link preset or scenario name
   bool front = false;
-  ViewSettings view;  // SPIR conditions (paper_views.h)
+  ViewSettings view;  // B, C, D (conditions.h)
   std::string label;  // HUD
 };
 
-Condition conditionFor(const std::string& name, const ReplayOptions& o) {
-  Condition c;
-  c.name = name;
-  if (name == "paper-front") {
-    c.link = "paper-front";
-    c.front = true;
-    c.label = "A front camera | link paper-front";
-  } else if (name == "existing-spir") {
-    c.link = "paper-spir";
-    c.view = paperView(PaperView::kExistingSpir);
-    c.label = "B existing SPIR | link paper-spir";
-  } else if (name == "paper-spir" || name == "ideal" || name == "spir-predict") {
-    const bool predict = name == "spir-predict";
-    c.link = predict ? "paper-spir" : name;
-    c.view = paperView(predict ? PaperView::kSpirPredict : PaperView::kSpir);
-    if (o.selection) c.view.selection = *o.selection;
-    if (o.zoom) c.view.zoom.mode = *o.zoom;
-    if (o.prediction) c.view.prediction.mode = *o.prediction;
-    if (o.ghost) c.view.ghost.enabled = *o.ghost;
-    c.label = predict           ? "D SPIR + prediction | link paper-spir"
-              : name == "ideal" ? "C SPIR | ideal link"
-                                : "C SPIR | link paper-spir";
-  } else {
-    std::string known;
-    for (const std::string& p : replayPresets()) known += (known.empty() ? "" : ", ") + p;
-    throw std::invalid_argument("unknown preset '" + name + "' (known: " + known + ")");
+RunCondition conditionFor(Condition which, const ReplayOptions& o) {
+  RunCondition c;
+  c.name = conditionName(which);
+  c.link = o.link ? o.link->link.name : paperLink(which);
+  c.front = which == Condition::kFrontCamera;
+  if (!c.front) {
+    c.view = conditionView(which);
+    if (which != Condition::kExistingSpir) {
+      if (o.selection) c.view.selection = *o.selection;
+      if (o.zoom) c.view.zoom.mode = *o.zoom;
+      if (o.prediction) c.view.prediction.mode = *o.prediction;
+      if (o.ghost) c.view.ghost.enabled = *o.ghost;
+    }
   }
-  if (o.link) {  // a scenario file replaces every condition's link
-    c.link = o.link->link.name;
-    c.label = c.label.substr(0, c.label.find(" | ")) + " | link " + c.link;
-  }
+  c.label = std::string(describe(which)) + " | link " + c.link;
   return c;
 }
 
@@ -170,7 +152,7 @@ json channelStats(const ChannelStats& c) {
 // One condition: its link, its engine (or the front view), its frames.csv.
 class Run {
  public:
-  Run(const Condition& condition, const Log& log, const RobotDescription& robot,
+  Run(const RunCondition& condition, const Log& log, const RobotDescription& robot,
       const ReplayOptions& options, const fs::path& out_dir)
       : condition_(condition),
         log_(log),
@@ -370,7 +352,8 @@ class Run {
       row.set("robot_yaw", formatFixed(yawOf(newest_pose_->world_T_robot), 5));
     }
     // The whole image, unzoomed; no CG robot is drawn.
-    row.set("theta", formatFixed(2.0 * std::atan(0.5 * log_.camera.height() / log_.camera.fy()), 6));
+    row.set("theta",
+            formatFixed(2.0 * std::atan(0.5 * log_.camera.height() / log_.camera.fy()), 6));
     row.set("zoom", "1.0000");
     row.set("crop_x", formatFixed(front_crop_.x, 3));
     row.set("crop_y", formatFixed(front_crop_.y, 3));
@@ -438,7 +421,7 @@ class Run {
     return d;
   }
 
-  Condition condition_;
+  RunCondition condition_;
   const Log& log_;
   RobotDescription robot_;
   const ReplayOptions& options_;
@@ -577,14 +560,14 @@ json runReplay(const ReplayOptions& options,
   checkOptions(options);
   const Log log = readLog(options.log);
   const RobotDescription robot = replayRobot(options, log);
-  const std::vector<std::string> names =
-      options.side_by_side
-          ? std::vector<std::string>{"paper-front", "existing-spir", "paper-spir", "spir-predict"}
-          : std::vector<std::string>{options.preset};
+  const std::vector<Condition> conditions =
+      options.side_by_side ? std::vector<Condition>(kConditions.begin(), kConditions.end())
+                           : std::vector<Condition>{options.condition};
   std::vector<std::unique_ptr<Run>> runs;
-  for (const std::string& name : names) {
-    runs.push_back(std::make_unique<Run>(conditionFor(name, options), log, robot, options,
-                                         options.side_by_side ? options.out / name : options.out));
+  for (const Condition c : conditions) {
+    runs.push_back(
+        std::make_unique<Run>(conditionFor(c, options), log, robot, options,
+                              options.side_by_side ? options.out / conditionName(c) : options.out));
   }
   const int W = options.width;
   const int H = options.height;

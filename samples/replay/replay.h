@@ -3,21 +3,21 @@
 // spir::Engine (or, for the front-camera condition, straight to the screen),
 // display frames at a fixed rate of log time, and what each frame showed.
 //
-// Conditions (the paper's A, B, C, prediction as D, plus a perfect link):
-//   paper-front    A: the delayed live front-camera image (link paper-front)
-//   existing-spir  B: SPIR, distance-threshold backgrounds, no zoom, no lines
-//   paper-spir     C: SPIR with zoom and guide lines (link paper-spir)
-//   spir-predict   D: C with the pose predicted from the operator's commands,
-//                  the lines from the newest command, the received pose as a ghost
-//   ideal          C over a link that delivers everything at once
+// Conditions (replay/conditions.h; the paper's A, B, C, prediction as D),
+// each over its paper link unless ReplayOptions::link names another:
+//   A  the delayed live front-camera image (link paper-front)
+//   B  SPIR, distance-threshold backgrounds, no zoom, no lines (paper-spir)
+//   C  SPIR with zoom and guide lines (paper-spir)
+//   D  C with the pose predicted from the operator's commands, the lines from
+//      the newest command, the received pose as a ghost (paper-spir)
 // The log's commands (version 2) are pushed into the engine at their send
 // times; the link preset's command delay is the engine's uplink delay. The
 // log's poses are the truth each frame's drawn pose is measured against.
 // C selects in-view backgrounds with robot-centred zoom unless told
 // otherwise (the paper's literal rule: selection distance, zoom paper).
 //
-// A link scenario file (ReplayOptions::link, docs/link-faults.md) replaces
-// the presets' links, faults and all; summary.json then counts what the link
+// A link preset or scenario file (ReplayOptions::link, docs/link-faults.md)
+// replaces the conditions' links, faults and all; summary.json then counts what the link
 // did (link_stats) and every rejection by reason, for images and poses.
 //
 // Outputs in ReplayOptions::out: frames.csv, summary.json, stills/ and the
@@ -30,6 +30,8 @@
 #include <spir/engine/config.h>
 #include <spir/engine/engine.h>
 #include <spir/log/link_model.h>
+
+#include "replay/conditions.h"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>
@@ -52,23 +54,23 @@ inline constexpr int kMaxReplayFrames = 10'000'000;  ///< frames of one replay (
 struct ReplayOptions {
   std::filesystem::path log;
   std::filesystem::path out;
-  std::string preset = "paper-spir";
-  bool side_by_side = false;    ///< paper-front | existing-spir | paper-spir | spir-predict
-  std::filesystem::path video;  ///< MP4 to write; empty: none
-  int stills_every = 0;         ///< a PNG every N frames; 0: none
+  Condition condition = Condition::kSpir;  ///< over its paper link unless `link` says
+  bool side_by_side = false;               ///< A | B | C | D, each in out/<letter>/
+  std::filesystem::path video;             ///< MP4 to write; empty: none
+  int stills_every = 0;                    ///< a PNG every N frames; 0: none
   int width = 1280;
   int height = 720;
   double fps = 30.0;  ///< display frames per second of log time
   /// A robot description to draw instead of the log's (model, body box,
   /// kinematics); the camera mount stays the log's, where the images were taken.
   std::filesystem::path robot;
-  std::optional<SelectionRule> selection;    ///< overrides SPIR's rule (not existing-spir's)
-  std::optional<ZoomMode> zoom;              ///< overrides SPIR's zoom (not existing-spir's)
+  std::optional<SelectionRule> selection;    ///< overrides C's and D's rule (not B's)
+  std::optional<ZoomMode> zoom;              ///< overrides C's and D's zoom (not B's)
   std::optional<PredictionMode> prediction;  ///< overrides C's and D's prediction
   std::optional<bool> ghost;                 ///< overrides C's and D's ghost
   double distance_threshold = 8.0;           ///< m, the distance rule's D
   std::uint64_t seed = 7;                    ///< of the link model
-  /// Replaces every condition's link preset (spir_replay --link FILE), and
+  /// Replaces every condition's paper link (spir_replay --link PRESET|FILE), and
   /// steps the robot's clock if the scenario says so: the stamps of the
   /// poses and images pushed from then on carry the jump.
   std::optional<LinkScenario> link;
@@ -79,7 +81,7 @@ struct ReplayOptions {
 struct ReplayFrame {
   std::string condition;
   int frame = 0;
-  const FrameInfo* info = nullptr;        ///< SPIR conditions; null for paper-front
+  const FrameInfo* info = nullptr;        ///< B, C, D; null for A
   const Engine* engine = nullptr;         ///< SPIR conditions: robotLayer() is this frame's
   const cv::Mat* image = nullptr;         ///< the rendered frame (BGR, the output size)
   std::optional<std::uint64_t> image_id;  ///< the log id of the shown image
@@ -95,9 +97,6 @@ void checkOptions(const ReplayOptions& options);
 /// or an output that cannot be written.
 nlohmann::json runReplay(const ReplayOptions& options,
                          const std::function<void(const ReplayFrame&)>& on_frame = {});
-
-/// The condition names runReplay knows.
-std::vector<std::string> replayPresets();
 
 /// The shortest distance from p to a closed polyline.
 double distanceToPolyline(const std::vector<Eigen::Vector2d>& line, const Eigen::Vector2d& p);

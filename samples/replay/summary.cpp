@@ -9,12 +9,9 @@ nlohmann::json distribution(const std::vector<double>& values) {
   if (values.empty()) return {{"count", 0}};
   double total = 0.0;
   for (double v : values) total += v;
-  return {{"count", values.size()},
-          {"mean", total / static_cast<double>(values.size())},
-          {"p50", percentile(values, 0.50)},
-          {"p95", percentile(values, 0.95)},
-          {"p99", percentile(values, 0.99)},
-          {"max", percentile(values, 1.0)}};
+  return {{"count", values.size()},          {"mean", total / static_cast<double>(values.size())},
+          {"p50", percentile(values, 0.50)}, {"p95", percentile(values, 0.95)},
+          {"p99", percentile(values, 0.99)}, {"max", percentile(values, 1.0)}};
 }
 
 void FrameMetrics::addEngineFrame(const FrameInfo& info, cv::Size size) {

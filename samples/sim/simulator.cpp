@@ -2,9 +2,9 @@
 
 #include "sim/world.h"
 
-#include <spir/engine/robot_file.h>
 #include <spir/engine/engine.h>
 #include <spir/engine/jpeg.h>
+#include <spir/engine/robot_file.h>
 
 #include <algorithm>
 #include <cmath>

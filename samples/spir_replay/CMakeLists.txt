@@ -10,15 +10,22 @@ if(SPIR_BUILD_TESTS)
     PASS_REGULAR_EXPRESSION "401 poses, 81 images")
   add_test(NAME Sample.Replay.WritesVideoCsvAndSummary
            COMMAND spir_replay --log ${log} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_replay
-                   --preset paper-front --size 320x240 --video ${CMAKE_CURRENT_BINARY_DIR}/cli_replay/a.mp4
+                   --condition A --size 320x240 --video ${CMAKE_CURRENT_BINARY_DIR}/cli_replay/a.mp4
                    --stills 100)
   set_tests_properties(Sample.Replay.WritesVideoCsvAndSummary PROPERTIES FIXTURES_REQUIRED sim_log
-    PASS_REGULAR_EXPRESSION "paper-front +frames +241 .*outputs in .*video")
+    PASS_REGULAR_EXPRESSION "A +frames +241 .*outputs in .*video")
   add_test(NAME Sample.Replay.OneThread
            COMMAND spir_replay --log ${log} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_one_thread
-                   --preset paper-spir --size 160x120 --threads 1)
+                   --condition C --size 160x120 --threads 1)
   set_tests_properties(Sample.Replay.OneThread PROPERTIES FIXTURES_REQUIRED sim_log
-    PASS_REGULAR_EXPRESSION "paper-spir +frames +241 ")
+    PASS_REGULAR_EXPRESSION "C +frames +241 ")
+  # A name from before 0.2.0 still works, with a warning naming its replacement.
+  add_test(NAME Sample.Replay.OldPresetNamesStillWorkWithAWarning
+           COMMAND spir_replay --log ${log} --out ${CMAKE_CURRENT_BINARY_DIR}/cli_old_preset
+                   --preset ideal --size 160x120)
+  set_tests_properties(Sample.Replay.OldPresetNamesStillWorkWithAWarning PROPERTIES
+    FIXTURES_REQUIRED sim_log
+    PASS_REGULAR_EXPRESSION "--preset ideal is deprecated and goes in 0.3.0: use --condition C --link ideal.*C +frames +241 ")
   add_test(NAME Sample.Replay.MissingLogNamesTheFile
            COMMAND spir_replay --log ${CMAKE_CURRENT_BINARY_DIR}/no_such_log
                    --out ${CMAKE_CURRENT_BINARY_DIR}/cli_none)

@@ -1,7 +1,7 @@
 // spir_replay: the main job. Plays a log (docs/log-format.md) through the
 // link model and the SPIR engine and records what the operator would see.
 //
-//   spir_replay --log DIR --out DIR [--preset paper-spir|existing-spir|paper-front|ideal]
+//   spir_replay --log DIR --out DIR [--condition A|B|C|D] [--link PRESET|FILE.yaml]
 //               [--side-by-side] [--video FILE.mp4] [--stills N] [--size WxH] [--fps N]
 //               [--robot FILE] [--selection in-view|distance] [--zoom robot-centred|paper|off]
 //               [--threshold D] [--seed N]
@@ -60,6 +60,7 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
 struct CommandLine {
   spir::samples::ReplayOptions o;
   std::string log, out, size = "1280x720", selection, zoom, video, robot, prediction, ghost, link;
+  std::string condition = "C", preset;
   int threads = 0;
 };
 
@@ -67,12 +68,17 @@ void addOptions(CLI::App& app, CommandLine& c) {
   spir::samples::ReplayOptions& o = c.o;
   app.add_option("--log", c.log, "log directory (default: simulate one lap into OUT/log)");
   app.add_option("--out", c.out, "output directory")->required();
-  app.add_option("--preset", o.preset,
-                 "paper-spir (C), existing-spir (B), paper-front (A), spir-predict (D) or ideal")
+  app.add_option("--condition", c.condition,
+                 "A (front camera), B (existing SPIR), C (SPIR, zoom and lines) or D (C with "
+                 "prediction), each over its paper link unless --link says")
       ->capture_default_str()
-      ->check(CLI::IsMember(spir::samples::replayPresets()));
-  app.add_flag("--side-by-side", o.side_by_side,
-               "paper-front | existing-spir | paper-spir | spir-predict in one video");
+      ->check(CLI::IsMember({"A", "B", "C", "D"}));
+  app.add_option("--preset", c.preset,
+                 "before 0.2.0's names (deprecated: --condition and --link): paper-front, "
+                 "existing-spir, paper-spir, spir-predict, ideal")
+      ->check(
+          CLI::IsMember({"paper-front", "existing-spir", "paper-spir", "spir-predict", "ideal"}));
+  app.add_flag("--side-by-side", o.side_by_side, "A | B | C | D in one video");
   app.add_option("--prediction", c.prediction,
                  "C's and D's prediction: off, dead-reckoning or commands")
       ->check(CLI::IsMember({"off", "dead-reckoning", "commands"}));
@@ -98,8 +104,8 @@ void addOptions(CLI::App& app, CommandLine& c) {
       ->check(CLI::Range(0.01, 1e4));
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
   app.add_option("--link", c.link,
-                 "a link scenario YAML replacing every condition's link (docs/link-faults.md)")
-      ->check(CLI::ExistingFile);
+                 "a link preset (paper-spir, paper-front, ideal) or a link scenario YAML "
+                 "(docs/link-faults.md) replacing every condition's paper link");
   app.add_option("--threads", c.threads, "threads the engine may use, [0, 256] (0: one per core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
@@ -125,10 +131,20 @@ bool resolveOptions(CommandLine& c) {
   if (!c.ghost.empty()) o.ghost = c.ghost == "on";
   o.out = c.out;
   o.video = c.video;
+  o.condition = spir::samples::conditionFromName(c.condition, "--condition");
+  if (const auto legacy = spir::samples::legacyPreset(c.preset)) {
+    o.condition = legacy->condition;
+    const bool own_link = legacy->link != spir::samples::paperLink(o.condition);
+    if (c.link.empty() && own_link) c.link = legacy->link;
+    std::fprintf(stderr,
+                 "spir_replay: --preset %s is deprecated and goes in 0.3.0: use --condition %s%s\n",
+                 c.preset.c_str(), spir::samples::conditionName(o.condition),
+                 own_link ? (" --link " + legacy->link).c_str() : "");
+  }
   if (!c.link.empty()) {
     try {
-      o.link = spir::loadLinkScenario(c.link);
-    } catch (const spir::ConfigError& e) {
+      o.link = spir::linkNamed(c.link);
+    } catch (const std::exception& e) {
       std::fprintf(stderr, "spir_replay: --link: %s\n", e.what());
       return false;
     }
@@ -153,11 +169,12 @@ void replay(CommandLine& c) {
   }
   const nlohmann::json summary = spir::samples::runReplay(o);
   if (o.side_by_side) {
-    for (const char* name : {"paper-front", "existing-spir", "paper-spir", "spir-predict"}) {
+    for (const spir::samples::Condition condition : spir::samples::kConditions) {
+      const char* name = spir::samples::conditionName(condition);
       printSummary(name, summary["conditions"][name]);
     }
   } else {
-    printSummary(o.preset, summary);
+    printSummary(spir::samples::conditionName(o.condition), summary);
   }
   std::printf("outputs in %s: frames.csv and summary.json%s%s%s\n", c.out.c_str(),
               o.side_by_side ? " per condition" : "", o.stills_every > 0 ? ", stills/" : "",

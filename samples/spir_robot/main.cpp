@@ -11,8 +11,8 @@
 // DIR/summary.json and DIR/log (the true drive as a session log) when --out
 // is given.
 #include "live/robot_node.h"
-#include "replay/summary.h"
 #include "live/simulated_robot.h"
+#include "replay/summary.h"
 
 #include "live/signals.h"
 

@@ -7,8 +7,8 @@
 //   spir_soak --wall 60 --max-records 100               # CI's short run
 #include "replay/soak.h"
 
-#include <spir/log/link_scenario.h>
 #include <spir/engine/config.h>
+#include <spir/log/link_scenario.h>
 
 #include <CLI/CLI.hpp>
 

@@ -3,11 +3,11 @@
 // shows the SPIR view in a window (or offscreen), and publishes the
 // operator's commands (docs/live-link.md).
 //
-//   spir_station [--preset paper-spir] [--driver keyboard] [--out DIR]
+//   spir_station [--condition C] [--driver keyboard] [--out DIR]
 //
 // Keys in the window: w/s faster/slower, a/d steer, space stops, q quits.
-#include "live/wire.h"
 #include "live/station_node.h"
+#include "live/wire.h"
 
 #include "live/signals.h"
 
@@ -22,9 +22,13 @@ int main(int argc, char** argv) {
   spir::live::StationOptions o;
   bool offscreen = false;
   CLI::App app{"spir_station: the SPIR view of a robot on DDS (ROS 2 messages)"};
-  app.add_option("--preset", o.preset, "view: existing-spir, paper-spir or spir-predict")
-      ->check(CLI::IsMember({"existing-spir", "paper-spir", "spir-predict"}))
+  std::string condition = "C";
+  std::string preset;
+  app.add_option("--condition", condition, "the view: B, C or D (docs/study.md)")
+      ->check(CLI::IsMember({"B", "C", "D"}))
       ->capture_default_str();
+  app.add_option("--preset", preset, "before 0.2.0's name for the view (deprecated: --condition)")
+      ->check(CLI::IsMember({"existing-spir", "paper-spir", "spir-predict"}));
   app.add_option("--link", o.link, "link preset or scenario file: its command delay")
       ->capture_default_str();
   app.add_option("--driver", o.driver,
@@ -46,14 +50,22 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
   CLI11_PARSE(app, argc, argv);
+  o.condition = spir::samples::conditionFromName(condition, "--condition");
+  if (!preset.empty()) {
+    o.condition = spir::samples::legacyPreset(preset)->condition;
+    std::fprintf(stderr,
+                 "spir_station: --preset %s is deprecated and goes in 0.3.0: use --condition %s\n",
+                 preset.c_str(), spir::samples::conditionName(o.condition));
+  }
   o.window = !offscreen;
   if (!o.window && o.driver == "keyboard") o.driver = "none";  // no window, no keys
 
   const std::function<bool()> stop = spir::live::stopOnSignals();
   try {
     spir::live::StationNode station(o);
-    std::fprintf(stderr, "spir_station: %s, driver %s, listening on %s\n", o.preset.c_str(),
-                 o.driver.c_str(), station.topics().states.c_str());
+    std::fprintf(stderr, "spir_station: condition %s, driver %s, listening on %s\n",
+                 spir::samples::conditionName(o.condition), o.driver.c_str(),
+                 station.topics().states.c_str());
     station.run(stop);
     const nlohmann::json summary = station.summary();
     if (!o.out.empty()) spir::samples::writeSummaryJson(o.out / "summary.json", summary);

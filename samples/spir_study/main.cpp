@@ -17,8 +17,8 @@
 // Writes DIR/protocol.yaml, order.csv, trials.csv, logs/ (study.h); then
 // `spir_stats DIR` and `spir_report DIR`.
 
-#include "replay/front_view.h"
 #include "person.h"
+#include "replay/front_view.h"
 #include "study/study.h"
 
 #include <CLI/CLI.hpp>

@@ -14,10 +14,10 @@ namespace {
 // What the condition shows, in a person's words.
 std::vector<std::string> whatYouSee(Condition c) {
   switch (c) {
-    case Condition::kFront:
+    case Condition::kFrontCamera:
       return {"You see the robot's front camera as it arrives over the link:",
               "late (about 1.2 s), and a new picture only every 0.7 s."};
-    case Condition::kExisting:
+    case Condition::kExistingSpir:
       return {"You see the robot drawn into a picture its camera took earlier,",
               "at its latest known position. The picture changes when the robot",
               "is 8 m from where it was taken; the robot shrinks until then."};
@@ -25,7 +25,7 @@ std::vector<std::string> whatYouSee(Condition c) {
       return {"You see the robot drawn into a picture its camera took earlier.",
               "The view zooms to keep the robot the same size, and guide lines",
               "show the front axle's line and the wheels' coming paths."};
-    case Condition::kPredict:
+    case Condition::kSpirPredict:
       return {"As in C (zoom and guide lines), but the robot is drawn where it",
               "is predicted to be now, from your commands; its last known",
               "position shows as a faint ghost."};
@@ -101,7 +101,7 @@ void PersonOperator::begin(const PlannedTrial& trial, const RobotDescription& ro
   showInstructions(trial);
   if (quit_) return;
   std::printf("start: %s order %d %s\n", subjectName(trial.subject).c_str(), trial.order,
-              letter(trial.condition));
+              conditionName(trial.condition));
   std::fflush(stdout);
 }
 

@@ -26,15 +26,16 @@
 // --autopilot drives the course with the scripted driver (keys still switch
 // views); --max-seconds ends the session by itself (for tests and demos).
 
+#include "replay/conditions.h"
 #include "replay/front_view.h"
 #include "sim/in_flight.h"
 #include "sim/plant.h"
 #include "sim/simulator.h"
 
-#include <spir/engine/robot_file.h>
 #include <spir/engine/engine.h>
 #include <spir/engine/frame_source.h>
 #include <spir/engine/jpeg.h>
+#include <spir/engine/robot_file.h>
 #include <spir/log/link_model.h>
 #include <spir/raster/compositor.h>
 
@@ -133,15 +134,14 @@ struct ViewChoice {
 
   // The engine's view for conditions B, C and D (A is not the engine's).
   spir::ViewSettings settings(const std::string& link_preset) const {
-    spir::ViewSettings v;
+    using spir::samples::Condition;
     if (condition == 'B') {
-      v.selection = spir::SelectionRule::kDistanceThreshold;
-      v.zoom.mode = spir::ZoomMode::kOff;
-      v.guide_lines = false;
+      spir::ViewSettings v = spir::samples::conditionView(Condition::kExistingSpir);
       v.link_label = "B existing SPIR | link " + link_preset;
       return v;
     }
-    v.selection = spir::SelectionRule::kInView;
+    // C's view with the keys' toggles (D is C with prediction on).
+    spir::ViewSettings v = spir::samples::conditionView(Condition::kSpir);
     v.zoom.mode = zoom ? spir::ZoomMode::kRobotCentred : spir::ZoomMode::kOff;
     v.guide_lines = lines;
     v.prediction.mode = prediction;

@@ -90,15 +90,16 @@ std::string anovaMarkdown(const MeasureAnalysis& a) {
   std::ostringstream s;
   s << "| SV | SS | df | MS | F | p |\n|---|---:|---:|---:|---:|---:|\n";
   s << "| A (conditions) | " << formatFixed(t.condition.ss, 4) << " | " << t.condition.df << " | "
-    << formatFixed(t.condition.ms, 4) << " | " << formatFixed(t.condition.f, 2) << stars(t.condition.p) << " | "
-    << pText(t.condition.p) << " |\n";
+    << formatFixed(t.condition.ms, 4) << " | " << formatFixed(t.condition.f, 2)
+    << stars(t.condition.p) << " | " << pText(t.condition.p) << " |\n";
   s << "| Sub (subjects) | " << formatFixed(t.subject.ss, 4) << " | " << t.subject.df << " | "
     << formatFixed(t.subject.ms, 4) << " | | |\n";
   s << "| SxA (residual) | " << formatFixed(t.residual.ss, 4) << " | " << t.residual.df << " | "
     << formatFixed(t.residual.ms, 4) << " | | |\n";
   s << "| Total | " << formatFixed(t.total.ss, 4) << " | " << t.total.df << " | | | |\n\n";
-  s << "Critical F(" << t.condition.df << ", " << t.residual.df << "): " << formatFixed(t.f_critical_05, 2)
-    << " at 5 %, " << formatFixed(t.f_critical_01, 2) << " at 1 %. ** p < .01, * p < .05.\n\n";
+  s << "Critical F(" << t.condition.df << ", " << t.residual.df
+    << "): " << formatFixed(t.f_critical_05, 2) << " at 5 %, " << formatFixed(t.f_critical_01, 2)
+    << " at 1 %. ** p < .01, * p < .05.\n\n";
   return s.str();
 }
 
@@ -111,10 +112,10 @@ std::string comparisonsMarkdown(const MeasureAnalysis& a) {
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
     const PairedTest& t = a.paired[i];
-    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | " << formatFixed(d.difference, 4)
-      << " | " << (d.at_05 ? "*" : "n.s.") << " | " << (d.at_01 ? "**" : "n.s.") << " | "
-      << formatFixed(t.t, 3) << " | " << t.df << " | " << pText(t.p) << " | " << pText(t.p_holm)
-      << stars(t.p_holm) << " |\n";
+    s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | "
+      << formatFixed(d.difference, 4) << " | " << (d.at_05 ? "*" : "n.s.") << " | "
+      << (d.at_01 ? "**" : "n.s.") << " | " << formatFixed(t.t, 3) << " | " << t.df << " | "
+      << pText(t.p) << " | " << pText(t.p_holm) << stars(t.p_holm) << " |\n";
   }
   return s.str() + "\n";
 }

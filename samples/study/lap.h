@@ -18,8 +18,8 @@
 // Progress is the arc length of the nearest centre-line point, unwrapped, so
 // driving backwards undoes it and a short cut is not a lap. Not thread-safe.
 
-#include "sim/course.h"
 #include "replay/replay.h"
+#include "sim/course.h"
 
 #include <spir/engine/pose_history.h>
 

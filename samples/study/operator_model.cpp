@@ -82,7 +82,7 @@ ModelledOperator::Percept ModelledOperator::perceive(const Display& d) {
   last_t_ = d.t;
   Pose3 shown;
   double lag = 0.0, sigma_position = 0.0, sigma_heading = 0.0;
-  if (d.condition == Condition::kFront) {
+  if (d.condition == Condition::kFrontCamera) {
     if (!d.front_stamp || d.stale) return p;
     shown = d.front_world_T_robot;
     lag = d.t - toSeconds(*d.front_stamp);

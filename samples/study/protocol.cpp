@@ -92,42 +92,6 @@ AxisMapping readInput(const YAML::Node& node) {
 
 }  // namespace
 
-const char* letter(Condition c) {
-  switch (c) {
-    case Condition::kFront:
-      return "A";
-    case Condition::kExisting:
-      return "B";
-    case Condition::kSpir:
-      return "C";
-    case Condition::kPredict:
-      return "D";
-  }
-  return "?";
-}
-
-const char* describe(Condition c) {
-  switch (c) {
-    case Condition::kFront:
-      return "A front camera";
-    case Condition::kExisting:
-      return "B existing SPIR";
-    case Condition::kSpir:
-      return "C SPIR, zoom and lines";
-    case Condition::kPredict:
-      return "D SPIR with prediction";
-  }
-  return "?";
-}
-
-Condition conditionFromLetter(const std::string& text) {
-  for (Condition c :
-       {Condition::kFront, Condition::kExisting, Condition::kSpir, Condition::kPredict}) {
-    if (text == letter(c)) return c;
-  }
-  throw std::invalid_argument("unknown condition '" + text + "' (known: A, B, C, D)");
-}
-
 Protocol parseProtocol(const std::string& yaml_text) {
   YAML::Node root;
   try {
@@ -159,7 +123,7 @@ Protocol parseProtocol(const std::string& yaml_text) {
     for (const YAML::Node& item : c) {
       if (!item.IsScalar()) fail("conditions", "expected letters");
       try {
-        p.conditions.push_back(conditionFromLetter(item.Scalar()));
+        p.conditions.push_back(samples::conditionFromName(item.Scalar()));
       } catch (const std::invalid_argument& e) {
         fail("conditions", e.what());
       }
@@ -201,7 +165,7 @@ std::string toYaml(const Protocol& p) {
   out << YAML::Key << "operators" << YAML::Value << p.operators;
   out << YAML::Key << "subjects" << YAML::Value << p.subjects;
   out << YAML::Key << "conditions" << YAML::Value << YAML::Flow << YAML::BeginSeq;
-  for (Condition c : p.conditions) out << letter(c);
+  for (Condition c : p.conditions) out << conditionName(c);
   out << YAML::EndSeq;
   out << YAML::Key << "trials_per_condition" << YAML::Value << p.trials_per_condition;
   out << YAML::Key << "practice_laps" << YAML::Value << p.practice_laps;

@@ -16,6 +16,8 @@
 // takes row i mod rows, and runs that row `trials_per_condition` times over;
 // its `practice_laps` come first, in the same order, and are not analysed.
 
+#include "replay/conditions.h"
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -23,13 +25,11 @@
 
 namespace spir::study {
 
-enum class Condition { kFront, kExisting, kSpir, kPredict };
-
-/// "A".."D", and a name for tables ("A front camera", ...).
-const char* letter(Condition c);
-const char* describe(Condition c);
-/// From "A".."D" (case as written); throws std::invalid_argument otherwise.
-Condition conditionFromLetter(const std::string& text);
+/// The study's conditions are the samples' one vocabulary (replay/conditions.h):
+/// A to D, by letter in protocols and trials.csv.
+using samples::Condition;
+using samples::conditionName;
+using samples::describe;
 
 /// How a joystick (a game controller, a wheel and pedals) drives: SDL axis
 /// numbers, -1 for none. Axis values are read as [-1, 1].
@@ -47,8 +47,8 @@ struct Protocol {
   std::uint64_t seed = 1;
   std::string operators = "model";  ///< "model" (modelled operators) or "person"
   int subjects = 8;
-  std::vector<Condition> conditions{Condition::kFront, Condition::kExisting, Condition::kSpir,
-                                    Condition::kPredict};
+  std::vector<Condition> conditions{Condition::kFrontCamera, Condition::kExistingSpir,
+                                    Condition::kSpir, Condition::kSpirPredict};
   int trials_per_condition = 1;
   int practice_laps = 0;
   double time_limit = 900.0;               ///< s of robot time per lap

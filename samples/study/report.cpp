@@ -3,8 +3,8 @@
 
 #include <spir/log/log.h>
 #include <spir/util/file.h>
-#include "study/analysis.h"
 #include "sim/course.h"
+#include "study/analysis.h"
 
 #include <algorithm>
 #include <cmath>
@@ -85,7 +85,8 @@ std::string barChart(const MeasureAnalysis& a) {
     s << "<line x1=\"" << left << "\" x2=\"" << width - right << "\" y1=\"" << y(v) << "\" y2=\""
       << y(v) << "\" stroke=\"#ddd\"/>\n";
     s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
-      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1) << "</text>\n";
+      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1)
+      << "</text>\n";
   }
   s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" font-size=\"12\" text-anchor=\"middle\" "
     << "transform=\"rotate(-90 16 " << top + plot_h / 2 << ")\">" << escape(a.unit) << "</text>\n";
@@ -205,8 +206,8 @@ std::string analysisHtml(const MeasureAnalysis& a) {
                   r("SxA (residual)", t.residual, false), r("Total", t.total, false)});
   s << "<p>Critical F(" << t.condition.df << ", " << t.residual.df
     << ") = " << formatFixed(t.f_critical_05, 2) << " at 5 %, " << formatFixed(t.f_critical_01, 2)
-    << " at 1 %. Fisher's LSD = " << formatFixed(a.lsd.lsd_05, 4) << " at 5 %, " << formatFixed(a.lsd.lsd_01, 4)
-    << " at 1 % (" << escape(a.unit) << ").</p>\n";
+    << " at 1 %. Fisher's LSD = " << formatFixed(a.lsd.lsd_05, 4) << " at 5 %, "
+    << formatFixed(a.lsd.lsd_01, 4) << " at 1 % (" << escape(a.unit) << ").</p>\n";
   std::vector<std::vector<std::string>> pairs;
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
@@ -215,7 +216,8 @@ std::string analysisHtml(const MeasureAnalysis& a) {
                      d.at_01   ? "** (1 %)"
                      : d.at_05 ? "* (5 %)"
                                : "n.s.",
-                     formatFixed(p.t, 3), formatFixed(p.df, 0), pText(p.p), pText(p.p_holm) + stars(p.p_holm)});
+                     formatFixed(p.t, 3), formatFixed(p.df, 0), pText(p.p),
+                     pText(p.p_holm) + stars(p.p_holm)});
   }
   s << htmlTable({"pair", "difference", "LSD", "paired t", "df", "p", "p (Holm)"}, pairs);
   return s.str();

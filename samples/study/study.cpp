@@ -102,7 +102,7 @@ std::string orderCsv(const std::vector<PlannedTrial>& plan) {
   s << "subject,square_row,order,condition,repetition,practice\n";
   for (const PlannedTrial& t : plan) {
     s << subjectName(t.subject) << ',' << t.square_row << ',' << t.order << ','
-      << letter(t.condition) << ',' << t.repetition << ',' << (t.practice ? 1 : 0) << '\n';
+      << conditionName(t.condition) << ',' << t.repetition << ',' << (t.practice ? 1 : 0) << '\n';
   }
   return s.str();
 }
@@ -112,7 +112,7 @@ std::string orderCsv(const std::vector<PlannedTrial>& plan) {
 std::string trialLogName(const PlannedTrial& t) {
   char name[64];
   std::snprintf(name, sizeof name, "%s_%02d_%s%s", subjectName(t.subject).c_str(), t.order,
-                letter(t.condition), t.practice ? "_practice" : "");
+                conditionName(t.condition), t.practice ? "_practice" : "");
   return name;
 }
 
@@ -315,7 +315,7 @@ class StudyRunner {
     s.log = o_.out / "logs" / name;
     TrialRow row;
     row.subject = subjectName(t.subject);
-    row.condition = letter(t.condition);
+    row.condition = conditionName(t.condition);
     row.order = t.order;
     row.repetition = t.repetition;
     row.practice = t.practice;

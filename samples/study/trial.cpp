@@ -2,9 +2,9 @@
 
 #include <spir/engine/robot_file.h>
 #include <spir/log/log.h>
+#include "replay/conditions.h"
 #include "replay/front_view.h"
 #include "sim/in_flight.h"
-#include "replay/paper_views.h"
 #include "sim/plant.h"
 #include "sim/simulator.h"
 
@@ -83,11 +83,10 @@ void checkSettings(const TrialSettings& s) {
 }  // namespace
 
 ViewSettings viewFor(Condition condition, const std::string& link) {
-  const samples::PaperView view =
-      condition == Condition::kExisting  ? samples::PaperView::kExistingSpir
-      : condition == Condition::kPredict ? samples::PaperView::kSpirPredict
-                                         : samples::PaperView::kSpir;
-  ViewSettings v = samples::paperView(view);  // kFront: not drawn by the engine
+  // A is not drawn by the engine; its engine (kept for the trial's measures)
+  // has C's view.
+  ViewSettings v =
+      samples::conditionView(condition == Condition::kFrontCamera ? Condition::kSpir : condition);
   v.link_label = std::string(describe(condition)) + " | link " + link;
   return v;
 }
@@ -159,7 +158,7 @@ TrialRun::TrialRun(const PlannedTrial& trial, const TrialSettings& settings, Ope
       op_(op),
       sim_(trialSim()),
       robot_(sim_.robot()),
-      front_(trial.condition == Condition::kFront),
+      front_(trial.condition == Condition::kFrontCamera),
       link_name_(front_ ? settings.front_link : settings.spir_link),
       link_settings_(linkPreset(link_name_)),
       label_(std::string(describe(trial.condition)) + " | link " + link_name_),
@@ -179,7 +178,7 @@ void TrialRun::openLog() {
   if (s_.log.empty()) return;
   log_.emplace(s_.log, robot_, sim_.camera(),
                "spir_study " + subjectName(trial_.subject) + " condition " +
-                   letter(trial_.condition) + " order " + std::to_string(trial_.order),
+                   conditionName(trial_.condition) + " order " + std::to_string(trial_.order),
                true, link_settings_.command_delay);
   log_->setCentreLine(sim_.course().centreLine());
   display_csv_.open(s_.log / "display.csv");
@@ -306,7 +305,7 @@ void TrialRun::displayFrame(double now) {
     info = engine_->renderFrame(stationTime(now), frame_);
     display.info = &info;
     display.metres_per_pixel = metresPerPixel(info, s_.render_height, s_.display_height);
-    display.guide_lines = trial_.condition != Condition::kExisting;
+    display.guide_lines = trial_.condition != Condition::kExistingSpir;
     display.stale = info.stale;
     if (info.has_background) {
       ++out_.frames_with_background;

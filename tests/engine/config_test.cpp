@@ -182,8 +182,9 @@ TEST(CameraInfo, LoadsOnlyBoundedRegularFiles) {
   std::filesystem::create_directories(dir);
   EXPECT_NE(errorOf([&] { loadCameraInfo(dir); }).find("not a regular file"), std::string::npos);
   std::ofstream(dir / "big.yaml") << std::string(kMaxConfigBytes + 1, '#');
-  EXPECT_NE(errorOf([&] { loadCameraInfo(dir / "big.yaml"); }).find("larger than the 1048576-byte limit"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf([&] { loadCameraInfo(dir / "big.yaml"); }).find("larger than the 1048576-byte limit"),
+      std::string::npos);
   std::ofstream(dir / "robot.yaml")
       << "name: r\nbody: {min: [-0.5, -0.3, 0], max: [0.5, 0.3, 0.4]}\n"
          "kinematics: {type: skid_steer, track: 0.5, wheelbase: 0.5}\n"

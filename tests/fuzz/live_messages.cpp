@@ -10,8 +10,8 @@
 #include "live/clock_sync.h"
 #include "live/messages.h"
 
-#include <spir/engine/robot_file.h>
 #include <spir/engine/engine.h>
+#include <spir/engine/robot_file.h>
 
 #include <cmath>
 #include <set>

@@ -3,9 +3,9 @@
 // children: samples/live/cyclonedds-loopback.xml), each test on its own DDS
 // domain. Bounded: every process has a duration and
 // is killed if it overruns.
-#include "sim/course.h"
 #include "live/dds.h"
 #include "live/messages.h"
+#include "sim/course.h"
 #include "test_support.h"
 
 #include <spir/engine/jpeg.h>
@@ -88,14 +88,14 @@ std::string domain() {
 }
 
 std::vector<std::string> station(const fs::path& out, double duration) {
-  return {SPIR_STATION, "--offscreen",
-          "--driver",   "pursuit",
-          "--preset",   "spir-predict",
-          "--size",     "320x240",
-          "--fps",      "15",
-          "--domain",   domain(),
-          "--duration", std::to_string(duration),
-          "--out",      out.string()};
+  return {SPIR_STATION,  "--offscreen",
+          "--driver",    "pursuit",
+          "--condition", "D",
+          "--size",      "320x240",
+          "--fps",       "15",
+          "--domain",    domain(),
+          "--duration",  std::to_string(duration),
+          "--out",       out.string()};
 }
 
 std::vector<std::string> robot(const fs::path& out, double duration,

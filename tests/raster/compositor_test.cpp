@@ -193,7 +193,8 @@ TEST(Compositor, GhostMergesByDepthWithItsOpacityAndTint) {
 
 TEST(Compositor, GhostOutlineIsItsSilhouetteOnly) {
   GhostScene scene(6.0f);
-  mergeGhost(scene.ghost, 2, {GhostStyle::kOutline, 0.3f, cv::Vec3b(255, 255, 255), 0.5f}, scene.robot);
+  mergeGhost(scene.ghost, 2, {GhostStyle::kOutline, 0.3f, cv::Vec3b(255, 255, 255), 0.5f},
+             scene.robot);
   // Ghost pixel (10, 10) is a corner: output pixels 20..21 are opaque white.
   EXPECT_FLOAT_EQ(scene.robot.alpha.at<float>(20, 20), 1.0f);
   EXPECT_EQ(scene.robot.colour.at<cv::Vec3b>(21, 30), cv::Vec3b(255, 255, 255));

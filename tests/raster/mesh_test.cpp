@@ -476,7 +476,9 @@ TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {
   EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("more than 10 links"),
             std::string::npos);
   small.max_bytes = 100;
-  EXPECT_NE(errorOf([&] { loadUrdfModel(long_chain, small); }).find("the URDF: larger than the 100-byte limit"),
+  EXPECT_NE(errorOf([&] {
+              loadUrdfModel(long_chain, small);
+            }).find("the URDF: larger than the 100-byte limit"),
             std::string::npos);
   const auto malformed = writeFile("malformed.urdf", "<robot name='r'><link name=");
   EXPECT_NE(errorOf([&] { loadUrdfModel(malformed); }).find("not a valid URDF"), std::string::npos);

@@ -72,12 +72,16 @@ class Replay : public testing::Test {
     ASSERT_TRUE(fs::exists(log_dir_ / "done"));
   }
 
-  static ReplayOptions options(const std::string& preset) {
+  // Condition `c` over its paper link, or over `link` (a preset or scenario
+  // file); `tag` keeps the scratch folder apart from other tests'.
+  static ReplayOptions options(Condition c, const std::string& link = "",
+                               const std::string& tag = "") {
     ReplayOptions o;
     o.log = log_dir_;
-    o.out = test::scratchPath("spir_replay_test_" + preset);
+    o.out = test::scratchPath("spir_replay_test_" + std::string(conditionName(c)) + link + tag);
     fs::remove_all(o.out);
-    o.preset = preset;
+    o.condition = c;
+    if (!link.empty()) o.link = linkNamed(link);
     o.width = 640;
     o.height = 480;
     o.fps = 10.0;
@@ -149,7 +153,7 @@ std::pair<int, double> originErrors(const std::vector<FramesCsvRecord>& rows, co
 }
 
 TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
-  const ReplayOptions o = options("ideal");
+  const ReplayOptions o = options(Condition::kSpir, "ideal");
   runReplay(o);
   const std::vector<FramesCsvRecord> rows = readFrames(o.out / "frames.csv");
   ASSERT_EQ(rows.size(), 401u);
@@ -163,7 +167,7 @@ TEST_F(Replay, OriginMatchesAnIndependentProjectionOfTheTruth) {
 }
 
 TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
-  ReplayOptions o = options("ideal");
+  ReplayOptions o = options(Condition::kSpir, "ideal");
   o.fps = 2.0;
   int compared = 0;
   double worst = 1.0;
@@ -188,26 +192,26 @@ TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
 }
 
 TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {
-  ReplayOptions o = options("side_by_side");
+  ReplayOptions o = options(Condition::kSpir, "", "side_by_side");
   o.side_by_side = true;
   const nlohmann::json summary = runReplay(o);
-  const double existing = summary["conditions"]["existing-spir"]["robot_height"]["cv"];
-  const double spir = summary["conditions"]["paper-spir"]["robot_height"]["cv"];
-  std::printf("on-screen height CV: existing-spir %.3f, paper-spir %.3f\n", existing, spir);
-  EXPECT_GT(summary["conditions"]["paper-spir"]["robot_height"]["frames"].get<int>(), 250);
+  const double existing = summary["conditions"]["B"]["robot_height"]["cv"];
+  const double spir = summary["conditions"]["C"]["robot_height"]["cv"];
+  std::printf("on-screen height CV: B %.3f, C %.3f\n", existing, spir);
+  EXPECT_GT(summary["conditions"]["C"]["robot_height"]["frames"].get<int>(), 250);
   EXPECT_LT(spir, 0.5 * existing);
-  // Every condition wrote its own CSV; paper-front shows images but no robot.
-  for (const char* name : {"paper-front", "existing-spir", "paper-spir"}) {
+  // Every condition wrote its own CSV; A shows images but no robot.
+  for (const char* name : {"A", "B", "C", "D"}) {
     EXPECT_TRUE(fs::is_regular_file(o.out / name / "frames.csv")) << name;
     EXPECT_TRUE(fs::is_regular_file(o.out / name / "summary.json")) << name;
   }
-  const auto front = readFrames(o.out / "paper-front" / "frames.csv");
+  const auto front = readFrames(o.out / "A" / "frames.csv");
   ASSERT_FALSE(front.empty());
   EXPECT_FALSE(front.back().at("record_id").empty());
   EXPECT_EQ(front.back().at("robot_px"), "0");
-  EXPECT_EQ(summary["conditions"]["spir-predict"]["prediction"], "commands");
-  EXPECT_GT(summary["conditions"]["paper-front"]["records"]["received"].get<int>(),
-            summary["conditions"]["paper-spir"]["records"]["received"].get<int>());
+  EXPECT_EQ(summary["conditions"]["D"]["prediction"], "commands");
+  EXPECT_GT(summary["conditions"]["A"]["records"]["received"].get<int>(),
+            summary["conditions"]["C"]["records"]["received"].get<int>());
 }
 
 // The paper's literal rule (distance-threshold backgrounds, the paper's
@@ -216,8 +220,8 @@ TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {
 // Measured on the rendered bounding box: CV 0.287 against 0.429 on this 40 s
 // drive, 0.288 against 0.428 over a whole lap (jumps 1.26 against 2.99).
 TEST_F(Replay, PapersZoomSteadiesTheHeightWithThePapersSelection) {
-  ReplayOptions existing = options("existing-spir");
-  ReplayOptions literal = options("paper-spir");
+  ReplayOptions existing = options(Condition::kExistingSpir);
+  ReplayOptions literal = options(Condition::kSpir);
   literal.out += "_literal";
   fs::remove_all(literal.out);
   literal.selection = SelectionRule::kDistanceThreshold;
@@ -225,7 +229,7 @@ TEST_F(Replay, PapersZoomSteadiesTheHeightWithThePapersSelection) {
   const nlohmann::json b = runReplay(existing)["robot_height"];
   const nlohmann::json c = runReplay(literal)["robot_height"];
   std::printf(
-      "height CV: existing-spir %.3f, paper-spir (distance, paper zoom) %.3f; mean jump at "
+      "height CV: B %.3f, C (distance, paper zoom) %.3f; mean jump at "
       "a switch %.3f and %.3f\n",
       b["cv"].get<double>(), c["cv"].get<double>(), b["switch_jump_mean"].get<double>(),
       c["switch_jump_mean"].get<double>());
@@ -254,7 +258,7 @@ TEST(ReplayFisheye, OriginMatchesTheLensProjectionOfTheTruth) {
   ReplayOptions o;
   o.log = dir / "log";
   o.out = dir / "out";
-  o.preset = "ideal";
+  o.link = linkNamed("ideal");
   o.width = 640;
   o.height = 480;
   o.fps = 5.0;
@@ -271,7 +275,7 @@ TEST(ReplayFisheye, OriginMatchesTheLensProjectionOfTheTruth) {
 // drawn over the log's images with its own body box and wheel geometry.
 TEST_F(Replay, DrawsTheRobotAUrdfDescribes) {
   SPIR_REQUIRE_SHARED_DATA("husky/urdf/husky.urdf");
-  ReplayOptions o = options("paper-spir");
+  ReplayOptions o = options(Condition::kSpir);
   o.out += "_husky";
   fs::remove_all(o.out);
   o.robot = test::sharedData() / "husky/urdf/husky.urdf";
@@ -296,11 +300,11 @@ TEST_F(Replay, DrawsTheRobotAUrdfDescribes) {
 // received pose is half a second behind; predicted from the commands, the
 // drawn robot is where the truth is, within the disturbance.
 TEST_F(Replay, PredictionFromCommandsCutsTheDrawnPoseError) {
-  ReplayOptions o = options("paper-spir");
+  ReplayOptions o = options(Condition::kSpir);
   o.width = 320;
   o.height = 240;
   const nlohmann::json off = runReplay(o)["truth_error"];
-  o = options("spir-predict");
+  o = options(Condition::kSpirPredict);
   o.width = 320;
   o.height = 240;
   const nlohmann::json summary = runReplay(o);
@@ -331,7 +335,7 @@ TEST_F(Replay, PredictionFromCommandsCutsTheDrawnPoseError) {
 }
 
 TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
-  ReplayOptions o = options("paper-spir");
+  ReplayOptions o = options(Condition::kSpir);
   o.stills_every = 200;
   const nlohmann::json s = runReplay(o);
   EXPECT_EQ(s["frames"].get<int>(), 401);
@@ -344,7 +348,7 @@ TEST_F(Replay, SummaryReportsDriveAndFrameTimes) {
   EXPECT_GT(s["records"]["received"].get<int>(), 20);
   EXPECT_EQ(s["records"]["rejected"].get<int>(), 0);
   EXPECT_LE(s["frame_ms"]["p50"].get<double>(), s["frame_ms"]["p99"].get<double>());
-  EXPECT_TRUE(fs::is_regular_file(o.out / "stills" / "paper-spir_000200.png"));
+  EXPECT_TRUE(fs::is_regular_file(o.out / "stills" / "C_000200.png"));
 }
 
 // Options and logs that cannot finish are refused before
@@ -358,10 +362,10 @@ TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
     }
     return "(accepted)";
   };
-  ReplayOptions o = options("paper-spir");
+  ReplayOptions o = options(Condition::kSpir);
   o.fps = 1e9;
   EXPECT_NE(refusal(o).find("--fps must lie in [0.01, 1000]"), std::string::npos);
-  o = options("paper-spir");
+  o = options(Condition::kSpir);
   o.width = o.height = 40000;
   EXPECT_NE(refusal(o).find("--size: each side must lie in [16, 8192] px"), std::string::npos);
   o.width = 320;
@@ -374,11 +378,11 @@ TEST_F(Replay, OptionsOutOfRangeAreRefusedUpFront) {
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
   std::ofstream(dir / "poses.csv", std::ios::app) << "1e10,0,0,0,0,0,0,1,0,0\n";
-  o = options("paper-spir");
+  o = options(Condition::kSpir);
   o.log = dir;
   EXPECT_NE(refusal(o).find("more than the 10000000 a replay renders"), std::string::npos);
   // Small but valid sizes render (OpenCV used to fail inside below 320x20).
-  o = options("paper-spir");
+  o = options(Condition::kSpir);
   o.width = 320;
   o.height = 16;
   o.fps = 1.0;
@@ -410,7 +414,7 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
   }
   std::ofstream(dir / "images" / "000005.jpg", std::ios::binary | std::ios::trunc)
       .write(reinterpret_cast<const char*>(huge.data()), static_cast<std::streamsize>(huge.size()));
-  ReplayOptions o = options("ideal");
+  ReplayOptions o = options(Condition::kSpir, "ideal");
   o.log = dir;
   const nlohmann::json records = runReplay(o)["records"];
   EXPECT_EQ(records["rejected_in_log"].get<int>(), 3) << records.dump();
@@ -424,7 +428,7 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
 // The position error scanned the whole centre line per
 // pose (a 2.6M-row poses.csv did not finish). The grid search is exact.
 // The link scenarios of samples/spir_replay/faults through the replay of the
-// shared drive (paper-spir underneath: images every 1.4 s, 1.9 s late; poses
+// shared drive (the paper-spir link underneath: images every 1.4 s, 1.9 s late; poses
 // every 0.02 s, 0.5 s late; clocks aligned, so a frame's t is robot time).
 class LinkFaults : public Replay {
  protected:
@@ -435,8 +439,7 @@ class LinkFaults : public Replay {
   };
 
   static Result replay(const std::string& scenario) {
-    ReplayOptions o = options("fault_" + scenario);
-    o.preset = "paper-spir";
+    ReplayOptions o = options(Condition::kSpir, "", "fault_" + scenario);
     o.width = 320;
     o.height = 240;
     o.fps = 1.0 / kFrame;
@@ -621,7 +624,7 @@ TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
   fs::remove(dir / "images" / "000005.jpg");
-  ReplayOptions o = options("paper-spir");
+  ReplayOptions o = options(Condition::kSpir);
   o.log = dir;
   try {
     runReplay(o);

@@ -5,11 +5,11 @@
 
 #include "study/study.h"
 #include <spir/log/log.h>
-#include "study/analysis.h"
 #include "sim/course.h"
+#include "sim/simulator.h"
+#include "study/analysis.h"
 #include "study/operator_model.h"
 #include "study/protocol.h"
-#include "sim/simulator.h"
 #include "test_support.h"
 
 #include <gtest/gtest.h>
@@ -224,7 +224,7 @@ struct FakeFrame {
     info.world_T_robot = pose;
     info.pose_stamp = spir::robotTime(t - 0.5);
     display.t = t;
-    display.condition = lines ? Condition::kSpir : Condition::kExisting;
+    display.condition = lines ? Condition::kSpir : Condition::kExistingSpir;
     display.info = &info;
     display.metres_per_pixel = mpp;
     display.guide_lines = lines;
@@ -319,7 +319,7 @@ TEST(Study, ShortModelledStudyWritesLogsRowsAndOrder) {
   const fs::path out = scratch("short");
   Protocol p;
   p.subjects = 2;
-  p.conditions = {Condition::kFront, Condition::kSpir};
+  p.conditions = {Condition::kFrontCamera, Condition::kSpir};
   p.time_limit = 40.0;
   StudyOptions o;
   o.out = out;
@@ -381,7 +381,7 @@ std::string readAll(const fs::path& file) {
 TEST(Study, IsReproducibleWhateverTheThreads) {
   Protocol p;
   p.subjects = 2;
-  p.conditions = {Condition::kExisting, Condition::kPredict};
+  p.conditions = {Condition::kExistingSpir, Condition::kSpirPredict};
   p.time_limit = 10.0;  // short: TSan runs this too
   p.display_rate = 10.0;
   p.log_images = false;

@@ -1,12 +1,12 @@
 #include "spir/util/file.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace spir {
 

@@ -5,7 +5,9 @@
 #include <spir/log/frames_csv.h>
 #include <spir/log/log.h>
 #include <spir/log/log_player.h>
+#include <spir/util/percentile.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -79,8 +81,11 @@ int main() {
       predicted.world_T_robot.translation().x());
   const bool ahead = predicted.world_T_robot.translation().x() > 6.4;
   const bool replayed = recordAndReplay(robot, camera, spir::encodeJpeg(image, 50));
+  // The ground floor is installed too: the percentile the summaries report.
+  const bool floor = spir::percentile({info.render_ms, predicted.render_ms}, 1.0) ==
+                     std::max(info.render_ms, predicted.render_ms);
   return (x > 0.549 && x < 0.551 && info.has_background && info.robot_pixels > 0 && ahead &&
-          replayed)
+          replayed && floor)
              ? 0
              : 1;
 }

@@ -25,13 +25,12 @@
 // buffers; the caller owns the output image it passes to renderFrame().
 
 #include "spir/engine/command.h"
-#include "spir/engine/config.h"
 #include "spir/engine/guide_lines.h"
 #include "spir/engine/hud.h"
-#include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
 #include "spir/engine/prediction.h"
 #include "spir/engine/record_store.h"
+#include "spir/engine/robot_description.h"
 #include "spir/engine/selection.h"
 #include "spir/engine/time.h"
 #include "spir/engine/zoom.h"

@@ -11,9 +11,9 @@
 //
 // All functions are pure and thread-safe.
 
-#include "spir/engine/robot_description.h"
 #include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
+#include "spir/engine/robot_description.h"
 
 #include <Eigen/Core>
 

@@ -7,8 +7,8 @@
 // centre of rotation, on the ground, x forward, y left; metres, radians,
 // seconds. All functions are pure and thread-safe.
 
-#include "spir/engine/robot_description.h"
 #include "spir/engine/pose_history.h"
+#include "spir/engine/robot_description.h"
 
 #include <Eigen/Core>
 

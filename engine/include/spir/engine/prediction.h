@@ -26,9 +26,9 @@
 // Everything here is a pure function and thread-safe.
 
 #include "spir/engine/command.h"
-#include "spir/engine/robot_description.h"
 #include "spir/engine/kinematics.h"
 #include "spir/engine/pose_history.h"
+#include "spir/engine/robot_description.h"
 
 #include <optional>
 #include <string_view>

@@ -38,4 +38,10 @@ namespace spir {
 LinkScenario parseLinkScenario(const std::string& yaml_text, const std::string& source);
 LinkScenario loadLinkScenario(const std::filesystem::path& path);
 
+/// What a --link value names: a link preset (linkPresetNames(), as a
+/// scenario with no faults beyond the preset's), else a scenario file.
+/// Throws ConfigError for a file it refuses, std::invalid_argument naming
+/// the presets when the value is neither.
+LinkScenario linkNamed(const std::string& preset_or_file);
+
 }  // namespace spir

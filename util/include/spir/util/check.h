@@ -32,19 +32,19 @@ std::string bothSides(const A& a, const B& b) {
 
 }  // namespace spir::detail
 
-#define SPIR_CHECK(condition)                                                 \
-  do {                                                                        \
+#define SPIR_CHECK(condition)                                                          \
+  do {                                                                                 \
     if (!(condition)) ::spir::detail::checkFailed(__FILE__, __LINE__, #condition, {}); \
   } while (false)
 
-#define SPIR_CHECK_OP_(a, op, b)                                                        \
-  do {                                                                                  \
-    const auto& spir_check_a_ = (a);                                                    \
-    const auto& spir_check_b_ = (b);                                                    \
-    if (!(spir_check_a_ op spir_check_b_)) {                                            \
-      ::spir::detail::checkFailed(__FILE__, __LINE__, #a " " #op " " #b,                \
+#define SPIR_CHECK_OP_(a, op, b)                                                            \
+  do {                                                                                      \
+    const auto& spir_check_a_ = (a);                                                        \
+    const auto& spir_check_b_ = (b);                                                        \
+    if (!(spir_check_a_ op spir_check_b_)) {                                                \
+      ::spir::detail::checkFailed(__FILE__, __LINE__, #a " " #op " " #b,                    \
                                   ::spir::detail::bothSides(spir_check_a_, spir_check_b_)); \
-    }                                                                                   \
+    }                                                                                       \
   } while (false)
 
 #define SPIR_CHECK_EQ(a, b) SPIR_CHECK_OP_(a, ==, b)
