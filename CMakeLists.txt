@@ -43,6 +43,10 @@ find_package(libjpeg-turbo REQUIRED)
 if(SPIR_BUILD_TESTS OR SPIR_BUILD_BENCH OR SPIR_BUILD_FUZZERS)
   enable_testing()
 endif()
+# The real data the tests and benchmarks read, beside the repository (never
+# copied into it); they skip, saying so, when it is absent.
+set(SPIR_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the shared real data (husky/, kitti06/)")
 
 add_subdirectory(util)
 add_subdirectory(raster)

@@ -23,10 +23,8 @@ spir_add_benchmark(spir_selection_bench engine/selection_bench.cpp)
 
 set(SPIR_BENCH_LIBS spir::raster TBB::tbb)
 spir_add_benchmark(spir_raster_bench raster/render_bench.cpp)
-target_compile_definitions(spir_raster_bench PRIVATE
-  SPIR_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+target_compile_definitions(spir_raster_bench PRIVATE SPIR_SHARED_DATA_DIR="${SPIR_SHARED_DATA_DIR}")
 
 set(SPIR_BENCH_LIBS spir::engine opencv_imgproc TBB::tbb)
 spir_add_benchmark(spir_frame_bench engine/frame_bench.cpp)
-target_compile_definitions(spir_frame_bench PRIVATE
-  SPIR_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+target_compile_definitions(spir_frame_bench PRIVATE SPIR_SHARED_DATA_DIR="${SPIR_SHARED_DATA_DIR}")

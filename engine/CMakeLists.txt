@@ -1,5 +1,5 @@
 find_package(TBB REQUIRED)
-add_library(spir_engine
+spir_add_library(engine
   src/command.cpp
   src/config.cpp
   src/engine.cpp
@@ -18,16 +18,9 @@ add_library(spir_engine
   src/selection.cpp
   src/zoom.cpp
 )
-add_library(spir::engine ALIAS spir_engine)
-set_target_properties(spir_engine PROPERTIES EXPORT_NAME engine OUTPUT_NAME spir_engine)
-target_include_directories(spir_engine PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spir_engine
   PUBLIC spir::raster Eigen3::Eigen opencv_core Threads::Threads
   PRIVATE $<BUILD_INTERFACE:spir_util_parallel> $<BUILD_INTERFACE:spir_engine_yaml> yaml-cpp libjpeg-turbo::turbojpeg opencv_imgproc TBB::tbb)
-target_compile_features(spir_engine PUBLIC cxx_std_20)
-spir_set_warnings(spir_engine)
 
 # Reading YAML with errors that name the file and the dotted key: internal to
 # spir (not installed), shared by the engine's configuration files and the

@@ -2,10 +2,8 @@ find_package(GTest REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 include(GoogleTest)
 
-# Real data lives beside the repository (../shared/data); tests that need it
-# skip, saying so, when it is absent.
-set(SPIR_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
-    "Folder with the shared real data (husky/, kitti06/)")
+# Real data lives beside the repository (SPIR_SHARED_DATA_DIR); tests that
+# need it skip, saying so, when it is absent.
 
 add_library(spir_test_support INTERFACE)
 target_include_directories(spir_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)

@@ -144,11 +144,6 @@ RunCondition conditionFor(Condition which, const ReplayOptions& o) {
   return c;
 }
 
-json channelStats(const ChannelStats& c) {
-  return {{"offered", c.offered},       {"sent", c.sent},           {"lost", c.lost},
-          {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"delivered", c.delivered}};
-}
-
 // One condition: its link, its engine (or the front view), its frames.csv.
 class Run {
  public:
@@ -266,49 +261,11 @@ class Run {
     s["log"] = fs::absolute(log_dir).lexically_normal().string();
     metrics_.writeTo(s);
     s["dropped_frames"] = 0;  // an offline replay renders every frame
-    json rejected = json::object();
-    std::uint64_t rejected_total = 0;
-    std::uint64_t in_log = 0;
-    const std::map<std::string, std::uint64_t>* engine_refused = &counts_.images_rejected;
-    const std::map<std::string, std::uint64_t>* log_refused = &player_.refusedFromLog();
-    for (const auto* counts : {engine_refused, log_refused}) {
-      for (const auto& [reason, count] : *counts) {
-        rejected[reason] = rejected.value(reason, std::uint64_t{0}) + count;
-        rejected_total += count;
-        if (counts == log_refused) in_log += count;
-      }
-    }
-    s["records"] = {{"received", counts_.images},
-                    {"rejected", rejected_total},
-                    {"rejected_by_reason", rejected},
-                    {"rejected_in_log", in_log}};
-    std::uint64_t poses_rejected = 0;
-    for (const auto& [reason, count] : counts_.states_rejected) poses_rejected += count;
-    s["poses"] = {{"received", counts_.states},
-                  {"rejected", poses_rejected},
-                  {"rejected_by_reason", counts_.states_rejected},
-                  {"clock_jumps_followed", engine_ ? engine_->poses().switches() : 0}};
-    s["link_stats"] = {
-        {"images", channelStats(player_.linkModel().channel(Stream::kImages).stats())},
-        {"poses", channelStats(player_.linkModel().channel(Stream::kPoses).stats())}};
-    s["link_stats"]["images"]["arrived_after_end"] = player_.pending(Stream::kImages);
-    s["link_stats"]["poses"]["arrived_after_end"] = player_.pending(Stream::kPoses);
-    if (const std::optional<ClockJump>& jump = player_.clockJump()) {
-      s["clock_jump"] = {{"at", toSeconds(jump->at)}, {"by", jump->by.count()}};
-    }
-    s["commands"] = {{"pushed", counts_.commands},
-                     {"rejected", counts_.commands_rejected},
-                     {"uplink_delay_s", player_.link().command_delay.count()},
-                     {"in_log", log_.commands.size()}};
+    writePlaybackSummary(counts_, player_, engine_ ? engine_->poses().switches() : 0,
+                         log_.commands.size(), s);
     s["prediction"] = toString(condition_.view.prediction.mode);
     if (engine_) {
-      s["truth_error"] = {{"frames", error_position_.size()},
-                          {"position_m", distribution(error_position_)},
-                          {"heading_rad", distribution(error_heading_)},
-                          {"screen_px", distribution(error_px_)},
-                          {"note",
-                           "drawn minus true pose at each frame's display time, over frames with a "
-                           "background; the log's poses are the truth"}};
+      s["truth_error"] = truth_.toJson();
     } else {
       s["truth_error"] = nullptr;  // no robot is drawn
     }
@@ -330,15 +287,14 @@ class Run {
     row.set("true_yaw", formatFixed(yawOf(truth), 5));
     row.set("err_pos", formatFixed(position, 4));
     row.set("err_yaw", formatFixed(heading, 5));
-    error_position_.push_back(position);
-    error_heading_.push_back(heading);
     const auto drawn_px = info.project(info.world_T_robot.translation());
     const auto true_px = info.project(truth.translation());
+    std::optional<double> px;
     if (drawn_px && true_px) {
-      const double px = (*drawn_px - *true_px).norm();
-      row.set("err_px", formatFixed(px, 3));
-      error_px_.push_back(px);
+      px = (*drawn_px - *true_px).norm();
+      row.set("err_px", formatFixed(*px, 3));
     }
+    truth_.add(position, heading, px);
   }
 
   void writeFrontFields(FramesCsvRow& row) {
@@ -440,9 +396,7 @@ class Run {
   fs::path summary_path_;
   std::ofstream csv_;
   FrameMetrics metrics_;
-  std::vector<double> error_position_;
-  std::vector<double> error_heading_;
-  std::vector<double> error_px_;
+  TruthErrors truth_;
 };
 
 }  // namespace

@@ -60,6 +60,74 @@ void FrameMetrics::writeTo(nlohmann::json& s) const {
                      {"mean_age_s", shown_ > 0 ? age_sum_ / static_cast<double>(shown_) : 0.0}};
 }
 
+void TruthErrors::add(double position_m, double heading_rad, std::optional<double> screen_px) {
+  position_.push_back(position_m);
+  heading_.push_back(heading_rad);
+  if (screen_px) screen_px_.push_back(*screen_px);
+}
+
+nlohmann::json TruthErrors::toJson() const {
+  return {{"frames", position_.size()},
+          {"position_m", distribution(position_)},
+          {"heading_rad", distribution(heading_)},
+          {"screen_px", distribution(screen_px_)},
+          {"note",
+           "drawn minus true pose at each frame's display time, over frames with a "
+           "background; the log's poses are the truth"}};
+}
+
+namespace {
+
+nlohmann::json channelStats(const ChannelStats& c) {
+  return {{"offered", c.offered},       {"sent", c.sent},           {"lost", c.lost},
+          {"duplicated", c.duplicated}, {"reordered", c.reordered}, {"delivered", c.delivered}};
+}
+
+// Images refused by the engine and by the log's own checks, by reason.
+nlohmann::json recordsSummary(const PlaybackCounts& counts, const LogPlayer& player) {
+  nlohmann::json rejected = nlohmann::json::object();
+  std::uint64_t rejected_total = 0;
+  std::uint64_t in_log = 0;
+  const std::map<std::string, std::uint64_t>* engine_refused = &counts.images_rejected;
+  const std::map<std::string, std::uint64_t>* log_refused = &player.refusedFromLog();
+  for (const auto* refused : {engine_refused, log_refused}) {
+    for (const auto& [reason, count] : *refused) {
+      rejected[reason] = rejected.value(reason, std::uint64_t{0}) + count;
+      rejected_total += count;
+      if (refused == log_refused) in_log += count;
+    }
+  }
+  return {{"received", counts.images},
+          {"rejected", rejected_total},
+          {"rejected_by_reason", rejected},
+          {"rejected_in_log", in_log}};
+}
+
+}  // namespace
+
+void writePlaybackSummary(const PlaybackCounts& counts, const LogPlayer& player,
+                          std::uint64_t clock_jumps_followed, std::size_t commands_in_log,
+                          nlohmann::json& s) {
+  s["records"] = recordsSummary(counts, player);
+  std::uint64_t poses_rejected = 0;
+  for (const auto& [reason, count] : counts.states_rejected) poses_rejected += count;
+  s["poses"] = {{"received", counts.states},
+                {"rejected", poses_rejected},
+                {"rejected_by_reason", counts.states_rejected},
+                {"clock_jumps_followed", clock_jumps_followed}};
+  s["link_stats"] = {{"images", channelStats(player.linkModel().channel(Stream::kImages).stats())},
+                     {"poses", channelStats(player.linkModel().channel(Stream::kPoses).stats())}};
+  s["link_stats"]["images"]["arrived_after_end"] = player.pending(Stream::kImages);
+  s["link_stats"]["poses"]["arrived_after_end"] = player.pending(Stream::kPoses);
+  if (const std::optional<ClockJump>& jump = player.clockJump()) {
+    s["clock_jump"] = {{"at", toSeconds(jump->at)}, {"by", jump->by.count()}};
+  }
+  s["commands"] = {{"pushed", counts.commands},
+                   {"rejected", counts.commands_rejected},
+                   {"uplink_delay_s", player.link().command_delay.count()},
+                   {"in_log", commands_in_log}};
+}
+
 void writeSummaryJson(const std::filesystem::path& file, const nlohmann::json& summary) {
   writeFileAtomically(file, summary.dump(2) + "\n");
 }

@@ -17,6 +17,7 @@
 
 #include <spir/engine/engine.h>
 #include <spir/engine/zoom.h>
+#include <spir/log/log_player.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core/types.hpp>
@@ -62,6 +63,28 @@ class FrameMetrics {
   std::vector<double> frame_ms_;
   HeightSteadiness heights_;
 };
+
+/// The drawn-minus-true pose of frames with a background (docs/spec.md §9):
+/// position in the ground plane (m), heading (rad), and the on-screen
+/// distance between the drawn and true origins (px, where both project).
+class TruthErrors {
+ public:
+  void add(double position_m, double heading_rad, std::optional<double> screen_px);
+  /// {frames, position_m, heading_rad, screen_px (distributions), note}.
+  nlohmann::json toJson() const;
+
+ private:
+  std::vector<double> position_;
+  std::vector<double> heading_;
+  std::vector<double> screen_px_;
+};
+
+/// What a log played through a link delivered, into `summary`: records and
+/// poses received and rejected by reason (the engine's refusals and those
+/// of the log's own bytes), link_stats per stream, clock_jump, commands.
+void writePlaybackSummary(const PlaybackCounts& counts, const LogPlayer& player,
+                          std::uint64_t clock_jumps_followed, std::size_t commands_in_log,
+                          nlohmann::json& summary);
 
 /// Writes `summary` (indented) to `file` whole, through a temporary name
 /// (spir::writeFileAtomically); throws std::runtime_error naming the file.
