@@ -1,6 +1,6 @@
 #pragma once
 // The samples' simulated robot as a RobotBody: the default UGV on the
-// driving-school course (samples/common: Simulator for the world and the
+// driving-school course (samples/sim: Simulator for the world and the
 // camera, RobotPlant for the body, with the typical disturbance), driven by
 // the operator's inputs or by the samples' pure-pursuit script. It measures
 // its true drive against the course's centre line.

@@ -1,6 +1,6 @@
 // spir_soak: drives the simulated robot lap after lap through a faulty link
 // into the engine, with hostile messages mixed in, and watches resident
-// memory and frame times (samples/common/soak.h). Exits 1 when memory grows
+// memory and frame times (samples/replay/soak.h). Exits 1 when memory grows
 // after the stores have filled, 0 otherwise.
 //
 //   spir_soak --duration 3600 --out soak.csv            # an hour of robot time

@@ -79,7 +79,7 @@ struct ClockJump {
   RobotTime apply(RobotTime stamp) const { return stamp >= at ? stamp + by : stamp; }
 };
 
-/// A link with faults, as a scenario file gives it (config.h,
+/// A link with faults, as a scenario file gives it (link_scenario.h,
 /// parseLinkScenario).
 struct LinkScenario {
   LinkSettings link;
