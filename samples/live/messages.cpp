@@ -98,11 +98,17 @@ Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& m,
   RobotState s;
   s.stamp = robotTime(*stamp);
   const auto& o = m.pose.pose.orientation;
-  // Not normalised: a quaternion that is not a rotation stays one that the
-  // engine refuses (kNonUnitRotation) rather than becoming some rotation.
+  // Eigen's matrix formula assumes a unit quaternion: (0, 0, 0, 0) or
+  // (2, 0, 0, 0) would come out as the identity, a robot drawn at yaw 0. A
+  // quaternion off unit length by more than rounding is refused; one within
+  // kUnitQuaternionTolerance is normalised.
   const Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
+  const double norm = q.norm();
+  if (!(std::abs(norm - 1.0) <= kUnitQuaternionTolerance)) {
+    return {std::nullopt, "non_unit_quaternion"};
+  }
   s.world_T_robot = Pose3::Identity();
-  s.world_T_robot.linear() = q.toRotationMatrix();
+  s.world_T_robot.linear() = q.normalized().toRotationMatrix();
   s.world_T_robot.translation() =
       Eigen::Vector3d(m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z);
   s.speed = m.twist.twist.linear.x;

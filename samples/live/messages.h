@@ -76,7 +76,13 @@ struct Decoded {
 /// `stamp` is the state's stamp on the wire clock (s).
 nav_msgs_msg_dds__Odometry_ encodeOdometry(const RobotState& state, double stamp,
                                            const Kinematics& kinematics);
-/// The state (stamp on the wire clock); refused: "bad_stamp".
+/// How far from 1 a received orientation's norm may lie (it is normalised);
+/// beyond it the state is refused.
+inline constexpr double kUnitQuaternionTolerance = 1e-3;
+
+/// The state (stamp on the wire clock); refused: "bad_stamp",
+/// "non_unit_quaternion" (a norm not within kUnitQuaternionTolerance of 1,
+/// or not finite).
 Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& message,
                                    const Kinematics& kinematics);
 

@@ -44,7 +44,7 @@ void odometry(fuzz::Bytes& in, Engine& engine) {
   m.twist.twist.linear.x = in.number();
   m.twist.twist.angular.z = in.number();
   const Decoded<RobotState> d = decodeOdometry(m, engine.settings().robot.kinematics);
-  if (!d.value) return checkReason(d.refused, {"bad_stamp"});
+  if (!d.value) return checkReason(d.refused, {"bad_stamp", "non_unit_quaternion"});
   engine.pushState(*d.value);
 }
 

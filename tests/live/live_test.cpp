@@ -8,10 +8,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace spir::live {
 namespace {
@@ -61,6 +63,32 @@ TEST(LiveMessages, OdometryCarriesTheStateAndTheSteeringAsAYawRate) {
   EXPECT_TRUE(d.value->world_T_robot.isApprox(s.world_T_robot, 1e-12));
   EXPECT_NEAR(d.value->speed, 0.8, 1e-12);
   EXPECT_NEAR(d.value->steering, 0.25, 1e-12);
+}
+
+// A quaternion that is not a rotation is refused by name, not drawn as the
+// identity (Eigen's formula gives yaw 0 for (0, 0, 0, 0) and (2, 0, 0, 0)).
+TEST(LiveMessages, AnOrientationOffUnitLengthIsRefusedNotDrawnAtYawZero) {
+  RobotState s;
+  s.world_T_robot = planarPose(1.0, 2.0, 1.0);
+  nav_msgs_msg_dds__Odometry_ m = encodeOdometry(s, 10.0, kAckermann);
+  const Decoded<RobotState> at_one = decodeOdometry(m, kAckermann);
+  ASSERT_TRUE(at_one.value) << at_one.refused;
+  EXPECT_NEAR(yawOf(at_one.value->world_T_robot), 1.0, 1e-12);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& [x, y, z, w] : std::vector<std::array<double, 4>>{
+           {0, 0, 0, 0}, {0, 0, 0, 2}, {0, 0, 0.5, 0.5}, {0, 0, nan, 1}, {0, 0, 0, 1.002}}) {
+    m.pose.pose.orientation = {x, y, z, w};
+    EXPECT_EQ(decodeOdometry(m, kAckermann).refused, "non_unit_quaternion")
+        << x << " " << y << " " << z << " " << w;
+  }
+  // Within the tolerance: normalised, so the pose is an exact rotation.
+  const double h = std::sin(0.5);
+  const double c = std::cos(0.5);
+  m.pose.pose.orientation = {0, 0, 1.0005 * h, 1.0005 * c};
+  const Decoded<RobotState> near_one = decodeOdometry(m, kAckermann);
+  ASSERT_TRUE(near_one.value) << near_one.refused;
+  EXPECT_EQ(checkPose(near_one.value->world_T_robot), PoseDefect::kNone);
+  EXPECT_NEAR(yawOf(near_one.value->world_T_robot), 1.0, 1e-12);
 }
 
 TEST(LiveMessages, WireErrorsAreRefusedByNameTheRestGoesToTheEngine) {
