@@ -202,10 +202,9 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
       cv::Rect(g.x * downscale, g.y * downscale, g.width * downscale, g.height * downscale) &
       cv::Rect(0, 0, robot.alpha.cols, robot.alpha.rows);
   if (area.area() <= 0) return;
-  const float opacity =
-      (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
-  const float tint =
-      (look.style == GhostStyle::kOutline) ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
+  const bool outline = look.style == GhostStyle::kOutline;
+  const float opacity = outline ? 1.0f : std::clamp(look.opacity, 0.0f, 1.0f);
+  const float tint = outline ? 1.0f : std::clamp(look.tint, 0.0f, 1.0f);
   int x0 = area.x + area.width, y0 = area.y + area.height, x1 = -1, y1 = -1;
   for (int y = area.y; y < area.y + area.height; ++y) {
     const int gy = std::min(y / downscale, ghost.alpha.rows - 1);
@@ -219,7 +218,7 @@ void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, R
     for (int x = area.x; x < area.x + area.width; ++x) {
       const int gx = std::min(x / downscale, ghost.alpha.cols - 1);
       if (ga[gx] <= 0.5f) continue;
-      if ((look.style == GhostStyle::kOutline) && !onSilhouette(ghost.alpha, gx, gy)) continue;
+      if (outline && !onSilhouette(ghost.alpha, gx, gy)) continue;
       if (ra[x] > 0.0f && rd[x] <= gd[gx]) continue;  // the robot is in front
       // Ghost over robot: A = a + (1 - a) ra, C = (a cg + (1 - a) ra cr) / A.
       const float a = opacity;

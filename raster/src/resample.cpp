@@ -94,12 +94,13 @@ void vertical(const std::uint8_t* __restrict top, const std::uint8_t* __restrict
 class RowPiece {
  public:
   RowPiece(const cv::Mat& src, const cv::Vec3b& border, const std::vector<Tap>& columns,
-           std::size_t row_values, Scratch& scratch)
+           Scratch& scratch)
       : src_(src),
         border_(border),
         columns_(columns),
         w_(src.cols),
         h_(src.rows),
+        row_values_(columns.size() * 3),
         padded_(scratch.padded),
         lines_(scratch.lines) {
     padded_.resize(static_cast<std::size_t>(w_ + 2) * 3);
@@ -107,19 +108,19 @@ class RowPiece {
       padded_[static_cast<std::size_t>(c)] = border[c];
       padded_[static_cast<std::size_t>(w_ + 1) * 3 + c] = border[c];
     }
-    lines_[0].resize(row_values);
-    lines_[1].resize(row_values);
+    lines_[0].resize(row_values_);
+    lines_[1].resize(row_values_);
   }
 
   // Output rows [begin, end) of `out`, taking rows of the crop `crop_y` by
   // `sy` source rows an output row.
-  void rows(int begin, int end, double crop_y, double sy, std::size_t row_values, cv::Mat& out) {
+  void rows(int begin, int end, double crop_y, double sy, cv::Mat& out) {
     for (int y = begin; y < end; ++y) {
       const Tap t = tapAt(y, h_, crop_y, sy);
       const std::uint8_t* top = line(t.first, -1);
       const int top_slot = cached_[0] == t.first ? 0 : 1;
       const std::uint8_t* bottom = line(t.first + 1, top_slot);
-      vertical(top, bottom, t.weight, row_values, out.ptr<std::uint8_t>(y));
+      vertical(top, bottom, t.weight, row_values_, out.ptr<std::uint8_t>(y));
     }
   }
 
@@ -164,6 +165,7 @@ class RowPiece {
   const std::vector<Tap>& columns_;
   const int w_;
   const int h_;
+  const std::size_t row_values_;  // bytes of an output row
   std::vector<std::uint8_t>& padded_;
   std::vector<std::uint8_t> (&lines_)[2];
   int cached_[2] = {-1, -1};
@@ -177,7 +179,6 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const int H = out.rows;
   const double sx = crop.width / W;
   const double sy = crop.height / H;
-  const std::size_t row_values = static_cast<std::size_t>(W) * 3;
   ColumnTable table;
   std::vector<Tap>& column_taps = table.taps();
   column_taps.resize(static_cast<std::size_t>(W));
@@ -187,8 +188,7 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const std::vector<Tap>& columns = column_taps;  // what the pieces read
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
     thread_local Scratch scratch;
-    RowPiece(src, border, columns, row_values, scratch)
-        .rows(range.begin(), range.end(), crop.y, sy, row_values, out);
+    RowPiece(src, border, columns, scratch).rows(range.begin(), range.end(), crop.y, sy, out);
   });
 }
 

@@ -203,7 +203,7 @@ void StationNode::sendCommand(double now, const DriveInputs& inputs) {
 }
 
 void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
-  ++frames_;
+  const std::uint64_t index = metrics_.frames();  // this frame's number, from 0
   metrics_.addEngineFrame(info, frame.size());
   if (was_stale_ && !info.stale) ++stale_recoveries_;
   was_stale_ = info.stale;
@@ -212,15 +212,15 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
                          toSeconds(info.record_stamp));
   if (csv_.is_open()) {
     FramesCsvRow row;
-    row.set("frame", std::to_string(frames_ - 1));
+    row.set("frame", std::to_string(index));
     row.set("t", formatFixed(toSeconds(info.t) - start_, 4));
     setFrameInfo(row, info);
     row.set("frame_ms", formatFixed(info.render_ms, 3));
     csv_ << row.text() << '\n';
   }
-  if (options_.stills_every > 0 && (frames_ - 1) % options_.stills_every == 0) {
+  if (options_.stills_every > 0 && index % static_cast<std::uint64_t>(options_.stills_every) == 0) {
     char name[32];
-    std::snprintf(name, sizeof name, "frame_%06d.png", frames_ - 1);
+    std::snprintf(name, sizeof name, "frame_%06llu.png", static_cast<unsigned long long>(index));
     cv::imwrite((options_.out / "stills" / name).string(), frame);
   }
   if (!options_.video.empty()) {

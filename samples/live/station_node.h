@@ -129,7 +129,6 @@ class StationNode {
   std::uint64_t commands_sent_ = 0;
   std::ofstream csv_;
   cv::VideoWriter video_;
-  int frames_ = 0;
   int stale_recoveries_ = 0;
   bool was_stale_ = false;
   samples::FrameMetrics metrics_;

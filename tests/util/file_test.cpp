@@ -98,11 +98,13 @@ TEST(AtomicWrite, AFailedWriteThrowsAndLeavesNothing) {
   EXPECT_FALSE(fs::exists(dir));
 }
 
-TEST(AtomicWrite, AFullDiskIsAFailedWrite) {
-  if (!fs::exists("/dev/full")) GTEST_SKIP() << "/dev/full is absent on this machine";
-  // A device is never replaced by a file: /dev/full stays /dev/full.
-  EXPECT_THROW(writeFileAtomically("/dev/full", "x"), std::runtime_error);
-  EXPECT_TRUE(fs::is_character_file("/dev/full"));
+// A temporary renamed over a device would replace it (as root, /dev is
+// writable): a target that is not a regular file is refused instead.
+TEST(AtomicWrite, ATargetThatIsNotARegularFileIsRefusedNotReplaced) {
+  EXPECT_THROW(writeFileAtomically("/dev/null", "x"), std::runtime_error);
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+  EXPECT_THROW(writeFileAtomically(testing::TempDir(), "x"), std::runtime_error);
+  EXPECT_TRUE(fs::is_directory(testing::TempDir()));
 }
 
 TEST(FileName, LowerExtensionLowersAsciiOnly) {
