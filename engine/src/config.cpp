@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 
 #include <cmath>
 #include <fstream>
@@ -26,9 +27,7 @@ std::string joinNumbers(const std::vector<double>& values) {
   return out + "]";
 }
 
-// distortion_model and distortion_coefficients: plumb_bob (up to 5
-// coefficients, the rest 0), rational_polynomial (up to 8), equidistant (4),
-// or none / empty with every coefficient 0.
+// distortion_model and distortion_coefficients, by cameraInfoDistortion's rule.
 Distortion parseDistortion(const Field& root) {
   const std::string model =
       root.has("distortion_model") ? root.child("distortion_model").text() : "";
@@ -36,6 +35,22 @@ Distortion parseDistortion(const Field& root) {
   if (root.has("distortion_coefficients")) {
     d = root.child("distortion_coefficients").child("data").numbers(0, 8);
   }
+  try {
+    return cameraInfoDistortion(model, d);
+  } catch (const std::invalid_argument& e) {
+    const bool names_model =
+        root.has("distortion_model") && std::string(e.what()).rfind("unsupported", 0) == 0;
+    if (names_model || !root.has("distortion_coefficients")) {
+      root.child(root.has("distortion_model") ? "distortion_model" : "distortion_coefficients")
+          .fail(e.what());
+    }
+    root.child("distortion_coefficients").child("data").fail(e.what());
+  }
+}
+
+}  // namespace
+
+Distortion cameraInfoDistortion(const std::string& model, const std::vector<double>& d) {
   const auto padded = [&d](std::size_t n) {
     std::vector<double> p = d;
     p.resize(std::max(n, p.size()), 0.0);
@@ -43,10 +58,8 @@ Distortion parseDistortion(const Field& root) {
   };
   const auto most = [&](std::size_t n) {
     if (d.size() > n) {
-      root.child("distortion_coefficients")
-          .child("data")
-          .fail(model + " takes at most " + std::to_string(n) + " coefficients, got " +
-                std::to_string(d.size()));
+      throw std::invalid_argument(model + " takes at most " + std::to_string(n) +
+                                  " coefficients, got " + std::to_string(d.size()));
     }
   };
   if (model == "plumb_bob") {
@@ -55,6 +68,7 @@ Distortion parseDistortion(const Field& root) {
     return Distortion::plumbBob(p[0], p[1], p[2], p[3], p[4]);
   }
   if (model == "rational_polynomial") {
+    most(8);
     const std::vector<double> p = padded(8);
     return Distortion::rationalPolynomial(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]);
   }
@@ -67,12 +81,18 @@ Distortion parseDistortion(const Field& root) {
       std::all_of(d.begin(), d.end(), [](double v) { return v == 0.0; })) {
     return {};
   }
-  root.child(root.has("distortion_model") ? "distortion_model" : "distortion_coefficients")
-      .fail("unsupported distortion model '" + model +
-            "' (supported: plumb_bob, rational_polynomial, equidistant, none)");
+  throw std::invalid_argument("unsupported distortion model '" + model +
+                              "' (supported: plumb_bob, rational_polynomial, equidistant, none)");
 }
 
-}  // namespace
+CameraModel cameraFromCameraInfo(int width, int height, const std::array<double, 9>& k,
+                                 const Distortion& distortion) {
+  if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
+    throw std::invalid_argument("expected K = [fx 0 cx; 0 fy cy; 0 0 1] (no skew)");
+  }
+  if (!(k[0] > 0.0 && k[4] > 0.0)) throw std::invalid_argument("focal lengths must be positive");
+  return CameraModel(width, height, k[0], k[4], k[2], k[5], distortion);
+}
 
 std::string readConfigFile(const std::filesystem::path& path) {
   try {
@@ -88,13 +108,14 @@ CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& sou
   const int height = root.child("image_height").positiveInt();
   const Field k_field = root.child("camera_matrix");
   const std::vector<double> k = k_field.matrix(3, 3);
-  if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
-    k_field.fail("expected [fx 0 cx; 0 fy cy; 0 0 1] (no skew)");
-  }
-  if (!(k[0] > 0.0 && k[4] > 0.0)) k_field.fail("focal lengths must be positive");
-
   const Distortion distortion = parseDistortion(root);
-  return CameraModel(width, height, k[0], k[4], k[2], k[5], distortion);
+  std::array<double, 9> k9{};
+  std::copy(k.begin(), k.end(), k9.begin());
+  try {
+    return cameraFromCameraInfo(width, height, k9, distortion);
+  } catch (const std::invalid_argument& e) {
+    k_field.fail(e.what());
+  }
 }
 
 CameraModel loadCameraInfo(const std::filesystem::path& path) {

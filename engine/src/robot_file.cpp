@@ -12,19 +12,10 @@ namespace {
 // Every package://NAME/ the URDF names resolves to the folder above the
 // URDF's own (ROS's package layout: NAME/urdf/robot.urdf, NAME/meshes/...).
 UrdfOptions rosPackageLayout(const std::filesystem::path& urdf) {
-  const std::string text = readUrdfText(urdf, UrdfOptions{}.max_bytes);
   UrdfOptions options;
   const std::filesystem::path package_root = urdf.parent_path().parent_path();
-  const std::string marker = "package://";
-  for (std::size_t at = text.find(marker); at != std::string::npos;
-       at = text.find(marker, at + 1)) {
-    const std::size_t begin = at + marker.size();
-    const std::size_t end = text.find('/', begin);
-    if (end == std::string::npos) break;
-    const std::string name = text.substr(begin, end - begin);
-    const bool known = std::any_of(options.packages.begin(), options.packages.end(),
-                                   [&](const auto& p) { return p.first == name; });
-    if (!known) options.packages.emplace_back(name, package_root);
+  for (const std::string& name : urdfPackageNames(readUrdfText(urdf, options.max_bytes))) {
+    options.packages.emplace_back(name, package_root);
   }
   return options;
 }
@@ -58,6 +49,22 @@ void kinematicsFromWheels(const RobotModel& model, RobotDescription& robot) {
   if (radius > 0.0) robot.wheel_radius = radius;
 }
 
+// The body box from the model's bounds, and, for a URDF, the wheel geometry
+// and the drive type.
+void describeFromModel(const RobotModel& model, bool urdf, const std::string& what,
+                       RobotDescription& robot) {
+  const Eigen::AlignedBox3d bounds = model.bounds();
+  if (!(bounds.max().z() > 0.0)) {
+    throw MeshError(what, "the model lies below the ground (its top at z = " +
+                              std::to_string(bounds.max().z()) + " m in R)");
+  }
+  robot.body = bounds;
+  if (!urdf) return;
+  kinematicsFromWheels(model, robot);
+  robot.kinematics.type =
+      model.steered_front_wheels ? DriveType::kAckermann : DriveType::kSkidSteer;
+}
+
 }  // namespace
 
 RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base) {
@@ -69,15 +76,31 @@ RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescrip
   robot.mesh_placement = {};
   robot.name = path.stem().string();
   (ext == ".urdf" ? robot.urdf : robot.mesh) = std::filesystem::absolute(path).lexically_normal();
-  const RobotModel model = robotModelFor(robot);
-  const Eigen::AlignedBox3d bounds = model.bounds();
-  if (!(bounds.max().z() > 0.0)) {
-    throw MeshError(path.string(), "the model lies below the ground (its top at z = " +
-                                       std::to_string(bounds.max().z()) + " m in R)");
-  }
-  robot.body = bounds;
-  if (!robot.urdf.empty()) kinematicsFromWheels(model, robot);
+  describeFromModel(robotModelFor(robot), !robot.urdf.empty(), path.string(), robot);
   return robot;
+}
+
+RobotFromUrdf robotFromUrdfText(const std::string& xml, const std::string& source,
+                                const std::vector<std::filesystem::path>& package_path,
+                                const RobotDescription& base, const std::string& frame_link) {
+  UrdfOptions options;
+  options.preferred_frame_link = frame_link;
+  for (const std::string& name : urdfPackageNames(xml.substr(0, options.max_bytes))) {
+    for (const std::filesystem::path& dir : package_path) {
+      std::error_code ec;
+      if (std::filesystem::is_directory(dir / name, ec)) {
+        options.packages.emplace_back(name, dir / name);
+        break;
+      }
+    }
+  }
+  RobotFromUrdf out{base, parseUrdfModel(xml, source, std::filesystem::path(), options)};
+  out.description.mesh.clear();
+  out.description.urdf.clear();
+  out.description.mesh_placement = {};
+  out.description.name = out.model.name.empty() ? source : out.model.name;
+  describeFromModel(out.model, true, source, out.description);
+  return out;
 }
 
 RobotModel robotModelFor(const RobotDescription& robot) {

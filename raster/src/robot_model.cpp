@@ -6,6 +6,8 @@
 
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -112,11 +114,23 @@ namespace {
 // The URDF's text: a regular file within the budget, UTF-8 (TinyXML, under
 // liburdfdom, reads a UTF-8 sequence cut short by the end of the text past
 // its buffer: found by the URDF fuzz target).
-urdf::ModelInterfaceSharedPtr parseUrdfFile(const std::filesystem::path& path,
-                                            const UrdfOptions& options) {
-  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(readUrdfText(path, options.max_bytes));
-  if (!model || !model->getRoot()) throw MeshError(path.string(), "not a valid URDF");
+urdf::ModelInterfaceSharedPtr parseUrdfXml(const std::string& xml, const std::string& what) {
+  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
+  if (!model || !model->getRoot()) throw MeshError(what, "not a valid URDF");
   return model;
+}
+
+// A steering knuckle: a front wheel below a revolute joint about z.
+bool steersFrontWheels(const urdf::ModelInterface& model) {
+  for (const auto& [name, link] : model.links_) {
+    const PartRole role = roleOf(name);
+    if (role != PartRole::kFrontLeftWheel && role != PartRole::kFrontRightWheel) continue;
+    for (urdf::LinkConstSharedPtr l = link; l && l->parent_joint; l = l->getParent()) {
+      const urdf::JointConstSharedPtr& j = l->parent_joint;
+      if (j->type == urdf::Joint::REVOLUTE && std::abs(j->axis.z) > 0.9) return true;
+    }
+  }
+  return false;
 }
 
 // Every link's pose in the root frame at zero joint positions, and the links
@@ -156,9 +170,11 @@ LinkTree walkLinks(urdf::ModelInterface& model, const std::string& what, std::si
 
 // R's link: the one asked for, else base_footprint when there is one, else
 // the root. Returns robot_T_root.
-Eigen::Isometry3d robotFrame(const LinkTree& tree, const std::string& asked,
+Eigen::Isometry3d robotFrame(const LinkTree& tree, const UrdfOptions& options,
                              const std::string& what) {
-  std::string frame = asked;
+  std::string frame = options.frame_link;
+  if (!options.preferred_frame_link.empty() && tree.root_T_link.count(options.preferred_frame_link))
+    frame = options.preferred_frame_link;
   if (frame.empty()) {
     frame = tree.root_T_link.count("base_footprint") ? "base_footprint" : tree.order.front()->name;
   }
@@ -170,7 +186,8 @@ Eigen::Isometry3d robotFrame(const LinkTree& tree, const std::string& asked,
 // A mesh file a visual names: package://NAME/ from the options' search path,
 // file:// as an absolute path, else relative to the URDF.
 std::filesystem::path resolveMeshFile(const std::string& filename, const std::string& link,
-                                      const std::filesystem::path& urdf,
+                                      const std::string& what,
+                                      const std::filesystem::path& relative_to,
                                       const UrdfOptions& options) {
   const std::string scheme = "package://";
   if (filename.rfind(scheme, 0) == 0) {
@@ -179,19 +196,20 @@ std::filesystem::path resolveMeshFile(const std::string& filename, const std::st
     for (const auto& [name, dir] : options.packages) {
       if (name == package) return dir / rest.substr(rest.find('/') + 1);
     }
-    throw MeshError(urdf.string(),
+    throw MeshError(what,
                     "link '" + link + "': package '" + package + "' is not in the search path");
   }
   if (filename.rfind("file://", 0) == 0) return std::filesystem::path(filename.substr(7));
   std::filesystem::path p(filename);
-  return p.is_relative() ? urdf.parent_path() / p : p;
+  return p.is_relative() ? relative_to / p : p;
 }
 
 // The meshes of a URDF's visuals, each file (at each scale) loaded once.
 class UrdfMeshes {
  public:
-  UrdfMeshes(const std::filesystem::path& urdf, const UrdfOptions& options, RobotModel& model)
-      : urdf_(urdf), options_(options), model_(model) {}
+  UrdfMeshes(const std::string& what, const std::filesystem::path& relative_to,
+             const UrdfOptions& options, RobotModel& model)
+      : what_(what), relative_to_(relative_to), options_(options), model_(model) {}
 
   // The index in model.meshes of a visual's geometry.
   std::size_t meshFor(const urdf::Geometry& geometry, const std::string& link) {
@@ -204,7 +222,8 @@ class UrdfMeshes {
 
  private:
   std::size_t fileMesh(const urdf::Mesh& m, const std::string& link) {
-    const std::filesystem::path file = resolveMeshFile(m.filename, link, urdf_, options_);
+    const std::filesystem::path file =
+        resolveMeshFile(m.filename, link, what_, relative_to_, options_);
     const std::string key = file.string() + "@" + std::to_string(m.scale.x) + "," +
                             std::to_string(m.scale.y) + "," + std::to_string(m.scale.z);
     if (const auto it = loaded_.find(key); it != loaded_.end()) return it->second;
@@ -212,7 +231,7 @@ class UrdfMeshes {
     try {
       mesh = loadMesh(file, options_.mesh);
     } catch (const MeshError& e) {
-      throw MeshError(urdf_.string(), "link '" + link + "': " + e.what());
+      throw MeshError(what_, "link '" + link + "': " + e.what());
     }
     for (auto& p : mesh.positions) {
       p = p.cwiseProduct(Eigen::Vector3f(m.scale.x, m.scale.y, m.scale.z));
@@ -243,7 +262,8 @@ class UrdfMeshes {
     }
   }
 
-  const std::filesystem::path& urdf_;
+  const std::string& what_;
+  const std::filesystem::path& relative_to_;
   const UrdfOptions& options_;
   RobotModel& model_;
   std::map<std::string, std::size_t> loaded_;  // mesh file + scale -> mesh index
@@ -273,13 +293,24 @@ std::string readUrdfText(const std::filesystem::path& path, std::uintmax_t max_b
 }
 
 RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options) {
-  const std::string what = path.string();
-  const urdf::ModelInterfaceSharedPtr urdf_model = parseUrdfFile(path, options);
-  const LinkTree tree = walkLinks(*urdf_model, what, options.max_links);
-  const Eigen::Isometry3d robot_T_root = robotFrame(tree, options.frame_link, what);
+  return parseUrdfModel(readUrdfText(path, options.max_bytes), path.string(), path.parent_path(),
+                        options);
+}
+
+RobotModel parseUrdfModel(const std::string& xml, const std::string& source,
+                          const std::filesystem::path& relative_to, const UrdfOptions& options) {
+  if (xml.size() > options.max_bytes) {
+    throw MeshError(
+        source, "the URDF: larger than the " + std::to_string(options.max_bytes) + "-byte limit");
+  }
+  if (!isWellFormedUtf8(xml, true)) throw MeshError(source, "not UTF-8 text");
+  const urdf::ModelInterfaceSharedPtr urdf_model = parseUrdfXml(xml, source);
+  const LinkTree tree = walkLinks(*urdf_model, source, options.max_links);
+  const Eigen::Isometry3d robot_T_root = robotFrame(tree, options, source);
   RobotModel model;
   model.name = urdf_model->getName();
-  UrdfMeshes meshes(path, options, model);
+  model.steered_front_wheels = steersFrontWheels(*urdf_model);
+  UrdfMeshes meshes(source, relative_to, options, model);
   for (const urdf::LinkConstSharedPtr& link : tree.order) {
     for (const urdf::VisualSharedPtr& visual : link->visual_array) {
       if (!visual || !visual->geometry) continue;
@@ -293,8 +324,22 @@ RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& o
       model.parts.push_back(part);
     }
   }
-  if (model.parts.empty()) throw MeshError(what, "the URDF has no visual elements");
+  if (model.parts.empty()) throw MeshError(source, "the URDF has no visual elements");
   return model;
+}
+
+std::vector<std::string> urdfPackageNames(const std::string& xml) {
+  std::vector<std::string> names;
+  const std::string marker = "package://";
+  for (std::size_t at = xml.find(marker); at != std::string::npos; at = xml.find(marker, at + 1)) {
+    const std::size_t begin = at + marker.size();
+    const std::size_t end = xml.find('/', begin);
+    if (end == std::string::npos) break;
+    std::string name = xml.substr(begin, end - begin);
+    if (std::find(names.begin(), names.end(), name) == names.end())
+      names.push_back(std::move(name));
+  }
+  return names;
 }
 
 void steeredPartTransforms(const RobotModel& model, double front_left, double front_right,

@@ -178,6 +178,37 @@ TEST(RobotFile, HuskyUrdfGivesItsWheelGeometry) {
   EXPECT_GT(robotModelFor(husky).triangleCount(), 1000u);
 }
 
+// The same URDF as /robot_description sends it: text without a file, its
+// package://husky_description/ found through the package path, the Husky
+// again: skid steer (no steering joints), the same wheels, the same model.
+TEST(RobotFile, AUrdfTextFindsItsPackagesOnThePackagePath) {
+  SPIR_REQUIRE_SHARED_DATA("husky/urdf/husky.urdf");
+  const fs::path urdf = test::sharedData() / "husky/urdf/husky.urdf";
+  const std::string text = readUrdfText(urdf, 16 << 20);
+  const fs::path packages = scratch("packages");
+  fs::remove_all(packages);
+  fs::create_directories(packages / "elsewhere");
+  fs::create_directory_symlink(fs::absolute(test::sharedData() / "husky"),
+                               packages / "husky_description");
+  const RobotDescription base = defaultRobotDescription();  // Ackermann
+  const RobotFromUrdf husky =
+      robotFromUrdfText(text, "/robot_description", {packages / "elsewhere", packages}, base);
+  EXPECT_EQ(husky.description.kinematics.type, DriveType::kSkidSteer);
+  EXPECT_NEAR(husky.description.kinematics.wheelbase, 0.512, 1e-6);
+  EXPECT_NEAR(husky.description.kinematics.track, 0.5708, 1e-6);
+  EXPECT_EQ(husky.model.triangleCount(), robotModelFor(loadRobot(urdf, base)).triangleCount());
+  EXPECT_TRUE(husky.description.urdf.empty());  // nothing to read again
+  // Without the folder, the error names the package and the source.
+  try {
+    robotFromUrdfText(text, "/robot_description", {packages / "elsewhere"}, base);
+    ADD_FAILURE() << "no package path, yet loaded";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("husky_description"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/robot_description"), std::string::npos) << e.what();
+  }
+  fs::remove_all(packages);
+}
+
 // The URDF's package layout is looked up from its text before the model is
 // loaded; that read is bounded too, so a FIFO named like a URDF is refused
 // at once instead of being read for ever.

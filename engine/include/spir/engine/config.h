@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -49,6 +50,15 @@ std::string readConfigFile(const std::filesystem::path& path);
 /// them), or empty / "none" with no non-zero coefficient. `source` names
 /// the input in errors.
 CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source);
+/// camera_info's rules, the same for the YAML file and the ROS message: the
+/// lens by distortion_model (plumb_bob up to 5 coefficients, the rest 0;
+/// rational_polynomial up to 8; equidistant up to 4; none or empty with
+/// every coefficient 0). Throws std::invalid_argument saying what is wrong.
+Distortion cameraInfoDistortion(const std::string& model, const std::vector<double>& d);
+/// The camera for an image of width x height pixels from K (row-major 3x3,
+/// no skew, positive focal lengths). Throws std::invalid_argument.
+CameraModel cameraFromCameraInfo(int width, int height, const std::array<double, 9>& k,
+                                 const Distortion& distortion);
 CameraModel loadCameraInfo(const std::filesystem::path& path);
 /// camera_info YAML for a model (identity rectification, P = [K | 0]).
 std::string toCameraInfoYaml(const CameraModel& camera, const std::string& camera_name);

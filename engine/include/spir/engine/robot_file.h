@@ -8,6 +8,8 @@
 #include "spir/raster/robot_model.h"
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace spir {
 
@@ -26,5 +28,22 @@ RobotModel robotModelFor(const RobotDescription& robot);
 /// mount and intrinsics) comes from `base`, e.g. the log's description.
 /// Throws ConfigError or MeshError naming the file.
 RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescription& base);
+
+/// A robot described by URDF text that came without a file, as a ROS robot
+/// publishes it on /robot_description: the model and the description that
+/// loadRobot would give for it as a file. package://NAME/ resolves to the
+/// first DIR/NAME among `package_path` (ROS's package layout); paths
+/// without a scheme must be absolute. The drive type is Ackermann when a
+/// front wheel hangs from a revolute joint about a vertical axis, else skid
+/// steer. R is the link `frame_link` (e.g. the odometry's child_frame_id)
+/// when the URDF has it, else base_footprint, else the root. Throws
+/// MeshError naming `source`.
+struct RobotFromUrdf {
+  RobotDescription description;
+  RobotModel model;
+};
+RobotFromUrdf robotFromUrdfText(const std::string& xml, const std::string& source,
+                                const std::vector<std::filesystem::path>& package_path,
+                                const RobotDescription& base, const std::string& frame_link = {});
 
 }  // namespace spir

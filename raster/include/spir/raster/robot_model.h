@@ -33,6 +33,10 @@ struct RobotModel {
   std::string name;
   std::vector<TriangleMesh> meshes;
   std::vector<RobotPart> parts;
+  /// True when a URDF hangs a front wheel from a revolute joint about a
+  /// vertical axis (a steering knuckle: Ackermann steering); false for a
+  /// skid-steer or differential base, a mesh and the built-in UGV.
+  bool steered_front_wheels = false;
 
   /// Triangles as drawn (a mesh used by four parts counts four times).
   std::size_t triangleCount() const;
@@ -63,6 +67,9 @@ struct UrdfOptions {
   std::vector<std::pair<std::string, std::filesystem::path>> packages;
   /// The link whose frame is R; empty: base_footprint if present, else the root.
   std::string frame_link;
+  /// R's link when the URDF has one of this name (e.g. the odometry's
+  /// child_frame_id); otherwise frame_link's rule.
+  std::string preferred_frame_link;
   MeshLoadOptions mesh;
   std::size_t max_links = 1000;         ///< a larger tree is refused
   std::uintmax_t max_bytes = 16 << 20;  ///< a larger URDF file is refused, unread
@@ -75,6 +82,16 @@ struct UrdfOptions {
 /// MeshError naming the file (and link) on any problem, a cycle among the
 /// joints, or a file or tree beyond the options' budgets.
 RobotModel loadUrdfModel(const std::filesystem::path& path, const UrdfOptions& options = {});
+/// The same from URDF text that came without a file (ROS's
+/// /robot_description topic): `source` names it in errors; mesh paths that
+/// are neither package:// nor file:// are relative to `relative_to`. The
+/// text is held to options.max_bytes and must be well-formed UTF-8.
+RobotModel parseUrdfModel(const std::string& xml, const std::string& source,
+                          const std::filesystem::path& relative_to,
+                          const UrdfOptions& options = {});
+
+/// The package names a URDF's package://NAME/ URIs use, each once, in order.
+std::vector<std::string> urdfPackageNames(const std::string& xml);
 
 /// A URDF file's text as loadUrdfModel reads it: a regular file of at most
 /// `max_bytes` (spir/util/file.h's rules), well-formed UTF-8, else MeshError
