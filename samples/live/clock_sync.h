@@ -20,8 +20,59 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <string>
+#include <utility>
 
 namespace spir::live {
+
+/// How the station places the robot's stamps on its own clock
+/// (docs/live-link.md, "The clock"):
+///   kSynced  the robot's stamps are wall-clock time, its clock kept in step
+///            with the station's by NTP/chrony or PTP, as ROS 2 deployments
+///            do: the offset is the station's own wall clock minus its steady
+///            clock, and the DelayEnvelope checks the assumption;
+///   kProbe   spir's round-trip exchange (ClockSync), which only spir_robot
+///            answers;
+///   kAuto    kProbe once a reply comes; kSynced when none has come
+///            kAutoWait s after the robot's first data (and kProbe again if
+///            one comes later).
+enum class ClockPolicy { kAuto, kSynced, kProbe };
+inline constexpr double kAutoWait = 1.5;  ///< s
+/// "auto", "synced", "probe"; throws std::invalid_argument otherwise.
+ClockPolicy clockPolicyNamed(const std::string& name);
+const char* toString(ClockPolicy policy);
+
+/// kSynced's offset (robot minus station): the station's wall clock minus
+/// its steady clock, read now.
+ClockOffset wallClockOffset();
+
+/// The passive check of a clock offset: the lower envelope, over the last
+/// `window` seconds, of (arrival - stamp) with the stamp placed on the
+/// station clock. The least-delayed sample bounds the error: a negative
+/// lowest delay means the robot's clock runs ahead of the offset by at least
+/// that much; one beyond a threshold means a slow link or a robot clock
+/// behind. Not thread-safe.
+class DelayEnvelope {
+ public:
+  explicit DelayEnvelope(double window = 10.0) : window_(window) {}
+  /// One arrival at station time `arrival` (s) of a stamp that the offset
+  /// places at `stamp_on_station` (s).
+  void add(double arrival, double stamp_on_station);
+  /// The lowest delay in the window; empty before any sample.
+  std::optional<double> lowest() const;
+  std::uint64_t samples() const { return samples_; }
+  void clear() { window_samples_.clear(); }
+
+ private:
+  double window_;
+  // (arrival, delay), delays increasing: the window's minimum is the front.
+  std::deque<std::pair<double, double>> window_samples_;
+  std::uint64_t samples_ = 0;
+};
+
+/// What the operator is told about a lowest delay: empty when it lies in
+/// [-tolerance, max_delay], else a one-line warning.
+std::string clockWarning(std::optional<double> lowest, double max_delay, double tolerance = 0.005);
 
 struct ClockSample {
   double offset = 0.0;  ///< s, robot minus station

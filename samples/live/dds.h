@@ -1,16 +1,30 @@
 #pragma once
 // A thin C++ layer over Cyclone DDS's C API (Debian's cyclonedds-dev): a
 // participant, typed writers and readers of the idlc-generated C structs,
-// and the QoS each of spir's streams uses (docs/live-link.md):
+// and the QoS each of spir's streams uses (docs/live-link.md), chosen to
+// match what ROS 2 publishers and subscribers use:
 //
-//   kStates    best effort, keep last 8: a lost odometry sample is replaced by
-//              the next 20 ms later; nothing is retransmitted behind it.
-//   kCommands  reliable, keep last 8: every command reaches the robot, and a
-//              backlog is bounded by dropping the oldest.
-//   kImages    reliable, keep last 1 on both sides: a JPEG's fragments are
-//              repaired, but an image not yet delivered when the next is
-//              written is dropped, never queued behind it.
+//   writers    reliable (a reliable writer serves reliable and best-effort
+//              readers alike), volatile, except the latched ones;
+//   readers    best effort for odometry, images and camera_info (they match
+//              the reliable writers of ROS 2's default QoS and the
+//              best-effort ones of its sensor-data QoS); reliable for
+//              commands;
+//   kStates    keep last 8 (a lost odometry sample is replaced 20 ms later);
+//   kImages    keep last 1 on both sides: an image not yet delivered when
+//              the next is written is dropped, never queued behind it;
+//   kCameraInfo keep last 1;
+//   kCommands  reliable on both sides, keep last 8: every command reaches
+//              the robot, a backlog bounded by dropping the oldest;
+//   kLatched   reliable, transient local (a late joiner gets the last
+//              sample): /tf_static and /robot_description, as tf2's static
+//              broadcaster and robot_state_publisher write them; the reader
+//              keeps the last 16 (several static broadcasters);
 //   kClock     best effort, keep last 4: a lost probe is simply not answered.
+//
+// Types are matched by name, as rmw_cyclonedds matches them: spir's
+// endpoints send no XTypes type information (a peer that sends its own, with
+// other member names or extensibility, still matches).
 //
 // Each stream has its own writer, so states never wait behind an image.
 // Domain: the constructor's id (ROS 2's ROS_DOMAIN_ID convention); the
@@ -40,7 +54,39 @@ class DdsError : public std::runtime_error {
 /// Throws DdsError naming `what` when `result` is a DDS error code.
 dds_entity_t checked(dds_entity_t result, const std::string& what);
 
-enum class StreamQos { kStates, kCommands, kImages, kClock };
+enum class StreamQos { kStates, kCommands, kImages, kCameraInfo, kLatched, kClock };
+enum class Endpoint { kReader, kWriter };
+
+/// The QoS spir gives `stream`'s readers or writers (above).
+struct QosSettings {
+  bool reliable = false;
+  bool transient_local = false;
+  int depth = 1;
+};
+QosSettings qosSettings(StreamQos stream, Endpoint endpoint);
+
+/// `type` without its XTypes type information, so that DDS matches it by
+/// type name alone (a copy kept for the life of the process).
+const dds_topic_descriptor_t& withoutTypeInformation(const dds_topic_descriptor_t& type);
+
+/// What DDS dropped before a reader saw it, as running totals: samples lost
+/// on the way (sample-lost status), samples rejected for resource limits
+/// (sample-rejected status), and samples over Internal/MaxSampleSize, which
+/// Cyclone drops on receipt with a warning and no status (counted from that
+/// warning: see countOversizeDrops()).
+struct ReaderLosses {
+  std::uint64_t lost = 0;
+  std::uint64_t rejected = 0;
+  std::string last_rejected_reason;  ///< "instances_limit", "samples_limit", ... or empty
+  std::uint64_t oversize = 0;
+};
+
+/// Installs (once per process) a Cyclone log sink that counts the "dropping
+/// oversize" warnings by DDS topic and writes every message to stderr as
+/// Cyclone's own sink does. Thread-safe.
+void countOversizeDrops();
+/// The oversize samples dropped on `topic` since countOversizeDrops().
+std::uint64_t oversizeDrops(const std::string& topic);
 
 /// An owned DDS entity (deleted on destruction; move-only).
 class Entity {
@@ -61,6 +107,7 @@ class Entity {
 class Participant {
  public:
   /// Throws DdsError when DDS cannot start (e.g. a broken CYCLONEDDS_URI).
+  /// Installs countOversizeDrops() first.
   explicit Participant(std::uint32_t domain);
   dds_entity_t id() const { return entity_.id(); }
   /// The topic `name` of `type` (one per name and participant).
@@ -99,6 +146,9 @@ class RawReader {
   RawReader(Participant& participant, const dds_topic_descriptor_t& type, const std::string& topic,
             StreamQos qos);
   dds_entity_t id() const { return entity_.id(); }
+  const std::string& topic() const { return topic_; }
+  /// DDS's sample-lost and sample-rejected totals for this reader.
+  ReaderLosses losses() const;
   /// Takes up to `max` samples, loaned from DDS: f(const void* sample) for
   /// each valid one (disposals and other non-data samples skipped). Returns
   /// the number taken.
@@ -117,6 +167,7 @@ class RawReader {
   }
 
  private:
+  std::string topic_;
   Entity entity_;
 };
 
@@ -127,6 +178,7 @@ class Reader {
          StreamQos qos)
       : raw_(participant, type, topic, qos) {}
   dds_entity_t id() const { return raw_.id(); }
+  ReaderLosses losses() const { return raw_.losses(); }
   template <class F>
   int take(F&& f, int max = 32) {
     return raw_.take([&](const void* s) { f(*static_cast<const T*>(s)); }, max);

@@ -1,11 +1,16 @@
 #include "live/messages.h"
 
+#include <spir/engine/config.h>
 #include <spir/engine/pose.h>
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <array>
+#include <cctype>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 
@@ -26,26 +31,82 @@ bool rosToken(const std::string& token) {
 
 }  // namespace
 
-Topics topicsFor(const std::string& ros_namespace) {
+namespace {
+
+const char* const kStreamKeys[] = {"odom",    "image",     "camera_info",
+                                   "cmd_vel", "tf_static", "robot_description"};
+
+// A ROS name: tokens separated by single '/', with a leading '/' when absolute.
+void checkRosName(const std::string& name, const std::string& what) {
+  std::string body = name;
+  if (!body.empty() && body.front() == '/') body.erase(0, 1);
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t slash = body.find('/', start);
+    if (!rosToken(body.substr(start, slash - start))) {
+      throw std::invalid_argument(what + " '" + name +
+                                  "': ROS names are tokens of [A-Za-z0-9_], not starting with "
+                                  "a digit, separated by single '/'");
+    }
+    if (slash == std::string::npos) break;
+    start = slash + 1;
+  }
+}
+
+// The DDS topic of a ROS name under `prefix` ("rt/" or "rt/ns/").
+std::string ddsTopic(const std::string& prefix, const std::string& name) {
+  return name.front() == '/' ? "rt/" + name.substr(1) : prefix + name;
+}
+
+}  // namespace
+
+void addTopicRemap(const std::string& option, TopicRemap& remap) {
+  const std::size_t at = option.find(":=");
+  if (at == std::string::npos) {
+    throw std::invalid_argument("--topic '" + option + "': expected KEY:=NAME");
+  }
+  std::string key = option.substr(0, at);
+  if (!key.empty() && key.front() == '/') key.erase(0, 1);
+  if (std::find(std::begin(kStreamKeys), std::end(kStreamKeys), key) == std::end(kStreamKeys)) {
+    std::string keys;
+    for (const char* k : kStreamKeys) keys += std::string(keys.empty() ? "" : ", ") + k;
+    throw std::invalid_argument("--topic '" + option + "': KEY is one of " + keys);
+  }
+  const std::string name = option.substr(at + 2);
+  checkRosName(name, "--topic " + key);
+  remap.names[key] = name;
+}
+
+Topics topicsFor(const std::string& ros_namespace, const TopicRemap& remap) {
   std::string prefix = "rt/";
   if (!ros_namespace.empty()) {
-    std::string ns = ros_namespace;
-    if (ns.front() == '/') ns.erase(0, 1);
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t slash = ns.find('/', start);
-      if (!rosToken(ns.substr(start, slash - start))) {
-        throw std::invalid_argument("namespace '" + ros_namespace +
-                                    "': ROS names are tokens of [A-Za-z0-9_], not starting with "
-                                    "a digit, separated by single '/'");
-      }
-      if (slash == std::string::npos) break;
-      start = slash + 1;
-    }
-    prefix += ns + "/";
+    checkRosName(ros_namespace, "namespace");
+    prefix += (ros_namespace.front() == '/' ? ros_namespace.substr(1) : ros_namespace) + "/";
   }
-  return {prefix + "camera/image_raw/compressed", prefix + "odom", prefix + "cmd_vel",
-          prefix + "spir/clock_probe", prefix + "spir/clock_reply"};
+  const auto name = [&](const std::string& key, const std::string& fallback) {
+    const auto it = remap.names.find(key);
+    return it == remap.names.end() ? fallback : it->second;
+  };
+  const std::string image = name("image", "camera/image_raw/compressed");
+  // image_transport: the camera_info beside the base topic (the image topic
+  // without its transport's last name).
+  std::string base = image;
+  if (const std::size_t slash = base.rfind('/'); slash != std::string::npos && slash > 0) {
+    base.erase(slash);  // a/b/image_raw/compressed -> a/b/image_raw
+  }
+  const std::size_t slash = base.rfind('/');
+  const std::string info =
+      slash == std::string::npos ? "camera_info" : base.substr(0, slash + 1) + "camera_info";
+  Topics t;
+  t.images = ddsTopic(prefix, image);
+  t.camera_info = ddsTopic(prefix, name("camera_info", info));
+  t.states = ddsTopic(prefix, name("odom", "odom"));
+  t.commands = ddsTopic(prefix, name("cmd_vel", "cmd_vel"));
+  t.tf_static = ddsTopic(prefix, name("tf_static", "/tf_static"));
+  t.robot_description = ddsTopic(prefix, name("robot_description", "robot_description"));
+  t.probes = prefix + "spir/clock_probe";
+  t.replies = prefix + "spir/clock_reply";
+  return t;
 }
 
 builtin_interfaces_msg_dds__Time_ toTime(double seconds) {
@@ -79,7 +140,7 @@ nav_msgs_msg_dds__Odometry_ encodeOdometry(const RobotState& state, double stamp
   nav_msgs_msg_dds__Odometry_ m{};
   m.header.stamp = toTime(stamp);
   m.header.frame_id = text("odom");
-  m.child_frame_id = text("base_link");
+  m.child_frame_id = text(kBaseFrame);
   const Eigen::Vector3d p = state.world_T_robot.translation();
   const Eigen::Quaterniond q(state.world_T_robot.rotation());
   m.pose.pose.position = {p.x(), p.y(), p.z()};
@@ -113,20 +174,24 @@ Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& m,
       Eigen::Vector3d(m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z);
   s.speed = m.twist.twist.linear.x;
   s.yaw_rate = m.twist.twist.angular.z;
-  s.steering = kinematics.type == DriveType::kAckermann
-                   ? bicycleSteering(kinematics.wheelbase, s.speed, s.yaw_rate)
-                   : s.yaw_rate;
-  if (!std::isfinite(s.speed) || !std::isfinite(s.yaw_rate)) {
-    s.steering = std::numeric_limits<double>::quiet_NaN();  // refused by the engine
-  }
+  s.steering = steeringFromTwist(kinematics, s.speed, s.yaw_rate);
   return {s, {}};
+}
+
+double steeringFromTwist(const Kinematics& kinematics, double speed, double yaw_rate) {
+  if (!std::isfinite(speed) || !std::isfinite(yaw_rate)) {
+    return std::numeric_limits<double>::quiet_NaN();  // refused by the engine
+  }
+  return kinematics.type == DriveType::kAckermann
+             ? bicycleSteering(kinematics.wheelbase, speed, yaw_rate)
+             : yaw_rate;
 }
 
 sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp,
                                                   const std::vector<std::uint8_t>& jpeg) {
   sensor_msgs_msg_dds__CompressedImage_ m{};
   m.header.stamp = toTime(stamp);
-  m.header.frame_id = text("camera");
+  m.header.frame_id = text(kCameraFrame);
   m.format = text("jpeg");
   m.data._buffer = const_cast<std::uint8_t*>(jpeg.data());  // the C struct is not const
   m.data._length = static_cast<std::uint32_t>(jpeg.size());
@@ -139,16 +204,150 @@ Decoded<ImageMessage> decodeImage(const sensor_msgs_msg_dds__CompressedImage_& m
                                   const CameraModel& camera, const Pose3& robot_T_camera) {
   const std::optional<double> stamp = fromTime(m.header.stamp);
   if (!stamp) return {std::nullopt, "bad_stamp"};
-  // ROS's image_transport writes "jpeg" or "<encoding>; jpeg compressed <encoding>".
-  if (m.format == nullptr || std::strstr(m.format, "jpeg") == nullptr) {
-    return {std::nullopt, "unsupported_format"};
-  }
+  const std::string compression = imageCompression(m.format, m.data._buffer, m.data._length);
+  if (compression != "jpeg") return {std::nullopt, compression};
   if (m.data._length > kMaxImageBytes) return {std::nullopt, "too_large"};
   ImageMessage image{robotTime(*stamp), {}, camera, robot_T_camera, std::nullopt};
   if (m.data._length > 0 && m.data._buffer != nullptr) {
     image.jpeg.assign(m.data._buffer, m.data._buffer + m.data._length);
   }
   return {std::move(image), {}};
+}
+
+std::string imageCompression(const char* format, const std::uint8_t* data, std::size_t size) {
+  std::string f = format ? format : "";
+  if (f.empty()) {  // image_transport decodes by the content
+    if (data && size >= 3 && data[0] == 0xFF && data[1] == 0xD8 && data[2] == 0xFF) return "jpeg";
+    if (data && size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0) {
+      return "unsupported_format_png";
+    }
+    return "unsupported_format";
+  }
+  // "<encoding>; <compression> compressed <encoding>", or the compression alone.
+  if (const std::size_t semi = f.find(';'); semi != std::string::npos) f.erase(0, semi + 1);
+  const std::size_t begin = f.find_first_not_of(' ');
+  f = begin == std::string::npos ? "" : f.substr(begin);
+  f = f.substr(0, f.find(' '));
+  for (char& c : f) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (f == "jpeg" || f == "jpg") return "jpeg";
+  if (f == "png") return "unsupported_format_png";
+  return "unsupported_format";
+}
+
+Decoded<CameraModel> decodeCameraInfo(const sensor_msgs_msg_dds__CameraInfo_& m) {
+  const std::string model = m.distortion_model ? m.distortion_model : "";
+  if (m.binning_x > 1 || m.binning_y > 1 ||
+      ((m.roi.width != 0 || m.roi.height != 0) &&
+       (m.roi.x_offset != 0 || m.roi.y_offset != 0 || m.roi.width != m.width ||
+        m.roi.height != m.height))) {
+    return {std::nullopt, "unsupported_binning_or_roi"};
+  }
+  if (m.d._length > 64 || (m.d._length > 0 && m.d._buffer == nullptr)) {
+    return {std::nullopt, "bad_camera_info"};
+  }
+  const std::vector<double> d(m.d._buffer, m.d._buffer + m.d._length);
+  std::array<double, 9> k{};
+  std::copy(std::begin(m.k), std::end(m.k), k.begin());
+  if (m.width == 0 || m.height == 0 || m.width > 1u << 16 || m.height > 1u << 16) {
+    return {std::nullopt, "bad_camera_info"};
+  }
+  Distortion distortion;
+  try {
+    distortion = cameraInfoDistortion(model, d);
+  } catch (const std::invalid_argument& e) {
+    const bool unknown = std::string(e.what()).rfind("unsupported", 0) == 0;
+    return {std::nullopt, unknown ? "unsupported_distortion_model" : "bad_camera_info"};
+  }
+  try {
+    return {
+        cameraFromCameraInfo(static_cast<int>(m.width), static_cast<int>(m.height), k, distortion),
+        {}};
+  } catch (const std::invalid_argument&) {
+    return {std::nullopt, "bad_camera_info"};
+  }
+}
+
+sensor_msgs_msg_dds__CameraInfo_ encodeCameraInfo(double stamp, const CameraModel& camera,
+                                                  const char* frame_id, std::vector<double>& d) {
+  sensor_msgs_msg_dds__CameraInfo_ m{};
+  m.header.stamp = toTime(stamp);
+  m.header.frame_id = text(frame_id);
+  m.width = static_cast<std::uint32_t>(camera.width());
+  m.height = static_cast<std::uint32_t>(camera.height());
+  const Distortion& l = camera.distortion();
+  m.distortion_model = text(toString(l.model));
+  if (l.model == DistortionModel::kEquidistant) {
+    d = {l.k1, l.k2, l.k3, l.k4};
+  } else if (l.model == DistortionModel::kRationalPolynomial) {
+    d = {l.k1, l.k2, l.p1, l.p2, l.k3, l.k4, l.k5, l.k6};
+  } else {
+    d = {l.k1, l.k2, l.p1, l.p2, l.k3};
+  }
+  m.d._buffer = d.data();
+  m.d._length = m.d._maximum = static_cast<std::uint32_t>(d.size());
+  m.d._release = false;
+  const double k[9] = {camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1};
+  std::copy(std::begin(k), std::end(k), m.k);
+  m.r[0] = m.r[4] = m.r[8] = 1.0;
+  const double p[12] = {camera.fx(), 0, camera.cx(), 0, 0, camera.fy(), camera.cy(), 0, 0, 0, 1, 0};
+  std::copy(std::begin(p), std::end(p), m.p);
+  return m;
+}
+
+int TransformTree::add(const tf2_msgs_msg_dds__TFMessage_& message) {
+  int refused = 0;
+  if (message.transforms._length > 0 && message.transforms._buffer == nullptr) return 1;
+  for (std::uint32_t i = 0; i < message.transforms._length; ++i) {
+    const geometry_msgs_msg_dds__TransformStamped_& t = message.transforms._buffer[i];
+    const std::string parent = t.header.frame_id ? t.header.frame_id : "";
+    const std::string child = t.child_frame_id ? t.child_frame_id : "";
+    const auto& r = t.transform.rotation;
+    const auto& p = t.transform.translation;
+    const Eigen::Quaterniond q(r.w, r.x, r.y, r.z);
+    if (parent.empty() || child.empty() || parent == child ||
+        !(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ||
+        !(std::abs(q.norm() - 1.0) <= kUnitQuaternionTolerance)) {
+      ++refused;
+      continue;
+    }
+    Pose3 pose = Pose3::Identity();
+    pose.linear() = q.normalized().toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(p.x, p.y, p.z);
+    parent_[child] = {parent, pose};
+  }
+  return refused;
+}
+
+std::optional<std::pair<std::string, Pose3>> TransformTree::fromRoot(
+    const std::string& frame) const {
+  Pose3 frame_in_root = Pose3::Identity();
+  std::string at = frame;
+  for (std::size_t steps = 0; steps <= parent_.size(); ++steps) {
+    const auto it = parent_.find(at);
+    if (it == parent_.end()) return std::make_pair(at, frame_in_root);
+    frame_in_root = it->second.parent_T_child * frame_in_root;
+    at = it->second.parent;
+  }
+  return std::nullopt;  // a cycle
+}
+
+std::optional<Pose3> TransformTree::lookup(const std::string& from, const std::string& to) const {
+  const auto a = fromRoot(from);
+  const auto b = fromRoot(to);
+  if (!a || !b || a->first != b->first) return std::nullopt;
+  return a->second.inverse() * b->second;
+}
+
+geometry_msgs_msg_dds__TransformStamped_ encodeTransform(const char* parent, const char* child,
+                                                         const Pose3& parent_T_child) {
+  geometry_msgs_msg_dds__TransformStamped_ t{};
+  t.header.frame_id = text(parent);
+  t.child_frame_id = text(child);
+  const Eigen::Vector3d p = parent_T_child.translation();
+  const Eigen::Quaterniond q(parent_T_child.rotation());
+  t.transform.translation = {p.x(), p.y(), p.z()};
+  t.transform.rotation = {q.x(), q.y(), q.z(), q.w()};
+  return t;
 }
 
 geometry_msgs_msg_dds__Twist_ encodeTwist(const DriveInputs& inputs, const Kinematics& kinematics) {
@@ -173,6 +372,16 @@ Decoded<DriveInputs> decodeTwist(const geometry_msgs_msg_dds__Twist_& m,
     inputs.steering = m.angular.z;
   }
   return {inputs, {}};
+}
+
+geometry_msgs_msg_dds__TwistStamped_ encodeTwistStamped(const DriveInputs& inputs,
+                                                        const Kinematics& kinematics,
+                                                        double stamp) {
+  geometry_msgs_msg_dds__TwistStamped_ m{};
+  m.header.stamp = toTime(stamp);
+  m.header.frame_id = text(kBaseFrame);
+  m.twist = encodeTwist(inputs, kinematics);
+  return m;
 }
 
 }  // namespace spir::live

@@ -8,7 +8,8 @@
 //             that yaw rate and is recovered by the bicycle model
 //             (bicycleSteering); covariances are zero (not estimated).
 //   images    sensor_msgs/CompressedImage   header.stamp = the capture time
-//             (robot clock), frame_id "camera"; format "jpeg"; data the JPEG.
+//             (robot clock), frame_id "camera_optical_frame"; format "jpeg";
+//             data the JPEG.
 //             No pose travels with it: the station looks the capture pose up
 //             in the states at that stamp (ImageMessage without a pose).
 //   commands  geometry_msgs/Twist (ROS's cmd_vel): linear.x the speed (m/s),
@@ -32,33 +33,56 @@
 #include <spir/engine/record_store.h>
 
 #include "builtin_interfaces/msg/dds_/Time_.h"
+#include "geometry_msgs/msg/dds_/TwistStamped_.h"
 #include "geometry_msgs/msg/dds_/Twist_.h"
 #include "nav_msgs/msg/dds_/Odometry_.h"
+#include "sensor_msgs/msg/dds_/CameraInfo_.h"
 #include "sensor_msgs/msg/dds_/CompressedImage_.h"
 #include "spir_msgs/msg/dds_/ClockProbe_.h"
+#include "std_msgs/msg/dds_/String_.h"
+#include "tf2_msgs/msg/dds_/TFMessage_.h"
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace spir::live {
 
+/// The frames spir_robot names: R, and the camera's optical frame C.
+inline constexpr const char* kBaseFrame = "base_link";
+inline constexpr const char* kCameraFrame = "camera_optical_frame";
+
 /// The largest CompressedImage payload a station takes (bytes).
 inline constexpr std::size_t kMaxImageBytes = std::size_t{16} << 20;
 
-/// ROS 2 topic names on DDS: "rt/" + the ROS name without its leading slash,
-/// under an optional namespace ("robot1" -> "rt/robot1/odom").
+/// ROS 2 topic names on DDS: "rt/" + the ROS name without its leading slash;
+/// a relative name goes under the namespace ("robot1" -> "rt/robot1/odom"),
+/// an absolute one (/tf_static) does not.
 struct Topics {
-  std::string images;    ///< rt/camera/image_raw/compressed
-  std::string states;    ///< rt/odom
-  std::string commands;  ///< rt/cmd_vel
-  std::string probes;    ///< rt/spir/clock_probe (station -> robot)
-  std::string replies;   ///< rt/spir/clock_reply (robot -> station)
+  std::string images;             ///< rt/camera/image_raw/compressed
+  std::string camera_info;        ///< rt/camera/camera_info: beside the image's base topic
+  std::string states;             ///< rt/odom
+  std::string commands;           ///< rt/cmd_vel
+  std::string tf_static;          ///< rt/tf_static (absolute)
+  std::string robot_description;  ///< rt/robot_description (relative, as robot_state_publisher's)
+  std::string probes;             ///< rt/spir/clock_probe (station -> robot)
+  std::string replies;            ///< rt/spir/clock_reply (robot -> station)
 };
-/// Throws std::invalid_argument for a namespace that is not ROS tokens
-/// ([A-Za-z_][A-Za-z0-9_]* separated by single '/').
-Topics topicsFor(const std::string& ros_namespace = "");
+/// The streams' ROS names, by the key a remap names them with: odom,
+/// image, camera_info, cmd_vel, tf_static, robot_description.
+struct TopicRemap {
+  std::map<std::string, std::string> names;  ///< key -> ROS name (relative or absolute)
+};
+/// Parses one "--topic KEY:=NAME" value into `remap`. Throws
+/// std::invalid_argument for an unknown key or a name that is not a ROS name.
+void addTopicRemap(const std::string& option, TopicRemap& remap);
+/// Throws std::invalid_argument for a namespace or remapped name that is not
+/// ROS tokens ([A-Za-z_][A-Za-z0-9_]* separated by single '/'). An image
+/// topic remapped without camera_info takes the camera_info beside it, as
+/// image_transport does (a/b/image_raw/compressed -> a/b/camera_info).
+Topics topicsFor(const std::string& ros_namespace = "", const TopicRemap& remap = {});
 
 /// Seconds to builtin_interfaces/Time (nanosec rounded; seconds before 1970
 /// or after 2038 do not fit sec and are clamped).
@@ -80,19 +104,78 @@ nav_msgs_msg_dds__Odometry_ encodeOdometry(const RobotState& state, double stamp
 /// beyond it the state is refused.
 inline constexpr double kUnitQuaternionTolerance = 1e-3;
 
+/// A state's steering from its twist: the bicycle model's angle for an
+/// Ackermann robot (bicycleSteering), the yaw rate itself for skid steer; NaN
+/// when either is not finite (the engine refuses it).
+double steeringFromTwist(const Kinematics& kinematics, double speed, double yaw_rate);
+
 /// The state (stamp on the wire clock); refused: "bad_stamp",
 /// "non_unit_quaternion" (a norm not within kUnitQuaternionTolerance of 1,
 /// or not finite).
 Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& message,
                                    const Kinematics& kinematics);
 
+/// How a CompressedImage's `format` names its compression, as
+/// image_transport writes it: "jpeg", "png", or "<encoding>; jpeg compressed
+/// <encoding>" (e.g. "bgr8; jpeg compressed bgr8", "rgb8; jpeg compressed
+/// bgr8": the JPEG holds BGR either way). An empty format is read from the
+/// data's first bytes, as image_transport's decoder (cv::imdecode) does.
+/// Returns "jpeg", or the refusal: "unsupported_format_png",
+/// "unsupported_format" (anything else, compressedDepth among them).
+std::string imageCompression(const char* format, const std::uint8_t* data, std::size_t size);
+
 /// Points into `jpeg`, which must outlive the message (DDS only reads it).
 sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp,
                                                   const std::vector<std::uint8_t>& jpeg);
 /// An ImageMessage without a pose (looked up at its stamp); refused:
-/// "bad_stamp", "unsupported_format", "too_large".
+/// "bad_stamp", imageCompression's refusals, "too_large".
 Decoded<ImageMessage> decodeImage(const sensor_msgs_msg_dds__CompressedImage_& message,
                                   const CameraModel& camera, const Pose3& robot_T_camera);
+
+/// The largest URDF a station takes from /robot_description (bytes).
+inline constexpr std::size_t kMaxUrdfBytes = std::size_t{4} << 20;
+
+/// The intrinsics a CameraInfo gives for its raw image: K and D (P and R
+/// are for the rectified image, which spir does not use), by
+/// distortion_model plumb_bob, rational_polynomial or equidistant (an empty
+/// model with no coefficients: none). Refused: "bad_camera_info" (a K that
+/// is not [fx 0 cx; 0 fy cy; 0 0 1], a size or value CameraModel refuses,
+/// more coefficients than the model takes), "unsupported_distortion_model",
+/// "unsupported_binning_or_roi" (binning above 1 or a partial ROI).
+Decoded<CameraModel> decodeCameraInfo(const sensor_msgs_msg_dds__CameraInfo_& message);
+/// A CameraInfo for `camera` (R identity, P = [K | 0]); it points into
+/// `frame_id` and the coefficient storage `d`, which must outlive it.
+sensor_msgs_msg_dds__CameraInfo_ encodeCameraInfo(double stamp, const CameraModel& camera,
+                                                  const char* frame_id, std::vector<double>& d);
+
+/// The static transforms as /tf_static delivers them (several publishers
+/// each send their own TFMessage; a frame's newest parent link wins), and
+/// the chain between two frames. Not thread-safe.
+class TransformTree {
+ public:
+  /// Adds every transform; returns how many were refused ("bad_transform":
+  /// empty names, a frame its own parent, a non-finite translation, a
+  /// rotation off unit length by more than kUnitQuaternionTolerance).
+  int add(const tf2_msgs_msg_dds__TFMessage_& message);
+  /// `from`_T_`to`: the pose of frame `to` in frame `from`, through their
+  /// common ancestor; empty while they are not connected (or a cycle).
+  std::optional<Pose3> lookup(const std::string& from, const std::string& to) const;
+  std::size_t size() const { return parent_.size(); }
+
+ private:
+  struct Link {
+    std::string parent;
+    Pose3 parent_T_child;
+  };
+  // root_T_frame and the root's name; empty for a cycle or a chain too long.
+  std::optional<std::pair<std::string, Pose3>> fromRoot(const std::string& frame) const;
+  std::map<std::string, Link> parent_;  // child frame -> its link to the parent
+};
+
+/// One static transform (header.frame_id = `parent`); the message points
+/// into the names, which must outlive it.
+geometry_msgs_msg_dds__TransformStamped_ encodeTransform(const char* parent, const char* child,
+                                                         const Pose3& parent_T_child);
 
 geometry_msgs_msg_dds__Twist_ encodeTwist(const DriveInputs& inputs, const Kinematics& kinematics);
 /// The inputs a Twist asks for. An Ackermann robot at a standstill keeps
@@ -100,5 +183,10 @@ geometry_msgs_msg_dds__Twist_ encodeTwist(const DriveInputs& inputs, const Kinem
 /// Refused: "non_finite".
 Decoded<DriveInputs> decodeTwist(const geometry_msgs_msg_dds__Twist_& message,
                                  const Kinematics& kinematics, double previous_steering);
+
+/// The same command as ROS 2's diff_drive_controller takes it (Jazzy and
+/// later): header.stamp `stamp` (s), frame_id "base_link".
+geometry_msgs_msg_dds__TwistStamped_ encodeTwistStamped(const DriveInputs& inputs,
+                                                        const Kinematics& kinematics, double stamp);
 
 }  // namespace spir::live

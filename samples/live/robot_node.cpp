@@ -1,8 +1,11 @@
 #include "live/robot_node.h"
 
+#include "live/robot_urdf.h"
+
 #include <spir/engine/config.h>
 #include <spir/engine/jpeg.h>
 #include <spir/engine/pose.h>
+#include <spir/engine/robot_file.h>
 #include <spir/util/percentile.h>
 
 #include <algorithm>
@@ -50,12 +53,19 @@ RobotNode::RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> bod
                   StreamQos::kImages),
       replies_out_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.replies,
                    StreamQos::kClock),
+      camera_info_out_(participant_, sensor_msgs_msg_dds__CameraInfo__desc, topics_.camera_info,
+                       StreamQos::kCameraInfo),
+      tf_static_out_(participant_, tf2_msgs_msg_dds__TFMessage__desc, topics_.tf_static,
+                     StreamQos::kLatched),
+      description_out_(participant_, std_msgs_msg_dds__String__desc, topics_.robot_description,
+                       StreamQos::kLatched),
       commands_in_(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
                    StreamQos::kCommands),
       probes_in_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.probes,
                  StreamQos::kClock) {
   const RobotDescription& robot = body_->description();
   if (!robot.camera) throw std::invalid_argument("the robot's description has no camera");
+  describeItself(robot);
   if (!options.out.empty()) {
     std::filesystem::create_directories(options.out);
     const std::vector<Eigen::Vector2d> line = body_->centreLine();
@@ -65,6 +75,24 @@ RobotNode::RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> bod
                                        Seconds(0.0));
     if (!line.empty()) log_->setCentreLine(line);
   }
+}
+
+// What a ROS 2 robot publishes about itself, latched: the camera mount on
+// /tf_static and the model on /robot_description (camera_info goes with
+// each image).
+void RobotNode::describeItself(const RobotDescription& robot) {
+  geometry_msgs_msg_dds__TransformStamped_ mount =
+      encodeTransform(kBaseFrame, kCameraFrame, robot.robot_T_camera);
+  mount.header.stamp = toTime(wallClock() + options_.clock_offset);
+  tf2_msgs_msg_dds__TFMessage_ tf{};
+  tf.transforms._buffer = &mount;
+  tf.transforms._length = tf.transforms._maximum = 1;
+  tf.transforms._release = false;
+  tf_static_out_.write(tf);
+  const std::string urdf = urdfFor(robotModelFor(robot), robot.kinematics.type);
+  std_msgs_msg_dds__String_ description{};
+  description.data = const_cast<char*>(urdf.c_str());  // the C struct is not const
+  description_out_.write(description);
 }
 
 RobotNode::~RobotNode() {
@@ -178,7 +206,10 @@ void RobotNode::publishState(const RobotState& state) {
 }
 
 void RobotNode::publishImage(const Capture& capture) {
-  images_out_.write(encodeImage(wire(toSeconds(capture.state.stamp)), capture.jpeg));
+  const double stamp = wire(toSeconds(capture.state.stamp));
+  std::vector<double> d;
+  camera_info_out_.write(encodeCameraInfo(stamp, *body_->description().camera, kCameraFrame, d));
+  images_out_.write(encodeImage(stamp, capture.jpeg));
   ++images_published_;
 }
 

@@ -9,6 +9,9 @@
 // worker thread whenever the link would take an image, stamped with the
 // capture time; the loop never waits for it. Stamps on the wire are the
 // robot's wall clock (system_clock, seconds since 1970) plus clock_offset.
+// Like a ROS 2 robot, it describes itself: the camera mount on /tf_static
+// and its model as a URDF on /robot_description (both latched), and a
+// camera_info with each image.
 //
 // Not thread-safe: run() drives everything from the calling thread (plus the
 // one camera worker it owns).
@@ -75,6 +78,7 @@ class RobotNode {
   void capture(double t);
   void publishState(const RobotState& state);
   void publishImage(const Capture& capture);
+  void describeItself(const RobotDescription& robot);
   void watchdog(double t);
 
   RobotOptions options_;
@@ -90,6 +94,9 @@ class RobotNode {
   Writer<nav_msgs_msg_dds__Odometry_> states_out_;
   Writer<sensor_msgs_msg_dds__CompressedImage_> images_out_;
   Writer<spir_msgs_msg_dds__ClockProbe_> replies_out_;
+  Writer<sensor_msgs_msg_dds__CameraInfo_> camera_info_out_;
+  Writer<tf2_msgs_msg_dds__TFMessage_> tf_static_out_;
+  Writer<std_msgs_msg_dds__String_> description_out_;
   Reader<geometry_msgs_msg_dds__Twist_> commands_in_;
   Reader<spir_msgs_msg_dds__ClockProbe_> probes_in_;
 

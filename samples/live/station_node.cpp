@@ -1,5 +1,7 @@
 #include "live/station_node.h"
+#include <spir/engine/config.h>
 #include <spir/engine/robot_file.h>
+#include <spir/util/file.h>
 #include <spir/util/format.h>
 
 #include "live/wire.h"
@@ -16,6 +18,7 @@
 
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -48,39 +51,68 @@ struct StationNode::Inputs {
   bool quit = false;
 };
 
+namespace {
+
+// The files the options name, and the robot that a URDF alone describes.
+SelfDescriptionFiles descriptionFiles(const StationOptions& o) {
+  SelfDescriptionFiles files;
+  files.base = samples::Simulator::robotFor(samples::SimSettings{});
+  files.package_path = o.package_path;
+  if (!o.robot.empty()) {
+    const std::string ext = lowerExtension(o.robot);
+    files.robot_gives_camera = ext == ".yaml" || ext == ".yml";
+    RobotDescription base = files.base;
+    if (!files.robot_gives_camera) base.camera.reset();
+    files.robot = loadRobot(o.robot, base);
+    if (files.robot_gives_camera && !files.robot->camera) files.robot_gives_camera = false;
+  }
+  if (!o.camera_info.empty()) files.camera = loadCameraInfo(o.camera_info);
+  return files;
+}
+
+}  // namespace
+
 StationNode::StationNode(const StationOptions& options)
     : options_(options),
       link_(liveLink(options.link)),
-      topics_(topicsFor(options.ros_namespace)),
-      robot_(options.robot.empty()
-                 ? samples::Simulator::robotFor(samples::SimSettings{})
-                 : loadRobot(options.robot, samples::Simulator::robotFor(samples::SimSettings{}))),
+      topics_(topicsFor(options.ros_namespace, options.topics)),
+      view_(viewFor(options.condition, options.link)),
       participant_(domainId(options.domain)),
       states_in_(participant_, nav_msgs_msg_dds__Odometry__desc, topics_.states,
                  StreamQos::kStates),
       images_in_(participant_, sensor_msgs_msg_dds__CompressedImage__desc, topics_.images,
                  StreamQos::kImages),
+      camera_info_in_(participant_, sensor_msgs_msg_dds__CameraInfo__desc, topics_.camera_info,
+                      StreamQos::kCameraInfo),
+      tf_in_(participant_, tf2_msgs_msg_dds__TFMessage__desc, topics_.tf_static,
+             StreamQos::kLatched),
+      description_in_(participant_, std_msgs_msg_dds__String__desc, topics_.robot_description,
+                      StreamQos::kLatched),
       replies_in_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.replies,
                   StreamQos::kClock),
-      commands_out_(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
-                    StreamQos::kCommands),
       probes_out_(participant_, spir_msgs_msg_dds__ClockProbe__desc, topics_.probes,
                   StreamQos::kClock),
       waitset_(participant_),
+      self_(descriptionFiles(options)),
       inputs_(std::make_unique<Inputs>()) {
-  if (!robot_.camera) {
-    throw std::invalid_argument("--robot: the description has no camera intrinsics");
-  }
   if (!(options.fps >= 1.0 && options.fps <= 240.0)) {
     throw std::invalid_argument("--fps: must lie in [1, 240]");
   }
-  EngineSettings settings;
-  settings.robot = robot_;
-  settings.view = viewFor(options.condition, options.link);
-  settings.uplink_delay = link_.command_delay;
-  engine_ = std::make_unique<Engine>(settings, robotModelFor(robot_));
+  if (!(options.clock_max_delay > 0.0)) {
+    throw std::invalid_argument("--clock-max-delay: must be positive");
+  }
+  if (options.command_type == "twist") {
+    twist_out_.emplace(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
+                       StreamQos::kCommands);
+  } else if (options.command_type == "twist-stamped") {
+    twist_stamped_out_.emplace(participant_, geometry_msgs_msg_dds__TwistStamped__desc,
+                               topics_.commands, StreamQos::kCommands);
+  } else {
+    throw std::invalid_argument("--command-type: twist or twist-stamped");
+  }
   if (options.driver == "pursuit") {
-    inputs_->pursuit.emplace(inputs_->course, robot_.kinematics, options.speed, 4.0, 0);
+    const Kinematics kinematics = samples::Simulator::robotFor(samples::SimSettings{}).kinematics;
+    inputs_->pursuit.emplace(inputs_->course, kinematics, options.speed, 4.0, 0);
   } else if (options.driver == "joystick") {
     inputs_->joysticks = std::make_unique<study::Joysticks>();
     if (!inputs_->joysticks->open(0)) throw std::runtime_error("--driver joystick: no joystick");
@@ -94,10 +126,16 @@ StationNode::StationNode(const StationOptions& options)
     csv_ << framesCsvHeader() << '\n';
     if (options.stills_every > 0) std::filesystem::create_directories(options.out / "stills");
   }
-  waitset_.attach(states_in_.id());
-  waitset_.attach(images_in_.id());
-  waitset_.attach(replies_in_.id());
+  {
+    std::lock_guard lock(mutex_);
+    buildEngineWhenDescribed();  // --robot and --camera-info may say it all
+  }
+  for (dds_entity_t reader : {states_in_.id(), images_in_.id(), camera_info_in_.id(), tf_in_.id(),
+                              description_in_.id(), replies_in_.id()}) {
+    waitset_.attach(reader);
+  }
   start_ = toSeconds(StationClock::now());
+  start_wall_ = toSeconds(wallClockOffset().toRobot(StationTime(Seconds(start_))));
   receiver_ = std::thread([this] { receive(); });
 }
 
@@ -114,16 +152,70 @@ double StationNode::now() const {
 void StationNode::receive() {
   while (receiving_) {
     waitset_.wait(0.1);
+    description_in_.take([this](const std_msgs_msg_dds__String_& m) { onRobotDescription(m); });
+    tf_in_.take([this](const tf2_msgs_msg_dds__TFMessage_& m) { onTransforms(m); });
+    camera_info_in_.take([this](const sensor_msgs_msg_dds__CameraInfo_& m) { onCameraInfo(m); });
+    replies_in_.take([this](const spir_msgs_msg_dds__ClockProbe_& m) { onReply(m, now()); });
     states_in_.take([this](const nav_msgs_msg_dds__Odometry_& m) { onState(m, now()); });
     images_in_.take([this](const sensor_msgs_msg_dds__CompressedImage_& m) { onImage(m, now()); });
-    replies_in_.take([this](const spir_msgs_msg_dds__ClockProbe_& m) { onReply(m, now()); });
   }
 }
 
-std::optional<ClockOffset> StationNode::arrived(Stream& stream) {
+Engine* StationNode::buildEngineWhenDescribed() {
+  if (engine_) return engine_.get();
+  std::optional<RobotModel> model = self_.takeModel();
+  if (!model) return nullptr;
+  robot_ = self_.description();
+  EngineSettings settings;
+  settings.robot = robot_;
+  settings.view = view_;
+  settings.uplink_delay = link_.command_delay;
+  if (clock_in_use_) settings.clock = *clock_in_use_;
+  engine_ = std::make_unique<Engine>(settings, std::move(*model));
+  ready_engine_.store(engine_.get());
+  return engine_.get();
+}
+
+void StationNode::useClock(ClockOffset clock) {
+  clock_in_use_ = clock;
+  if (engine_) engine_->setClockOffset(clock);
+}
+
+std::optional<ClockOffset> StationNode::currentClock(double now) {
+  if (clock_mode_ == ClockMode::kNone) {
+    if (options_.clock == ClockPolicy::kAuto && auto_decides_at_ < 0.0) {
+      auto_decides_at_ = now + kAutoWait;  // the robot's first data: wait for a reply
+    }
+    const bool decided = options_.clock == ClockPolicy::kSynced ||
+                         (options_.clock == ClockPolicy::kAuto && now >= auto_decides_at_);
+    if (!decided) return std::nullopt;
+    clock_mode_ = ClockMode::kSynced;
+    envelope_.clear();
+  }
+  if (clock_mode_ == ClockMode::kSynced) {
+    const ClockOffset wall = wallClockOffset();
+    // chrony slews the wall clock: follow it, without resetting the engine each sample.
+    if (!clock_in_use_ || std::abs(wall.robotMinusStation().count() -
+                                   clock_in_use_->robotMinusStation().count()) > 1e-3) {
+      useClock(wall);
+    }
+  }
+  return clock_in_use_;
+}
+
+StationNode::Ready StationNode::arrived(Stream& stream, double now) {
   std::lock_guard lock(mutex_);
   ++stream.received;
-  return clock_.offset();
+  const std::optional<ClockOffset> clock = currentClock(now);
+  Engine* engine = buildEngineWhenDescribed();
+  if (engine && clock) {
+    if (!held_states_.empty()) pushHeldStates(*clock);
+    return {engine, *clock, true};
+  }
+  if (&stream != &states_) {  // states are held (hold())
+    ++stream.refused[clock ? "before_description" : "before_clock_sync"];
+  }
+  return {};
 }
 
 void StationNode::refuse(Stream& stream, const std::string& reason) {
@@ -133,31 +225,96 @@ void StationNode::refuse(Stream& stream, const std::string& reason) {
 
 void StationNode::stored(Stream& stream, double now, RobotTime stamp, const ClockOffset& clock) {
   std::lock_guard lock(mutex_);
+  storedLocked(stream, now, stamp, clock);
+}
+
+void StationNode::storedLocked(Stream& stream, double now, RobotTime stamp,
+                               const ClockOffset& clock) {
   ++stream.stored;
-  stream.ages.push_back(now - toSeconds(clock.toStation(stamp)));
+  const double on_station = toSeconds(clock.toStation(stamp));
+  stream.ages.push_back(now - on_station);
+  if (&stream == &states_) envelope_.add(now, on_station);
   if (stream.first < 0.0) stream.first = now;
   stream.last = now;
 }
 
+namespace {
+constexpr double kHeldStates = 10.0;  // s of states kept before the description
+}  // namespace
+
+void StationNode::hold(double now, const RobotState& state) {
+  std::lock_guard lock(mutex_);
+  held_states_.push_back({now, state});
+  while (held_states_.front().arrival < now - kHeldStates) {
+    held_states_.pop_front();
+    ++states_.refused[engine_ ? "before_clock_sync" : "before_description"];
+  }
+}
+
+// Under mutex_, once the engine and the clock exist: the held states, with
+// the robot's own kinematics' steering and ages from the clock now known.
+void StationNode::pushHeldStates(const ClockOffset& clock) {
+  for (HeldState& h : held_states_) {
+    h.state.steering = steeringFromTwist(robot_.kinematics, h.state.speed, h.state.yaw_rate);
+    const StateInsert outcome = engine_->pushState(h.state);
+    if (outcome != StateInsert::kStored) {
+      ++states_.refused[toString(outcome)];
+      continue;
+    }
+    storedLocked(states_, h.arrival, h.state.stamp, clock);
+  }
+  held_states_.clear();
+}
+
 void StationNode::onState(const nav_msgs_msg_dds__Odometry_& m, double now) {
-  const Decoded<RobotState> d = decodeOdometry(m, robot_.kinematics);
-  const std::optional<ClockOffset> clock = arrived(states_);
+  {
+    std::lock_guard lock(mutex_);
+    self_.noteFrames(m.child_frame_id ? m.child_frame_id : "", {});
+  }
+  const Ready ready = arrived(states_, now);
+  // A held state's steering is recomputed when it is pushed.
+  const Decoded<RobotState> d = decodeOdometry(m, ready.ready ? robot_.kinematics : Kinematics{});
   if (!d.value) return refuse(states_, d.refused);
-  if (!clock) return refuse(states_, "before_clock_sync");
-  const StateInsert outcome = engine_->pushState(*d.value);
+  if (!ready.ready) return hold(now, *d.value);
+  const StateInsert outcome = ready.engine->pushState(*d.value);
   if (outcome != StateInsert::kStored) return refuse(states_, toString(outcome));
-  stored(states_, now, d.value->stamp, *clock);
+  stored(states_, now, d.value->stamp, ready.clock);
 }
 
 void StationNode::onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now) {
-  Decoded<ImageMessage> d = decodeImage(m, *robot_.camera, robot_.robot_T_camera);
-  const std::optional<ClockOffset> clock = arrived(images_);
+  {
+    std::lock_guard lock(mutex_);
+    self_.noteFrames({}, m.header.frame_id ? m.header.frame_id : "");
+  }
+  const Ready ready = arrived(images_, now);
+  if (!ready.ready) return;  // refused and counted
+  Decoded<ImageMessage> d = [&] {
+    std::lock_guard lock(mutex_);  // the intrinsics and mount as they are now
+    return decodeImage(m, self_.camera(), self_.robotTCamera());
+  }();
   if (!d.value) return refuse(images_, d.refused);
-  if (!clock) return refuse(images_, "before_clock_sync");
   const RobotTime stamp = d.value->stamp;
-  const RecordStore::InsertResult r = engine_->pushImage(std::move(*d.value));
+  const RecordStore::InsertResult r = ready.engine->pushImage(std::move(*d.value));
   if (!r.ok()) return refuse(images_, toString(r.outcome));
-  stored(images_, now, stamp, *clock);
+  stored(images_, now, stamp, ready.clock);
+}
+
+void StationNode::onCameraInfo(const sensor_msgs_msg_dds__CameraInfo_& m) {
+  std::lock_guard lock(mutex_);
+  self_.onCameraInfo(m);
+  buildEngineWhenDescribed();
+}
+
+void StationNode::onTransforms(const tf2_msgs_msg_dds__TFMessage_& m) {
+  std::lock_guard lock(mutex_);
+  self_.onTransforms(m);
+  buildEngineWhenDescribed();
+}
+
+void StationNode::onRobotDescription(const std_msgs_msg_dds__String_& m) {
+  std::lock_guard lock(mutex_);
+  self_.onRobotDescription(m);
+  buildEngineWhenDescribed();
 }
 
 void StationNode::onReply(const spir_msgs_msg_dds__ClockProbe_& m, double now) {
@@ -165,16 +322,20 @@ void StationNode::onReply(const spir_msgs_msg_dds__ClockProbe_& m, double now) {
   const std::optional<double> t2 = fromTime(m.robot_received);
   const std::optional<double> t3 = fromTime(m.robot_sent);
   std::lock_guard lock(mutex_);
+  if (options_.clock == ClockPolicy::kSynced) return;
   if (!t1 || !t2 || !t3 || !clock_.add(m.robot_session, *t1, *t2, *t3, now)) return;
-  engine_->setClockOffset(*clock_.offset());
+  if (clock_mode_ != ClockMode::kProbe) envelope_.clear();
+  clock_mode_ = ClockMode::kProbe;
+  useClock(*clock_.offset());
 }
 
 void StationNode::sendProbe(double now) {
+  next_probe_ = now + options_.probe_interval;
+  if (options_.clock == ClockPolicy::kSynced) return;
   spir_msgs_msg_dds__ClockProbe_ probe{};
   probe.seq = ++probe_seq_;
   probe.station_sent = toTime(now);
   probes_out_.write(probe);
-  next_probe_ = now + options_.probe_interval;
 }
 
 DriveInputs StationNode::operatorInputs(const FrameInfo& info, int key) {
@@ -197,9 +358,55 @@ DriveInputs StationNode::operatorInputs(const FrameInfo& info, int key) {
 }
 
 void StationNode::sendCommand(double now, const DriveInputs& inputs) {
-  commands_out_.write(encodeTwist(inputs, robot_.kinematics));
-  engine_->pushCommand({StationTime(Seconds(now)), inputs.speed, inputs.steering});
+  Engine* engine = ready_engine_.load();
+  const Kinematics kinematics =
+      engine ? engine->settings().robot.kinematics : samples::Simulator::robotFor({}).kinematics;
+  if (twist_out_) {
+    twist_out_->write(encodeTwist(inputs, kinematics));
+  } else {
+    const ClockOffset clock = engine ? engine->clockOffset() : wallClockOffset();
+    twist_stamped_out_->write(encodeTwistStamped(
+        inputs, kinematics, toSeconds(clock.toRobot(StationTime(Seconds(now))))));
+  }
+  if (engine) engine->pushCommand({StationTime(Seconds(now)), inputs.speed, inputs.steering});
   ++commands_sent_;
+}
+
+// Before the robot is described: a dark frame saying what the station waits for.
+FrameInfo StationNode::waitingFrame(double now, cv::Mat& frame) {
+  std::vector<std::string> lines{"spir_station: waiting for the robot to describe itself"};
+  {
+    std::lock_guard lock(mutex_);
+    for (const std::string& w : self_.waitingFor()) lines.push_back("  " + w);
+  }
+  if (!clock_notice_.empty()) lines.push_back(clock_notice_);
+  frame.setTo(cv::Scalar(32, 32, 32));
+  int y = 40;
+  for (const std::string& line : lines) {
+    cv::putText(frame, line, {20, y}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(230, 230, 230), 1,
+                cv::LINE_AA);
+    y += 24;
+  }
+  FrameInfo info;
+  info.t = StationTime(Seconds(now));
+  info.stale = true;  // nothing can be shown yet
+  return info;
+}
+
+// The clock check's verdict in the HUD's label (and on the waiting frame).
+void StationNode::updateClockNotice() {
+  std::string notice;
+  {
+    std::lock_guard lock(mutex_);
+    notice = clockWarning(envelope_.lowest(), options_.clock_max_delay);
+  }
+  if (notice == clock_notice_) return;
+  clock_notice_ = notice;
+  if (Engine* engine = ready_engine_.load()) {
+    ViewSettings v = view_;
+    if (!notice.empty()) v.link_label += " | " + notice;
+    engine->setView(v);
+  }
 }
 
 void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
@@ -208,7 +415,7 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
   if (was_stale_ && !info.stale) ++stale_recoveries_;
   was_stale_ = info.stale;
   if (info.has_background)
-    shown_age_.push_back(toSeconds(engine_->clockOffset().toRobot(info.t)) -
+    shown_age_.push_back(toSeconds(ready_engine_.load()->clockOffset().toRobot(info.t)) -
                          toSeconds(info.record_stamp));
   if (csv_.is_open()) {
     FramesCsvRow row;
@@ -246,7 +453,13 @@ void StationNode::run(const std::function<bool()>& stop) {
          (options_.duration <= 0.0 || now() - start_ < options_.duration)) {
     const double t = now();
     if (t >= next_probe_) sendProbe(t);
-    const FrameInfo info = engine_->renderFrame(StationTime(Seconds(t)), frame);
+    if (t >= next_notice_check_) {
+      updateClockNotice();
+      next_notice_check_ = t + 1.0;
+    }
+    Engine* engine = ready_engine_.load();
+    const FrameInfo info =
+        engine ? engine->renderFrame(StationTime(Seconds(t)), frame) : waitingFrame(t, frame);
     int key = -1;
     if (options_.window) {
       cv::imshow("spir_station", frame);
@@ -271,25 +484,57 @@ nlohmann::json StationNode::Stream::summary() const {
           {"age_at_arrival_s", samples::distribution(ages)}};
 }
 
+namespace {
+
+// What DDS itself dropped before the reader saw it.
+nlohmann::json ddsLosses(const ReaderLosses& l) {
+  return {{"sample_lost", l.lost},
+          {"sample_rejected", l.rejected},
+          {"last_rejected_reason", l.last_rejected_reason},
+          {"oversize", l.oversize}};
+}
+
+}  // namespace
+
 nlohmann::json StationNode::summary() const {
   std::lock_guard lock(mutex_);
   nlohmann::json j;
   j["condition"] = samples::conditionName(options_.condition);
   j["link"] = link_.name;
   j["ran_s"] = ran_for_;
+  j["start_wall_s"] = start_wall_;
   metrics_.writeTo(j);
   j["stale_recoveries"] = stale_recoveries_;
   j["states"] = states_.summary();
+  j["states"]["dds_dropped"] = ddsLosses(states_in_.losses());
   j["images"] = images_.summary();
   j["images"]["shown_age_s"] = samples::distribution(shown_age_);
-  j["commands"] = {{"sent", commands_sent_}, {"driver", options_.driver}};
+  j["images"]["dds_dropped"] = ddsLosses(images_in_.losses());
+  j["commands"] = {{"sent", commands_sent_},
+                   {"driver", options_.driver},
+                   {"type", options_.command_type},
+                   {"topic", topics_.commands}};
+  j["robot"] = self_.summary();
+  j["robot"]["engine_built"] = engine_ != nullptr;
   const std::optional<ClockSample> best = clock_.best();
-  j["clock"] = {{"offset_s", best ? best->offset : 0.0},
-                {"round_trip_s", best ? best->delay : 0.0},
-                {"exchanges", clock_.accepted()},
-                {"refused", clock_.refused()},
-                {"robot_sessions", clock_.sessions()},
-                {"note", "robot minus station; ages use the estimate current at each arrival"}};
+  const char* mode = clock_mode_ == ClockMode::kProbe    ? "probe"
+                     : clock_mode_ == ClockMode::kSynced ? "synced"
+                                                         : "none";
+  const std::optional<double> lowest = envelope_.lowest();
+  nlohmann::json& c = j["clock"];
+  c["policy"] = toString(options_.clock);
+  c["mode"] = mode;
+  c["offset_s"] = clock_in_use_ ? clock_in_use_->robotMinusStation().count() : 0.0;
+  c["round_trip_s"] = best ? best->delay : 0.0;
+  c["exchanges"] = clock_.accepted();
+  c["refused"] = clock_.refused();
+  c["robot_sessions"] = clock_.sessions();
+  c["lowest_state_delay_s"] = lowest ? nlohmann::json(*lowest) : nlohmann::json(nullptr);
+  c["delay_samples"] = envelope_.samples();
+  c["warning"] = clockWarning(lowest, options_.clock_max_delay);
+  c["note"] =
+      "robot minus station; ages use the estimate current at each arrival; the lowest state "
+      "delay is over the last 10 s";
   return j;
 }
 

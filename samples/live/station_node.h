@@ -2,16 +2,24 @@
 // The operator's side of the live link (spir_station): DDS in, a spir::Engine,
 // the view in a window or offscreen, the operator's commands out.
 //
-// A receiver thread waits on the image, state and clock-reply readers and
-// pushes what arrives into the engine at once (the engine is thread-safe for
-// pushes), stamping each with its arrival on the station clock. The calling
-// thread runs the display at a fixed rate: a clock probe every
-// probe_interval, the operator's inputs (keyboard, a joystick through SDL2,
-// or the samples' pure-pursuit driver on the drawn pose), a command published
-// and pushed into the engine each frame, a frame rendered, shown and logged.
+// A receiver thread waits on the readers (odometry, images, camera_info,
+// /tf_static, /robot_description, clock replies) and pushes what arrives
+// into the engine at once (the engine is thread-safe for pushes), stamping
+// each with its arrival on the station clock. The calling thread runs the
+// display at a fixed rate: a clock probe every probe_interval (unless the
+// clock policy is synced), the operator's inputs (keyboard, a joystick
+// through SDL2, or the samples' pure-pursuit driver on the drawn pose), a
+// command published (Twist or TwistStamped) and pushed into the engine each
+// frame, a frame rendered, shown and logged.
 //
-// Until the first clock reply the station cannot place robot stamps on its
-// clock, so what arrives before it is dropped (counted "before_clock_sync").
+// The robot describes itself (self_description.h): the engine is built once
+// its model, intrinsics and camera mount are known, from files or topics;
+// until then each frame says what the station waits for, and what arrives
+// is refused as "before_description". Until the clock policy can place robot
+// stamps on the station clock (clock_sync.h), images are refused as
+// "before_clock_sync". States that come before either are held (the last
+// 10 s) and pushed once both are known, so that the first images find their
+// capture poses.
 //
 // Outputs in `out` (when given): frames.csv (docs/log-format.md) and
 // summary.json; stills and a video when asked.
@@ -20,6 +28,7 @@
 #include "live/clock_sync.h"
 #include "live/dds.h"
 #include "live/messages.h"
+#include "live/self_description.h"
 #include "replay/conditions.h"
 #include "replay/summary.h"
 
@@ -31,6 +40,7 @@
 #include <opencv2/videoio.hpp>
 
 #include <atomic>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -55,7 +65,13 @@ struct StationOptions {
   double speed = 1.0;               ///< m/s, the pursuit driver
   std::optional<std::uint32_t> domain;
   std::string ros_namespace;
-  std::filesystem::path robot;  ///< description file; default: spir_robot's robot
+  std::filesystem::path robot;        ///< description file; empty: /robot_description
+  std::filesystem::path camera_info;  ///< camera_info YAML; empty: the camera_info topic
+  std::vector<std::filesystem::path> package_path;  ///< folders holding ROS packages
+  TopicRemap topics;                                ///< --topic KEY:=NAME
+  std::string command_type = "twist";               ///< twist or twist-stamped
+  ClockPolicy clock = ClockPolicy::kAuto;
+  double clock_max_delay = 3.0;  ///< s; a lowest state delay beyond it is flagged
   std::filesystem::path out;
   int stills_every = 0;         ///< a PNG every N frames into out/stills
   std::filesystem::path video;  ///< a video file to write
@@ -89,37 +105,76 @@ class StationNode {
   void onState(const nav_msgs_msg_dds__Odometry_& m, double now);
   void onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now);
   void onReply(const spir_msgs_msg_dds__ClockProbe_& m, double now);
-  // Counts an arrival; the clock estimate (empty before the first exchange).
-  std::optional<ClockOffset> arrived(Stream& stream);
+  void onCameraInfo(const sensor_msgs_msg_dds__CameraInfo_& m);
+  void onTransforms(const tf2_msgs_msg_dds__TFMessage_& m);
+  void onRobotDescription(const std_msgs_msg_dds__String_& m);
+  // Under mutex_: the engine once the robot is described; the clock as the
+  // policy places robot stamps now (empty: not yet).
+  Engine* buildEngineWhenDescribed();
+  std::optional<ClockOffset> currentClock(double now);
+  void useClock(ClockOffset clock);
+  // Counts an arrival; the engine and the clock estimate when both are ready
+  // (else the arrival is refused and counted, and `engine` is null).
+  struct Ready {
+    Engine* engine = nullptr;  // null before the robot is described
+    ClockOffset clock;
+    bool ready = false;  // engine and clock both known
+  };
+  Ready arrived(Stream& stream, double now);
   void refuse(Stream& stream, const std::string& reason);
   void stored(Stream& stream, double now, RobotTime stamp, const ClockOffset& clock);
+  void storedLocked(Stream& stream, double now, RobotTime stamp, const ClockOffset& clock);
+  // States that came before the description or the clock, held (the last
+  // kHeldStates s) so that the first images find their capture poses; pushed
+  // once both are known.
+  void hold(double now, const RobotState& state);
+  void pushHeldStates(const ClockOffset& clock);
   void sendProbe(double now);
   DriveInputs operatorInputs(const FrameInfo& info, int key);
   void sendCommand(double now, const DriveInputs& inputs);
+  FrameInfo waitingFrame(double now, cv::Mat& frame);
+  void updateClockNotice();
   void record(const FrameInfo& info, const cv::Mat& frame);
   double now() const;
 
   StationOptions options_;
   LinkSettings link_;
   Topics topics_;
-  RobotDescription robot_;
-  std::unique_ptr<Engine> engine_;
-  double start_ = 0.0;  // station clock at construction
+  ViewSettings view_;
+  double start_ = 0.0;       // station clock at construction
+  double start_wall_ = 0.0;  // the same instant on the station's wall clock
 
   Participant participant_;
   Reader<nav_msgs_msg_dds__Odometry_> states_in_;
   Reader<sensor_msgs_msg_dds__CompressedImage_> images_in_;
+  Reader<sensor_msgs_msg_dds__CameraInfo_> camera_info_in_;
+  Reader<tf2_msgs_msg_dds__TFMessage_> tf_in_;
+  Reader<std_msgs_msg_dds__String_> description_in_;
   Reader<spir_msgs_msg_dds__ClockProbe_> replies_in_;
-  Writer<geometry_msgs_msg_dds__Twist_> commands_out_;
+  std::optional<Writer<geometry_msgs_msg_dds__Twist_>> twist_out_;
+  std::optional<Writer<geometry_msgs_msg_dds__TwistStamped_>> twist_stamped_out_;
   Writer<spir_msgs_msg_dds__ClockProbe_> probes_out_;
   WaitSet waitset_;
-  std::atomic<bool> receiving_{true};
-  std::thread receiver_;
 
   mutable std::mutex mutex_;  // guards what the receiver writes below
+  SelfDescription self_;
+  std::unique_ptr<Engine> engine_;  // built once; read through ready_engine_
+  std::atomic<Engine*> ready_engine_{nullptr};
+  RobotDescription robot_;  // the engine's robot, once built
   ClockSync clock_;
+  enum class ClockMode { kNone, kSynced, kProbe } clock_mode_ = ClockMode::kNone;
+  double auto_decides_at_ = -1.0;  // station time; auto's wait for a reply ends
+  std::optional<ClockOffset> clock_in_use_;
+  DelayEnvelope envelope_;
   Stream states_;
   Stream images_;
+  struct HeldState {
+    double arrival;
+    RobotState state;
+  };
+  std::deque<HeldState> held_states_;
+  std::atomic<bool> receiving_{true};
+  std::thread receiver_;
 
   // The display thread's own.
   struct Inputs;
@@ -134,6 +189,8 @@ class StationNode {
   samples::FrameMetrics metrics_;
   std::vector<double> shown_age_;
   double ran_for_ = 0.0;
+  std::string clock_notice_;
+  double next_notice_check_ = 0.0;
 };
 
 }  // namespace spir::live

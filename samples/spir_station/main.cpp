@@ -45,12 +45,35 @@ int main(int argc, char** argv) {
   app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
       ->check(CLI::Range(0, 1000000));
   app.add_option("--video", o.video, "video file to write (mp4v)");
-  app.add_option("--robot", o.robot, "robot description (YAML, URDF or mesh)");
+  app.add_option("--robot", o.robot,
+                 "robot description (YAML, URDF or mesh); default: the robot's /robot_description");
+  app.add_option("--camera-info", o.camera_info,
+                 "camera_info YAML; default: the camera's camera_info topic");
+  app.add_option("--package-path", o.package_path,
+                 "folders holding the ROS packages a /robot_description's package:// names");
+  std::vector<std::string> remaps;
+  app.add_option("--topic", remaps,
+                 "KEY:=NAME, a stream's ROS topic (odom, image, camera_info, cmd_vel, tf_static, "
+                 "robot_description), e.g. odom:=/wheel/odom");
+  app.add_option("--command-type", o.command_type, "twist or twist-stamped (diff_drive_controller)")
+      ->check(CLI::IsMember({"twist", "twist-stamped"}))
+      ->capture_default_str();
+  std::string clock = "auto";
+  app.add_option("--clock", clock,
+                 "synced (NTP/chrony/PTP clocks: stamps as they are, checked), probe (spir's "
+                 "exchange with spir_robot) or auto (probe when the robot answers)")
+      ->check(CLI::IsMember({"auto", "synced", "probe"}))
+      ->capture_default_str();
+  app.add_option("--clock-max-delay", o.clock_max_delay,
+                 "s; states that are never fresher than this are flagged on the HUD")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
   app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
   CLI11_PARSE(app, argc, argv);
   o.condition = spir::samples::conditionFromName(condition, "--condition");
+  o.clock = spir::live::clockPolicyNamed(clock);
   if (!preset.empty()) {
     o.condition = spir::samples::legacyPreset(preset)->condition;
     std::fprintf(stderr,
@@ -62,10 +85,11 @@ int main(int argc, char** argv) {
 
   const std::function<bool()> stop = spir::live::stopOnSignals();
   try {
+    for (const std::string& r : remaps) spir::live::addTopicRemap(r, o.topics);
     spir::live::StationNode station(o);
-    std::fprintf(stderr, "spir_station: condition %s, driver %s, listening on %s\n",
-                 spir::samples::conditionName(o.condition), o.driver.c_str(),
-                 station.topics().states.c_str());
+    std::fprintf(stderr, "spir_station: condition %s, driver %s, clock %s, listening on %s, %s\n",
+                 spir::samples::conditionName(o.condition), o.driver.c_str(), clock.c_str(),
+                 station.topics().states.c_str(), station.topics().images.c_str());
     station.run(stop);
     const nlohmann::json summary = station.summary();
     if (!o.out.empty()) spir::samples::writeSummaryJson(o.out / "summary.json", summary);

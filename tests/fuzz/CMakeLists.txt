@@ -2,8 +2,9 @@
 # a libFuzzer binary; otherwise it links replay_main.cpp. Either way CTest
 # runs it once over its seed corpus (Fuzz.NAME.Corpus), so every input that
 # once crashed it, kept in the corpus, is a regression test.
-set(SPIR_FUZZ_TARGETS camera_info frames_csv jpeg_ingest kitti link_scenario live_messages
-                      log_reader mesh robot_description state_ingest study_protocol trials_csv urdf)
+set(SPIR_FUZZ_TARGETS camera_info frames_csv jpeg_ingest kitti link_scenario live_description
+                      live_messages log_reader mesh robot_description state_ingest study_protocol
+                      trials_csv urdf)
 set(SPIR_FUZZ_TARGETS ${SPIR_FUZZ_TARGETS} PARENT_SCOPE)
 foreach(name IN LISTS SPIR_FUZZ_TARGETS)
   set(target spir_fuzz_${name})
@@ -16,7 +17,7 @@ foreach(name IN LISTS SPIR_FUZZ_TARGETS)
     set(replay_options "")
   endif()
   target_link_libraries(${target} PRIVATE spir_sample_study)
-  if(name STREQUAL "live_messages")
+  if(name MATCHES "^live_")
     target_link_libraries(${target} PRIVATE spir_live)
   endif()
   spir_set_warnings(${target})

@@ -66,7 +66,10 @@ void image(fuzz::Bytes& in, Engine& engine, const std::vector<std::uint8_t>& val
   char* formats[] = {jpeg, ros, png, nullptr};
   m.format = formats[(pick >> 2) % 4];
   const Decoded<ImageMessage> d = decodeImage(m, kCamera, Pose3::Identity());
-  if (!d.value) return checkReason(d.refused, {"bad_stamp", "unsupported_format", "too_large"});
+  if (!d.value) {
+    return checkReason(d.refused,
+                       {"bad_stamp", "unsupported_format", "unsupported_format_png", "too_large"});
+  }
   if (d.value->jpeg != bytes) fuzz::fail("a decoded image does not keep its bytes");
   engine.pushImage(*d.value);
 }

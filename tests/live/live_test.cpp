@@ -2,13 +2,17 @@
 // exchange and the robot-side link shaping.
 #include "live/clock_sync.h"
 #include "live/messages.h"
+#include "live/robot_urdf.h"
+#include "live/self_description.h"
 #include "live/shaper.h"
 
 #include <spir/engine/pose.h>
+#include <spir/engine/robot_file.h>
 
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -111,7 +115,7 @@ TEST(LiveMessages, WireErrorsAreRefusedByNameTheRestGoesToTheEngine) {
   EXPECT_FALSE(ok.value->world_T_robot);  // looked up in the states at its stamp
   char png[] = "png";
   image.format = png;
-  EXPECT_EQ(decodeImage(image, camera, Pose3::Identity()).refused, "unsupported_format");
+  EXPECT_EQ(decodeImage(image, camera, Pose3::Identity()).refused, "unsupported_format_png");
   char ros_jpeg[] = "bgr8; jpeg compressed bgr8";
   image.format = ros_jpeg;
   EXPECT_TRUE(decodeImage(image, camera, Pose3::Identity()).value);
@@ -137,6 +141,308 @@ TEST(LiveMessages, TwistIsCmdVelAndAStandstillKeepsTheSteering) {
   geometry_msgs_msg_dds__Twist_ bad = m;
   bad.angular.z = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(decodeTwist(bad, kAckermann, 0.0).refused, "non_finite");
+}
+
+TEST(LiveMessages, TopicsRemapLikeRosAndCameraInfoSitsBesideTheImage) {
+  const Topics plain = topicsFor();
+  EXPECT_EQ(plain.camera_info, "rt/camera/camera_info");
+  EXPECT_EQ(plain.tf_static, "rt/tf_static");
+  EXPECT_EQ(plain.robot_description, "rt/robot_description");
+  // A namespace takes the relative names, not the absolute /tf_static.
+  const Topics ns = topicsFor("robot1");
+  EXPECT_EQ(ns.camera_info, "rt/robot1/camera/camera_info");
+  EXPECT_EQ(ns.tf_static, "rt/tf_static");
+  EXPECT_EQ(ns.robot_description, "rt/robot1/robot_description");
+  TopicRemap remap;
+  addTopicRemap("odom:=/wheel/odom", remap);
+  addTopicRemap("image:=front/color/image_raw/compressed", remap);
+  addTopicRemap("/cmd_vel:=diff_drive_controller/cmd_vel", remap);
+  const Topics t = topicsFor("robot1", remap);
+  EXPECT_EQ(t.states, "rt/wheel/odom");  // absolute: no namespace
+  EXPECT_EQ(t.images, "rt/robot1/front/color/image_raw/compressed");
+  EXPECT_EQ(t.camera_info, "rt/robot1/front/color/camera_info");  // image_transport's sibling
+  EXPECT_EQ(t.commands, "rt/robot1/diff_drive_controller/cmd_vel");
+  addTopicRemap("camera_info:=/calib/info", remap);
+  EXPECT_EQ(topicsFor("", remap).camera_info, "rt/calib/info");
+  for (const char* bad : {"odom", "odometry:=/x", "odom:=", "odom:=a//b", "odom:=2x", "odom:=a b",
+                          "odom:=\xEF\xBB\xBFodom", "odom:=x\r"}) {
+    TopicRemap r;
+    EXPECT_THROW(addTopicRemap(bad, r), std::invalid_argument) << bad;
+  }
+}
+
+TEST(LiveMessages, ImageFormatsAreReadAsImageTransportWritesThem) {
+  const std::uint8_t jpeg[] = {0xFF, 0xD8, 0xFF, 0xE0, 0, 0x10};
+  const std::uint8_t png[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0};
+  const std::uint8_t junk[] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  for (const char* f : {"jpeg", "JPEG", "bgr8; jpeg compressed bgr8", "rgb8; jpeg compressed bgr8",
+                        "mono8; jpeg compressed mono8"}) {
+    EXPECT_EQ(imageCompression(f, junk, sizeof junk), "jpeg") << f;  // the format says it
+  }
+  for (const char* f : {"png", "bgr8; png compressed bgr8", "rgba8; png compressed rgba8"}) {
+    EXPECT_EQ(imageCompression(f, jpeg, sizeof jpeg), "unsupported_format_png") << f;
+  }
+  for (const char* f :
+       {"16UC1; compressedDepth png", "theora", "h264", "\xEF\xBB\xBFjpeg", "<script>jpeg"}) {
+    EXPECT_EQ(imageCompression(f, jpeg, sizeof jpeg), "unsupported_format") << f;
+  }
+  // An empty format: by the content, as image_transport's cv::imdecode does.
+  EXPECT_EQ(imageCompression("", jpeg, sizeof jpeg), "jpeg");
+  EXPECT_EQ(imageCompression(nullptr, jpeg, sizeof jpeg), "jpeg");
+  EXPECT_EQ(imageCompression("", png, sizeof png), "unsupported_format_png");
+  EXPECT_EQ(imageCompression("", junk, sizeof junk), "unsupported_format");
+  EXPECT_EQ(imageCompression("", nullptr, 0), "unsupported_format");
+  EXPECT_EQ(imageCompression("", jpeg, 2), "unsupported_format");  // too short to tell
+}
+
+TEST(LiveMessages, CameraInfoGivesTheRawImagesIntrinsicsForEachLensModel) {
+  const CameraModel cameras[] = {
+      CameraModel(640, 480, 500.0, 505.0, 321.0, 239.5,
+                  Distortion::plumbBob(-0.1, 0.02, 0.001, -0.002, 0.003)),
+      CameraModel(1280, 720, 700.0, 700.0, 640.0, 360.0,
+                  Distortion::rationalPolynomial(0.1, -0.2, 0.0, 0.001, 0.02, 0.3, -0.1, 0.05)),
+      CameraModel(800, 800, 300.0, 300.0, 400.0, 400.0,
+                  Distortion::equidistant(0.05, -0.01, 0.002, 0.0)),
+      CameraModel(320, 240, 200.0, 200.0, 160.0, 120.0)};
+  for (const CameraModel& c : cameras) {
+    std::vector<double> d;
+    const sensor_msgs_msg_dds__CameraInfo_ m = encodeCameraInfo(5.0, c, "cam", d);
+    const Decoded<CameraModel> back = decodeCameraInfo(m);
+    ASSERT_TRUE(back.value) << back.refused;
+    EXPECT_EQ(*back.value, c) << toString(c.distortion().model);
+  }
+  std::vector<double> d;
+  const CameraModel c = cameras[0];
+  const auto refused = [&](auto edit) {
+    sensor_msgs_msg_dds__CameraInfo_ m = encodeCameraInfo(5.0, c, "cam", d);
+    edit(m);
+    return decodeCameraInfo(m).refused;
+  };
+  EXPECT_EQ(refused([](auto& m) { m.k[1] = 0.5; }), "bad_camera_info");  // skew
+  EXPECT_EQ(refused([](auto& m) { m.k[0] = 0.0; }), "bad_camera_info");
+  EXPECT_EQ(refused([](auto& m) { m.k[2] = std::numeric_limits<double>::quiet_NaN(); }),
+            "bad_camera_info");
+  EXPECT_EQ(refused([](auto& m) { m.k[0] = 1e-30; }), "bad_camera_info");
+  EXPECT_EQ(refused([](auto& m) { m.width = 0; }), "bad_camera_info");
+  EXPECT_EQ(refused([](auto& m) { m.height = 4'000'000'000u; }), "bad_camera_info");
+  char fisheye[] = "fisheye";
+  EXPECT_EQ(refused([&](auto& m) { m.distortion_model = fisheye; }),
+            "unsupported_distortion_model");
+  char equidistant[] = "equidistant";  // takes 4 coefficients, given 5
+  EXPECT_EQ(refused([&](auto& m) { m.distortion_model = equidistant; }), "bad_camera_info");
+  EXPECT_EQ(refused([](auto& m) { m.d._buffer = nullptr; }), "bad_camera_info");
+  EXPECT_EQ(refused([](auto& m) { m.d._length = 1u << 30; }), "bad_camera_info");  // not read
+  EXPECT_EQ(refused([](auto& m) { m.binning_x = 2; }), "unsupported_binning_or_roi");
+  EXPECT_EQ(refused([](auto& m) {
+              m.roi.width = 100;
+              m.roi.height = 100;
+            }),
+            "unsupported_binning_or_roi");
+  // A full-image ROI and binning 1 are the whole image.
+  EXPECT_EQ(refused([](auto& m) {
+              m.binning_x = m.binning_y = 1;
+              m.roi.width = m.width;
+              m.roi.height = m.height;
+            }),
+            "");
+  // No model and no coefficients: no distortion.
+  char none[] = "";
+  EXPECT_EQ(refused([&](auto& m) {
+              m.distortion_model = none;
+              m.d._length = 0;
+            }),
+            "");
+}
+
+TEST(LiveMessages, TheStaticTransformChainGivesTheCameraMountInTheOpticalFrame) {
+  // base_link -> camera_link (0.3 m ahead, 1.2 m up, pitched 0.1 rad down)
+  // -> camera_optical_frame (REP 103: z forward, x right, y down).
+  const Pose3 link =
+      Pose3(Eigen::Translation3d(0.3, 0.0, 1.2) * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY()));
+  Pose3 optical = Pose3::Identity();
+  optical.linear() << 0, 0, 1, -1, 0, 0, 0, -1,
+      0;  // columns: x right, y down, z forward in the link
+  const char* const base = "base_link";
+  const char* const cam = "camera_link";
+  const char* const opt = "camera_optical_frame";
+  geometry_msgs_msg_dds__TransformStamped_ t[2] = {encodeTransform(base, cam, link),
+                                                   encodeTransform(cam, opt, optical)};
+  tf2_msgs_msg_dds__TFMessage_ m{};
+  m.transforms._buffer = t;
+  m.transforms._length = m.transforms._maximum = 2;
+  TransformTree tree;
+  EXPECT_EQ(tree.add(m), 0);
+  const std::optional<Pose3> mount = tree.lookup(base, opt);
+  ASSERT_TRUE(mount);
+  EXPECT_TRUE(mount->isApprox(link * optical, 1e-12));
+  // The camera's z looks forward and a little down; its y points down.
+  EXPECT_GT(mount->linear().col(2).x(), 0.99);
+  EXPECT_LT(mount->linear().col(2).z(), -0.09);
+  EXPECT_LT(mount->linear().col(1).z(), -0.99);
+  EXPECT_TRUE(tree.lookup(opt, base)->isApprox(mount->inverse(), 1e-12));
+  EXPECT_FALSE(tree.lookup(base, "elsewhere"));
+  // A frame its own parent, an unnamed frame, a NaN, a zero rotation: refused.
+  const char* const empty = "";
+  geometry_msgs_msg_dds__TransformStamped_ bad[4] = {
+      encodeTransform(cam, cam, link), encodeTransform(empty, cam, link),
+      encodeTransform(base, "x", link), encodeTransform(base, "y", link)};
+  bad[2].transform.translation.x = std::numeric_limits<double>::quiet_NaN();
+  bad[3].transform.rotation = {0, 0, 0, 0};
+  tf2_msgs_msg_dds__TFMessage_ b{};
+  b.transforms._buffer = bad;
+  b.transforms._length = b.transforms._maximum = 4;
+  EXPECT_EQ(tree.add(b), 4);
+  EXPECT_TRUE(tree.lookup(base, opt)->isApprox(link * optical, 1e-12));
+  // A cycle (the camera made the base's parent) connects nothing.
+  geometry_msgs_msg_dds__TransformStamped_ loop = encodeTransform(opt, base, Pose3::Identity());
+  tf2_msgs_msg_dds__TFMessage_ l{};
+  l.transforms._buffer = &loop;
+  l.transforms._length = l.transforms._maximum = 1;
+  EXPECT_EQ(tree.add(l), 0);
+  EXPECT_FALSE(tree.lookup(base, opt));
+}
+
+TEST(LiveMessages, TwistStampedCarriesTheSameCommandWithItsStamp) {
+  const geometry_msgs_msg_dds__TwistStamped_ m = encodeTwistStamped({0.9, -0.3}, kAckermann, 42.25);
+  const geometry_msgs_msg_dds__Twist_ plain = encodeTwist({0.9, -0.3}, kAckermann);
+  EXPECT_EQ(m.twist.linear.x, plain.linear.x);
+  EXPECT_EQ(m.twist.angular.z, plain.angular.z);
+  EXPECT_DOUBLE_EQ(*fromTime(m.header.stamp), 42.25);
+  EXPECT_STREQ(m.header.frame_id, "base_link");
+  EXPECT_STREQ(geometry_msgs_msg_dds__TwistStamped__desc.m_typename,
+               "geometry_msgs::msg::dds_::TwistStamped_");
+  EXPECT_STREQ(tf2_msgs_msg_dds__TFMessage__desc.m_typename, "tf2_msgs::msg::dds_::TFMessage_");
+  EXPECT_STREQ(sensor_msgs_msg_dds__CameraInfo__desc.m_typename,
+               "sensor_msgs::msg::dds_::CameraInfo_");
+  EXPECT_STREQ(std_msgs_msg_dds__String__desc.m_typename, "std_msgs::msg::dds_::String_");
+}
+
+TEST(ClockPolicy, SyncedClocksAreCheckedByTheLowerEnvelopeOfTheDelays) {
+  EXPECT_EQ(clockPolicyNamed("auto"), ClockPolicy::kAuto);
+  EXPECT_EQ(clockPolicyNamed("synced"), ClockPolicy::kSynced);
+  EXPECT_EQ(clockPolicyNamed("probe"), ClockPolicy::kProbe);
+  EXPECT_THROW(clockPolicyNamed("ntp"), std::invalid_argument);
+  // The wall clock minus the steady clock: a stamp taken now lands at now.
+  const double wall =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const ClockOffset synced = wallClockOffset();
+  EXPECT_NEAR(toSeconds(synced.toStation(robotTime(wall))), toSeconds(StationClock::now()), 0.01);
+
+  DelayEnvelope env(10.0);
+  EXPECT_FALSE(env.lowest());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> queueing(0.0, 0.2);
+  for (int i = 0; i < 500; ++i) {  // 0.5 s link plus queueing, stamps 20 ms apart
+    const double stamp = 0.02 * i;
+    env.add(stamp + 0.5 + queueing(rng), stamp);
+  }
+  EXPECT_NEAR(*env.lowest(), 0.5, 0.01);  // the least-queued sample
+  EXPECT_EQ(clockWarning(env.lowest(), 3.0), "");
+  // A robot clock 0.3 s ahead: stamps arrive before they were made.
+  DelayEnvelope ahead;
+  for (int i = 0; i < 100; ++i) ahead.add(0.02 * i + 0.01, 0.02 * i + 0.3);
+  EXPECT_NEAR(*ahead.lowest(), -0.29, 1e-9);
+  EXPECT_NE(clockWarning(ahead.lowest(), 3.0).find("ahead"), std::string::npos);
+  // A robot clock 5 s behind (or a link that slow): flagged.
+  EXPECT_NE(clockWarning(5.0, 3.0).find("behind"), std::string::npos);
+  // The window forgets: a low sample 11 s ago no longer counts.
+  DelayEnvelope window(10.0);
+  window.add(0.0, 0.0);
+  window.add(11.0, 10.0);
+  EXPECT_DOUBLE_EQ(*window.lowest(), 1.0);
+  window.add(12.0, std::numeric_limits<double>::quiet_NaN());  // ignored
+  EXPECT_EQ(window.samples(), 2u);
+}
+
+// A URDF of spir_robot's own drawn model reads back as the same robot.
+TEST(SelfDescription, TheRobotsOwnUrdfReadsBackAsTheSameRobot) {
+  const RobotDescription robot = defaultRobotDescription();
+  for (DriveType drive : {DriveType::kAckermann, DriveType::kSkidSteer}) {
+    const std::string urdf = urdfFor(robotModelFor(robot), drive);
+    const RobotFromUrdf back = robotFromUrdfText(urdf, "test", {}, robot);
+    EXPECT_EQ(back.description.kinematics.type, drive);
+    EXPECT_NEAR(back.description.kinematics.wheelbase, robot.kinematics.wheelbase, 1e-9);
+    EXPECT_NEAR(back.description.kinematics.track, robot.kinematics.track, 1e-9);
+    EXPECT_NEAR(back.description.wheel_radius, robot.wheel_radius, 1e-9);
+    EXPECT_TRUE(back.description.body.isApprox(robotModelFor(robot).bounds(), 1e-6));
+    EXPECT_EQ(back.model.parts.size(), robotModelFor(robot).parts.size());
+  }
+  EXPECT_THROW(robotFromUrdfText("<robot name='x'><link name='a'/>", "t", {}, robot), MeshError);
+  EXPECT_THROW(robotFromUrdfText(std::string(20u << 20, ' '), "t", {}, robot), MeshError);
+  EXPECT_THROW(robotFromUrdfText("<robot name='\xC3'/>", "t", {}, robot), MeshError);  // not UTF-8
+}
+
+sensor_msgs_msg_dds__CameraInfo_ cameraInfo(const CameraModel& c, std::vector<double>& d,
+                                            const std::string& frame) {
+  return encodeCameraInfo(1.0, c, frame.c_str(), d);
+}
+
+TEST(SelfDescription, SaysWhatItWaitsForUntilModelIntrinsicsAndMountHaveArrived) {
+  SelfDescriptionFiles files;
+  files.base = defaultRobotDescription();
+  SelfDescription self(files);
+  EXPECT_FALSE(self.complete());
+  EXPECT_EQ(self.waitingFor().size(), 3u);
+
+  const std::string frame = "front_camera_optical";
+  const CameraModel camera(640, 480, 400, 400, 320, 240);
+  std::vector<double> d;
+  EXPECT_EQ(self.onCameraInfo(cameraInfo(camera, d, frame)), "");
+  EXPECT_EQ(self.waitingFor().size(), 2u);  // the mount and the model
+  EXPECT_NE(self.waitingFor()[0].find("base_link -> front_camera_optical"), std::string::npos);
+
+  std_msgs_msg_dds__String_ bad{};
+  char broken[] = "<robot name='r'><link name='a'>";
+  bad.data = broken;
+  EXPECT_EQ(self.onRobotDescription(bad), "bad_urdf");
+  EXPECT_NE(self.waitingFor().back().find("/robot_description: "), std::string::npos);
+  const std::string urdf = urdfFor(robotModelFor(files.base), DriveType::kSkidSteer);
+  std_msgs_msg_dds__String_ good{};
+  good.data = const_cast<char*>(urdf.c_str());
+  EXPECT_EQ(self.onRobotDescription(good), "");
+
+  const Pose3 mount(Eigen::Translation3d(0.5, 0.0, 1.0));
+  geometry_msgs_msg_dds__TransformStamped_ t = encodeTransform("base_link", frame.c_str(), mount);
+  tf2_msgs_msg_dds__TFMessage_ tf{};
+  tf.transforms._buffer = &t;
+  tf.transforms._length = tf.transforms._maximum = 1;
+  EXPECT_EQ(self.onTransforms(tf), "");
+  ASSERT_TRUE(self.complete()) << self.waitingFor().size();
+  EXPECT_TRUE(self.robotTCamera().isApprox(mount));
+  EXPECT_EQ(self.description().kinematics.type, DriveType::kSkidSteer);
+  EXPECT_TRUE(self.takeModel());
+  EXPECT_FALSE(self.takeModel());  // built once
+
+  // A new camera_info takes effect; a new /robot_description is counted, not applied.
+  const CameraModel wider(640, 480, 300, 300, 320, 240);
+  EXPECT_EQ(self.onCameraInfo(cameraInfo(wider, d, frame)), "");
+  EXPECT_EQ(self.camera(), wider);
+  EXPECT_EQ(self.onRobotDescription(good), "");
+  const nlohmann::json j = self.summary();
+  EXPECT_EQ(j["camera_info"]["changes"], 1);
+  EXPECT_EQ(j["robot_description"]["ignored"], 1);
+  EXPECT_EQ(j["refused"]["bad_urdf"], 1);
+  // Over the budget: refused unread.
+  std::string huge(kMaxUrdfBytes + 1, 'x');
+  std_msgs_msg_dds__String_ big{};
+  big.data = huge.data();
+  EXPECT_EQ(self.onRobotDescription(big), "urdf_too_large");
+}
+
+TEST(SelfDescription, FilesOnTheCommandLineWinOverTopics) {
+  SelfDescriptionFiles files;
+  files.base = defaultRobotDescription();
+  files.robot = defaultRobotDescription();
+  files.robot->camera = CameraModel(640, 480, 500, 500, 320, 240);  // the YAML's camera
+  files.robot->robot_T_camera = Pose3(Eigen::Translation3d(0.2, 0.0, 1.5));
+  files.robot_gives_camera = true;
+  files.camera = CameraModel(320, 240, 100, 100, 160, 120);  // --camera-info: wins
+  SelfDescription self(files);
+  ASSERT_TRUE(self.complete());  // no topic needed
+  std::vector<double> d;
+  EXPECT_EQ(self.onCameraInfo(cameraInfo(CameraModel(640, 480, 400, 400, 320, 240), d, "c")), "");
+  EXPECT_EQ(self.camera(), *files.camera);
+  EXPECT_TRUE(self.robotTCamera().isApprox(files.robot->robot_T_camera));
 }
 
 TEST(ClockSync, TheLeastDelayedExchangeGivesTheOffset) {
