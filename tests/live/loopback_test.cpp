@@ -25,7 +25,9 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -232,7 +234,13 @@ TEST_F(LiveLink, HostileMessagesAreRefusedAndCountedTheViewGoesOn) {
   ASSERT_TRUE(s.started() && r.started());
   std::this_thread::sleep_for(std::chrono::seconds(8));
   {
-    // A second publisher on the robot's topics, as a broken or hostile node would be.
+    // A second publisher on the robot's topics, as a broken or hostile node
+    // would be, whose own DDS takes samples up to 64 MiB (the station's 17).
+    std::ifstream in(SPIR_LOOPBACK_CONFIG);
+    std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    xml.replace(xml.find("17MiB"), 5, "64MiB");
+    std::ofstream(dir_ / "sender.xml") << xml;
+    ::setenv("CYCLONEDDS_URI", ("file://" + (dir_ / "sender.xml").string()).c_str(), 1);
     Participant p(static_cast<std::uint32_t>(std::stoul(domain())));
     const Topics topics = topicsFor();
     Writer<sensor_msgs_msg_dds__CompressedImage_> images(
@@ -263,6 +271,12 @@ TEST_F(LiveLink, HostileMessagesAreRefusedAndCountedTheViewGoesOn) {
       states.write(encodeOdometry(RobotState{}, wall + 1e6, Kinematics{}));  // far future
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
+    // 20 MiB: beyond the configuration's MaxSampleSize, dropped by DDS itself.
+    const std::vector<std::uint8_t> huge(std::size_t{20} << 20, 0xFF);
+    images.write(encodeImage(wall, huge));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    images.write(encodeImage(wall - 0.5, garbage));  // the next one shows the gap
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
   EXPECT_EQ(r.wait(40.0), 0);
   EXPECT_EQ(s.wait(30.0), 0);
@@ -270,9 +284,11 @@ TEST_F(LiveLink, HostileMessagesAreRefusedAndCountedTheViewGoesOn) {
   ASSERT_TRUE(st.is_object());
   const nlohmann::json& images = st["images"]["rejected_by_reason"];
   const nlohmann::json& states = st["states"]["rejected_by_reason"];
-  EXPECT_GE(images.value("unsupported_format", 0), 4) << images.dump();
+  EXPECT_GE(images.value("unsupported_format_png", 0), 4) << images.dump();
   EXPECT_GE(images.value(toString(RecordInsert::kCorruptData), 0), 4) << images.dump();
   EXPECT_GE(states.value("bad_stamp", 0), 1) << states.dump();
+  // The 20 MiB image DDS dropped for its size is counted too.
+  EXPECT_EQ(st["images"]["dds_dropped"]["oversize"].get<int>(), 1) << st["images"].dump();
   EXPECT_GE(states.value(toString(StateInsert::kNonFinitePose), 0), 1) << states.dump();
   EXPECT_GE(states.value(toString(StateInsert::kFarFuture), 0), 1) << states.dump();
   // The robot's own data went on being shown.
@@ -286,6 +302,271 @@ TEST_F(LiveLink, HostileMessagesAreRefusedAndCountedTheViewGoesOn) {
   // Fresh frames from 16 s to the robot's end (22 s), at the station's own pace.
   const double fps = st["frames"].get<double>() / st["ran_s"].get<double>();
   EXPECT_GT(fresh_late, 0.6 * fps * 5.0);
+}
+
+// --- A stock ROS 2 robot: tests/stock_robot, which runs no spir code -------
+
+std::vector<std::vector<double>> readCsvNumbers(const fs::path& file) {
+  std::vector<std::vector<double>> rows;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::size_t at = 0;
+    while (at <= line.size()) {
+      const std::size_t comma = std::min(line.find(',', at), line.size());
+      row.push_back(std::stod(line.substr(at, comma - at)));
+      at = comma + 1;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// The emulator's truth (wall_s, x, y, yaw) at time t, linearly between samples.
+std::optional<Eigen::Vector3d> truthAt(const std::vector<std::vector<double>>& truth, double t) {
+  const auto it = std::lower_bound(truth.begin(), truth.end(), t,
+                                   [](const std::vector<double>& r, double v) { return r[0] < v; });
+  if (it == truth.begin() || it == truth.end()) return std::nullopt;
+  const std::vector<double>& b = *it;
+  const std::vector<double>& a = *(it - 1);
+  const double u = (t - a[0]) / (b[0] - a[0]);
+  return Eigen::Vector3d(a[1] + u * (b[1] - a[1]), a[2] + u * (b[2] - a[2]),
+                         a[3] + u * (b[3] - a[3]));
+}
+
+std::vector<std::string> stockRobot(const fs::path& out, double duration,
+                                    std::vector<std::string> extra) {
+  std::vector<std::string> argv{SPIR_STOCK_ROBOT,         "--domain", domain(),    "--duration",
+                                std::to_string(duration), "--out",    out.string()};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+std::vector<std::string> stockStation(const fs::path& out, double duration,
+                                      std::vector<std::string> extra) {
+  std::vector<std::string> argv{SPIR_STATION,  "--offscreen",
+                                "--driver",    "pursuit",
+                                "--condition", "C",
+                                "--size",      "320x240",
+                                "--fps",       "15",
+                                "--domain",    domain(),
+                                "--duration",  std::to_string(duration),
+                                "--out",       out.string()};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+class StockRobot : public LiveLink {};
+
+// The emulator behind the paper's link latency (states 0.5 s, images 1.9 s
+// late, one image per 1.4 s), with default-QoS odometry, sensor-data images,
+// its own type information, Twist commands and no probe answers.
+TEST_F(StockRobot, TheStationDrawsARobotThatRunsNoSpirCode) {
+  fs::create_directories(dir_ / "robot");
+  Process s(stockStation(dir_ / "station", 22.0, {}));
+  Process r(stockRobot(dir_ / "robot", 22.0,
+                       {"--state-delay", "0.5", "--image-delay", "1.9", "--image-interval", "1.4",
+                        "--camera-info-change-at", "12"}));
+  ASSERT_TRUE(s.started() && r.started());
+  EXPECT_EQ(r.wait(40.0), 0);
+  EXPECT_EQ(s.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  const nlohmann::json em = readJson(dir_ / "robot" / "emulator.json");
+  ASSERT_TRUE(st.is_object() && em.is_object());
+
+  // It described itself on topics: the URDF (skid steer), camera_info, the mount.
+  const nlohmann::json& robot = st["robot"];
+  EXPECT_TRUE(robot["complete"].get<bool>()) << robot.dump();
+  EXPECT_EQ(robot["robot_description"]["drive"], "skid_steer");
+  EXPECT_EQ(robot["robot_description"]["source"], "topic");
+  EXPECT_EQ(robot["camera_frame"], "camera_optical_frame");
+  EXPECT_NEAR(robot["tf_static"]["robot_T_camera_xyz"][2].get<double>(), 1.2, 1e-9);
+  // The camera_info change took effect (fx 400 -> 300).
+  EXPECT_GE(robot["camera_info"]["changes"].get<int>(), 1);
+  EXPECT_DOUBLE_EQ(robot["camera_info"]["current"]["fx"].get<double>(), 300.0);
+  // No probe answers: synced, and the passive check sees the link's 0.5 s.
+  EXPECT_EQ(st["clock"]["mode"], "synced");
+  EXPECT_EQ(st["clock"]["exchanges"].get<int>(), 0);
+  EXPECT_NEAR(st["clock"]["lowest_state_delay_s"].get<double>(), 0.5, 0.05);
+  EXPECT_EQ(st["clock"]["warning"], "");
+  EXPECT_NEAR(st["states"]["age_at_arrival_s"]["p50"].get<double>(), 0.5, 0.05);
+  EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9, 0.1);
+
+  // The first frame drawn over a background within 3 s of the first image.
+  const std::vector<FramesCsvRecord> frames = readFramesCsv(dir_ / "station" / "frames.csv");
+  const double start_wall = st["start_wall_s"].get<double>();
+  double first_drawn = -1.0;
+  for (const FramesCsvRecord& f : frames) {
+    if (!f.at("record_id").empty() && f.at("record_id") != "0") {
+      first_drawn = start_wall + std::stod(f.at("t"));
+      break;
+    }
+  }
+  ASSERT_GT(first_drawn, 0.0);
+  const double first_image = em["first_image_wall_s"].get<double>();
+  EXPECT_LT(first_drawn - first_image, 3.0);
+  EXPECT_GT(first_drawn, first_image - 0.05);
+
+  // The drawn pose follows the emulator's: condition C draws the newest
+  // received pose, which must be the emulator's pose at that stamp.
+  const std::vector<std::vector<double>> truth = readCsvNumbers(dir_ / "robot" / "truth.csv");
+  double worst = 0.0;
+  int compared = 0;
+  for (const FramesCsvRecord& f : frames) {
+    if (f.at("pose_stamp").empty() || f.at("robot_x").empty()) continue;
+    const std::optional<Eigen::Vector3d> at = truthAt(truth, std::stod(f.at("pose_stamp")));
+    if (!at || f.at("record_id").empty() || f.at("record_id") == "0") continue;
+    const double dx = std::stod(f.at("robot_x")) - at->x();
+    const double dy = std::stod(f.at("robot_y")) - at->y();
+    worst = std::max(worst, std::hypot(dx, dy));
+    ++compared;
+  }
+  EXPECT_GT(compared, 100);
+  EXPECT_LT(worst, 0.01);  // m: frames.csv keeps 0.1 mm, odometry is interpolated at 50 Hz
+  EXPECT_GT(st["frames_with_background"].get<double>(), 0.6 * st["frames"].get<double>());
+
+  // Commands arrived as Twist (no stamp), about one a station frame.
+  const std::vector<std::vector<double>> commands = readCsvNumbers(dir_ / "robot" / "commands.csv");
+  EXPECT_GT(static_cast<double>(commands.size()), 0.7 * st["commands"]["sent"].get<double>());
+  EXPECT_TRUE(std::all_of(commands.begin(), commands.end(),
+                          [](const std::vector<double>& c) { return c[3] == 0.0; }));
+  EXPECT_TRUE(std::any_of(commands.begin(), commands.end(),
+                          [](const std::vector<double>& c) { return c[1] > 0.5; }));
+}
+
+// ros2_control's TwistStamped, a peer that sends no type information (as
+// rmw_cyclonedds), and odometry on a remapped topic.
+TEST_F(StockRobot, TwistStampedARemappedTopicAndAPeerWithoutTypeInformation) {
+  fs::create_directories(dir_ / "robot");
+  Process s(stockStation(
+      dir_ / "station", 12.0,
+      {"--command-type", "twist-stamped", "--topic", "odom:=/wheel/odom", "--clock", "synced"}));
+  Process r(stockRobot(
+      dir_ / "robot", 12.0,
+      {"--command-type", "twist-stamped", "--no-type-info", "--odom-topic", "rt/wheel/odom"}));
+  ASSERT_TRUE(s.started() && r.started());
+  EXPECT_EQ(r.wait(30.0), 0);
+  EXPECT_EQ(s.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  ASSERT_TRUE(st.is_object());
+  EXPECT_TRUE(st["robot"]["complete"].get<bool>()) << st["robot"].dump();
+  EXPECT_EQ(st["clock"]["mode"], "synced");
+  EXPECT_GT(st["states"]["stored"].get<int>(), 8 * 45);
+  EXPECT_EQ(st["states"]["rejected_by_reason"].value("before_clock_sync", 0), 0);
+  EXPECT_GT(st["frames_with_background"].get<double>(), 0.5 * st["frames"].get<double>());
+  const std::vector<std::vector<double>> commands = readCsvNumbers(dir_ / "robot" / "commands.csv");
+  EXPECT_GT(static_cast<double>(commands.size()), 0.7 * st["commands"]["sent"].get<double>());
+  for (const std::vector<double>& c : commands) {
+    EXPECT_NEAR(c[3], c[0], 0.5) << "a TwistStamped's stamp is the station's time, synced";
+  }
+}
+
+// --- QoS: every pairing of ROS 2's profiles with spir's endpoints ---------
+
+struct RosQos {
+  const char* name;
+  bool reliable;
+  bool transient_local;
+};
+
+dds_qos_t* rosQos(const RosQos& p) {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, p.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, p.reliable ? 10 : 5);
+  dds_qset_durability(q,
+                      p.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  return q;
+}
+
+// Waits up to `seconds` for `reader` to take a sample, writing one every 50 ms.
+bool delivered(dds_entity_t writer, dds_entity_t reader, double seconds) {
+  const nav_msgs_msg_dds__Odometry_ m = encodeOdometry(RobotState{}, 1.0, Kinematics{});
+  for (int i = 0; i < static_cast<int>(seconds / 0.05); ++i) {
+    if (writer) dds_write(writer, &m);
+    void* samples[4] = {};
+    dds_sample_info_t infos[4];
+    const dds_return_t n = dds_take(reader, samples, infos, 4, 4);
+    if (n > 0) dds_return_loan(reader, samples, n);
+    for (dds_return_t k = 0; k < n; ++k) {
+      if (infos[k].valid_data) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+class LiveQos : public LiveLink {};
+
+TEST_F(LiveQos, EveryPairingThatMattersMatches) {
+  const std::uint32_t d = static_cast<std::uint32_t>(std::stoul(domain()));
+  Participant ros(d);
+  Participant spir(d);
+  const RosQos kDefault{"default (reliable)", true, false};
+  const RosQos kSensor{"sensor data (best effort)", false, false};
+  int topic = 0;
+  const auto rosTopic = [&](const std::string& name) {
+    return checked(
+        dds_create_topic(ros.id(), &withoutTypeInformation(nav_msgs_msg_dds__Odometry__desc),
+                         name.c_str(), nullptr, nullptr),
+        name);
+  };
+  // A ROS 2 publisher of each kind into the station's readers.
+  for (const RosQos& p : {kDefault, kSensor}) {
+    for (StreamQos stream : {StreamQos::kStates, StreamQos::kImages, StreamQos::kCameraInfo}) {
+      const std::string name = "rt/qos_" + std::to_string(topic++);
+      dds_qos_t* q = rosQos(p);
+      const Entity w(dds_create_writer(ros.id(), rosTopic(name), q, nullptr));
+      dds_delete_qos(q);
+      RawReader r(spir, nav_msgs_msg_dds__Odometry__desc, name, stream);
+      EXPECT_TRUE(delivered(w.id(), r.id(), 5.0)) << p.name << " writer, stream " << name;
+    }
+  }
+  // spir's writers into ROS 2 subscribers of each kind (a default subscriber
+  // to spir_robot's odometry, an rqt image view with sensor data QoS).
+  for (const RosQos& p : {kDefault, kSensor}) {
+    for (StreamQos stream : {StreamQos::kStates, StreamQos::kImages, StreamQos::kCommands}) {
+      const std::string name = "rt/qos_" + std::to_string(topic++);
+      RawWriter w(spir, nav_msgs_msg_dds__Odometry__desc, name, stream);
+      dds_qos_t* q = rosQos(p);
+      const Entity r(dds_create_reader(ros.id(), rosTopic(name), q, nullptr));
+      dds_delete_qos(q);
+      const nav_msgs_msg_dds__Odometry_ m = encodeOdometry(RobotState{}, 1.0, Kinematics{});
+      bool got = false;
+      for (int i = 0; i < 100 && !got; ++i) {
+        w.write(&m);
+        got = delivered(0, r.id(), 0.05);
+      }
+      EXPECT_TRUE(got) << "spir writer, " << p.name << " reader, stream " << name;
+    }
+  }
+  // Latched: /tf_static and /robot_description written before the station
+  // joins reach it (tf2's static broadcaster, robot_state_publisher).
+  {
+    const std::string name = "rt/qos_latched";
+    const RosQos latched{"transient local", true, true};
+    dds_qos_t* q = rosQos(latched);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+    const Entity w(dds_create_writer(ros.id(), rosTopic(name), q, nullptr));
+    dds_delete_qos(q);
+    const nav_msgs_msg_dds__Odometry_ m = encodeOdometry(RobotState{}, 1.0, Kinematics{});
+    dds_write(w.id(), &m);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    RawReader late(spir, nav_msgs_msg_dds__Odometry__desc, name, StreamQos::kLatched);
+    EXPECT_TRUE(delivered(0, late.id(), 5.0)) << "a late joiner gets the latched sample";
+  }
+  // The control: a best-effort writer never serves a reliable reader, so the
+  // pairings above are not matches by default.
+  {
+    const std::string name = "rt/qos_control";
+    dds_qos_t* q = rosQos(kSensor);
+    const Entity w(dds_create_writer(ros.id(), rosTopic(name), q, nullptr));
+    dds_delete_qos(q);
+    RawReader r(spir, nav_msgs_msg_dds__Odometry__desc, name, StreamQos::kCommands);
+    EXPECT_FALSE(delivered(w.id(), r.id(), 1.5));
+  }
 }
 
 }  // namespace
