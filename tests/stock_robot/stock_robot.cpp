@@ -274,65 +274,77 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-}  // namespace
+// The robot: its endpoints, what it holds for the link, what it writes out.
+class Emulator {
+ public:
+  explicit Emulator(const Options& o)
+      : o_(o),
+        node_{o, must(dds_create_participant(o.domain, nullptr, nullptr), "participant")},
+        odom_(node_.writer(nav_msgs_msg_dds__Odometry__desc, o.odom_topic, Profile::kDefault)),
+        image_(node_.writer(sensor_msgs_msg_dds__CompressedImage__desc,
+                            "rt/camera/image_raw/compressed", Profile::kSensorData)),
+        info_(node_.writer(sensor_msgs_msg_dds__CameraInfo__desc, "rt/camera/camera_info",
+                           Profile::kSensorData)),
+        stamped_(o.command_type == "twist-stamped"),
+        cmd_(stamped_ ? node_.reader(geometry_msgs_msg_dds__TwistStamped__desc, "rt/cmd_vel",
+                                     Profile::kDefault)
+                      : node_.reader(geometry_msgs_msg_dds__Twist__desc, "rt/cmd_vel",
+                                     Profile::kDefault)),
+        start_(wallNow()),
+        next_image_(start_ + 0.5),
+        truth_(o.out + "/truth.csv"),
+        commands_(o.out + "/commands.csv") {
+    truth_ << "wall_s,x,y,yaw\n";
+    commands_ << "wall_s,linear_x,angular_z,stamp_s\n";
+  }
+  ~Emulator() { dds_delete(node_.participant); }
 
-int main(int argc, char** argv) {
-  const Options o = parse(argc, argv);
-  Node node{o, must(dds_create_participant(o.domain, nullptr, nullptr), "participant")};
-  const dds_entity_t odom =
-      node.writer(nav_msgs_msg_dds__Odometry__desc, o.odom_topic, Profile::kDefault);
-  const dds_entity_t image = node.writer(sensor_msgs_msg_dds__CompressedImage__desc,
-                                         "rt/camera/image_raw/compressed", Profile::kSensorData);
-  const dds_entity_t info = node.writer(sensor_msgs_msg_dds__CameraInfo__desc,
-                                        "rt/camera/camera_info", Profile::kSensorData);
-  const dds_entity_t tf =
-      node.writer(tf2_msgs_msg_dds__TFMessage__desc, "rt/tf_static", Profile::kLatched);
-  const dds_entity_t urdf =
-      node.writer(std_msgs_msg_dds__String__desc, "rt/robot_description", Profile::kLatched);
-  const bool stamped = o.command_type == "twist-stamped";
-  const dds_entity_t cmd =
-      stamped
-          ? node.reader(geometry_msgs_msg_dds__TwistStamped__desc, "rt/cmd_vel", Profile::kDefault)
-          : node.reader(geometry_msgs_msg_dds__Twist__desc, "rt/cmd_vel", Profile::kDefault);
+  // Latched, once: the camera mount on /tf_static and the URDF.
+  void describe() {
+    // The camera 0.3 m ahead of base_link, 1.2 m up, pitched 0.1 rad down; the
+    // optical frame turned from it as REP 103 says (z forward, x right, y down).
+    const double h = 0.05;  // half the pitch
+    geometry_msgs_msg_dds__TransformStamped_ mounts[2] = {
+        transform("base_link", "camera_link", 0.3, 0.0, 1.2, 0.0, std::sin(h), 0.0, std::cos(h),
+                  start_),
+        transform("camera_link", "camera_optical_frame", 0, 0, 0, -0.5, 0.5, -0.5, 0.5, start_)};
+    tf2_msgs_msg_dds__TFMessage_ tf{};
+    tf.transforms._buffer = mounts;
+    tf.transforms._length = tf.transforms._maximum = 2;
+    write(node_.writer(tf2_msgs_msg_dds__TFMessage__desc, "rt/tf_static", Profile::kLatched), &tf,
+          "tf_static");
+    std::string text = urdfText();
+    std_msgs_msg_dds__String_ description{};
+    description.data = text.data();
+    write(node_.writer(std_msgs_msg_dds__String__desc, "rt/robot_description", Profile::kLatched),
+          &description, "robot_description");
+  }
 
-  const double start = wallNow();
-  // The camera 0.3 m ahead of base_link, 1.2 m up, pitched 0.1 rad down; the
-  // optical frame turned from it as REP 103 says (z forward, x right, y down).
-  const double h = 0.05;  // sin/cos of half the pitch
-  geometry_msgs_msg_dds__TransformStamped_ mounts[2] = {
-      transform("base_link", "camera_link", 0.3, 0.0, 1.2, 0.0, std::sin(h), 0.0, std::cos(h),
-                start),
-      transform("camera_link", "camera_optical_frame", 0, 0, 0, -0.5, 0.5, -0.5, 0.5, start)};
-  tf2_msgs_msg_dds__TFMessage_ tf_message{};
-  tf_message.transforms._buffer = mounts;
-  tf_message.transforms._length = tf_message.transforms._maximum = 2;
-  write(tf, &tf_message, "tf_static");
-  std::string urdf_text = urdfText();
-  std_msgs_msg_dds__String_ description{};
-  description.data = urdf_text.data();
-  write(urdf, &description, "robot_description");
+  void run() {
+    for (double now = wallNow(); now - start_ < o_.duration; now = wallNow()) {
+      odometry(now);
+      images(now);
+      commands(now);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
 
-  std::ofstream truth(o.out + "/truth.csv");
-  std::ofstream commands(o.out + "/commands.csv");
-  truth << "wall_s,x,y,yaw\n";
-  commands << "wall_s,linear_x,angular_z,stamp_s\n";
-  const double v = 0.8, w = 0.1;
-  double next_image = start + 0.5;
-  // Samples held for the link's latency: (due, odometry) and (due, image + its camera_info).
-  struct HeldImage {
-    double due;
-    double stamp;
-    bool changed;
-    std::vector<unsigned char> jpeg;
-  };
-  std::deque<std::pair<double, nav_msgs_msg_dds__Odometry_>> held_states;
-  std::deque<HeldImage> held_images;
-  double first_image = -1.0;
-  long odoms = 0, images = 0, received = 0;
-  double d_coeffs[5] = {0, 0, 0, 0, 0};
-  for (double now = wallNow(); now - start < o.duration; now = wallNow()) {
-    const double t = now - start;
-    const double yaw = w * t;
+  bool finish() {
+    truth_.close();
+    commands_.close();
+    std::ofstream summary(o_.out + "/emulator.json");
+    summary << "{\"first_image_wall_s\": " << std::to_string(first_image_)
+            << ", \"start_wall_s\": " << std::to_string(start_) << ", \"odometry\": " << odoms_
+            << ", \"images\": " << images_ << ", \"commands_received\": " << received_ << "}\n";
+    summary.close();
+    return truth_ && commands_ && summary;
+  }
+
+ private:
+  // A fixed circle, 0.8 m/s at 0.1 rad/s, whatever it is told.
+  void odometry(double now) {
+    const double v = 0.8, w = 0.1;
+    const double yaw = w * (now - start_);
     const double x = v / w * std::sin(yaw), y = v / w * (1.0 - std::cos(yaw));
     nav_msgs_msg_dds__Odometry_ m{};
     m.header.stamp = stampOf(now);
@@ -342,55 +354,65 @@ int main(int argc, char** argv) {
     m.pose.pose.orientation = {0.0, 0.0, std::sin(yaw / 2), std::cos(yaw / 2)};
     m.twist.twist.linear.x = v;
     m.twist.twist.angular.z = w;
-    held_states.emplace_back(now + o.state_delay, m);
-    while (!held_states.empty() && held_states.front().first <= now) {
-      write(odom, &held_states.front().second, "odom");
-      held_states.pop_front();
-      ++odoms;
+    held_states_.emplace_back(now + o_.state_delay, m);
+    while (!held_states_.empty() && held_states_.front().first <= now) {
+      write(odom_, &held_states_.front().second, "odom");
+      held_states_.pop_front();
+      ++odoms_;
     }
     char line[128];
     std::snprintf(line, sizeof line, "%.6f,%.6f,%.6f,%.6f\n", now, x, y, yaw);
-    truth << line;
-    if (now >= next_image) {
-      next_image += o.image_interval;
-      const bool changed = o.camera_info_change_at >= 0.0 && t >= o.camera_info_change_at;
-      held_images.push_back({now + o.image_delay, now, changed, cameraImage(t)});
+    truth_ << line;
+  }
+
+  // A capture every image_interval; each published with its camera_info
+  // (fx 400, or 300 after --camera-info-change-at) once its delay is over.
+  void images(double now) {
+    const double t = now - start_;
+    if (now >= next_image_) {
+      next_image_ += o_.image_interval;
+      const bool changed = o_.camera_info_change_at >= 0.0 && t >= o_.camera_info_change_at;
+      held_images_.push_back({now + o_.image_delay, now, changed ? 300.0 : 400.0, cameraImage(t)});
     }
-    while (!held_images.empty() && held_images.front().due <= now) {
-      const HeldImage& h = held_images.front();
-      const double f = h.changed ? 300.0 : 400.0;
+    while (!held_images_.empty() && held_images_.front().due <= now) {
+      const HeldImage& h = held_images_.front();
+      double d[5] = {0, 0, 0, 0, 0};
       sensor_msgs_msg_dds__CameraInfo_ ci{};
       ci.header.stamp = stampOf(h.stamp);
       ci.header.frame_id = const_cast<char*>("camera_optical_frame");
       ci.width = 640;
       ci.height = 480;
       ci.distortion_model = const_cast<char*>("plumb_bob");
-      ci.d._buffer = d_coeffs;
+      ci.d._buffer = d;
       ci.d._length = ci.d._maximum = 5;
-      const double k[9] = {f, 0, 320, 0, f, 240, 0, 0, 1};
+      const double k[9] = {h.f, 0, 320, 0, h.f, 240, 0, 0, 1};
       std::memcpy(ci.k, k, sizeof k);
       ci.r[0] = ci.r[4] = ci.r[8] = 1.0;
-      const double p[12] = {f, 0, 320, 0, 0, f, 240, 0, 0, 0, 1, 0};
+      const double p[12] = {h.f, 0, 320, 0, 0, h.f, 240, 0, 0, 0, 1, 0};
       std::memcpy(ci.p, p, sizeof p);
-      write(info, &ci, "camera_info");
+      write(info_, &ci, "camera_info");
       sensor_msgs_msg_dds__CompressedImage_ im{};
       im.header = ci.header;
       im.format = const_cast<char*>("rgb8; jpeg compressed bgr8");
       im.data._buffer = const_cast<unsigned char*>(h.jpeg.data());
       im.data._length = im.data._maximum = static_cast<uint32_t>(h.jpeg.size());
-      write(image, &im, "image");
-      if (first_image < 0.0) first_image = now;
-      ++images;
-      held_images.pop_front();
+      write(image_, &im, "image");
+      if (first_image_ < 0.0) first_image_ = now;
+      ++images_;
+      held_images_.pop_front();
     }
+  }
+
+  // Every command that arrived, as it arrived.
+  void commands(double now) {
     void* samples[16] = {};
     dds_sample_info_t infos[16];
-    const dds_return_t n = dds_take(cmd, samples, infos, 16, 16);
+    const dds_return_t n = dds_take(cmd_, samples, infos, 16, 16);
     for (dds_return_t i = 0; i < n; ++i) {
       if (!infos[i].valid_data) continue;
-      ++received;
+      ++received_;
       double lx = 0, az = 0, st = 0;
-      if (stamped) {
+      if (stamped_) {
         const auto* c = static_cast<const geometry_msgs_msg_dds__TwistStamped_*>(samples[i]);
         lx = c->twist.linear.x;
         az = c->twist.angular.z;
@@ -400,23 +422,46 @@ int main(int argc, char** argv) {
         lx = c->linear.x;
         az = c->angular.z;
       }
+      char line[128];
       std::snprintf(line, sizeof line, "%.6f,%.6f,%.6f,%.6f\n", now, lx, az, st);
-      commands << line;
+      commands_ << line;
     }
-    if (n > 0) dds_return_loan(cmd, samples, n);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (n > 0) dds_return_loan(cmd_, samples, n);
   }
-  truth.close();
-  commands.close();
-  std::ofstream summary(o.out + "/emulator.json");
-  summary << "{\"first_image_wall_s\": " << std::to_string(first_image)
-          << ", \"start_wall_s\": " << std::to_string(start) << ", \"odometry\": " << odoms
-          << ", \"images\": " << images << ", \"commands_received\": " << received << "}\n";
-  summary.close();
-  if (!truth || !commands || !summary) {
+
+  struct HeldImage {
+    double due;
+    double stamp;
+    double f;  // the focal length its camera_info gives
+    std::vector<unsigned char> jpeg;
+  };
+
+  const Options& o_;
+  Node node_;
+  dds_entity_t odom_, image_, info_;
+  bool stamped_;
+  dds_entity_t cmd_;
+  double start_;
+  double next_image_;
+  std::ofstream truth_;
+  std::ofstream commands_;
+  // Samples held for the link's latency.
+  std::deque<std::pair<double, nav_msgs_msg_dds__Odometry_>> held_states_;
+  std::deque<HeldImage> held_images_;
+  double first_image_ = -1.0;
+  long odoms_ = 0, images_ = 0, received_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  Emulator robot(o);
+  robot.describe();
+  robot.run();
+  if (!robot.finish()) {
     std::fprintf(stderr, "stock_robot: writing to %s failed\n", o.out.c_str());
     return 2;
   }
-  dds_delete(node.participant);
   return 0;
 }
