@@ -101,31 +101,8 @@ StationNode::StationNode(const StationOptions& options)
   if (!(options.clock_max_delay > 0.0)) {
     throw std::invalid_argument("--clock-max-delay: must be positive");
   }
-  if (options.command_type == "twist") {
-    twist_out_.emplace(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
-                       StreamQos::kCommands);
-  } else if (options.command_type == "twist-stamped") {
-    twist_stamped_out_.emplace(participant_, geometry_msgs_msg_dds__TwistStamped__desc,
-                               topics_.commands, StreamQos::kCommands);
-  } else {
-    throw std::invalid_argument("--command-type: twist or twist-stamped");
-  }
-  if (options.driver == "pursuit") {
-    const Kinematics kinematics = samples::Simulator::robotFor(samples::SimSettings{}).kinematics;
-    inputs_->pursuit.emplace(inputs_->course, kinematics, options.speed, 4.0, 0);
-  } else if (options.driver == "joystick") {
-    inputs_->joysticks = std::make_unique<study::Joysticks>();
-    if (!inputs_->joysticks->open(0)) throw std::runtime_error("--driver joystick: no joystick");
-  } else if (options.driver != "keyboard" && options.driver != "none") {
-    throw std::invalid_argument("--driver: keyboard, joystick, pursuit or none");
-  }
-  if (!options.out.empty()) {
-    std::filesystem::create_directories(options.out);
-    csv_.open(options.out / "frames.csv");
-    if (!csv_) throw std::runtime_error("cannot write " + (options.out / "frames.csv").string());
-    csv_ << framesCsvHeader() << '\n';
-    if (options.stills_every > 0) std::filesystem::create_directories(options.out / "stills");
-  }
+  openInputs();
+  openOutputs();
   {
     std::lock_guard lock(mutex_);
     buildEngineWhenDescribed();  // --robot and --camera-info may say it all
@@ -137,6 +114,39 @@ StationNode::StationNode(const StationOptions& options)
   start_ = toSeconds(StationClock::now());
   start_wall_ = toSeconds(wallClockOffset().toRobot(StationTime(Seconds(start_))));
   receiver_ = std::thread([this] { receive(); });
+}
+
+// The operator's input and the command writer of the type asked for.
+void StationNode::openInputs() {
+  const StationOptions& o = options_;
+  if (o.command_type == "twist") {
+    twist_out_.emplace(participant_, geometry_msgs_msg_dds__Twist__desc, topics_.commands,
+                       StreamQos::kCommands);
+  } else if (o.command_type == "twist-stamped") {
+    twist_stamped_out_.emplace(participant_, geometry_msgs_msg_dds__TwistStamped__desc,
+                               topics_.commands, StreamQos::kCommands);
+  } else {
+    throw std::invalid_argument("--command-type: twist or twist-stamped");
+  }
+  if (o.driver == "pursuit") {
+    const Kinematics kinematics = samples::Simulator::robotFor(samples::SimSettings{}).kinematics;
+    inputs_->pursuit.emplace(inputs_->course, kinematics, o.speed, 4.0, 0);
+  } else if (o.driver == "joystick") {
+    inputs_->joysticks = std::make_unique<study::Joysticks>();
+    if (!inputs_->joysticks->open(0)) throw std::runtime_error("--driver joystick: no joystick");
+  } else if (o.driver != "keyboard" && o.driver != "none") {
+    throw std::invalid_argument("--driver: keyboard, joystick, pursuit or none");
+  }
+}
+
+void StationNode::openOutputs() {
+  const std::filesystem::path& out = options_.out;
+  if (out.empty()) return;
+  std::filesystem::create_directories(out);
+  csv_.open(out / "frames.csv");
+  if (!csv_) throw std::runtime_error("cannot write " + (out / "frames.csv").string());
+  csv_ << framesCsvHeader() << '\n';
+  if (options_.stills_every > 0) std::filesystem::create_directories(out / "stills");
 }
 
 StationNode::~StationNode() {

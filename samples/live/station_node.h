@@ -101,6 +101,8 @@ class StationNode {
     nlohmann::json summary() const;
   };
 
+  void openInputs();
+  void openOutputs();
   void receive();
   void onState(const nav_msgs_msg_dds__Odometry_& m, double now);
   void onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now);
