@@ -74,7 +74,10 @@ void DelayEnvelope::add(double arrival, double stamp_on_station) {
     window_samples_.pop_back();
   }
   window_samples_.emplace_back(arrival, delay);
-  while (window_samples_.front().first < arrival - window_) window_samples_.pop_front();
+  while (window_samples_.front().first < arrival - window_ ||
+         window_samples_.size() > kMaxSamples) {
+    window_samples_.pop_front();
+  }
 }
 
 std::optional<double> DelayEnvelope::lowest() const {

@@ -55,6 +55,8 @@ ClockOffset wallClockOffset();
 class DelayEnvelope {
  public:
   explicit DelayEnvelope(double window = 10.0) : window_(window) {}
+  /// The most samples kept (a flood of ever larger delays keeps them all).
+  static constexpr std::size_t kMaxSamples = 10000;
   /// One arrival at station time `arrival` (s) of a stamp that the offset
   /// places at `stamp_on_station` (s).
   void add(double arrival, double stamp_on_station);

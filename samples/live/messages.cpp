@@ -306,7 +306,8 @@ int TransformTree::add(const tf2_msgs_msg_dds__TFMessage_& message) {
     const Eigen::Quaterniond q(r.w, r.x, r.y, r.z);
     if (parent.empty() || child.empty() || parent == child ||
         !(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ||
-        !(std::abs(q.norm() - 1.0) <= kUnitQuaternionTolerance)) {
+        !(std::abs(q.norm() - 1.0) <= kUnitQuaternionTolerance) ||
+        (parent_.size() >= kMaxFrames && !parent_.count(child))) {
       ++refused;
       continue;
     }

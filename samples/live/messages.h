@@ -153,9 +153,12 @@ sensor_msgs_msg_dds__CameraInfo_ encodeCameraInfo(double stamp, const CameraMode
 /// the chain between two frames. Not thread-safe.
 class TransformTree {
  public:
+  /// At most this many frames are kept: a new frame beyond it is refused.
+  static constexpr std::size_t kMaxFrames = 1000;
   /// Adds every transform; returns how many were refused ("bad_transform":
   /// empty names, a frame its own parent, a non-finite translation, a
-  /// rotation off unit length by more than kUnitQuaternionTolerance).
+  /// rotation off unit length by more than kUnitQuaternionTolerance, a new
+  /// frame beyond kMaxFrames).
   int add(const tf2_msgs_msg_dds__TFMessage_& message);
   /// `from`_T_`to`: the pose of frame `to` in frame `from`, through their
   /// common ancestor; empty while they are not connected (or a cycle).

@@ -249,13 +249,14 @@ void StationNode::storedLocked(Stream& stream, double now, RobotTime stamp,
 }
 
 namespace {
-constexpr double kHeldStates = 10.0;  // s of states kept before the description
+constexpr double kHeldStates = 10.0;          // s of states kept before the description
+constexpr std::size_t kMaxHeldStates = 2000;  // and at most this many (40 s at 50 Hz)
 }  // namespace
 
 void StationNode::hold(double now, const RobotState& state) {
   std::lock_guard lock(mutex_);
   held_states_.push_back({now, state});
-  while (held_states_.front().arrival < now - kHeldStates) {
+  while (held_states_.front().arrival < now - kHeldStates || held_states_.size() > kMaxHeldStates) {
     held_states_.pop_front();
     ++states_.refused[engine_ ? "before_clock_sync" : "before_description"];
   }

@@ -14,6 +14,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <string>
@@ -300,6 +301,22 @@ TEST(LiveMessages, TheStaticTransformChainGivesTheCameraMountInTheOpticalFrame) 
   l.transforms._length = l.transforms._maximum = 1;
   EXPECT_EQ(tree.add(l), 0);
   EXPECT_FALSE(tree.lookup(base, opt));
+  // A flood of new frame names is bounded; known frames still update.
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < TransformTree::kMaxFrames + 10; ++i) {
+    char name[24];
+    std::snprintf(name, sizeof name, "f%zu", i);
+    names.emplace_back(name);
+  }
+  std::vector<geometry_msgs_msg_dds__TransformStamped_> flood;
+  for (const std::string& n : names) flood.push_back(encodeTransform(base, n.c_str(), link));
+  flood.push_back(encodeTransform(opt, base, Pose3::Identity()));
+  tf2_msgs_msg_dds__TFMessage_ f{};
+  f.transforms._buffer = flood.data();
+  f.transforms._length = f.transforms._maximum = static_cast<std::uint32_t>(flood.size());
+  const std::size_t room = TransformTree::kMaxFrames - tree.size();
+  EXPECT_EQ(tree.add(f), static_cast<int>(names.size() - room));  // the update is taken
+  EXPECT_EQ(tree.size(), TransformTree::kMaxFrames);
 }
 
 TEST(LiveMessages, TwistStampedCarriesTheSameCommandWithItsStamp) {
