@@ -28,7 +28,7 @@ std::string SelfDescription::onCameraInfo(const sensor_msgs_msg_dds__CameraInfo_
   if (message.header.frame_id && *message.header.frame_id && camera_frame_.empty()) {
     noteFrames({}, message.header.frame_id);
   }
-  if (files_.camera) return {};  // --camera-info wins
+  if (files_.camera || (files_.robot && files_.robot_gives_camera)) return {};  // files win
   if (camera_ && !(*camera_ == *d.value)) ++camera_changes_;
   camera_ = d.value;
   return {};

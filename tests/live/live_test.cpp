@@ -460,6 +460,19 @@ TEST(SelfDescription, FilesOnTheCommandLineWinOverTopics) {
   EXPECT_EQ(self.onCameraInfo(cameraInfo(CameraModel(640, 480, 400, 400, 320, 240), d, "c")), "");
   EXPECT_EQ(self.camera(), *files.camera);
   EXPECT_TRUE(self.robotTCamera().isApprox(files.robot->robot_T_camera));
+  // Without --camera-info, the YAML's camera wins over the topic's too.
+  files.camera.reset();
+  SelfDescription yaml(files);
+  EXPECT_EQ(yaml.onCameraInfo(cameraInfo(CameraModel(640, 480, 400, 400, 320, 240), d, "c")), "");
+  EXPECT_EQ(yaml.camera(), *files.robot->camera);
+  // A URDF or mesh file gives no camera: the topic's is taken.
+  files.robot_gives_camera = false;
+  files.robot->camera.reset();
+  SelfDescription urdf(files);
+  EXPECT_FALSE(urdf.complete());
+  const CameraModel topic(640, 480, 400, 400, 320, 240);
+  EXPECT_EQ(urdf.onCameraInfo(cameraInfo(topic, d, "c")), "");
+  EXPECT_EQ(urdf.camera(), topic);
 }
 
 TEST(ClockSync, TheLeastDelayedExchangeGivesTheOffset) {
