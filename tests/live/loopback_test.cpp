@@ -150,15 +150,19 @@ TEST_F(LiveLink, ThirtySecondsOfDrivingOverThePapersLink) {
   // offered arrived (but what was still in flight at the end, or came before
   // the clock was known). A camera slower than the link (under a sanitizer,
   // say) sets the pace, and an image is offered once rendered and encoded.
+  // A capture waits for the one before it to be encoded, then for the link's
+  // next slot: at worst one image per (1.4 s + the robot's own render and
+  // encode time), which under TSan beside the study's tests on two cores was
+  // over a second (11 images in 33 s failed a bound of one per 2.8 s).
   const double ran = ro["ran_s"].get<double>();
   const double offered = ro["images"]["offered"].get<double>();
+  const double processing = ro["images"]["capture_to_offer_p50_s"].get<double>();
+  EXPECT_GT(processing, 0.0);
   EXPECT_LE(offered, ran / 1.4 + 1.0);
-  EXPECT_GE(offered, 0.5 * ran / 1.4);
+  EXPECT_GE(offered, 0.5 * ran / (1.4 + processing));
   EXPECT_LE(st["images"]["stored"].get<double>(), offered);
   EXPECT_GE(st["images"]["stored"].get<double>(), offered - 3.0);
   EXPECT_LE(st["images"]["rate_hz"].get<double>(), 1.05 / 1.4);
-  const double processing = ro["images"]["capture_to_offer_p50_s"].get<double>();
-  EXPECT_GT(processing, 0.0);
   EXPECT_NEAR(st["images"]["age_at_arrival_s"]["p50"].get<double>(), 1.9 + processing, 0.08);
   // The round trip found the robot's clock, 1000 s off its wall clock.
   EXPECT_NEAR(st["clock"]["offset_s"].get<double>(), trueOffset(1000.0), 0.05);
