@@ -35,13 +35,19 @@ std::string textFrom(fuzz::Bytes& in, std::size_t most) {
   return s;
 }
 
+std::uint32_t wordFrom(fuzz::Bytes& in) {
+  std::uint32_t w = 0;
+  for (int i = 0; i < 4; ++i) w = (w << 8) | in.byte();
+  return w;
+}
+
 void cameraInfo(fuzz::Bytes& in, SelfDescription& self) {
   sensor_msgs_msg_dds__CameraInfo_ m{};
   std::string model =
       (in.byte() & 1) ? textFrom(in, 24) : std::string(in.byte() & 2 ? "plumb_bob" : "equidistant");
   m.distortion_model = model.data();
-  m.width = static_cast<std::uint32_t>(in.number());
-  m.height = static_cast<std::uint32_t>(in.number());
+  m.width = wordFrom(in);  // any uint32, 0 and 4e9 among them
+  m.height = wordFrom(in);
   for (double& k : m.k) k = (in.byte() & 3) ? in.number() : 0.0;
   m.k[8] = (in.byte() & 1) ? 1.0 : in.number();
   std::vector<double> d(in.byte() % 12);
