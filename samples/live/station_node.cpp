@@ -77,6 +77,7 @@ StationNode::StationNode(const StationOptions& options)
       link_(liveLink(options.link)),
       topics_(topicsFor(options.ros_namespace, options.topics)),
       view_(viewFor(options.condition, options.link)),
+      fallback_kinematics_(samples::Simulator::robotFor(samples::SimSettings{}).kinematics),
       participant_(domainId(options.domain)),
       states_in_(participant_, nav_msgs_msg_dds__Odometry__desc, topics_.states,
                  StreamQos::kStates),
@@ -129,8 +130,7 @@ void StationNode::openInputs() {
     throw std::invalid_argument("--command-type: twist or twist-stamped");
   }
   if (o.driver == "pursuit") {
-    const Kinematics kinematics = samples::Simulator::robotFor(samples::SimSettings{}).kinematics;
-    inputs_->pursuit.emplace(inputs_->course, kinematics, o.speed, 4.0, 0);
+    inputs_->pursuit.emplace(inputs_->course, fallback_kinematics_, o.speed, 4.0, 0);
   } else if (o.driver == "joystick") {
     inputs_->joysticks = std::make_unique<study::Joysticks>();
     if (!inputs_->joysticks->open(0)) throw std::runtime_error("--driver joystick: no joystick");
@@ -370,8 +370,7 @@ DriveInputs StationNode::operatorInputs(const FrameInfo& info, int key) {
 
 void StationNode::sendCommand(double now, const DriveInputs& inputs) {
   Engine* engine = ready_engine_.load();
-  const Kinematics kinematics =
-      engine ? engine->settings().robot.kinematics : samples::Simulator::robotFor({}).kinematics;
+  const Kinematics kinematics = engine ? engine->settings().robot.kinematics : fallback_kinematics_;
   if (twist_out_) {
     twist_out_->write(encodeTwist(inputs, kinematics));
   } else {

@@ -143,6 +143,8 @@ class StationNode {
   LinkSettings link_;
   Topics topics_;
   ViewSettings view_;
+  // The samples' robot's, for commands before the robot is described (set up once).
+  Kinematics fallback_kinematics_;
   double start_ = 0.0;       // station clock at construction
   double start_wall_ = 0.0;  // the same instant on the station's wall clock
 

@@ -18,6 +18,37 @@
 #include <functional>
 #include <iostream>
 
+namespace {
+
+// What the robot is and how it talks: files that override its topics, topic
+// names, the command type and the clock policy.
+void addRobotOptions(CLI::App& app, spir::live::StationOptions& o, std::vector<std::string>& remaps,
+                     std::string& clock) {
+  app.add_option("--robot", o.robot,
+                 "robot description (YAML, URDF or mesh); default: the robot's /robot_description");
+  app.add_option("--camera-info", o.camera_info,
+                 "camera_info YAML; default: the camera's camera_info topic");
+  app.add_option("--package-path", o.package_path,
+                 "folders holding the ROS packages a /robot_description's package:// names");
+  app.add_option("--topic", remaps,
+                 "KEY:=NAME, a stream's ROS topic (odom, image, camera_info, cmd_vel, tf_static, "
+                 "robot_description), e.g. odom:=/wheel/odom");
+  app.add_option("--command-type", o.command_type, "twist or twist-stamped (diff_drive_controller)")
+      ->check(CLI::IsMember({"twist", "twist-stamped"}))
+      ->capture_default_str();
+  app.add_option("--clock", clock,
+                 "synced (NTP/chrony/PTP clocks: stamps as they are, checked), probe (spir's "
+                 "exchange with spir_robot) or auto (probe when the robot answers)")
+      ->check(CLI::IsMember({"auto", "synced", "probe"}))
+      ->capture_default_str();
+  app.add_option("--clock-max-delay", o.clock_max_delay,
+                 "s; states that are never fresher than this are flagged on the HUD")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   spir::live::StationOptions o;
   bool offscreen = false;
@@ -45,29 +76,9 @@ int main(int argc, char** argv) {
   app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
       ->check(CLI::Range(0, 1000000));
   app.add_option("--video", o.video, "video file to write (mp4v)");
-  app.add_option("--robot", o.robot,
-                 "robot description (YAML, URDF or mesh); default: the robot's /robot_description");
-  app.add_option("--camera-info", o.camera_info,
-                 "camera_info YAML; default: the camera's camera_info topic");
-  app.add_option("--package-path", o.package_path,
-                 "folders holding the ROS packages a /robot_description's package:// names");
   std::vector<std::string> remaps;
-  app.add_option("--topic", remaps,
-                 "KEY:=NAME, a stream's ROS topic (odom, image, camera_info, cmd_vel, tf_static, "
-                 "robot_description), e.g. odom:=/wheel/odom");
-  app.add_option("--command-type", o.command_type, "twist or twist-stamped (diff_drive_controller)")
-      ->check(CLI::IsMember({"twist", "twist-stamped"}))
-      ->capture_default_str();
   std::string clock = "auto";
-  app.add_option("--clock", clock,
-                 "synced (NTP/chrony/PTP clocks: stamps as they are, checked), probe (spir's "
-                 "exchange with spir_robot) or auto (probe when the robot answers)")
-      ->check(CLI::IsMember({"auto", "synced", "probe"}))
-      ->capture_default_str();
-  app.add_option("--clock-max-delay", o.clock_max_delay,
-                 "s; states that are never fresher than this are flagged on the HUD")
-      ->check(CLI::Range(0.01, 3600.0))
-      ->capture_default_str();
+  addRobotOptions(app, o, remaps, clock);
   app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
