@@ -47,6 +47,29 @@ void addRobotOptions(CLI::App& app, spir::live::StationOptions& o, std::vector<s
       ->capture_default_str();
 }
 
+// Runs the station to its end and writes its summary; 1 on any error.
+int runStation(spir::live::StationOptions o, const std::vector<std::string>& remaps) {
+  const std::function<bool()> stop = spir::live::stopOnSignals();
+  try {
+    for (const std::string& r : remaps) spir::live::addTopicRemap(r, o.topics);
+    spir::live::StationNode station(o);
+    std::fprintf(stderr, "spir_station: condition %s, driver %s, clock %s, listening on %s, %s\n",
+                 spir::samples::conditionName(o.condition), o.driver.c_str(),
+                 spir::live::toString(o.clock), station.topics().states.c_str(),
+                 station.topics().images.c_str());
+    station.run(stop);
+    const nlohmann::json summary = station.summary();
+    if (!o.out.empty()) spir::samples::writeSummaryJson(o.out / "summary.json", summary);
+    std::fprintf(stderr, "spir_station: %d frames (%d with a background, %d stale)\n",
+                 summary["frames"].get<int>(), summary["frames_with_background"].get<int>(),
+                 summary["stale_frames"].get<int>());
+  } catch (const std::exception& e) {
+    std::cerr << "spir_station: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -94,22 +117,5 @@ int main(int argc, char** argv) {
   o.window = !offscreen;
   if (!o.window && o.driver == "keyboard") o.driver = "none";  // no window, no keys
 
-  const std::function<bool()> stop = spir::live::stopOnSignals();
-  try {
-    for (const std::string& r : remaps) spir::live::addTopicRemap(r, o.topics);
-    spir::live::StationNode station(o);
-    std::fprintf(stderr, "spir_station: condition %s, driver %s, clock %s, listening on %s, %s\n",
-                 spir::samples::conditionName(o.condition), o.driver.c_str(), clock.c_str(),
-                 station.topics().states.c_str(), station.topics().images.c_str());
-    station.run(stop);
-    const nlohmann::json summary = station.summary();
-    if (!o.out.empty()) spir::samples::writeSummaryJson(o.out / "summary.json", summary);
-    std::fprintf(stderr, "spir_station: %d frames (%d with a background, %d stale)\n",
-                 summary["frames"].get<int>(), summary["frames_with_background"].get<int>(),
-                 summary["stale_frames"].get<int>());
-  } catch (const std::exception& e) {
-    std::cerr << "spir_station: " << e.what() << '\n';
-    return 1;
-  }
-  return 0;
+  return runStation(o, remaps);
 }
