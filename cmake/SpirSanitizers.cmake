@@ -14,7 +14,9 @@ function(spir_enable_sanitizers sanitizers)
   if("thread" IN_LIST items AND ("address" IN_LIST items))
     message(FATAL_ERROR "SPIR_SANITIZE: thread cannot be combined with address")
   endif()
-  set(flags -fsanitize=${sanitizers} -fno-omit-frame-pointer -g)
+  # -g1: line tables only, which is all a sanitizer's stack trace reads; full
+  # debug info doubled the compile time of the samples' mains.
+  set(flags -fsanitize=${sanitizers} -fno-omit-frame-pointer -g1)
   if("undefined" IN_LIST items)
     list(APPEND flags -fno-sanitize-recover=undefined)
   endif()
