@@ -71,7 +71,18 @@ spir_add_test_suite(spir_log_tests
   log/link_model_test.cpp
   log/log_player_test.cpp
   log/log_test.cpp
+  log/mcap_log_test.cpp
+  log/mcap_test.cpp
 )
+
+# spir's MCAP read and written by Foxglove's own npm libraries (tests/npm,
+# installed by scripts/install-npm from its lock file), and a recording they
+# write replayed by spir_replay.
+spir_add_test_suite(spir_mcap_npm_tests log/mcap_npm_test.cpp)
+target_link_libraries(spir_mcap_npm_tests PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(spir_mcap_npm_tests PRIVATE
+  SPIR_NPM_DIR="${CMAKE_CURRENT_SOURCE_DIR}/npm" SPIR_REPLAY="$<TARGET_FILE:spir_replay>")
+add_dependencies(spir_mcap_npm_tests spir_replay)
 
 # The samples' own logic (simulator, importer, replay) against
 # ground truth and real data. The replay tests share one simulated drive,

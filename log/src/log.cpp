@@ -1,4 +1,5 @@
 #include "spir/log/log.h"
+#include "spir/log/mcap_log.h"
 
 #include "spir/util/csv.h"
 #include "spir/util/file.h"
@@ -340,6 +341,7 @@ void readCentreLine(const YAML::Node& manifest, const fs::path& manifest_path, L
 }  // namespace
 
 Log readLog(const fs::path& dir) {
+  if (isMcapPath(dir)) return readMcapLog(dir);
   Log log;
   log.dir = dir;
   const fs::path manifest_path = dir / "manifest.yaml";
@@ -362,6 +364,7 @@ RobotState truthAt(const std::vector<RobotState>& states, RobotTime t) {
 }
 
 std::vector<std::uint8_t> readImageBytes(const LogImage& image) {
+  if (image.load) return image.load();
   checkFile(image.file, kMaxLogImageBytes, image.file, 0);
   std::ifstream in(image.file, std::ios::binary);
   if (!in) throw LogError(image.file, 0, "cannot open");

@@ -22,6 +22,8 @@ LogPlayer::LogPlayer(const Log& log, LinkModel link, std::optional<ClockJump> cl
     if (sized) {
       sized_jpegs_.push_back(jpegAtLinkQuality(image));
       image_bytes.push_back(sized_jpegs_.back().size());
+    } else if (image.load) {
+      image_bytes.push_back(image.bytes);
     } else {
       std::error_code ec;
       const std::uintmax_t bytes = std::filesystem::file_size(image.file, ec);

@@ -152,39 +152,33 @@ nav_msgs_msg_dds__Odometry_ encodeOdometry(const RobotState& state, double stamp
   return m;
 }
 
+namespace {
+ros2::Vector3 vector3(const geometry_msgs_msg_dds__Vector3_& v) {
+  return {v.x, v.y, v.z};
+}
+ros2::Vector3 vector3(const geometry_msgs_msg_dds__Point_& v) {
+  return {v.x, v.y, v.z};
+}
+ros2::Quaternion quaternion(const geometry_msgs_msg_dds__Quaternion_& q) {
+  return {q.x, q.y, q.z, q.w};
+}
+ros2::Time time(const builtin_interfaces_msg_dds__Time_& t) {
+  return {t.sec, t.nanosec};
+}
+std::string str(const char* s) {
+  return s ? s : "";
+}
+}  // namespace
+
 Decoded<RobotState> decodeOdometry(const nav_msgs_msg_dds__Odometry_& m,
                                    const Kinematics& kinematics) {
-  const std::optional<double> stamp = fromTime(m.header.stamp);
-  if (!stamp) return {std::nullopt, "bad_stamp"};
-  RobotState s;
-  s.stamp = robotTime(*stamp);
-  const auto& o = m.pose.pose.orientation;
-  // Eigen's matrix formula assumes a unit quaternion: (0, 0, 0, 0) or
-  // (2, 0, 0, 0) would come out as the identity, a robot drawn at yaw 0. A
-  // quaternion off unit length by more than rounding is refused; one within
-  // kUnitQuaternionTolerance is normalised.
-  const Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
-  const double norm = q.norm();
-  if (!(std::abs(norm - 1.0) <= kUnitQuaternionTolerance)) {
-    return {std::nullopt, "non_unit_quaternion"};
-  }
-  s.world_T_robot = Pose3::Identity();
-  s.world_T_robot.linear() = q.normalized().toRotationMatrix();
-  s.world_T_robot.translation() =
-      Eigen::Vector3d(m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z);
-  s.speed = m.twist.twist.linear.x;
-  s.yaw_rate = m.twist.twist.angular.z;
-  s.steering = steeringFromTwist(kinematics, s.speed, s.yaw_rate);
-  return {s, {}};
-}
-
-double steeringFromTwist(const Kinematics& kinematics, double speed, double yaw_rate) {
-  if (!std::isfinite(speed) || !std::isfinite(yaw_rate)) {
-    return std::numeric_limits<double>::quiet_NaN();  // refused by the engine
-  }
-  return kinematics.type == DriveType::kAckermann
-             ? bicycleSteering(kinematics.wheelbase, speed, yaw_rate)
-             : yaw_rate;
+  ros2::Odometry o;
+  o.header.stamp = time(m.header.stamp);
+  o.position = vector3(m.pose.pose.position);
+  o.orientation = quaternion(m.pose.pose.orientation);
+  o.linear = vector3(m.twist.twist.linear);
+  o.angular = vector3(m.twist.twist.angular);
+  return ros2::stateFromOdometry(o, kinematics);
 }
 
 sensor_msgs_msg_dds__CompressedImage_ encodeImage(double stamp,
@@ -235,36 +229,22 @@ std::string imageCompression(const char* format, const std::uint8_t* data, std::
 }
 
 Decoded<CameraModel> decodeCameraInfo(const sensor_msgs_msg_dds__CameraInfo_& m) {
-  const std::string model = m.distortion_model ? m.distortion_model : "";
-  if (m.binning_x > 1 || m.binning_y > 1 ||
-      ((m.roi.width != 0 || m.roi.height != 0) &&
-       (m.roi.x_offset != 0 || m.roi.y_offset != 0 || m.roi.width != m.width ||
-        m.roi.height != m.height))) {
-    return {std::nullopt, "unsupported_binning_or_roi"};
-  }
   if (m.d._length > 64 || (m.d._length > 0 && m.d._buffer == nullptr)) {
     return {std::nullopt, "bad_camera_info"};
   }
-  const std::vector<double> d(m.d._buffer, m.d._buffer + m.d._length);
-  std::array<double, 9> k{};
-  std::copy(std::begin(m.k), std::end(m.k), k.begin());
-  if (m.width == 0 || m.height == 0 || m.width > 1u << 16 || m.height > 1u << 16) {
-    return {std::nullopt, "bad_camera_info"};
-  }
-  Distortion distortion;
-  try {
-    distortion = cameraInfoDistortion(model, d);
-  } catch (const std::invalid_argument& e) {
-    const bool unknown = std::string(e.what()).rfind("unsupported", 0) == 0;
-    return {std::nullopt, unknown ? "unsupported_distortion_model" : "bad_camera_info"};
-  }
-  try {
-    return {
-        cameraFromCameraInfo(static_cast<int>(m.width), static_cast<int>(m.height), k, distortion),
-        {}};
-  } catch (const std::invalid_argument&) {
-    return {std::nullopt, "bad_camera_info"};
-  }
+  ros2::CameraInfo info;
+  info.width = m.width;
+  info.height = m.height;
+  info.distortion_model = str(m.distortion_model);
+  info.d.assign(m.d._buffer, m.d._buffer + m.d._length);
+  std::copy(std::begin(m.k), std::end(m.k), info.k.begin());
+  info.binning_x = m.binning_x;
+  info.binning_y = m.binning_y;
+  info.roi_x_offset = m.roi.x_offset;
+  info.roi_y_offset = m.roi.y_offset;
+  info.roi_width = m.roi.width;
+  info.roi_height = m.roi.height;
+  return ros2::cameraFromInfo(info);
 }
 
 sensor_msgs_msg_dds__CameraInfo_ encodeCameraInfo(double stamp, const CameraModel& camera,
@@ -295,48 +275,18 @@ sensor_msgs_msg_dds__CameraInfo_ encodeCameraInfo(double stamp, const CameraMode
 }
 
 int TransformTree::add(const tf2_msgs_msg_dds__TFMessage_& message) {
-  int refused = 0;
   if (message.transforms._length > 0 && message.transforms._buffer == nullptr) return 1;
+  ros2::TfMessage m;
   for (std::uint32_t i = 0; i < message.transforms._length; ++i) {
     const geometry_msgs_msg_dds__TransformStamped_& t = message.transforms._buffer[i];
-    const std::string parent = t.header.frame_id ? t.header.frame_id : "";
-    const std::string child = t.child_frame_id ? t.child_frame_id : "";
-    const auto& r = t.transform.rotation;
-    const auto& p = t.transform.translation;
-    const Eigen::Quaterniond q(r.w, r.x, r.y, r.z);
-    if (parent.empty() || child.empty() || parent == child ||
-        !(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ||
-        !(std::abs(q.norm() - 1.0) <= kUnitQuaternionTolerance) ||
-        (parent_.size() >= kMaxFrames && !parent_.count(child))) {
-      ++refused;
-      continue;
-    }
-    Pose3 pose = Pose3::Identity();
-    pose.linear() = q.normalized().toRotationMatrix();
-    pose.translation() = Eigen::Vector3d(p.x, p.y, p.z);
-    parent_[child] = {parent, pose};
+    ros2::TransformStamped r;
+    r.header.frame_id = str(t.header.frame_id);
+    r.child_frame_id = str(t.child_frame_id);
+    r.translation = vector3(t.transform.translation);
+    r.rotation = quaternion(t.transform.rotation);
+    m.transforms.push_back(std::move(r));
   }
-  return refused;
-}
-
-std::optional<std::pair<std::string, Pose3>> TransformTree::fromRoot(
-    const std::string& frame) const {
-  Pose3 frame_in_root = Pose3::Identity();
-  std::string at = frame;
-  for (std::size_t steps = 0; steps <= parent_.size(); ++steps) {
-    const auto it = parent_.find(at);
-    if (it == parent_.end()) return std::make_pair(at, frame_in_root);
-    frame_in_root = it->second.parent_T_child * frame_in_root;
-    at = it->second.parent;
-  }
-  return std::nullopt;  // a cycle
-}
-
-std::optional<Pose3> TransformTree::lookup(const std::string& from, const std::string& to) const {
-  const auto a = fromRoot(from);
-  const auto b = fromRoot(to);
-  if (!a || !b || a->first != b->first) return std::nullopt;
-  return a->second.inverse() * b->second;
+  return ros2::TransformTree::add(m);
 }
 
 geometry_msgs_msg_dds__TransformStamped_ encodeTransform(const char* parent, const char* child,

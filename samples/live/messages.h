@@ -31,6 +31,7 @@
 #include <spir/engine/kinematics.h>
 #include <spir/engine/pose_history.h>
 #include <spir/engine/record_store.h>
+#include <spir/log/ros2_robot.h>
 
 #include "builtin_interfaces/msg/dds_/Time_.h"
 #include "geometry_msgs/msg/dds_/TwistStamped_.h"
@@ -90,25 +91,16 @@ builtin_interfaces_msg_dds__Time_ toTime(double seconds);
 /// Empty for nanosec >= 1e9 (not a valid Time).
 std::optional<double> fromTime(const builtin_interfaces_msg_dds__Time_& t);
 
-/// A decoded message, or why the wire form was refused.
-template <class T>
-struct Decoded {
-  std::optional<T> value;
-  std::string refused;  ///< a reason (snake_case) when value is empty
-};
+// The rules on what ROS 2 messages say about the robot live in spir::log
+// (spir/log/ros2_robot.h), once for the live link and for recordings; the
+// functions here put the DDS structs into its terms.
+using ros2::Decoded;
+using ros2::kUnitQuaternionTolerance;
+using ros2::steeringFromTwist;
 
 /// `stamp` is the state's stamp on the wire clock (s).
 nav_msgs_msg_dds__Odometry_ encodeOdometry(const RobotState& state, double stamp,
                                            const Kinematics& kinematics);
-/// How far from 1 a received orientation's norm may lie (it is normalised);
-/// beyond it the state is refused.
-inline constexpr double kUnitQuaternionTolerance = 1e-3;
-
-/// A state's steering from its twist: the bicycle model's angle for an
-/// Ackermann robot (bicycleSteering), the yaw rate itself for skid steer; NaN
-/// when either is not finite (the engine refuses it).
-double steeringFromTwist(const Kinematics& kinematics, double speed, double yaw_rate);
-
 /// The state (stamp on the wire clock); refused: "bad_stamp",
 /// "non_unit_quaternion" (a norm not within kUnitQuaternionTolerance of 1,
 /// or not finite).
@@ -148,31 +140,14 @@ Decoded<CameraModel> decodeCameraInfo(const sensor_msgs_msg_dds__CameraInfo_& me
 sensor_msgs_msg_dds__CameraInfo_ encodeCameraInfo(double stamp, const CameraModel& camera,
                                                   const char* frame_id, std::vector<double>& d);
 
-/// The static transforms as /tf_static delivers them (several publishers
-/// each send their own TFMessage; a frame's newest parent link wins), and
-/// the chain between two frames. Not thread-safe.
-class TransformTree {
+/// The static transforms (ros2::TransformTree), fed the DDS form of
+/// /tf_static's messages.
+class TransformTree : public ros2::TransformTree {
  public:
-  /// At most this many frames are kept: a new frame beyond it is refused.
-  static constexpr std::size_t kMaxFrames = 1000;
-  /// Adds every transform; returns how many were refused ("bad_transform":
-  /// empty names, a frame its own parent, a non-finite translation, a
-  /// rotation off unit length by more than kUnitQuaternionTolerance, a new
-  /// frame beyond kMaxFrames).
+  using ros2::TransformTree::add;
+  /// Adds every transform; returns how many were refused (as the base's add,
+  /// and a message whose sequence has a length but no buffer counts as one).
   int add(const tf2_msgs_msg_dds__TFMessage_& message);
-  /// `from`_T_`to`: the pose of frame `to` in frame `from`, through their
-  /// common ancestor; empty while they are not connected (or a cycle).
-  std::optional<Pose3> lookup(const std::string& from, const std::string& to) const;
-  std::size_t size() const { return parent_.size(); }
-
- private:
-  struct Link {
-    std::string parent;
-    Pose3 parent_T_child;
-  };
-  // root_T_frame and the root's name; empty for a cycle or a chain too long.
-  std::optional<std::pair<std::string, Pose3>> fromRoot(const std::string& frame) const;
-  std::map<std::string, Link> parent_;  // child frame -> its link to the parent
 };
 
 /// One static transform (header.frame_id = `parent`); the message points

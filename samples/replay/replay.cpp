@@ -172,7 +172,9 @@ class Run {
       settings.view.link_label = condition.label;
       settings.clock = player_.link().clock;
       settings.uplink_delay = player_.link().command_delay;
-      engine_ = std::make_unique<Engine>(settings, robotModelFor(robot));
+      // The model the log carries (a recording's URDF), unless --robot names one.
+      const bool log_model = log.model && options.robot.empty();
+      engine_ = std::make_unique<Engine>(settings, log_model ? *log.model : robotModelFor(robot));
     }
   }
 
@@ -507,12 +509,23 @@ json summarise(const ReplayOptions& options, std::vector<std::unique_ptr<Run>>& 
   return summary;
 }
 
+// The log: a directory, or an MCAP session or ROS 2 recording (whose robot,
+// when it has no URDF, is --robot's).
+Log replayLog(const ReplayOptions& options) {
+  if (!isMcapPath(options.log)) return readLog(options.log);
+  McapReadOptions read;
+  read.topics = options.topics;
+  read.package_path = options.package_path;
+  if (!options.robot.empty()) read.robot = loadRobot(options.robot, defaultRobotDescription());
+  return readMcapLog(options.log, read);
+}
+
 }  // namespace
 
 json runReplay(const ReplayOptions& options,
                const std::function<void(const ReplayFrame&)>& on_frame) {
   checkOptions(options);
-  const Log log = readLog(options.log);
+  const Log log = replayLog(options);
   const RobotDescription robot = replayRobot(options, log);
   const std::vector<Condition> conditions =
       options.side_by_side ? std::vector<Condition>(kConditions.begin(), kConditions.end())

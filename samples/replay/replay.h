@@ -26,6 +26,7 @@
 
 #include <spir/log/frames_csv.h>
 #include <spir/log/log.h>
+#include <spir/log/mcap_log.h>
 
 #include <spir/engine/config.h>
 #include <spir/engine/engine.h>
@@ -75,6 +76,10 @@ struct ReplayOptions {
   /// poses and images pushed from then on carry the jump.
   std::optional<LinkScenario> link;
   bool progress = false;  ///< a progress line on stderr
+  /// For an MCAP `log` that is a ROS 2 recording: the topics of its roles
+  /// (spir_replay --topic ROLE=TOPIC) and where package:// URDF meshes are.
+  McapTopics topics;
+  std::vector<std::filesystem::path> package_path;
 };
 
 /// One display frame as frames.csv has it, for the callback.

@@ -19,6 +19,8 @@
 
 #include <spir/log/link_scenario.h>
 
+#include <spir/util/format.h>
+
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 
@@ -48,12 +50,17 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
   }
   if (s["truth_error"].is_null()) return;
   const auto& e = s["truth_error"];
+  if (!e["position_m"].contains("p95")) return;  // no frame had a background
+  // The on-screen error needs the robot on screen in some frame.
+  const auto& px = e["screen_px"];
+  const std::string on_screen =
+      px.contains("p95") ? spir::formatFixed(px["p95"].get<double>(), 1) + " px" : "n/a";
   std::printf(
       "%-14s drawn-minus-true pose (prediction %s): position mean %.3f p95 %.3f max %.3f m"
-      "  heading p95 %.4f rad  on screen p95 %.1f px\n",
+      "  heading p95 %.4f rad  on screen p95 %s\n",
       "", s["prediction"].get<std::string>().c_str(), e["position_m"]["mean"].get<double>(),
       e["position_m"]["p95"].get<double>(), e["position_m"]["max"].get<double>(),
-      e["heading_rad"]["p95"].get<double>(), e["screen_px"]["p95"].get<double>());
+      e["heading_rad"]["p95"].get<double>(), on_screen.c_str());
 }
 
 // The command line's text values, turned into ReplayOptions after parsing.
@@ -61,12 +68,15 @@ struct CommandLine {
   spir::samples::ReplayOptions o;
   std::string log, out, size = "1280x720", selection, zoom, video, robot, prediction, ghost, link;
   std::string condition = "C", preset;
+  std::vector<std::string> topics;
   int threads = 0;
 };
 
 void addOptions(CLI::App& app, CommandLine& c) {
   spir::samples::ReplayOptions& o = c.o;
-  app.add_option("--log", c.log, "log directory (default: simulate one lap into OUT/log)");
+  app.add_option("--log", c.log,
+                 "log: a directory, a spir session .mcap or a ROS 2 recording .mcap (rosbag2) "
+                 "(default: simulate one lap into OUT/log)");
   app.add_option("--out", c.out, "output directory")->required();
   app.add_option("--condition", c.condition,
                  "A (front camera), B (existing SPIR), C (SPIR, zoom and lines) or D (C with "
@@ -109,6 +119,11 @@ void addOptions(CLI::App& app, CommandLine& c) {
   app.add_option("--threads", c.threads, "threads the engine may use, [0, 256] (0: one per core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 256));
+  app.add_option("--topic", c.topics,
+                 "for an MCAP ROS 2 recording: ROLE=TOPIC, ROLE one of odom, image, camera_info, "
+                 "tf_static, robot_description, cmd_vel (default: each chosen by its type)");
+  app.add_option("--package-path", o.package_path,
+                 "folders holding the ROS packages a recording's URDF names (package://)");
 }
 
 // The parsed text into c.o; false (after saying why) for a bad value.
@@ -150,6 +165,14 @@ bool resolveOptions(CommandLine& c) {
     }
   }
   o.robot = c.robot;
+  for (const std::string& topic : c.topics) {
+    try {
+      spir::addMcapTopic(topic, o.topics);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "spir_replay: %s\n", e.what());
+      return false;
+    }
+  }
   o.progress = true;
   return true;
 }

@@ -396,7 +396,8 @@ TEST_F(Replay, LogImagesPassTheEnginesValidation) {
   const fs::path dir = test::scratchPath("spir_replay_test_hostile");
   fs::remove_all(dir);
   fs::copy(log_dir_, dir, fs::copy_options::recursive);
-  const std::vector<std::uint8_t> good = readImageBytes({0, {}, dir / "images" / "000010.jpg", {}});
+  const std::vector<std::uint8_t> good =
+      readImageBytes({0, {}, dir / "images" / "000010.jpg", {}, {}, 0});
   {  // truncated
     std::ofstream out(dir / "images" / "000003.jpg", std::ios::binary | std::ios::trunc);
     out.write(reinterpret_cast<const char*>(good.data()), 3000);

@@ -43,18 +43,22 @@ std::string readBoundedFile(const fs::path& path, std::uintmax_t max_bytes) {
   return text;
 }
 
-void writeFileAtomically(const fs::path& path, const std::string& bytes) {
+fs::path temporaryBeside(const fs::path& path) {
   static std::atomic<unsigned> serial{0};
+  std::string name = ".";
+  name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
+  name.append(".").append(std::to_string(serial++));
+  return path.parent_path() / name;
+}
+
+void writeFileAtomically(const fs::path& path, const std::string& bytes) {
   std::error_code status_error;
   const fs::file_status status = fs::status(path, status_error);
   if (fs::exists(status) && !fs::is_regular_file(status)) {
     // A device or FIFO is not replaced by a file (/dev/full stays a device).
     throw std::runtime_error(path.string() + ": cannot write (not a regular file)");
   }
-  std::string name = ".";
-  name.append(path.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
-  name.append(".").append(std::to_string(serial++));
-  const fs::path temporary = path.parent_path() / name;
+  const fs::path temporary = temporaryBeside(path);
   const auto fail = [&](const std::string& what) {
     std::error_code ignored;
     fs::remove(temporary, ignored);

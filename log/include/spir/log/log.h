@@ -20,6 +20,7 @@
 #include <spir/engine/command.h>
 #include <spir/engine/config.h>
 #include <spir/engine/pose_history.h>
+#include <spir/raster/robot_model.h>
 #include <spir/util/input_error.h>
 
 #include <Eigen/Core>
@@ -27,6 +28,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -61,6 +65,10 @@ struct LogImage {
   RobotTime stamp;
   std::filesystem::path file;  ///< absolute (the log dir joined with the CSV's relative name)
   Pose3 world_T_robot = Pose3::Identity();
+  /// For an image that is not a file of its own (an MCAP session): what
+  /// reads its bytes, and their size. Empty for a directory log's images.
+  std::function<std::vector<std::uint8_t>()> load;
+  std::size_t bytes = 0;
 };
 
 struct Log {
@@ -76,10 +84,17 @@ struct Log {
   /// How long the commands took to reach the robot when the log was made
   /// (manifest `command_delay`, s), when the writer knew it.
   std::optional<Seconds> command_delay;
+  /// The drawn model when the log carries it (a ROS 2 recording's URDF on
+  /// /robot_description); else the model is robotModelFor(robot).
+  std::shared_ptr<const RobotModel> model;
+  /// Messages of a ROS 2 recording that were skipped, by reason.
+  std::map<std::string, std::uint64_t> refused;
 };
 
 /// Reads and validates a log: known version, exact CSV headers, finite
 /// numbers, strictly increasing stamps and ids, every image file present.
+/// A path that names an MCAP file (".mcap") is read by readMcapLog
+/// (spir/log/mcap_log.h) with its default options.
 Log readLog(const std::filesystem::path& dir);
 
 /// The state at `t` among states sorted by stamp, e.g. a log's poses (SE(3)
@@ -87,7 +102,8 @@ Log readLog(const std::filesystem::path& dir);
 /// std::invalid_argument when empty.
 RobotState truthAt(const std::vector<RobotState>& states, RobotTime t);
 
-/// The bytes of one image file (throws LogError when unreadable).
+/// The bytes of one image: its file's, or what its loader reads (throws
+/// LogError when unreadable).
 std::vector<std::uint8_t> readImageBytes(const LogImage& image);
 
 /// Writes a log as it is produced. The constructor creates the directory and

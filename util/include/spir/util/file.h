@@ -40,6 +40,11 @@ std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t ma
 /// a FIFO, a folder) is refused, never replaced.
 void writeFileAtomically(const std::filesystem::path& path, const std::string& bytes);
 
+/// The temporary name writeFileAtomically writes `path` under before its
+/// rename: a hidden file in the same folder, ".NAME.tmp.PID.N", unique within
+/// the process. For writers that stream a file and rename it when done.
+std::filesystem::path temporaryBeside(const std::filesystem::path& path);
+
 /// The file name's extension with its dot, in ASCII lower case (".stl" for
 /// "Robot.STL"); empty when there is none.
 std::string lowerExtension(const std::filesystem::path& path);
