@@ -125,13 +125,14 @@ std::string Reader::Impl::contentAt(std::uint64_t offset, const RecordHead& head
 
 void Reader::Impl::readHeader() {
   const std::uint64_t minimum = kMagic.size() * 2 + detail::kRecordPrefix + detail::kFooterRecord;
+  if (size < kMagic.size() || readAt(0, kMagic.size(), "magic") != kMagic) {
+    failAt(0, "magic", "not an MCAP file (no magic)");
+  }
   if (size < minimum) {
     failAt(0, "file",
            "only " + std::to_string(size) + " bytes: an MCAP file has at least " +
                std::to_string(minimum));
   }
-  if (readAt(0, kMagic.size(), "magic") != kMagic)
-    failAt(0, "magic", "not an MCAP file (no magic)");
   const std::uint64_t at = kMagic.size();
   const RecordHead head = headAt(at, size);
   if (head.opcode != detail::kHeader) fail(at, head.opcode, "the first record is not a header");

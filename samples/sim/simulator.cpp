@@ -1,5 +1,7 @@
 #include "sim/simulator.h"
 
+#include <spir/log/mcap_log.h>
+
 #include "sim/world.h"
 
 #include <spir/engine/engine.h>
@@ -136,6 +138,34 @@ void Simulator::renderThirdPerson(const CameraModel& camera, const Pose3& world_
   }
 }
 
+namespace {
+
+// The drive into either writer (a directory's LogWriter, an MCAP session's
+// McapLogWriter: the same calls).
+template <class Writer>
+std::size_t writeDrive(Writer& log, const std::vector<RobotState>& truth,
+                       const std::vector<OperatorCommand>& commands, std::size_t every,
+                       int jpeg_quality,
+                       const std::function<void(const RobotState&, cv::Mat&)>& render,
+                       const std::function<void(double)>& progress) {
+  for (const OperatorCommand& command : commands) log.addCommand(command);
+  cv::Mat frame;
+  std::size_t images = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    log.addPose(truth[i]);
+    if (i % every != 0) continue;
+    render(truth[i], frame);
+    log.addImage(truth[i].stamp, encodeJpeg(frame, jpeg_quality), truth[i].world_T_robot);
+    ++images;
+    if (progress) progress(static_cast<double>(i + 1) / truth.size());
+  }
+  log.close();
+  if (progress) progress(1.0);
+  return images;
+}
+
+}  // namespace
+
 std::size_t Simulator::writeLog(const std::filesystem::path& dir,
                                 const std::function<void(double)>& progress) {
   char source[160];
@@ -144,25 +174,19 @@ std::size_t Simulator::writeLog(const std::filesystem::path& dir,
                 static_cast<unsigned long long>(settings_.seed), settings_.duration,
                 settings_.speed, settings_.width, settings_.height,
                 settings_.horizontal_fov * 180.0 / M_PI);
-  LogWriter log(dir, robot_, camera_, source, true, settings_.command_delay);
-  log.setCentreLine(course_.centreLine());
-  for (const OperatorCommand& command : commands_) log.addCommand(command);
   const std::size_t every =
       static_cast<std::size_t>(std::lround(settings_.pose_rate / settings_.image_rate));
-  cv::Mat frame;
-  std::size_t images = 0;
-  for (std::size_t i = 0; i < truth_.size(); ++i) {
-    log.addPose(truth_[i]);
-    if (i % every != 0) continue;
-    renderOnboard(truth_[i], frame);
-    log.addImage(truth_[i].stamp, encodeJpeg(frame, settings_.jpeg_quality),
-                 truth_[i].world_T_robot);
-    ++images;
-    if (progress) progress(static_cast<double>(i + 1) / truth_.size());
+  const auto render = [this](const RobotState& state, cv::Mat& frame) {
+    renderOnboard(state, frame);
+  };
+  if (isMcapPath(dir)) {
+    McapLogWriter log(dir, robot_, camera_, source, settings_.command_delay);
+    log.setCentreLine(course_.centreLine());
+    return writeDrive(log, truth_, commands_, every, settings_.jpeg_quality, render, progress);
   }
-  log.close();
-  if (progress) progress(1.0);
-  return images;
+  LogWriter log(dir, robot_, camera_, source, true, settings_.command_delay);
+  log.setCentreLine(course_.centreLine());
+  return writeDrive(log, truth_, commands_, every, settings_.jpeg_quality, render, progress);
 }
 
 }  // namespace spir::samples

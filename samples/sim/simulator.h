@@ -82,7 +82,8 @@ class Simulator {
                          const RobotState& robot, cv::Mat& out, cv::Mat* robot_mask = nullptr);
 
   /// Writes the drive as a log (images at the image rate, poses at the pose
-  /// rate, the centre line). `progress` (optional) gets the fraction done.
+  /// rate, the centre line): a directory, or an MCAP session when `dir` ends
+  /// in ".mcap". `progress` (optional) gets the fraction done.
   /// Returns the number of images written.
   std::size_t writeLog(const std::filesystem::path& dir,
                        const std::function<void(double)>& progress = {});

@@ -35,7 +35,7 @@ struct CommandLine {
 
 void addOptions(CLI::App& app, CommandLine& c) {
   spir::samples::SimSettings& s = c.settings;
-  app.add_option("--out", c.out, "log directory to write");
+  app.add_option("--out", c.out, "the log to write: a directory, or FILE.mcap for an MCAP session");
   app.add_option("--duration", s.duration,
                  "seconds of driving (one lap: 253 s at 1 m/s, 267 s with the typical 5 % slip)")
       ->capture_default_str()
