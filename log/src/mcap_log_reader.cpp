@@ -68,6 +68,7 @@ class McapLogReader {
   Json row(std::string_view data, const std::string& topic) const;
   LogImage imageAt(const mcap::MessageView& m, const mcap::Reader::Location& at,
                    std::string* frame);
+  std::vector<LogImage> indexedImages(const std::vector<mcap::Reader::IndexedMessage>& index) const;
   void readCameraInfo(std::uint16_t channel);
   void readStatic(std::string& urdf);
   void readStreams();
@@ -189,6 +190,34 @@ LogImage McapLogReader::imageAt(const mcap::MessageView& m, const mcap::Reader::
   return image;
 }
 
+// Images known by their locations only: the loader reads the message and
+// takes its JPEG.
+std::vector<LogImage> McapLogReader::indexedImages(
+    const std::vector<mcap::Reader::IndexedMessage>& index) const {
+  std::vector<LogImage> images;
+  const std::shared_ptr<mcap::Reader> reader = reader_;
+  const std::filesystem::path file = file_;
+  for (const mcap::Reader::IndexedMessage& m : index) {
+    LogImage image;
+    image.file = file_;
+    const mcap::Reader::Location at = m.location;
+    image.load = [reader, at, file] {
+      const std::string data = reader->messageData(at);
+      std::size_t offset = 0, size = 0;
+      try {
+        ros2::decodeCompressedImageHeader(data, &offset, &size);
+      } catch (const InputError& e) {
+        throw LogError(file, 0, e.what());
+      }
+      if (size > kMaxLogImageBytes) throw LogError(file, 0, "an image over its size limit");
+      const auto* p = reinterpret_cast<const std::uint8_t*>(data.data()) + offset;
+      return std::vector<std::uint8_t>(p, p + size);
+    };
+    images.push_back(std::move(image));
+  }
+  return images;
+}
+
 void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
   const auto value = [&](const char* key) {
     const auto it = metadata.values.find(key);
@@ -223,6 +252,11 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
   const auto pose_rows = rowChannel(mcap_log::kPoseRows);
   const auto image_rows = rowChannel(mcap_log::kImageRows);
   const auto command_rows = rowChannel(mcap_log::kCommandRows);
+  // The images from their message indexes when the file has them, one per
+  // row (no image chunk is read); else from the messages themselves.
+  std::vector<mcap::Reader::IndexedMessage> indexed;
+  if (image_) indexed = reader_->messageIndex(*image_);
+  const bool by_index = !indexed.empty();
   std::vector<LogImage> jpegs;
   reader_->forEachMessage(
       [&](const mcap::MessageView& m, const mcap::Reader::Location& at) {
@@ -243,6 +277,9 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
           image.id = static_cast<std::uint64_t>(number(j, "id", file_, mcap_log::kImageRows));
           image.stamp = robotTime(number(j, "stamp", file_, mcap_log::kImageRows));
           image.world_T_robot = poseOf(j, file_, mcap_log::kImageRows);
+          const auto bytes = j.find("bytes");
+          if (bytes != j.end() && bytes->is_number_unsigned())
+            image.bytes = bytes->get<std::size_t>();
           log_.images.push_back(image);
         } else if (m.channel_id == command_rows) {
           const Json j = row(m.data, mcap_log::kCommandRows);
@@ -252,19 +289,21 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
         }
       },
       [&](std::uint16_t c) {
-        return c == image_ || c == pose_rows || c == image_rows || c == command_rows;
+        return (c == image_ && !by_index) || c == pose_rows || c == image_rows || c == command_rows;
       });
+  if (by_index) jpegs = indexedImages(indexed);
   if (jpegs.size() != log_.images.size()) {
     fail(std::to_string(log_.images.size()) + " image rows on " + mcap_log::kImageRows + " but " +
          std::to_string(jpegs.size()) + " images on " + topics.image);
   }
   for (std::size_t i = 0; i < jpegs.size(); ++i) {
+    if (by_index) jpegs[i].stamp = log_.images[i].stamp;  // the row says it; the message is unread
     if (!jpegs[i].load ||
         std::abs(toSeconds(jpegs[i].stamp) - toSeconds(log_.images[i].stamp)) > 1e-6) {
       fail("image row " + std::to_string(i) + " does not match the image message beside it");
     }
     log_.images[i].load = std::move(jpegs[i].load);
-    log_.images[i].bytes = jpegs[i].bytes;
+    if (!by_index) log_.images[i].bytes = jpegs[i].bytes;
     log_.images[i].file = file_;
   }
   const std::string centre = attachment("centre_line.csv");

@@ -115,10 +115,15 @@ std::uint64_t McapLogWriter::addImage(RobotTime stamp, const std::vector<std::ui
   image.header = {ros2::Time::fromSeconds(toSeconds(stamp)), mcap_log::kCameraFrame};
   image.format = "jpeg";
   image.data.assign(reinterpret_cast<const char*>(jpeg.data()), jpeg.size());
-  m.out.write(m.rosChannel(defaultMcapTopics().image, ros2::kCompressedImage, false), t, t,
-              ros2::encode(image));
+  // Images in chunks of their own: a reader finds them by their message
+  // indexes and reads the small channels' chunks alone (docs/log-format.md).
+  const std::uint16_t channel =
+      m.rosChannel(defaultMcapTopics().image, ros2::kCompressedImage, false);
+  m.out.giveOwnChunks(channel);
+  m.out.write(channel, t, t, ros2::encode(image));
   Json row = mcap_log::poseJson(world_T_robot);
   row["id"] = id;
+  row["bytes"] = jpeg.size();
   row["stamp"] = toSeconds(stamp);
   m.json(mcap_log::kImageRows, mcap_log::kImageRowSchema, t, row);
   return id;

@@ -567,6 +567,32 @@ void Reader::forEachMessage(const MessageCallback& callback,
   }
 }
 
+std::vector<Reader::IndexedMessage> Reader::messageIndex(std::uint16_t channel_id) const {
+  const Impl& m = *impl_;
+  std::vector<IndexedMessage> out;
+  for (std::size_t i = 0; i < m.chunks.size(); ++i) {
+    const ChunkIndex& c = m.chunks[i];
+    const auto at = c.message_index_offsets.find(channel_id);
+    if (at == c.message_index_offsets.end()) continue;
+    const RecordHead head = m.headAt(at->second, m.data_limit);
+    if (head.opcode != detail::kMessageIndex)
+      m.fail(at->second, head.opcode, "a chunk index points here");
+    const std::string content = m.contentAt(at->second, head);
+    Cursor in(content, m.source, at->second, head.opcode);
+    if (in.u16() != channel_id) in.fail("the message index of another channel");
+    const std::string_view entries = in.bytes32();
+    if (entries.size() % 16 != 0) in.fail("entries whose length is not a multiple of 16 bytes");
+    Cursor e(entries, m.source, at->second, head.opcode);
+    while (e.left() > 0) {
+      const Timestamp t = e.u64();
+      const std::uint64_t offset = e.u64();
+      if (offset >= c.uncompressed_size) in.fail("an offset past its chunk's records");
+      out.push_back({t, Location{i, offset}});
+    }
+  }
+  return out;
+}
+
 std::string Reader::messageData(const Location& where) const {
   const Impl& m = *impl_;
   if (where.chunk == Location::npos) {

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <set>
 #include <stdexcept>
 #include <system_error>
 #include <tuple>
@@ -37,7 +38,8 @@ struct Writer::Impl {
 
   std::vector<Schema> schemas;
   std::vector<Channel> channels;
-  OpenChunk chunk;
+  std::map<std::uint16_t, OpenChunk> chunks;  // by group: 0, or a channel with its own
+  std::set<std::uint16_t> own_chunks;
   std::vector<ChunkIndex> chunk_indexes;
   std::vector<AttachmentIndex> attachment_indexes;
   std::vector<std::tuple<std::uint64_t, std::uint64_t, std::string>> metadata_indexes;
@@ -45,7 +47,7 @@ struct Writer::Impl {
 
   void emit(std::string_view bytes);
   void fail(const std::string& what);
-  void flushChunk();
+  void flushChunk(OpenChunk& chunk);
   void writeSummary();
 };
 
@@ -109,13 +111,17 @@ std::uint16_t Writer::addSchema(std::string name, std::string encoding, std::str
   if (m.schemas.size() >= 0xfffe) throw std::length_error("mcap::Writer: too many schemas");
   Schema schema{static_cast<std::uint16_t>(m.schemas.size() + 1), std::move(name),
                 std::move(encoding), std::move(data)};
-  Bytes& out = m.chunk.records;
+  // Schema and channel records go straight into the data section, ahead of
+  // any chunk that holds a message on them (a channel's own chunk may be
+  // written before the shared one).
+  Bytes out;
   out.open(detail::kSchema);
   out.u16(schema.id);
   out.string(schema.name);
   out.string(schema.encoding);
   out.bytes32(schema.data);
   out.finish();
+  m.emit(out.str());
   m.schemas.push_back(std::move(schema));
   return m.schemas.back().id;
 }
@@ -130,7 +136,7 @@ std::uint16_t Writer::addChannel(std::uint16_t schema_id, std::string topic,
   if (m.channels.size() >= 0xffff) throw std::length_error("mcap::Writer: too many channels");
   Channel channel{static_cast<std::uint16_t>(m.channels.size()), schema_id, std::move(topic),
                   std::move(message_encoding), std::move(metadata)};
-  Bytes& out = m.chunk.records;
+  Bytes out;
   out.open(detail::kChannel);
   out.u16(channel.id);
   out.u16(channel.schema_id);
@@ -138,6 +144,7 @@ std::uint16_t Writer::addChannel(std::uint16_t schema_id, std::string topic,
   out.string(channel.message_encoding);
   out.keyValues(channel.metadata);
   out.finish();
+  m.emit(out.str());
   m.channels.push_back(std::move(channel));
   return m.channels.back().id;
 }
@@ -150,7 +157,7 @@ void Writer::write(std::uint16_t channel_id, Timestamp log_time, Timestamp publi
     throw std::invalid_argument("mcap::Writer: channel " + std::to_string(channel_id) +
                                 " was not added");
   }
-  OpenChunk& c = m.chunk;
+  OpenChunk& c = m.chunks[m.own_chunks.count(channel_id) ? channel_id + 1 : 0];
   c.index[channel_id].emplace_back(log_time, c.records.str().size());
   c.records.open(detail::kMessage);
   c.records.u16(channel_id);
@@ -168,10 +175,10 @@ void Writer::write(std::uint16_t channel_id, Timestamp log_time, Timestamp publi
   s.message_end_time = s.message_count == 0 ? log_time : std::max(s.message_end_time, log_time);
   ++s.message_count;
   ++s.channel_message_counts[channel_id];
-  if (c.records.str().size() >= m.options.chunk_bytes) m.flushChunk();
+  if (c.records.str().size() >= m.options.chunk_bytes) m.flushChunk(c);
 }
 
-void Writer::Impl::flushChunk() {
+void Writer::Impl::flushChunk(OpenChunk& chunk) {
   if (chunk.records.str().empty()) return;
   const std::string& records = chunk.records.str();
   const std::string compressed = detail::compress(options.compression, records, options.zstd_level);
@@ -212,6 +219,15 @@ void Writer::Impl::flushChunk() {
   index.message_index_length = position - indexes_start;
   chunk_indexes.push_back(std::move(index));
   chunk = OpenChunk{};
+}
+
+void Writer::giveOwnChunks(std::uint16_t channel_id) {
+  Impl& m = *impl_;
+  if (channel_id >= m.channels.size()) {
+    throw std::invalid_argument("mcap::Writer: channel " + std::to_string(channel_id) +
+                                " was not added");
+  }
+  m.own_chunks.insert(channel_id);
 }
 
 void Writer::attach(const Attachment& attachment) {
@@ -349,7 +365,7 @@ void Writer::Impl::writeSummary() {
 void Writer::close() {
   Impl& m = *impl_;
   if (m.closed) throw std::logic_error("mcap::Writer: close() called twice");
-  m.flushChunk();
+  for (auto& [group, chunk] : m.chunks) m.flushChunk(chunk);
   Bytes data_end;
   data_end.open(detail::kDataEnd);
   data_end.u32(m.data_crc);

@@ -138,6 +138,36 @@ TEST(Mcap, ChunksWithoutAWantedChannelAreNotRead) {
                McapError);
 }
 
+// A channel with chunks of its own is found from its message indexes alone:
+// its chunks hold nothing else, and the locations read back its messages.
+TEST(Mcap, AChannelWithItsOwnChunksIsFoundByItsMessageIndexes) {
+  const fs::path file = scratch("own_chunks");
+  {
+    WriterOptions options;
+    options.chunk_bytes = 4096;
+    Writer writer(file, options);
+    const auto small = writer.addChannel(0, "/small", "json");
+    const auto big = writer.addChannel(0, "/big", "json");
+    writer.giveOwnChunks(big);
+    for (int i = 0; i < 100; ++i) {
+      writer.write(small, i, i, "{}");
+      if (i % 4 == 0) writer.write(big, i, i, payload(i, 1000));
+    }
+    writer.close();
+  }
+  const Reader reader(file);
+  for (const ChunkIndex& c : reader.chunks()) {
+    EXPECT_EQ(c.message_index_offsets.size(), 1u);  // one channel per chunk
+  }
+  const std::vector<Reader::IndexedMessage> index = reader.messageIndex(1);
+  ASSERT_EQ(index.size(), 25u);
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    EXPECT_EQ(index[k].log_time, 4 * k);
+    EXPECT_EQ(reader.messageData(index[k].location), payload(static_cast<int>(4 * k), 1000));
+  }
+  EXPECT_TRUE(reader.messageIndex(7).empty());
+}
+
 // A file whose footer says "no summary" is read by one scan of the data
 // section, with the same result.
 TEST(Mcap, AFileWithoutASummaryIsScanned) {

@@ -5,10 +5,11 @@
 // compressed (lz4 frames or zstd), with a summary at the end that lets a
 // reader find every chunk, channel and attachment without scanning.
 //
-// Writer: records are appended as they come. Messages are gathered into a
-// chunk of about `chunk_bytes` and written with one message index per channel
-// after it. close() writes the Data End record (with the CRC32 of everything
-// before it), the summary (schemas, channels, statistics, chunk, attachment
+// Writer: records are appended as they come. Schema and channel records go
+// straight into the data section; messages are gathered into a chunk of
+// about `chunk_bytes` (a channel given its own chunks into one of its own)
+// and written with one message index per channel after it. close() writes the Data End record (with
+// the CRC32 of everything before it), the summary (schemas, channels, statistics, chunk, attachment
 // and metadata indexes, one group per opcode), the summary offsets and the
 // footer with the summary's CRC32. The file is written under a temporary
 // name beside the target and renamed by close(), so the target holds a whole
@@ -167,6 +168,11 @@ class Writer {
   /// addChannel returned (std::invalid_argument otherwise).
   void write(std::uint16_t channel_id, Timestamp log_time, Timestamp publish_time,
              std::string_view data, std::uint32_t sequence = 0);
+  /// Puts the messages of `channel_id` in chunks of their own (e.g. images,
+  /// so that a reader can index them from their message indexes while it
+  /// reads the small channels' chunks whole). std::invalid_argument for an
+  /// id addChannel did not return.
+  void giveOwnChunks(std::uint16_t channel_id);
   /// Writes an attachment record (outside any chunk) with its CRC32.
   void attach(const Attachment& attachment);
   /// Writes a metadata record (outside any chunk).
@@ -237,6 +243,15 @@ class Reader {
   /// indexes name none of them are not read at all.
   void forEachMessage(const MessageCallback& callback,
                       const std::function<bool(std::uint16_t channel_id)>& wanted = {}) const;
+  /// The messages of one channel as its message indexes list them, without
+  /// reading a chunk: each one's log time and location, in the order the
+  /// writer wrote them. Empty when the file has no message indexes for it
+  /// (a scanned file; then forEachMessage finds them).
+  struct IndexedMessage {
+    Timestamp log_time = 0;
+    Location location;
+  };
+  std::vector<IndexedMessage> messageIndex(std::uint16_t channel_id) const;
   /// The one message at `where` (as forEachMessage reported it); its bytes.
   /// Decompresses the chunk again, unless it is the one read last (kept).
   std::string messageData(const Location& where) const;
