@@ -28,3 +28,8 @@ target_compile_definitions(spir_raster_bench PRIVATE SPIR_SHARED_DATA_DIR="${SPI
 set(SPIR_BENCH_LIBS spir::engine opencv_imgproc TBB::tbb)
 spir_add_benchmark(spir_frame_bench engine/frame_bench.cpp)
 target_compile_definitions(spir_frame_bench PRIVATE SPIR_SHARED_DATA_DIR="${SPIR_SHARED_DATA_DIR}")
+
+# Session logs: an MCAP session against the directory format (bench/README.md).
+set(SPIR_BENCH_LIBS spir::log)
+spir_add_benchmark(spir_log_bench log/log_bench.cpp)
+set_property(TEST Bench.spir_log_bench.Smoke APPEND PROPERTY ENVIRONMENT SPIR_BENCH_LOG_MB=8)

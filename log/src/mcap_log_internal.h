@@ -46,12 +46,6 @@ inline constexpr const char* kCommandRowSchema = R"json({"type":"object","title"
 inline constexpr const char* kFrameRowSchema = R"json({"type":"object","title":"spir frame row",
 "description":"frames.csv: one display frame, what the engine drew (columns as frames.csv)"})json";
 
-/// Log time of a robot-clock stamp: ns, 0 before the epoch.
-inline std::uint64_t logTime(RobotTime stamp) {
-  const double s = toSeconds(stamp);
-  return s > 0 ? static_cast<std::uint64_t>(std::llround(s * 1e9)) : 0;
-}
-
 inline std::string number(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%.17g", v);
@@ -71,6 +65,18 @@ inline Json fieldValue(const std::string& field) {
   const double v = std::strtod(field.c_str(), &end);
   if (end != field.c_str() && *end == '\0' && std::isfinite(v)) return v;
   return field;
+}
+
+/// A frames.csv row as a JSON object: its set fields by column name.
+Json frameJson(const FramesCsvRow& row);
+
+/// Log time of a time in seconds (a stamp, a display time): ns, 0 before
+/// the epoch.
+inline std::uint64_t logTimeOf(double seconds) {
+  return seconds > 0 ? static_cast<std::uint64_t>(std::llround(seconds * 1e9)) : 0;
+}
+inline std::uint64_t logTime(RobotTime stamp) {
+  return logTimeOf(toSeconds(stamp));
 }
 
 }  // namespace spir::mcap_log

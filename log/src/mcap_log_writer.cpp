@@ -135,11 +135,17 @@ void McapLogWriter::addPose(const RobotState& state) {
   m.writeStatics(t);
   const McapTopics topics = defaultMcapTopics();
   const ros2::Odometry odometry = ros2::odometryFromState(state, m.robot.kinematics);
-  m.out.write(m.rosChannel(topics.odometry, ros2::kOdometry, false), t, t, ros2::encode(odometry));
+  // /odom and /tf in chunks of their own too: reading a spir session reads
+  // its own rows, and these are for the other tools.
+  const std::uint16_t odom = m.rosChannel(topics.odometry, ros2::kOdometry, false);
+  m.out.giveOwnChunks(odom);
+  m.out.write(odom, t, t, ros2::encode(odometry));
   ros2::TfMessage tf;
   tf.transforms.push_back(
       ros2::transformOf("odom", mcap_log::kBaseFrame, state.world_T_robot, odometry.header.stamp));
-  m.out.write(m.rosChannel("/tf", ros2::kTfMessage, false), t, t, ros2::encode(tf));
+  const std::uint16_t tf_channel = m.rosChannel("/tf", ros2::kTfMessage, false);
+  m.out.giveOwnChunks(tf_channel);
+  m.out.write(tf_channel, t, t, ros2::encode(tf));
   Json row = mcap_log::poseJson(state.world_T_robot);
   row["stamp"] = toSeconds(state.stamp);
   row["speed"] = state.speed;
@@ -151,7 +157,7 @@ void McapLogWriter::addPose(const RobotState& state) {
 void McapLogWriter::addCommand(const OperatorCommand& command) {
   Impl& m = *impl_;
   const double seconds = toSeconds(command.stamp);
-  const std::uint64_t t = seconds > 0 ? static_cast<std::uint64_t>(std::llround(seconds * 1e9)) : 0;
+  const std::uint64_t t = mcap_log::logTimeOf(seconds);
   ros2::TwistStamped twist;
   twist.header = {ros2::Time::fromSeconds(seconds), mcap_log::kBaseFrame};
   twist.twist = ros2::twistFor({command.speed, command.steering}, m.robot.kinematics);
@@ -175,7 +181,15 @@ void McapLogWriter::setCentreLine(const std::vector<Eigen::Vector2d>& points) {
 }
 
 void McapLogWriter::addFrame(double t, const FramesCsvRow& row) {
-  Impl& m = *impl_;
+  impl_->json(mcap_log::kFrameRows, mcap_log::kFrameRowSchema, mcap_log::logTimeOf(t),
+              mcap_log::frameJson(row));
+}
+
+void McapLogWriter::close() {
+  impl_->out.close();
+}
+
+Json mcap_log::frameJson(const FramesCsvRow& row) {
   Json object = Json::object();
   const std::string line = row.text();
   std::size_t at = 0;
@@ -186,12 +200,28 @@ void McapLogWriter::addFrame(double t, const FramesCsvRow& row) {
     if (!field.empty()) object[column] = mcap_log::fieldValue(field);
     at = comma == std::string::npos ? line.size() : comma + 1;
   }
-  const std::uint64_t when = t > 0 ? static_cast<std::uint64_t>(std::llround(t * 1e9)) : 0;
-  m.json(mcap_log::kFrameRows, mcap_log::kFrameRowSchema, when, object);
+  return object;
 }
 
-void McapLogWriter::close() {
-  impl_->out.close();
+McapFramesWriter::McapFramesWriter(const std::filesystem::path& file)
+    : out_(file, [] {
+        mcap::WriterOptions o;
+        o.profile = "ros2";
+        o.library = "spir " SPIR_VERSION_STRING;
+        return o;
+      }()) {
+  const std::uint16_t schema =
+      out_.addSchema(mcap_log::kFrameRows.substr(1), "jsonschema", mcap_log::kFrameRowSchema);
+  channel_ = out_.addChannel(schema, mcap_log::kFrameRows, "json");
+}
+
+void McapFramesWriter::add(double t, const FramesCsvRow& row) {
+  const std::uint64_t when = mcap_log::logTimeOf(t);
+  out_.write(channel_, when, when, mcap_log::frameJson(row).dump());
+}
+
+void McapFramesWriter::close() {
+  out_.close();
 }
 
 const std::filesystem::path& McapLogWriter::path() const {

@@ -163,6 +163,7 @@ class Run {
     csv_.open(csv_path_);
     if (!csv_) throw std::runtime_error("cannot write " + csv_path_.string());
     csv_ << framesCsvHeader() << '\n';
+    if (options.frames_mcap) frames_mcap_.emplace(out_dir / "frames.mcap");
 
     if (!condition.front) {
       EngineSettings settings;
@@ -251,12 +252,14 @@ class Run {
     }
     row.set("frame_ms", formatFixed(ms, 3));
     csv_ << row.text() << '\n';
+    if (frames_mcap_) frames_mcap_->add(toSeconds(now), row);
     if (on_frame) on_frame(rf);
   }
 
   json summary(const fs::path& log_dir) {
     csv_.close();
     if (!csv_) throw std::runtime_error("cannot finish " + csv_path_.string());
+    if (frames_mcap_) frames_mcap_->close();
     json s;
     s["condition"] = condition_.name;
     s["link"] = condition_.link;
@@ -397,6 +400,7 @@ class Run {
   fs::path csv_path_;
   fs::path summary_path_;
   std::ofstream csv_;
+  std::optional<McapFramesWriter> frames_mcap_;
   FrameMetrics metrics_;
   TruthErrors truth_;
 };

@@ -80,6 +80,9 @@ struct ReplayOptions {
   /// (spir_replay --topic ROLE=TOPIC) and where package:// URDF meshes are.
   McapTopics topics;
   std::vector<std::filesystem::path> package_path;
+  /// Also write each condition's frames as MCAP (frames.mcap beside
+  /// frames.csv: the /spir/frame channel).
+  bool frames_mcap = false;
 };
 
 /// One display frame as frames.csv has it, for the callback.

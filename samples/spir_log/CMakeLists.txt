@@ -14,9 +14,10 @@ $<TARGET_FILE:spir_sim> --out ${dir}/drive.mcap --duration 4 && \
 $<TARGET_FILE:spir_log_tool> convert ${dir}/drive.mcap ${dir}/drive && \
 $<TARGET_FILE:spir_log_tool> convert ${dir}/drive ${dir}/again.mcap --compression lz4 && \
 $<TARGET_FILE:spir_log_tool> info ${dir}/again.mcap && \
-$<TARGET_FILE:spir_replay> --log ${dir}/again.mcap --out ${dir}/replay --size 160x120 --condition C")
+$<TARGET_FILE:spir_replay> --log ${dir}/again.mcap --out ${dir}/replay --size 160x120 --condition C --frames-mcap && \
+$<TARGET_FILE:spir_log_tool> info ${dir}/replay/frames.mcap")
   set_tests_properties(Sample.Log.ConvertsBothWaysAndReplays PROPERTIES
-    PASS_REGULAR_EXPRESSION "drive.mcap -> .*drive: 201 poses, 41 images.*again.mcap: 201 poses, 41 images.*/spir/pose +spir/pose +201.*C +frames +121 ")
+    PASS_REGULAR_EXPRESSION "drive.mcap -> .*drive: 201 poses, 41 images.*again.mcap: 201 poses, 41 images.*/spir/pose +spir/pose +201.*C +frames +121 .*/spir/frame +spir/frame +121")
   add_test(NAME Sample.Log.ABrokenMcapNamesTheOffset
            COMMAND sh -c "printf 'not an mcap file, just some text' > ${dir}_bad.mcap && \
 $<TARGET_FILE:spir_log_tool> info ${dir}_bad.mcap")

@@ -33,9 +33,32 @@ spir::Log readAny(const CommandLine& c) {
   return spir::readMcapLog(c.in, options);
 }
 
+// The file's channels (for an MCAP), then what it holds as a session.
 void info(const CommandLine& c) {
-  const spir::Log log = readAny(c);
-  std::printf("%s: %s\n", c.in.c_str(), log.source.c_str());
+  if (spir::isMcapPath(c.in)) {
+    const spir::mcap::Reader reader(c.in);
+    std::printf("%s: MCAP, profile '%s', %zu chunks, %s\n", c.in.c_str(), reader.profile().c_str(),
+                reader.chunks().size(),
+                reader.indexed() ? "indexed (summary)" : "scanned (no summary)");
+    for (const auto& [id, channel] : reader.channels()) {
+      const auto count = reader.statistics().channel_message_counts.find(id);
+      const auto schema = reader.schemas().find(channel.schema_id);
+      std::printf("    %-36s %-34s %8llu\n", channel.topic.c_str(),
+                  schema == reader.schemas().end() ? "" : schema->second.name.c_str(),
+                  count == reader.statistics().channel_message_counts.end()
+                      ? 0ull
+                      : static_cast<unsigned long long>(count->second));
+    }
+  }
+  spir::Log log;
+  try {
+    log = readAny(c);
+  } catch (const spir::InputError& e) {
+    if (!spir::isMcapPath(c.in)) throw;
+    std::printf("  not a session: %s\n", e.what());  // a frames file, say
+    return;
+  }
+  std::printf("  session  %s\n", log.source.c_str());
   const auto span = [](auto first, auto last) {
     return spir::toSeconds(last) - spir::toSeconds(first);
   };
@@ -49,20 +72,6 @@ void info(const CommandLine& c) {
   for (const auto& [reason, count] : log.refused) {
     std::printf("  skipped  %llu messages: %s\n", static_cast<unsigned long long>(count),
                 reason.c_str());
-  }
-  if (!spir::isMcapPath(c.in)) return;
-  const spir::mcap::Reader reader(c.in);
-  std::printf("  MCAP     profile '%s', %zu chunks, %s\n", reader.profile().c_str(),
-              reader.chunks().size(),
-              reader.indexed() ? "indexed (summary)" : "scanned (no summary)");
-  for (const auto& [id, channel] : reader.channels()) {
-    const auto count = reader.statistics().channel_message_counts.find(id);
-    const auto schema = reader.schemas().find(channel.schema_id);
-    std::printf("    %-36s %-34s %8llu\n", channel.topic.c_str(),
-                schema == reader.schemas().end() ? "" : schema->second.name.c_str(),
-                count == reader.statistics().channel_message_counts.end()
-                    ? 0ull
-                    : static_cast<unsigned long long>(count->second));
   }
 }
 

@@ -122,6 +122,9 @@ void addOptions(CLI::App& app, CommandLine& c) {
   app.add_option("--topic", c.topics,
                  "for an MCAP ROS 2 recording: ROLE=TOPIC, ROLE one of odom, image, camera_info, "
                  "tf_static, robot_description, cmd_vel (default: each chosen by its type)");
+  app.add_flag(
+      "--frames-mcap", o.frames_mcap,
+      "also write OUT/frames.mcap, the frames as MCAP (/spir/frame), to open with the log");
   app.add_option("--package-path", o.package_path,
                  "folders holding the ROS packages a recording's URDF names (package://)");
 }

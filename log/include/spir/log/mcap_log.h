@@ -112,6 +112,21 @@ class McapLogWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The frames a replay drew, alone: /spir/frame as McapLogWriter::addFrame
+/// writes it, in a file of its own beside frames.csv, to open together with
+/// the session it replayed (Foxglove and Lichtblick merge the two).
+class McapFramesWriter {
+ public:
+  explicit McapFramesWriter(const std::filesystem::path& file);
+  /// One frame's row, logged at `t` (display time, s).
+  void add(double t, const FramesCsvRow& row);
+  void close();
+
+ private:
+  mcap::Writer out_;
+  std::uint16_t channel_ = 0;
+};
+
 /// Writes `log` as an MCAP session (a directory log converted: its robot,
 /// camera, images, poses, commands and centre line).
 void writeMcapLog(const Log& log, const std::filesystem::path& file, McapLogOptions options = {});
