@@ -174,7 +174,8 @@ if(SPIR_BUILD_SAMPLES)
   target_compile_definitions(spir_live_loopback_tests PRIVATE
     SPIR_ROBOT="$<TARGET_FILE:spir_robot>" SPIR_STATION="$<TARGET_FILE:spir_station>"
     SPIR_STOCK_ROBOT="$<TARGET_FILE:stock_robot>"
-    SPIR_LOOPBACK_CONFIG="${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml")
+    SPIR_LOOPBACK_CONFIG="${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml"
+    SPIR_NPM_DIR="${CMAKE_CURRENT_SOURCE_DIR}/npm")
   spir_set_warnings(spir_live_loopback_tests)
   add_dependencies(spir_live_loopback_tests spir_robot spir_station stock_robot)
   gtest_discover_tests(spir_live_loopback_tests DISCOVERY_TIMEOUT 60

@@ -203,25 +203,32 @@ Json mcap_log::frameJson(const FramesCsvRow& row) {
   return object;
 }
 
-McapFramesWriter::McapFramesWriter(const std::filesystem::path& file)
-    : out_(file, [] {
-        mcap::WriterOptions o;
-        o.profile = "ros2";
-        o.library = "spir " SPIR_VERSION_STRING;
-        return o;
-      }()) {
+McapFramesWriter::McapFramesWriter(const std::filesystem::path& file) {
+  mcap::WriterOptions o;
+  o.profile = "ros2";
+  o.library = "spir " SPIR_VERSION_STRING;
+  own_.emplace(file, o);
+  out_ = &*own_;
+  addChannel();
+}
+
+McapFramesWriter::McapFramesWriter(mcap::Writer& into) : out_(&into) {
+  addChannel();
+}
+
+void McapFramesWriter::addChannel() {
   const std::uint16_t schema =
-      out_.addSchema(mcap_log::kFrameRows.substr(1), "jsonschema", mcap_log::kFrameRowSchema);
-  channel_ = out_.addChannel(schema, mcap_log::kFrameRows, "json");
+      out_->addSchema(mcap_log::kFrameRows.substr(1), "jsonschema", mcap_log::kFrameRowSchema);
+  channel_ = out_->addChannel(schema, mcap_log::kFrameRows, "json");
 }
 
 void McapFramesWriter::add(double t, const FramesCsvRow& row) {
   const std::uint64_t when = mcap_log::logTimeOf(t);
-  out_.write(channel_, when, when, mcap_log::frameJson(row).dump());
+  out_->write(channel_, when, when, mcap_log::frameJson(row).dump());
 }
 
 void McapFramesWriter::close() {
-  out_.close();
+  if (own_) own_->close();
 }
 
 const std::filesystem::path& McapLogWriter::path() const {

@@ -9,7 +9,7 @@ spir_idl_library(spir_live_types ${CMAKE_CURRENT_SOURCE_DIR}/idl)
 # under both nodes; the robot node (shaping, the simulated body) and the
 # station node on it.
 add_library(spir_live STATIC messages.cpp clock_sync.cpp dds.cpp wire.cpp shaper.cpp robot_node.cpp
-                             signals.cpp simulated_robot.cpp station_node.cpp robot_urdf.cpp
+                             signals.cpp simulated_robot.cpp station_node.cpp robot_urdf.cpp recorder.cpp
                              self_description.cpp)
 spir_set_warnings(spir_live)
 target_include_directories(spir_live PUBLIC ${PROJECT_SOURCE_DIR}/samples)

@@ -130,6 +130,7 @@ void RawWriter::write(const void* sample) {
 RawReader::RawReader(Participant& participant, const dds_topic_descriptor_t& type,
                      const std::string& topic, StreamQos qos)
     : topic_(topic),
+      type_(&type),
       entity_(checked(dds_create_reader(participant.id(), participant.topic(type, topic),
                                         qosFor(qos, Endpoint::kReader).get(), nullptr),
                       "dds_create_reader " + topic)) {}

@@ -35,11 +35,14 @@
 // children) when destroyed. Thread safety: DDS calls are thread-safe; a
 // Reader's take() is called by one thread at a time.
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -165,9 +168,34 @@ class RawReader {
     if (got > 0) dds_return_loan(entity_.id(), samples, got);
     return got;
   }
+  /// As take(), but each valid sample's CDR as it arrived (its 4-byte
+  /// encapsulation header first) goes to tap(std::string_view) before the
+  /// sample, deserialised from those bytes, goes to f(const void*).
+  template <class F, class Tap>
+  int takeWithBytes(F&& f, Tap&& tap, int max = 32) {
+    ddsi_serdata* serdata[64] = {};
+    dds_sample_info_t infos[64];
+    const int n = std::min(max, 64);
+    const dds_return_t got = dds_takecdr(entity_.id(), serdata, static_cast<uint32_t>(n), infos, 0);
+    if (got < 0) throw DdsError(std::string("dds_takecdr: ") + dds_strretcode(got));
+    std::string bytes;
+    for (dds_return_t i = 0; i < got; ++i) {
+      if (infos[i].valid_data) {
+        bytes.resize(ddsi_serdata_size(serdata[i]));
+        ddsi_serdata_to_ser(serdata[i], 0, bytes.size(), bytes.data());
+        tap(std::string_view(bytes));
+        void* sample = dds_alloc(type_->m_size);
+        if (ddsi_serdata_to_sample(serdata[i], sample, nullptr, nullptr)) f(sample);
+        dds_sample_free(sample, type_, DDS_FREE_ALL);
+      }
+      ddsi_serdata_unref(serdata[i]);
+    }
+    return got;
+  }
 
  private:
   std::string topic_;
+  const dds_topic_descriptor_t* type_;
   Entity entity_;
 };
 
@@ -181,11 +209,18 @@ class Reader {
   ReaderLosses losses() const { return raw_.losses(); }
   template <class F>
   int take(F&& f, int max = 32) {
+    if (tap_) {
+      return raw_.takeWithBytes([&](const void* s) { f(*static_cast<const T*>(s)); }, tap_, max);
+    }
     return raw_.take([&](const void* s) { f(*static_cast<const T*>(s)); }, max);
   }
+  /// From now on each sample's bytes as they arrived go to `tap` first (a
+  /// recorder); an empty function stops that.
+  void setTap(std::function<void(std::string_view)> tap) { tap_ = std::move(tap); }
 
  private:
   RawReader raw_;
+  std::function<void(std::string_view)> tap_;
 };
 
 /// Blocks until one of the attached readers has data, the guard is

@@ -104,6 +104,7 @@ StationNode::StationNode(const StationOptions& options)
   }
   openInputs();
   openOutputs();
+  openRecording();
   {
     std::lock_guard lock(mutex_);
     buildEngineWhenDescribed();  // --robot and --camera-info may say it all
@@ -149,10 +150,31 @@ void StationNode::openOutputs() {
   if (options_.stills_every > 0) std::filesystem::create_directories(out / "stills");
 }
 
+// --record: every reader's bytes go to the recording before they are read.
+void StationNode::openRecording() {
+  if (options_.record.empty()) return;
+  recorder_ = std::make_unique<SessionRecorder>(options_.record);
+  states_in_.setTap(recorder_->tap(rosTopicName(topics_.states), ros2::kOdometry, false, false));
+  images_in_.setTap(
+      recorder_->tap(rosTopicName(topics_.images), ros2::kCompressedImage, false, false));
+  camera_info_in_.setTap(
+      recorder_->tap(rosTopicName(topics_.camera_info), ros2::kCameraInfo, false, false));
+  tf_in_.setTap(recorder_->tap(rosTopicName(topics_.tf_static), ros2::kTfMessage, true, true));
+  description_in_.setTap(
+      recorder_->tap(rosTopicName(topics_.robot_description), ros2::kString, true, true));
+}
+
 StationNode::~StationNode() {
   receiving_ = false;
   waitset_.wake();
   if (receiver_.joinable()) receiver_.join();
+  if (recorder_) {
+    try {
+      recorder_->close();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "spir_station: --record: %s\n", e.what());
+    }
+  }
 }
 
 double StationNode::now() const {
@@ -427,13 +449,14 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
   if (info.has_background)
     shown_age_.push_back(toSeconds(ready_engine_.load()->clockOffset().toRobot(info.t)) -
                          toSeconds(info.record_stamp));
-  if (csv_.is_open()) {
+  if (csv_.is_open() || recorder_) {
     FramesCsvRow row;
     row.set("frame", std::to_string(index));
     row.set("t", formatFixed(toSeconds(info.t) - start_, 4));
     setFrameInfo(row, info);
     row.set("frame_ms", formatFixed(info.render_ms, 3));
-    csv_ << row.text() << '\n';
+    if (csv_.is_open()) csv_ << row.text() << '\n';
+    if (recorder_) recorder_->frame(start_wall_ + toSeconds(info.t) - start_, row);
   }
   if (options_.stills_every > 0 && index % static_cast<std::uint64_t>(options_.stills_every) == 0) {
     char name[32];
@@ -525,6 +548,8 @@ nlohmann::json StationNode::summary() const {
                    {"type", options_.command_type},
                    {"topic", topics_.commands}};
   j["robot"] = self_.summary();
+  if (recorder_)
+    j["recording"] = {{"file", options_.record.string()}, {"messages", recorder_->counts()}};
   j["robot"]["engine_built"] = engine_ != nullptr;
   const std::optional<ClockSample> best = clock_.best();
   const char* mode = clock_mode_ == ClockMode::kProbe    ? "probe"

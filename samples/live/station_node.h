@@ -28,6 +28,7 @@
 #include "live/clock_sync.h"
 #include "live/dds.h"
 #include "live/messages.h"
+#include "live/recorder.h"
 #include "live/self_description.h"
 #include "replay/conditions.h"
 #include "replay/summary.h"
@@ -73,6 +74,9 @@ struct StationOptions {
   ClockPolicy clock = ClockPolicy::kAuto;
   double clock_max_delay = 3.0;  ///< s; a lowest state delay beyond it is flagged
   std::filesystem::path out;
+  /// An MCAP file: what the station received, as it arrived, and the frames
+  /// it drew (live/recorder.h); empty: none.
+  std::filesystem::path record;
   int stills_every = 0;         ///< a PNG every N frames into out/stills
   std::filesystem::path video;  ///< a video file to write
   double probe_interval = 0.2;  ///< s
@@ -103,6 +107,7 @@ class StationNode {
 
   void openInputs();
   void openOutputs();
+  void openRecording();
   void receive();
   void onState(const nav_msgs_msg_dds__Odometry_& m, double now);
   void onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now);
@@ -187,6 +192,7 @@ class StationNode {
   double next_probe_ = 0.0;
   std::uint64_t commands_sent_ = 0;
   std::ofstream csv_;
+  std::unique_ptr<SessionRecorder> recorder_;  // --record; closed once the receiver has stopped
   cv::VideoWriter video_;
   int stale_recoveries_ = 0;
   bool was_stale_ = false;

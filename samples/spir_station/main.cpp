@@ -96,6 +96,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 86400.0));
   app.add_flag("--offscreen", offscreen, "no window (use --out, --stills-every, --video)");
   app.add_option("--out", o.out, "folder for frames.csv, summary.json and stills/");
+  app.add_option("--record", o.record,
+                 "FILE.mcap: record what arrives, byte for byte, and the frames drawn "
+                 "(opens in Foxglove and Lichtblick; replays in spir_replay)");
   app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
       ->check(CLI::Range(0, 1000000));
   app.add_option("--video", o.video, "video file to write (mp4v)");

@@ -12,6 +12,7 @@
 
 #include <spir/log/frames_csv.h>
 #include <spir/log/log.h>
+#include <spir/log/mcap_log.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -571,6 +572,76 @@ TEST_F(LiveQos, EveryPairingThatMattersMatches) {
     RawReader r(spir, nav_msgs_msg_dds__Odometry__desc, name, StreamQos::kCommands);
     EXPECT_FALSE(delivered(w.id(), r.id(), 1.5));
   }
+}
+
+// spir_station --record beside a robot that runs no spir code (the stock
+// emulator): the recording holds what arrived, byte for byte, at its receive
+// time; Foxglove's own reader (tests/npm) reads it with every CRC and decodes
+// every message; and spir reads it back as a ROS 2 recording.
+class StationRecording : public LiveLink {};
+
+TEST_F(StationRecording, WhatArrivedOpensInFoxglovesReaderAndReadsBackAsASession) {
+  fs::create_directories(dir_ / "robot");
+  const fs::path file = dir_ / "session.mcap";
+  Process s(stockStation(dir_ / "station", 10.0, {"--record", file.string()}));
+  Process r(stockRobot(dir_ / "robot", 10.0, {"--image-interval", "0.5"}));
+  ASSERT_TRUE(s.started() && r.started());
+  EXPECT_EQ(r.wait(30.0), 0);
+  EXPECT_EQ(s.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  ASSERT_TRUE(st.is_object());
+  const nlohmann::json& counts = st["recording"]["messages"];
+  const int states = st["states"]["received"].get<int>();
+  const int images = st["images"]["received"].get<int>();
+  ASSERT_GT(states, 100);
+  ASSERT_GT(images, 5);
+  EXPECT_EQ(counts["/odom"].get<int>(), states);
+  EXPECT_EQ(counts["/camera/image_raw/compressed"].get<int>(), images);
+  EXPECT_GE(counts["/tf_static"].get<int>(), 1);
+  EXPECT_GE(counts["/robot_description"].get<int>(), 1);
+  EXPECT_GT(counts["/spir/frame"].get<int>(), 50);
+
+  const fs::path npm = SPIR_NPM_DIR;
+  ASSERT_TRUE(fs::is_directory(npm / "node_modules" / "@mcap" / "core"))
+      << "the npm packages are not installed: run scripts/install-npm";
+  const fs::path decoded = dir_ / "decoded.jsonl";
+  const std::string command =
+      "node " + (npm / "read_mcap.mjs").string() + " " + file.string() + " " + decoded.string();
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream in(decoded);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const nlohmann::json description = nlohmann::json::parse(line);
+  EXPECT_EQ(description["streamed_messages"], description["message_count"]);
+  std::map<std::string, int> seen;
+  std::uint64_t last_odom_time = 0;
+  while (std::getline(in, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    const std::string topic = j["topic"];
+    ++seen[topic];
+    if (topic == "/odom") {
+      EXPECT_EQ(j["message"]["child_frame_id"], "base_link");
+      const std::uint64_t t = std::stoull(j["log_time"].get<std::string>());
+      EXPECT_GE(t, last_odom_time);  // receive times, in order
+      last_odom_time = t;
+    }
+    if (topic == "/camera/image_raw/compressed") {
+      EXPECT_EQ(j["message"]["format"], "rgb8; jpeg compressed bgr8");
+      EXPECT_GT(j["message"]["data"]["bytes"].get<int>(), 1000);
+    }
+  }
+  EXPECT_EQ(seen["/odom"], states);
+  EXPECT_EQ(seen["/camera/image_raw/compressed"], images);
+  // Log times are the station's wall clock: within the run.
+  const double start_wall = st["start_wall_s"].get<double>();
+  EXPECT_NEAR(static_cast<double>(last_odom_time) * 1e-9, start_wall + 10.0, 3.0);
+
+  // spir reads its own recording back as a ROS 2 recording.
+  const Log log = readMcapLog(file);
+  EXPECT_GT(log.poses.size(), static_cast<std::size_t>(states) * 9 / 10);
+  EXPECT_GT(log.images.size(), 3u);
+  EXPECT_NEAR(log.robot.robot_T_camera.translation().z(), 1.2, 1e-9);
+  EXPECT_EQ(log.camera.width(), 640);
 }
 
 }  // namespace

@@ -117,13 +117,19 @@ class McapLogWriter {
 /// the session it replayed (Foxglove and Lichtblick merge the two).
 class McapFramesWriter {
  public:
+  /// A file of its own (closed and renamed into place by close()).
   explicit McapFramesWriter(const std::filesystem::path& file);
-  /// One frame's row, logged at `t` (display time, s).
+  /// /spir/frame in another writer (a recording), which must outlive this.
+  explicit McapFramesWriter(mcap::Writer& into);
+  /// One frame's row, logged at `t` (s since the log time's epoch).
   void add(double t, const FramesCsvRow& row);
+  /// Closes the file of its own; nothing for a borrowed writer.
   void close();
 
  private:
-  mcap::Writer out_;
+  void addChannel();
+  std::optional<mcap::Writer> own_;
+  mcap::Writer* out_ = nullptr;
   std::uint16_t channel_ = 0;
 };
 
