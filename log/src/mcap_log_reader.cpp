@@ -65,6 +65,7 @@ class McapLogReader {
   void readSpirSession(const mcap::Metadata& metadata);
   void readRosRecording();
   std::string attachment(const std::string& name) const;
+  std::uint16_t checkedSchema(const mcap::Channel& channel) const;
   Json row(std::string_view data, const std::string& topic) const;
   LogImage imageAt(const mcap::MessageView& m, const mcap::Reader::Location& at,
                    std::string* frame);
@@ -115,7 +116,7 @@ std::optional<std::uint16_t> McapLogReader::channelFor(
   }
   const std::string& name = wanted.empty() ? fallback : wanted;
   for (const mcap::Channel* c : typed) {
-    if (c->topic == name) return c->id;
+    if (c->topic == name) return checkedSchema(*c);
   }
   const std::string type(*types.begin());
   if (!wanted.empty()) {
@@ -123,11 +124,26 @@ std::optional<std::uint16_t> McapLogReader::channelFor(
          (names.empty() ? "none" : names));
   }
   if (by_name_only) return std::nullopt;  // a common type (String, TFMessage): by name only
-  if (typed.size() == 1) return typed[0]->id;
+  if (typed.size() == 1) return checkedSchema(*typed[0]);
   if (typed.size() > 1) {
     fail("several " + type + " topics (" + names + "): choose one with --topic " + role + "=TOPIC");
   }
   return std::nullopt;
+}
+
+// A channel spir decodes with its own definition of the type: the file's
+// schema must say the same fields.
+std::uint16_t McapLogReader::checkedSchema(const mcap::Channel& channel) const {
+  const mcap::Schema& schema = reader_->schemas().at(channel.schema_id);
+  if (schema.encoding == "ros2msg") {
+    const std::string problem = ros2::schemaMismatch(schema.name, schema.data);
+    if (!problem.empty()) {
+      fail(
+          "the schema of " + channel.topic + " (" + schema.name + ") " +
+          (problem.rfind("does not parse", 0) == 0 ? problem : "differs from ROS 2's: " + problem));
+    }
+  }
+  return channel.id;
 }
 
 std::string McapLogReader::attachment(const std::string& name) const {

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 
 namespace spir::ros2 {
@@ -220,6 +221,60 @@ std::map<std::string, std::string, std::less<>> definitions() {
 }
 
 }  // namespace
+
+namespace {
+
+// The top-level fields of a ros2msg text: (type without its package, name).
+// Throws std::invalid_argument for a line that is not "TYPE NAME [DEFAULT]"
+// or "TYPE NAME=VALUE".
+std::vector<std::pair<std::string, std::string>> topFields(std::string_view text) {
+  std::vector<std::pair<std::string, std::string>> fields;
+  std::size_t at = 0;
+  int number = 0;
+  while (at < text.size()) {
+    std::size_t end = text.find('\n', at);
+    if (end == std::string_view::npos) end = text.size();
+    std::string line(text.substr(at, end - at));
+    at = end + 1;
+    ++number;
+    if (line.rfind("====", 0) == 0) break;  // the first dependency: the top level is done
+    if (const std::size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    std::string type, name;
+    if (!(words >> type)) continue;  // blank or a comment
+    if (!(words >> name)) {
+      throw std::invalid_argument("line " + std::to_string(number) + ": '" + type.substr(0, 40) +
+                                  "' has no field name");
+    }
+    if (line.find('=') != std::string::npos) continue;  // a constant: TYPE NAME=VALUE
+    if (const std::size_t slash = type.rfind('/'); slash != std::string::npos)
+      type = type.substr(slash + 1);
+    fields.emplace_back(type, name);
+  }
+  return fields;
+}
+
+}  // namespace
+
+std::string schemaMismatch(std::string_view type, std::string_view schema_text) {
+  std::vector<std::pair<std::string, std::string>> theirs, ours;
+  try {
+    theirs = topFields(schema_text);
+  } catch (const std::invalid_argument& e) {
+    return std::string("does not parse: ") + e.what();
+  }
+  ours = topFields(definition(type));
+  for (std::size_t i = 0; i < std::max(theirs.size(), ours.size()); ++i) {
+    const auto text = [](const std::vector<std::pair<std::string, std::string>>& f, std::size_t k) {
+      return k < f.size() ? "'" + f[k].first + " " + f[k].second + "'" : std::string("nothing");
+    };
+    if (i >= theirs.size() || i >= ours.size() || theirs[i] != ours[i]) {
+      return "field " + std::to_string(i + 1) + " is " + text(theirs, i) +
+             " where the definition has " + text(ours, i);
+    }
+  }
+  return {};
+}
 
 const std::string& definition(std::string_view type) {
   static const auto all = definitions();

@@ -130,13 +130,15 @@ class RosRecording {
   explicit RosRecording(const std::string& name) : file_(fresh(name + ".mcap")) {}
   bool camera_info = true, tf_static = true, description = true, images = true;
   std::string image_format = "jpeg";
+  std::string odometry_schema = ros2::definition(ros2::kOdometry);
 
   fs::path write() {
     mcap::WriterOptions o;
     o.profile = "ros2";
     mcap::Writer w(file_, o);
     const auto channel = [&](const std::string& topic, std::string_view type) {
-      const auto schema = w.addSchema(std::string(type), "ros2msg", ros2::definition(type));
+      const std::string text = type == ros2::kOdometry ? odometry_schema : ros2::definition(type);
+      const auto schema = w.addSchema(std::string(type), "ros2msg", text);
       return w.addChannel(schema, topic, "cdr",
                           {{"offered_qos_profiles", ros2::offeredQosYaml(true, false, 10)}});
     };
@@ -196,6 +198,31 @@ std::string readError(const fs::path& file, const McapReadOptions& options = {})
   return "(no error)";
 }
 
+// The definitions as rosbag2 stores them, comments, constants and package
+// names and all, match spir's; a different field or a line that does not
+// parse does not.
+TEST(McapLog, ASchemaMustSayTheFieldsSpirDecodes) {
+  EXPECT_EQ(ros2::schemaMismatch(ros2::kCompressedImage,
+                                 "# This message contains a compressed image.\n"
+                                 "std_msgs/Header header # Header timestamp\n\n"
+                                 "string format    # Specifies the format\n"
+                                 "uint8[] data     # Compressed image buffer\n"
+                                 "uint8 LIMIT=3\n" +
+                                     std::string(80, '=') + "\nMSG: std_msgs/Header\nstuff\n"),
+            "");
+  EXPECT_EQ(ros2::schemaMismatch(ros2::kString, "string data\n"), "");
+  EXPECT_EQ(ros2::schemaMismatch(ros2::kString, "int32 data\n"),
+            "field 1 is 'int32 data' where the definition has 'string data'");
+  EXPECT_EQ(ros2::schemaMismatch(ros2::kString, "string\n"),
+            "does not parse: line 1: 'string' has no field name");
+  EXPECT_EQ(ros2::schemaMismatch(ros2::kString, "string data\nstring more\n"),
+            "field 2 is 'string more' where the definition has nothing");
+  for (std::string_view type :
+       {ros2::kOdometry, ros2::kCameraInfo, ros2::kTfMessage, ros2::kTwist, ros2::kTwistStamped}) {
+    EXPECT_EQ(ros2::schemaMismatch(type, ros2::definition(type)), "") << type;
+  }
+}
+
 TEST(McapLog, ARosRecordingIsReadFromItsMessages) {
   RosRecording r("ros_recording");
   const Log log = readMcapLog(r.write());
@@ -237,6 +264,13 @@ TEST(McapLog, ARosRecordingThatLacksAPartSaysWhatIsMissing) {
                 .find("no nav_msgs/msg/Odometry topic '/wheel/odom'"),
             std::string::npos);
   EXPECT_THROW(addMcapTopic("lidar=/scan", wrong_topic.topics), std::invalid_argument);
+  RosRecording other_odometry("other_odometry");
+  other_odometry.odometry_schema = "std_msgs/Header header\nfloat32 x\n";
+  EXPECT_NE(
+      readError(other_odometry.write())
+          .find("the schema of /odom (nav_msgs/msg/Odometry) differs from ROS 2's: field 2 is "
+                "'float32 x' where the definition has 'string child_frame_id'"),
+      std::string::npos);
   RosRecording png("png");
   png.image_format = "png";
   EXPECT_NE(readError(png.write()).find("(refused: unsupported_image_format: 5)"),

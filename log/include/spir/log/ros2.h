@@ -128,6 +128,15 @@ inline constexpr std::string_view kString = "std_msgs/msg/String";
 /// any other name.
 const std::string& definition(std::string_view type);
 
+/// Checks a ros2msg schema text (an MCAP channel's) against the type's own
+/// definition above: its top-level fields, as (type, name) pairs with
+/// comments, constants and defaults left out and a type's package taken
+/// off, must be the definition's. Returns an empty string when they match,
+/// else what differs or does not parse ("line 3: 'float64' has no field
+/// name", "field 4 is 'float64 foo' where the definition has 'string
+/// distortion_model'").
+std::string schemaMismatch(std::string_view type, std::string_view schema_text);
+
 std::string encode(const Odometry& message);
 std::string encode(const CompressedImage& message);
 std::string encode(const CameraInfo& message);
