@@ -63,6 +63,13 @@ class McapLogReader {
                                           std::initializer_list<std::string_view> types,
                                           const char* role, bool by_name_only = false) const;
   void readSpirSession(const mcap::Metadata& metadata);
+  void readSessionMetadata(const mcap::Metadata& metadata);
+  std::vector<LogImage> readSessionRows(bool images_by_index);
+  RobotState poseRow(std::string_view data) const;
+  LogImage imageRow(std::string_view data) const;
+  OperatorCommand commandRow(std::string_view data) const;
+  void attachImages(std::vector<LogImage> jpegs, bool by_index);
+  void readCentreLine();
   void readRosRecording();
   std::string attachment(const std::string& name) const;
   std::uint16_t checkedSchema(const mcap::Channel& channel) const;
@@ -70,9 +77,9 @@ class McapLogReader {
   LogImage imageAt(const mcap::MessageView& m, const mcap::Reader::Location& at,
                    std::string* frame);
   std::vector<LogImage> indexedImages(const std::vector<mcap::Reader::IndexedMessage>& index) const;
-  void readCameraInfo(std::uint16_t channel);
-  void readStatic(std::string& urdf);
-  void readStreams();
+  void onCameraInfo(std::string_view data);
+  void takeCamera();
+  void readRosMessages(std::string& urdf);
   void describeRobot(const std::string& urdf);
   void placeImages();
   void checkOrder() const;
@@ -88,6 +95,9 @@ class McapLogReader {
   std::vector<std::pair<ros2::Twist, double>> command_messages_;  // with their stamps (s)
   std::string base_frame_ = mcap_log::kBaseFrame;
   std::string camera_frame_;
+  std::uint64_t camera_infos_ = 0;  // camera_info messages seen
+  std::optional<CameraModel> camera_from_info_;
+  std::string camera_refused_;
 };
 
 const mcap::Metadata* McapLogReader::spirMetadata() const {
@@ -234,7 +244,8 @@ std::vector<LogImage> McapLogReader::indexedImages(
   return images;
 }
 
-void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
+// The metadata record and the robot.yaml attachment.
+void McapLogReader::readSessionMetadata(const mcap::Metadata& metadata) {
   const auto value = [&](const char* key) {
     const auto it = metadata.values.find(key);
     return it == metadata.values.end() ? std::string() : it->second;
@@ -251,12 +262,42 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
   } catch (const ConfigError& e) {
     fail(std::string("robot.yaml: ") + e.what());
   }
-  const McapTopics topics = defaultMcapTopics();
-  camera_info_ = channelFor(topics.camera_info, "", {ros2::kCameraInfo}, "camera_info");
-  if (!camera_info_) fail("a spir session without " + topics.camera_info);
-  readCameraInfo(*camera_info_);
-  image_ = channelFor(topics.image, "", {ros2::kCompressedImage}, "image");
+}
 
+RobotState McapLogReader::poseRow(std::string_view data) const {
+  const std::string& t = mcap_log::kPoseRows;
+  const Json j = row(data, t);
+  RobotState s;
+  s.stamp = robotTime(number(j, "stamp", file_, t));
+  s.world_T_robot = poseOf(j, file_, t);
+  s.speed = number(j, "speed", file_, t);
+  s.steering = number(j, "steering", file_, t);
+  s.yaw_rate = number(j, "yaw_rate", file_, t);
+  return s;
+}
+
+LogImage McapLogReader::imageRow(std::string_view data) const {
+  const std::string& t = mcap_log::kImageRows;
+  const Json j = row(data, t);
+  LogImage image;
+  image.id = static_cast<std::uint64_t>(number(j, "id", file_, t));
+  image.stamp = robotTime(number(j, "stamp", file_, t));
+  image.world_T_robot = poseOf(j, file_, t);
+  const auto bytes = j.find("bytes");
+  if (bytes != j.end() && bytes->is_number_unsigned()) image.bytes = bytes->get<std::size_t>();
+  return image;
+}
+
+OperatorCommand McapLogReader::commandRow(std::string_view data) const {
+  const std::string& t = mcap_log::kCommandRows;
+  const Json j = row(data, t);
+  return {stationTime(number(j, "stamp", file_, t)), number(j, "speed", file_, t),
+          number(j, "steering", file_, t)};
+}
+
+// The rows, the camera_info and, when the file has no message index for
+// them, the image messages: one pass over the small channels' chunks.
+std::vector<LogImage> McapLogReader::readSessionRows(bool images_by_index) {
   std::map<std::string, std::uint16_t> rows;
   for (const auto& [id, c] : reader_->channels()) {
     if (c.message_encoding == "json") rows[c.topic] = id;
@@ -268,49 +309,28 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
   const auto pose_rows = rowChannel(mcap_log::kPoseRows);
   const auto image_rows = rowChannel(mcap_log::kImageRows);
   const auto command_rows = rowChannel(mcap_log::kCommandRows);
-  // The images from their message indexes when the file has them, one per
-  // row (no image chunk is read); else from the messages themselves.
-  std::vector<mcap::Reader::IndexedMessage> indexed;
-  if (image_) indexed = reader_->messageIndex(*image_);
-  const bool by_index = !indexed.empty();
+  const std::optional<std::uint16_t> image_messages = images_by_index ? std::nullopt : image_;
   std::vector<LogImage> jpegs;
   reader_->forEachMessage(
       [&](const mcap::MessageView& m, const mcap::Reader::Location& at) {
-        if (m.channel_id == image_) {
-          jpegs.push_back(imageAt(m, at, nullptr));
-        } else if (m.channel_id == pose_rows) {
-          const Json j = row(m.data, mcap_log::kPoseRows);
-          RobotState s;
-          s.stamp = robotTime(number(j, "stamp", file_, mcap_log::kPoseRows));
-          s.world_T_robot = poseOf(j, file_, mcap_log::kPoseRows);
-          s.speed = number(j, "speed", file_, mcap_log::kPoseRows);
-          s.steering = number(j, "steering", file_, mcap_log::kPoseRows);
-          s.yaw_rate = number(j, "yaw_rate", file_, mcap_log::kPoseRows);
-          log_.poses.push_back(s);
-        } else if (m.channel_id == image_rows) {
-          const Json j = row(m.data, mcap_log::kImageRows);
-          LogImage image;
-          image.id = static_cast<std::uint64_t>(number(j, "id", file_, mcap_log::kImageRows));
-          image.stamp = robotTime(number(j, "stamp", file_, mcap_log::kImageRows));
-          image.world_T_robot = poseOf(j, file_, mcap_log::kImageRows);
-          const auto bytes = j.find("bytes");
-          if (bytes != j.end() && bytes->is_number_unsigned())
-            image.bytes = bytes->get<std::size_t>();
-          log_.images.push_back(image);
-        } else if (m.channel_id == command_rows) {
-          const Json j = row(m.data, mcap_log::kCommandRows);
-          log_.commands.push_back({stationTime(number(j, "stamp", file_, mcap_log::kCommandRows)),
-                                   number(j, "speed", file_, mcap_log::kCommandRows),
-                                   number(j, "steering", file_, mcap_log::kCommandRows)});
-        }
+        if (m.channel_id == image_messages) jpegs.push_back(imageAt(m, at, nullptr));
+        if (m.channel_id == pose_rows) log_.poses.push_back(poseRow(m.data));
+        if (m.channel_id == image_rows) log_.images.push_back(imageRow(m.data));
+        if (m.channel_id == command_rows) log_.commands.push_back(commandRow(m.data));
+        if (m.channel_id == camera_info_) onCameraInfo(m.data);
       },
       [&](std::uint16_t c) {
-        return (c == image_ && !by_index) || c == pose_rows || c == image_rows || c == command_rows;
+        return c == image_messages || c == pose_rows || c == image_rows || c == command_rows ||
+               c == camera_info_;
       });
-  if (by_index) jpegs = indexedImages(indexed);
+  return jpegs;
+}
+
+// Each image row takes the loader of the image message beside it.
+void McapLogReader::attachImages(std::vector<LogImage> jpegs, bool by_index) {
   if (jpegs.size() != log_.images.size()) {
     fail(std::to_string(log_.images.size()) + " image rows on " + mcap_log::kImageRows + " but " +
-         std::to_string(jpegs.size()) + " images on " + topics.image);
+         std::to_string(jpegs.size()) + " images on " + reader_->channels().at(*image_).topic);
   }
   for (std::size_t i = 0; i < jpegs.size(); ++i) {
     if (by_index) jpegs[i].stamp = log_.images[i].stamp;  // the row says it; the message is unread
@@ -322,8 +342,10 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
     if (!by_index) log_.images[i].bytes = jpegs[i].bytes;
     log_.images[i].file = file_;
   }
-  const std::string centre = attachment("centre_line.csv");
-  std::istringstream lines(centre);
+}
+
+void McapLogReader::readCentreLine() {
+  std::istringstream lines(attachment("centre_line.csv"));
   std::string line;
   std::getline(lines, line);  // the header
   while (std::getline(lines, line)) {
@@ -336,49 +358,52 @@ void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
   }
 }
 
-void McapLogReader::readCameraInfo(std::uint16_t channel) {
-  std::optional<CameraModel> camera;
-  std::string refused;
-  std::uint64_t messages = 0;
-  reader_->forEachMessage(
-      [&](const mcap::MessageView& m, const mcap::Reader::Location&) {
-        ++messages;
-        if (camera) return;
-        const ros2::Decoded<CameraModel> d = ros2::cameraFromInfo(ros2::decodeCameraInfo(m.data));
-        if (d.value)
-          camera = d.value;
-        else
-          refused = d.refused;
-      },
-      [&](std::uint16_t c) { return c == channel; });
-  const std::string& topic = reader_->channels().at(channel).topic;
-  if (messages == 0)
-    fail("camera_info " + topic + " has no messages: the camera's intrinsics are missing");
-  if (!camera) {
-    fail("camera_info " + topic + " gives no camera" +
-         (refused.empty() ? std::string() : " (" + refused + ")"));
+void McapLogReader::readSpirSession(const mcap::Metadata& metadata) {
+  readSessionMetadata(metadata);
+  const McapTopics topics = defaultMcapTopics();
+  camera_info_ = channelFor(topics.camera_info, "", {ros2::kCameraInfo}, "camera_info");
+  if (!camera_info_) fail("a spir session without " + topics.camera_info);
+  image_ = channelFor(topics.image, "", {ros2::kCompressedImage}, "image");
+  // The images from their message indexes when the file has them, one per
+  // row (no image chunk is read); else from the messages themselves.
+  std::vector<mcap::Reader::IndexedMessage> indexed;
+  if (image_) indexed = reader_->messageIndex(*image_);
+  const bool by_index = !indexed.empty();
+  std::vector<LogImage> jpegs = readSessionRows(by_index);
+  takeCamera();
+  attachImages(by_index ? indexedImages(indexed) : std::move(jpegs), by_index);
+  readCentreLine();
+}
+
+void McapLogReader::onCameraInfo(std::string_view data) {
+  ++camera_infos_;
+  if (camera_from_info_) return;  // the first usable one
+  const ros2::Decoded<CameraModel> d = ros2::cameraFromInfo(ros2::decodeCameraInfo(data));
+  if (d.value) {
+    camera_from_info_ = d.value;
+  } else {
+    camera_refused_ = d.refused;
   }
-  log_.camera = *camera;
-  log_.robot.camera = *camera;
 }
 
-void McapLogReader::readStatic(std::string& urdf) {
-  reader_->forEachMessage(
-      [&](const mcap::MessageView& m, const mcap::Reader::Location&) {
-        if (m.channel_id == tf_static_) {
-          const int refused = transforms_.add(ros2::decodeTfMessage(m.data));
-          if (refused > 0) log_.refused["bad_transform"] += static_cast<std::uint64_t>(refused);
-        } else if (m.channel_id == description_ && urdf.empty()) {
-          urdf = ros2::decodeString(m.data).data;
-        }
-      },
-      [&](std::uint16_t c) { return c == tf_static_ || c == description_; });
+void McapLogReader::takeCamera() {
+  const std::string& topic = reader_->channels().at(*camera_info_).topic;
+  if (camera_infos_ == 0) {
+    fail("camera_info " + topic + " has no messages: the camera's intrinsics are missing");
+  }
+  if (!camera_from_info_) {
+    fail("camera_info " + topic + " gives no camera" +
+         (camera_refused_.empty() ? std::string() : " (" + camera_refused_ + ")"));
+  }
+  log_.camera = *camera_from_info_;
+  log_.robot.camera = *camera_from_info_;
 }
 
+// Every message a ROS 2 recording's roles need, in one pass over the file.
 // Odometry and commands are kept as messages until the robot is known (the
 // steering angle needs its kinematics); images are indexed, their bytes left
 // in the file.
-void McapLogReader::readStreams() {
+void McapLogReader::readRosMessages(std::string& urdf) {
   const std::optional<std::uint16_t> twist_stamped =
       commands_ && reader_->schemas().at(reader_->channels().at(*commands_).schema_id).name ==
                        ros2::kTwistStamped
@@ -401,9 +426,20 @@ void McapLogReader::readStreams() {
           command_messages_.emplace_back(t.twist, t.header.stamp.seconds());
         } else if (m.channel_id == commands_) {
           command_messages_.emplace_back(ros2::decodeTwist(m.data), m.log_time * 1e-9);
+        } else if (m.channel_id == camera_info_) {
+          onCameraInfo(m.data);
+        } else if (m.channel_id == tf_static_) {
+          const int refused = transforms_.add(ros2::decodeTfMessage(m.data));
+          if (refused > 0) log_.refused["bad_transform"] += static_cast<std::uint64_t>(refused);
+        } else if (m.channel_id == description_ && urdf.empty()) {
+          urdf = ros2::decodeString(m.data).data;
         }
       },
-      [&](std::uint16_t c) { return c == odometry_ || c == image_ || c == commands_; });
+      [&](std::uint16_t c) {
+        return c == odometry_ || c == image_ || c == commands_ || c == camera_info_ ||
+               c == tf_static_ || c == description_;
+      });
+  if (camera_info_) takeCamera();
   if (log_.images.empty() && log_.refused.empty()) {
     fail("no images on " + reader_->channels().at(*image_).topic);
   }
@@ -515,10 +551,8 @@ void McapLogReader::readRosRecording() {
   description_ = channelFor(o.robot_description, d.robot_description, {ros2::kString},
                             "robot_description", true);
   commands_ = channelFor(o.commands, d.commands, {ros2::kTwist, ros2::kTwistStamped}, "cmd_vel");
-  if (camera_info_) readCameraInfo(*camera_info_);
   std::string urdf;
-  readStatic(urdf);
-  readStreams();
+  readRosMessages(urdf);
   describeRobot(urdf);
   placeImages();
   log_.source = "ROS 2 recording (" + reader_->library() + ")";

@@ -66,6 +66,9 @@ struct Reader::Impl {
   void readSummary(std::uint64_t summary_start, std::uint64_t footer_offset, std::uint32_t crc);
   void summaryRecord(std::uint8_t opcode, std::string_view content, std::uint64_t offset);
   void scan();
+  void scanRecord(std::uint8_t opcode, std::string_view content, std::uint64_t at, bool top_level);
+  void scanChunk(std::uint64_t at, const RecordHead& head);
+  void scanAttachment(std::uint64_t at, const RecordHead& head);
   void addSchema(Cursor& in, std::uint64_t offset);
   void addChannel(Cursor& in, std::uint64_t offset);
   std::shared_ptr<const std::string> chunkRecords(std::size_t chunk) const;
@@ -227,76 +230,82 @@ void Reader::Impl::readSummary(std::uint64_t start, std::uint64_t footer_offset,
   for (std::size_t i = 0; i < chunks.size(); ++i) items.push_back({true, i, 0});
 }
 
+namespace {
+
+Statistics readStatistics(Cursor& in) {
+  Statistics s;
+  s.message_count = in.u64();
+  s.schema_count = in.u16();
+  s.channel_count = in.u32();
+  s.attachment_count = in.u32();
+  s.metadata_count = in.u32();
+  s.chunk_count = in.u32();
+  s.message_start_time = in.u64();
+  s.message_end_time = in.u64();
+  s.channel_message_counts = in.channelCounts();
+  return s;
+}
+
+ChunkIndex readChunkIndex(Cursor& in) {
+  ChunkIndex c;
+  c.message_start_time = in.u64();
+  c.message_end_time = in.u64();
+  c.chunk_start_offset = in.u64();
+  c.chunk_length = in.u64();
+  c.message_index_offsets = in.channelCounts();
+  c.message_index_length = in.u64();
+  c.compression = in.string();
+  c.compressed_size = in.u64();
+  c.uncompressed_size = in.u64();
+  return c;
+}
+
+AttachmentIndex readAttachmentIndex(Cursor& in) {
+  AttachmentIndex a;
+  a.offset = in.u64();
+  a.length = in.u64();
+  a.log_time = in.u64();
+  a.create_time = in.u64();
+  a.data_size = in.u64();
+  a.name = in.string();
+  a.media_type = in.string();
+  return a;
+}
+
+Metadata readMetadata(Cursor& in) {
+  Metadata m;
+  m.name = in.string();
+  m.values = in.keyValues();
+  return m;
+}
+
+}  // namespace
+
 void Reader::Impl::summaryRecord(std::uint8_t opcode, std::string_view content,
                                  std::uint64_t offset) {
   Cursor in(content, source, offset, opcode);
-  switch (opcode) {
-    case detail::kSchema:
-      addSchema(in, offset);
-      break;
-    case detail::kChannel:
-      addChannel(in, offset);
-      break;
-    case detail::kStatistics: {
-      Statistics& s = statistics;
-      s.message_count = in.u64();
-      s.schema_count = in.u16();
-      s.channel_count = in.u32();
-      s.attachment_count = in.u32();
-      s.metadata_count = in.u32();
-      s.chunk_count = in.u32();
-      s.message_start_time = in.u64();
-      s.message_end_time = in.u64();
-      s.channel_message_counts = in.channelCounts();
-      break;
+  if (opcode == detail::kSchema) addSchema(in, offset);
+  if (opcode == detail::kChannel) addChannel(in, offset);
+  if (opcode == detail::kStatistics) statistics = readStatistics(in);
+  if (opcode == detail::kChunkIndex) {
+    ChunkIndex c = readChunkIndex(in);
+    if (c.chunk_start_offset < data_start || c.chunk_start_offset > data_limit ||
+        c.chunk_length > data_limit - c.chunk_start_offset) {
+      in.fail("a chunk at " + std::to_string(c.chunk_start_offset) + " of " +
+              std::to_string(c.chunk_length) + " bytes, outside the data section");
     }
-    case detail::kChunkIndex: {
-      ChunkIndex c;
-      c.message_start_time = in.u64();
-      c.message_end_time = in.u64();
-      c.chunk_start_offset = in.u64();
-      c.chunk_length = in.u64();
-      c.message_index_offsets = in.channelCounts();
-      c.message_index_length = in.u64();
-      c.compression = in.string();
-      c.compressed_size = in.u64();
-      c.uncompressed_size = in.u64();
-      if (c.chunk_start_offset < data_start || c.chunk_start_offset > data_limit ||
-          c.chunk_length > data_limit - c.chunk_start_offset) {
-        in.fail("a chunk at " + std::to_string(c.chunk_start_offset) + " of " +
-                std::to_string(c.chunk_length) + " bytes, outside the data section");
-      }
-      chunks.push_back(std::move(c));
-      break;
-    }
-    case detail::kAttachmentIndex: {
-      AttachmentIndex a;
-      a.offset = in.u64();
-      a.length = in.u64();
-      a.log_time = in.u64();
-      a.create_time = in.u64();
-      a.data_size = in.u64();
-      a.name = in.string();
-      a.media_type = in.string();
-      attachments.push_back(std::move(a));
-      break;
-    }
-    case detail::kMetadataIndex: {
-      const std::uint64_t at = in.u64();
-      in.u64();  // the record's length: the record's own prefix says it again
-      const RecordHead head = headAt(at, data_limit);
-      if (head.opcode != detail::kMetadata) fail(at, head.opcode, "a metadata index points here");
-      const std::string record = contentAt(at, head);
-      Cursor body(record, source, at, head.opcode);
-      Metadata m;
-      m.name = body.string();
-      m.values = body.keyValues();
-      metadata.push_back(std::move(m));
-      break;
-    }
-    default:
-      break;  // summary offsets, and records a later version adds
+    chunks.push_back(std::move(c));
   }
+  if (opcode == detail::kAttachmentIndex) attachments.push_back(readAttachmentIndex(in));
+  if (opcode == detail::kMetadataIndex) {
+    const std::uint64_t at = in.u64();  // then its length, which the record's prefix says again
+    const RecordHead head = headAt(at, data_limit);
+    if (head.opcode != detail::kMetadata) fail(at, head.opcode, "a metadata index points here");
+    const std::string record = contentAt(at, head);
+    Cursor body(record, source, at, head.opcode);
+    metadata.push_back(readMetadata(body));
+  }
+  // Summary offsets, and records a later version adds, are passed over.
 }
 
 void Reader::Impl::addSchema(Cursor& in, std::uint64_t offset) {
@@ -411,72 +420,75 @@ std::shared_ptr<const std::string> Reader::Impl::chunkRecords(std::size_t index)
   return cached_records;
 }
 
+// One record the scan meets, in a chunk or at the top level: what it
+// defines, counts or indexes.
+void Reader::Impl::scanRecord(std::uint8_t opcode, std::string_view content, std::uint64_t at,
+                              bool top_level) {
+  Cursor in(content, source, at, opcode);
+  if (opcode == detail::kSchema) addSchema(in, at);
+  if (opcode == detail::kChannel) addChannel(in, at);
+  if (opcode == detail::kMessage) {
+    const MessageView m = message(content, at, opcode);
+    ++statistics.channel_message_counts[m.channel_id];
+    ++statistics.message_count;
+    if (top_level) items.push_back({false, 0, at});
+  }
+  if (opcode == detail::kMetadata && top_level) metadata.push_back(readMetadata(in));
+}
+
+// A chunk met by the scan: indexed from its own fields, its records scanned.
+void Reader::Impl::scanChunk(std::uint64_t at, const RecordHead& head) {
+  const std::string fixed =
+      readAt(at + detail::kRecordPrefix, std::min<std::uint64_t>(head.length, 28), "chunk");
+  Cursor f(fixed, source, at, head.opcode);
+  ChunkIndex c;
+  c.message_start_time = f.u64();
+  c.message_end_time = f.u64();
+  c.uncompressed_size = f.u64();
+  c.chunk_start_offset = at;
+  c.chunk_length = detail::kRecordPrefix + head.length;
+  chunks.push_back(c);
+  items.push_back({true, chunks.size() - 1, 0});
+  const auto records = chunkRecords(chunks.size() - 1);
+  eachRecord(*records, at, [&](std::uint8_t opcode, std::string_view content, std::uint64_t) {
+    scanRecord(opcode, content, at, false);
+  });
+  ++statistics.chunk_count;
+}
+
+// An attachment met by the scan: indexed from its fields, its data unread.
+void Reader::Impl::scanAttachment(std::uint64_t at, const RecordHead& head) {
+  const std::string fixed = readAt(at + detail::kRecordPrefix,
+                                   std::min<std::uint64_t>(head.length, 1 << 16), "attachment");
+  Cursor in(fixed, source, at, head.opcode);
+  AttachmentIndex a;
+  a.offset = at;
+  a.length = detail::kRecordPrefix + head.length;
+  a.log_time = in.u64();
+  a.create_time = in.u64();
+  a.name = in.string();
+  a.media_type = in.string();
+  a.data_size = in.u64();
+  attachments.push_back(std::move(a));
+}
+
 void Reader::Impl::scan() {
   std::uint64_t at = data_start;
   while (at < data_limit) {
     const RecordHead head = headAt(at, data_limit);
-    const std::uint64_t next = at + detail::kRecordPrefix + head.length;
     if (head.opcode == detail::kDataEnd) {
       data_end_offset = at;
       break;
     }
     if (head.opcode == detail::kChunk) {
-      const std::string fixed =
-          readAt(at + detail::kRecordPrefix, std::min<std::uint64_t>(head.length, 28), "chunk");
-      Cursor f(fixed, source, at, head.opcode);
-      ChunkIndex c;
-      c.message_start_time = f.u64();
-      c.message_end_time = f.u64();
-      c.uncompressed_size = f.u64();
-      c.chunk_start_offset = at;
-      c.chunk_length = next - at;
-      chunks.push_back(c);
-      items.push_back({true, chunks.size() - 1, 0});
-      const auto records = chunkRecords(chunks.size() - 1);
-      eachRecord(*records, at, [&](std::uint8_t opcode, std::string_view content, std::uint64_t) {
-        Cursor in(content, source, at, opcode);
-        if (opcode == detail::kSchema) addSchema(in, at);
-        if (opcode == detail::kChannel) addChannel(in, at);
-        if (opcode == detail::kMessage) {
-          const MessageView m = message(content, at, opcode);
-          ++statistics.channel_message_counts[m.channel_id];
-          ++statistics.message_count;
-        }
-      });
-      ++statistics.chunk_count;
+      scanChunk(at, head);
+    } else if (head.opcode == detail::kAttachment) {
+      scanAttachment(at, head);
     } else if (head.opcode == detail::kSchema || head.opcode == detail::kChannel ||
                head.opcode == detail::kMessage || head.opcode == detail::kMetadata) {
-      const std::string content = contentAt(at, head);
-      Cursor in(content, source, at, head.opcode);
-      if (head.opcode == detail::kSchema) addSchema(in, at);
-      if (head.opcode == detail::kChannel) addChannel(in, at);
-      if (head.opcode == detail::kMessage) {
-        const MessageView m = message(content, at, head.opcode);
-        ++statistics.channel_message_counts[m.channel_id];
-        ++statistics.message_count;
-        items.push_back({false, 0, at});
-      }
-      if (head.opcode == detail::kMetadata) {
-        Metadata m;
-        m.name = in.string();
-        m.values = in.keyValues();
-        metadata.push_back(std::move(m));
-      }
-    } else if (head.opcode == detail::kAttachment) {
-      const std::string fixed = readAt(at + detail::kRecordPrefix,
-                                       std::min<std::uint64_t>(head.length, 1 << 16), "attachment");
-      Cursor in(fixed, source, at, head.opcode);
-      AttachmentIndex a;
-      a.offset = at;
-      a.length = next - at;
-      a.log_time = in.u64();
-      a.create_time = in.u64();
-      a.name = in.string();
-      a.media_type = in.string();
-      a.data_size = in.u64();
-      attachments.push_back(std::move(a));
+      scanRecord(head.opcode, contentAt(at, head), at, true);
     }
-    at = next;
+    at += detail::kRecordPrefix + head.length;
   }
   statistics.schema_count = static_cast<std::uint16_t>(schemas.size());
   statistics.channel_count = static_cast<std::uint32_t>(channels.size());

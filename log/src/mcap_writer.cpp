@@ -23,6 +23,52 @@ struct OpenChunk {
   bool has_messages = false;
   std::map<std::uint16_t, std::vector<std::pair<Timestamp, std::uint64_t>>> index;
 };
+// Each record's encoding, once for the data section and the summary.
+void schemaRecord(Bytes& out, const Schema& s) {
+  out.open(detail::kSchema);
+  out.u16(s.id);
+  out.string(s.name);
+  out.string(s.encoding);
+  out.bytes32(s.data);
+  out.finish();
+}
+
+void channelRecord(Bytes& out, const Channel& c) {
+  out.open(detail::kChannel);
+  out.u16(c.id);
+  out.u16(c.schema_id);
+  out.string(c.topic);
+  out.string(c.message_encoding);
+  out.keyValues(c.metadata);
+  out.finish();
+}
+
+void chunkIndexRecord(Bytes& out, const ChunkIndex& c) {
+  out.open(detail::kChunkIndex);
+  out.u64(c.message_start_time);
+  out.u64(c.message_end_time);
+  out.u64(c.chunk_start_offset);
+  out.u64(c.chunk_length);
+  out.channelCounts(c.message_index_offsets);  // the same Map<uint16, uint64> layout
+  out.u64(c.message_index_length);
+  out.string(c.compression);
+  out.u64(c.compressed_size);
+  out.u64(c.uncompressed_size);
+  out.finish();
+}
+
+void attachmentIndexRecord(Bytes& out, const AttachmentIndex& a) {
+  out.open(detail::kAttachmentIndex);
+  out.u64(a.offset);
+  out.u64(a.length);
+  out.u64(a.log_time);
+  out.u64(a.create_time);
+  out.u64(a.data_size);
+  out.string(a.name);
+  out.string(a.media_type);
+  out.finish();
+}
+
 }  // namespace
 
 struct Writer::Impl {
@@ -115,12 +161,7 @@ std::uint16_t Writer::addSchema(std::string name, std::string encoding, std::str
   // any chunk that holds a message on them (a channel's own chunk may be
   // written before the shared one).
   Bytes out;
-  out.open(detail::kSchema);
-  out.u16(schema.id);
-  out.string(schema.name);
-  out.string(schema.encoding);
-  out.bytes32(schema.data);
-  out.finish();
+  schemaRecord(out, schema);
   m.emit(out.str());
   m.schemas.push_back(std::move(schema));
   return m.schemas.back().id;
@@ -137,13 +178,7 @@ std::uint16_t Writer::addChannel(std::uint16_t schema_id, std::string topic,
   Channel channel{static_cast<std::uint16_t>(m.channels.size()), schema_id, std::move(topic),
                   std::move(message_encoding), std::move(metadata)};
   Bytes out;
-  out.open(detail::kChannel);
-  out.u16(channel.id);
-  out.u16(channel.schema_id);
-  out.string(channel.topic);
-  out.string(channel.message_encoding);
-  out.keyValues(channel.metadata);
-  out.finish();
+  channelRecord(out, channel);
   m.emit(out.str());
   m.channels.push_back(std::move(channel));
   return m.channels.back().id;
@@ -261,25 +296,8 @@ void Writer::addMetadata(const Metadata& metadata) {
 
 void Writer::Impl::writeSummary() {
   std::map<detail::Opcode, Bytes> groups;
-  for (const Schema& s : schemas) {
-    Bytes& out = groups[detail::kSchema];
-    out.open(detail::kSchema);
-    out.u16(s.id);
-    out.string(s.name);
-    out.string(s.encoding);
-    out.bytes32(s.data);
-    out.finish();
-  }
-  for (const Channel& c : channels) {
-    Bytes& out = groups[detail::kChannel];
-    out.open(detail::kChannel);
-    out.u16(c.id);
-    out.u16(c.schema_id);
-    out.string(c.topic);
-    out.string(c.message_encoding);
-    out.keyValues(c.metadata);
-    out.finish();
-  }
+  for (const Schema& s : schemas) schemaRecord(groups[detail::kSchema], s);
+  for (const Channel& c : channels) channelRecord(groups[detail::kChannel], c);
   {
     Bytes& out = groups[detail::kStatistics];
     out.open(detail::kStatistics);
@@ -294,35 +312,9 @@ void Writer::Impl::writeSummary() {
     out.channelCounts(statistics.channel_message_counts);
     out.finish();
   }
-  for (const ChunkIndex& c : chunk_indexes) {
-    Bytes& out = groups[detail::kChunkIndex];
-    out.open(detail::kChunkIndex);
-    out.u64(c.message_start_time);
-    out.u64(c.message_end_time);
-    out.u64(c.chunk_start_offset);
-    out.u64(c.chunk_length);
-    out.u32(static_cast<std::uint32_t>(c.message_index_offsets.size() * 10));
-    for (const auto& [channel, offset] : c.message_index_offsets) {
-      out.u16(channel);
-      out.u64(offset);
-    }
-    out.u64(c.message_index_length);
-    out.string(c.compression);
-    out.u64(c.compressed_size);
-    out.u64(c.uncompressed_size);
-    out.finish();
-  }
+  for (const ChunkIndex& c : chunk_indexes) chunkIndexRecord(groups[detail::kChunkIndex], c);
   for (const AttachmentIndex& a : attachment_indexes) {
-    Bytes& out = groups[detail::kAttachmentIndex];
-    out.open(detail::kAttachmentIndex);
-    out.u64(a.offset);
-    out.u64(a.length);
-    out.u64(a.log_time);
-    out.u64(a.create_time);
-    out.u64(a.data_size);
-    out.string(a.name);
-    out.string(a.media_type);
-    out.finish();
+    attachmentIndexRecord(groups[detail::kAttachmentIndex], a);
   }
   for (const auto& [offset, length, name] : metadata_indexes) {
     Bytes& out = groups[detail::kMetadataIndex];
