@@ -203,6 +203,14 @@ Json mcap_log::frameJson(const FramesCsvRow& row) {
   return object;
 }
 
+nlohmann::json frameRowJson(const FramesCsvRow& row) {
+  return mcap_log::frameJson(row);
+}
+
+const char* frameRowSchema() {
+  return mcap_log::kFrameRowSchema;
+}
+
 McapFramesWriter::McapFramesWriter(const std::filesystem::path& file) {
   mcap::WriterOptions o;
   o.profile = "ros2";

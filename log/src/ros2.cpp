@@ -201,6 +201,9 @@ std::map<std::string, std::string, std::less<>> definitions() {
       section("geometry_msgs/TwistWithCovariance", "Twist twist\nfloat64[36] covariance\n") + twist;
   d[std::string(kCompressedImage)] =
       "std_msgs/Header header\nstring format\nuint8[] data\n" + header;
+  d[std::string(kFoxgloveCompressedImage)] =
+      "builtin_interfaces/Time timestamp\nstring frame_id\nuint8[] data\nstring format\n" +
+      section("builtin_interfaces/Time", kTimeMsg);
   d[std::string(kCameraInfo)] =
       "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\n"
       "float64[] d\nfloat64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\n"
@@ -305,6 +308,15 @@ std::string encode(const CompressedImage& m) {
   return w.take();
 }
 
+std::string encode(const FoxgloveCompressedImage& m) {
+  CdrWriter w;
+  w.time(m.timestamp);
+  w.string(m.frame_id);
+  w.bytes(m.data);
+  w.string(m.format);
+  return w.take();
+}
+
 std::string encode(const CameraInfo& m) {
   CdrWriter w;
   w.header(m.header);
@@ -389,6 +401,16 @@ CompressedImage decodeCompressedImage(std::string_view cdr) {
   std::size_t offset = 0, size = 0;
   CompressedImage m = decodeCompressedImageHeader(cdr, &offset, &size);
   m.data = std::string(cdr.substr(offset, size));
+  return m;
+}
+
+FoxgloveCompressedImage decodeFoxgloveCompressedImage(std::string_view cdr) {
+  CdrReader r(cdr, kFoxgloveCompressedImage);
+  FoxgloveCompressedImage m;
+  m.timestamp = r.time("timestamp");
+  m.frame_id = r.string("frame_id");
+  m.data = std::string(r.bytes("data"));
+  m.format = r.string("format");
   return m;
 }
 

@@ -32,6 +32,8 @@
 #include <spir/log/log.h>
 #include <spir/log/mcap.h>
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -111,6 +113,12 @@ class McapLogWriter {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// A frames.csv row as the JSON object /spir/frame carries (its columns as
+/// keys, numbers as numbers, empty fields left out), and that channel's JSON
+/// schema: what spir_station's web server sends for each frame too.
+nlohmann::json frameRowJson(const FramesCsvRow& row);
+const char* frameRowSchema();
 
 /// The frames a replay drew, alone: /spir/frame as McapLogWriter::addFrame
 /// writes it, in a file of its own beside frames.csv, to open together with

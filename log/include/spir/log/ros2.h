@@ -67,6 +67,16 @@ struct CompressedImage {
   std::string data;  ///< the compressed image's bytes
 };
 
+/// foxglove_msgs/msg/CompressedImage, the ROS 2 form of Foxglove's
+/// foxglove.CompressedImage (what Foxglove's and Lichtblick's Image panel
+/// shows): the stamp first and no header.
+struct FoxgloveCompressedImage {
+  Time timestamp;
+  std::string frame_id;
+  std::string data;    ///< the compressed image's bytes
+  std::string format;  ///< "jpeg", "png" or "webp"
+};
+
 /// sensor_msgs/msg/CameraInfo (its RegionOfInterest as five fields).
 struct CameraInfo {
   Header header;
@@ -122,6 +132,7 @@ inline constexpr std::string_view kTfMessage = "tf2_msgs/msg/TFMessage";
 inline constexpr std::string_view kTwist = "geometry_msgs/msg/Twist";
 inline constexpr std::string_view kTwistStamped = "geometry_msgs/msg/TwistStamped";
 inline constexpr std::string_view kString = "std_msgs/msg/String";
+inline constexpr std::string_view kFoxgloveCompressedImage = "foxglove_msgs/msg/CompressedImage";
 
 /// The full ros2msg definition of one of the types above (the type's own
 /// fields first, then every type it uses). Throws std::invalid_argument for
@@ -139,6 +150,7 @@ std::string schemaMismatch(std::string_view type, std::string_view schema_text);
 
 std::string encode(const Odometry& message);
 std::string encode(const CompressedImage& message);
+std::string encode(const FoxgloveCompressedImage& message);
 std::string encode(const CameraInfo& message);
 std::string encode(const TfMessage& message);
 std::string encode(const Twist& message);
@@ -156,6 +168,7 @@ CompressedImage decodeCompressedImage(std::string_view cdr);
 CompressedImage decodeCompressedImageHeader(std::string_view cdr,
                                             std::size_t* data_offset = nullptr,
                                             std::size_t* data_size = nullptr);
+FoxgloveCompressedImage decodeFoxgloveCompressedImage(std::string_view cdr);
 CameraInfo decodeCameraInfo(std::string_view cdr);
 TfMessage decodeTfMessage(std::string_view cdr);
 Twist decodeTwist(std::string_view cdr);
