@@ -13,5 +13,5 @@ add_library(spir_live STATIC messages.cpp clock_sync.cpp dds.cpp wire.cpp shaper
                              self_description.cpp)
 spir_set_warnings(spir_live)
 target_include_directories(spir_live PUBLIC ${PROJECT_SOURCE_DIR}/samples)
-target_link_libraries(spir_live PUBLIC spir_live_types spir_sample_replay spir_sample_input
+target_link_libraries(spir_live PUBLIC spir_live_types spir_sample_replay spir_sample_input spir_sample_web
                                        nlohmann_json::nlohmann_json opencv_highgui opencv_videoio)

@@ -12,9 +12,12 @@
 #include "replay/front_view.h"
 #include "sim/course.h"
 #include "sim/simulator.h"
+#include "web/page.h"
 
 #include <spir/engine/pose.h>
 #include <spir/log/frames_csv.h>
+#include <spir/log/mcap_log.h>
+#include <spir/log/ros2_robot.h>
 
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -22,7 +25,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <random>
 #include <stdexcept>
 
 namespace spir::live {
@@ -35,6 +40,28 @@ ViewSettings viewFor(samples::Condition condition, const std::string& link) {
   ViewSettings v = samples::conditionView(condition);
   v.link_label = std::string(samples::describe(condition)) + " | live, link " + link;
   return v;
+}
+
+std::uint64_t wallNanoseconds() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+bool isLoopback(const std::string& address) {
+  return address.rfind("127.", 0) == 0 || address == "::1" || address == "localhost";
+}
+
+// 128 bits from the system's random source, as hex.
+std::string randomToken() {
+  std::random_device random;
+  std::string token;
+  static const char* digits = "0123456789abcdef";
+  for (int i = 0; i < 8; ++i) {
+    const unsigned v = random();
+    for (int b = 0; b < 4; ++b) token.push_back(digits[(v >> (4 * b)) & 15]);
+  }
+  return token;
 }
 
 double rate(std::uint64_t count, double first, double last) {
@@ -95,7 +122,8 @@ StationNode::StationNode(const StationOptions& options)
                   StreamQos::kClock),
       waitset_(participant_),
       self_(descriptionFiles(options)),
-      inputs_(std::make_unique<Inputs>()) {
+      inputs_(std::make_unique<Inputs>()),
+      shown_condition_(options.condition) {
   if (!(options.fps >= 1.0 && options.fps <= 240.0)) {
     throw std::invalid_argument("--fps: must lie in [1, 240]");
   }
@@ -105,6 +133,8 @@ StationNode::StationNode(const StationOptions& options)
   openInputs();
   openOutputs();
   openRecording();
+  openWeb();
+  setTaps();
   {
     std::lock_guard lock(mutex_);
     buildEngineWhenDescribed();  // --robot and --camera-info may say it all
@@ -135,8 +165,10 @@ void StationNode::openInputs() {
   } else if (o.driver == "joystick") {
     inputs_->joysticks = std::make_unique<study::Joysticks>();
     if (!inputs_->joysticks->open(0)) throw std::runtime_error("--driver joystick: no joystick");
+  } else if (o.driver == "web") {
+    if (!o.serve_port) throw std::invalid_argument("--driver web: needs --serve PORT");
   } else if (o.driver != "keyboard" && o.driver != "none") {
-    throw std::invalid_argument("--driver: keyboard, joystick, pursuit or none");
+    throw std::invalid_argument("--driver: keyboard, joystick, pursuit, web or none");
   }
 }
 
@@ -154,7 +186,22 @@ void StationNode::openOutputs() {
 void StationNode::openRecording() {
   if (options_.record.empty()) return;
   recorder_ = std::make_unique<SessionRecorder>(options_.record);
-  states_in_.setTap(recorder_->tap(rosTopicName(topics_.states), ros2::kOdometry, false, false));
+}
+
+void StationNode::setTaps() {
+  std::function<void(std::string_view)> record_states;
+  if (recorder_) {
+    record_states = recorder_->tap(rosTopicName(topics_.states), ros2::kOdometry, false, false);
+  }
+  if (web_) {
+    states_in_.setTap([this, record_states](std::string_view cdr) {
+      if (record_states) record_states(cdr);
+      web_->odometry(cdr, wallNanoseconds());
+    });
+  } else if (record_states) {
+    states_in_.setTap(record_states);
+  }
+  if (!recorder_) return;
   images_in_.setTap(
       recorder_->tap(rosTopicName(topics_.images), ros2::kCompressedImage, false, false));
   camera_info_in_.setTap(
@@ -162,6 +209,63 @@ void StationNode::openRecording() {
   tf_in_.setTap(recorder_->tap(rosTopicName(topics_.tf_static), ros2::kTfMessage, true, true));
   description_in_.setTap(
       recorder_->tap(rosTopicName(topics_.robot_description), ros2::kString, true, true));
+}
+
+// --serve: the web server; a token is made when the server is reachable off
+// loopback and none was given.
+void StationNode::openWeb() {
+  const StationOptions& o = options_;
+  if (!o.serve_port) return;
+  web::StationServerOptions w;
+  w.server.bind = o.serve_bind;
+  w.server.port = *o.serve_port;
+  w.server.token = o.serve_token;
+  if (w.server.token.empty() && !isLoopback(o.serve_bind)) w.server.token = randomToken();
+  w.server.certificate = o.serve_certificate;
+  w.server.key = o.serve_key;
+  w.server.page_html = web::kPageHtml;
+  w.server.page_js = web::kPageJs;
+  w.jpeg_quality = o.serve_quality;
+  w.width = o.serve_width;
+  w.may_drive = o.driver == "web";
+  w.driver = o.driver;
+  web_ = std::make_unique<web::StationServer>(
+      std::move(w), [this](const web::DriveRequest& d) { onWebDrive(d); });
+  std::fprintf(stderr, "spir_station: serving %s\n", web_->url().c_str());
+}
+
+DriveInputs StationNode::webInputs(const web::DriveRequest& drive) const {
+  Engine* engine = ready_engine_.load();
+  const Kinematics k = engine ? engine->settings().robot.kinematics : fallback_kinematics_;
+  DriveInputs inputs;
+  inputs.speed = drive.linear_x;
+  double steering = steeringFromTwist(k, drive.linear_x, drive.angular_z);
+  if (!std::isfinite(steering)) steering = 0.0;
+  if (k.type == DriveType::kAckermann)
+    steering = std::clamp(steering, -k.max_steering, k.max_steering);
+  inputs.steering = steering;
+  return inputs;
+}
+
+void StationNode::onWebDrive(const web::DriveRequest& drive) {
+  if (!web_driving_) return;  // the run has ended: the robot was left stopped
+  sendCommand(now(), webInputs(drive));
+}
+
+void StationNode::applyViewRequest() {
+  const std::optional<web::ViewRequest> request = web_->takeViewRequest();
+  if (!request) return;
+  std::lock_guard lock(mutex_);
+  if (request->condition) {
+    const samples::Condition c = samples::conditionFromName(*request->condition);
+    view_ = viewFor(c, options_.link);
+    shown_condition_ = c;
+  }
+  if (request->prediction) {
+    view_.prediction.mode = *request->prediction ? PredictionMode::kCommands : PredictionMode::kOff;
+  }
+  if (request->ghost) view_.ghost.enabled = *request->ghost;
+  if (engine_) engine_->setView(view_);
 }
 
 StationNode::~StationNode() {
@@ -201,6 +305,10 @@ Engine* StationNode::buildEngineWhenDescribed() {
   EngineSettings settings;
   settings.robot = robot_;
   settings.view = view_;
+  if (options_.store_mb > 0) {
+    settings.store.max_bytes = static_cast<std::size_t>(options_.store_mb) << 20;
+    settings.store.decoded_cache_bytes = settings.store.max_bytes;
+  }
   settings.uplink_delay = link_.command_delay;
   if (clock_in_use_) settings.clock = *clock_in_use_;
   engine_ = std::make_unique<Engine>(settings, std::move(*model));
@@ -386,11 +494,17 @@ DriveInputs StationNode::operatorInputs(const FrameInfo& info, int key) {
     return study::inputsFromAxes(study::AxisMapping{}, in.joysticks->axes(),
                                  study::ControlLimits{});
   }
+  if (options_.driver == "web") {
+    const auto drive = web_->drive(
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+    return drive ? webInputs(*drive) : DriveInputs{};  // the dead-man rule: stop
+  }
   if (options_.driver == "none") return {};
   return in.keyboard.inputs();
 }
 
 void StationNode::sendCommand(double now, const DriveInputs& inputs) {
+  std::lock_guard lock(command_mutex_);
   Engine* engine = ready_engine_.load();
   const Kinematics kinematics = engine ? engine->settings().robot.kinematics : fallback_kinematics_;
   if (twist_out_) {
@@ -405,6 +519,32 @@ void StationNode::sendCommand(double now, const DriveInputs& inputs) {
 }
 
 // Before the robot is described: a dark frame saying what the station waits for.
+// The frame, its facts and, twice a second, the link's state to web clients.
+void StationNode::publishWeb(const FrameInfo& info, const cv::Mat& frame, const FramesCsvRow& row,
+                             double t) {
+  const std::uint64_t wall = wallNanoseconds();
+  nlohmann::json facts = frameRowJson(row);
+  facts["condition"] = samples::conditionName(shown_condition_);
+  Engine* engine = ready_engine_.load();
+  std::optional<double> image_age, state_age;
+  if (engine) {
+    const double robot_now = toSeconds(engine->clockOffset().toRobot(info.t));
+    if (info.has_background) image_age = robot_now - toSeconds(info.record_stamp);
+    if (toSeconds(info.pose_stamp) > 0.0) state_age = robot_now - toSeconds(info.pose_stamp);
+  }
+  if (image_age) facts["image_age"] = *image_age;
+  if (state_age) facts["state_age"] = *state_age;
+  web_->frame(frame, std::move(facts), wall);
+  if (t < next_link_) return;
+  next_link_ = t + 0.5;
+  nlohmann::json link = {{"stale", info.stale || !engine},
+                         {"commands_sent", commands_sent_.load()},
+                         {"driver", options_.driver}};
+  if (image_age) link["image_age"] = *image_age;
+  if (state_age) link["state_age"] = *state_age;
+  web_->link(std::move(link), wall);
+}
+
 FrameInfo StationNode::waitingFrame(double now, cv::Mat& frame) {
   std::vector<std::string> lines{"spir_station: waiting for the robot to describe itself"};
   {
@@ -441,7 +581,7 @@ void StationNode::updateClockNotice() {
   }
 }
 
-void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
+void StationNode::record(const FrameInfo& info, const cv::Mat& frame, double t) {
   const std::uint64_t index = metrics_.frames();  // this frame's number, from 0
   metrics_.addEngineFrame(info, frame.size());
   if (was_stale_ && !info.stale) ++stale_recoveries_;
@@ -449,7 +589,7 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
   if (info.has_background)
     shown_age_.push_back(toSeconds(ready_engine_.load()->clockOffset().toRobot(info.t)) -
                          toSeconds(info.record_stamp));
-  if (csv_.is_open() || recorder_) {
+  if (csv_.is_open() || recorder_ || web_) {
     FramesCsvRow row;
     row.set("frame", std::to_string(index));
     row.set("t", formatFixed(toSeconds(info.t) - start_, 4));
@@ -457,6 +597,7 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame) {
     row.set("frame_ms", formatFixed(info.render_ms, 3));
     if (csv_.is_open()) csv_ << row.text() << '\n';
     if (recorder_) recorder_->frame(start_wall_ + toSeconds(info.t) - start_, row);
+    if (web_) publishWeb(info, frame, row, t);
   }
   if (options_.stills_every > 0 && index % static_cast<std::uint64_t>(options_.stills_every) == 0) {
     char name[32];
@@ -499,11 +640,13 @@ void StationNode::run(const std::function<bool()>& stop) {
       key = cv::waitKeyEx(1);
     }
     sendCommand(t, operatorInputs(info, key));
-    record(info, frame);
+    if (web_) applyViewRequest();
+    record(info, frame, t);
     next = std::max(next + period, now());
     std::this_thread::sleep_for(std::chrono::duration<double>(next - now()));
   }
   ran_for_ = now() - start_;
+  web_driving_ = false;
   sendCommand(now(), {});  // leave the robot stopped
   if (csv_.is_open()) csv_.close();
   if (video_.isOpened()) video_.release();
@@ -543,7 +686,7 @@ nlohmann::json StationNode::summary() const {
   j["images"] = images_.summary();
   j["images"]["shown_age_s"] = samples::distribution(shown_age_);
   j["images"]["dds_dropped"] = ddsLosses(images_in_.losses());
-  j["commands"] = {{"sent", commands_sent_},
+  j["commands"] = {{"sent", commands_sent_.load()},
                    {"driver", options_.driver},
                    {"type", options_.command_type},
                    {"topic", topics_.commands}};
@@ -551,6 +694,7 @@ nlohmann::json StationNode::summary() const {
   if (recorder_)
     j["recording"] = {{"file", options_.record.string()}, {"messages", recorder_->counts()}};
   j["robot"]["engine_built"] = engine_ != nullptr;
+  if (web_) j["web"] = web_->summary();
   const std::optional<ClockSample> best = clock_.best();
   const char* mode = clock_mode_ == ClockMode::kProbe    ? "probe"
                      : clock_mode_ == ClockMode::kSynced ? "synced"

@@ -32,6 +32,7 @@
 #include "live/self_description.h"
 #include "replay/conditions.h"
 #include "replay/summary.h"
+#include "web/station_server.h"
 
 #include <spir/engine/engine.h>
 #include <spir/log/link_model.h>
@@ -62,7 +63,7 @@ struct StationOptions {
   double fps = 15.0;
   double duration = 0.0;            ///< s; 0: until stopped
   bool window = true;               ///< false: offscreen
-  std::string driver = "keyboard";  ///< keyboard, joystick, pursuit or none
+  std::string driver = "keyboard";  ///< keyboard, joystick, pursuit, web or none
   double speed = 1.0;               ///< m/s, the pursuit driver
   std::optional<std::uint32_t> domain;
   std::string ros_namespace;
@@ -77,6 +78,19 @@ struct StationOptions {
   /// An MCAP file: what the station received, as it arrived, and the frames
   /// it drew (live/recorder.h); empty: none.
   std::filesystem::path record;
+  /// --serve: the view and the controls in a browser and in Foxglove
+  /// (web/station_server.h); none when empty. 0: a free port.
+  std::optional<std::uint16_t> serve_port;
+  std::string serve_bind = "127.0.0.1";
+  /// Needed in the URL when set; off loopback one is made when none is given.
+  std::string serve_token;
+  std::filesystem::path serve_certificate;  ///< PEM; with the key, https and wss
+  std::filesystem::path serve_key;
+  int serve_quality = 80;  ///< JPEG quality of the view sent
+  int serve_width = 0;     ///< px; 0: the view's own width
+  /// MiB of JPEGs the station keeps, and as much decoded; 0: the engine's
+  /// defaults (RecordStore::Options).
+  int store_mb = 0;
   int stills_every = 0;         ///< a PNG every N frames into out/stills
   std::filesystem::path video;  ///< a video file to write
   double probe_interval = 0.2;  ///< s
@@ -108,6 +122,15 @@ class StationNode {
   void openInputs();
   void openOutputs();
   void openRecording();
+  void openWeb();
+  // The taps on the readers: the recording's and the web's odometry.
+  void setTaps();
+  // A drive request from the web client holding the controls (the server's
+  // thread): sent on DDS at once.
+  void onWebDrive(const web::DriveRequest& drive);
+  DriveInputs webInputs(const web::DriveRequest& drive) const;
+  void applyViewRequest();
+  void publishWeb(const FrameInfo& info, const cv::Mat& frame, const FramesCsvRow& row, double t);
   void receive();
   void onState(const nav_msgs_msg_dds__Odometry_& m, double now);
   void onImage(const sensor_msgs_msg_dds__CompressedImage_& m, double now);
@@ -141,7 +164,7 @@ class StationNode {
   void sendCommand(double now, const DriveInputs& inputs);
   FrameInfo waitingFrame(double now, cv::Mat& frame);
   void updateClockNotice();
-  void record(const FrameInfo& info, const cv::Mat& frame);
+  void record(const FrameInfo& info, const cv::Mat& frame, double t);
   double now() const;
 
   StationOptions options_;
@@ -188,9 +211,11 @@ class StationNode {
   // The display thread's own.
   struct Inputs;
   std::unique_ptr<Inputs> inputs_;
+  samples::Condition shown_condition_;  // the view's condition now (the web may change it)
   std::uint32_t probe_seq_ = 0;
   double next_probe_ = 0.0;
-  std::uint64_t commands_sent_ = 0;
+  std::mutex command_mutex_;  // one command written at a time (display and web threads)
+  std::atomic<std::uint64_t> commands_sent_{0};
   std::ofstream csv_;
   std::unique_ptr<SessionRecorder> recorder_;  // --record; closed once the receiver has stopped
   cv::VideoWriter video_;
@@ -201,6 +226,11 @@ class StationNode {
   double ran_for_ = 0.0;
   std::string clock_notice_;
   double next_notice_check_ = 0.0;
+  double next_link_ = 0.0;
+  std::atomic<bool> web_driving_{true};  // false once run() has left the robot stopped
+  nlohmann::json web_summary_;
+  // Last: its thread, which calls onWebDrive, stops before the writers go.
+  std::unique_ptr<web::StationServer> web_;
 };
 
 }  // namespace spir::live

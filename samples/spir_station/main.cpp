@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <functional>
 #include <iostream>
@@ -45,6 +46,27 @@ void addRobotOptions(CLI::App& app, spir::live::StationOptions& o, std::vector<s
                  "s; states that are never fresher than this are flagged on the HUD")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
+}
+
+// --serve: the view and the controls in a browser or in Foxglove/Lichtblick.
+void addServeOptions(CLI::App& app, spir::live::StationOptions& o) {
+  app.add_option("--serve", o.serve_port,
+                 "PORT: serve the view and the controls (Foxglove WebSocket protocol and a page at "
+                 "http://BIND:PORT/); 0: a free port")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--serve-bind", o.serve_bind,
+                 "address to serve on; off loopback a token is needed (one is made and printed "
+                 "unless SPIR_SERVE_TOKEN gives it)")
+      ->capture_default_str();
+  app.add_option("--serve-cert", o.serve_certificate, "PEM certificate: serve https and wss")
+      ->check(CLI::ExistingFile);
+  app.add_option("--serve-key", o.serve_key, "PEM private key of --serve-cert")
+      ->check(CLI::ExistingFile);
+  app.add_option("--serve-quality", o.serve_quality, "JPEG quality of the view sent")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  app.add_option("--serve-width", o.serve_width, "px of the view sent (0: the view's own)")
+      ->check(CLI::Range(0, 7680));
 }
 
 // Runs the station to its end and writes its summary; 1 on any error.
@@ -85,10 +107,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"existing-spir", "paper-spir", "spir-predict"}));
   app.add_option("--link", o.link, "link preset or scenario file: its command delay")
       ->capture_default_str();
-  app.add_option("--driver", o.driver,
-                 "keyboard, joystick (SDL2), pursuit (the samples' driver) or none")
-      ->check(CLI::IsMember({"keyboard", "joystick", "pursuit", "none"}))
-      ->capture_default_str();
+  CLI::Option* driver =
+      app.add_option("--driver", o.driver,
+                     "keyboard, joystick (SDL2), pursuit (the samples' driver), web (the client "
+                     "holding the controls; the default with --serve) or none")
+          ->check(CLI::IsMember({"keyboard", "joystick", "pursuit", "web", "none"}))
+          ->capture_default_str();
   app.add_option("--speed", o.speed, "m/s, the pursuit driver")->check(CLI::Range(0.1, 5.0));
   app.add_option("--size", o.size, "view WIDTHxHEIGHT")->capture_default_str();
   app.add_option("--fps", o.fps, "display frames per second")->check(CLI::Range(1.0, 240.0));
@@ -99,6 +123,9 @@ int main(int argc, char** argv) {
   app.add_option("--record", o.record,
                  "FILE.mcap: record what arrives, byte for byte, and the frames drawn "
                  "(opens in Foxglove and Lichtblick; replays in spir_replay)");
+  app.add_option("--store-mb", o.store_mb,
+                 "MiB of images the station keeps, and as much decoded (0: 256 and 96)")
+      ->check(CLI::Range(0, 65536));
   app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
       ->check(CLI::Range(0, 1000000));
   app.add_option("--video", o.video, "video file to write (mp4v)");
@@ -108,7 +135,10 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
+  addServeOptions(app, o);
   CLI11_PARSE(app, argc, argv);
+  if (const char* token = std::getenv("SPIR_SERVE_TOKEN"); token != nullptr) o.serve_token = token;
+  if (o.serve_port && driver->count() == 0) o.driver = "web";
   o.condition = spir::samples::conditionFromName(condition, "--condition");
   o.clock = spir::live::clockPolicyNamed(clock);
   if (!preset.empty()) {
@@ -119,6 +149,10 @@ int main(int argc, char** argv) {
   }
   o.window = !offscreen;
   if (!o.window && o.driver == "keyboard") o.driver = "none";  // no window, no keys
+  if (o.driver == "web" && !o.serve_port) {
+    std::fprintf(stderr, "spir_station: --driver web needs --serve PORT\n");
+    return 1;
+  }
 
   return runStation(o, remaps);
 }
