@@ -181,3 +181,25 @@ if(SPIR_BUILD_SAMPLES)
   gtest_discover_tests(spir_live_loopback_tests DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 180 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()
+
+# The station in a browser (samples/web/): the protocol, the controls and the
+# server in C++; then, against spir_station --serve beside spir_robot,
+# Foxglove's own client library, a slow client, the token and the controls,
+# and the page in headless Chromium (Node scripts in npm/web/, skipped,
+# saying so, without Node.js and tests/npm's packages).
+set(SPIR_TEST_LIBS spir_sample_web)
+spir_add_test_suite(spir_web_tests web/web_test.cpp)
+if(SPIR_BUILD_SAMPLES)
+  set(web_run ${CMAKE_CURRENT_SOURCE_DIR}/npm/web/run.sh)
+  set(web_programs --station $<TARGET_FILE:spir_station> --robot $<TARGET_FILE:spir_robot>
+                   --dds ${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml)
+  add_test(NAME Web.FoxgloveClientWatchesAndDrives COMMAND ${web_run} foxglove_client.mjs ${web_programs})
+  add_test(NAME Web.TokenAndControls COMMAND ${web_run} controls.mjs ${web_programs})
+  add_test(NAME Web.TlsOffLoopback COMMAND ${web_run} tls.mjs ${web_programs})
+  add_test(NAME Web.SlowClientGetsNewestFramesAndMemoryStaysFlat
+           COMMAND ${web_run} slow_client.mjs ${web_programs})
+  add_test(NAME Web.PageDrivesTheRobotInChromium COMMAND ${web_run} page_in_chromium.mjs ${web_programs})
+  set_tests_properties(Web.FoxgloveClientWatchesAndDrives Web.TokenAndControls Web.TlsOffLoopback
+                       Web.SlowClientGetsNewestFramesAndMemoryStaysFlat Web.PageDrivesTheRobotInChromium
+                       PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+endif()

@@ -4,7 +4,7 @@
 # once crashed it, kept in the corpus, is a regression test.
 set(SPIR_FUZZ_TARGETS camera_info frames_csv jpeg_ingest kitti link_scenario live_description
                       live_messages log_reader mcap mesh robot_description state_ingest study_protocol
-                      trials_csv urdf)
+                      trials_csv urdf web_client)
 set(SPIR_FUZZ_TARGETS ${SPIR_FUZZ_TARGETS} PARENT_SCOPE)
 foreach(name IN LISTS SPIR_FUZZ_TARGETS)
   set(target spir_fuzz_${name})
@@ -19,6 +19,9 @@ foreach(name IN LISTS SPIR_FUZZ_TARGETS)
   target_link_libraries(${target} PRIVATE spir_sample_study)
   if(name MATCHES "^live_")
     target_link_libraries(${target} PRIVATE spir_live)
+  endif()
+  if(name MATCHES "^web_")
+    target_link_libraries(${target} PRIVATE spir_sample_web)
   endif()
   spir_set_warnings(${target})
   add_test(NAME Fuzz.${name}.Corpus
