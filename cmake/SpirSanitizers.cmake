@@ -20,6 +20,12 @@ function(spir_enable_sanitizers sanitizers)
   if("undefined" IN_LIST items)
     list(APPEND flags -fno-sanitize-recover=undefined)
   endif()
+  if("thread" IN_LIST items AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # Boost.Asio's handler completion uses std::atomic_thread_fence, which
+    # GCC warns TSan does not model (-Wtsan). The web server hands work across
+    # threads only through asio::post, whose scheduler mutex TSan does see.
+    list(APPEND flags -Wno-tsan)
+  endif()
   add_compile_options(${flags})
   add_link_options(-fsanitize=${sanitizers})
   # Run-time options for every CTest test: one variable, since a list does not

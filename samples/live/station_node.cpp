@@ -220,6 +220,15 @@ void StationNode::openWeb() {
   w.server.bind = o.serve_bind;
   w.server.port = *o.serve_port;
   w.server.token = o.serve_token;
+  if (!w.server.token.empty() &&
+      (w.server.token.size() < 16 || w.server.token.size() > 256 ||
+       w.server.token.find_first_not_of(
+           "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-._~") !=
+           std::string::npos)) {
+    throw std::invalid_argument(
+        "SPIR_SERVE_TOKEN: 16 to 256 characters of A-Z, a-z, 0-9 and -._~ (they stand in a URL as "
+        "they are)");
+  }
   if (w.server.token.empty() && !isLoopback(o.serve_bind)) w.server.token = randomToken();
   w.server.certificate = o.serve_certificate;
   w.server.key = o.serve_key;

@@ -48,6 +48,20 @@ void addRobotOptions(CLI::App& app, spir::live::StationOptions& o, std::vector<s
       ->capture_default_str();
 }
 
+// What the station writes, and what it keeps.
+void addOutputOptions(CLI::App& app, spir::live::StationOptions& o) {
+  app.add_option("--out", o.out, "folder for frames.csv, summary.json and stills/");
+  app.add_option("--record", o.record,
+                 "FILE.mcap: record what arrives, byte for byte, and the frames drawn "
+                 "(opens in Foxglove and Lichtblick; replays in spir_replay)");
+  app.add_option("--store-mb", o.store_mb,
+                 "MiB of images the station keeps, and as much decoded (0: 256 and 96)")
+      ->check(CLI::Range(0, 65536));
+  app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
+      ->check(CLI::Range(0, 1000000));
+  app.add_option("--video", o.video, "video file to write (mp4v)");
+}
+
 // --serve: the view and the controls in a browser or in Foxglove/Lichtblick.
 void addServeOptions(CLI::App& app, spir::live::StationOptions& o) {
   app.add_option("--serve", o.serve_port,
@@ -119,16 +133,7 @@ int main(int argc, char** argv) {
   app.add_option("--duration", o.duration, "s to run; 0: until q, SIGINT or SIGTERM")
       ->check(CLI::Range(0.0, 86400.0));
   app.add_flag("--offscreen", offscreen, "no window (use --out, --stills-every, --video)");
-  app.add_option("--out", o.out, "folder for frames.csv, summary.json and stills/");
-  app.add_option("--record", o.record,
-                 "FILE.mcap: record what arrives, byte for byte, and the frames drawn "
-                 "(opens in Foxglove and Lichtblick; replays in spir_replay)");
-  app.add_option("--store-mb", o.store_mb,
-                 "MiB of images the station keeps, and as much decoded (0: 256 and 96)")
-      ->check(CLI::Range(0, 65536));
-  app.add_option("--stills-every", o.stills_every, "a PNG every N frames")
-      ->check(CLI::Range(0, 1000000));
-  app.add_option("--video", o.video, "video file to write (mp4v)");
+  addOutputOptions(app, o);
   std::vector<std::string> remaps;
   std::string clock = "auto";
   addRobotOptions(app, o, remaps, clock);

@@ -415,7 +415,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
       : server_(server), stream_(std::move(stream)) {}
 
   void start() {
-    beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(10));
+    beast::get_lowest_layer(stream_).expires_after(timeout());
     if constexpr (kTls<Stream>) {
       stream_.async_handshake(asio::ssl::stream_base::server,
                               [self = this->shared_from_this()](beast::error_code ec) {
@@ -427,11 +427,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
   }
 
  private:
+  std::chrono::milliseconds timeout() const {
+    return std::chrono::milliseconds(static_cast<long>(server_.options.http_timeout * 1000.0));
+  }
+
   void read() {
     parser_.emplace();
     parser_->header_limit(8 * 1024);
     parser_->body_limit(4 * 1024);
-    beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(10));
+    beast::get_lowest_layer(stream_).expires_after(timeout());
     http::async_read(stream_, buffer_, *parser_,
                      [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
                        if (!ec) self->handle(self->parser_->release());

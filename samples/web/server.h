@@ -45,6 +45,9 @@ struct ServerOptions {
   /// what it has. Also the socket's send buffer size.
   std::size_t send_buffer = 64 * 1024;
   std::size_t max_clients = 16;
+  /// s an HTTP connection may take to send a request (or a TLS handshake)
+  /// before it is closed.
+  double http_timeout = 10.0;
   std::string name = "spir_station";
   /// Served at GET / (text/html) and GET /page.js (text/javascript).
   std::string page_html;

@@ -285,3 +285,79 @@ TEST_F(WebServer, RefusesAnAddressItCannotBind) {
 }
 
 }  // namespace
+
+namespace {
+
+// A raw HTTP exchange: sends `request`, returns what comes back until the
+// server closes the connection or `wait` passes.
+std::string httpExchange(std::uint16_t port, const std::string& request,
+                         std::chrono::milliseconds wait = std::chrono::milliseconds(3000)) {
+  boost::asio::io_context io;
+  tcp::socket socket(io);
+  socket.connect({boost::asio::ip::make_address("127.0.0.1"), port});
+  boost::asio::write(socket, boost::asio::buffer(request));
+  std::string reply;
+  const auto until = std::chrono::steady_clock::now() + wait;
+  socket.non_blocking(true);
+  char chunk[4096];
+  while (std::chrono::steady_clock::now() < until) {
+    boost::system::error_code ec;
+    const std::size_t n = socket.read_some(boost::asio::buffer(chunk), ec);
+    if (ec == boost::asio::error::would_block) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      continue;
+    }
+    if (ec) break;  // closed
+    reply.append(chunk, n);
+    if (reply.find("\r\n\r\n") != std::string::npos &&
+        reply.find("Connection: close") != std::string::npos)
+      break;
+  }
+  return reply;
+}
+
+TEST_F(WebServer, HostileHttpRequestsCostOnlyThemselves) {
+  ServerOptions o;
+  o.page_html = "<p>page</p>";
+  o.http_timeout = 0.5;
+  start(o);
+  const std::uint16_t port = server_->port();
+  EXPECT_NE(httpExchange(port, "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+                .find("<p>page</p>"),
+            std::string::npos);
+  // A path is not echoed back (no HTML injection through a 404).
+  const std::string missing = httpExchange(port,
+                                           "GET /%3Cscript%3Ealert(1)%3C/script%3E<img> "
+                                           "HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_NE(missing.find("404"), std::string::npos);
+  const std::string body = missing.substr(missing.find("\r\n\r\n"));
+  EXPECT_EQ(body.find("script"), std::string::npos);
+  EXPECT_EQ(body.find("<img>"), std::string::npos);
+  EXPECT_NE(
+      httpExchange(port,
+                   "POST / HTTP/1.1\r\nHost: x\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{}")
+          .find("405"),
+      std::string::npos);
+  // Headers over 8 KiB and a body over 4 KiB: the connection is dropped unanswered.
+  EXPECT_EQ(httpExchange(port, "GET / HTTP/1.1\r\nHost: x\r\nX-Big: " +
+                                   std::string(16 * 1024, 'a') + "\r\n\r\n")
+                .find("200"),
+            std::string::npos);
+  EXPECT_EQ(httpExchange(port, "POST / HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n" +
+                                   std::string(100000, 'b'))
+                .find("200"),
+            std::string::npos);
+  // Not HTTP at all, and a connection that sends nothing: closed, the latter
+  // after http_timeout.
+  EXPECT_EQ(httpExchange(port, std::string("\x16\x03\x01\x00\x05hello", 10)).find("200"),
+            std::string::npos);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(httpExchange(port, "", std::chrono::milliseconds(5000)), "");
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(4000));
+  // After all of that the server still serves.
+  EXPECT_NE(
+      httpExchange(port, "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").find("200 OK"),
+      std::string::npos);
+}
+
+}  // namespace
