@@ -329,7 +329,8 @@ class WsSession : public Peer, public std::enable_shared_from_this<WsSession<Str
       if (next == waiting_.end() || it->second.time_ns < next->second.time_ns) next = it;
     }
     if (next == waiting_.end()) return;
-    if (socketBacklog() > server_.options.send_buffer) {
+    const std::size_t backlog = socketBacklog();
+    if (backlog > 0 && backlog + next->second.payload->size() > server_.options.send_buffer) {
       waitForRoom();  // the client has not taken what it was sent: hold the newest, look again
       return;
     }

@@ -5,8 +5,8 @@
 // Built for a poor link. Each client holds, per channel, only the newest
 // message not yet sent (a newer one replaces it: latest wins), and one write
 // in flight; the kernel's send buffer for the client is bounded
-// (ServerOptions::send_buffer): a message is written only while the kernel
-// holds less than that for the client. A slow client gets fewer messages, never
+// (ServerOptions::send_buffer): a message is written only when it fits
+// beside what the kernel still holds for the client. A slow client gets fewer messages, never
 // older ones, and what the server holds stays bounded whatever the client
 // does. What clients publish is handed to the station on the server's thread
 // as soon as it is read: reading never waits for a write, so commands do not
@@ -40,9 +40,10 @@ struct ServerOptions {
   std::filesystem::path certificate;  ///< PEM; with `key`, TLS
   std::filesystem::path key;          ///< PEM private key
   /// Bytes per client the kernel may hold sent but not yet acknowledged
-  /// (or not yet sent) before the next message is written: beyond it the
-  /// newest message waits, replaced by newer ones, until the client takes
-  /// what it has. Also the socket's send buffer size.
+  /// (or not yet sent), the next message included: a message is written
+  /// when it fits with what the kernel holds, or when the kernel holds
+  /// nothing; until then the newest message waits, replaced by newer ones.
+  /// Also the socket's send buffer size.
   std::size_t send_buffer = 64 * 1024;
   std::size_t max_clients = 16;
   /// s an HTTP connection may take to send a request (or a TLS handshake)

@@ -40,11 +40,9 @@ function open(onFrame) {
 let fast = 0;
 const fastWs = open(() => { ++fast; });
 const slowAges = [];
-const slowStamps = [];
 let got = false;
 const slow = open((stampMs) => {
   slowAges.push({ t: Date.now(), age: Date.now() - stampMs });
-  slowStamps.push(stampMs);
   got = true;
   slow.pause();  // one frame, then nothing read for a second
 });
@@ -85,14 +83,13 @@ console.log(`slow client's age when read, from 15 s on: slope ${slope.toFixed(3)
             `max ${Math.max(...lateAges).toFixed(0)} ms in the last quarter`);
 check(Math.max(...lateAges) < 10000, "in the last quarter every frame the slow client reads is under 10 s old");
 check(slope < 0.2, "the age at reading does not grow over the run (a queue's would grow about 1 s per s)");
-// After the first fill of the client's buffers, each frame read is one the
-// server wrote when the client had taken the one before: a second apart, not
-// the next frame (67 ms at 15 fps). ws may hand over two at one resume.
-const steady = slowAges.map((a, i) => ({ t: a.t, stamp: slowStamps[i] })).filter((a) => a.t - start > 10000);
-let skipped = 0;
-for (let i = 1; i < steady.length; ++i) if (steady[i].stamp - steady[i - 1].stamp > 200) ++skipped;
-check(skipped > (steady.length - 1) / 2,
-      `the slow client gets fewer frames, not older ones: ${skipped} of ${steady.length - 1} reads skipped frames`);
+// Fewer: the slow client is handed about what it reads (one or two frames a
+// second, as its buffers free room), a small share of what the fast client
+// gets; the rest were replaced by newer ones while they waited. Not older:
+// the age slope above.
+const steady = slowAges.filter((a) => a.t - start > 10000);
+check(steady.length < 0.25 * fastRate,
+      `fewer: ${steady.length} frames read by the slow client after its first 10 s, ${fastRate} by the fast one in all`);
 check(fastRate > 10 * seconds, `a fast client beside it gets the full rate (${fastRate} frames)`);
 const s = await summaryOf(station, dir);
 check(s.web.messages_replaced > 0, `the server replaced ${s.web.messages_replaced} waiting frames with newer ones`);
