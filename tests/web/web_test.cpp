@@ -295,7 +295,8 @@ std::string httpExchange(std::uint16_t port, const std::string& request,
   boost::asio::io_context io;
   tcp::socket socket(io);
   socket.connect({boost::asio::ip::make_address("127.0.0.1"), port});
-  boost::asio::write(socket, boost::asio::buffer(request));
+  boost::system::error_code write_error;  // the server may close before all is written
+  boost::asio::write(socket, boost::asio::buffer(request), write_error);
   std::string reply;
   const auto until = std::chrono::steady_clock::now() + wait;
   socket.non_blocking(true);
