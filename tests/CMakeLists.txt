@@ -189,6 +189,12 @@ endif()
 # saying so, without Node.js and tests/npm's packages).
 set(SPIR_TEST_LIBS spir_sample_web)
 spir_add_test_suite(spir_web_tests web/web_test.cpp)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 under -fsanitize=address -O2 reports Boost.Beast's response parser
+  # (the test's client) as "maybe uninitialized" inside boost::optional: a
+  # false positive in the library's header, not in this code.
+  target_compile_options(spir_web_tests PRIVATE -Wno-maybe-uninitialized)
+endif()
 if(SPIR_BUILD_SAMPLES)
   set(web_run ${CMAKE_CURRENT_SOURCE_DIR}/npm/web/run.sh)
   set(web_programs --station $<TARGET_FILE:spir_station> --robot $<TARGET_FILE:spir_robot>
