@@ -243,17 +243,16 @@ void StationNode::openWeb() {
   std::fprintf(stderr, "spir_station: serving %s\n", web_->url().c_str());
 }
 
+// The robot side's own rule for a Twist (decodeTwist), so that the engine
+// predicts what the robot will make of the command.
 DriveInputs StationNode::webInputs(const web::DriveRequest& drive) const {
   Engine* engine = ready_engine_.load();
   const Kinematics k = engine ? engine->settings().robot.kinematics : fallback_kinematics_;
-  DriveInputs inputs;
-  inputs.speed = drive.linear_x;
-  double steering = steeringFromTwist(k, drive.linear_x, drive.angular_z);
-  if (!std::isfinite(steering)) steering = 0.0;
-  if (k.type == DriveType::kAckermann)
-    steering = std::clamp(steering, -k.max_steering, k.max_steering);
-  inputs.steering = steering;
-  return inputs;
+  geometry_msgs_msg_dds__Twist_ twist{};
+  twist.linear.x = drive.linear_x;
+  twist.angular.z = drive.angular_z;
+  return decodeTwist(twist, k, 0.0)
+      .value.value_or(DriveInputs{});  // finite: checked by the web side
 }
 
 void StationNode::onWebDrive(const web::DriveRequest& drive) {
