@@ -16,22 +16,36 @@ window=$(timeout 60 xdotool search --sync --name '^spir_view$' | head -1)
 [[ -n $window ]] || { echo "FAIL: no spir_view window"; cat "$out/view.log"; exit 1; }
 xdotool windowmove "$window" 0 0 windowfocus --sync "$window" || true
 
-# Waits until view.log has N lines matching a pattern (slow builds: up to 60 s).
-await() {
-  local pattern=$1 count=$2
-  for _ in $(seq 600); do
+# True once view.log has N lines matching a pattern, within TENTHS of a second.
+seen() {
+  local pattern=$1 count=$2 tenths=$3
+  for _ in $(seq "$tenths"); do
     (( $(grep -c -- "$pattern" "$out/view.log" || true) >= count )) && { sleep 0.5; return 0; }
     kill -0 "$viewer" 2>/dev/null || { echo "FAIL: spir_view exited"; cat "$out/view.log"; exit 1; }
     sleep 0.1
   done
-  echo "FAIL: spir_view never said '$pattern'"; cat "$out/view.log"; exit 1
+  return 1
+}
+# Waits until view.log has N lines matching a pattern (slow builds: up to 60 s).
+await() {
+  seen "$1" "$2" 600 && return 0
+  echo "FAIL: spir_view never said '$1'"; cat "$out/view.log"; exit 1
 }
 keys=0
-press() {  # one key at a time, each acknowledged before the next
+# One key at a time, each acknowledged before the next. A key the X server
+# dropped (seen once in 7 runs under ASan, the window's focus lost) is sent
+# again after 15 s, with the focus asked for again; spir_view acknowledges
+# a key within a frame, so a key sent twice is not taken twice.
+press() {
   for key in "$@"; do
-    xdotool key "$key"
     keys=$((keys + 1))
-    await "^key '" "$keys"
+    for attempt in 1 2 3; do
+      xdotool key "$key"
+      seen "^key '" "$keys" 150 && continue 2
+      echo "note: key '$key' not acknowledged in 15 s (attempt $attempt); focusing and sending again"
+      xdotool windowfocus --sync "$window" || true
+    done
+    echo "FAIL: spir_view never acknowledged key '$key'"; cat "$out/view.log"; exit 1
   done
 }
 await "^ready: first SPIR frame" 1  # the first images crossed the link (1.9 s late)
@@ -39,6 +53,7 @@ await "^ready: first SPIR frame" 1  # the first images crossed the link (1.9 s l
 press c   # C -> A, the front camera
 "$shot" "$out/front.png" | tee -a "$out/stats.txt"
 press c c # A -> B -> C
+"$shot" "$out/lines.png" | tee -a "$out/stats.txt"
 press l z # C without lines and zoom
 "$shot" "$out/plain.png" | tee -a "$out/stats.txt"
 press p p g  # prediction from commands, the ghost on
@@ -55,10 +70,24 @@ grep -q "^spir_view: [0-9]* window frames, [1-9][0-9]* SPIR frames rendered" "$o
 # A drawn scene, not a blank window: the 640x480 window on a black screen.
 stddev=$(awk '/spir.png/ {print $NF}' "$out/stats.txt")
 awk -v s="$stddev" 'BEGIN {exit !(s > 30)}' || { echo "FAIL: screenshot stddev $stddev"; exit 1; }
-for pair in "spir.png front.png" "spir.png plain.png"; do
-  set -- $pair
-  diff=$("$shot" --diff "$out/$1" "$out/$2" | awk '{print $NF}')
-  echo "$1 vs $2: mean abs diff $diff"
-  awk -v d="$diff" 'BEGIN {exit !(d > 2)}' || { echo "FAIL: $2 looks like $1"; exit 1; }
-done
+# The condition key changes the camera: the front view is another picture.
+diff=$("$shot" --diff "$out/spir.png" "$out/front.png" | awk '{print $NF}')
+echo "spir.png vs front.png: mean abs diff $diff"
+awk -v d="$diff" 'BEGIN {exit !(d > 2)}' || { echo "FAIL: front.png looks like spir.png"; exit 1; }
+# 'l' takes the guide lines away. Counted by the guide lines' own colours
+# (the engine's default styles: wheel paths BGR 255,200,0, the axle's
+# extension 0,220,255; within 12, which leaves out the HUD's warning text at
+# 0,200,255), which nothing else in the scene has, so the check does not
+# depend on how far the robot moved between the two shots (a slow sanitizer
+# build moves it little, and a robot at rest hides its paths under itself).
+guide() {
+  local paths axle
+  paths=$("$shot" --count "$1" 255 200 0 12 | awk '{print $NF}')
+  axle=$("$shot" --count "$1" 0 220 255 12 | awk '{print $NF}')
+  echo $((paths + axle))
+}
+with=$(guide "$out/lines.png") without=$(guide "$out/plain.png")
+echo "guide-line pixels: $with with lines, $without without"
+(( with >= 100 )) || { echo "FAIL: lines.png shows no guide lines ($with pixels)"; exit 1; }
+(( without <= 10 )) || { echo "FAIL: plain.png still shows guide lines ($without pixels)"; exit 1; }
 echo "PASS: spir_view drew the SPIR view, followed c, l, z, p, g and q, and resized its frames"

@@ -3,6 +3,9 @@
 //
 //   x11_screenshot OUT.png          (uses $DISPLAY) -> "mean M stddev S"
 //   x11_screenshot --diff A.png B.png                -> "mean abs diff D"
+//   x11_screenshot --count A.png B G R TOL           -> "pixels N"
+//     (pixels whose every BGR channel is within TOL of B G R: a drawn
+//     colour, such as the guide lines', counted whatever the scene behind)
 
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
@@ -11,9 +14,30 @@
 #include <opencv2/core.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
+namespace {
+
+int countColour(char** argv) {
+  const cv::Mat image = cv::imread(argv[2]);
+  if (image.empty()) {
+    std::fprintf(stderr, "x11_screenshot: cannot read %s\n", argv[2]);
+    return 1;
+  }
+  const int b = std::atoi(argv[3]), g = std::atoi(argv[4]), r = std::atoi(argv[5]);
+  const int tolerance = std::atoi(argv[6]);
+  cv::Mat mask;
+  cv::inRange(image, cv::Scalar(b - tolerance, g - tolerance, r - tolerance),
+              cv::Scalar(b + tolerance, g + tolerance, r + tolerance), mask);
+  std::printf("pixels %d\n", cv::countNonZero(mask));
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc == 7 && std::strcmp(argv[1], "--count") == 0) return countColour(argv);
   if (argc == 4 && std::strcmp(argv[1], "--diff") == 0) {
     const cv::Mat a = cv::imread(argv[2]);
     const cv::Mat b = cv::imread(argv[3]);
