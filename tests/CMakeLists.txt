@@ -125,6 +125,13 @@ if(SPIR_BUILD_SAMPLES)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/report_in_chromium.sh ${study}/report)
   set_tests_properties(Report.RendersInHeadlessChromium PROPERTIES FIXTURES_REQUIRED study_tiny
     TIMEOUT 300 SKIP_RETURN_CODE 77)
+  # Markup in every text field the page shows stays text in Chromium's DOM.
+  add_test(NAME Report.EscapesMarkupInEveryTextField
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/report_escapes_in_chromium.sh
+                   $<TARGET_FILE:spir_report> ${study} ${CMAKE_CURRENT_BINARY_DIR}/report_escapes)
+  set_tests_properties(Report.EscapesMarkupInEveryTextField PROPERTIES
+    FIXTURES_REQUIRED study_tiny TIMEOUT 300 SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "PASS: every piece of markup")
 endif()
 
 # spir_view under a virtual X server, driven by keys, checked by screenshots.

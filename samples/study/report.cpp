@@ -7,6 +7,7 @@
 #include "study/analysis.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -39,11 +40,43 @@ std::string escape(const std::string& text) {
       case '"':
         out += "&quot;";
         break;
+      case '\'':
+        out += "&#39;";
+        break;
       default:
         out += c;
     }
   }
   return out;
+}
+
+// A condition's path map's file name: the name itself when it is short and
+// of [A-Za-z0-9_-], else each other byte as %XX; past 64 characters, the
+// condition's place ("~N", which no encoded name holds). A name never
+// reaches the file system or a URL as it is (a "/" made a folder; a quote
+// ended the <img> attribute).
+std::string pathMapFile(const std::string& condition, std::size_t place) {
+  static const char* const kHex = "0123456789ABCDEF";
+  std::string encoded;
+  for (const char c : condition) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (std::isalnum(byte) || c == '_' || c == '-') {
+      encoded += c;
+    } else {
+      encoded += {'%', kHex[byte >> 4], kHex[byte & 15]};
+    }
+  }
+  if (encoded.size() > 64) encoded = std::to_string(place + 1).insert(0, 1, '~');
+  encoded.insert(0, "paths_");
+  encoded.append(".svg");
+  return encoded;
+}
+
+// A file name as a relative URL: '%' itself escaped.
+std::string fileUrl(const std::string& file) {
+  std::string url;
+  for (const char c : file) url += c == '%' ? std::string("%25") : std::string(1, c);
+  return url;
 }
 
 // The study's side files (protocol.yaml, operators.csv) are shown in the
@@ -278,8 +311,9 @@ std::vector<std::string> writeFigures(const fs::path& study, const fs::path& out
   }
   const samples::Course course = samples::Course::drivingSchool();
   StudyPaths paths = readPaths(study, rows, summary);
-  for (const std::string& c : paths.conditions) {
-    const std::string file = "paths_" + c + ".svg";
+  for (std::size_t i = 0; i < paths.conditions.size(); ++i) {
+    const std::string& c = paths.conditions[i];
+    const std::string file = pathMapFile(c, i);
     writeFileAtomically(out / file, pathMap(course, c, paths.by_condition[c], paths.subjects));
     figures.push_back(file);
   }
@@ -289,7 +323,8 @@ std::vector<std::string> writeFigures(const fs::path& study, const fs::path& out
 void figureTags(std::ostringstream& h, const std::vector<std::string>& figures, bool paths) {
   for (const std::string& f : figures) {
     if ((f.rfind("paths_", 0) == 0) != paths) continue;
-    h << "<figure><img src=\"" << f << "\" alt=\"" << f << "\"></figure>\n";
+    h << "<figure><img src=\"" << escape(fileUrl(f)) << "\" alt=\"" << escape(f)
+      << "\"></figure>\n";
   }
 }
 

@@ -6,7 +6,11 @@
 //                         speed and of position error), each trial's path over
 //                         the course by condition, the ANOVA, LSD and paired
 //                         tables, and every trial's row
-//   speed.svg, position_error.svg, paths_A.svg ... paths_D.svg
+//   speed.svg, position_error.svg, paths_A.svg ... paths_D.svg (a condition
+//                         named other than by [A-Za-z0-9_-]: its bytes as
+//                         %XX, or past 64 characters paths_~N.svg, N its place)
+// Every text the page and its figures show (names, the protocol, the
+// operators' parameters) is escaped for HTML and SVG.
 // The page counts its figures once they have loaded (body attribute
 // data-figures-loaded, for a headless browser to check). Modelled operators'
 // reports say that they are a model at the top of the page.
