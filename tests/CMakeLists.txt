@@ -176,15 +176,21 @@ set(SPIR_TEST_LIBS spir_live)
 spir_add_test_suite(spir_live_tests live/live_test.cpp)
 if(SPIR_BUILD_SAMPLES)
   add_subdirectory(stock_robot)
+  # A would-be participant of a secured link, one process per identity.
+  add_executable(live_intruder live/intruder.cpp)
+  target_link_libraries(live_intruder PRIVATE spir_live)
+  spir_set_warnings(live_intruder)
   add_executable(spir_live_loopback_tests live/loopback_test.cpp)
   target_link_libraries(spir_live_loopback_tests PRIVATE spir_test_support spir_live)
   target_compile_definitions(spir_live_loopback_tests PRIVATE
     SPIR_ROBOT="$<TARGET_FILE:spir_robot>" SPIR_STATION="$<TARGET_FILE:spir_station>"
     SPIR_STOCK_ROBOT="$<TARGET_FILE:stock_robot>"
     SPIR_LOOPBACK_CONFIG="${PROJECT_SOURCE_DIR}/samples/live/cyclonedds-loopback.xml"
+    SPIR_LIVE_KEYS="${PROJECT_SOURCE_DIR}/scripts/live-keys"
+    SPIR_LIVE_INTRUDER="$<TARGET_FILE:live_intruder>"
     SPIR_NPM_DIR="${CMAKE_CURRENT_SOURCE_DIR}/npm")
   spir_set_warnings(spir_live_loopback_tests)
-  add_dependencies(spir_live_loopback_tests spir_robot spir_station stock_robot)
+  add_dependencies(spir_live_loopback_tests spir_robot spir_station stock_robot live_intruder)
   gtest_discover_tests(spir_live_loopback_tests DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 180 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()

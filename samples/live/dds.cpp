@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 
 #if defined(__SANITIZE_ADDRESS__)
 // LeakSanitizer's built-in suppressions for the programs on DDS: what Cyclone
@@ -98,16 +100,102 @@ Entity::~Entity() {
 
 namespace {
 
+constexpr std::uintmax_t kMaxSecurityFile = std::uintmax_t{1} << 20;
+
+std::filesystem::path securityFile(const std::filesystem::path& dir, const char* name,
+                                   bool required) {
+  namespace fs = std::filesystem;
+  const fs::path file = fs::absolute(dir / name);
+  std::error_code error;
+  const fs::file_status status = fs::status(file, error);
+  if (!fs::exists(status)) {
+    if (!required) return {};
+    throw std::invalid_argument("--security " + dir.string() + ": no " + name +
+                                " (make the folder with scripts/live-keys)");
+  }
+  if (!fs::is_regular_file(status)) {
+    throw std::invalid_argument("--security " + dir.string() + ": " + name +
+                                " is not a regular file");
+  }
+  if (fs::file_size(file, error) > kMaxSecurityFile) {
+    throw std::invalid_argument("--security " + dir.string() + ": " + name +
+                                " is larger than 1 MiB");
+  }
+  return file;
+}
+
 // The sink goes in before DDS starts, so that no warning is missed.
-dds_entity_t createParticipant(std::uint32_t domain) {
+dds_entity_t createParticipant(std::uint32_t domain, const SecurityFiles* security) {
   countOversizeDrops();
-  return checked(dds_create_participant(domain, nullptr, nullptr),
-                 "dds_create_participant (domain " + std::to_string(domain) + ")");
+  std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> qos(dds_create_qos(), dds_delete_qos);
+  if (security) {
+    for (const auto& [name, value] : securityProperties(*security)) {
+      dds_qset_prop(qos.get(), name.c_str(), value.c_str());
+    }
+  }
+  return checked(dds_create_participant(domain, qos.get(), nullptr),
+                 "dds_create_participant (domain " + std::to_string(domain) +
+                     (security ? ", secured by " + security->dir.string() : std::string()) + ")");
 }
 
 }  // namespace
 
-Participant::Participant(std::uint32_t domain) : entity_(createParticipant(domain)) {}
+SecurityFiles securityFiles(const std::filesystem::path& dir) {
+  if (!std::filesystem::is_directory(dir)) {
+    throw std::invalid_argument("--security " + dir.string() + ": not a folder");
+  }
+  for (const char* name : {"identity_ca.pem", "identity.pem", "identity_key.pem",
+                           "permissions_ca.pem", "governance.p7s", "permissions.p7s"}) {
+    securityFile(dir, name, true);
+  }
+  securityFile(dir, "crl.pem", false);
+  SecurityFiles files;
+  files.dir = std::filesystem::absolute(dir);
+  const char* plugins = std::getenv("SPIR_DDS_SECURITY_PLUGINS");
+  files.plugins = plugins && *plugins ? plugins : SPIR_DDS_SECURITY_PLUGIN_DIR;
+  if (!std::filesystem::is_regular_file(files.plugins / "libdds_security_auth.so")) {
+    throw std::invalid_argument("--security: Cyclone DDS's security plugins are not in " +
+                                files.plugins.string() +
+                                " (Debian's libddsc0debian; or set SPIR_DDS_SECURITY_PLUGINS)");
+  }
+  return files;
+}
+
+std::vector<std::pair<std::string, std::string>> securityProperties(const SecurityFiles& files) {
+  const auto uri = [&](const char* name) {
+    return "file:" + securityFile(files.dir, name, true).string();
+  };
+  const auto plugin = [&](const char* name) { return (files.plugins / name).string(); };
+  std::vector<std::pair<std::string, std::string>> p = {
+      {"dds.sec.auth.library.path", plugin("libdds_security_auth.so")},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.crypto.library.path", plugin("libdds_security_crypto.so")},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+      {"dds.sec.access.library.path", plugin("libdds_security_ac.so")},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.auth.identity_ca", uri("identity_ca.pem")},
+      {"dds.sec.auth.identity_certificate", uri("identity.pem")},
+      {"dds.sec.auth.private_key", uri("identity_key.pem")},
+      {"dds.sec.access.permissions_ca", uri("permissions_ca.pem")},
+      {"dds.sec.access.governance", uri("governance.p7s")},
+      {"dds.sec.access.permissions", uri("permissions.p7s")},
+  };
+  const std::filesystem::path crl = securityFile(files.dir, "crl.pem", false);
+  if (!crl.empty()) p.emplace_back("org.eclipse.cyclonedds.sec.auth.crl", "file:" + crl.string());
+  return p;
+}
+
+Participant::Participant(std::uint32_t domain, const SecurityFiles* security)
+    : entity_(createParticipant(domain, security)) {}
+
+Participant::Participant(std::uint32_t domain, const std::filesystem::path& security_dir)
+    : Participant(domain,
+                  security_dir.empty()
+                      ? nullptr
+                      : std::make_unique<SecurityFiles>(securityFiles(security_dir)).get()) {}
 
 dds_entity_t Participant::topic(const dds_topic_descriptor_t& type, const std::string& name) {
   // DDS hands back the same topic for the same name and type.
@@ -125,6 +213,12 @@ RawWriter::RawWriter(Participant& participant, const dds_topic_descriptor_t& typ
 void RawWriter::write(const void* sample) {
   const dds_return_t r = dds_write(entity_.id(), sample);
   if (r < 0) throw DdsError(std::string("dds_write: ") + dds_strretcode(r));
+}
+
+int RawWriter::matchedReaders() const {
+  dds_publication_matched_status_t status{};
+  if (dds_get_publication_matched_status(entity_.id(), &status) < 0) return 0;
+  return static_cast<int>(status.current_count);
 }
 
 RawReader::RawReader(Participant& participant, const dds_topic_descriptor_t& type,

@@ -39,6 +39,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -107,11 +108,37 @@ class Entity {
   dds_entity_t id_ = 0;
 };
 
+/// DDS Security for one participant: an identity folder as scripts/live-keys
+/// makes it (identity_ca.pem, identity.pem, identity_key.pem,
+/// permissions_ca.pem, governance.p7s, permissions.p7s, and crl.pem when the
+/// authority has revoked anyone). Cyclone's own plugins (authentication,
+/// access control, cryptography) do the work; `plugins` is the folder that
+/// holds them (Debian: /usr/lib/<arch>/libddsc0debian).
+struct SecurityFiles {
+  std::filesystem::path dir;
+  std::filesystem::path plugins;
+};
+
+/// `dir` checked: every file present, a regular file of at most 1 MiB.
+/// `plugins` is $SPIR_DDS_SECURITY_PLUGINS or the one found at build time.
+/// Throws std::invalid_argument naming the option, file and what is wrong.
+SecurityFiles securityFiles(const std::filesystem::path& dir);
+
+/// The participant QoS properties ("dds.sec.*") that turn security on for
+/// `files`, as name-value pairs in the order they are set.
+std::vector<std::pair<std::string, std::string>> securityProperties(const SecurityFiles& files);
+
 class Participant {
  public:
-  /// Throws DdsError when DDS cannot start (e.g. a broken CYCLONEDDS_URI).
-  /// Installs countOversizeDrops() first.
-  explicit Participant(std::uint32_t domain);
+  /// Throws DdsError when DDS cannot start (e.g. a broken CYCLONEDDS_URI, or
+  /// an identity the security plugins refuse: expired, not signed by its
+  /// authority, permissions that do not match it). Installs
+  /// countOversizeDrops() first. Without `security` the participant is plain
+  /// DDS, which a secured peer neither hears nor answers.
+  explicit Participant(std::uint32_t domain, const SecurityFiles* security = nullptr);
+  /// Plain DDS when `security_dir` is empty, else secured by that identity
+  /// folder (securityFiles(); throws std::invalid_argument as it does).
+  Participant(std::uint32_t domain, const std::filesystem::path& security_dir);
   dds_entity_t id() const { return entity_.id(); }
   /// The topic `name` of `type` (one per name and participant).
   dds_entity_t topic(const dds_topic_descriptor_t& type, const std::string& name);
@@ -127,6 +154,8 @@ class RawWriter {
   /// Writes one sample (`sample` points at the generated struct). Throws
   /// DdsError when DDS refuses it.
   void write(const void* sample);
+  /// How many readers this writer has matched now (0 on error).
+  int matchedReaders() const;
 
  private:
   Entity entity_;
@@ -139,6 +168,7 @@ class Writer {
          StreamQos qos)
       : raw_(participant, type, topic, qos) {}
   void write(const T& sample) { raw_.write(&sample); }
+  int matchedReaders() const { return raw_.matchedReaders(); }
 
  private:
   RawWriter raw_;

@@ -1,6 +1,7 @@
 #include "live/robot_node.h"
 
 #include "live/robot_urdf.h"
+#include "live/wire.h"
 
 #include <spir/engine/config.h>
 #include <spir/engine/jpeg.h>
@@ -46,7 +47,7 @@ RobotNode::RobotNode(const RobotOptions& options, std::unique_ptr<RobotBody> bod
       topics_(topicsFor(options.ros_namespace)),
       uplink_(link_, options.seed),
       downlink_(link_.command_delay.count()),
-      participant_(domainId(options.domain)),
+      participant_(domainId(options.domain), options.security),
       states_out_(participant_, nav_msgs_msg_dds__Odometry__desc, topics_.states,
                   StreamQos::kStates),
       images_out_(participant_, sensor_msgs_msg_dds__CompressedImage__desc, topics_.images,
@@ -141,12 +142,25 @@ void RobotNode::takeInbound(double t) {
       ++commands_refused_;
       return;
     }
-    last_steering_ = d.value->steering;
-    downlink_.received(t, [this, inputs = *d.value](double at) { applyCommand(at, inputs); });
+    const DriveInputs inputs = withinLimits(*d.value);
+    last_steering_ = inputs.steering;
+    downlink_.received(t, [this, inputs](double at) { applyCommand(at, inputs); });
   });
   probes_in_.take([&](const spir_msgs_msg_dds__ClockProbe_& m) {
     downlink_.received(t, [this, m](double at) { answerProbe(at, m); });
   });
+}
+
+// A command the robot would not take from its own controls is clamped to them.
+DriveInputs RobotNode::withinLimits(const DriveInputs& asked) {
+  const Kinematics& k = body_->description().kinematics;
+  const double steering_limit =
+      k.type == DriveType::kAckermann ? k.max_steering : options_.max_yaw_rate;
+  DriveInputs inputs = asked;
+  inputs.speed = std::clamp(asked.speed, -options_.max_speed, options_.max_speed);
+  inputs.steering = std::clamp(asked.steering, -steering_limit, steering_limit);
+  if (inputs.speed != asked.speed || inputs.steering != asked.steering) ++commands_clamped_;
+  return inputs;
 }
 
 void RobotNode::applyCommand(double t, const DriveInputs& inputs) {
@@ -225,7 +239,9 @@ nlohmann::json RobotNode::summary() const {
   nlohmann::json j;
   j["link"] = link_.name;
   j["session"] = session_;
+  j["security"] = options_.security.empty() ? "none" : "dds-security";
   j["ran_s"] = ran_for_;
+  j["cpu_s"] = processCpuSeconds();
   j["states"] = {{"published", states_published_}, {"link", channel(s.states)}};
   j["images"] = {{"captured", captures_},
                  {"offered", s.images_offered},
@@ -236,6 +252,11 @@ nlohmann::json RobotNode::summary() const {
   j["commands"] = {{"received", commands_received_},
                    {"applied", commands_applied_},
                    {"refused", commands_refused_},
+                   {"clamped", commands_clamped_},
+                   {"limits",
+                    {{"max_speed", options_.max_speed},
+                     {"max_steering", body_->description().kinematics.max_steering},
+                     {"max_yaw_rate", options_.max_yaw_rate}}},
                    {"watchdog_stops", watchdog_stops_}};
   j["clock"] = {{"probes_answered", probes_answered_}, {"clock_offset_s", options_.clock_offset}};
   j.update(body_->summary());

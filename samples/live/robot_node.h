@@ -42,9 +42,15 @@ struct RobotOptions {
   double duration = 0.0;            ///< s; 0: until stopped
   std::optional<int> jpeg_quality;  ///< default: the link's
   double command_timeout = 1.0;     ///< s; stop when commands stop (0: never)
-  double clock_offset = 0.0;        ///< s added to the wire stamps
+  /// The robot's own limits on a command: |speed| (m/s), and |steering|
+  /// (rad, Ackermann: the description's max_steering) or |yaw rate| (rad/s,
+  /// skid steer). A command beyond them is clamped and counted.
+  double max_speed = 5.0;
+  double max_yaw_rate = 3.0;
+  double clock_offset = 0.0;  ///< s added to the wire stamps
   std::optional<std::uint32_t> domain;
   std::string ros_namespace;
+  std::filesystem::path security;  ///< identity folder (scripts/live-keys); empty: plain DDS
   std::uint64_t seed = 7;
   std::filesystem::path out;
 };
@@ -73,6 +79,7 @@ class RobotNode {
   double wire(double t) const { return epoch_ + t + options_.clock_offset; }
   void tick(double t);
   void takeInbound(double t);
+  DriveInputs withinLimits(const DriveInputs& asked);
   void applyCommand(double t, const DriveInputs& inputs);
   void answerProbe(double t, spir_msgs_msg_dds__ClockProbe_ probe);
   void capture(double t);
@@ -117,6 +124,7 @@ class RobotNode {
   std::uint64_t commands_received_ = 0;
   std::uint64_t commands_applied_ = 0;
   std::uint64_t commands_refused_ = 0;
+  std::uint64_t commands_clamped_ = 0;
   std::uint64_t probes_answered_ = 0;
   std::uint64_t watchdog_stops_ = 0;
 };

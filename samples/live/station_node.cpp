@@ -105,7 +105,7 @@ StationNode::StationNode(const StationOptions& options)
       topics_(topicsFor(options.ros_namespace, options.topics)),
       view_(viewFor(options.condition, options.link)),
       fallback_kinematics_(samples::Simulator::robotFor(samples::SimSettings{}).kinematics),
-      participant_(domainId(options.domain)),
+      participant_(domainId(options.domain), options.security),
       states_in_(participant_, nav_msgs_msg_dds__Odometry__desc, topics_.states,
                  StreamQos::kStates),
       images_in_(participant_, sensor_msgs_msg_dds__CompressedImage__desc, topics_.images,
@@ -685,7 +685,9 @@ nlohmann::json StationNode::summary() const {
   nlohmann::json j;
   j["condition"] = samples::conditionName(options_.condition);
   j["link"] = link_.name;
+  j["security"] = options_.security.empty() ? "none" : "dds-security";
   j["ran_s"] = ran_for_;
+  j["cpu_s"] = processCpuSeconds();
   j["start_wall_s"] = start_wall_;
   metrics_.writeTo(j);
   j["stale_recoveries"] = stale_recoveries_;

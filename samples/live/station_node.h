@@ -67,6 +67,7 @@ struct StationOptions {
   double speed = 1.0;               ///< m/s, the pursuit driver
   std::optional<std::uint32_t> domain;
   std::string ros_namespace;
+  std::filesystem::path security;     ///< identity folder (scripts/live-keys); empty: plain DDS
   std::filesystem::path robot;        ///< description file; empty: /robot_description
   std::filesystem::path camera_info;  ///< camera_info YAML; empty: the camera_info topic
   std::vector<std::filesystem::path> package_path;  ///< folders holding ROS packages

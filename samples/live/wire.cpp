@@ -1,5 +1,7 @@
 #include "live/wire.h"
 
+#include <sys/resource.h>
+
 #include <spir/engine/config.h>
 #include <spir/log/link_scenario.h>
 
@@ -24,6 +26,13 @@ std::uint32_t domainId(const std::optional<std::uint32_t>& option) {
     return static_cast<std::uint32_t>(id);
   }
   return 0;
+}
+
+double processCpuSeconds() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
+  const auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
 }  // namespace spir::live

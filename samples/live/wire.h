@@ -20,4 +20,7 @@ LinkSettings liveLink(const std::string& preset_or_file);
 /// ROS_DOMAIN_ID that is not a whole number in 0..232.
 std::uint32_t domainId(const std::optional<std::uint32_t>& option);
 
+/// CPU time this process has used so far (user + system, all threads), s.
+double processCpuSeconds();
+
 }  // namespace spir::live

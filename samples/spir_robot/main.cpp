@@ -43,12 +43,21 @@ int main(int argc, char** argv) {
   app.add_option("--command-timeout", o.command_timeout,
                  "s without a command after which the robot stops (0: never)")
       ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--max-speed", o.max_speed, "m/s; a command beyond it is clamped and counted")
+      ->check(CLI::Range(0.1, 50.0))
+      ->capture_default_str();
+  app.add_option("--max-yaw-rate", o.max_yaw_rate,
+                 "rad/s, a skid-steer robot's; a command beyond it is clamped and counted")
+      ->check(CLI::Range(0.1, 20.0))
+      ->capture_default_str();
   app.add_option("--clock-offset", o.clock_offset,
                  "s added to the robot's wall clock in its stamps (to test the estimate)")
       ->check(CLI::Range(-1e6, 1e6));
   app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
+  app.add_option("--security", o.security,
+                 "DDS Security: this participant's identity folder (scripts/live-keys)");
   app.add_option("--seed", o.seed, "the link model's seed");
   app.add_option("--out", o.out, "folder for summary.json and the true drive's log");
   CLI11_PARSE(app, argc, argv);

@@ -140,6 +140,8 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option("--namespace", o.ros_namespace, "ROS namespace of the topics");
+  app.add_option("--security", o.security,
+                 "DDS Security: this participant's identity folder (scripts/live-keys)");
   addServeOptions(app, o);
   CLI11_PARSE(app, argc, argv);
   if (const char* token = std::getenv("SPIR_SERVE_TOKEN"); token != nullptr) o.serve_token = token;

@@ -1,6 +1,7 @@
 // The live link's pieces without a network: ROS 2 wire forms, the clock
 // exchange and the robot-side link shaping.
 #include "live/clock_sync.h"
+#include "live/dds.h"
 #include "live/messages.h"
 #include "live/robot_urdf.h"
 #include "live/self_description.h"
@@ -11,10 +12,14 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <string>
@@ -561,6 +566,65 @@ TEST(Shaper, TheDownlinkHoldsCommandsForTheCommandDelay) {
   ASSERT_EQ(acted.size(), 2u);
   EXPECT_DOUBLE_EQ(acted[0], 1.5);
   EXPECT_DOUBLE_EQ(acted[1], 1.7);
+}
+
+// --security DIR: the identity folder is checked before DDS sees it, and
+// every refusal names the option, the file and what is wrong with it.
+TEST(LiveSecurity, AnIdentityFolderIsCheckedFileByFileAndRefusedByName) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("spir_security_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto refusal = [&] {
+    try {
+      securityFiles(dir);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refusal().find("--security " + dir.string() + ": no identity_ca.pem"),
+            std::string::npos);
+  for (const char* name : {"identity_ca.pem", "identity.pem", "identity_key.pem",
+                           "permissions_ca.pem", "governance.p7s"}) {
+    std::ofstream(dir / name) << "pem\n";
+  }
+  EXPECT_NE(refusal().find("no permissions.p7s (make the folder with scripts/live-keys)"),
+            std::string::npos);
+  fs::create_directory(dir / "permissions.p7s");
+  EXPECT_NE(refusal().find("permissions.p7s is not a regular file"), std::string::npos);
+  fs::remove(dir / "permissions.p7s");
+  {
+    std::ofstream big(dir / "permissions.p7s");
+    big << std::string((1u << 20) + 1, 'x');
+  }
+  EXPECT_NE(refusal().find("permissions.p7s is larger than 1 MiB"), std::string::npos);
+  std::ofstream(dir / "permissions.p7s", std::ios::trunc) << "p7s\n";
+  // Complete: the properties name Cyclone's three plugins and every file as
+  // a file: URI; crl.pem only once it is there.
+  const SecurityFiles files = securityFiles(dir);
+  auto properties = securityProperties(files);
+  const auto value = [&](const std::string& key) {
+    for (const auto& [k, v] : properties) {
+      if (k == key) return v;
+    }
+    return std::string();
+  };
+  EXPECT_EQ(value("dds.sec.auth.library.init"), "init_authentication");
+  EXPECT_EQ(value("dds.sec.access.library.init"), "init_access_control");
+  EXPECT_EQ(value("dds.sec.crypto.library.init"), "init_crypto");
+  EXPECT_EQ(value("dds.sec.access.permissions"), "file:" + (dir / "permissions.p7s").string());
+  EXPECT_EQ(value("org.eclipse.cyclonedds.sec.auth.crl"), "");
+  std::ofstream(dir / "crl.pem") << "crl\n";
+  properties = securityProperties(securityFiles(dir));
+  EXPECT_EQ(value("org.eclipse.cyclonedds.sec.auth.crl"), "file:" + (dir / "crl.pem").string());
+  try {
+    securityFiles(dir / "missing");
+    ADD_FAILURE() << "a missing folder was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("missing: not a folder"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -644,5 +644,150 @@ TEST_F(StationRecording, WhatArrivedOpensInFoxglovesReaderAndReadsBackAsASession
   EXPECT_EQ(log.camera.width(), 640);
 }
 
+// --- The secured link: DDS Security with Cyclone's plugins ------------------
+
+// Keys made here by scripts/live-keys (openssl): this test's authority with
+// its robot and station, and the identities each test adds.
+class SecureLink : public LiveLink {
+ protected:
+  void SetUp() override {
+    LiveLink::SetUp();
+    keys_ = dir_ / "keys";
+    liveKeys({keys_.string()});
+  }
+  static void liveKeys(std::vector<std::string> args) {
+    std::string command = SPIR_LIVE_KEYS;
+    for (const std::string& a : args) command += " " + a;
+    command += " >/dev/null";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  }
+  std::vector<std::string> secured(std::vector<std::string> argv, const std::string& who) const {
+    argv.insert(argv.end(), {"--security", (keys_ / who).string()});
+    return argv;
+  }
+  fs::path keys_;
+};
+
+TEST_F(SecureLink, TheDriveWorksSecuredAndTheWatchdogStopsTheRobotAfterTheStation) {
+  Process s(secured(station(dir_ / "station", 16.0), "station"));
+  Process r(secured(robot(dir_ / "robot", 22.0), "robot"));
+  ASSERT_TRUE(s.started() && r.started());
+  EXPECT_EQ(s.wait(40.0), 0);
+  EXPECT_EQ(r.wait(30.0), 0);
+  const nlohmann::json st = readJson(dir_ / "station" / "summary.json");
+  const nlohmann::json ro = readJson(dir_ / "robot" / "summary.json");
+  ASSERT_TRUE(st.is_object() && ro.is_object());
+  EXPECT_EQ(st["security"], "dds-security");
+  EXPECT_EQ(ro["security"], "dds-security");
+  EXPECT_NEAR(st["states"]["rate_hz"].get<double>(), 50.0, 3.0);
+  EXPECT_NEAR(st["states"]["age_at_arrival_s"]["p50"].get<double>(), 0.5, 0.05);
+  EXPECT_GT(st["images"]["stored"].get<int>(), 4);
+  EXPECT_GT(st["frames_with_background"].get<double>(), 0.5 * st["frames"].get<double>());
+  // The station drove; the robot took its commands, and stopped by its own
+  // watchdog once the station had gone (at 16 s of the robot's 22).
+  EXPECT_GT(ro["commands"]["applied"].get<int>(), 50) << ro["commands"].dump();
+  EXPECT_EQ(ro["commands"]["refused"].get<int>(), 0);
+  EXPECT_GE(ro["commands"]["watchdog_stops"].get<int>(), 1);
+}
+
+// One would-be participant (tests/live/intruder.cpp) as its own process,
+// with `security` (empty: plain DDS), listening and, with `drive`, driving.
+std::vector<std::string> intruder(const fs::path& out, const fs::path& security, bool drive) {
+  std::vector<std::string> argv{
+      SPIR_LIVE_INTRUDER, "--domain", domain(), "--seconds", "12", "--out", out.string()};
+  if (!security.empty()) argv.insert(argv.end(), {"--security", security.string()});
+  if (drive) argv.push_back("--drive");
+  return argv;
+}
+
+// Against a secured robot: a participant without a certificate, one whose
+// certificate another authority signed, a station revoked since (it kept
+// its folder from before, without the new CRL), one whose certificate has
+// expired, and an observer, whose permissions let it read but not publish
+// commands. Only the observer hears the robot; no command reaches it.
+TEST_F(SecureLink, OnlyTheAuthoritysPermittedIdentitiesHearTheRobotAndNoneOfTheseDrivesIt) {
+  const fs::path other = dir_ / "other_keys";
+  liveKeys({other.string()});
+  liveKeys({keys_.string(), "--add", "eye", "--role", "observer"});
+  liveKeys({keys_.string(), "--add", "late", "--role", "station", "--expired"});
+  liveKeys({keys_.string(), "--add", "gone", "--role", "station"});
+  fs::copy(keys_ / "gone", dir_ / "gone_kept");
+  liveKeys({keys_.string(), "--revoke", "gone"});  // before the robot reads its CRL
+  Process r(secured(robot(dir_ / "robot", 18.0), "robot"));
+  ASSERT_TRUE(r.started());
+  Process plain(intruder(dir_ / "plain.json", {}, true));
+  Process foreign(intruder(dir_ / "foreign.json", other / "station", true));
+  Process revoked(intruder(dir_ / "revoked.json", dir_ / "gone_kept", true));
+  Process observer(intruder(dir_ / "observer.json", keys_ / "eye", false));
+  Process observer_driving(intruder(dir_ / "observer_driving.json", keys_ / "eye", true));
+  Process expired(intruder(dir_ / "expired.json", keys_ / "late", true));
+  // An expired certificate, and a cmd_vel writer the observer's permissions
+  // do not grant, are refused at once (Cyclone checks both locally too).
+  EXPECT_EQ(expired.wait(20.0), 3);
+  EXPECT_EQ(observer_driving.wait(20.0), 4);
+  for (Process* p : {&plain, &foreign, &revoked, &observer}) EXPECT_EQ(p->wait(30.0), 0);
+  EXPECT_EQ(r.wait(30.0), 0);
+  const nlohmann::json ro = readJson(dir_ / "robot" / "summary.json");
+  ASSERT_TRUE(ro.is_object());
+  EXPECT_EQ(readJson(dir_ / "expired.json")["participant"], "refused");
+  EXPECT_EQ(readJson(dir_ / "observer_driving.json")["writer"], "refused");
+  // The observer shows the robot was there to be heard: 12 s of odometry at
+  // 50 Hz (less discovery, the handshake and the link's 0.5 s), and images.
+  const nlohmann::json seen = readJson(dir_ / "observer.json");
+  EXPECT_GT(seen["states"].get<int>(), 200) << seen.dump();
+  EXPECT_GE(seen["images"].get<int>(), 2) << seen.dump();
+  for (const char* name : {"plain.json", "foreign.json", "revoked.json"}) {
+    const nlohmann::json heard = readJson(dir_ / name);
+    EXPECT_EQ(heard["participant"], "created") << name;
+    EXPECT_GT(heard["commands_written"].get<int>(), 100) << name;
+    EXPECT_EQ(heard["matched_readers"].get<int>(), 0) << name << " " << heard.dump();
+    EXPECT_EQ(heard["states"].get<int>(), 0) << name;
+    EXPECT_EQ(heard["images"].get<int>(), 0) << name;
+  }
+  EXPECT_EQ(ro["commands"]["received"].get<int>(), 0) << ro["commands"].dump();
+  EXPECT_EQ(ro["commands"]["applied"].get<int>(), 0);
+}
+
+// The robot's own limits hold whoever sends the command: a secured station
+// identity asking for 100 m/s and full lock, then NaN.
+TEST_F(SecureLink, TheRobotClampsCommandsBeyondItsLimitsAndRefusesNonFiniteOnes) {
+  Process r(secured(robot(dir_ / "robot", 12.0), "robot"));
+  ASSERT_TRUE(r.started());
+  {
+    Participant p(static_cast<std::uint32_t>(std::stoul(domain())), keys_ / "station");
+    Writer<geometry_msgs_msg_dds__Twist_> commands(p, geometry_msgs_msg_dds__Twist__desc,
+                                                   topicsFor().commands, StreamQos::kCommands);
+    // Discovery and the handshake, then a moment for the robot's reader.
+    const Clock::time_point give_up = Clock::now() + std::chrono::seconds(10);
+    while (commands.matchedReaders() == 0 && Clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ASSERT_EQ(commands.matchedReaders(), 1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    for (int i = 0; i < 40; ++i) {
+      geometry_msgs_msg_dds__Twist_ m{};
+      m.linear.x = i % 4 == 3 ? std::numeric_limits<double>::quiet_NaN() : 100.0;
+      m.angular.z = 50.0;
+      commands.write(m);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  EXPECT_EQ(r.wait(30.0), 0);
+  const nlohmann::json ro = readJson(dir_ / "robot" / "summary.json");
+  ASSERT_TRUE(ro.is_object());
+  const nlohmann::json& c = ro["commands"];
+  EXPECT_EQ(c["received"].get<int>(), 40) << c.dump();
+  EXPECT_EQ(c["refused"].get<int>(), 10);
+  EXPECT_EQ(c["clamped"].get<int>(), 30);
+  EXPECT_EQ(c["applied"].get<int>(), 30);
+  // What it drove: its log's commands, within its limits.
+  const Log log = readLog(dir_ / "robot" / "log");
+  ASSERT_EQ(log.commands.size(), 30u);
+  for (const OperatorCommand& command : log.commands) {
+    EXPECT_LE(std::abs(command.speed), c["limits"]["max_speed"].get<double>());
+    EXPECT_LE(std::abs(command.steering), c["limits"]["max_steering"].get<double>());
+  }
+}
+
 }  // namespace
 }  // namespace spir::live
