@@ -155,6 +155,18 @@ if(SPIR_BUILD_SAMPLES)
     TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS: spir_study" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
 endif()
 
+# Hostile options and outputs: sizes, durations and side-by-side panes over
+# their budgets refused by name before anything is allocated; no display
+# said, not a Qt abort; outputs never replaced without --force, never other
+# files; failed writes exit non-zero.
+if(SPIR_BUILD_SAMPLES)
+  add_test(NAME Hostile.OptionsAndOutputs
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/samples/hostile_options.sh
+                   ${PROJECT_BINARY_DIR}/samples ${CMAKE_CURRENT_BINARY_DIR}/hostile_options)
+  set_tests_properties(Hostile.OptionsAndOutputs PROPERTIES TIMEOUT 300
+    PASS_REGULAR_EXPRESSION "PASS: every hostile option" ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+endif()
+
 # The soak's short run: a minute of wall time through a faulty link with
 # hostile messages; memory must be flat once the (small) store has filled.
 # Not under a sanitizer, whose own quarantine makes memory grow.

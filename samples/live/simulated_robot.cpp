@@ -10,8 +10,8 @@ namespace {
 
 samples::SimSettings simSettings(const std::string& size, double speed) {
   samples::SimSettings s;
-  if (!samples::parseSize(size, s.width, s.height)) {
-    throw std::invalid_argument("--size '" + size + "': expected WIDTHxHEIGHT");
+  if (const std::string why = samples::sizeRefusal(size, s.width, s.height); !why.empty()) {
+    throw std::invalid_argument("--size '" + size + "': " + why);
   }
   s.duration = 1.0;  // the Simulator's own scripted drive is not used live
   s.speed = speed;

@@ -625,8 +625,8 @@ void StationNode::record(const FrameInfo& info, const cv::Mat& frame, double t) 
 void StationNode::run(const std::function<bool()>& stop) {
   int width = 0;
   int height = 0;
-  if (!samples::parseSize(options_.size, width, height)) {
-    throw std::invalid_argument("--size '" + options_.size + "': expected WIDTHxHEIGHT");
+  if (const std::string why = samples::sizeRefusal(options_.size, width, height); !why.empty()) {
+    throw std::invalid_argument("--size '" + options_.size + "': " + why);
   }
   cv::Mat frame(height, width, CV_8UC3);
   const double period = 1.0 / options_.fps;

@@ -24,11 +24,30 @@ void drawFrontWaiting(cv::Mat& out) {
   paintWaitingScreen("waiting for the front camera", out);
 }
 
-bool parseSize(const std::string& text, int& width, int& height) {
+std::string sizeRefusal(const std::string& text, int& width, int& height, int panes) {
   char x = 0;
+  int w = 0, h = 0;
   std::istringstream in(text);
-  return static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF &&
-         width > 0 && height > 0;
+  if (!(in >> w >> x >> h) || x != 'x' || in.peek() != EOF || w <= 0 || h <= 0) {
+    return "expected WIDTHxHEIGHT, such as 640x480";
+  }
+  if (std::min(w, h) < kMinFrameSide || std::max(w, h) > kMaxFrameSide) {
+    return "each side must be " + std::to_string(kMinFrameSide) + " to " +
+           std::to_string(kMaxFrameSide) + " pixels";
+  }
+  const long long pixels = static_cast<long long>(w) * h * std::max(panes, 1);
+  if (pixels > kMaxFramePixels) {
+    return std::to_string(pixels) + " pixels" +
+           (panes > 1 ? " in " + std::to_string(panes) + " panes" : "") +
+           " is beyond the budget of " + std::to_string(kMaxFramePixels) + " (7680x4320)";
+  }
+  width = w;
+  height = h;
+  return "";
+}
+
+bool parseSize(const std::string& text, int& width, int& height) {
+  return sizeRefusal(text, width, height).empty();
 }
 
 }  // namespace spir::samples

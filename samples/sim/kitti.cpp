@@ -182,20 +182,19 @@ std::vector<RobotState> kittiStates(const std::vector<Pose3>& kitti_T_camera,
   return states;
 }
 
-// Written to a folder beside `out`, read back by the log's own reader, and
-// only then renamed: a failed import leaves no log that looks whole. The
-// rename replaces `out`: only an empty folder or an earlier log, never a
-// folder of someone's other files.
+// A spir log folder (its manifest): what --force may replace.
+bool isLogFolder(const fs::path& path) {
+  return fs::is_directory(path) && fs::is_regular_file(path / "manifest.yaml");
+}
+
+// Written to a hidden temporary folder beside `out`, read back by the log's
+// own reader, and only then renamed into place (over an earlier log that
+// claimOutput allowed): a failed import leaves no log that looks whole, and
+// no other folder is touched.
 void writeKittiLog(const fs::path& sequence, const fs::path& image_dir, const fs::path& out,
                    const RobotDescription& robot, const std::vector<RobotState>& states,
                    const cv::Mat& first, int jpeg_quality) {
-  if (fs::exists(out) && !(fs::is_directory(out) && fs::is_empty(out)) &&
-      !fs::exists(out / "manifest.yaml")) {
-    throw std::invalid_argument(out.string() +
-                                " exists and is not a spir log: refusing to replace it");
-  }
-  const fs::path partial = out.string() + ".partial";
-  fs::remove_all(partial);
+  const fs::path partial = temporaryBeside(out);
   try {
     LogWriter log(partial, robot, *robot.camera,
                   "spir_import_kitti: " + fs::absolute(sequence).lexically_normal().string());
@@ -209,18 +208,19 @@ void writeKittiLog(const fs::path& sequence, const fs::path& image_dir, const fs
     }
     log.close();
     readLog(partial);
+    replaceOutput(partial, out);
   } catch (...) {
-    fs::remove_all(partial);
+    std::error_code ignored;
+    fs::remove_all(partial, ignored);
     throw;
   }
-  fs::remove_all(out);
-  fs::rename(partial, out);
 }
 
 }  // namespace
 
 KittiImport importKitti(const fs::path& sequence, const fs::path& out, const RobotDescription& car,
-                        int jpeg_quality) {
+                        int jpeg_quality, bool force) {
+  claimOutput(out, force, "--out", "a spir log", isLogFolder);
   fs::path image_dir = sequence / "image_l";
   if (!fs::is_directory(image_dir)) image_dir = sequence / "image_0";
   if (!fs::is_directory(image_dir)) throw LogError(sequence, 0, "no image_l/ or image_0/ folder");

@@ -42,8 +42,10 @@ struct KittiImport {
 
 /// Writes the log. `car` gives the body, kinematics and camera mount (its
 /// camera intrinsics are replaced by calib.txt's). Images are re-encoded as
-/// JPEG at `jpeg_quality`. Throws LogError for a broken sequence.
+/// JPEG at `jpeg_quality`. Throws LogError for a broken sequence, and
+/// std::invalid_argument (claimOutput) before reading anything when `out`
+/// exists and is not an empty folder, unless `force` and it is a spir log.
 KittiImport importKitti(const std::filesystem::path& sequence, const std::filesystem::path& out,
-                        const RobotDescription& car, int jpeg_quality = 90);
+                        const RobotDescription& car, int jpeg_quality = 90, bool force = false);
 
 }  // namespace spir::samples

@@ -132,8 +132,12 @@ void addOptions(CLI::App& app, CommandLine& c) {
 // The parsed text into c.o; false (after saying why) for a bad value.
 bool resolveOptions(CommandLine& c) {
   spir::samples::ReplayOptions& o = c.o;
-  if (!spir::samples::parseSize(c.size, o.width, o.height)) {
-    std::fprintf(stderr, "spir_replay: --size must look like 1280x720, got '%s'\n", c.size.c_str());
+  // Side by side, the four conditions' frames share the one frame budget.
+  if (const std::string why =
+          spir::samples::sizeRefusal(c.size, o.width, o.height, o.side_by_side ? 4 : 1);
+      !why.empty()) {
+    std::fprintf(stderr, "spir_replay: --size '%s'%s: %s\n", c.size.c_str(),
+                 o.side_by_side ? " --side-by-side" : "", why.c_str());
     return false;
   }
   if (!c.selection.empty()) {

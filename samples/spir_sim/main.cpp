@@ -3,7 +3,7 @@
 // camera images at 10 Hz, poses at 50 Hz and the course's centre line.
 //
 //   spir_sim --out DIR [--duration S] [--seed N] [--size WxH] [--fov DEG] [--lens fisheye]
-//            [--speed M/S] [--quality Q]
+//            [--speed M/S] [--quality Q] [--force]
 //   spir_sim --third-person FILE.png --camera x,y,z,roll,pitch,yaw --at T
 //
 // The second form writes the true third-person view: the world and the real
@@ -14,14 +14,23 @@
 #include "sim/simulator.h"
 
 #include <spir/engine/pose.h>
+#include <spir/log/mcap_log.h>
+#include <spir/util/file.h>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <fstream>
+#include <string_view>
 
 namespace {
+
+// The drive is simulated whole before it is written, so its length has a
+// budget: two hours (360 000 poses at 50 Hz, about 60 MB held).
+constexpr double kMaxDuration = 7200.0;
 
 // The command line's values; resolve() turns the text ones into settings.
 struct CommandLine {
@@ -31,15 +40,17 @@ struct CommandLine {
   double command_delay = spir::samples::SimSettings{}.command_delay.count();
   std::vector<double> camera_pose;
   double at = 0.0;
+  bool force = false;
 };
 
 void addOptions(CLI::App& app, CommandLine& c) {
   spir::samples::SimSettings& s = c.settings;
   app.add_option("--out", c.out, "the log to write: a directory, or FILE.mcap for an MCAP session");
+  app.add_flag("--force", c.force, "replace an earlier spir log at --out (never other files)");
   app.add_option("--duration", s.duration,
                  "seconds of driving (one lap: 253 s at 1 m/s, 267 s with the typical 5 % slip)")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 1e6));
+      ->check(CLI::Range(0.1, kMaxDuration));
   app.add_option("--seed", s.seed, "the driver's seed (0: exactly on the centre line)")
       ->capture_default_str();
   app.add_option("--size", c.size, "onboard camera size WxH")->capture_default_str();
@@ -75,8 +86,8 @@ void addOptions(CLI::App& app, CommandLine& c) {
 // The text options into c.settings; false (after saying why) for bad ones.
 bool resolve(CommandLine& c) {
   spir::samples::SimSettings& s = c.settings;
-  if (!spir::samples::parseSize(c.size, s.width, s.height)) {
-    std::fprintf(stderr, "spir_sim: --size must look like 640x480, got '%s'\n", c.size.c_str());
+  if (const std::string why = spir::samples::sizeRefusal(c.size, s.width, s.height); !why.empty()) {
+    std::fprintf(stderr, "spir_sim: --size '%s': %s\n", c.size.c_str(), why.c_str());
     return false;
   }
   if (c.out.empty() == c.third_person.empty()) {
@@ -112,14 +123,38 @@ int writeThirdPerson(spir::samples::Simulator& sim, const CommandLine& c) {
   return 0;
 }
 
-// The drive as a log in --out, with a progress line.
+// An earlier output of spir_sim: a log folder, or an MCAP file (by its magic).
+bool isEarlierLog(const std::filesystem::path& path) {
+  if (std::filesystem::is_directory(path)) {
+    return std::filesystem::is_regular_file(path / "manifest.yaml");
+  }
+  if (!std::filesystem::is_regular_file(path) || !spir::isMcapPath(path)) return false;
+  char magic[8] = {};
+  std::ifstream(path, std::ios::binary).read(magic, sizeof magic);
+  return std::string_view(magic, 5) == "\x89MCAP";
+}
+
+// The drive as a log in --out, with a progress line: written under a
+// temporary name beside it and renamed when whole, over an earlier log only
+// with --force (checked before the drive is simulated).
 int writeLog(spir::samples::Simulator& sim, const CommandLine& c) {
   int last = -1;
-  const std::size_t images = sim.writeLog(c.out, [&last](double done) {
-    const int percent = static_cast<int>(done * 100);
-    if (percent / 10 != last / 10) std::fprintf(stderr, "spir_sim: %3d %%\r", percent);
-    last = percent;
-  });
+  // The temporary keeps the .mcap ending, which says which form to write.
+  std::filesystem::path temporary = spir::temporaryBeside(c.out);
+  if (spir::isMcapPath(c.out)) temporary += ".mcap";
+  std::size_t images = 0;
+  try {
+    images = sim.writeLog(temporary, [&last](double done) {
+      const int percent = static_cast<int>(done * 100);
+      if (percent / 10 != last / 10) std::fprintf(stderr, "spir_sim: %3d %%\r", percent);
+      last = percent;
+    });
+    spir::replaceOutput(temporary, c.out);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove_all(temporary, ignored);
+    throw;
+  }
   std::fprintf(stderr, "\n");
   const spir::RobotState& end = sim.truth().back();
   const spir::samples::SimSettings& s = c.settings;
@@ -138,6 +173,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (!resolve(c)) return 2;
   try {
+    if (!c.out.empty()) spir::claimOutput(c.out, c.force, "--out", "a spir log", isEarlierLog);
     spir::samples::Simulator sim(c.settings);
     return c.third_person.empty() ? writeLog(sim, c) : writeThirdPerson(sim, c);
   } catch (const std::exception& e) {

@@ -9,11 +9,15 @@
 
 #include <spir/engine/config.h>
 #include <spir/log/link_scenario.h>
+#include <spir/util/file.h>
 
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <string>
 
 namespace {
 
@@ -44,14 +48,31 @@ void addOptions(CLI::App& app, Arguments& a) {
   app.add_option("--out", a.out, "CSV of the samples");
 }
 
-// Each sample as a CSV row (when --out is given) and a progress line.
+// Each sample as a CSV row (when --out is given) and a progress line. The
+// rows go to a temporary file beside --out as they come (a long run can be
+// watched there), every write checked; finish() renames it into place.
 class SampleWriter {
  public:
-  explicit SampleWriter(const std::string& out) {
+  explicit SampleWriter(const std::string& out) : out_(out) {
     if (out.empty()) return;
-    csv_.open(out);
+    std::error_code error;
+    const std::filesystem::file_status status = std::filesystem::status(out, error);
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+      throw std::runtime_error("--out " + out + ": cannot write (not a regular file)");
+    }
+    temporary_ = spir::temporaryBeside(out_);
+    csv_.open(temporary_);
     csv_ << "robot_s,wall_s,rss_mib,frames,window_p99_ms,records,record_bytes,cache_bytes,poses,"
             "rejected\n";
+    check();
+  }
+  SampleWriter(const SampleWriter&) = delete;
+  SampleWriter& operator=(const SampleWriter&) = delete;
+  ~SampleWriter() {
+    if (!temporary_.empty()) {
+      std::error_code ignored;
+      std::filesystem::remove(temporary_, ignored);
+    }
   }
 
   void operator()(const spir::samples::SoakSample& s) {
@@ -59,6 +80,7 @@ class SampleWriter {
       csv_ << s.robot_s << ',' << s.wall_s << ',' << s.rss_mib << ',' << s.frames << ','
            << s.window_p99_ms << ',' << s.records << ',' << s.record_bytes << ',' << s.cache_bytes
            << ',' << s.poses << ',' << s.rejected << '\n';
+      check();
     }
     std::fprintf(stderr,
                  "spir_soak: %8.0f s robot, %6.0f s wall, RSS %7.1f MiB, %zu records, p99 %.2f "
@@ -66,7 +88,26 @@ class SampleWriter {
                  s.robot_s, s.wall_s, s.rss_mib, s.records, s.window_p99_ms);
   }
 
+  /// The CSV whole at --out; throws std::runtime_error when it cannot be.
+  void finish() {
+    if (temporary_.empty()) return;
+    csv_.close();
+    if (!csv_) throw std::runtime_error("--out " + out_ + ": cannot write (closing it failed)");
+    std::error_code error;
+    std::filesystem::rename(temporary_, out_, error);
+    if (error)
+      throw std::runtime_error("--out " + out_ + ": cannot write (" + error.message() + ")");
+    temporary_.clear();
+  }
+
  private:
+  void check() {
+    csv_.flush();
+    if (!csv_) throw std::runtime_error("--out " + out_ + ": cannot write (the disk full?)");
+  }
+
+  std::string out_;
+  std::filesystem::path temporary_;
   std::ofstream csv_;
 };
 
@@ -110,6 +151,7 @@ int main(int argc, char** argv) {
     const spir::samples::SoakReport r = spir::samples::runSoak(
         a.soak, [&writer](const spir::samples::SoakSample& s) { writer(s); });
     std::fprintf(stderr, "\n");
+    writer.finish();
     return report(r, a.soak);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_soak: %s\n", e.what());

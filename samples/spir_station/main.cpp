@@ -8,6 +8,7 @@
 // Keys in the window: w/s faster/slower, a/d steer, space stops, q quits.
 #include "live/station_node.h"
 #include "live/wire.h"
+#include "replay/display.h"
 
 #include "live/signals.h"
 
@@ -156,6 +157,11 @@ int main(int argc, char** argv) {
   }
   o.window = !offscreen;
   if (!o.window && o.driver == "keyboard") o.driver = "none";  // no window, no keys
+  if (const std::string why = spir::samples::displayRefusal("--offscreen runs without one");
+      o.window && !why.empty()) {
+    std::fprintf(stderr, "spir_station: %s\n", why.c_str());
+    return 2;
+  }
   if (o.driver == "web" && !o.serve_port) {
     std::fprintf(stderr, "spir_station: --driver web needs --serve PORT\n");
     return 1;

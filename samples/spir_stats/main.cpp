@@ -9,11 +9,12 @@
 
 #include "study/analysis.h"
 
+#include <spir/util/file.h>
+
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 namespace fs = std::filesystem;
 
@@ -30,10 +31,10 @@ int main(int argc, char** argv) {
     const spir::study::StudyAnalysis analysis = spir::study::analyse(spir::study::readTrials(csv));
     const std::string markdown = spir::study::toMarkdown(analysis);
     if (!dir.empty()) fs::create_directories(dir);
-    std::ofstream(dir / "stats.md") << markdown;
-    std::ofstream json_file(dir / "stats.json");
-    json_file << spir::study::toJson(analysis).dump(2) << "\n";
-    if (!json_file) throw std::runtime_error((dir / "stats.json").string() + ": cannot write");
+    // Each file whole or not at all: a failed write (no permission, the
+    // disk full) exits 1 and leaves the earlier file as it was.
+    spir::writeFileAtomically(dir / "stats.md", markdown);
+    spir::writeFileAtomically(dir / "stats.json", spir::study::toJson(analysis).dump(2) + "\n");
     std::fputs(markdown.c_str(), stdout);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_stats: %s\n", e.what());

@@ -18,6 +18,7 @@
 // `spir_stats DIR` and `spir_report DIR`.
 
 #include "person.h"
+#include "replay/display.h"
 #include "replay/front_view.h"
 #include "study/study.h"
 
@@ -60,12 +61,14 @@ struct CommandLine {
   int threads = 2;
   int joystick = 0;
   bool list_inputs = false;
+  bool force = false;
   std::optional<std::string> operators;
 };
 
 void addOptions(CLI::App& app, CommandLine& c) {
   app.add_option("--protocol", c.protocol_file, "study protocol (YAML)");
   app.add_option("--out", c.out, "output folder");
+  app.add_flag("--force", c.force, "replace an earlier study at --out (never other files)");
   app.add_option("--threads", c.threads, "modelled trials at once")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
@@ -120,14 +123,22 @@ int runStudy(const CommandLine& c) {
   if (c.operators) protocol.operators = *c.operators;
   spir::study::StudyOptions options;
   options.out = c.out;
+  options.force = c.force;
   options.threads = c.threads;
-  if (!spir::samples::parseSize(c.model_render, options.model_render_width,
-                                options.model_render_height) ||
-      options.model_render_width < 16 || options.model_render_height < 16) {
-    std::fprintf(stderr, "spir_study: --model-render must look like 320x180 (16 or more)\n");
+  if (const std::string why = spir::samples::sizeRefusal(c.model_render, options.model_render_width,
+                                                         options.model_render_height);
+      !why.empty()) {
+    std::fprintf(stderr, "spir_study: --model-render '%s': %s\n", c.model_render.c_str(),
+                 why.c_str());
     return 2;
   }
   std::optional<spir::study::Joysticks> joysticks;
+  if (const std::string why =
+          spir::samples::displayRefusal("modelled operators (--operators model) need none");
+      protocol.operators == "person" && !why.empty()) {
+    std::fprintf(stderr, "spir_study: a person drives in a window: %s\n", why.c_str());
+    return 2;
+  }
   if (protocol.operators == "person") {
     options.person = personAt(protocol, c.joystick, joysticks);
   } else {

@@ -27,6 +27,7 @@
 // views); --max-seconds ends the session by itself (for tests and demos).
 
 #include "replay/conditions.h"
+#include "replay/display.h"
 #include "replay/front_view.h"
 #include "sim/in_flight.h"
 #include "sim/plant.h"
@@ -454,8 +455,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6));
   app.add_flag("--autopilot", o.autopilot, "the scripted driver drives");
   CLI11_PARSE(app, argc, argv);
-  if (!spir::samples::parseSize(size, o.width, o.height)) {
-    std::fprintf(stderr, "spir_view: --size must look like 960x720\n");
+  if (const std::string why = spir::samples::sizeRefusal(size, o.width, o.height); !why.empty()) {
+    std::fprintf(stderr, "spir_view: --size '%s': %s\n", size.c_str(), why.c_str());
+    return 2;
+  }
+  if (const std::string why = spir::samples::displayRefusal(
+          "spir_replay and spir_station --offscreen draw the same view without one");
+      !why.empty()) {
+    std::fprintf(stderr, "spir_view: %s\n", why.c_str());
     return 2;
   }
   try {

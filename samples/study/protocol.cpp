@@ -1,5 +1,7 @@
 #include "study/protocol.h"
 
+#include "replay/front_view.h"
+
 #include <spir/log/link_model.h>
 #include <spir/util/file.h>
 #include <spir/util/utf8.h>
@@ -142,6 +144,10 @@ Protocol parseProtocol(const std::string& yaml_text) {
     readInt(d, "width", p.display_width, 64, 8192, "display");
     readInt(d, "height", p.display_height, 64, 8192, "display");
     readNumber(d, "rate", p.display_rate, 5.0, 240.0, "display");
+    if (static_cast<long long>(p.display_width) * p.display_height > samples::kMaxFramePixels) {
+      fail("display", std::to_string(p.display_width) + "x" + std::to_string(p.display_height) +
+                          " is beyond the frame budget of 7680x4320 pixels");
+    }
   }
   read(root, "log_images", p.log_images);
   if (const YAML::Node i = root["input"]; i.IsDefined()) p.input = readInput(i);

@@ -355,6 +355,12 @@ std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) 
   const bool person = protocol.operators == "person";
   if (person && !o.person) throw std::invalid_argument("study: no input for a person");
   if (o.out.empty()) throw std::invalid_argument("study: no output folder");
+  // An earlier study's rows (a person's, say) are never lost unasked.
+  const auto is_study = [](const fs::path& dir) {
+    return fs::is_directory(dir) &&
+           (fs::is_regular_file(dir / "trials.csv") || fs::is_regular_file(dir / "protocol.yaml"));
+  };
+  if (claimOutput(o.out, o.force, "--out", "a study", is_study)) fs::remove_all(o.out);
   fs::create_directories(o.out / "logs");
   const std::vector<PlannedTrial> plan = planStudy(protocol);
   writeFileAtomically(o.out / "protocol.yaml", toYaml(protocol));

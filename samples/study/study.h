@@ -53,7 +53,10 @@ std::vector<TrialRow> readTrials(const std::filesystem::path& file);
 void writeTrials(const std::filesystem::path& file, const std::vector<TrialRow>& rows);
 
 struct StudyOptions {
+  /// The study folder: new, or empty; an earlier study only with `force`
+  /// (claimOutput: never a folder of other files).
   std::filesystem::path out;
+  bool force = false;
   int threads = 2;                ///< modelled trials at once
   int model_render_width = 320;   ///< modelled operators' frames (pixels never read;
   int model_render_height = 180;  ///< sizes on screen refer to the protocol's display)

@@ -63,7 +63,10 @@ int finish(const Options& o, nlohmann::json j, int code) {
 }
 
 int run(const Options& o) {
-  nlohmann::json j = {{"participant", "refused"}, {"writer", "none"}, {"states", 0}, {"images", 0},
+  nlohmann::json j = {{"participant", "refused"},
+                      {"writer", "none"},
+                      {"states", 0},
+                      {"images", 0},
                       {"commands_written", 0}};
   std::optional<Participant> participant;
   try {

@@ -126,7 +126,17 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   fs::remove(seq / "image_l" / "000030.png");
   EXPECT_NE(refusal(kittiCar()).find("000030.png"), std::string::npos);
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+  const auto temporaries = [&] {  // writeFileAtomically's ".NAME.tmp.PID.N"
+    std::string prefix = out.filename().string();
+    prefix.insert(0, 1, '.');
+    prefix.append(".tmp");
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(out.parent_path())) {
+      n += e.path().filename().string().rfind(prefix, 0) == 0;
+    }
+    return n;
+  };
+  EXPECT_EQ(temporaries(), 0);
   // Nor does it replace a folder that is not a log.
   fresh();
   fs::create_directories(out);
@@ -134,10 +144,22 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   EXPECT_NE(refusal(kittiCar()).find("is not a spir log: refusing to replace it"),
             std::string::npos);
   EXPECT_TRUE(fs::exists(out / "keep.txt"));
-  // And a whole import reads back.
+  // And a whole import reads back. A folder named like the old importer's
+  // own scratch (OUT.partial) is someone else's now, and is left alone.
   fresh();
+  const fs::path partial = out.string() + ".partial";
+  fs::create_directories(partial);
+  std::ofstream(partial / "keep.txt") << "someone's file\n";
   EXPECT_EQ(refusal(kittiCar()), "(imported)");
   EXPECT_EQ(readLog(out).images.size(), 51u);
+  EXPECT_TRUE(fs::exists(partial / "keep.txt"));
+  fs::remove_all(partial);
+  // An earlier log is replaced only with force.
+  EXPECT_NE(refusal(kittiCar()).find("exists (--force replaces an earlier spir log)"),
+            std::string::npos);
+  importKitti(seq, out, kittiCar(), 90, true);
+  EXPECT_EQ(readLog(out).images.size(), 51u);
+  EXPECT_EQ(temporaries(), 0);
 }
 
 // A sequence is data from elsewhere: its text files are refused unread when

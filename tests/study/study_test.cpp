@@ -12,6 +12,8 @@
 #include "study/protocol.h"
 #include "test_support.h"
 
+#include <spir/util/file.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -310,6 +312,42 @@ TEST(OperatorModel, SubjectsDifferAndAreReproducible) {
   EXPECT_GE(a.reaction_delay, 0.7 * m.reaction_delay);
   EXPECT_LE(a.reaction_delay, 1.3 * m.reaction_delay);
   EXPECT_THROW(sampleSubject(m, 1.0, 1, 0), std::invalid_argument);
+}
+
+// An earlier study's rows are never lost unasked: --out over one is refused
+// without --force (before anything is written), replaced with it, and a
+// folder of other files is refused even then.
+TEST(Study, AnEarlierStudyIsReplacedOnlyWithForceAndOtherFilesNever) {
+  const fs::path out = scratch("earlier");
+  spir::writeFileAtomically(out / "trials.csv", "a person's rows\n");
+  spir::writeFileAtomically(out / "notes.txt", "kept unless forced");
+  Protocol p;
+  p.subjects = 1;
+  p.conditions = {Condition::kSpir};
+  p.trials_per_condition = 1;
+  p.practice_laps = 0;
+  p.time_limit = 1.0;
+  StudyOptions o;
+  o.out = out;
+  try {
+    runStudy(p, o);
+    ADD_FAILURE() << "an earlier study was replaced without --force";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("exists (--force replaces an earlier study)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(spir::readBoundedFile(out / "trials.csv", 100), "a person's rows\n");
+  o.force = true;
+  EXPECT_EQ(runStudy(p, o).size(), 1u);
+  EXPECT_FALSE(fs::exists(out / "notes.txt"));
+  EXPECT_EQ(readTrials(out / "trials.csv").size(), 1u);
+
+  const fs::path other = scratch("not_a_study");
+  spir::writeFileAtomically(other / "thesis.tex", "years of work");
+  o.out = other;
+  EXPECT_THROW(runStudy(p, o), std::invalid_argument);
+  EXPECT_TRUE(fs::exists(other / "thesis.tex"));
 }
 
 // A short study end to end: two modelled subjects, two conditions, 40 s laps

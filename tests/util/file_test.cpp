@@ -107,6 +107,58 @@ TEST(AtomicWrite, ATargetThatIsNotARegularFileIsRefusedNotReplaced) {
   EXPECT_TRUE(fs::is_directory(testing::TempDir()));
 }
 
+// claimOutput's refusal, or "free" / "replace" when it allows the output.
+std::string claim(const fs::path& path, bool force) {
+  const auto is_log = [](const fs::path& p) { return fs::exists(p / "manifest.yaml"); };
+  try {
+    return claimOutput(path, force, "--out", "a spir log", is_log) ? "replace" : "free";
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+}
+
+TEST(Output, NothingOrAnEmptyFolderIsFreeAnEarlierOutputNeedsForceOtherFilesNever) {
+  const fs::path dir = test::scratchPath("claim_output");
+  fs::remove_all(dir);
+  EXPECT_EQ(claim(dir, false), "free");
+  fs::create_directories(dir);
+  EXPECT_EQ(claim(dir, false), "free");
+  writeFileAtomically(dir / "manifest.yaml", "version: 2\n");
+  EXPECT_EQ(claim(dir, false),
+            "--out " + dir.string() + ": exists (--force replaces an earlier spir log)");
+  EXPECT_EQ(claim(dir, true), "replace");
+  fs::remove(dir / "manifest.yaml");
+  writeFileAtomically(dir / "thesis.tex", "years of work");
+  const std::string never =
+      "--out " + dir.string() +
+      ": exists and is not a spir log: refusing to replace it, even with --force";
+  EXPECT_EQ(claim(dir, false), never);
+  EXPECT_EQ(claim(dir, true), never);
+  EXPECT_EQ(claim(dir / "thesis.tex", true),
+            "--out " + (dir / "thesis.tex").string() +
+                ": exists and is not a spir log: refusing to replace it, even with --force");
+  fs::remove_all(dir);
+}
+
+TEST(Output, ReplaceOutputPutsTheNewFolderInPlaceAndRemovesTheEarlierOne) {
+  const fs::path dir = test::scratchPath("replace_output");
+  fs::remove_all(dir);
+  fs::create_directories(dir / "log");
+  writeFileAtomically(dir / "log" / "old.txt", "old");
+  const fs::path fresh = temporaryBeside(dir / "log");
+  fs::create_directories(fresh);
+  writeFileAtomically(fresh / "new.txt", "new");
+  replaceOutput(fresh, dir / "log");
+  EXPECT_TRUE(fs::exists(dir / "log" / "new.txt"));
+  EXPECT_FALSE(fs::exists(dir / "log" / "old.txt"));
+  // Nothing else is left beside it: not the temporary, not the earlier log.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+  // A temporary that is not there: the earlier output stays where it was.
+  EXPECT_THROW(replaceOutput(dir / "missing", dir / "log"), std::runtime_error);
+  EXPECT_TRUE(fs::exists(dir / "log" / "new.txt"));
+  fs::remove_all(dir);
+}
+
 TEST(FileName, LowerExtensionLowersAsciiOnly) {
   EXPECT_EQ(lowerExtension("Robot.STL"), ".stl");
   EXPECT_EQ(lowerExtension("dir.d/mesh"), "");

@@ -78,6 +78,45 @@ void writeFileAtomically(const fs::path& path, const std::string& bytes) {
   if (error) fail("cannot write (rename: " + error.message() + ")");
 }
 
+bool claimOutput(const fs::path& path, bool force, const std::string& option,
+                 const std::string& what,
+                 const std::function<bool(const fs::path&)>& is_earlier_output) {
+  std::error_code error;
+  const fs::file_status status = fs::symlink_status(path, error);
+  if (!fs::exists(status)) return false;
+  if (fs::is_directory(status) && fs::is_empty(path, error) && !error) return false;
+  const std::string where = option + " " + path.string();
+  if (!is_earlier_output(path)) {
+    throw std::invalid_argument(where + ": exists and is not " + what +
+                                ": refusing to replace it, even with --force");
+  }
+  if (!force) {
+    throw std::invalid_argument(where + ": exists (--force replaces an earlier " +
+                                what.substr(what.find(' ') + 1) + ")");
+  }
+  return true;
+}
+
+void replaceOutput(const fs::path& temporary, const fs::path& path) {
+  std::error_code error;
+  fs::path aside;
+  if (fs::exists(fs::symlink_status(path, error))) {
+    aside = temporaryBeside(path);
+    fs::rename(path, aside, error);
+    if (error) {
+      throw std::runtime_error(path.string() + ": cannot replace it (rename: " + error.message() +
+                               ")");
+    }
+  }
+  fs::rename(temporary, path, error);
+  if (error) {
+    std::error_code ignored;
+    if (!aside.empty()) fs::rename(aside, path, ignored);
+    throw std::runtime_error(path.string() + ": cannot write (rename: " + error.message() + ")");
+  }
+  if (!aside.empty()) fs::remove_all(aside, error);
+}
+
 std::string lowerExtension(const fs::path& path) {
   std::string extension = path.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),

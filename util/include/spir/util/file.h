@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace spir {
@@ -44,6 +45,24 @@ void writeFileAtomically(const std::filesystem::path& path, const std::string& b
 /// rename: a hidden file in the same folder, ".NAME.tmp.PID.N", unique within
 /// the process. For writers that stream a file and rename it when done.
 std::filesystem::path temporaryBeside(const std::filesystem::path& path);
+
+/// The one rule for a program's output before it writes a byte: nothing at
+/// `path`, or an empty folder, is free. Anything else is refused unless
+/// `force`, and even then unless `is_earlier_output(path)` says it is this
+/// program's own earlier output (never someone's other files). Returns true
+/// when there is an earlier output that the new one is to replace (with
+/// replaceOutput). Throws std::invalid_argument naming `option`, the path
+/// and the rule: "--out runs/a: exists (--force replaces an earlier log)".
+bool claimOutput(const std::filesystem::path& path, bool force, const std::string& option,
+                 const std::string& what,
+                 const std::function<bool(const std::filesystem::path&)>& is_earlier_output);
+
+/// Puts a finished output, written under `temporary` (temporaryBeside), at
+/// `path`: an earlier output there is renamed aside, the new one renamed in,
+/// and the earlier one then removed, so `path` is never half of either.
+/// Throws std::runtime_error naming the path when a rename fails (the
+/// earlier output is put back then).
+void replaceOutput(const std::filesystem::path& temporary, const std::filesystem::path& path);
 
 /// The file name's extension with its dot, in ASCII lower case (".stl" for
 /// "Robot.STL"); empty when there is none.

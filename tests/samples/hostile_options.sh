@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Hostile options and outputs, tried as a new user would, each checked for
+# its refusal (the option named, exit non-zero, nothing allocated first) or
+# for the output rule (an existing output is never replaced or deleted
+# without --force, and never one the program did not make; a failed write
+# exits non-zero and leaves nothing half-written).
+#   hostile_options.sh SAMPLES_BIN_DIR OUT_DIR
+set -uo pipefail
+bin=$1 out=$2
+root=$(cd "$(dirname "$0")/../.." && pwd)
+rm -rf "$out" && mkdir -p "$out" && cd "$out" || exit 1
+export CYCLONEDDS_URI=file://$root/samples/live/cyclonedds-loopback.xml
+failures=0
+
+# expect CODE PATTERN COMMAND...: the exit code (or "nonzero") and a line of its output.
+expect() {
+  local code=$1 pattern=$2
+  shift 2
+  local got output
+  output=$(timeout 60 "$@" 2>&1)
+  got=$?
+  if [[ $code == nonzero && $got -eq 0 ]] || [[ $code != nonzero && $got -ne $code ]] ||
+     ! grep -q -- "$pattern" <<<"$output"; then
+    echo "FAIL: $* -> exit $got, wanted $code and '$pattern'; said:"
+    head -5 <<<"$output" | sed 's/^/    /'
+    failures=$((failures + 1))
+  else
+    echo "ok: $(basename "$1") ${*:2} -> exit $got: $(grep -m1 -- "$pattern" <<<"$output")"
+  fi
+}
+
+# Sizes and durations have budgets, checked before anything is allocated.
+expect 2 "--size '30000x30000': each side must be 16 to 8192" \
+  "$bin/spir_sim/spir_sim" --out big --size 30000x30000
+expect 2 "beyond the budget of 33177600" "$bin/spir_sim/spir_sim" --out big --size 8192x8192
+expect nonzero "--duration: Value 1e5 not in range" "$bin/spir_sim/spir_sim" --out long --duration 1e5
+expect 2 "in 4 panes is beyond the budget" \
+  "$bin/spir_replay/spir_replay" --log none --out r --size 7680x4320 --side-by-side
+expect 2 "--size '30000x30000'" env DISPLAY=:0 "$bin/spir_view/spir_view" --size 30000x30000
+expect 1 "--size '30000x30000'" "$bin/spir_robot/spir_robot" --size 30000x30000 --duration 1
+expect 1 "--size '30000x30000'" \
+  "$bin/spir_station/spir_station" --offscreen --size 30000x30000 --duration 1
+expect 2 "--model-render '99999x9'" \
+  "$bin/spir_study/spir_study" --protocol "$root/tests/data/study_tiny.yaml" --out s \
+  --model-render 99999x9
+[[ ! -e big && ! -e long ]] || { echo "FAIL: a refused run left output"; failures=$((failures + 1)); }
+
+# A window without a display: said, not a Qt abort.
+expect 2 "no display to open a window on" env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM \
+  "$bin/spir_view/spir_view"
+expect 2 "no display to open a window on" env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM \
+  "$bin/spir_station/spir_station" --duration 1
+
+# spir_sim's output: new, refused when it exists, replaced with --force, and
+# never a folder of other files; the MCAP form alike.
+expect 0 "log: drive" "$bin/spir_sim/spir_sim" --out drive --duration 1
+expect 1 "--out drive: exists (--force replaces an earlier spir log)" \
+  "$bin/spir_sim/spir_sim" --out drive --duration 1
+expect 0 "log: drive" "$bin/spir_sim/spir_sim" --out drive --duration 1 --force
+mkdir -p thesis && echo "years of work" >thesis/thesis.tex
+expect 1 "is not a spir log: refusing to replace it, even with --force" \
+  "$bin/spir_sim/spir_sim" --out thesis --duration 1 --force
+[[ -f thesis/thesis.tex ]] || { echo "FAIL: thesis/ was touched"; failures=$((failures + 1)); }
+expect 0 "log: drive.mcap" "$bin/spir_sim/spir_sim" --out drive.mcap --duration 1
+expect 1 "exists (--force" "$bin/spir_sim/spir_sim" --out drive.mcap --duration 1
+echo "not an MCAP file" >notes.mcap
+expect 1 "is not a spir log" "$bin/spir_sim/spir_sim" --out notes.mcap --duration 1 --force
+leftovers=$(find . -maxdepth 1 -name '.*.tmp.*' | wc -l)
+[[ $leftovers -eq 0 ]] || { echo "FAIL: $leftovers temporaries left"; failures=$((failures + 1)); }
+
+# Failed writes exit non-zero: spir_stats with stats.md a folder (the
+# earlier stats.json is not replaced then), spir_soak into /dev/full.
+printf '%s\n' "subject,condition,practice,completed,average_speed,position_error_sum,position_error_mean" \
+  S1,A,0,1,0.70,3000,0.20 S1,C,0,1,0.80,2800,0.18 S2,A,0,1,0.72,3100,0.21 S2,C,0,1,0.79,2700,0.17 \
+  S3,A,0,1,0.69,3050,0.22 S3,C,0,1,0.83,2750,0.16 >trials.csv
+mkdir -p stats/stats.md
+expect 1 "stats.md: cannot write (not a regular file)" \
+  "$bin/spir_stats/spir_stats" trials.csv --out stats
+[[ ! -e stats/stats.json ]] || { echo "FAIL: stats.json written after stats.md failed"; failures=$((failures + 1)); }
+expect 2 "--out /dev/full: cannot write (not a regular file)" \
+  "$bin/spir_soak/spir_soak" --wall 1 --out /dev/full
+
+if ((failures > 0)); then
+  echo "FAIL: $failures hostile options or outputs not handled"
+  exit 1
+fi
+echo "PASS: every hostile option refused by name, every output rule held"
