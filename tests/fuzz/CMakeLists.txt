@@ -2,9 +2,9 @@
 # a libFuzzer binary; otherwise it links replay_main.cpp. Either way CTest
 # runs it once over its seed corpus (Fuzz.NAME.Corpus), so every input that
 # once crashed it, kept in the corpus, is a regression test.
-set(SPIR_FUZZ_TARGETS camera_info frames_csv jpeg_ingest kitti link_scenario live_description
-                      live_messages log_reader mcap mesh robot_description state_ingest study_protocol
-                      trials_csv urdf web_client)
+set(SPIR_FUZZ_TARGETS camera_info frames_csv jpeg_ingest kitti link_scenario live_cdr
+                      live_description live_messages log_reader mcap mesh report robot_description
+                      state_ingest study_protocol trials_csv urdf web_client)
 set(SPIR_FUZZ_TARGETS ${SPIR_FUZZ_TARGETS} PARENT_SCOPE)
 foreach(name IN LISTS SPIR_FUZZ_TARGETS)
   set(target spir_fuzz_${name})
