@@ -105,7 +105,8 @@ gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
 # The study harness: statistics against the paper's tables and known
 # results, protocols, lap measures, modelled operators, short studies.
 set(SPIR_TEST_LIBS spir_sample_study)
-spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp)
+spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp
+                    study/line_endings_test.cpp)
 find_package(SDL2 REQUIRED)
 set(SPIR_TEST_LIBS spir_sample_input SDL2::SDL2)
 spir_add_test_suite(spir_sample_input_tests input/controls_test.cpp)

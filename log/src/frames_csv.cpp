@@ -3,6 +3,7 @@
 #include "spir/util/csv.h"
 #include "spir/util/file.h"
 #include "spir/util/format.h"
+#include "spir/util/utf8.h"
 
 #include <cmath>
 #include <cstdio>
@@ -132,6 +133,7 @@ std::vector<FramesCsvRecord> readFramesCsv(const std::filesystem::path& file) {
   };
   checkBoundedFile(file, kMaxFile);
   std::ifstream in(file, std::ios::binary);
+  skipByteOrderMark(in);
   std::string line;
   if (!std::getline(in, line) || line.empty()) throw fail(1, "no header");
   if (line.size() > kMaxLine) throw fail(1, "line longer than 64 KiB");

@@ -3,6 +3,7 @@
 
 #include "spir/util/csv.h"
 #include "spir/util/file.h"
+#include "spir/util/utf8.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -67,6 +68,7 @@ class CsvReader {
     checkFile(path_, kMaxLogCsvBytes, path_, 0);
     in_.open(path_);
     if (!in_) throw LogError(path_, 0, "cannot open");
+    skipByteOrderMark(in_);
     std::string first;
     if (!std::getline(in_, first))
       fail("empty file; expected the header '" + std::string(header) + "'");

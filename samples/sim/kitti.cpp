@@ -2,6 +2,7 @@
 
 #include <spir/engine/kinematics.h>
 #include <spir/util/file.h>
+#include <spir/util/utf8.h>
 
 #include <spir/engine/jpeg.h>
 
@@ -46,6 +47,7 @@ std::ifstream openText(const fs::path& path) {
   }
   std::ifstream in(path);
   if (!in) throw LogError(path, 0, "cannot read");
+  skipByteOrderMark(in);
   return in;
 }
 

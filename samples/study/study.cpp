@@ -221,6 +221,7 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
   checkBoundedFile(file, kMaxTrialsCsvBytes);
   std::ifstream in(file);
   if (!in) throw InputError(file.string(), 0, "", "cannot read");
+  skipByteOrderMark(in);
   std::string line;
   if (!std::getline(in, line)) throw InputError(file.string(), 0, "", "empty");
   const std::vector<std::string> header = splitCsvLine(line);

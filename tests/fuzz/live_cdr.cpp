@@ -22,8 +22,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <optional>
-#include <span>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -47,8 +47,8 @@ void image(const sensor_msgs_msg_dds__CompressedImage_& m) {
   const CameraModel camera = CameraModel::fromVerticalFov(32, 24, 1.0);
   const Decoded<ImageMessage> d = decodeImage(m, camera, Pose3::Identity());
   if (!d.value) {
-    return known(d.refused, {"bad_stamp", "unsupported_format_png", "unsupported_format",
-                            "too_large"});
+    return known(d.refused,
+                 {"bad_stamp", "unsupported_format_png", "unsupported_format", "too_large"});
   }
   if (d.value->jpeg.size() != m.data._length ||
       (m.data._length > 0 && std::memcmp(d.value->jpeg.data(), m.data._buffer, m.data._length))) {
@@ -154,16 +154,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                                                 [](const auto& m) { twist(m.twist); });
       break;
     default:
-      run<spir_msgs_msg_dds__ClockProbe_>(spir_msgs_msg_dds__ClockProbe__desc, in,
-                                          [](const auto& m) {
-                                            for (const auto& t :
-                                                 {m.station_sent, m.robot_received, m.robot_sent}) {
-                                              const std::optional<double> s = fromTime(t);
-                                              if (s && !std::isfinite(*s)) {
-                                                fuzz::fail("a probe's stamp read as not finite");
-                                              }
-                                            }
-                                          });
+      run<spir_msgs_msg_dds__ClockProbe_>(
+          spir_msgs_msg_dds__ClockProbe__desc, in, [](const auto& m) {
+            for (const auto& t : {m.station_sent, m.robot_received, m.robot_sent}) {
+              const std::optional<double> s = fromTime(t);
+              if (s && !std::isfinite(*s)) {
+                fuzz::fail("a probe's stamp read as not finite");
+              }
+            }
+          });
   }
   return 0;
 }

@@ -10,6 +10,8 @@
 #include <chrono>
 #include <fstream>
 #include <future>
+#include <iterator>
+#include <sstream>
 
 namespace spir {
 namespace {
@@ -163,6 +165,19 @@ TEST(FileName, LowerExtensionLowersAsciiOnly) {
   EXPECT_EQ(lowerExtension("Robot.STL"), ".stl");
   EXPECT_EQ(lowerExtension("dir.d/mesh"), "");
   EXPECT_EQ(lowerExtension("a.tar.GZ"), ".gz");
+}
+
+TEST(Utf8, AByteOrderMarkIsSkippedAndNothingElse) {
+  const auto after = [](const std::string& text) {
+    std::istringstream in(text);
+    skipByteOrderMark(in);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(after("\xEF\xBB\xBFsubject,condition"), "subject,condition");
+  EXPECT_EQ(after("subject"), "subject");
+  EXPECT_EQ(after("\xEF\xBBx"), "\xEF\xBBx");  // two bytes of a mark, then text
+  EXPECT_EQ(after("\xEF"), "\xEF");
+  EXPECT_EQ(after(""), "");
 }
 
 TEST(Utf8, AcceptsWellFormedTextAndRefusesTheRest) {

@@ -28,4 +28,12 @@ bool isWellFormedUtf8(std::string_view text, bool controls) {
   return true;
 }
 
+void skipByteOrderMark(std::istream& in) {
+  const std::istream::pos_type start = in.tellg();
+  char mark[3] = {};
+  if (in.read(mark, 3) && mark[0] == '\xEF' && mark[1] == '\xBB' && mark[2] == '\xBF') return;
+  in.clear();
+  in.seekg(start);
+}
+
 }  // namespace spir
