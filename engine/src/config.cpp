@@ -5,6 +5,7 @@
 #include "spir/util/file.h"
 #include "spir/util/format.h"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -16,6 +17,49 @@
 #include <vector>
 
 namespace spir {
+
+namespace detail {
+
+void checkNoDuplicateKeys(const YAML::Node& node, const std::string& source,
+                          const std::string& key) {
+  const auto path = [&](const std::string& name) { return key.empty() ? name : key + "." + name; };
+  if (node.IsMap()) {
+    std::vector<std::string> seen;
+    for (const auto& entry : node) {
+      const std::string name = entry.first.IsScalar() ? entry.first.Scalar() : "?";
+      if (std::find(seen.begin(), seen.end(), name) != seen.end()) {
+        throw ConfigError(source, isPlainText(name) && name.size() <= 80 ? path(name) : key,
+                          "key given twice");
+      }
+      seen.push_back(name);
+      checkNoDuplicateKeys(entry.second, source, path(name));
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      checkNoDuplicateKeys(node[i], source, key + "[" + std::to_string(i) + "]");
+    }
+  }
+}
+
+YAML::Node loadYaml(const std::string& text, const std::string& source) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    throw ConfigError(source, "",
+                      "nested deeper than the YAML reader's limit (" + std::to_string(e.depth()) +
+                          " levels, at line " + std::to_string(e.mark.line + 1) + ")");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(
+        source, "", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+}  // namespace detail
+
+void checkYamlStructure(const std::string& yaml_text, const std::string& source) {
+  detail::checkNoDuplicateKeys(detail::loadYaml(yaml_text, source), source, "");
+}
+
 namespace {
 
 using detail::Field;
@@ -104,6 +148,9 @@ std::string readConfigFile(const std::filesystem::path& path) {
 
 CameraModel parseCameraInfo(const std::string& yaml_text, const std::string& source) {
   const Field root{source, parseYaml(yaml_text, source), ""};
+  // camera_calibration_parsers' keys (ROS writes exactly these).
+  root.onlyKeys({"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
+                 "distortion_coefficients", "rectification_matrix", "projection_matrix"});
   const int width = root.child("image_width").positiveInt();
   const int height = root.child("image_height").positiveInt();
   const Field k_field = root.child("camera_matrix");
@@ -162,6 +209,8 @@ void saveCameraInfo(const std::filesystem::path& path, const CameraModel& camera
 namespace {
 
 Dynamics parseDynamics(const Field& field) {
+  field.onlyKeys(
+      {"speed_time_constant", "max_acceleration", "max_steering_rate", "control_period"});
   Dynamics d;
   if (field.has("speed_time_constant")) {
     d.speed_time_constant = field.child("speed_time_constant").number();
@@ -217,6 +266,7 @@ MeshPlacement parsePlacement(const Field& mesh) {
 namespace {
 
 Kinematics parseKinematics(const Field& kinematics) {
+  kinematics.onlyKeys({"type", "wheelbase", "track", "max_steering"});
   Kinematics k;
   const std::string type = kinematics.child("type").text();
   if (type == "ackermann") {
@@ -236,6 +286,7 @@ Kinematics parseKinematics(const Field& kinematics) {
 }
 
 Eigen::AlignedBox3d parseBody(const Field& body) {
+  body.onlyKeys({"min", "max"});
   const Eigen::Vector3d min = body.child("min").vector3();
   const Eigen::Vector3d max = body.child("max").vector3();
   if (!(max.array() > min.array()).all()) body.fail("max must exceed min on every axis");
@@ -276,6 +327,8 @@ void parseFiles(const Field& root, const std::filesystem::path& base_dir, RobotD
 RobotDescription parseRobotDescription(const std::string& yaml_text, const std::string& source,
                                        const std::filesystem::path& base_dir) {
   const Field root{source, parseYaml(yaml_text, source), ""};
+  root.onlyKeys({"name", "body", "kinematics", "wheel_radius", "dynamics", "camera_mount",
+                 "camera_info", "mesh", "urdf"});
   RobotDescription robot;
   robot.name = root.child("name").text();
   robot.body = parseBody(root.child("body"));
@@ -283,6 +336,7 @@ RobotDescription parseRobotDescription(const std::string& yaml_text, const std::
   robot.wheel_radius = root.child("wheel_radius").positive();
   if (root.has("dynamics")) robot.dynamics = parseDynamics(root.child("dynamics"));
   const Field mount = root.child("camera_mount");
+  mount.onlyKeys({"xyz", "rpy"});
   robot.robot_T_camera =
       poseFromXyzRpy(mount.child("xyz").vector3(), mount.child("rpy").vector3()) * bodyToOptical();
   parseFiles(root, base_dir, robot);

@@ -1,6 +1,7 @@
 #include "spir/log/log.h"
 #include "spir/log/mcap_log.h"
 
+#include "spir/engine/yaml_field.h"
 #include "spir/util/csv.h"
 #include "spir/util/file.h"
 #include "spir/util/utf8.h"
@@ -184,30 +185,27 @@ fs::path logFile(const YAML::Node& manifest, const fs::path& manifest_path, cons
                    manifest[key].Mark().line + 1);
 }
 
-// yaml-cpp keeps one of two equal keys silently; a manifest must not have them.
-void refuseDuplicateKeys(const YAML::Node& manifest, const fs::path& manifest_path) {
-  std::vector<std::string> keys;
-  for (const auto& entry : manifest) {
-    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string();
-    if (std::find(keys.begin(), keys.end(), key) != keys.end()) {
-      throw LogError(manifest_path, entry.first.Mark().line + 1,
-                     "key " + quote(key) + " appears twice");
-    }
-    keys.push_back(key);
+// One of the log's YAML files, by the rules every YAML file keeps (the
+// engine's: no key twice anywhere, nesting within the reader's limit).
+YAML::Node loadLogYaml(const fs::path& file) {
+  const std::string text = readBoundedFile(file, kMaxLogYamlBytes);
+  try {
+    YAML::Node node = detail::loadYaml(text, file.string());
+    detail::checkNoDuplicateKeys(node, file.string(), "");
+    return node;
+  } catch (const ConfigError& e) {
+    throw LogError(file, 0, e.key().empty() ? e.problem() : e.key() + ": " + e.problem());
   }
 }
 
 // The files robot.yaml names (camera_info, mesh, urdf) are the log's too.
 void confineRobotPaths(const fs::path& robot_path, const fs::path& dir) {
-  YAML::Node robot;
-  try {
-    robot = YAML::LoadFile(robot_path.string());
-  } catch (const YAML::Exception& e) {
-    throw LogError(robot_path, e.mark.line + 1, e.msg);
-  }
+  const YAML::Node robot = loadLogYaml(robot_path);
   if (!robot.IsMap()) return;  // the description's own parser says what is wrong
   for (const char* key : {"camera_info", "mesh", "urdf"}) {
-    const YAML::Node node = robot[key];
+    // A file is named by a scalar, or (a mesh) by the mapping form's `file`.
+    YAML::Node node = robot[key];
+    if (node.IsDefined() && node.IsMap()) node = node["file"];
     if (node.IsDefined() && node.IsScalar()) {
       const fs::path file = insideLog(dir, node.Scalar(), robot_path, node.Mark().line + 1);
       if (fs::exists(file)) checkFile(file, kMaxLogCsvBytes, robot_path, node.Mark().line + 1);
@@ -253,14 +251,8 @@ YAML::Node readManifest(const fs::path& dir, const fs::path& manifest_path, Log&
     throw LogError(manifest_path, 0, "not found: is '" + dir.string() + "' a spir log?");
   }
   checkFile(manifest_path, kMaxLogYamlBytes, manifest_path, 0);
-  YAML::Node manifest;
-  try {
-    manifest = YAML::LoadFile(manifest_path.string());
-  } catch (const YAML::Exception& e) {
-    throw LogError(manifest_path, e.mark.line + 1, e.msg);
-  }
+  const YAML::Node manifest = loadLogYaml(manifest_path);
   if (!manifest.IsMap()) throw LogError(manifest_path, 1, "expected a mapping");
-  refuseDuplicateKeys(manifest, manifest_path);
   if (manifestString(manifest, manifest_path, "format") != "spir-log") {
     throw LogError(manifest_path, manifest["format"].Mark().line + 1, "format must be 'spir-log'");
   }
@@ -281,17 +273,22 @@ void readRobotAndCamera(const YAML::Node& manifest, const fs::path& manifest_pat
   const fs::path robot_path = logFile(manifest, manifest_path, log.dir, "robot");
   checkFile(robot_path, kMaxLogYamlBytes, manifest_path, manifest["robot"].Mark().line + 1);
   confineRobotPaths(robot_path, log.dir);
+  // A refusal in the file itself reads "robot.yaml: key: problem", once.
+  const auto problem = [](const ConfigError& e, const fs::path& file) {
+    if (e.source() != file.string()) return std::string(e.what());
+    return e.key().empty() ? e.problem() : e.key() + ": " + e.problem();
+  };
   try {
     log.robot = loadRobotDescription(robot_path);
   } catch (const ConfigError& e) {
-    throw LogError(robot_path, 0, e.what());
+    throw LogError(robot_path, 0, problem(e, robot_path));
   }
   const fs::path camera_path = logFile(manifest, manifest_path, log.dir, "camera");
   checkFile(camera_path, kMaxLogYamlBytes, manifest_path, manifest["camera"].Mark().line + 1);
   try {
     log.camera = loadCameraInfo(camera_path);
   } catch (const ConfigError& e) {
-    throw LogError(camera_path, 0, e.what());
+    throw LogError(camera_path, 0, problem(e, camera_path));
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include "replay/front_view.h"
 
+#include <spir/engine/config.h>
 #include <spir/log/link_model.h>
 #include <spir/util/file.h>
 #include <spir/util/utf8.h>
@@ -95,6 +96,12 @@ AxisMapping readInput(const YAML::Node& node) {
 }  // namespace
 
 Protocol parseProtocol(const std::string& yaml_text) {
+  try {  // the rules every YAML file keeps: no key twice, bounded nesting
+    checkYamlStructure(yaml_text, "protocol");
+  } catch (const ConfigError& e) {
+    throw std::invalid_argument("protocol: " + (e.key().empty() ? "" : e.key() + ": ") +
+                                e.problem());
+  }
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);

@@ -251,6 +251,42 @@ TEST(RobotDescription, ErrorsNameTheFileAndTheKey) {
             "robot.yaml: expected a YAML mapping at the top level");
 }
 
+// Strict YAML: a misspelt key is refused by its name (it used to be
+// ignored, or reported as the right key "missing"), a key given twice is
+// refused (the reader silently took the first), and nesting beyond the
+// reader's limit is refused as such (it was "bad file").
+TEST(RobotDescription, UnknownAndDuplicatedKeysAndDeepNestingAreRefusedByName) {
+  const auto refusal = [](const std::string& yaml) {
+    return errorOf([&] { parseRobotDescription(yaml, "robot.yaml", "."); });
+  };
+  EXPECT_EQ(refusal(replaced(kRobot, "wheel_radius:", "wheel_radiuss:")),
+            "robot.yaml: wheel_radiuss: unknown key");
+  EXPECT_EQ(refusal(replaced(kRobot, "wheelbase: 1.1", "wheelbase: 1.1, wheel_base: 2")),
+            "robot.yaml: kinematics.wheel_base: unknown key");
+  EXPECT_EQ(refusal(std::string(kRobot) + "dynamics: {speed_time_constnt: 0.3}\n"),
+            "robot.yaml: dynamics.speed_time_constnt: unknown key");
+  EXPECT_EQ(
+      refusal(replaced(kRobot, "rpy: [0.0, 0.25, 0.0]", "rpy: [0.0, 0.25, 0.0], ypr: [1, 2, 3]")),
+      "robot.yaml: camera_mount.ypr: unknown key");
+  EXPECT_EQ(refusal(std::string(kRobot) + "wheel_radius: 0.5\n"),
+            "robot.yaml: wheel_radius: key given twice");
+  EXPECT_EQ(refusal(replaced(kRobot, "wheelbase: 1.1", "wheelbase: 1.1, wheelbase: 9")),
+            "robot.yaml: kinematics.wheelbase: key given twice");
+  const std::string deep = "name: " + std::string(5000, '[') + "\n";
+  EXPECT_NE(refusal(deep).find("robot.yaml: nested deeper than the YAML reader's limit"),
+            std::string::npos)
+      << refusal(deep);
+  // camera_info keeps to camera_calibration_parsers' keys.
+  EXPECT_EQ(errorOf([] {
+              parseCameraInfo(toCameraInfoYaml(CameraModel::fromVerticalFov(64, 48, 0.8), "c") +
+                                  "image_heigth: 48\n",
+                              "cam.yaml");
+            }),
+            "cam.yaml: image_heigth: unknown key");
+  EXPECT_EQ(errorOf([] { checkYamlStructure("a: {b: 1, c: [ {d: 1, d: 2} ]}\n", "x.yaml"); }),
+            "x.yaml: a.c[0].d: key given twice");
+}
+
 TEST(RobotDescription, DynamicsBlockIsOptionalAndChecked) {
   // Without the block: the documented defaults.
   const RobotDescription plain = parseRobotDescription(kRobot, "robot.yaml", ".");

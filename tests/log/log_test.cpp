@@ -167,9 +167,18 @@ TEST(Log, PathsStayInsideTheLogAndFilesAreBounded) {
   dir = writeSmallLog("long_field");
   replaceLine(dir / "poses.csv", 2, std::string(3000, 'x') + ",0,0,0,0,0,0,0,0,0");
   EXPECT_LT(readError(dir).size(), 300u) << "a bounded prefix of the field";
+  // robot.yaml's mapping form names its mesh by `file`: kept inside too.
+  dir = writeSmallLog("mesh_mapping_out");
+  std::ofstream(dir.parent_path() / "outside" / "robot.stl") << "solid x\nendsolid x\n";
+  std::ofstream(dir / "robot.yaml", std::ios::app)
+      << "mesh: {file: " << (dir.parent_path() / "outside" / "robot.stl").string() << "}\n";
+  EXPECT_NE(readError(dir).find("robot.yaml:"), std::string::npos) << readError(dir);
+  EXPECT_NE(readError(dir).find("expected a path relative to the log"), std::string::npos)
+      << readError(dir);
   dir = writeSmallLog("duplicate_key");
   std::ofstream(dir / "manifest.yaml", std::ios::app) << "poses: poses.csv\n";
-  EXPECT_NE(readError(dir).find("key 'poses' appears twice"), std::string::npos) << readError(dir);
+  EXPECT_NE(readError(dir).find("manifest.yaml: poses: key given twice"), std::string::npos)
+      << readError(dir);
 }
 
 TEST(Log, MissingImageNamesTheCsvLine) {

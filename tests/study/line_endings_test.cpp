@@ -127,8 +127,7 @@ TEST(LineEndings, StudyProtocolYaml) {
 }
 
 TEST(LineEndings, KittiPoses) {
-  const std::string text =
-      "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0.5 0 1 0 0 0 0 1 1.5\n";
+  const std::string text = "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0.5 0 1 0 0 0 0 1 1.5\n";
   expectSameInEveryForm("poses.txt", text, [](const fs::path& f) {
     std::string out;
     for (const Pose3& p : samples::readKittiPoses(f)) {

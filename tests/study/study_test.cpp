@@ -87,6 +87,8 @@ TEST(Protocol, RefusesWhatItDoesNotKnowNamingTheKey) {
   refuses("display: {width: 10}", "display.width");
   refuses("input: {axis: 1}", "input.axis: unknown key");
   refuses("seed: [1", "YAML syntax error at line 1");
+  refuses("subjects: 2\nsubjects: 3", "protocol: subjects: key given twice");
+  refuses("display: {width: 640, width: 800}", "protocol: display.width: key given twice");
   refuses("name: \"a\\x1fb\"", "name: must be 1 to 100 bytes of UTF-8 text");  // found by fuzzing
 }
 

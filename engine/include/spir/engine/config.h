@@ -39,6 +39,15 @@ class ConfigError : public InputError {
 /// kMaxConfigBytes, else ConfigError ("not a regular file", "larger than").
 std::string readConfigFile(const std::filesystem::path& path);
 
+/// The rules every YAML file spir reads keeps beyond YAML itself, checked
+/// on the text: no key twice in one mapping (YAML readers would silently
+/// take one of them), and nesting within the parser's depth limit (refused
+/// as such, not as a "bad file"). Throws ConfigError(source, the dotted key,
+/// "key given twice") or ConfigError(source, "", "nested deeper than ...").
+/// Every reader here calls it (through its parser); exposed for readers
+/// outside the engine that parse YAML themselves.
+void checkYamlStructure(const std::string& yaml_text, const std::string& source);
+
 // --- camera_info --------------------------------------------------------------
 
 /// Parses the ROS camera_info YAML layout (image_width, image_height,

@@ -129,15 +129,20 @@ struct Field {
   }
 };
 
+/// Fails at the first mapping anywhere under `node` that holds a key twice,
+/// naming its dotted path (config.h's checkYamlStructure).
+void checkNoDuplicateKeys(const YAML::Node& node, const std::string& source,
+                          const std::string& key);
+
+/// YAML::Load with its errors as ConfigError: a syntax error by line, and
+/// nesting beyond yaml-cpp's depth limit by that cause.
+YAML::Node loadYaml(const std::string& text, const std::string& source);
+
 inline YAML::Node parseYaml(const std::string& text, const std::string& source) {
-  try {
-    YAML::Node root = YAML::Load(text);
-    if (!root.IsMap()) throw ConfigError(source, "", "expected a YAML mapping at the top level");
-    return root;
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(
-        source, "", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+  YAML::Node root = loadYaml(text, source);
+  if (!root.IsMap()) throw ConfigError(source, "", "expected a YAML mapping at the top level");
+  checkNoDuplicateKeys(root, source, "");
+  return root;
 }
 
 }  // namespace spir::detail
