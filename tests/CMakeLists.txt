@@ -32,6 +32,7 @@ spir_add_test_suite(spir_util_tests
   util/csv_test.cpp
   util/file_test.cpp
   util/format_test.cpp
+  util/image_header_test.cpp
   util/percentile_test.cpp
 )
 

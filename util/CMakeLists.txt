@@ -1,6 +1,7 @@
 # spir::util, the ground floor: the rules every library above needs once
 # (checks, bounded file reads and safe writes, input errors, number format,
-# percentile, CSV lines, UTF-8, file extensions). It depends on nothing of
+# percentile, CSV lines, UTF-8, file extensions, image headers against a
+# pixel budget). It depends on nothing of
 # spir's; raster, engine, log and the samples call it instead of writing
 # their own.
 spir_add_library(util
@@ -8,6 +9,7 @@ spir_add_library(util
   src/csv.cpp
   src/file.cpp
   src/format.cpp
+  src/image_header.cpp
   src/input_error.cpp
   src/percentile.cpp
   src/utf8.cpp

@@ -2,6 +2,7 @@
 
 #include "spir/raster/colour.h"
 #include "spir/util/file.h"
+#include "spir/util/image_header.h"
 
 #include <assimp/BaseImporter.h>
 #include <assimp/postprocess.h>
@@ -22,6 +23,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <thread>
 
@@ -143,16 +145,38 @@ std::optional<std::filesystem::path> findTextureFile(const std::string& written,
   return std::nullopt;
 }
 
+constexpr int kMaxTextureSide = 16384;
+constexpr std::uintmax_t kMaxTextureFileBytes = 64ull << 20;
+
+// Compressed texture bytes decoded once their header is within the budget.
+// A format whose header is not read here (not PNG, JPEG or BMP) is not
+// decoded: the material keeps its colour, as for a texture that is missing.
+cv::Mat decodeTexture(std::span<const std::uint8_t> bytes, const std::string& what,
+                      std::int64_t max_pixels) {
+  if (!readImageHeader(bytes)) return cv::Mat();
+  const std::string refusal = imageBudgetRefusal(bytes, max_pixels, kMaxTextureSide);
+  if (!refusal.empty()) throw MeshError(what, "texture: " + refusal);
+  const cv::Mat encoded(1, static_cast<int>(bytes.size()), CV_8UC1,
+                        const_cast<std::uint8_t*>(bytes.data()));
+  return cv::imdecode(encoded, cv::IMREAD_COLOR);
+}
+
 // A material's base-colour texture as 8-bit BGR: embedded in the file
 // (compressed or raw texels) or a file found by findTextureFile. Empty when
-// there is none or it does not decode (the material keeps its colour).
+// there is none or it does not decode (the material keeps its colour); a
+// MeshError when its header declares more pixels than the budget allows.
 cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::string& material,
-                    const std::filesystem::path& directory) {
+                    const std::filesystem::path& directory, std::int64_t max_pixels) {
   if (const aiTexture* embedded = scene->GetEmbeddedTexture(name.C_Str())) {
+    const std::string what = std::string("embedded texture '") + name.C_Str() + "'";
     if (embedded->mHeight == 0) {  // compressed (PNG, JPEG) bytes
-      const cv::Mat bytes(1, static_cast<int>(embedded->mWidth), CV_8UC1,
-                          const_cast<aiTexel*>(embedded->pcData));
-      return cv::imdecode(bytes, cv::IMREAD_COLOR);
+      return decodeTexture({reinterpret_cast<const std::uint8_t*>(embedded->pcData),
+                            static_cast<std::size_t>(embedded->mWidth)},
+                           what, max_pixels);
+    }
+    if (static_cast<std::int64_t>(embedded->mWidth) * embedded->mHeight > max_pixels) {
+      throw MeshError(what, "texture: " + std::to_string(embedded->mWidth) + "x" +
+                                std::to_string(embedded->mHeight) + " texels, beyond the budget");
     }
     cv::Mat bgra(static_cast<int>(embedded->mHeight), static_cast<int>(embedded->mWidth), CV_8UC4,
                  const_cast<aiTexel*>(embedded->pcData));
@@ -162,7 +186,15 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::strin
   }
   const std::optional<std::filesystem::path> file =
       findTextureFile(name.C_Str(), material, directory);
-  return file ? cv::imread(file->string(), cv::IMREAD_COLOR) : cv::Mat();
+  if (!file) return cv::Mat();
+  std::string bytes;
+  try {
+    bytes = readBoundedFile(*file, kMaxTextureFileBytes);
+  } catch (const InputError& e) {
+    throw MeshError(file->string(), "texture: " + e.problem());
+  }
+  return decodeTexture({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
+                       file->string(), max_pixels);
 }
 
 // Assimp picks its importer by the extension. Only the formats robots are
@@ -298,7 +330,8 @@ void checkImported(const std::filesystem::path& path, const Import& import,
 
 // One material: its diffuse or base colour, or its base-colour texture.
 Material readMaterial(const aiScene* scene, const aiMaterial* source,
-                      const std::filesystem::path& directory, std::vector<cv::Mat>& textures) {
+                      const std::filesystem::path& directory, std::int64_t max_texture_pixels,
+                      std::vector<cv::Mat>& textures) {
   Material material;
   aiColor4D colour;
   if (source->Get(AI_MATKEY_BASE_COLOR, colour) == AI_SUCCESS ||
@@ -310,7 +343,7 @@ Material readMaterial(const aiScene* scene, const aiMaterial* source,
   source->Get(AI_MATKEY_NAME, name);
   if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
       source->GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
-    cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory);
+    cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory, max_texture_pixels);
     if (!image.empty()) {
       material.texture = static_cast<int>(textures.size());
       textures.push_back(image);
@@ -357,8 +390,8 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
 
   TriangleMesh mesh;
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
-    mesh.materials.push_back(
-        readMaterial(scene, scene->mMaterials[i], path.parent_path(), mesh.textures));
+    mesh.materials.push_back(readMaterial(scene, scene->mMaterials[i], path.parent_path(),
+                                          options.max_texture_pixels, mesh.textures));
   }
   if (mesh.materials.empty()) mesh.materials.push_back({});
   bool any_uvs = false;

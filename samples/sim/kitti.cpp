@@ -2,6 +2,7 @@
 
 #include <spir/engine/kinematics.h>
 #include <spir/util/file.h>
+#include <spir/util/image_header.h>
 #include <spir/util/utf8.h>
 
 #include <spir/engine/jpeg.h>
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <span>
 #include <sstream>
 
 namespace spir::samples {
@@ -184,6 +186,24 @@ std::vector<RobotState> kittiStates(const std::vector<Pose3>& kitti_T_camera,
   return states;
 }
 
+// A frame of the sequence, decoded only once its header is within the
+// frame budget (a 30000 x 30000 PNG header cost 5.1 GB decoded). Empty when
+// it is missing or does not decode; LogError beyond the budget.
+cv::Mat readKittiImage(const fs::path& file) {
+  std::string bytes;
+  try {
+    bytes = readBoundedFile(file, kMaxKittiImageBytes);
+  } catch (const InputError&) {
+    return cv::Mat();
+  }
+  const std::span<const std::uint8_t> view(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                           bytes.size());
+  const std::string refusal = imageBudgetRefusal(view, kMaxKittiPixels, 8192);
+  if (!refusal.empty()) throw LogError(file, 0, refusal);
+  const cv::Mat encoded(1, static_cast<int>(bytes.size()), CV_8UC1, bytes.data());
+  return cv::imdecode(encoded, cv::IMREAD_COLOR);
+}
+
 // A spir log folder (its manifest): what --force may replace.
 bool isLogFolder(const fs::path& path) {
   return fs::is_directory(path) && fs::is_regular_file(path / "manifest.yaml");
@@ -202,7 +222,7 @@ void writeKittiLog(const fs::path& sequence, const fs::path& image_dir, const fs
                   "spir_import_kitti: " + fs::absolute(sequence).lexically_normal().string());
     for (std::size_t i = 0; i < states.size(); ++i) {
       const fs::path file = kittiImagePath(image_dir, i);
-      cv::Mat image = i == 0 ? first : cv::imread(file.string(), cv::IMREAD_COLOR);
+      cv::Mat image = i == 0 ? first : readKittiImage(file);
       if (image.empty()) throw LogError(file, 0, "missing or not an image");
       if (image.size() != first.size()) throw LogError(file, 0, "size differs from frame 0");
       log.addPose(states[i]);
@@ -231,7 +251,7 @@ KittiImport importKitti(const fs::path& sequence, const fs::path& out, const Rob
   }
   const std::vector<Pose3> kitti_T_camera = readKittiPoses(sequence / "poses.txt");
   const std::vector<double> times = readKittiTimes(sequence, kitti_T_camera.size());
-  const cv::Mat first = cv::imread(kittiImagePath(image_dir, 0).string(), cv::IMREAD_COLOR);
+  const cv::Mat first = readKittiImage(kittiImagePath(image_dir, 0));
   if (first.empty()) throw LogError(kittiImagePath(image_dir, 0), 0, "missing or not an image");
   RobotDescription robot = car;
   robot.camera = readKittiCalib(sequence / "calib.txt", first.cols, first.rows);

@@ -27,6 +27,11 @@ RobotDescription kittiCar(const Eigen::Vector3d& camera_xyz = {1.3, 0.0, 1.65});
 /// The readers take regular files of at most this many bytes (KITTI's
 /// longest poses.txt is under 1 MiB).
 inline constexpr std::uintmax_t kMaxKittiTextBytes = 64ull << 20;
+/// A frame's file is read whole up to 64 MiB, and decoded only when its
+/// header declares at most 8192 on a side and 7680 x 4320 pixels (KITTI's
+/// are 1241 x 376).
+inline constexpr std::uintmax_t kMaxKittiImageBytes = 64ull << 20;
+inline constexpr std::int64_t kMaxKittiPixels = 7680ll * 4320;
 
 /// poses.txt: one 3x4 row-major matrix per line, re-orthonormalised (the
 /// files carry 7 digits). Throws LogError naming the file and line.

@@ -7,12 +7,17 @@
 // runs them (dds_stream_normalize_data over the type's ops, then
 // dds_stream_read into the C struct), and what they accept goes to spir's
 // decoder of that type. Properties: nothing escapes; a refusal has one of
-// the documented reasons; what is decoded is finite (a pose, a command, a
-// camera with a focal length); a decoded image keeps the sample's bytes.
+// the documented reasons; what is decoded is finite (a command, a
+// camera with a focal length; a pose's orientation, with its position and
+// velocity finite or refused by the engine as kNonFinitePose); a decoded
+// image keeps the sample's bytes.
 #include "fuzz_support.h"
 
 #include "live/messages.h"
 #include "live/self_description.h"
+
+#include <spir/engine/engine.h>
+#include <spir/engine/robot_file.h>
 
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsi/q_protocol.h>
@@ -39,8 +44,19 @@ void known(const std::string& reason, const std::set<std::string>& reasons) {
 void odometry(const nav_msgs_msg_dds__Odometry_& m) {
   const Decoded<RobotState> d = decodeOdometry(m, Kinematics{});
   if (!d.value) return known(d.refused, {"bad_stamp", "non_unit_quaternion"});
+  // The orientation was checked; a position or velocity that is not finite
+  // is the engine's to refuse (as the station's receive path does).
   const Pose3& pose = d.value->world_T_robot;
-  if (!pose.matrix().allFinite()) fuzz::fail("a decoded pose is not finite");
+  if (!pose.linear().allFinite()) fuzz::fail("a decoded orientation is not finite");
+  const bool finite = pose.translation().allFinite() && std::isfinite(d.value->speed) &&
+                      std::isfinite(d.value->steering);
+  EngineSettings settings;
+  settings.robot.camera = CameraModel::fromVerticalFov(32, 24, 1.0);
+  Engine engine(settings, robotModelFor(settings.robot));
+  const StateInsert taken = engine.pushState(*d.value);
+  if (!finite && taken != StateInsert::kNonFinitePose) {
+    fuzz::fail("a non-finite decoded state was not refused as such by the engine");
+  }
 }
 
 void image(const sensor_msgs_msg_dds__CompressedImage_& m) {

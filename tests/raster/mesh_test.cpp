@@ -220,6 +220,55 @@ TEST(Mesh, TexturesLoadFromEveryPlaceFormatsKeepThem) {
   EXPECT_EQ(plain.materials[plain.material_ids[0]].texture, -1);
 }
 
+// A texture's header is read before it is decoded: one that claims 30000 x
+// 30000 pixels in a few bytes (2.6 GB decoded, for the whole run) is refused
+// by its size, in a file beside an OBJ and embedded in a glTF alike.
+TEST(Mesh, ATextureBeyondThePixelBudgetIsRefusedBeforeItIsDecoded) {
+  std::string huge = "\x89PNG\r\n\x1a\n";
+  huge += std::string("\0\0\0\x0dIHDR", 8);
+  for (const std::uint32_t side : {30000u, 30000u}) {
+    for (int shift = 24; shift >= 0; shift -= 8) huge += static_cast<char>((side >> shift) & 0xFF);
+  }
+  huge += std::string("\x08\x02\0\0\0", 5) + std::string(64, '\0');
+  const auto dir = scratch("huge_texture");
+  std::filesystem::create_directories(dir);
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name, std::ios::binary) << text;
+    return dir / name;
+  };
+  write("huge.png", huge);
+  write("huge.mtl", "newmtl huge\nKd 1 1 1\nmap_Kd huge.png\n");
+  const auto obj = write("huge.obj",
+                         "mtllib huge.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                         "usemtl huge\nf 1/1 2/2 3/3\n");
+  const auto refusal = [](const std::filesystem::path& path) {
+    try {
+      loadMesh(path);
+    } catch (const MeshError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  EXPECT_NE(refusal(obj).find("texture: 30000x30000 pixels (png header), beyond the budget"),
+            std::string::npos)
+      << refusal(obj);
+  const auto gltf =
+      write("huge.gltf", texturedGltf(R"({"uri":"data:image/png;base64,)" + base64(huge) + "\"}"));
+  EXPECT_NE(refusal(gltf).find("30000x30000 pixels"), std::string::npos) << refusal(gltf);
+  // Within a smaller budget of the caller's, a real texture is refused too.
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", quadrantTexture(), png);
+  write("small.png", std::string(png.begin(), png.end()));
+  write("small.mtl", "newmtl small\nKd 1 1 1\nmap_Kd small.png\n");
+  const auto small = write("small.obj",
+                           "mtllib small.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                           "usemtl small\nf 1/1 2/2 3/3\n");
+  MeshLoadOptions tight;
+  tight.max_texture_pixels = 3;  // the 2 x 2 texture has 4
+  EXPECT_THROW(loadMesh(small, tight), MeshError);
+  EXPECT_EQ(loadMesh(small).textures.size(), 1u);
+}
+
 // The texture is what the ray caster draws: the square seen face on shows
 // its four quadrants where the uvs put them (v up, image rows down).
 TEST(Mesh, TheRayCasterDrawsTheTexture) {

@@ -121,6 +121,19 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   EXPECT_NE(refusal(kittiCar()).find("P0 is not a rectified pinhole"), std::string::npos);
   std::ofstream(seq / "calib.txt") << "1e-20 0 601 0 0 1e-20 183 0 0 0 1 0\n";
   EXPECT_NE(refusal(kittiCar()).find("P0: CameraModel: focal lengths"), std::string::npos);
+  // A frame whose PNG header claims 30000 x 30000 pixels (5.1 GB decoded)
+  // is refused by its header, before it is decoded.
+  fresh();
+  {
+    std::string huge = "\x89PNG\r\n\x1a\n";
+    huge += std::string("\0\0\0\x0dIHDR\0\0\x75\x30\0\0\x75\x30\x08\x02\0\0\0", 25);
+    std::ofstream(seq / "image_l" / "000000.png", std::ios::binary)
+        << huge << std::string(64, '\0');
+  }
+  EXPECT_NE(
+      refusal(kittiCar()).find("000000.png: 30000x30000 pixels (png header), beyond the budget"),
+      std::string::npos)
+      << refusal(kittiCar());
   // A frame that fails half way: no log, whole or partial.
   fresh();
   fs::remove(seq / "image_l" / "000030.png");

@@ -64,6 +64,11 @@ struct MeshLoadOptions {
   /// file; the import's thread is then abandoned, still running, and may go
   /// on allocating until the process ends).
   double max_seconds = 60.0;
+  /// A texture (embedded, or a file beside the mesh) is read from its
+  /// header before it is decoded, and refused beyond this many pixels or
+  /// 16384 on a side (8192 x 8192 is 200 MB decoded); a texture file beyond
+  /// 64 MiB is refused unread.
+  std::int64_t max_texture_pixels = 8192ll * 8192;
 };
 
 /// Loads STL, OBJ, Collada (.dae) and glTF 2.0 (.gltf, .glb) files, told by
