@@ -4,10 +4,17 @@
 #include "spir/util/file.h"
 #include "spir/util/image_header.h"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <assimp/BaseImporter.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -15,17 +22,16 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <future>
 #include <memory>
 #include <optional>
 #include <set>
 #include <span>
 #include <string>
-#include <thread>
 
 namespace spir {
 
@@ -178,10 +184,14 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::strin
       throw MeshError(what, "texture: " + std::to_string(embedded->mWidth) + "x" +
                                 std::to_string(embedded->mHeight) + " texels, beyond the budget");
     }
-    cv::Mat bgra(static_cast<int>(embedded->mHeight), static_cast<int>(embedded->mWidth), CV_8UC4,
-                 const_cast<aiTexel*>(embedded->pcData));
-    cv::Mat bgr;
-    cv::cvtColor(bgra, bgr, cv::COLOR_BGRA2BGR);
+    // By hand, not cv::cvtColor: this runs in the import's child process,
+    // where OpenCV's thread pool (TBB) is not to be used.
+    cv::Mat bgr(static_cast<int>(embedded->mHeight), static_cast<int>(embedded->mWidth), CV_8UC3);
+    const aiTexel* texel = embedded->pcData;
+    for (int y = 0; y < bgr.rows; ++y) {
+      for (int x = 0; x < bgr.cols; ++x, ++texel)
+        bgr.at<cv::Vec3b>(y, x) = {texel->b, texel->g, texel->r};
+    }
     return bgr;
   }
   const std::optional<std::filesystem::path> file =
@@ -211,11 +221,7 @@ std::string checkMeshFormat(const std::filesystem::path& path) {
                                      "' is not accepted (use STL, OBJ, Collada or glTF)");
 }
 
-// One Assimp import. Its importers have loops a damaged file makes endless
-// (the Collada one, found by the mesh fuzz target on Debian's Assimp 5.2),
-// and Assimp cannot be interrupted: the import runs on its own thread, and
-// past the deadline the caller gets a MeshError while that thread is left to
-// finish (or spin) on its own copy of everything it uses.
+// One Assimp import (in the import's child process, importInChild).
 struct Import {
   Assimp::Importer importer;
   const aiScene* scene = nullptr;
@@ -238,30 +244,6 @@ void keepOnlyImportersFor(Assimp::Importer& importer, const std::string& extensi
     importer.UnregisterLoader(other);
     delete other;  // unregistering hands the importer back to its caller
   }
-}
-
-std::shared_ptr<const Import> importWithDeadline(const std::filesystem::path& path,
-                                                 const std::string& extension, double seconds) {
-  auto import = std::make_shared<Import>();
-  keepOnlyImportersFor(import->importer, extension);
-  // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
-  import->importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  import->importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
-                                      aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  auto done = std::make_shared<std::promise<void>>();
-  std::future<void> finished = done->get_future();
-  std::thread([import, done, file = path.string()] {
-    import->scene = import->importer.ReadFile(
-        file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                  aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure);
-    done->set_value();
-  }).detach();
-  if (finished.wait_for(std::chrono::duration<double>(seconds)) != std::future_status::ready) {
-    throw MeshError(path.string(), "the import did not finish within " +
-                                       std::to_string(static_cast<int>(seconds)) +
-                                       " s (a damaged file?)");
-  }
-  return import;
 }
 
 void checkTriangleBudget(const std::filesystem::path& path, std::uint64_t triangles,
@@ -381,12 +363,23 @@ void appendMesh(const aiMesh* source, float scale, bool any_uvs, TriangleMesh& m
 
 }  // namespace
 
-TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
-  const std::string extension = checkBeforeImport(path, options);
-  const std::shared_ptr<const Import> import =
-      importWithDeadline(path, extension, options.max_seconds);
-  checkImported(path, *import, options.max_triangles);
-  const aiScene* scene = import->scene;
+namespace {
+
+// The import and the mesh made of it: what the child process does.
+TriangleMesh importMesh(const std::filesystem::path& path, const std::string& extension,
+                        const MeshLoadOptions& options) {
+  Import import;
+  keepOnlyImportersFor(import.importer, extension);
+  // Keep ROS/URDF meshes Z-up, X-forward (Assimp rotates Collada to Y-up).
+  import.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  import.importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                                     aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  import.scene = import.importer.ReadFile(
+      path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_SortByPType | aiProcess_PreTransformVertices |
+                         aiProcess_ValidateDataStructure);
+  checkImported(path, import, options.max_triangles);
+  const aiScene* scene = import.scene;
 
   TriangleMesh mesh;
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
@@ -401,6 +394,182 @@ TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& 
     if (!(scene->mMeshes[m]->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
     appendMesh(scene->mMeshes[m], static_cast<float>(options.unit_scale), any_uvs, mesh);
   }
+  mesh.validate(path.string());
+  return mesh;
+}
+
+// The mesh over the pipe from the child: counts, then the arrays as they
+// lie in memory (same host, same build), each texture's size and texels.
+template <class T>
+void put(std::string& out, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  out.append(reinterpret_cast<const char*>(&n), sizeof n);
+  out.append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
+}
+
+std::string serialise(const TriangleMesh& mesh) {
+  std::string out = "M";
+  put(out, mesh.positions);
+  put(out, mesh.triangles);
+  put(out, mesh.uvs);
+  put(out, mesh.material_ids);
+  put(out, mesh.materials);
+  const std::uint64_t textures = mesh.textures.size();
+  out.append(reinterpret_cast<const char*>(&textures), sizeof textures);
+  for (const cv::Mat& t : mesh.textures) {
+    const std::int32_t size[2] = {t.rows, t.cols};
+    out.append(reinterpret_cast<const char*>(size), sizeof size);
+    const cv::Mat whole = t.isContinuous() ? t : t.clone();
+    out.append(reinterpret_cast<const char*>(whole.data), whole.total() * whole.elemSize());
+  }
+  return out;
+}
+
+class Reader {
+ public:
+  explicit Reader(const std::string& bytes) : bytes_(bytes) {}
+  template <class T>
+  void get(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    take(&n, sizeof n);
+    if (n > (bytes_.size() - at_) / sizeof(T)) throw std::runtime_error("short");
+    v.resize(n);
+    take(v.data(), n * sizeof(T));
+  }
+  void take(void* to, std::size_t n) {
+    if (n > bytes_.size() - at_) throw std::runtime_error("short");
+    std::memcpy(to, bytes_.data() + at_, n);
+    at_ += n;
+  }
+
+ private:
+  const std::string& bytes_;
+  std::size_t at_ = 1;
+};
+
+TriangleMesh deserialise(const std::string& bytes) {
+  TriangleMesh mesh;
+  Reader in(bytes);
+  in.get(mesh.positions);
+  in.get(mesh.triangles);
+  in.get(mesh.uvs);
+  in.get(mesh.material_ids);
+  in.get(mesh.materials);
+  std::uint64_t textures = 0;
+  in.take(&textures, sizeof textures);
+  for (std::uint64_t i = 0; i < textures; ++i) {
+    std::int32_t size[2] = {0, 0};
+    in.take(size, sizeof size);
+    if (size[0] < 0 || size[1] < 0 || size[0] > 16384 || size[1] > 16384) {
+      throw std::runtime_error("short");
+    }
+    cv::Mat t(size[0], size[1], CV_8UC3);
+    in.take(t.data, t.total() * t.elemSize());
+    mesh.textures.push_back(t);
+  }
+  return mesh;
+}
+
+// The child: the import, its mesh or its MeshError's message down the pipe,
+// then _exit (no destructors or atexit handlers of the parent's copy run).
+[[noreturn]] void runChild(int fd, const std::filesystem::path& path, const std::string& extension,
+                           const MeshLoadOptions& options) {
+  cv::setNumThreads(0);  // OpenCV's TBB pool belongs to the parent: run serially
+  std::string reply;
+  try {
+    reply = serialise(importMesh(path, extension, options));
+  } catch (const MeshError& e) {  // its source and problem, as they were
+    reply = "E" + e.source() + '\0' + e.problem();
+  } catch (const std::exception& e) {
+    reply = "E" + path.string() + '\0' + e.what();
+  }
+  std::size_t sent = 0;
+  while (sent < reply.size()) {
+    const ssize_t n = ::write(fd, reply.data() + sent, reply.size() - sent);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) ::_exit(2);
+    sent += static_cast<std::size_t>(n);
+  }
+  ::_exit(0);
+}
+
+// The import in a child process, which is killed at the deadline: an
+// importer that loops (Assimp's Collada one does on some damaged files, and
+// cannot be interrupted) costs only the child, and its memory goes with it.
+TriangleMesh importInChild(const std::filesystem::path& path, const std::string& extension,
+                           const MeshLoadOptions& options) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) {
+    throw MeshError(path.string(), std::string("cannot start the import: ") + std::strerror(errno));
+  }
+  const pid_t child = ::fork();
+  if (child < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw MeshError(path.string(), std::string("cannot start the import: ") + std::strerror(errno));
+  }
+  if (child == 0) {
+    ::close(fds[0]);
+    runChild(fds[1], path, extension, options);
+  }
+  ::close(fds[1]);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(options.max_seconds));
+  std::string reply;
+  bool finished = false;
+  char buffer[1 << 16];
+  while (!finished) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    if (left <= 0) break;
+    pollfd p{fds[0], POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    if (ready < 0 && errno != EINTR) break;
+    if (ready <= 0) continue;
+    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      finished = true;  // the child closed its end: it is done
+    } else {
+      reply.append(buffer, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(fds[0]);
+  if (!finished) ::kill(child, SIGKILL);
+  int status = 0;
+  while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!finished) {
+    throw MeshError(path.string(), "the import did not finish within " +
+                                       std::to_string(static_cast<int>(options.max_seconds)) +
+                                       " s (a damaged file?); its process was stopped");
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || reply.empty()) {
+    throw MeshError(path.string(),
+                    "the import's process failed (" +
+                        (WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                             : "exit " + std::to_string(WEXITSTATUS(status))) +
+                        ")");
+  }
+  if (reply[0] == 'E') {
+    const std::size_t split = reply.find('\0');
+    if (split == std::string::npos) throw MeshError(path.string(), reply.substr(1));
+    throw MeshError(reply.substr(1, split - 1), reply.substr(split + 1));
+  }
+  try {
+    return deserialise(reply);
+  } catch (const std::runtime_error&) {
+    throw MeshError(path.string(), "the import's process sent a mesh cut short");
+  }
+}
+
+}  // namespace
+
+TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+  const std::string extension = checkBeforeImport(path, options);
+  TriangleMesh mesh = importInChild(path, extension, options);
   mesh.validate(path.string());
   return mesh;
 }

@@ -9,7 +9,8 @@
 // decoder of that type. Properties: nothing escapes; a refusal has one of
 // the documented reasons; what is decoded is finite (a command, a
 // camera with a focal length; a pose's orientation, with its position and
-// velocity finite or refused by the engine as kNonFinitePose); a decoded
+// velocity finite or refused by the engine as kNonFinitePose or
+// kNonFiniteValue); a decoded
 // image keeps the sample's bytes.
 #include "fuzz_support.h"
 
@@ -48,14 +49,17 @@ void odometry(const nav_msgs_msg_dds__Odometry_& m) {
   // is the engine's to refuse (as the station's receive path does).
   const Pose3& pose = d.value->world_T_robot;
   if (!pose.linear().allFinite()) fuzz::fail("a decoded orientation is not finite");
-  const bool finite = pose.translation().allFinite() && std::isfinite(d.value->speed) &&
-                      std::isfinite(d.value->steering);
+  const bool position = pose.translation().allFinite();
+  const bool motion = std::isfinite(d.value->speed) && std::isfinite(d.value->steering);
   EngineSettings settings;
   settings.robot.camera = CameraModel::fromVerticalFov(32, 24, 1.0);
   Engine engine(settings, robotModelFor(settings.robot));
   const StateInsert taken = engine.pushState(*d.value);
-  if (!finite && taken != StateInsert::kNonFinitePose) {
-    fuzz::fail("a non-finite decoded state was not refused as such by the engine");
+  const bool refused_as_such = (!position && taken == StateInsert::kNonFinitePose) ||
+                               (position && !motion && taken == StateInsert::kNonFiniteValue);
+  if ((!position || !motion) && !refused_as_such) {
+    fuzz::fail(std::string("a non-finite decoded state was not refused as such by the engine: ") +
+               toString(taken));
   }
 }
 

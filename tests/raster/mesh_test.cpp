@@ -5,10 +5,14 @@
 #include "test_support.h"
 
 #include <gtest/gtest.h>
+
+#include <sys/wait.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -340,6 +344,40 @@ TEST(Mesh, AnImportThatDoesNotEndIsGivenUp) {
                      options)
                 .triangleCount(),
             1u);
+}
+
+// Resident memory of this process, MiB (/proc/self/status).
+double residentMiB() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return 0.0;
+}
+
+// The import runs in a child process that is killed at the deadline: the
+// looping importer's memory goes with it (in a thread, abandoned, it went on
+// allocating: 3.1 GB before std::bad_alloc). Here its process is gone and
+// this one has not grown, seconds after the deadline.
+TEST(Mesh, ALoopingImportCostsOnlyItsOwnProcess) {
+  MeshLoadOptions options;
+  options.max_seconds = 1.0;
+  const double before = residentMiB();
+  const std::string error =
+      errorOf([&] { loadMesh(std::string(SPIR_TEST_DATA_DIR) + "/collada_hang.dae", options); });
+  EXPECT_NE(error.find("its process was stopped"), std::string::npos) << error;
+  // $SPIR_LOOPING_IMPORT_WAIT seconds (3 by default; the closing note's
+  // figure waited 60).
+  const char* wait = std::getenv("SPIR_LOOPING_IMPORT_WAIT");
+  std::this_thread::sleep_for(std::chrono::duration<double>(wait ? std::atof(wait) : 3.0));
+  const double after = residentMiB();
+  std::printf("resident memory: %.1f MiB before the import, %.1f MiB after its deadline\n", before,
+              after);
+  EXPECT_LT(after - before, 64.0) << before << " MiB before, " << after << " MiB after";
+  // No child is left: waitpid reaped it, and none other is running.
+  EXPECT_EQ(::waitpid(-1, nullptr, WNOHANG), -1);
+  EXPECT_EQ(errno, ECHILD);
 }
 
 // Found by the mesh fuzz target: Assimp tries all its importers on a file the

@@ -21,7 +21,7 @@ std::int32_t littleEndian32(std::span<const std::uint8_t> b, std::size_t at) {
 }
 
 std::optional<ImageHeader> png(std::span<const std::uint8_t> b) {
-  static constexpr std::array<std::uint8_t, 8> kSignature = {0x89, 'P', 'N', 'G',
+  static constexpr std::array<std::uint8_t, 8> kSignature = {0x89, 'P',  'N',  'G',
                                                              '\r', '\n', 0x1A, '\n'};
   if (b.size() < 24 || !std::equal(kSignature.begin(), kSignature.end(), b.begin())) return {};
   if (b[12] != 'I' || b[13] != 'H' || b[14] != 'D' || b[15] != 'R') return {};
@@ -48,8 +48,8 @@ std::optional<ImageHeader> jpeg(std::span<const std::uint8_t> b) {
     }
     const std::uint32_t length = bigEndian(b, at + 2, 2);
     if (length < 2) return {};
-    const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                       marker != 0xCC;
+    const bool frame =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (frame) {
       if (at + 9 > b.size() || length < 7) return {};
       const int h = static_cast<int>(bigEndian(b, at + 5, 2));

@@ -61,8 +61,8 @@ struct MeshLoadOptions {
   std::uintmax_t max_bytes = 256ull << 20;
   std::size_t max_triangles = 4'000'000;
   /// s an import may take (Assimp's importers can loop for ever on a damaged
-  /// file; the import's thread is then abandoned, still running, and may go
-  /// on allocating until the process ends).
+  /// file, and cannot be interrupted: the import runs in a child process,
+  /// which is killed at the deadline, its memory with it).
   double max_seconds = 60.0;
   /// A texture (embedded, or a file beside the mesh) is read from its
   /// header before it is decoded, and refused beyond this many pixels or
@@ -78,7 +78,10 @@ struct MeshLoadOptions {
 /// not trusted with files from elsewhere (its PLY importer can loop for ever
 /// on a damaged file). Throws MeshError for a missing, corrupt or empty file,
 /// another format, one beyond the options' budgets, or one whose import takes
-/// longer than max_seconds. Thread-safe (each call has its own importer).
+/// longer than max_seconds. The import and the conversion to a mesh run in
+/// a child process (fork; the mesh comes back over a pipe), so a looping
+/// importer costs only that process. Thread-safe (each call forks its own;
+/// the child runs OpenCV serially and starts no threads).
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
 /// An axis-aligned box centred on the origin with the given full sizes.
