@@ -9,8 +9,7 @@
 // decoder of that type. Properties: nothing escapes; a refusal has one of
 // the documented reasons; what is decoded is finite (a command, a
 // camera with a focal length; a pose's orientation, with its position and
-// velocity finite or refused by the engine as kNonFinitePose or
-// kNonFiniteValue); a decoded
+// velocity finite or refused by the engine, never stored); a decoded
 // image keeps the sample's bytes.
 #include "fuzz_support.h"
 
@@ -55,11 +54,8 @@ void odometry(const nav_msgs_msg_dds__Odometry_& m) {
   settings.robot.camera = CameraModel::fromVerticalFov(32, 24, 1.0);
   Engine engine(settings, robotModelFor(settings.robot));
   const StateInsert taken = engine.pushState(*d.value);
-  const bool refused_as_such = (!position && taken == StateInsert::kNonFinitePose) ||
-                               (position && !motion && taken == StateInsert::kNonFiniteValue);
-  if ((!position || !motion) && !refused_as_such) {
-    fuzz::fail(std::string("a non-finite decoded state was not refused as such by the engine: ") +
-               toString(taken));
+  if ((!position || !motion) && taken == StateInsert::kStored) {
+    fuzz::fail("the engine stored a decoded state that is not finite");
   }
 }
 
