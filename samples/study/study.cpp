@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iomanip>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -234,9 +235,20 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
     }
   }
   std::vector<TrialRow> rows;
+  std::set<std::string> conditions, subjects;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
     rows.push_back(parseTrialRow(TrialCells(file, number, index, splitCsvLine(line))));
+    conditions.insert(rows.back().condition);
+    subjects.insert(rows.back().subject);
+    if (conditions.size() > kMaxTrialsCsvConditions) {
+      throw InputError(file.string(), number, "condition",
+                       "more than " + std::to_string(kMaxTrialsCsvConditions) + " conditions");
+    }
+    if (subjects.size() > kMaxTrialsCsvSubjects) {
+      throw InputError(file.string(), number, "subject",
+                       "more than " + std::to_string(kMaxTrialsCsvSubjects) + " subjects");
+    }
   }
   return rows;
 }

@@ -46,6 +46,12 @@ struct TrialRow {
 /// are finite and within +-1e12 (so that sums over a study stay finite).
 inline constexpr std::uintmax_t kMaxTrialsCsvBytes = 64ull << 20;
 inline constexpr double kMaxTrialsCsvValue = 1e12;
+/// And at most this many conditions and subjects (the analysis holds a
+/// subjects x conditions table per measure, and the report draws a figure
+/// per condition): 3000 conditions made spir_stats abort at 6.6 GB, 200 000
+/// subjects kept spir_report busy past 120 s.
+inline constexpr std::size_t kMaxTrialsCsvConditions = 64;
+inline constexpr std::size_t kMaxTrialsCsvSubjects = 10000;
 
 /// Reads trials.csv by column name (extra columns ignored). Throws
 /// std::runtime_error naming the file, line and column of a problem.

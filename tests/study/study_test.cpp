@@ -457,6 +457,13 @@ TEST(Study, TrialsCsvRefusesWhatCannotBeItsOwn) {
   refuses("S\xff,A,1,0,1,0.5,1,0.1", "column 'subject': not UTF-8 text");
   refuses("S1,A,1,0,1,nan,1,0.1", "column 'average_speed'");
   EXPECT_THROW(readTrials(dir), std::runtime_error);  // a folder is not a file
+  // Budgets: 64 conditions, 10000 subjects (3000 conditions made spir_stats
+  // abort at 6.6 GB; 200 000 subjects kept spir_report busy past 120 s).
+  std::ostringstream conditions, subjects;  // streams: GCC 12's -Wrestrict misfires on +
+  for (int c = 0; c <= 64; ++c) conditions << (c ? "\n" : "") << "S1,C" << c << ",1,0,1,0.5,1,0.1";
+  refuses(conditions.str(), "trials.csv:66: condition: more than 64 conditions");
+  for (int i = 0; i <= 10000; ++i) subjects << (i ? "\n" : "") << "S" << i << ",A,1,0,1,0.5,1,0.1";
+  refuses(subjects.str(), "trials.csv:10002: subject: more than 10000 subjects");
 }
 
 TEST(Study, AnalysisUsesSubjectMeansAndLeavesOutIncompleteSubjects) {
