@@ -5,7 +5,8 @@ spir_set_warnings(spir_replay)
 if(SPIR_BUILD_TESTS)
   # The command lines, end to end: a short simulated log, replayed with video.
   set(log ${CMAKE_CURRENT_BINARY_DIR}/cli_log)
-  add_test(NAME Sample.Sim.WritesLog COMMAND spir_sim --out ${log} --duration 8)
+  # --force: a rerun replaces the log this test wrote before.
+  add_test(NAME Sample.Sim.WritesLog COMMAND spir_sim --out ${log} --duration 8 --force)
   set_tests_properties(Sample.Sim.WritesLog PROPERTIES FIXTURES_SETUP sim_log
     PASS_REGULAR_EXPRESSION "401 poses, 81 images")
   add_test(NAME Sample.Replay.WritesVideoCsvAndSummary
