@@ -404,7 +404,7 @@ template <class T>
 void put(std::string& out, const std::vector<T>& v) {
   const std::uint64_t n = v.size();
   out.append(reinterpret_cast<const char*>(&n), sizeof n);
-  out.append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
+  if (n > 0) out.append(reinterpret_cast<const char*>(v.data()), n * sizeof(T));
 }
 
 std::string serialise(const TriangleMesh& mesh) {
@@ -437,6 +437,7 @@ class Reader {
     take(v.data(), n * sizeof(T));
   }
   void take(void* to, std::size_t n) {
+    if (n == 0) return;  // an empty vector's data() may be null
     if (n > bytes_.size() - at_) throw std::runtime_error("short");
     std::memcpy(to, bytes_.data() + at_, n);
     at_ += n;

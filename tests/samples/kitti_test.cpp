@@ -126,7 +126,7 @@ TEST(Kitti, ImporterValidatesBeforeWritingAndLeavesNoPartialLog) {
   fresh();
   {
     std::string huge = "\x89PNG\r\n\x1a\n";
-    huge += std::string("\0\0\0\x0dIHDR\0\0\x75\x30\0\0\x75\x30\x08\x02\0\0\0", 25);
+    huge += std::string("\0\0\0\x0dIHDR\0\0\x75\x30\0\0\x75\x30\x08\x02\0\0\0", 21);
     std::ofstream(seq / "image_l" / "000000.png", std::ios::binary)
         << huge << std::string(64, '\0');
   }
