@@ -4,12 +4,15 @@
 
 #include <spir/engine/config.h>
 #include <spir/engine/robot_file.h>
+#include <spir/log/mcap.h>
 #include <spir/log/ros2_robot.h>
 #include <spir/util/utf8.h>
 
 #include <algorithm>
+#include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 namespace spir {
 
@@ -44,6 +47,16 @@ bool isMcapPath(const std::filesystem::path& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
   return ext == ".mcap";
+}
+
+bool isSpirLog(const std::filesystem::path& path) {
+  if (std::filesystem::is_directory(path)) {
+    return std::filesystem::is_regular_file(path / "manifest.yaml");
+  }
+  if (!std::filesystem::is_regular_file(path) || !isMcapPath(path)) return false;
+  char magic[mcap::kMagic.size()] = {};
+  std::ifstream(path, std::ios::binary).read(magic, sizeof magic);
+  return std::string_view(magic, sizeof magic) == mcap::kMagic;
 }
 
 namespace {

@@ -494,6 +494,28 @@ TriangleMesh deserialise(const std::string& bytes) {
   ::_exit(0);
 }
 
+// All the child sends, until it closes its end (true) or `seconds` pass (false).
+bool readReply(int fd, double seconds, std::string& reply) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(seconds));
+  char buffer[1 << 16];
+  while (true) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    if (left <= 0) return false;
+    pollfd p{fd, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    if (ready < 0 && errno != EINTR) return false;
+    if (ready <= 0) continue;
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return true;  // the child closed its end: it is done
+    reply.append(buffer, static_cast<std::size_t>(n));
+  }
+}
+
 // The import in a child process, which is killed at the deadline: an
 // importer that loops (Assimp's Collada one does on some damaged files, and
 // cannot be interrupted) costs only the child, and its memory goes with it.
@@ -514,29 +536,8 @@ TriangleMesh importInChild(const std::filesystem::path& path, const std::string&
     runChild(fds[1], path, extension, options);
   }
   ::close(fds[1]);
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(options.max_seconds));
   std::string reply;
-  bool finished = false;
-  char buffer[1 << 16];
-  while (!finished) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          deadline - std::chrono::steady_clock::now())
-                          .count();
-    if (left <= 0) break;
-    pollfd p{fds[0], POLLIN, 0};
-    const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 1000)));
-    if (ready < 0 && errno != EINTR) break;
-    if (ready <= 0) continue;
-    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      finished = true;  // the child closed its end: it is done
-    } else {
-      reply.append(buffer, static_cast<std::size_t>(n));
-    }
-  }
+  const bool finished = readReply(fds[0], options.max_seconds, reply);
   ::close(fds[0]);
   if (!finished) ::kill(child, SIGKILL);
   int status = 0;

@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -125,7 +126,7 @@ std::filesystem::path securityFile(const std::filesystem::path& dir, const char*
 }
 
 // The sink goes in before DDS starts, so that no warning is missed.
-dds_entity_t createParticipant(std::uint32_t domain, const SecurityFiles* security) {
+dds_entity_t createParticipant(std::uint32_t domain, const std::optional<SecurityFiles>& security) {
   countOversizeDrops();
   std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> qos(dds_create_qos(), dds_delete_qos);
   if (security) {
@@ -188,14 +189,12 @@ std::vector<std::pair<std::string, std::string>> securityProperties(const Securi
   return p;
 }
 
-Participant::Participant(std::uint32_t domain, const SecurityFiles* security)
+Participant::Participant(std::uint32_t domain, const std::optional<SecurityFiles>& security)
     : entity_(createParticipant(domain, security)) {}
 
 Participant::Participant(std::uint32_t domain, const std::filesystem::path& security_dir)
-    : Participant(domain,
-                  security_dir.empty()
-                      ? nullptr
-                      : std::make_unique<SecurityFiles>(securityFiles(security_dir)).get()) {}
+    : Participant(domain, security_dir.empty() ? std::optional<SecurityFiles>()
+                                               : securityFiles(security_dir)) {}
 
 dds_entity_t Participant::topic(const dds_topic_descriptor_t& type, const std::string& name) {
   // DDS hands back the same topic for the same name and type.

@@ -41,6 +41,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -135,7 +136,7 @@ class Participant {
   /// authority, permissions that do not match it). Installs
   /// countOversizeDrops() first. Without `security` the participant is plain
   /// DDS, which a secured peer neither hears nor answers.
-  explicit Participant(std::uint32_t domain, const SecurityFiles* security = nullptr);
+  explicit Participant(std::uint32_t domain, const std::optional<SecurityFiles>& security = {});
   /// Plain DDS when `security_dir` is empty, else secured by that identity
   /// folder (securityFiles(); throws std::invalid_argument as it does).
   Participant(std::uint32_t domain, const std::filesystem::path& security_dir);

@@ -1,6 +1,7 @@
 #include "sim/kitti.h"
 
 #include <spir/engine/kinematics.h>
+#include <spir/log/mcap_log.h>
 #include <spir/util/file.h>
 #include <spir/util/image_header.h>
 #include <spir/util/utf8.h>
@@ -204,11 +205,6 @@ cv::Mat readKittiImage(const fs::path& file) {
   return cv::imdecode(encoded, cv::IMREAD_COLOR);
 }
 
-// A spir log folder (its manifest): what --force may replace.
-bool isLogFolder(const fs::path& path) {
-  return fs::is_directory(path) && fs::is_regular_file(path / "manifest.yaml");
-}
-
 // Written to a hidden temporary folder beside `out`, read back by the log's
 // own reader, and only then renamed into place (over an earlier log that
 // claimOutput allowed): a failed import leaves no log that looks whole, and
@@ -242,7 +238,7 @@ void writeKittiLog(const fs::path& sequence, const fs::path& image_dir, const fs
 
 KittiImport importKitti(const fs::path& sequence, const fs::path& out, const RobotDescription& car,
                         int jpeg_quality, bool force) {
-  claimOutput(out, force, "--out", "a spir log", isLogFolder);
+  claimOutput(out, force, "--out", "a spir log", isSpirLog);
   fs::path image_dir = sequence / "image_l";
   if (!fs::is_directory(image_dir)) image_dir = sequence / "image_0";
   if (!fs::is_directory(image_dir)) throw LogError(sequence, 0, "no image_l/ or image_0/ folder");

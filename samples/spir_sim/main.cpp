@@ -23,8 +23,6 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
-#include <fstream>
-#include <string_view>
 
 namespace {
 
@@ -123,17 +121,6 @@ int writeThirdPerson(spir::samples::Simulator& sim, const CommandLine& c) {
   return 0;
 }
 
-// An earlier output of spir_sim: a log folder, or an MCAP file (by its magic).
-bool isEarlierLog(const std::filesystem::path& path) {
-  if (std::filesystem::is_directory(path)) {
-    return std::filesystem::is_regular_file(path / "manifest.yaml");
-  }
-  if (!std::filesystem::is_regular_file(path) || !spir::isMcapPath(path)) return false;
-  char magic[8] = {};
-  std::ifstream(path, std::ios::binary).read(magic, sizeof magic);
-  return std::string_view(magic, 5) == "\x89MCAP";
-}
-
 // The drive as a log in --out, with a progress line: written under a
 // temporary name beside it and renamed when whole, over an earlier log only
 // with --force (checked before the drive is simulated).
@@ -173,7 +160,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (!resolve(c)) return 2;
   try {
-    if (!c.out.empty()) spir::claimOutput(c.out, c.force, "--out", "a spir log", isEarlierLog);
+    if (!c.out.empty()) spir::claimOutput(c.out, c.force, "--out", "a spir log", spir::isSpirLog);
     spir::samples::Simulator sim(c.settings);
     return c.third_person.empty() ? writeLog(sim, c) : writeThirdPerson(sim, c);
   } catch (const std::exception& e) {

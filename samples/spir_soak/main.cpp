@@ -93,10 +93,7 @@ class SampleWriter {
     if (temporary_.empty()) return;
     csv_.close();
     if (!csv_) throw std::runtime_error("--out " + out_ + ": cannot write (closing it failed)");
-    std::error_code error;
-    std::filesystem::rename(temporary_, out_, error);
-    if (error)
-      throw std::runtime_error("--out " + out_ + ": cannot write (" + error.message() + ")");
+    spir::replaceOutput(temporary_, out_);
     temporary_.clear();
   }
 

@@ -93,22 +93,27 @@ AxisMapping readInput(const YAML::Node& node) {
   return m;
 }
 
-}  // namespace
-
-Protocol parseProtocol(const std::string& yaml_text) {
-  try {  // the rules every YAML file keeps: no key twice, bounded nesting
+// The YAML, by the rules every YAML file keeps (no key twice, bounded
+// nesting: checkYamlStructure), with refusals as the protocol's.
+YAML::Node loadProtocolYaml(const std::string& yaml_text) {
+  try {
     checkYamlStructure(yaml_text, "protocol");
   } catch (const ConfigError& e) {
     throw std::invalid_argument("protocol: " + (e.key().empty() ? "" : e.key() + ": ") +
                                 e.problem());
   }
-  YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
+    return YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument("protocol: YAML syntax error at line " +
                                 std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
+}
+
+}  // namespace
+
+Protocol parseProtocol(const std::string& yaml_text) {
+  const YAML::Node root = loadProtocolYaml(yaml_text);
   Protocol p;
   onlyKeys(
       root, "",

@@ -75,6 +75,11 @@ struct McapReadOptions {
 /// True when `path` names an MCAP file (by its extension, ".mcap").
 bool isMcapPath(const std::filesystem::path& path);
 
+/// True when `path` holds a spir log of either form: a folder with its
+/// manifest.yaml, or an MCAP file (its extension and its magic bytes). What
+/// a program writing logs may replace with --force (claimOutput).
+bool isSpirLog(const std::filesystem::path& path);
+
 /// Reads a session from an MCAP file. Throws LogError (naming the file) for
 /// a file or topic that cannot be used, and McapError for a malformed file.
 Log readMcapLog(const std::filesystem::path& file, const McapReadOptions& options = {});
