@@ -10,9 +10,11 @@ namespace spir {
 namespace {
 
 // Every package://NAME/ the URDF names resolves to the folder above the
-// URDF's own (ROS's package layout: NAME/urdf/robot.urdf, NAME/meshes/...).
-UrdfOptions rosPackageLayout(const std::filesystem::path& urdf) {
+// URDF's own (ROS's package layout: NAME/urdf/robot.urdf, NAME/meshes/...);
+// the meshes are loaded with `mesh`'s options.
+UrdfOptions rosPackageLayout(const std::filesystem::path& urdf, const MeshLoadOptions& mesh) {
   UrdfOptions options;
+  options.mesh = mesh;
   const std::filesystem::path package_root = urdf.parent_path().parent_path();
   for (const std::string& name : urdfPackageNames(readUrdfText(urdf, options.max_bytes))) {
     options.packages.emplace_back(name, package_root);
@@ -74,6 +76,7 @@ RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescrip
   robot.mesh.clear();
   robot.urdf.clear();
   robot.mesh_placement = {};
+  robot.confined_to.clear();  // the user named this file
   robot.name = path.stem().string();
   (ext == ".urdf" ? robot.urdf : robot.mesh) = std::filesystem::absolute(path).lexically_normal();
   describeFromModel(robotModelFor(robot), !robot.urdf.empty(), path.string(), robot);
@@ -85,6 +88,9 @@ RobotFromUrdf robotFromUrdfText(const std::string& xml, const std::string& sourc
                                 const RobotDescription& base, const std::string& frame_link) {
   UrdfOptions options;
   options.preferred_frame_link = frame_link;
+  // A URDF that came without a file (a recording, the network) names meshes
+  // that load only from the package path the user gave.
+  options.mesh.allowed = AllowedFolders{package_path, false};
   for (const std::string& name : urdfPackageNames(xml.substr(0, options.max_bytes))) {
     for (const std::filesystem::path& dir : package_path) {
       std::error_code ec;
@@ -98,15 +104,23 @@ RobotFromUrdf robotFromUrdfText(const std::string& xml, const std::string& sourc
   out.description.mesh.clear();
   out.description.urdf.clear();
   out.description.mesh_placement = {};
+  out.description.confined_to.clear();
   out.description.name = out.model.name.empty() ? source : out.model.name;
   describeFromModel(out.model, true, source, out.description);
   return out;
 }
 
 RobotModel robotModelFor(const RobotDescription& robot) {
-  if (!robot.urdf.empty()) return loadUrdfModel(robot.urdf, rosPackageLayout(robot.urdf));
+  MeshLoadOptions files;
+  if (!robot.confined_to.empty()) files.allowed = AllowedFolders{{robot.confined_to}, true};
+  if (!robot.urdf.empty()) {
+    if (const std::string refusal = outsideAllowedFolders(robot.urdf, files); !refusal.empty()) {
+      throw MeshError(robot.urdf.string(), refusal);
+    }
+    return loadUrdfModel(robot.urdf, rosPackageLayout(robot.urdf, files));
+  }
   if (!robot.mesh.empty()) {
-    TriangleMesh file = loadMesh(robot.mesh);
+    TriangleMesh file = loadMesh(robot.mesh, files);
     if (robot.mesh_placement.isIdentity()) return meshRobotModel(std::move(file), robot.name);
     TriangleMesh placed;
     placed.append(file, robot.mesh_placement.robot_T_file().cast<float>());

@@ -52,11 +52,7 @@ fs::path insideLog(const fs::path& dir, const std::string& relative, const fs::p
   if (relative.empty() || given.is_absolute()) {
     throw LogError(named_in, line, "expected a path relative to the log, got " + quote(relative));
   }
-  std::error_code error;
-  const fs::path root = fs::weakly_canonical(dir, error);
-  const fs::path full = fs::weakly_canonical(dir / given, error);
-  const fs::path rest = full.lexically_relative(root);
-  if (error || rest.empty() || *rest.begin() == "..") {
+  if (!isInsideFolder(dir / given, dir)) {
     throw LogError(named_in, line, "path " + quote(relative) + " leaves the log directory");
   }
   return dir / given;
@@ -280,6 +276,7 @@ void readRobotAndCamera(const YAML::Node& manifest, const fs::path& manifest_pat
   };
   try {
     log.robot = loadRobotDescription(robot_path);
+    log.robot.confined_to = log.dir;
   } catch (const ConfigError& e) {
     throw LogError(robot_path, 0, problem(e, robot_path));
   }

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <assimp/BaseImporter.h>
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -124,15 +125,23 @@ std::filesystem::path texturePath(const std::string& written) {
 // given when absolute); else its file name in the model's folder or the
 // folders textures usually sit in beside it; else an image named after the
 // material there (exports that lose the path keep the material's name).
+// A file the texture names outside the allowed folders is refused; the
+// folders searched are searched only where they are allowed.
 std::optional<std::filesystem::path> findTextureFile(const std::string& written,
                                                      const std::string& material,
-                                                     const std::filesystem::path& directory) {
+                                                     const std::filesystem::path& directory,
+                                                     const MeshLoadOptions& options) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  const auto exists = [&ec](const fs::path& p) { return fs::is_regular_file(p, ec); };
+  const auto exists = [&ec, &options](const fs::path& p) {
+    return fs::is_regular_file(p, ec) && outsideAllowedFolders(p, options).empty();
+  };
   const fs::path given = texturePath(written);
   if (!given.empty()) {
     const fs::path beside = given.is_absolute() ? given : directory / given;
+    if (const std::string refusal = outsideAllowedFolders(beside, options); !refusal.empty()) {
+      throw MeshError(directory.string(), "texture: " + refusal);
+    }
     if (exists(beside)) return beside;
   }
   const fs::path folders[] = {directory, directory / "textures", directory / "images",
@@ -172,7 +181,8 @@ cv::Mat decodeTexture(std::span<const std::uint8_t> bytes, const std::string& wh
 // there is none or it does not decode (the material keeps its colour); a
 // MeshError when its header declares more pixels than the budget allows.
 cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::string& material,
-                    const std::filesystem::path& directory, std::int64_t max_pixels) {
+                    const std::filesystem::path& directory, const MeshLoadOptions& options) {
+  const std::int64_t max_pixels = options.max_texture_pixels;
   if (const aiTexture* embedded = scene->GetEmbeddedTexture(name.C_Str())) {
     const std::string what = std::string("embedded texture '") + name.C_Str() + "'";
     if (embedded->mHeight == 0) {  // compressed (PNG, JPEG) bytes
@@ -195,7 +205,7 @@ cv::Mat loadTexture(const aiScene* scene, const aiString& name, const std::strin
     return bgr;
   }
   const std::optional<std::filesystem::path> file =
-      findTextureFile(name.C_Str(), material, directory);
+      findTextureFile(name.C_Str(), material, directory, options);
   if (!file) return cv::Mat();
   std::string bytes;
   try {
@@ -221,10 +231,38 @@ std::string checkMeshFormat(const std::filesystem::path& path) {
                                      "' is not accepted (use STL, OBJ, Collada or glTF)");
 }
 
+// Assimp's file access held to the allowed folders: a file outside them
+// does not exist for the importer, and the first such file it asked for is
+// kept, so that the import is refused by name rather than read without it
+// (an OBJ without its material library would lose only its colours).
+class AllowedFoldersIO : public Assimp::DefaultIOSystem {
+ public:
+  AllowedFoldersIO(const MeshLoadOptions& options, std::string& refusal)
+      : options_(options), refusal_(refusal) {}
+
+  bool Exists(const char* file) const override {
+    return allowed(file) && Assimp::DefaultIOSystem::Exists(file);
+  }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    return allowed(file) ? Assimp::DefaultIOSystem::Open(file, mode) : nullptr;
+  }
+
+ private:
+  bool allowed(const char* file) const {
+    const std::string refusal = outsideAllowedFolders(file, options_);
+    if (!refusal.empty() && refusal_.empty()) refusal_ = refusal;
+    return refusal.empty();
+  }
+
+  const MeshLoadOptions& options_;
+  std::string& refusal_;
+};
+
 // One Assimp import (in the import's child process, importInChild).
 struct Import {
   Assimp::Importer importer;
   const aiScene* scene = nullptr;
+  std::string refusal;  // a file outside the allowed folders that it asked for
 };
 
 // Assimp picks the importers that claim the file's extension and, when they
@@ -312,7 +350,7 @@ void checkImported(const std::filesystem::path& path, const Import& import,
 
 // One material: its diffuse or base colour, or its base-colour texture.
 Material readMaterial(const aiScene* scene, const aiMaterial* source,
-                      const std::filesystem::path& directory, std::int64_t max_texture_pixels,
+                      const std::filesystem::path& directory, const MeshLoadOptions& options,
                       std::vector<cv::Mat>& textures) {
   Material material;
   aiColor4D colour;
@@ -325,7 +363,7 @@ Material readMaterial(const aiScene* scene, const aiMaterial* source,
   source->Get(AI_MATKEY_NAME, name);
   if (source->GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
       source->GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
-    cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory, max_texture_pixels);
+    cv::Mat image = loadTexture(scene, texture, name.C_Str(), directory, options);
     if (!image.empty()) {
       material.texture = static_cast<int>(textures.size());
       textures.push_back(image);
@@ -374,17 +412,19 @@ TriangleMesh importMesh(const std::filesystem::path& path, const std::string& ex
   import.importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   import.importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                                      aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  if (options.allowed) import.importer.SetIOHandler(new AllowedFoldersIO(options, import.refusal));
   import.scene = import.importer.ReadFile(
       path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                          aiProcess_SortByPType | aiProcess_PreTransformVertices |
                          aiProcess_ValidateDataStructure);
+  if (!import.refusal.empty()) throw MeshError(path.string(), import.refusal);
   checkImported(path, import, options.max_triangles);
   const aiScene* scene = import.scene;
 
   TriangleMesh mesh;
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
-    mesh.materials.push_back(readMaterial(scene, scene->mMaterials[i], path.parent_path(),
-                                          options.max_texture_pixels, mesh.textures));
+    mesh.materials.push_back(
+        readMaterial(scene, scene->mMaterials[i], path.parent_path(), options, mesh.textures));
   }
   if (mesh.materials.empty()) mesh.materials.push_back({});
   bool any_uvs = false;
@@ -569,7 +609,23 @@ TriangleMesh importInChild(const std::filesystem::path& path, const std::string&
 
 }  // namespace
 
+std::string outsideAllowedFolders(const std::filesystem::path& file,
+                                  const MeshLoadOptions& options) {
+  if (!options.allowed) return "";
+  std::string folders;
+  for (const std::filesystem::path& folder : options.allowed->folders) {
+    if (isInsideFolder(file, folder, options.allowed->follow_links)) return "";
+    folders.append(folders.empty() ? "" : ", ").append(folder.string());
+  }
+  std::string refusal = "'";
+  refusal.append(file.string()).append("' lies outside the folders its files may come from: ");
+  return refusal.append(folders.empty() ? "none" : folders);
+}
+
 TriangleMesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+  if (const std::string refusal = outsideAllowedFolders(path, options); !refusal.empty()) {
+    throw MeshError(path.string(), refusal);
+  }
   const std::string extension = checkBeforeImport(path, options);
   TriangleMesh mesh = importInChild(path, extension, options);
   mesh.validate(path.string());

@@ -209,6 +209,50 @@ TEST(RobotFile, AUrdfTextFindsItsPackagesOnThePackagePath) {
   fs::remove_all(packages);
 }
 
+// URDF text from a recording or the network reads meshes only from the
+// package path, however it names them: file:// or a bare path elsewhere is
+// refused by name, package:// and file:// inside the path load.
+TEST(RobotFile, AUrdfTextReadsMeshesOnlyFromThePackagePath) {
+  const fs::path packages = scratch("confined_packages");
+  const fs::path elsewhere = scratch("confined_elsewhere");
+  fs::remove_all(packages);
+  fs::create_directories(packages / "rover" / "meshes");
+  fs::create_directories(elsewhere);
+  const std::string triangle =
+      "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0.5\n"
+      "endloop\nendfacet\nendsolid t\n";
+  std::ofstream(packages / "rover" / "meshes" / "body.stl") << triangle;
+  std::ofstream(elsewhere / "body.stl") << triangle;
+  const auto urdf = [](const std::string& uri) {
+    return "<robot name='rover'><link name='base_footprint'><visual><geometry><mesh filename='" +
+           uri + "'/></geometry></visual></link></robot>";
+  };
+  const RobotDescription base = defaultRobotDescription();
+  const std::vector<fs::path> path{packages};
+  EXPECT_EQ(
+      robotFromUrdfText(urdf("package://rover/meshes/body.stl"), "/robot_description", path, base)
+          .model.triangleCount(),
+      1u);
+  EXPECT_EQ(robotFromUrdfText(
+                urdf("file://" + fs::absolute(packages).string() + "/rover/meshes/body.stl"),
+                "/robot_description", path, base)
+                .model.triangleCount(),
+            1u);
+  for (const std::string& uri :
+       {"file://" + fs::absolute(elsewhere / "body.stl").string(),
+        fs::absolute(elsewhere / "body.stl").string(), std::string("file:///dev/zero")}) {
+    try {
+      robotFromUrdfText(urdf(uri), "/robot_description", path, base);
+      ADD_FAILURE() << uri << " loaded";
+    } catch (const MeshError& e) {
+      EXPECT_NE(std::string(e.what()).find("lies outside the folders its files may come from"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  fs::remove_all(packages);
+}
+
 // The URDF's package layout is looked up from its text before the model is
 // loaded; that read is bounded too, so a FIFO named like a URDF is refused
 // at once instead of being read for ever.

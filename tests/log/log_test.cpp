@@ -1,6 +1,10 @@
 #include <spir/log/log.h>
 
 #include <spir/engine/jpeg.h>
+#include <spir/engine/robot_file.h>
+#include <spir/raster/mesh.h>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
 
@@ -179,6 +183,75 @@ TEST(Log, PathsStayInsideTheLogAndFilesAreBounded) {
   std::ofstream(dir / "manifest.yaml", std::ios::app) << "poses: poses.csv\n";
   EXPECT_NE(readError(dir).find("manifest.yaml: poses: key given twice"), std::string::npos)
       << readError(dir);
+}
+
+// What a log's URDF and meshes name stays inside the log as well: a mesh
+// named by a relative path, by file:// or by package:// that resolves out of
+// the log, a link in the log that points out of it, and an OBJ's material
+// library or texture outside, are each refused by name when the model is
+// loaded; the same mesh inside the log loads.
+TEST(Log, AUrdfsMeshesAndTheirFilesStayInsideTheLog) {
+  const fs::path outside = test::scratchPath("spir_log_urdf_outside");
+  fs::create_directories(outside);
+  const std::string triangle =
+      "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0.5\n"
+      "endloop\nendfacet\nendsolid t\n";
+  std::ofstream(outside / "robot.stl") << triangle;
+  const auto withUrdf = [&](const std::string& name, const std::string& mesh_uri) {
+    const fs::path dir = writeSmallLog(name);
+    fs::create_directories(dir / "meshes");
+    std::ofstream(dir / "meshes" / "robot.stl") << triangle;
+    std::ofstream(dir / "robot.yaml", std::ios::app) << "urdf: robot.urdf\n";
+    std::ofstream(dir / "robot.urdf")
+        << "<robot name='r'><link name='base_footprint'><visual><geometry><mesh filename='"
+        << mesh_uri << "'/></geometry></visual></link></robot>\n";
+    return dir;
+  };
+  const auto modelError = [](const fs::path& dir) {
+    const Log log = readLog(dir);
+    try {
+      robotModelFor(log.robot);
+    } catch (const MeshError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  const fs::path inside = withUrdf("urdf_inside", "meshes/robot.stl");
+  EXPECT_EQ(robotModelFor(readLog(inside).robot).triangleCount(), 1u);
+  const std::string refused = "lies outside the folders its files may come from: ";
+  const std::string relative = "../" + outside.filename().string() + "/robot.stl";
+  for (const auto& [name, uri] : std::vector<std::pair<std::string, std::string>>{
+           {"urdf_relative", relative},
+           {"urdf_file_uri", "file://" + fs::absolute(outside / "robot.stl").string()},
+           {"urdf_package", "package://r/" + outside.filename().string() + "/robot.stl"}}) {
+    const std::string error = modelError(withUrdf(name, uri));
+    EXPECT_NE(error.find(refused), std::string::npos) << name << ": " << error;
+    EXPECT_NE(error.find("robot.stl"), std::string::npos) << name << ": " << error;
+  }
+  const fs::path linked = withUrdf("urdf_link_out", "meshes/linked.stl");
+  fs::create_symlink(fs::absolute(outside / "robot.stl"), linked / "meshes" / "linked.stl");
+  EXPECT_NE(modelError(linked).find(refused), std::string::npos) << modelError(linked);
+  // An OBJ in the log whose material library, or whose texture, is outside.
+  std::ofstream(outside / "red.mtl") << "newmtl red\nKd 1 0 0\n";
+  cv::imwrite((outside / "t.png").string(), cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 0, 255)));
+  const std::string obj =
+      "v 0 0 0\nv 1 0 0\nv 0 1 0.5\nvt 0 0\nvt 1 0\nvt 0 1\n"
+      "usemtl red\nf 1/1 2/2 3/3\n";
+  const fs::path mtl_out = withUrdf("obj_mtl_out", "meshes/robot.obj");
+  std::ofstream(mtl_out / "meshes" / "robot.obj")
+      << "mtllib ../../" << outside.filename().string() << "/red.mtl\n"
+      << obj;
+  EXPECT_NE(modelError(mtl_out).find("red.mtl' " + refused), std::string::npos)
+      << modelError(mtl_out);
+  const fs::path texture_out = withUrdf("obj_texture_out", "meshes/robot.obj");
+  std::ofstream(texture_out / "meshes" / "robot.mtl")
+      << "newmtl red\nKd 1 1 1\nmap_Kd " << fs::absolute(outside / "t.png").string() << "\n";
+  std::ofstream(texture_out / "meshes" / "robot.obj") << "mtllib robot.mtl\n" << obj;
+  EXPECT_NE(modelError(texture_out).find("t.png' " + refused), std::string::npos)
+      << modelError(texture_out);
+  // A robot the user names (--robot) is not held to the log.
+  Log log = readLog(inside);
+  EXPECT_EQ(robotModelFor(loadRobot(outside / "robot.stl", log.robot)).triangleCount(), 1u);
 }
 
 TEST(Log, MissingImageNamesTheCsvLine) {

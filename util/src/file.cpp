@@ -117,6 +117,19 @@ void replaceOutput(const fs::path& temporary, const fs::path& path) {
   if (!aside.empty()) fs::remove_all(aside, error);
 }
 
+bool isInsideFolder(const fs::path& path, const fs::path& folder, bool follow_links) {
+  std::error_code error;
+  fs::path root = fs::absolute(folder, error).lexically_normal();
+  fs::path full = fs::absolute(path, error).lexically_normal();
+  if (follow_links && !error) {
+    root = fs::weakly_canonical(root, error);
+    if (!error) full = fs::weakly_canonical(full, error);
+  }
+  if (error) return false;
+  const fs::path rest = full.lexically_relative(root);
+  return !rest.empty() && rest != "." && *rest.begin() != "..";
+}
+
 std::string lowerExtension(const fs::path& path) {
   std::string extension = path.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),

@@ -87,6 +87,11 @@ struct RobotDescription {
   std::filesystem::path mesh;
   MeshPlacement mesh_placement;  ///< where `mesh` sits in R
   std::filesystem::path urdf;
+  /// When not empty, the folder every file of the model must lie inside:
+  /// the mesh or URDF, the URDF's meshes and the meshes' textures and side
+  /// files (MeshLoadOptions::allowed, links followed). A log's robot is confined to
+  /// the log's folder; empty (a robot the user names): anywhere.
+  std::filesystem::path confined_to;
 
   double height() const { return body.max().z(); }
 };

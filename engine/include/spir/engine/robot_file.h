@@ -16,7 +16,8 @@ namespace spir {
 /// The visual model a description names: its URDF (package://NAME/ resolved
 /// to the folder above the URDF's own folder, ROS's package layout), its mesh
 /// file, or else the built-in UGV sized to its body box, wheelbase, track and
-/// wheel radius. Throws MeshError naming the file.
+/// wheel radius. Every file lies inside `robot.confined_to` when that is set
+/// (a log's robot). Throws MeshError naming the file.
 RobotModel robotModelFor(const RobotDescription& robot);
 
 /// A robot from any file a user has: a robot description YAML (.yaml, .yml:
@@ -33,7 +34,10 @@ RobotDescription loadRobot(const std::filesystem::path& path, const RobotDescrip
 /// publishes it on /robot_description: the model and the description that
 /// loadRobot would give for it as a file. package://NAME/ resolves to the
 /// first DIR/NAME among `package_path` (ROS's package layout); paths
-/// without a scheme must be absolute. The drive type is Ackermann when a
+/// without a scheme must be absolute. Every mesh file, however it is named
+/// (package://, file:// or a path), must lie inside a `package_path`
+/// folder as written (links in it are the user's): text from a recording
+/// or the network reads no other file. The drive type is Ackermann when a
 /// front wheel hangs from a revolute joint about a vertical axis, else skid
 /// steer. R is the link `frame_link` (e.g. the odometry's child_frame_id)
 /// when the URDF has it, else base_footprint, else the root. Throws

@@ -16,6 +16,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,6 +54,17 @@ struct TriangleMesh {
   void validate(const std::string& what) const;
 };
 
+/// Folders a model's files may come from (MeshLoadOptions::allowed), checked
+/// by spir/util/file.h's isInsideFolder.
+struct AllowedFolders {
+  std::vector<std::filesystem::path> folders;
+  /// Follow symbolic links before the check: yes for a folder from
+  /// elsewhere (a log's links may point anywhere), no for the user's own
+  /// package path (a ROS workspace built with --symlink-install points into
+  /// its sources).
+  bool follow_links = true;
+};
+
 struct MeshLoadOptions {
   double unit_scale = 1.0;  ///< multiplies every position (e.g. 0.001 for millimetres)
   /// Budgets: a larger file is refused before it is read, a mesh with more
@@ -69,7 +81,18 @@ struct MeshLoadOptions {
   /// 16384 on a side (8192 x 8192 is 200 MB decoded); a texture file beyond
   /// 64 MiB is refused unread.
   std::int64_t max_texture_pixels = 8192ll * 8192;
+  /// Where the files may come from. Unset: anywhere. Set: the mesh file and
+  /// every file its import opens or finds (an OBJ's material library, a
+  /// glTF's buffers, texture files) must lie inside one of its folders,
+  /// else MeshError naming the file; no folders allow no file at all.
+  std::optional<AllowedFolders> allowed = std::nullopt;
 };
+
+/// Empty when `file` may be read under `options.allowed`; else the
+/// refusal, naming the file and the folders ("'/etc/x.stl' lies outside
+/// the folders its files may come from: /data/log").
+std::string outsideAllowedFolders(const std::filesystem::path& file,
+                                  const MeshLoadOptions& options);
 
 /// Loads STL, OBJ, Collada (.dae) and glTF 2.0 (.gltf, .glb) files, told by
 /// their extension, flattening the node hierarchy into one mesh, with

@@ -64,6 +64,15 @@ bool claimOutput(const std::filesystem::path& path, bool force, const std::strin
 /// earlier output is put back then).
 void replaceOutput(const std::filesystem::path& temporary, const std::filesystem::path& path);
 
+/// True when `path` lies inside `folder`, "." and ".." applied (`path` need
+/// not exist). With `follow_links`, both are resolved first, so a symbolic
+/// link inside the folder that points out of it is outside (for a folder
+/// from elsewhere, such as a log); without, the check is on the paths as
+/// written (for the user's own folders, whose links are theirs). The folder
+/// is not inside itself. A relative path is taken from the working directory.
+bool isInsideFolder(const std::filesystem::path& path, const std::filesystem::path& folder,
+                    bool follow_links = true);
+
 /// The file name's extension with its dot, in ASCII lower case (".stl" for
 /// "Robot.STL"); empty when there is none.
 std::string lowerExtension(const std::filesystem::path& path);
