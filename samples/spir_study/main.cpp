@@ -145,6 +145,11 @@ int runStudy(const CommandLine& c) {
     std::printf("modelled operators: a model of an operator, not people (docs/study.md)\n");
   }
   options.on_trial = printTrial;
+  if (const std::string why = spir::study::studyBudgetRefusal(protocol); !why.empty()) {
+    std::fprintf(stderr, "spir_study: %s\n", why.c_str());
+    return 2;
+  }
+  std::printf("spir_study: %s\n", spir::study::describeWorkload(protocol).c_str());
   const auto rows = spir::study::runStudy(protocol, options);
   if (protocol.operators == "person") cv::destroyAllWindows();
   std::printf("spir_study: %zu trials in %s (next: spir_stats %s; spir_report %s)\n", rows.size(),

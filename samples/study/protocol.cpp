@@ -163,7 +163,59 @@ Protocol parseProtocol(const std::string& yaml_text) {
   }
   read(root, "log_images", p.log_images);
   if (const YAML::Node i = root["input"]; i.IsDefined()) p.input = readInput(i);
+  if (const std::string refusal = studyBudgetRefusal(p); !refusal.empty()) {
+    throw std::invalid_argument("protocol: " + refusal);
+  }
   return p;
+}
+
+long long plannedTrialCount(const Protocol& p) {
+  const long long per_subject = p.practice_laps + static_cast<long long>(p.trials_per_condition) *
+                                                      static_cast<long long>(p.conditions.size());
+  return p.subjects * per_subject;
+}
+
+namespace {
+
+std::string hours(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f h", seconds / 3600.0);
+  return text;
+}
+
+}  // namespace
+
+std::string studyBudgetRefusal(const Protocol& p) {
+  const long long trials = plannedTrialCount(p);
+  const double robot = static_cast<double>(trials) * p.time_limit;
+  const double session = static_cast<double>(trials / p.subjects) * p.time_limit;
+  std::ostringstream why;
+  if (trials > kMaxStudyTrials) {
+    why << "subjects x (practice_laps + conditions x trials_per_condition) = " << trials
+        << " trials, beyond the budget of " << kMaxStudyTrials
+        << ": lower subjects or trials_per_condition";
+  } else if (robot > kMaxStudyRobotSeconds) {
+    why << trials << " trials x time_limit " << p.time_limit << " s = up to " << hours(robot)
+        << " of robot time, beyond the budget of " << hours(kMaxStudyRobotSeconds)
+        << ": lower time_limit, subjects or trials_per_condition";
+  } else if (p.operators == "person" && session > kMaxPersonSessionSeconds) {
+    why << "a person's session of " << trials / p.subjects << " trials x time_limit "
+        << p.time_limit << " s = up to " << hours(session) << ", beyond "
+        << hours(kMaxPersonSessionSeconds) << ": lower time_limit, practice_laps or "
+        << "trials_per_condition";
+  }
+  return why.str();
+}
+
+std::string describeWorkload(const Protocol& p) {
+  const long long trials = plannedTrialCount(p);
+  std::ostringstream text;
+  text << trials << " trials (" << p.subjects << " subjects x (" << p.practice_laps
+       << " practice + " << p.conditions.size() << " conditions x " << p.trials_per_condition
+       << ")); each lap ends by time_limit " << p.time_limit << " s: at most "
+       << hours(static_cast<double>(trials) * p.time_limit) << " of robot time, "
+       << hours(static_cast<double>(trials / p.subjects) * p.time_limit) << " per subject";
+  return text.str();
 }
 
 Protocol loadProtocol(const std::filesystem::path& file) {

@@ -65,8 +65,27 @@ inline constexpr int kMaxSubjects = 1000;
 inline constexpr int kMaxTrialsPerCondition = 100;
 inline constexpr double kMaxTimeLimit = 7200.0;
 
+/// The study's budget, checked before a trial is planned: at most this many
+/// trials in all, at most this much robot time were every lap to run to
+/// its time_limit (a modelled lap of the course takes about 270 s), and for
+/// a person, a session of at most this long.
+inline constexpr long long kMaxStudyTrials = 20000;
+inline constexpr double kMaxStudyRobotSeconds = 1000.0 * 3600.0;
+inline constexpr double kMaxPersonSessionSeconds = 4.0 * 3600.0;
+
+/// subjects x (practice_laps + conditions x trials_per_condition).
+long long plannedTrialCount(const Protocol& protocol);
+/// Empty when the protocol is within the study's budget (with its own
+/// `operators`); else the refusal, naming the keys to lower and the figures.
+std::string studyBudgetRefusal(const Protocol& protocol);
+/// The workload in one line, for before the study starts: the trials, and
+/// the robot time at most (each lap run to time_limit), in all and for one
+/// subject's session.
+std::string describeWorkload(const Protocol& protocol);
+
 /// Throws std::invalid_argument naming the key (and "line N" of the text)
-/// for a syntax error, an unknown key or a value out of range.
+/// for a syntax error, an unknown key, a value out of range or a study
+/// beyond its budget (studyBudgetRefusal).
 Protocol parseProtocol(const std::string& yaml_text);
 /// A protocol file (a regular file of at most 1 MiB). Throws InputError
 /// naming the file, with parseProtocol's reason when its text is refused.

@@ -368,6 +368,9 @@ std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) 
   const bool person = protocol.operators == "person";
   if (person && !o.person) throw std::invalid_argument("study: no input for a person");
   if (o.out.empty()) throw std::invalid_argument("study: no output folder");
+  if (const std::string refusal = studyBudgetRefusal(protocol); !refusal.empty()) {
+    throw std::invalid_argument("study: " + refusal);
+  }
   // An earlier study's rows (a person's, say) are never lost unasked.
   const auto is_study = [](const fs::path& dir) {
     return fs::is_directory(dir) &&

@@ -92,6 +92,54 @@ TEST(Protocol, RefusesWhatItDoesNotKnowNamingTheKey) {
   refuses("name: \"a\\x1fb\"", "name: must be 1 to 100 bytes of UTF-8 text");  // found by fuzzing
 }
 
+// The study's size is budgeted before a trial is planned: 1000 subjects x 4
+// conditions x 100 trials at 7200 s each (400 000 trials, 800 000 h) used to
+// be accepted without a word. Each refusal names the keys to lower; a study
+// within the budget says its workload before it starts.
+TEST(Protocol, AStudyBeyondItsBudgetIsRefusedBeforeItIsPlanned) {
+  const auto refusal = [](const std::string& text) {
+    try {
+      parseProtocol(text);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refusal("subjects: 1000\ntrials_per_condition: 100\ntime_limit: 7200")
+                .find("= 400000 trials, beyond the budget of 20000: lower subjects or "
+                      "trials_per_condition"),
+            std::string::npos)
+      << refusal("subjects: 1000\ntrials_per_condition: 100");
+  // 20 000 trials x 900 s is 5000 h of robot time.
+  EXPECT_NE(refusal("subjects: 1000\ntrials_per_condition: 5")
+                .find("20000 trials x time_limit 900 s = up to 5000.0 h of robot time, beyond "
+                      "the budget of 1000.0 h"),
+            std::string::npos)
+      << refusal("subjects: 1000\ntrials_per_condition: 5");
+  // A person drives 4 x 10 + 2 laps of up to 900 s: 10.5 h in one session.
+  EXPECT_NE(refusal("operators: person\ntrials_per_condition: 10\npractice_laps: 2")
+                .find("a person's session of 42 trials x time_limit 900 s = up to 10.5 h, "
+                      "beyond 4.0 h"),
+            std::string::npos)
+      << refusal("operators: person\ntrials_per_condition: 10\npractice_laps: 2");
+  // The same as modelled operators is within budget, and the library entry
+  // point holds a protocol changed after parsing to the same rule.
+  Protocol p = parseProtocol("trials_per_condition: 10\npractice_laps: 2");
+  EXPECT_EQ(plannedTrialCount(p), 8 * 42);
+  EXPECT_EQ(describeWorkload(p),
+            "336 trials (8 subjects x (2 practice + 4 conditions x 10)); each lap ends by "
+            "time_limit 900 s: at most 84.0 h of robot time, 10.5 h per subject");
+  EXPECT_TRUE(studyBudgetRefusal(p).empty());
+  p.operators = "person";
+  EXPECT_FALSE(studyBudgetRefusal(p).empty());
+  StudyOptions options;
+  options.out = scratch("budget");
+  fs::remove_all(options.out);
+  options.person = [](int) -> std::unique_ptr<Operator> { return nullptr; };
+  EXPECT_THROW(runStudy(p, options), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(options.out)) << "refused before anything was written";
+}
+
 // Williams' design: each condition once per row and column, and each
 // ordered pair of neighbours once over the square (twice with the mirror
 // for odd sizes, once in each direction).
