@@ -1,6 +1,7 @@
 #include "spir/log/link_scenario.h"
 
 #include "spir/engine/yaml_field.h"
+#include "spir/util/utf8.h"
 
 #include <cmath>
 #include <filesystem>
@@ -82,6 +83,12 @@ LinkScenario parseLinkScenario(const std::string& yaml_text, const std::string& 
   }
   LinkSettings& link = scenario.link;
   link.name = root.has("name") ? root.child("name").text() : base;
+  // The name is drawn on every frame's HUD: short, printable text.
+  if (link.name.empty() || link.name.size() > kMaxLinkNameBytes ||
+      !isWellFormedUtf8(link.name, false)) {
+    root.child("name").fail("must be 1 to " + std::to_string(kMaxLinkNameBytes) +
+                            " bytes of UTF-8 text without control characters");
+  }
   if (root.has("jpeg_quality")) {
     const Field q = root.child("jpeg_quality");
     link.jpeg_quality = q.positiveInt();

@@ -267,6 +267,14 @@ TEST(LinkScenario, StartsFromItsBaseAndNamesBadKeys) {
   EXPECT_NE(error("base: paper-xyz").find("s.yaml: base: unknown link preset 'paper-xyz'"),
             std::string::npos);
   EXPECT_EQ(error("jpeg_quality: 101"), "s.yaml: jpeg_quality: must lie in 1..100");
+  // The name is drawn on every frame: a 900 KB one cost 54 ms a frame.
+  const std::string bounded =
+      "s.yaml: name: must be 1 to 64 bytes of UTF-8 text without control characters";
+  EXPECT_EQ(error("name: " + std::string(900'000, 'x')), bounded);
+  EXPECT_EQ(error("name: \"\""), bounded);
+  EXPECT_EQ(error("name: \"a\\nb\""),
+            "s.yaml: name: expected UTF-8 text without control characters");
+  EXPECT_EQ(parseLinkScenario("name: " + std::string(64, 'x'), "s").link.name.size(), 64u);
 }
 
 }  // namespace

@@ -6,14 +6,18 @@
 #include <spir/engine/config.h>
 #include <spir/log/link_model.h>
 
+#include <cstddef>
 #include <filesystem>
 #include <string>
 
 namespace spir {
 
+/// A scenario's name is shown on every frame: at most this many bytes.
+inline constexpr std::size_t kMaxLinkNameBytes = 64;
+
 /// Parses a link scenario (docs/link-faults.md); every key is optional:
 ///
-///   name: outage-10s
+///   name: outage-10s              # 1..64 bytes of printable UTF-8
 ///   base: paper-spir              # the preset to start from (default: ideal)
 ///   jpeg_quality: 50              # 1..100
 ///   clock_offset: 0.0             # s, robot = station + offset
