@@ -16,6 +16,7 @@
 #include <cmath>
 #include <fstream>
 #include <queue>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -182,13 +183,29 @@ void pushHostile(Engine& engine, const RobotSide& robot, double t0, double t1, s
   }
 }
 
+// Each bound names its option (spir_soak's), the rule and the value given.
 void checkOptions(const SoakOptions& o) {
-  if (!(o.duration > 0.0 && o.duration <= 1e7) || !(o.wall_limit >= 0.0) || !(o.speedup >= 0.0) ||
-      !(o.fps >= 1.0 && o.fps <= 1000.0) || o.width < 16 || o.height < 16 || o.width > 4096 ||
-      o.height > 4096 || o.max_records < 1 || !(o.sample_every > 0.0)) {
-    throw std::invalid_argument(
-        "soak: duration in (0, 1e7] s, wall limit and speed-up >= 0, fps in [1, 1000], sizes in "
-        "[16, 4096], max_records >= 1, sample_every > 0");
+  const auto refuse = [](const char* option, const std::string& rule, double value) {
+    std::ostringstream why;
+    why << "soak: " << option << " " << rule << ", got " << value;
+    throw std::invalid_argument(why.str());
+  };
+  if (!(o.duration > 0.0 && o.duration <= 1e7))
+    refuse("--duration", "must lie in (0, 1e7] s", o.duration);
+  if (!(o.wall_limit >= 0.0 && o.wall_limit <= 1e7))
+    refuse("--wall", "must lie in [0, 1e7] s (0: none)", o.wall_limit);
+  if (!(o.speedup >= 0.0 && o.speedup <= 1e6))
+    refuse("--speedup", "must lie in [0, 1e6] (0: as fast as it goes)", o.speedup);
+  if (!(o.fps >= 1.0 && o.fps <= 1000.0)) refuse("--fps", "must lie in [1, 1000]", o.fps);
+  if (o.width < 16 || o.width > 4096) refuse("--width", "must lie in [16, 4096]", o.width);
+  if (o.height < 16 || o.height > 4096) refuse("--height", "must lie in [16, 4096]", o.height);
+  if (o.max_records < 1 || o.max_records > kMaxSoakRecords) {
+    refuse("--max-records", "must lie in [1, " + std::to_string(kMaxSoakRecords) + "]",
+           static_cast<double>(o.max_records));
+  }
+  if (!(o.sample_every >= 0.1 && o.duration / o.sample_every <= 1e6)) {
+    refuse("--sample-every", "must be at least 0.1 s and give at most 1e6 samples over --duration",
+           o.sample_every);
   }
 }
 

@@ -24,6 +24,11 @@
 
 namespace spir::samples {
 
+/// The record store's bound may be set up to this many records.
+inline constexpr std::size_t kMaxSoakRecords = 100000;
+
+/// Each option's bound is checked before the run; runSoak throws
+/// std::invalid_argument naming spir_soak's option, its rule and the value.
 struct SoakOptions {
   double duration = 3600.0;  ///< s of robot time to drive (at most)
   double wall_limit = 0.0;   ///< s of wall time to stop after (0: none)

@@ -67,6 +67,14 @@ echo "not an MCAP file" >notes.mcap
 expect 1 "is not a spir log" "$bin/spir_sim/spir_sim" --out notes.mcap --duration 1 --force
 leftovers=$(find . -maxdepth 1 -name '.*.tmp.*' | wc -l)
 [[ $leftovers -eq 0 ]] || { echo "FAIL: $leftovers temporaries left"; failures=$((failures + 1)); }
+# spir_soak names the option it refuses, not every bound it has.
+expect 2 "soak: --fps must lie in \[1, 1000\], got 0.5" "$bin/spir_soak/spir_soak" --fps 0.5
+expect 2 "soak: --max-records must lie in \[1, 100000\], got 1e+12" \
+  "$bin/spir_soak/spir_soak" --max-records 1000000000000
+expect 2 "soak: --sample-every must be at least 0.1 s" \
+  "$bin/spir_soak/spir_soak" --sample-every 1e-9
+expect 2 "soak: --duration must lie in (0, 1e7\] s, got 1e+09" \
+  "$bin/spir_soak/spir_soak" --duration 1e9
 
 # Failed writes exit non-zero: spir_stats with stats.md a folder (the
 # earlier stats.json is not replaced then), spir_soak into /dev/full.
