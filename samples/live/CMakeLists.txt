@@ -5,11 +5,11 @@
 include(SpirIdl)
 spir_idl_library(spir_live_types ${CMAKE_CURRENT_SOURCE_DIR}/idl)
 
-# The wire part (messages, DDS, the clock exchange, link settings, signals)
+# The wire part (messages, DDS, the clock exchange, link settings)
 # under both nodes; the robot node (shaping, the simulated body) and the
 # station node on it.
 add_library(spir_live STATIC messages.cpp clock_sync.cpp dds.cpp wire.cpp shaper.cpp robot_node.cpp
-                             signals.cpp simulated_robot.cpp station_node.cpp robot_urdf.cpp recorder.cpp
+                             simulated_robot.cpp station_node.cpp robot_urdf.cpp recorder.cpp
                              self_description.cpp)
 spir_set_warnings(spir_live)
 # Cyclone DDS's security plugins (Debian's libddsc0debian puts them in a

@@ -14,7 +14,7 @@
 #include "live/simulated_robot.h"
 #include "replay/summary.h"
 
-#include "live/signals.h"
+#include "replay/signals.h"
 
 #include <CLI/CLI.hpp>
 
@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "folder for summary.json and the true drive's log");
   CLI11_PARSE(app, argc, argv);
 
-  const std::function<bool()> stop = spir::live::stopOnSignals();
+  const std::function<bool()> stop = spir::samples::stopOnSignals();
   try {
     spir::live::RobotNode robot(
         o, std::make_unique<spir::live::SimulatedRobot>(size, driver == "script", speed));

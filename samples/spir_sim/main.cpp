@@ -11,6 +11,7 @@
 // frame (x forward, z up, as in URDF) is at the given world pose.
 
 #include "replay/front_view.h"
+#include "replay/signals.h"
 #include "sim/simulator.h"
 
 #include <spir/engine/pose.h>
@@ -23,6 +24,8 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
+#include <stdexcept>
 
 namespace {
 
@@ -123,15 +126,18 @@ int writeThirdPerson(spir::samples::Simulator& sim, const CommandLine& c) {
 
 // The drive as a log in --out, with a progress line: written under a
 // temporary name beside it and renamed when whole, over an earlier log only
-// with --force (checked before the drive is simulated).
+// with --force (checked before the drive is simulated). SIGINT or SIGTERM
+// stops it at the next image and removes the temporary: no half log stays.
 int writeLog(spir::samples::Simulator& sim, const CommandLine& c) {
   int last = -1;
+  const std::function<bool()> stopped = spir::samples::stopOnSignals();
   // The temporary keeps the .mcap ending, which says which form to write.
   std::filesystem::path temporary = spir::temporaryBeside(c.out);
   if (spir::isMcapPath(c.out)) temporary += ".mcap";
   std::size_t images = 0;
   try {
-    images = sim.writeLog(temporary, [&last](double done) {
+    images = sim.writeLog(temporary, [&last, &stopped](double done) {
+      if (stopped()) throw std::runtime_error("stopped by a signal; no log written");
       const int percent = static_cast<int>(done * 100);
       if (percent / 10 != last / 10) std::fprintf(stderr, "spir_sim: %3d %%\r", percent);
       last = percent;

@@ -10,7 +10,7 @@
 #include "live/wire.h"
 #include "replay/display.h"
 
-#include "live/signals.h"
+#include "replay/signals.h"
 
 #include <CLI/CLI.hpp>
 
@@ -86,7 +86,7 @@ void addServeOptions(CLI::App& app, spir::live::StationOptions& o) {
 
 // Runs the station to its end and writes its summary; 1 on any error.
 int runStation(spir::live::StationOptions o, const std::vector<std::string>& remaps) {
-  const std::function<bool()> stop = spir::live::stopOnSignals();
+  const std::function<bool()> stop = spir::samples::stopOnSignals();
   try {
     for (const std::string& r : remaps) spir::live::addTopicRemap(r, o.topics);
     spir::live::StationNode station(o);

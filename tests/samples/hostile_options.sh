@@ -67,6 +67,25 @@ echo "not an MCAP file" >notes.mcap
 expect 1 "is not a spir log" "$bin/spir_sim/spir_sim" --out notes.mcap --duration 1 --force
 leftovers=$(find . -maxdepth 1 -name '.*.tmp.*' | wc -l)
 [[ $leftovers -eq 0 ]] || { echo "FAIL: $leftovers temporaries left"; failures=$((failures + 1)); }
+# A drive stopped by SIGINT leaves no log and no temporary behind (it used
+# to leave an unreadable log).
+"$bin/spir_sim/spir_sim" --out stopped --duration 3000 >sigint.txt 2>&1 &
+sim=$!
+for _ in $(seq 600); do  # until the log is being written (its temporary exists)
+  compgen -G ".stopped*" >/dev/null && break
+  sleep 0.1
+done
+kill -INT $sim
+wait $sim
+code=$?
+if [[ $code -ne 1 ]] || ! grep -q "stopped by a signal; no log written" sigint.txt ||
+   compgen -G "stopped*" >/dev/null || compgen -G ".stopped*" >/dev/null; then
+  echo "FAIL: spir_sim stopped by SIGINT: exit $code, left: $(ls -a | grep stopped | tr '\n' ' ')"
+  failures=$((failures + 1))
+else
+  echo "ok: spir_sim stopped by SIGINT -> exit 1, nothing left"
+fi
+
 # spir_soak names the option it refuses, not every bound it has.
 expect 2 "soak: --fps must lie in \[1, 1000\], got 0.5" "$bin/spir_soak/spir_soak" --fps 0.5
 expect 2 "soak: --max-records must lie in \[1, 100000\], got 1e+12" \

@@ -1,8 +1,8 @@
-#include "live/signals.h"
+#include "replay/signals.h"
 
 #include <csignal>
 
-namespace spir::live {
+namespace spir::samples {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -19,4 +19,4 @@ std::function<bool()> stopOnSignals() {
   return [] { return g_stop != 0; };
 }
 
-}  // namespace spir::live
+}  // namespace spir::samples
