@@ -70,17 +70,43 @@ WithinSubjectsAnova anovaFromSums(double ss_conditions, double ss_subjects, doub
   return a;
 }
 
+namespace {
+
+// The mean of `values`, corrected by a second pass over what the first left
+// (the mean of the deviations, which rounding makes nonzero): accurate to a
+// few ulps of the spread, not of the values' size.
+template <typename Values>
+double accurateMean(const Values& values) {
+  const double first = values.mean();
+  return first + (values.array() - first).mean();
+}
+
+}  // namespace
+
+// Every sum of squares from centred data, never one by difference: each row
+// (subject) is centred on its own mean first, so a spread between subjects
+// of 1e12 times the residual costs the residual no digits. With the rows
+// centred, the column (condition) means are the condition effects and the
+// double-centred data are the residuals.
 WithinSubjectsAnova withinSubjectsAnova(const Eigen::MatrixXd& data) {
   const int n = static_cast<int>(data.rows());
   const int k = static_cast<int>(data.cols());
   checkShape(n, k);
   if (!data.allFinite()) throw std::invalid_argument("ANOVA data must be finite");
-  const double grand = data.mean();
-  const double ss_total = (data.array() - grand).square().sum();
-  const double ss_conditions = n * (data.colwise().mean().array() - grand).square().sum();
-  const double ss_subjects = k * (data.rowwise().mean().array() - grand).square().sum();
-  // The interaction by difference; rounding can make it a hair below zero.
-  const double ss_residual = std::max(0.0, ss_total - ss_conditions - ss_subjects);
+  Eigen::VectorXd subject_means(n);
+  Eigen::MatrixXd centred(n, k);
+  for (int i = 0; i < n; ++i) {
+    subject_means(i) = accurateMean(data.row(i));
+    centred.row(i) = data.row(i).array() - subject_means(i);
+    centred.row(i).array() -= centred.row(i).mean();  // what rounding left in the row
+  }
+  const Eigen::RowVectorXd effects = centred.colwise().mean();
+  const double effect_mean = effects.mean();  // zero but for rounding
+  const double ss_conditions = n * (effects.array() - effect_mean).square().sum();
+  const double grand = accurateMean(subject_means);
+  const double ss_subjects = k * (subject_means.array() - grand).square().sum();
+  const Eigen::RowVectorXd column_effects = effects.array() - effect_mean;
+  const double ss_residual = (centred.rowwise() - column_effects).array().square().sum();
   return anovaFromSums(ss_conditions, ss_subjects, ss_residual, n, k);
 }
 

@@ -1,14 +1,20 @@
 // The statistics against the paper's tables (docs/spec.md §8) and against results
 // known independently of Boost: closed forms of the F and t distributions
 // for small degrees of freedom, and a data set whose sums of squares were
-// worked out by hand in exact fractions (cell residuals, not the difference
-// formula the code uses).
+// worked out by hand in exact fractions (cell residuals), and data whose
+// subjects differ by up to 1e12 times the residual, against sums of squares
+// computed in exact rational arithmetic from the same doubles.
 
 #include "study/stats.h"
 
 #include <gtest/gtest.h>
 
+#include <boost/multiprecision/cpp_int.hpp>
+
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace {
 
@@ -79,6 +85,71 @@ TEST(Stats, WithinSubjectsAnovaMatchesAHandWorkedExample) {
   EXPECT_NEAR(a.total.ss, 58.25, 1e-12);
   EXPECT_NEAR(a.condition.f, 81.0, 1e-9);
   EXPECT_NEAR(a.condition.p, std::pow(1.0 + 2.0 * 81.0 / 6.0, -3.0), 1e-12);
+}
+
+// The exact sums of squares of data (each double an exact rational):
+// conditions, subjects, residual (the double-centred cells), in that order.
+std::array<double, 3> exactSums(const Eigen::MatrixXd& data) {
+  using Rational = boost::multiprecision::cpp_rational;
+  const auto exact = [](double x) -> Rational {
+    int exponent = 0;
+    const double mantissa = std::frexp(x, &exponent);
+    Rational r(static_cast<std::int64_t>(std::ldexp(mantissa, 53)));
+    const int shift = exponent - 53;
+    const Rational power = Rational(boost::multiprecision::cpp_int(1) << std::abs(shift));
+    return shift >= 0 ? Rational(r * power) : Rational(r / power);
+  };
+  const Eigen::Index n = data.rows(), k = data.cols();
+  std::vector<Rational> row(n), column(k);
+  Rational grand = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < k; ++j) {
+      const Rational x = exact(data(i, j));
+      row[i] += x / k;
+      column[j] += x / n;
+      grand += x / (n * k);
+    }
+  }
+  Rational conditions = 0, subjects = 0, residual = 0;
+  for (Eigen::Index j = 0; j < k; ++j) conditions += n * (column[j] - grand) * (column[j] - grand);
+  for (Eigen::Index i = 0; i < n; ++i) subjects += k * (row[i] - grand) * (row[i] - grand);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < k; ++j) {
+      const Rational r = exact(data(i, j)) - row[i] - column[j] + grand;
+      residual += r * r;
+    }
+  }
+  return {conditions.convert_to<double>(), subjects.convert_to<double>(),
+          residual.convert_to<double>()};
+}
+
+// Subjects far apart and conditions that do not differ: the old residual,
+// total - conditions - subjects clamped at 0, lost every digit from a spread
+// of about 1e10 times the residual and printed F = inf, p < 0.0001 on data
+// whose true F is below 1. Now every sum, F and p agree with exact
+// arithmetic on the same doubles, up to a spread of 1e12.
+TEST(Stats, SumsOfSquaresStayExactWhenSubjectsDifferByFarMore) {
+  std::uint64_t state = 12345;
+  const auto noise = [&state] {  // small values, no condition effect
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 40) / static_cast<double>(1ull << 24) - 0.5;
+  };
+  for (const double spread : {1.0, 1e4, 1e8, 1e10, 1e11, 1e12}) {
+    Eigen::MatrixXd data(8, 3);
+    for (int i = 0; i < 8; ++i) {
+      const double subject = spread * (1.0 + 0.37 * i);
+      for (int j = 0; j < 3; ++j) data(i, j) = subject + noise();
+    }
+    const std::array<double, 3> truth = exactSums(data);
+    const auto a = withinSubjectsAnova(data);
+    EXPECT_NEAR(a.condition.ss, truth[0], 1e-9 * truth[0]) << "spread " << spread;
+    EXPECT_NEAR(a.subject.ss, truth[1], 1e-12 * truth[1]) << "spread " << spread;
+    EXPECT_NEAR(a.residual.ss, truth[2], 1e-9 * truth[2]) << "spread " << spread;
+    const auto exact = anovaFromSums(truth[0], truth[1], truth[2], 8, 3);
+    EXPECT_NEAR(a.condition.f, exact.condition.f, 1e-8 * exact.condition.f) << "spread " << spread;
+    EXPECT_NEAR(a.condition.p, exact.condition.p, 1e-8) << "spread " << spread;
+    EXPECT_GT(a.condition.p, 0.01) << "no condition effect, spread " << spread;
+  }
 }
 
 // Two-sided p of Student's t with 3 degrees of freedom, in closed form.
