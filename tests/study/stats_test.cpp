@@ -22,7 +22,7 @@ using spir::study::anovaFromSums;
 using spir::study::fisherLsd;
 using spir::study::withinSubjectsAnova;
 
-TEST(Stats, ReproducesThePapersSpeedTable) {
+TEST(Stats, ThePapersSpeedTableAndWhatItsRoundingAllows) {
   // Speeds: SS_A 0.4453 (2), SS_sub 0.1402 (7), SS_SxA 0.0959 (14).
   const auto a = anovaFromSums(0.4453, 0.1402, 0.0959, 8, 3);
   EXPECT_EQ(a.condition.df, 2);
@@ -32,17 +32,28 @@ TEST(Stats, ReproducesThePapersSpeedTable) {
   EXPECT_NEAR(a.total.ss, 0.6814, 1e-4);  // the paper prints 0.6815 (its rounding)
   EXPECT_NEAR(a.condition.ms, 0.2226, 1e-4);
   EXPECT_NEAR(a.residual.ms, 0.0068, 1e-4);
-  // The paper's 32.47 comes from unrounded sums; from the printed ones 32.50.
-  EXPECT_NEAR(a.condition.f, 32.47, 0.05);
+  // The printed sums give F = 32.50 and an LSD of 0.0888. The paper prints
+  // 32.47 and 0.088, which no sums that round to its printed ones give:
+  // the rounding allows F in [32.48, 32.53] and an LSD in [0.08873, 0.08878].
+  EXPECT_NEAR(a.condition.f, 32.5036, 1e-4);
+  const double f_low = anovaFromSums(0.44525, 0.1402, 0.09595, 8, 3).condition.f;
+  const double f_high = anovaFromSums(0.44535, 0.1402, 0.09585, 8, 3).condition.f;
+  EXPECT_NEAR(f_low, 32.4831, 1e-4);
+  EXPECT_NEAR(f_high, 32.5243, 1e-4);
+  EXPECT_LT(32.47, f_low) << "the paper's F lies outside what its rounding allows";
   EXPECT_NEAR(a.f_critical_01, 6.51, 0.005);
   EXPECT_LT(a.condition.p, 0.01);
   const auto lsd = fisherLsd({0.5, 0.7, 0.9}, a.residual.ms, a.residual.df, 8);
-  EXPECT_NEAR(lsd.lsd_05, 0.088, 0.001);
+  EXPECT_NEAR(lsd.lsd_05, 0.08876, 1e-5);
+  EXPECT_GT(fisherLsd({}, 0.09585 / 14, 14, 8).lsd_05, 0.0885) << "0.088 is not a rounding of it";
 }
 
 TEST(Stats, ReproducesThePapersPositionErrorTable) {
   const auto a = anovaFromSums(0.2834, 0.3901, 0.2704, 8, 3);
-  EXPECT_NEAR(a.condition.f, 7.33, 0.01);
+  // 7.3365 from the printed sums; the paper's 7.33 is within their rounding
+  // (F in [7.3339, 7.3392]).
+  EXPECT_NEAR(a.condition.f, 7.3365, 1e-4);
+  EXPECT_LT(anovaFromSums(0.28335, 0.3901, 0.27045, 8, 3).condition.f, 7.335);
   EXPECT_NEAR(a.total.ss, 0.9439, 1e-4);
   EXPECT_NEAR(a.f_critical_01, 6.51, 0.005);
   EXPECT_LT(a.condition.p, 0.01);
