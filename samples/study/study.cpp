@@ -227,7 +227,11 @@ std::vector<TrialRow> readTrials(const fs::path& file) {
   if (!std::getline(in, line)) throw InputError(file.string(), 0, "", "empty");
   const std::vector<std::string> header = splitCsvLine(line);
   std::map<std::string, std::size_t> index;
-  for (std::size_t i = 0; i < header.size(); ++i) index[header[i]] = i;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (!index.emplace(header[i], i).second) {  // which copy would count is anyone's guess
+      throw InputError(file.string(), 1, header[i], "column given twice");
+    }
+  }
   for (const char* needed : {"subject", "condition", "practice", "completed", "average_speed",
                              "position_error_sum", "position_error_mean"}) {
     if (!index.count(needed)) {

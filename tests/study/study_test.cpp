@@ -512,6 +512,18 @@ TEST(Study, TrialsCsvRefusesWhatCannotBeItsOwn) {
   refuses(conditions.str(), "trials.csv:66: condition: more than 64 conditions");
   for (int i = 0; i <= 10000; ++i) subjects << (i ? "\n" : "") << "S" << i << ",A,1,0,1,0.5,1,0.1";
   refuses(subjects.str(), "trials.csv:10002: subject: more than 10000 subjects");
+  // A column given twice was read silently, the last copy winning.
+  std::ofstream(dir / "trials.csv")
+      << "subject,condition,order,practice,completed,average_speed,position_error_sum,"
+         "position_error_mean,average_speed\nS1,A,1,0,1,0.5,1,0.1,9\n";
+  try {
+    readTrials(dir / "trials.csv");
+    ADD_FAILURE() << "a duplicated column was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("trials.csv:1: average_speed: column given twice"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Study, AnalysisUsesSubjectMeansAndLeavesOutIncompleteSubjects) {
