@@ -88,6 +88,24 @@ double Course::nearestArcLength(const Eigen::Vector2d& p, double hint) const {
   return best * spacing_;
 }
 
+double Course::projectedArcLength(const Eigen::Vector2d& p, double hint) const {
+  const long n = static_cast<long>(points_.size());
+  const long nearest = static_cast<long>(std::lround(nearestArcLength(p, hint) / spacing_));
+  double best = 1e300;
+  double arc = nearest * spacing_;
+  for (long k = nearest - 1; k <= nearest; ++k) {  // the two segments at the nearest point
+    const Eigen::Vector2d a = points_[((k % n) + n) % n];
+    const Eigen::Vector2d b = points_[(((k + 1) % n) + n) % n];
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    const double d = (a + t * (b - a) - p).squaredNorm();
+    if (d < best) {
+      best = d;
+      arc = (static_cast<double>(k) + t) * spacing_;
+    }
+  }
+  return arc;
+}
+
 double Course::distanceTo(const Eigen::Vector2d& p, double hint) const {
   const long n = static_cast<long>(points_.size());
   const long nearest = static_cast<long>(std::lround(nearestArcLength(p, hint) / spacing_));

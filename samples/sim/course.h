@@ -33,6 +33,11 @@ class Course {
   double distanceTo(const Eigen::Vector2d& p, double hint) const;
   /// Arc length of the centre-line point nearest p, searched near `hint`.
   double nearestArcLength(const Eigen::Vector2d& p, double hint) const;
+  /// Arc length of p's foot on the centre line: its projection on the
+  /// polyline segments beside the nearest point, so it moves continuously
+  /// with p (nearestArcLength moves in steps of the point spacing). The same
+  /// unwrapped count as nearestArcLength (it may pass the lap's length).
+  double projectedArcLength(const Eigen::Vector2d& p, double hint) const;
 
  private:
   std::vector<Eigen::Vector2d> points_;

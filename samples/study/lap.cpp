@@ -14,7 +14,7 @@ void LapMeter::add(const RobotState& state, double dt) {
   if (measures_.completed) return;
   const double t = toSeconds(state.stamp);
   const Eigen::Vector2d p = state.world_T_robot.translation().head<2>();
-  const double arc = course_.nearestArcLength(p, arc_);
+  const double arc = course_.projectedArcLength(p, arc_);
   double step = arc - arc_;  // wrapped to half a lap either way
   const double L = course_.length();
   if (step > L / 2) step -= L;
@@ -38,7 +38,10 @@ void LapMeter::add(const RobotState& state, double dt) {
     if (off && !off_) ++measures_.off_road_count;
     off_ = off;
     measures_.driving_time = t - *start_;
-    if (progress_ >= L) {
+    // Back at the start, by distance along the line within a tolerance: the
+    // progress is a sum of steps, and its rounding must not decide which
+    // sample ends the lap.
+    if (progress_ >= L - kLapEndTolerance) {
       const double f = step > 0.0 ? std::clamp((L - before) / step, 0.0, 1.0) : 1.0;
       measures_.completed = true;
       measures_.lap_time = last_t_ + f * (t - last_t_) - *start_;

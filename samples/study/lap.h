@@ -27,6 +27,9 @@
 
 namespace spir::study {
 
+/// m: a lap ends when its progress (the robot's foot on the centre line,
+/// followed continuously) comes within this of the course length.
+inline constexpr double kLapEndTolerance = 1e-6;
 inline constexpr double kRoadHalfWidth = 2.0;  ///< m, the driving-school road (world.h)
 
 struct LapMeasures {

@@ -226,6 +226,31 @@ TEST(Lap, OnTheCentreLineTakesLengthOverSpeedWithNoError) {
   EXPECT_NEAR(m.samples, course.length() / (v * dt), 2);
 }
 
+// The lap ends at the sample that is back at the start, whatever the
+// rounding of the progress summed along the way. With an exact comparison of
+// the point-by-point progress, a progress one ulp below the course length
+// ended the lap one centre-line point late. Here: laps of 400 to 700
+// samples, each exactly on the centre line at k * L / N.
+TEST(Lap, TheLapEndsAtTheSampleBackAtTheStartWhateverTheRounding) {
+  const auto course = spir::samples::Course::drivingSchool();
+  const double L = course.length(), dt = 0.02;
+  int late = 0;
+  for (int n = 400; n <= 700; ++n) {
+    LapMeter meter(course, 0.35);
+    meter.add(stateAt(0.0, course.poseAt(0).translation().head<2>(), 0), dt);
+    int ended_at = -1;
+    for (int k = 1; k <= n + 2 && ended_at < 0; ++k) {
+      const auto pose = spir::toPlanar(course.poseAt(k * (L / n)));
+      meter.add(stateAt(k * dt, {pose.x, pose.y}, pose.yaw), dt);
+      if (meter.done()) ended_at = k;
+    }
+    if (ended_at != n) ++late;
+    EXPECT_EQ(ended_at, n) << n << " samples a lap";
+    EXPECT_NEAR(meter.measures().lap_time, n * dt, 1e-6) << n << " samples a lap";
+  }
+  EXPECT_EQ(late, 0);
+}
+
 TEST(Lap, AnOffsetPathHasThatErrorAndCountsExcursions) {
   const auto course = spir::samples::Course::drivingSchool();
   LapMeter meter(course, 0.35);
