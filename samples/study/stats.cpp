@@ -1,7 +1,12 @@
 #include "study/stats.h"
 
+#include <Eigen/LU>
+
+#include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/fisher_f.hpp>
+#include <boost/math/distributions/non_central_f.hpp>
 #include <boost/math/distributions/students_t.hpp>
+#include <boost/math/tools/roots.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -172,6 +177,128 @@ std::vector<PairedTest> pairedTests(const Eigen::MatrixXd& data) {
   const std::vector<double> adjusted = holmAdjust(p);
   for (std::size_t i = 0; i < tests.size(); ++i) tests[i].p_holm = adjusted[i];
   return tests;
+}
+
+namespace {
+
+// k x (k - 1) orthonormal contrasts (normalised Helmert): each column sums
+// to 0, the columns are orthogonal and of unit length.
+Eigen::MatrixXd orthonormalContrasts(int k) {
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(k, k - 1);
+  for (int j = 0; j < k - 1; ++j) {
+    for (int i = 0; i <= j; ++i) c(i, j) = 1.0;
+    c(j + 1, j) = -(j + 1.0);
+    c.col(j).normalize();
+  }
+  return c;
+}
+
+double chiSquaredUpperTail(double x, double df) {
+  if (!(x >= 0.0)) return kNaN;
+  return boost::math::cdf(boost::math::complement(boost::math::chi_squared(df), x));
+}
+
+}  // namespace
+
+Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& anova) {
+  const int n = static_cast<int>(data.rows());
+  const int k = static_cast<int>(data.cols());
+  checkShape(n, k);
+  Sphericity s;
+  s.gg_p = s.hf_p = anova.condition.p;
+  if (k == 2) return s;  // one contrast: sphericity holds
+  const double p = k - 1.0;
+  const double df = n - 1.0;  // the contrasts' error degrees of freedom
+  const Eigen::MatrixXd z = data * orthonormalContrasts(k);
+  const Eigen::MatrixXd centred = z.rowwise() - z.colwise().mean();
+  const Eigen::MatrixXd cov = centred.transpose() * centred / df;
+  const double trace = cov.trace();
+  s.gg_epsilon = trace * trace / (p * (cov * cov).trace());
+  s.hf_epsilon = ((df + 1.0) * p * s.gg_epsilon - 2.0) / (p * (df - p * s.gg_epsilon));
+  const auto correctedP = [&](double epsilon) {
+    const double e = std::min(1.0, epsilon);
+    return fUpperTail(anova.condition.f, e * anova.condition.df, e * anova.residual.df);
+  };
+  s.gg_p = correctedP(s.gg_epsilon);
+  s.hf_p = correctedP(s.hf_epsilon);
+  const double determinant = cov.determinant();
+  if (n <= k - 1 || !(determinant > 0.0)) {
+    s.mauchly_w = n <= k - 1 ? kNaN : 0.0;
+    s.mauchly_p = kNaN;
+    return s;
+  }
+  const double log_w = std::log(determinant) - p * std::log(trace / p);
+  const double rho = 1.0 - (2.0 * p * p + p + 2.0) / (6.0 * p * df);
+  // The second-order term as R's mauchly.test and car write it, whose "3 p"
+  // counts the levels (k), not the contrasts (p = k - 1); kept so that the
+  // p values agree with theirs.
+  const double w2 = (p + 2.0) * (p - 1.0) * (p - 2.0) *
+                    (2.0 * p * p * p + 6.0 * p * p + 3.0 * k + 2.0) /
+                    (288.0 * (df * p * rho) * (df * p * rho));
+  const double z_statistic = -df * rho * log_w;
+  const double f = p * (p + 1.0) / 2.0 - 1.0;
+  const double pr1 = chiSquaredUpperTail(z_statistic, f);
+  const double pr2 = chiSquaredUpperTail(z_statistic, f + 4.0);
+  s.mauchly_w = std::exp(log_w);
+  s.mauchly_p = pr1 + w2 * (pr2 - pr1);
+  return s;
+}
+
+std::pair<double, double> noncentralityInterval(double f, double df1, double df2,
+                                                double confidence) {
+  if (!(f >= 0.0) || !std::isfinite(f)) return {kNaN, kNaN};
+  // P(F' <= f) falls as lambda grows: find the lambda where it equals each
+  // tail's share.
+  const auto lambdaFor = [&](double cdf_target) {
+    const auto cdfAt = [&](double lambda) {
+      if (lambda <= 0.0) return boost::math::cdf(boost::math::fisher_f(df1, df2), f);
+      return boost::math::cdf(boost::math::non_central_f(df1, df2, lambda), f);
+    };
+    if (cdfAt(0.0) <= cdf_target) return 0.0;
+    double high = std::max(1.0, f * df1);
+    while (cdfAt(high) > cdf_target) high *= 2.0;
+    boost::math::tools::eps_tolerance<double> tolerance(50);
+    std::uintmax_t iterations = 200;
+    const auto [low_end, high_end] =
+        boost::math::tools::toms748_solve([&](double lambda) { return cdfAt(lambda) - cdf_target; },
+                                          0.0, high, tolerance, iterations);
+    return 0.5 * (low_end + high_end);
+  };
+  const double tail = (1.0 - confidence) / 2.0;
+  return {lambdaFor(1.0 - tail), lambdaFor(tail)};
+}
+
+EffectSize effectSize(const WithinSubjectsAnova& a) {
+  EffectSize e;
+  const double effect_and_error = a.condition.ss + a.residual.ss;
+  e.partial_eta2 = effect_and_error > 0.0 ? a.condition.ss / effect_and_error : kNaN;
+  const double all = a.condition.ss + a.subject.ss + a.residual.ss;
+  e.generalized_eta2 = all > 0.0 ? a.condition.ss / all : kNaN;
+  const auto [low, high] =
+      noncentralityInterval(a.condition.f, a.condition.df, a.residual.df, 0.95);
+  const double n = a.condition.df + a.residual.df + 1.0;
+  e.partial_eta2_low_95 = low / (low + n);
+  e.partial_eta2_high_95 = high / (high + n);
+  return e;
+}
+
+std::vector<double> withinSubjectHalfWidths95(const Eigen::MatrixXd& data) {
+  const int n = static_cast<int>(data.rows());
+  const int k = static_cast<int>(data.cols());
+  checkShape(n, k);
+  // Each subject moved to the grand mean: what is left varies within subjects.
+  const Eigen::VectorXd subject_means = data.rowwise().mean();
+  const Eigen::MatrixXd normalised = data.colwise() - subject_means;
+  const double t = tCritical(0.05, n - 1.0);
+  const double morey = std::sqrt(k / (k - 1.0));
+  std::vector<double> half;
+  for (int c = 0; c < k; ++c) {
+    const Eigen::VectorXd column = normalised.col(c);
+    const double mean = column.mean();
+    const double sd = std::sqrt((column.array() - mean).square().sum() / (n - 1.0));
+    half.push_back(t * morey * sd / std::sqrt(double(n)));
+  }
+  return half;
 }
 
 std::vector<ConditionSummary> summarise(const Eigen::MatrixXd& data) {

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace spir::study {
@@ -82,6 +83,52 @@ std::vector<PairedTest> pairedTests(const Eigen::MatrixXd& data);
 
 /// Holm's step-down adjustment of p values (same order as given).
 std::vector<double> holmAdjust(const std::vector<double>& p);
+
+/// Sphericity of a within-subjects factor (more than two levels; with two,
+/// sphericity holds and W = epsilon = 1): Mauchly's test on the covariance of
+/// orthonormal contrasts, with the chi-square approximation and its
+/// second-order term as R's mauchly.test and car (and so afex) compute it; Greenhouse-Geisser's
+/// and Huynh-Feldt's (with Lecoutre's correction) epsilon; and the condition
+/// F's p with both degrees of freedom scaled by each epsilon (HF's taken at
+/// most 1).
+struct Sphericity {
+  double mauchly_w = 1.0;
+  double mauchly_p = 1.0;  ///< NaN when the contrasts' covariance is singular
+  double gg_epsilon = 1.0;
+  double hf_epsilon = 1.0;  ///< may exceed 1, as car reports it
+  double gg_p = 0.0;
+  double hf_p = 0.0;
+};
+/// From data (rows subjects, columns conditions; at least 2 x 2, finite)
+/// and its ANOVA. Needs more subjects than conditions for Mauchly's W
+/// (NaN otherwise); the epsilons need no more than two subjects.
+Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& anova);
+
+/// Effect sizes of the condition: partial eta squared SS_A / (SS_A + SS_SxA)
+/// with its 90 % and 95 % confidence intervals from the noncentral F (the
+/// noncentrality's bounds lambda turned into eta^2 = lambda / (lambda + df_A
+/// + df_SxA + 1)), and generalized eta squared SS_A / (SS_A + SS_sub +
+/// SS_SxA) (Olejnik and Algina; afex's "ges" for one within factor).
+struct EffectSize {
+  double partial_eta2 = 0.0;
+  double partial_eta2_low_95 = 0.0;
+  double partial_eta2_high_95 = 0.0;
+  double generalized_eta2 = 0.0;
+};
+EffectSize effectSize(const WithinSubjectsAnova& anova);
+
+/// The bounds of the noncentrality lambda for which an observed F is at the
+/// (1 - confidence) / 2 and (1 + confidence) / 2 quantiles of the noncentral
+/// F(df1, df2, lambda); a bound is 0 where even lambda = 0 leaves F inside.
+std::pair<double, double> noncentralityInterval(double f, double df1, double df2,
+                                                double confidence);
+
+/// Within-subject confidence intervals (Cousineau's normalisation with
+/// Morey's correction): each subject's values moved to the grand mean, the
+/// normalised standard error times sqrt(k / (k - 1)), times t(0.975, n - 1).
+/// The half width per condition, for error bars that suit a repeated-measures
+/// design (between-subject errors hide the within-subject effect).
+std::vector<double> withinSubjectHalfWidths95(const Eigen::MatrixXd& data);
 
 /// Column means and standard errors (sd / sqrt(n)) of data.
 struct ConditionSummary {

@@ -163,6 +163,49 @@ TEST(Stats, SumsOfSquaresStayExactWhenSubjectsDifferByFarMore) {
   }
 }
 
+// 6 subjects x 4 conditions, against R 4.2 (afex 1.2's aov_ez, whose
+// sphericity test and corrections are car's; the eta^2 interval by uniroot
+// on pf with ncp):
+//   Mauchly W 0.255784350136, p 0.421100992435636
+//   GG eps 0.717251939976876, p 9.06557557347176e-06
+//   HF eps 1.27687260756766, p 2.27406424367058e-07 (HF taken as 1)
+//   pes 0.888017656966951 [0.682573165014640, 0.923381290346734], ges 0.73992159899337
+TEST(Stats, SphericityAndEffectSizesMatchR) {
+  Eigen::MatrixXd d(6, 4);
+  d << 5.1, 4.2, 6.3, 7.0, 4.8, 4.9, 6.1, 6.2, 6.0, 5.2, 7.4, 8.9, 5.5, 4.1, 6.0, 6.6, 4.9, 5.3,
+      7.1, 7.9, 5.8, 4.4, 6.9, 7.2;
+  const auto a = withinSubjectsAnova(d);
+  EXPECT_NEAR(a.condition.f, 39.649896265560066, 1e-10);
+  const auto s = spir::study::sphericity(d, a);
+  const auto near = [](double got, double want) {
+    return std::abs(got - want) <= 1e-9 * std::abs(want);
+  };
+  EXPECT_PRED2(near, s.mauchly_w, 0.255784350136);
+  EXPECT_PRED2(near, s.mauchly_p, 0.421100992435636);
+  EXPECT_PRED2(near, s.gg_epsilon, 0.717251939976876);
+  EXPECT_PRED2(near, s.gg_p, 9.06557557347176e-06);
+  EXPECT_PRED2(near, s.hf_epsilon, 1.27687260756766);
+  EXPECT_PRED2(near, s.hf_p, 2.27406424367058e-07);
+  const auto e = spir::study::effectSize(a);
+  EXPECT_PRED2(near, e.partial_eta2, 0.888017656966951);
+  EXPECT_PRED2(near, e.generalized_eta2, 0.73992159899337);
+  EXPECT_NEAR(e.partial_eta2_low_95, 0.682573165014640, 1e-8);
+  EXPECT_NEAR(e.partial_eta2_high_95, 0.923381290346734, 1e-8);
+  // Cousineau-Morey half widths; R: y <- d - rowMeans(d) + mean(d),
+  // qt(0.975, 5) * sqrt(4 / 3) * apply(y, 2, sd) / sqrt(6).
+  const std::vector<double> half = spir::study::withinSubjectHalfWidths95(d);
+  ASSERT_EQ(half.size(), 4u);
+  EXPECT_PRED2(near, half[0], 0.575012421942255);
+  EXPECT_PRED2(near, half[1], 0.515779793969522);
+  EXPECT_PRED2(near, half[2], 0.180416134153953);
+  EXPECT_PRED2(near, half[3], 0.560791104608244);
+  // Two conditions: sphericity holds, nothing is corrected.
+  const auto two = spir::study::sphericity(d.leftCols(2), withinSubjectsAnova(d.leftCols(2)));
+  EXPECT_EQ(two.gg_epsilon, 1.0);
+  EXPECT_EQ(two.mauchly_w, 1.0);
+  EXPECT_EQ(two.gg_p, withinSubjectsAnova(d.leftCols(2)).condition.p);
+}
+
 // Two-sided p of Student's t with 3 degrees of freedom, in closed form.
 double studentP3(double t) {
   const double u = std::abs(t) / std::sqrt(3.0);
