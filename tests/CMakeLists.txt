@@ -134,6 +134,19 @@ if(SPIR_BUILD_SAMPLES)
   set_tests_properties(Report.EscapesMarkupInEveryTextField PROPERTIES
     FIXTURES_REQUIRED study_tiny TIMEOUT 300 SKIP_RETURN_CODE 77
     PASS_REGULAR_EXPRESSION "PASS: every piece of markup")
+  # The statistics against R's (afex, emmeans): generated studies of 3 to 20
+  # subjects and 2 to 4 conditions, and the modelled study above.
+  add_test(NAME RCrossCheck.GeneratedStudies
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/r_crosscheck.sh $<TARGET_FILE:spir_stats>
+                   ${CMAKE_CURRENT_BINARY_DIR}/r_crosscheck)
+  set_tests_properties(RCrossCheck.GeneratedStudies PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "PASS: spir's statistics agree with R's to 1e-8 on 8 studies")
+  add_test(NAME RCrossCheck.ModelledStudy
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/r_crosscheck.sh $<TARGET_FILE:spir_stats>
+                   ${CMAKE_CURRENT_BINARY_DIR}/r_crosscheck_modelled ${study})
+  set_tests_properties(RCrossCheck.ModelledStudy PROPERTIES FIXTURES_REQUIRED study_tiny
+    TIMEOUT 300 SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "PASS: spir's statistics agree with R's to 1e-8 on 1 studies")
 endif()
 
 # spir_view under a virtual X server, driven by keys, checked by screenshots.

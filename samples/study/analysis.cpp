@@ -81,8 +81,31 @@ MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialR
     for (const ConditionSummary& s : a.summary) means.push_back(s.mean);
     a.lsd = fisherLsd(means, a.anova.residual.ms, a.anova.residual.df, a.anova.subjects);
     a.paired = pairedTests(a.data);
+    a.sphericity = sphericity(a.data, a.anova);
+    a.effect = effectSize(a.anova);
+    a.within_half_95 = withinSubjectHalfWidths95(a.data);
+    for (std::size_t i = 0; i < a.paired.size(); ++i) {
+      if (a.lsd.pairs[i].at_05 != (a.paired[i].p_holm < 0.05)) a.disagreements.push_back(i);
+    }
   }
   return a;
+}
+
+std::string sphericityMarkdown(const MeasureAnalysis& a) {
+  const Sphericity& s = a.sphericity;
+  const EffectSize& e = a.effect;
+  std::ostringstream out;
+  if (a.anova.conditions > 2) {
+    out << "Sphericity: Mauchly's W = " << formatFixed(s.mauchly_w, 4) << ", p = "
+        << (std::isnan(s.mauchly_p) ? std::string("n/a (too few subjects)") : pText(s.mauchly_p))
+        << ". Greenhouse-Geisser epsilon " << formatFixed(s.gg_epsilon, 4)
+        << " (p = " << pText(s.gg_p) << stars(s.gg_p) << "), Huynh-Feldt epsilon "
+        << formatFixed(s.hf_epsilon, 4) << " (p = " << pText(s.hf_p) << stars(s.hf_p) << ").\n\n";
+  }
+  out << "Effect size: partial eta squared " << formatFixed(e.partial_eta2, 3) << " (95 % CI "
+      << formatFixed(e.partial_eta2_low_95, 3) << " to " << formatFixed(e.partial_eta2_high_95, 3)
+      << "), generalized eta squared " << formatFixed(e.generalized_eta2, 3) << ".\n\n";
+  return out.str();
 }
 
 std::string anovaMarkdown(const MeasureAnalysis& a) {
@@ -153,10 +176,16 @@ std::string toMarkdown(const StudyAnalysis& study) {
        "over its completed trials of a condition.\n\n";
   for (const MeasureAnalysis& a : study.measures) {
     s << "## " << a.title << " (" << a.unit << ")\n\n";
-    s << "| condition | mean | standard error |\n|---|---:|---:|\n";
+    s << "| condition | mean | standard error | 95 % CI (within subjects) "
+         "|\n|---|---:|---:|---:|\n";
     for (std::size_t j = 0; j < a.summary.size(); ++j) {
       s << "| " << a.conditions[j] << " | " << formatFixed(a.summary[j].mean, 4) << " | "
-        << formatFixed(a.summary[j].standard_error, 4) << " |\n";
+        << formatFixed(a.summary[j].standard_error, 4) << " | ";
+      if (j < a.within_half_95.size()) {
+        s << formatFixed(a.summary[j].mean - a.within_half_95[j], 4) << " to "
+          << formatFixed(a.summary[j].mean + a.within_half_95[j], 4);
+      }
+      s << " |\n";
     }
     s << "\n";
     if (!a.dropped.empty()) {
@@ -170,7 +199,14 @@ std::string toMarkdown(const StudyAnalysis& study) {
     }
     s << "Within-subjects ANOVA, " << a.anova.subjects << " subjects x " << a.anova.conditions
       << " conditions:\n\n"
-      << anovaMarkdown(a) << comparisonsMarkdown(a);
+      << anovaMarkdown(a) << sphericityMarkdown(a) << comparisonsMarkdown(a);
+    for (std::size_t i : a.disagreements) {
+      const PairDifference& d = a.lsd.pairs[i];
+      s << "Fisher's LSD and Holm's paired t-tests disagree on " << a.conditions[d.a] << " - "
+        << a.conditions[d.b] << ": the LSD calls the difference "
+        << (d.at_05 ? "significant" : "not significant") << " at 5 %, Holm's p is "
+        << pText(a.paired[i].p_holm) << ".\n\n";
+    }
   }
   return s.str();
 }
@@ -195,9 +231,11 @@ nlohmann::json toJson(const StudyAnalysis& study) {
            {"subjects", a.subjects}, {"dropped", a.dropped}, {"analysed", a.analysed}};
     json summary = json::array();
     for (std::size_t j = 0; j < a.summary.size(); ++j) {
-      summary.push_back({{"condition", a.conditions[j]},
-                         {"mean", a.summary[j].mean},
-                         {"standard_error", a.summary[j].standard_error}});
+      json c{{"condition", a.conditions[j]},
+             {"mean", a.summary[j].mean},
+             {"standard_error", a.summary[j].standard_error}};
+      if (j < a.within_half_95.size()) c["within_ci95_half_width"] = value(a.within_half_95[j]);
+      summary.push_back(c);
     }
     m["summary"] = summary;
     json data = json::array();
@@ -227,6 +265,15 @@ nlohmann::json toJson(const StudyAnalysis& study) {
                          {"p_holm", value(t.p_holm)}});
       }
       m["lsd"] = {{"lsd_05", a.lsd.lsd_05}, {"lsd_01", a.lsd.lsd_01}, {"pairs", pairs}};
+      const Sphericity& sp = a.sphericity;
+      m["sphericity"] = {{"mauchly_w", value(sp.mauchly_w)},   {"mauchly_p", value(sp.mauchly_p)},
+                         {"gg_epsilon", value(sp.gg_epsilon)}, {"gg_p", value(sp.gg_p)},
+                         {"hf_epsilon", value(sp.hf_epsilon)}, {"hf_p", value(sp.hf_p)}};
+      m["effect_size"] = {
+          {"partial_eta2", value(a.effect.partial_eta2)},
+          {"partial_eta2_ci95",
+           {value(a.effect.partial_eta2_low_95), value(a.effect.partial_eta2_high_95)}},
+          {"generalized_eta2", value(a.effect.generalized_eta2)}};
     }
     out["measures"][a.name] = m;
   }

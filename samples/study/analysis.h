@@ -29,6 +29,14 @@ struct MeasureAnalysis {
   WithinSubjectsAnova anova;
   Lsd lsd;
   std::vector<PairedTest> paired;
+  Sphericity sphericity;  ///< Mauchly, GG and HF (trivial with two conditions)
+  EffectSize effect;      ///< partial eta^2 with its 95 % interval, generalized eta^2
+  /// Per condition, the half width of a 95 % within-subject interval
+  /// (Cousineau-Morey), for error bars that suit the design.
+  std::vector<double> within_half_95;
+  /// The pairs (indices into `paired`) where Fisher's LSD at 5 % and the
+  /// Holm-adjusted paired t-test at 5 % disagree.
+  std::vector<std::size_t> disagreements;
 };
 
 struct StudyAnalysis {

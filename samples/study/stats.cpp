@@ -19,6 +19,7 @@ namespace spir::study {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kMaxNoncentrality = 1e7;
 
 // p of F under F(df1, df2), upper tail; F = inf gives 0.
 double fUpperTail(double f, double df1, double df2) {
@@ -207,6 +208,10 @@ Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& an
   Sphericity s;
   s.gg_p = s.hf_p = anova.condition.p;
   if (k == 2) return s;  // one contrast: sphericity holds
+  if (n - 1 < k - 1) {  // the contrasts' covariance is singular: no test, no epsilon
+    s.mauchly_w = s.mauchly_p = s.gg_epsilon = s.hf_epsilon = s.gg_p = s.hf_p = kNaN;
+    return s;
+  }
   const double p = k - 1.0;
   const double df = n - 1.0;  // the contrasts' error degrees of freedom
   const Eigen::MatrixXd z = data * orthonormalContrasts(k);
@@ -222,8 +227,8 @@ Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& an
   s.gg_p = correctedP(s.gg_epsilon);
   s.hf_p = correctedP(s.hf_epsilon);
   const double determinant = cov.determinant();
-  if (n <= k - 1 || !(determinant > 0.0)) {
-    s.mauchly_w = n <= k - 1 ? kNaN : 0.0;
+  if (!(determinant > 0.0)) {
+    s.mauchly_w = 0.0;
     s.mauchly_p = kNaN;
     return s;
   }
@@ -246,7 +251,9 @@ Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& an
 
 std::pair<double, double> noncentralityInterval(double f, double df1, double df2,
                                                 double confidence) {
-  if (!(f >= 0.0) || !std::isfinite(f)) return {kNaN, kNaN};
+  // Beyond this the noncentral F's series (Boost's and R's alike) cannot be
+  // summed: an F of 1e12 wants a lambda near 1e12.
+  if (!(f >= 0.0) || !std::isfinite(f) || f * df1 > kMaxNoncentrality / 4.0) return {kNaN, kNaN};
   // P(F' <= f) falls as lambda grows: find the lambda where it equals each
   // tail's share.
   const auto lambdaFor = [&](double cdf_target) {

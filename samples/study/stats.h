@@ -100,8 +100,8 @@ struct Sphericity {
   double hf_p = 0.0;
 };
 /// From data (rows subjects, columns conditions; at least 2 x 2, finite)
-/// and its ANOVA. Needs more subjects than conditions for Mauchly's W
-/// (NaN otherwise); the epsilons need no more than two subjects.
+/// and its ANOVA. With fewer subjects than conditions the contrasts'
+/// covariance is singular: every figure is NaN then, as car reports none.
 Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& anova);
 
 /// Effect sizes of the condition: partial eta squared SS_A / (SS_A + SS_SxA)
@@ -120,6 +120,8 @@ EffectSize effectSize(const WithinSubjectsAnova& anova);
 /// The bounds of the noncentrality lambda for which an observed F is at the
 /// (1 - confidence) / 2 and (1 + confidence) / 2 quantiles of the noncentral
 /// F(df1, df2, lambda); a bound is 0 where even lambda = 0 leaves F inside.
+/// Both are NaN for an F with F * df1 beyond 2.5e6 (the noncentral F is not
+/// summed that far out; the interval lies within 1e-6 of eta^2 = 1 there).
 std::pair<double, double> noncentralityInterval(double f, double df1, double df2,
                                                 double confidence);
 

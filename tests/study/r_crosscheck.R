@@ -1,0 +1,146 @@
+# The study's statistics checked by an implementation that is not spir's:
+# R with afex (the ANOVA, car's sphericity test and corrections, eta^2),
+# emmeans (the pairwise comparisons with the ANOVA's pooled error, which is
+# Fisher's LSD), t.test and p.adjust (paired t-tests with Holm), and pf with
+# a noncentrality for the eta^2 interval.
+#
+#   Rscript r_crosscheck.R TRIALS_CSV STATS_JSON
+#
+# Reads the trials spir_stats read and the stats.json it wrote; exits 1,
+# naming each figure, when any differs by more than 1e-8 relative.
+suppressMessages({
+  library(afex)
+  library(emmeans)
+  library(jsonlite)
+})
+args <- commandArgs(trailingOnly = TRUE)
+trials <- read.csv(args[1], stringsAsFactors = FALSE)
+stats <- fromJSON(args[2], simplifyVector = FALSE)
+tolerance <- 1e-8
+failures <- 0
+checked <- 0
+
+# Relative agreement; `absolute` for figures whose R reference is itself
+# only that good in absolute terms.
+agree <- function(what, spir, r, absolute = FALSE) {
+  checked <<- checked + 1
+  spir <- if (is.null(spir)) NA else as.numeric(spir)
+  bound <- if (absolute) tolerance else tolerance * abs(r)
+  ok <- if (is.na(r)) is.na(spir) else
+    !is.na(spir) && (abs(spir - r) <= bound || (abs(r) < 1e-12 && abs(spir) < 1e-12))
+  if (!ok) {
+    failures <<- failures + 1
+    cat(sprintf("DIFFERS %s: spir %.17g, R %.17g\n", what, spir, r))
+  }
+}
+
+# Noncentrality bounds of F(df1, df2) at the 2.5 % and 97.5 % points.
+lambda_for <- function(f, df1, df2, target) {
+  g <- function(l) pf(f, df1, df2, ncp = l) - target
+  if (g(0) <= 0) return(0)
+  high <- max(1, f * df1)
+  while (g(high) > 0) high <- high * 2
+  uniroot(g, c(0, high), tol = 1e-15)$root
+}
+
+measured <- trials[trials$practice == 0 & trials$completed == 1, ]
+for (name in names(stats$measures)) {
+  m <- stats$measures[[name]]
+  if (!isTRUE(m$analysed)) next
+  d <- data.frame(id = factor(measured$subject), cond = factor(measured$condition),
+                  y = measured[[name]])
+  # A subject without every condition is left out, as spir leaves it out.
+  complete <- names(which(tapply(d$cond, d$id, function(x) length(unique(x))) ==
+                          nlevels(droplevels(d$cond))))
+  d <- droplevels(d[d$id %in% complete, ])
+  a <- suppressWarnings(suppressMessages(aov_ez("id", "y", d, within = "cond",
+                                                fun_aggregate = mean, include_aov = TRUE,
+                                                anova_table = list(correction = "none",
+                                                                   es = c("pes", "ges")))))
+  s <- suppressWarnings(summary(a$Anova, multivariate = FALSE))
+  u <- s$univariate.tests
+  where <- function(what) paste0(name, ": ", what)
+  agree(where("SS conditions"), m$anova$conditions$ss, u["cond", "Sum Sq"])
+  agree(where("SS subjects"), m$anova$subjects$ss, u["(Intercept)", "Error SS"])
+  agree(where("SS residual"), m$anova$residual$ss, u["cond", "Error SS"])
+  agree(where("F"), m$anova$conditions$f, u["cond", "F value"])
+  agree(where("p"), m$anova$conditions$p, u["cond", "Pr(>F)"])
+  agree(where("partial eta2"), m$effect_size$partial_eta2, a$anova_table["cond", "pes"])
+  agree(where("generalized eta2"), m$effect_size$generalized_eta2, a$anova_table["cond", "ges"])
+  f <- u["cond", "F value"]
+  df1 <- u["cond", "num Df"]
+  df2 <- u["cond", "den Df"]
+  n_all <- df1 + df2 + 1
+  if (f * df1 <= 2.5e6) {
+    low <- lambda_for(f, df1, df2, 0.975)
+    high <- lambda_for(f, df1, df2, 0.025)
+  } else {
+    low <- high <- NA  # spir gives no interval so far out (stats.h)
+  }
+  # R's noncentral F (pnbeta) sums its series to 1e-9, so near lambda = 0
+  # the bounds it gives are good to about 1e-8 absolute, not relative.
+  agree(where("partial eta2 95 % low"), m$effect_size$partial_eta2_ci95[[1]], low / (low + n_all),
+        absolute = TRUE)
+  agree(where("partial eta2 95 % high"), m$effect_size$partial_eta2_ci95[[2]],
+        high / (high + n_all), absolute = TRUE)
+  car_tested <- "cond" %in% rownames(s$sphericity.tests)
+  if (nlevels(d$cond) > 2 && nlevels(d$id) - 1 >= nlevels(d$cond) - 1 && !car_tested) {
+    # car declines when its rank check finds the error matrix near singular
+    # (a residual a thousandth of the effects did): nothing to compare.
+    cat(sprintf("%s: car gives no sphericity test (near-singular error matrix); not compared\n",
+                name))
+  } else if (nlevels(d$cond) > 2 && nlevels(d$id) - 1 >= nlevels(d$cond) - 1) {
+    agree(where("Mauchly W"), m$sphericity$mauchly_w, s$sphericity.tests["cond", "Test statistic"])
+    agree(where("Mauchly p"), m$sphericity$mauchly_p, s$sphericity.tests["cond", "p-value"])
+    agree(where("GG epsilon"), m$sphericity$gg_epsilon, s$pval.adjustments["cond", "GG eps"])
+    agree(where("GG p"), m$sphericity$gg_p, s$pval.adjustments["cond", "Pr(>F[GG])"])
+    agree(where("HF epsilon"), m$sphericity$hf_epsilon, s$pval.adjustments["cond", "HF eps"])
+    agree(where("HF p"), m$sphericity$hf_p, s$pval.adjustments["cond", "Pr(>F[HF])"])
+  } else if (nlevels(d$cond) > 2) {
+    # Fewer subjects than contrasts: the contrasts' covariance is singular,
+    # and neither car nor spir gives a sphericity test or an epsilon.
+    agree(where("GG epsilon (none)"), m$sphericity$gg_epsilon, NA)
+    agree(where("Mauchly W (none)"), m$sphericity$mauchly_w, NA)
+  }
+  # The cells spir analysed: subject means per condition, in spir's order.
+  wide <- tapply(d$y, list(d$id, d$cond), mean)
+  wide <- wide[unlist(m$subjects), unlist(m$conditions), drop = FALSE]
+  normalised <- wide - rowMeans(wide) + mean(wide)
+  n <- nrow(wide)
+  k <- ncol(wide)
+  half <- qt(0.975, n - 1) * sqrt(k / (k - 1)) * apply(normalised, 2, sd) / sqrt(n)
+  for (j in seq_len(k)) {
+    agree(where(paste("within-subject CI half width", colnames(wide)[j])),
+          m$summary[[j]]$within_ci95_half_width, half[[j]])
+  }
+  # Fisher's LSD is emmeans' pairwise comparison on the ANOVA's pooled error,
+  # unadjusted; its p < 0.05 exactly when |difference| > LSD at 5 %.
+  lsd_pairs <- summary(pairs(emmeans(a, ~cond, model = "univariate"), adjust = "none"))
+  agree(where("LSD 5 %"), m$lsd$lsd_05, qt(0.975, df2) * sqrt(2 * u["cond", "Error SS"] / df2 / n))
+  paired_p <- c()
+  for (pair in m$lsd$pairs) {
+    x <- wide[, pair$a]
+    y <- wide[, pair$b]
+    t <- t.test(x, y, paired = TRUE)
+    agree(where(paste("paired t", pair$a, "-", pair$b)), pair$t, unname(t$statistic))
+    agree(where(paste("paired p", pair$a, "-", pair$b)), pair$p, t$p.value)
+    paired_p <- c(paired_p, t$p.value)
+    label <- paste(pair$a, "-", pair$b)
+    row <- lsd_pairs[lsd_pairs$contrast == label, ]
+    agree(where(paste("difference", label)), pair$difference, row$estimate)
+    checked <- checked + 1
+    if (isTRUE(pair$lsd_05) != (row$p.value < 0.05)) {
+      failures <- failures + 1
+      cat(sprintf("DIFFERS %s: spir's LSD says %s at 5 %%, emmeans' p is %.6g\n", where(label),
+                  pair$lsd_05, row$p.value))
+    }
+  }
+  holm <- p.adjust(paired_p, method = "holm")
+  for (i in seq_along(m$lsd$pairs)) {
+    pair <- m$lsd$pairs[[i]]
+    agree(where(paste("Holm p", pair$a, "-", pair$b)), pair$p_holm, holm[[i]])
+  }
+}
+cat(sprintf("r_crosscheck %s: %d figures, %d differ\n", basename(dirname(args[2])), checked,
+            failures))
+quit(status = if (failures > 0 || checked == 0) 1 else 0)
