@@ -1,3 +1,6 @@
+# The programs' mains (their libraries are under samples/ too, added from the
+# top level). A sanitizer build may compile them lighter (SPIR_DRIVER_FLAGS).
+add_compile_options(${SPIR_DRIVER_FLAGS})
 # One folder per program; each uses only the public headers.
 add_subdirectory(spir_ingest)
 add_subdirectory(spir_sim)

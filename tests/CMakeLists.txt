@@ -1,3 +1,6 @@
+# The test programs drive the libraries; a sanitizer build may compile them
+# lighter (SPIR_DRIVER_FLAGS; the libraries keep the build type's level).
+add_compile_options(${SPIR_DRIVER_FLAGS})
 find_package(GTest REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 include(GoogleTest)

@@ -5,7 +5,8 @@
 //   spir_stats STUDY_FOLDER | trials.csv [--out DIR]
 //
 // Writes stats.md and stats.json into DIR (default: the study folder) and
-// prints the Markdown.
+// prints the Markdown; with --power, only the subjects a study would need
+// for 80 % and 90 % power, from this (pilot) study's effect sizes.
 
 #include "study/analysis.h"
 
@@ -24,6 +25,10 @@ int main(int argc, char** argv) {
   std::string out;
   app.add_option("input", input, "study folder or its trials.csv")->required();
   app.add_option("--out", out, "folder for stats.md and stats.json (default: the study's)");
+  bool power = false;
+  app.add_flag("--power", power,
+               "print only the subjects a study needs for 80 % and 90 % power at 5 %, from this "
+               "(pilot) study's effect sizes");
   CLI11_PARSE(app, argc, argv);
   try {
     const fs::path csv = fs::is_directory(input) ? fs::path(input) / "trials.csv" : fs::path(input);
@@ -35,7 +40,15 @@ int main(int argc, char** argv) {
     // disk full) exits 1 and leaves the earlier file as it was.
     spir::writeFileAtomically(dir / "stats.md", markdown);
     spir::writeFileAtomically(dir / "stats.json", spir::study::toJson(analysis).dump(2) + "\n");
-    std::fputs(markdown.c_str(), stdout);
+    if (!power) {
+      std::fputs(markdown.c_str(), stdout);
+      return 0;
+    }
+    if (analysis.modelled) std::printf("%s\n\n", spir::study::kModelDisclaimer);
+    for (const spir::study::MeasureAnalysis& m : analysis.measures) {
+      if (!m.analysed) continue;
+      std::printf("%s: %s\n", m.title.c_str(), spir::study::powerSentence(m).c_str());
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spir_stats: %s\n", e.what());
     return 1;

@@ -84,12 +84,33 @@ MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialR
     a.sphericity = sphericity(a.data, a.anova);
     a.effect = effectSize(a.anova);
     a.within_half_95 = withinSubjectHalfWidths95(a.data);
+    const int k = static_cast<int>(a.data.cols());
+    a.subjects_for_80 = subjectsForPower(a.effect.partial_eta2, k, 0.05, 0.8);
+    a.subjects_for_90 = subjectsForPower(a.effect.partial_eta2, k, 0.05, 0.9);
     for (std::size_t i = 0; i < a.paired.size(); ++i) {
       if (a.lsd.pairs[i].at_05 != (a.paired[i].p_holm < 0.05)) a.disagreements.push_back(i);
     }
   }
   return a;
 }
+
+}  // namespace
+
+std::string powerSentence(const MeasureAnalysis& a) {
+  const auto subjects = [](int n) {
+    return n > 0 ? std::to_string(n)
+                 : std::string("more than ") + std::to_string(kMaxPlannedSubjects);
+  };
+  std::ostringstream out;
+  out << "were the effect this study's (partial eta squared "
+      << formatFixed(a.effect.partial_eta2, 3) << "), " << subjects(a.subjects_for_80)
+      << " subjects would give 80 % power and " << subjects(a.subjects_for_90)
+      << " 90 % at the 5 % level (" << a.anova.conditions
+      << " conditions, sphericity assumed; a pilot's effect is biased upwards).";
+  return out.str();
+}
+
+namespace {
 
 std::string sphericityMarkdown(const MeasureAnalysis& a) {
   const Sphericity& s = a.sphericity;
@@ -105,6 +126,7 @@ std::string sphericityMarkdown(const MeasureAnalysis& a) {
   out << "Effect size: partial eta squared " << formatFixed(e.partial_eta2, 3) << " (95 % CI "
       << formatFixed(e.partial_eta2_low_95, 3) << " to " << formatFixed(e.partial_eta2_high_95, 3)
       << "), generalized eta squared " << formatFixed(e.generalized_eta2, 3) << ".\n\n";
+  out << "Planning: " << powerSentence(a) << "\n\n";
   return out.str();
 }
 
@@ -269,6 +291,9 @@ nlohmann::json toJson(const StudyAnalysis& study) {
       m["sphericity"] = {{"mauchly_w", value(sp.mauchly_w)},   {"mauchly_p", value(sp.mauchly_p)},
                          {"gg_epsilon", value(sp.gg_epsilon)}, {"gg_p", value(sp.gg_p)},
                          {"hf_epsilon", value(sp.hf_epsilon)}, {"hf_p", value(sp.hf_p)}};
+      m["power"] = {{"alpha", 0.05},
+                    {"subjects_for_80", a.subjects_for_80},
+                    {"subjects_for_90", a.subjects_for_90}};
       m["effect_size"] = {
           {"partial_eta2", value(a.effect.partial_eta2)},
           {"partial_eta2_ci95",

@@ -34,6 +34,10 @@ struct MeasureAnalysis {
   /// Per condition, the half width of a 95 % within-subject interval
   /// (Cousineau-Morey), for error bars that suit the design.
   std::vector<double> within_half_95;
+  /// Subjects a study would need for 80 % and 90 % power at 5 %, were the
+  /// population's effect this study's partial eta squared (0: none found).
+  int subjects_for_80 = 0;
+  int subjects_for_90 = 0;
   /// The pairs (indices into `paired`) where Fisher's LSD at 5 % and the
   /// Holm-adjusted paired t-test at 5 % disagree.
   std::vector<std::size_t> disagreements;
@@ -47,6 +51,11 @@ struct StudyAnalysis {
   std::vector<MeasureAnalysis>
       measures;  ///< average_speed, position_error_mean, position_error_sum
 };
+
+/// One measure's planning figures as a sentence: the subjects a study would
+/// need for 80 % and 90 % power were the effect this study's (modelled
+/// operators' effects plan nothing about people; the report says so).
+std::string powerSentence(const MeasureAnalysis& analysis);
 
 StudyAnalysis analyse(const std::vector<TrialRow>& rows);
 std::string toMarkdown(const StudyAnalysis& analysis);

@@ -208,7 +208,7 @@ Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& an
   Sphericity s;
   s.gg_p = s.hf_p = anova.condition.p;
   if (k == 2) return s;  // one contrast: sphericity holds
-  if (n - 1 < k - 1) {  // the contrasts' covariance is singular: no test, no epsilon
+  if (n - 1 < k - 1) {   // the contrasts' covariance is singular: no test, no epsilon
     s.mauchly_w = s.mauchly_p = s.gg_epsilon = s.hf_epsilon = s.gg_p = s.hf_p = kNaN;
     return s;
   }
@@ -287,6 +287,32 @@ EffectSize effectSize(const WithinSubjectsAnova& a) {
   e.partial_eta2_low_95 = low / (low + n);
   e.partial_eta2_high_95 = high / (high + n);
   return e;
+}
+
+double anovaPower(double partial_eta2, int subjects, int conditions, double alpha) {
+  checkShape(subjects, conditions);
+  if (!(partial_eta2 >= 0.0 && partial_eta2 < 1.0)) return kNaN;
+  const double df1 = conditions - 1.0;
+  const double df2 = (subjects - 1.0) * df1;
+  const double lambda = partial_eta2 / (1.0 - partial_eta2) * (df1 + df2 + 1.0);
+  const double critical = fCritical(alpha, df1, df2);
+  if (lambda <= 0.0) return alpha;
+  if (lambda > kMaxNoncentrality) return 1.0;
+  return boost::math::cdf(
+      boost::math::complement(boost::math::non_central_f(df1, df2, lambda), critical));
+}
+
+int subjectsForPower(double partial_eta2, int conditions, double alpha, double power) {
+  if (!(partial_eta2 > 0.0 && partial_eta2 < 1.0)) return 0;
+  // Power grows with the subjects: bisect between 2 and the bound.
+  if (anovaPower(partial_eta2, kMaxPlannedSubjects, conditions, alpha) < power) return 0;
+  int low = 2, high = kMaxPlannedSubjects;
+  if (anovaPower(partial_eta2, low, conditions, alpha) >= power) return low;
+  while (high - low > 1) {
+    const int mid = low + (high - low) / 2;
+    (anovaPower(partial_eta2, mid, conditions, alpha) >= power ? high : low) = mid;
+  }
+  return high;
 }
 
 std::vector<double> withinSubjectHalfWidths95(const Eigen::MatrixXd& data) {

@@ -125,6 +125,21 @@ EffectSize effectSize(const WithinSubjectsAnova& anova);
 std::pair<double, double> noncentralityInterval(double f, double df1, double df2,
                                                 double confidence);
 
+/// Power of the condition's F test at level `alpha` with `subjects`
+/// subjects and `conditions` conditions, for an effect of a given partial
+/// eta squared, assuming sphericity: f^2 = eta^2 / (1 - eta^2) read as
+/// lambda / (df_A + df_SxA + 1), the convention of effectSize's interval,
+/// so lambda = f^2 (subjects (conditions - 1) + 1); the power is
+/// P(F'(df_A, df_SxA, lambda) > F_crit(alpha)).
+double anovaPower(double partial_eta2, int subjects, int conditions, double alpha);
+
+/// The fewest subjects, from 2 up to kMaxPlannedSubjects, whose power
+/// reaches `power`; 0 when none does (or the effect is 0 or not a number).
+/// A pilot's partial eta squared is biased upwards: a planning figure, no
+/// more.
+inline constexpr int kMaxPlannedSubjects = 10000;
+int subjectsForPower(double partial_eta2, int conditions, double alpha, double power);
+
 /// Within-subject confidence intervals (Cousineau's normalisation with
 /// Morey's correction): each subject's values moved to the grand mean, the
 /// normalised standard error times sqrt(k / (k - 1)), times t(0.975, n - 1).

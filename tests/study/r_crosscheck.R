@@ -102,6 +102,19 @@ for (name in names(stats$measures)) {
     agree(where("GG epsilon (none)"), m$sphericity$gg_epsilon, NA)
     agree(where("Mauchly W (none)"), m$sphericity$mauchly_w, NA)
   }
+  # The subjects for 80 % and 90 % power, by R's pf with a noncentrality.
+  power <- function(e, n, k) {
+    df1 <- k - 1
+    df2 <- (n - 1) * df1
+    1 - pf(qf(0.95, df1, df2), df1, df2, ncp = e / (1 - e) * (df1 + df2 + 1))
+  }
+  pes <- a$anova_table["cond", "pes"]
+  for (target in c(80, 90)) {
+    n <- 2
+    while (n <= 10000 && power(pes, n, nlevels(d$cond)) < target / 100) n <- n + 1
+    agree(where(paste0("subjects for ", target, " % power")),
+          m$power[[paste0("subjects_for_", target)]], if (n > 10000) 0 else n)
+  }
   # The cells spir analysed: subject means per condition, in spir's order.
   wide <- tapply(d$y, list(d$id, d$cond), mean)
   wide <- wide[unlist(m$subjects), unlist(m$conditions), drop = FALSE]

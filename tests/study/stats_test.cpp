@@ -206,6 +206,24 @@ TEST(Stats, SphericityAndEffectSizesMatchR) {
   EXPECT_EQ(two.gg_p, withinSubjectsAnova(d.leftCols(2)).condition.p);
 }
 
+// Power and the subjects a study needs, against R:
+//   pw <- function(e, n, k, a = 0.05) { df1 <- k - 1; df2 <- (n - 1) * df1;
+//     l <- e / (1 - e) * (df1 + df2 + 1); 1 - pf(qf(1 - a, df1, df2), df1, df2, ncp = l) }
+TEST(Stats, PowerAndSubjectsNeededMatchR) {
+  using spir::study::anovaPower;
+  using spir::study::subjectsForPower;
+  EXPECT_NEAR(anovaPower(0.2, 10, 3, 0.05), 0.455099799457994, 1e-9);
+  EXPECT_NEAR(anovaPower(0.5, 4, 4, 0.05), 0.678924657071791, 1e-9);
+  EXPECT_NEAR(anovaPower(0.05, 30, 2, 0.05), 0.235014146953600, 1e-9);
+  // The fewest n with pw(e, n, 3) >= power, by R's while loop.
+  EXPECT_EQ(subjectsForPower(0.2, 3, 0.05, 0.8), 21);
+  EXPECT_EQ(subjectsForPower(0.2, 3, 0.05, 0.9), 27);
+  EXPECT_EQ(subjectsForPower(0.05, 3, 0.05, 0.8), 93);
+  EXPECT_EQ(subjectsForPower(0.05, 3, 0.05, 0.9), 122);
+  EXPECT_EQ(subjectsForPower(0.0, 3, 0.05, 0.8), 0);   // no effect: no number helps
+  EXPECT_EQ(subjectsForPower(1e-7, 3, 0.05, 0.8), 0);  // beyond 10 000 subjects
+}
+
 // Two-sided p of Student's t with 3 degrees of freedom, in closed form.
 double studentP3(double t) {
   const double u = std::abs(t) / std::sqrt(3.0);
