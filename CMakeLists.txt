@@ -7,6 +7,8 @@ option(SPIR_BUILD_SAMPLES "Build the sample programs" ON)
 option(SPIR_WERROR "Treat compiler warnings as errors" OFF)
 option(SPIR_BUILD_FUZZERS "Build the fuzz targets as libFuzzer binaries (clang; tests/fuzz/README.md)" OFF)
 set(SPIR_SANITIZE "" CACHE STRING "Sanitizers for every target: address, undefined, address,undefined or thread")
+set(SPIR_DRIVER_FLAGS "" CACHE STRING
+    "Extra compile options for the test programs and the samples' mains, which drive the libraries (scripts/sanitize gives -O1)")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
