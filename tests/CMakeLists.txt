@@ -251,4 +251,9 @@ if(SPIR_BUILD_SAMPLES)
   set_tests_properties(Web.FoxgloveClientWatchesAndDrives Web.TokenAndControls Web.TlsOffLoopback
                        Web.SlowClientGetsNewestFramesAndMemoryStaysFlat Web.PageDrivesTheRobotInChromium
                        PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77 ENVIRONMENT "${SPIR_TEST_ENVIRONMENT}")
+  # The slow client's age at reading is a rate over 60 s: run beside the
+  # live-link tests on two cores its slope measured their load (0.214 s per s
+  # against 0.081 alone, where a server-side queue would give about 1), so it
+  # runs alone.
+  set_tests_properties(Web.SlowClientGetsNewestFramesAndMemoryStaysFlat PROPERTIES RUN_SERIAL TRUE)
 endif()

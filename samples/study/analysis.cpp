@@ -233,16 +233,60 @@ std::string toMarkdown(const StudyAnalysis& study) {
   return s.str();
 }
 
+namespace {
+
+nlohmann::json jsonValue(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+// The tests of an analysed measure: the ANOVA, the LSD and paired tests,
+// sphericity, effect sizes and the planning figures.
+void addTestsJson(const MeasureAnalysis& a, nlohmann::json& m) {
+  using nlohmann::json;
+  const auto row = [](const AnovaRow& r) {
+    return json{{"ss", jsonValue(r.ss)},
+                {"df", r.df},
+                {"ms", jsonValue(r.ms)},
+                {"f", jsonValue(r.f)},
+                {"p", jsonValue(r.p)}};
+  };
+  m["anova"] = {{"conditions", row(a.anova.condition)},   {"subjects", row(a.anova.subject)},
+                {"residual", row(a.anova.residual)},      {"total", row(a.anova.total)},
+                {"f_critical_05", a.anova.f_critical_05}, {"f_critical_01", a.anova.f_critical_01}};
+  json pairs = json::array();
+  for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
+    const PairDifference& d = a.lsd.pairs[i];
+    const PairedTest& t = a.paired[i];
+    pairs.push_back({{"a", a.conditions[d.a]},
+                     {"b", a.conditions[d.b]},
+                     {"difference", d.difference},
+                     {"lsd_05", d.at_05},
+                     {"lsd_01", d.at_01},
+                     {"t", jsonValue(t.t)},
+                     {"df", t.df},
+                     {"p", jsonValue(t.p)},
+                     {"p_holm", jsonValue(t.p_holm)}});
+  }
+  m["lsd"] = {{"lsd_05", a.lsd.lsd_05}, {"lsd_01", a.lsd.lsd_01}, {"pairs", pairs}};
+  const Sphericity& sp = a.sphericity;
+  m["sphericity"] = {
+      {"mauchly_w", jsonValue(sp.mauchly_w)},   {"mauchly_p", jsonValue(sp.mauchly_p)},
+      {"gg_epsilon", jsonValue(sp.gg_epsilon)}, {"gg_p", jsonValue(sp.gg_p)},
+      {"hf_epsilon", jsonValue(sp.hf_epsilon)}, {"hf_p", jsonValue(sp.hf_p)}};
+  m["power"] = {{"alpha", 0.05},
+                {"subjects_for_80", a.subjects_for_80},
+                {"subjects_for_90", a.subjects_for_90}};
+  m["effect_size"] = {
+      {"partial_eta2", jsonValue(a.effect.partial_eta2)},
+      {"partial_eta2_ci95",
+       {jsonValue(a.effect.partial_eta2_low_95), jsonValue(a.effect.partial_eta2_high_95)}},
+      {"generalized_eta2", jsonValue(a.effect.generalized_eta2)}};
+}
+
+}  // namespace
+
 nlohmann::json toJson(const StudyAnalysis& study) {
   using nlohmann::json;
-  const auto value = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
-  const auto row = [&](const AnovaRow& r) {
-    return json{{"ss", value(r.ss)},
-                {"df", r.df},
-                {"ms", value(r.ms)},
-                {"f", value(r.f)},
-                {"p", value(r.p)}};
-  };
   json out{{"trials", study.trials},
            {"practice", study.practice},
            {"incomplete", study.incomplete},
@@ -256,7 +300,7 @@ nlohmann::json toJson(const StudyAnalysis& study) {
       json c{{"condition", a.conditions[j]},
              {"mean", a.summary[j].mean},
              {"standard_error", a.summary[j].standard_error}};
-      if (j < a.within_half_95.size()) c["within_ci95_half_width"] = value(a.within_half_95[j]);
+      if (j < a.within_half_95.size()) c["within_ci95_half_width"] = jsonValue(a.within_half_95[j]);
       summary.push_back(c);
     }
     m["summary"] = summary;
@@ -267,39 +311,7 @@ nlohmann::json toJson(const StudyAnalysis& study) {
       data.push_back(r);
     }
     m["data"] = data;
-    if (a.analysed) {
-      m["anova"] = {
-          {"conditions", row(a.anova.condition)},   {"subjects", row(a.anova.subject)},
-          {"residual", row(a.anova.residual)},      {"total", row(a.anova.total)},
-          {"f_critical_05", a.anova.f_critical_05}, {"f_critical_01", a.anova.f_critical_01}};
-      json pairs = json::array();
-      for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
-        const PairDifference& d = a.lsd.pairs[i];
-        const PairedTest& t = a.paired[i];
-        pairs.push_back({{"a", a.conditions[d.a]},
-                         {"b", a.conditions[d.b]},
-                         {"difference", d.difference},
-                         {"lsd_05", d.at_05},
-                         {"lsd_01", d.at_01},
-                         {"t", value(t.t)},
-                         {"df", t.df},
-                         {"p", value(t.p)},
-                         {"p_holm", value(t.p_holm)}});
-      }
-      m["lsd"] = {{"lsd_05", a.lsd.lsd_05}, {"lsd_01", a.lsd.lsd_01}, {"pairs", pairs}};
-      const Sphericity& sp = a.sphericity;
-      m["sphericity"] = {{"mauchly_w", value(sp.mauchly_w)},   {"mauchly_p", value(sp.mauchly_p)},
-                         {"gg_epsilon", value(sp.gg_epsilon)}, {"gg_p", value(sp.gg_p)},
-                         {"hf_epsilon", value(sp.hf_epsilon)}, {"hf_p", value(sp.hf_p)}};
-      m["power"] = {{"alpha", 0.05},
-                    {"subjects_for_80", a.subjects_for_80},
-                    {"subjects_for_90", a.subjects_for_90}};
-      m["effect_size"] = {
-          {"partial_eta2", value(a.effect.partial_eta2)},
-          {"partial_eta2_ci95",
-           {value(a.effect.partial_eta2_low_95), value(a.effect.partial_eta2_high_95)}},
-          {"generalized_eta2", value(a.effect.generalized_eta2)}};
-    }
+    if (a.analysed) addTestsJson(a, m);
     out["measures"][a.name] = m;
   }
   return out;
