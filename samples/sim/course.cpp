@@ -88,35 +88,28 @@ double Course::nearestArcLength(const Eigen::Vector2d& p, double hint) const {
   return best * spacing_;
 }
 
-double Course::projectedArcLength(const Eigen::Vector2d& p, double hint) const {
+// p's foot on the two polyline segments at the nearest centre-line point:
+// its arc length (unwrapped, as nearestArcLength's) and squared distance.
+Course::Foot Course::footOf(const Eigen::Vector2d& p, double hint) const {
   const long n = static_cast<long>(points_.size());
   const long nearest = static_cast<long>(std::lround(nearestArcLength(p, hint) / spacing_));
-  double best = 1e300;
-  double arc = nearest * spacing_;
-  for (long k = nearest - 1; k <= nearest; ++k) {  // the two segments at the nearest point
+  Foot foot{nearest * spacing_, 1e300};
+  for (long k = nearest - 1; k <= nearest; ++k) {
     const Eigen::Vector2d a = points_[((k % n) + n) % n];
     const Eigen::Vector2d b = points_[(((k + 1) % n) + n) % n];
     const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
     const double d = (a + t * (b - a) - p).squaredNorm();
-    if (d < best) {
-      best = d;
-      arc = (static_cast<double>(k) + t) * spacing_;
-    }
+    if (d < foot.squared_distance) foot = {(static_cast<double>(k) + t) * spacing_, d};
   }
-  return arc;
+  return foot;
+}
+
+double Course::projectedArcLength(const Eigen::Vector2d& p, double hint) const {
+  return footOf(p, hint).arc;
 }
 
 double Course::distanceTo(const Eigen::Vector2d& p, double hint) const {
-  const long n = static_cast<long>(points_.size());
-  const long nearest = static_cast<long>(std::lround(nearestArcLength(p, hint) / spacing_));
-  double best = 1e300;
-  for (long k = nearest - 1; k <= nearest; ++k) {  // the two segments at the nearest point
-    const Eigen::Vector2d a = points_[((k % n) + n) % n];
-    const Eigen::Vector2d b = points_[(((k + 1) % n) + n) % n];
-    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
-    best = std::min(best, (a + t * (b - a) - p).squaredNorm());
-  }
-  return std::sqrt(best);
+  return std::sqrt(footOf(p, hint).squared_distance);
 }
 
 double purePursuitSteering(const PlanarPose& p, const Eigen::Vector2d& target, double lookahead,

@@ -40,6 +40,12 @@ class Course {
   double projectedArcLength(const Eigen::Vector2d& p, double hint) const;
 
  private:
+  struct Foot {
+    double arc;               // m, unwrapped
+    double squared_distance;  // m^2
+  };
+  Foot footOf(const Eigen::Vector2d& p, double hint) const;
+
   std::vector<Eigen::Vector2d> points_;
   std::vector<double> headings_;
   double spacing_ = 0.1;

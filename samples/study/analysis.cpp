@@ -116,9 +116,13 @@ std::string sphericityMarkdown(const MeasureAnalysis& a) {
   const Sphericity& s = a.sphericity;
   const EffectSize& e = a.effect;
   std::ostringstream out;
-  if (a.anova.conditions > 2) {
+  if (a.anova.conditions > 2 && std::isnan(s.gg_epsilon)) {
+    out << "Sphericity: not tested, fewer subjects than conditions (the contrasts' covariance "
+           "is singular).\n\n";
+  } else if (a.anova.conditions > 2) {
     out << "Sphericity: Mauchly's W = " << formatFixed(s.mauchly_w, 4) << ", p = "
-        << (std::isnan(s.mauchly_p) ? std::string("n/a (too few subjects)") : pText(s.mauchly_p))
+        << (std::isnan(s.mauchly_p) ? std::string("n/a (a singular covariance)")
+                                    : pText(s.mauchly_p))
         << ". Greenhouse-Geisser epsilon " << formatFixed(s.gg_epsilon, 4)
         << " (p = " << pText(s.gg_p) << stars(s.gg_p) << "), Huynh-Feldt epsilon "
         << formatFixed(s.hf_epsilon, 4) << " (p = " << pText(s.hf_p) << stars(s.hf_p) << ").\n\n";
