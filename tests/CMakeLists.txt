@@ -143,13 +143,13 @@ if(SPIR_BUILD_SAMPLES)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/r_crosscheck.sh $<TARGET_FILE:spir_stats>
                    ${CMAKE_CURRENT_BINARY_DIR}/r_crosscheck)
   set_tests_properties(RCrossCheck.GeneratedStudies PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
-    PASS_REGULAR_EXPRESSION "PASS: spir's statistics agree with R's to 1e-8 on 8 studies")
+    PASS_REGULAR_EXPRESSION "PASS: spir's statistics agree with R's on 8 studies")
   add_test(NAME RCrossCheck.ModelledStudy
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/r_crosscheck.sh $<TARGET_FILE:spir_stats>
                    ${CMAKE_CURRENT_BINARY_DIR}/r_crosscheck_modelled ${study})
   set_tests_properties(RCrossCheck.ModelledStudy PROPERTIES FIXTURES_REQUIRED study_tiny
     TIMEOUT 300 SKIP_RETURN_CODE 77
-    PASS_REGULAR_EXPRESSION "PASS: spir's statistics agree with R's to 1e-8 on 1 studies")
+    PASS_REGULAR_EXPRESSION "PASS: spir's statistics agree with R's on 1 studies")
 endif()
 
 # spir_view under a virtual X server, driven by keys, checked by screenshots.

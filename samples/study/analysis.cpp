@@ -81,6 +81,7 @@ MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialR
     for (const ConditionSummary& s : a.summary) means.push_back(s.mean);
     a.lsd = fisherLsd(means, a.anova.residual.ms, a.anova.residual.df, a.anova.subjects);
     a.paired = pairedTests(a.data);
+    a.tukey = tukeyHsd(means, a.anova.residual.ms, a.anova.residual.df, a.anova.subjects);
     a.sphericity = sphericity(a.data, a.anova);
     a.effect = effectSize(a.anova);
     a.within_half_95 = withinSubjectHalfWidths95(a.data);
@@ -129,7 +130,10 @@ std::string sphericityMarkdown(const MeasureAnalysis& a) {
   }
   out << "Effect size: partial eta squared " << formatFixed(e.partial_eta2, 3) << " (95 % CI "
       << formatFixed(e.partial_eta2_low_95, 3) << " to " << formatFixed(e.partial_eta2_high_95, 3)
-      << "), generalized eta squared " << formatFixed(e.generalized_eta2, 3) << ".\n\n";
+      << "), generalized eta squared " << formatFixed(e.generalized_eta2, 3) << " (95 % CI "
+      << formatFixed(e.generalized_eta2_low_95, 3) << " to "
+      << formatFixed(e.generalized_eta2_high_95, 3)
+      << ", the subjects' spread held at its observed value).\n\n";
   out << "Planning: " << powerSentence(a) << "\n\n";
   return out.str();
 }
@@ -154,17 +158,25 @@ std::string anovaMarkdown(const MeasureAnalysis& a) {
 
 std::string comparisonsMarkdown(const MeasureAnalysis& a) {
   std::ostringstream s;
-  s << "Fisher's LSD: " << formatFixed(a.lsd.lsd_05, 4) << " " << a.unit << " at 5 %, "
-    << formatFixed(a.lsd.lsd_01, 4) << " " << a.unit << " at 1 %.\n\n";
-  s << "| pair | difference | LSD 5 % | LSD 1 % | paired t | df | p | p (Holm) |\n"
-       "|---|---:|:---:|:---:|---:|---:|---:|---:|\n";
+  const std::string hsd =
+      std::isnan(a.tukey.hsd_05)
+          ? "not computed beyond " + std::to_string(kMaxTukeyConditions) + " conditions"
+          : "HSD " + formatFixed(a.tukey.hsd_05, 4) + " " + a.unit + " at 5 %";
+  s << "Pairs: paired t-tests with Holm's correction (the default); Tukey's HSD on the pooled "
+       "error ("
+    << hsd << "); Fisher's LSD, the paper's test (LSD " << formatFixed(a.lsd.lsd_05, 4) << " "
+    << a.unit << " at 5 %, " << formatFixed(a.lsd.lsd_01, 4) << " " << a.unit << " at 1 %).\n\n";
+  s << "| pair | difference | paired t | df | p | p (Holm) | p (Tukey) | LSD 5 % | LSD 1 % |\n"
+       "|---|---:|---:|---:|---:|---:|---:|:---:|:---:|\n";
   for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
     const PairDifference& d = a.lsd.pairs[i];
     const PairedTest& t = a.paired[i];
+    const double tukey = a.tukey.p[i];
     s << "| " << a.conditions[d.a] << " - " << a.conditions[d.b] << " | "
-      << formatFixed(d.difference, 4) << " | " << (d.at_05 ? "*" : "n.s.") << " | "
-      << (d.at_01 ? "**" : "n.s.") << " | " << formatFixed(t.t, 3) << " | " << t.df << " | "
-      << pText(t.p) << " | " << pText(t.p_holm) << stars(t.p_holm) << " |\n";
+      << formatFixed(d.difference, 4) << " | " << formatFixed(t.t, 3) << " | " << t.df << " | "
+      << pText(t.p) << " | " << pText(t.p_holm) << stars(t.p_holm) << " | " << pText(tukey)
+      << stars(tukey) << " | " << (d.at_05 ? "*" : "n.s.") << " | " << (d.at_01 ? "**" : "n.s.")
+      << " |\n";
   }
   return s.str() + "\n";
 }
@@ -269,9 +281,11 @@ void addTestsJson(const MeasureAnalysis& a, nlohmann::json& m) {
                      {"t", jsonValue(t.t)},
                      {"df", t.df},
                      {"p", jsonValue(t.p)},
-                     {"p_holm", jsonValue(t.p_holm)}});
+                     {"p_holm", jsonValue(t.p_holm)},
+                     {"p_tukey", jsonValue(a.tukey.p[i])}});
   }
   m["lsd"] = {{"lsd_05", a.lsd.lsd_05}, {"lsd_01", a.lsd.lsd_01}, {"pairs", pairs}};
+  m["tukey_hsd_05"] = jsonValue(a.tukey.hsd_05);
   const Sphericity& sp = a.sphericity;
   m["sphericity"] = {
       {"mauchly_w", jsonValue(sp.mauchly_w)},   {"mauchly_p", jsonValue(sp.mauchly_p)},
@@ -284,7 +298,10 @@ void addTestsJson(const MeasureAnalysis& a, nlohmann::json& m) {
       {"partial_eta2", jsonValue(a.effect.partial_eta2)},
       {"partial_eta2_ci95",
        {jsonValue(a.effect.partial_eta2_low_95), jsonValue(a.effect.partial_eta2_high_95)}},
-      {"generalized_eta2", jsonValue(a.effect.generalized_eta2)}};
+      {"generalized_eta2", jsonValue(a.effect.generalized_eta2)},
+      {"generalized_eta2_ci95",
+       {jsonValue(a.effect.generalized_eta2_low_95),
+        jsonValue(a.effect.generalized_eta2_high_95)}}};
 }
 
 }  // namespace

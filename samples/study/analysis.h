@@ -1,10 +1,11 @@
 #pragma once
 // The study's analysis as the paper reports it, from trials.csv rows: per
 // measure, each subject's mean over its completed, non-practice trials of
-// each condition; the within-subjects ANOVA, Fisher's LSD and paired t-tests
-// with Holm's correction (stats.h); Markdown and JSON for spir_stats and the
-// report. A subject missing a condition (no completed trial of it) is left
-// out of that measure's analysis, and listed.
+// each condition; the within-subjects ANOVA with sphericity and effect sizes,
+// and the pairs compared three ways (stats.h): paired t-tests with Holm's
+// correction (the default), Tukey's HSD, and Fisher's LSD (the paper's); Markdown and JSON for
+// spir_stats and the report. A subject missing a condition (no completed trial of it) is left out
+// of that measure's analysis, and listed.
 
 #include "study/stats.h"
 #include "study/study.h"
@@ -28,9 +29,10 @@ struct MeasureAnalysis {
   bool analysed = false;  ///< at least 2 subjects and 2 conditions
   WithinSubjectsAnova anova;
   Lsd lsd;
-  std::vector<PairedTest> paired;
-  Sphericity sphericity;  ///< Mauchly, GG and HF (trivial with two conditions)
-  EffectSize effect;      ///< partial eta^2 with its 95 % interval, generalized eta^2
+  std::vector<PairedTest> paired;  ///< Holm's: the default multiple comparison
+  TukeyHsd tukey;                  ///< on the pooled error, per pair of `lsd.pairs`
+  Sphericity sphericity;           ///< Mauchly, GG and HF (trivial with two conditions)
+  EffectSize effect;               ///< partial eta^2 with its 95 % interval, generalized eta^2
   /// Per condition, the half width of a 95 % within-subject interval
   /// (Cousineau-Morey), for error bars that suit the design.
   std::vector<double> within_half_95;

@@ -1,4 +1,5 @@
 #include "study/stats.h"
+#include "study/studentized_range.h"
 
 #include <Eigen/LU>
 
@@ -132,6 +133,31 @@ Lsd fisherLsd(const std::vector<double>& means, double ms_residual, double df_re
     }
   }
   return lsd;
+}
+
+TukeyHsd tukeyHsd(const std::vector<double>& means, double ms_residual, double df_residual,
+                  int subjects) {
+  if (subjects < 1 || df_residual < 1.0 || !(ms_residual >= 0.0) || means.size() < 2) {
+    throw std::invalid_argument("Tukey's HSD needs 2 means, subjects >= 1, df >= 1 and MS >= 0");
+  }
+  const int k = static_cast<int>(means.size());
+  TukeyHsd hsd;
+  const std::size_t pairs = means.size() * (means.size() - 1) / 2;
+  if (k > kMaxTukeyConditions) {
+    hsd.hsd_05 = kNaN;
+    hsd.p.assign(pairs, kNaN);
+    return hsd;
+  }
+  const double se = std::sqrt(ms_residual / subjects);
+  hsd.hsd_05 = studentizedRangeQuantile(0.05, k, df_residual) * se;
+  for (int a = 0; a < k; ++a) {
+    for (int b = a + 1; b < k; ++b) {
+      const double d = std::abs(means[a] - means[b]);
+      const double q = se > 0.0 ? d / se : d > 0.0 ? std::numeric_limits<double>::infinity() : 0.0;
+      hsd.p.push_back(studentizedRangeUpperTail(q, k, df_residual));
+    }
+  }
+  return hsd;
 }
 
 std::vector<double> holmAdjust(const std::vector<double>& p) {
@@ -286,6 +312,13 @@ EffectSize effectSize(const WithinSubjectsAnova& a) {
   const double n = a.condition.df + a.residual.df + 1.0;
   e.partial_eta2_low_95 = low / (low + n);
   e.partial_eta2_high_95 = high / (high + n);
+  // The subjects' spread per unit of residual, held at its observed value.
+  const double subjects_share = a.residual.ss > 0.0 ? a.subject.ss / a.residual.ss : kNaN;
+  const auto generalized = [&](double partial) {
+    return partial / (partial + (1.0 - partial) * (1.0 + subjects_share));
+  };
+  e.generalized_eta2_low_95 = generalized(e.partial_eta2_low_95);
+  e.generalized_eta2_high_95 = generalized(e.partial_eta2_high_95);
   return e;
 }
 

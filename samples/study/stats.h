@@ -68,6 +68,21 @@ struct Lsd {
 Lsd fisherLsd(const std::vector<double>& means, double ms_residual, double df_residual,
               int subjects);
 
+/// Tukey's HSD on the ANOVA's pooled error, like the LSD (sphericity
+/// assumed): HSD = q(alpha; k, df_res) * sqrt(MS_res / n), with q the upper
+/// quantile of the studentized range (studentized_range.h); a pair's
+/// adjusted p is P(Q > |difference| / sqrt(MS_res / n)), as emmeans'
+/// "tukey" adjustment gives it. Computed for up to kMaxTukeyConditions
+/// conditions (each p is a double integral of about 10 ms); beyond, `hsd_05`
+/// and every p are NaN. With MS_res = 0, a nonzero difference has p 0.
+inline constexpr int kMaxTukeyConditions = 16;
+struct TukeyHsd {
+  double hsd_05 = 0.0;
+  std::vector<double> p;  ///< per pair, in the order of Lsd::pairs (a < b)
+};
+TukeyHsd tukeyHsd(const std::vector<double>& means, double ms_residual, double df_residual,
+                  int subjects);
+
 /// A paired t-test of two conditions over the subjects, with the p value
 /// Holm-adjusted over all the pairs tested together.
 struct PairedTest {
@@ -109,11 +124,19 @@ Sphericity sphericity(const Eigen::MatrixXd& data, const WithinSubjectsAnova& an
 /// noncentrality's bounds lambda turned into eta^2 = lambda / (lambda + df_A
 /// + df_SxA + 1)), and generalized eta squared SS_A / (SS_A + SS_sub +
 /// SS_SxA) (Olejnik and Algina; afex's "ges" for one within factor).
+///
+/// Generalized eta squared's interval maps the partial one's bounds p
+/// through ges = p / (p + (1 - p)(1 + SS_sub / SS_SxA)), holding the
+/// subjects' share at its observed value: it carries the noncentral F's
+/// uncertainty about the effect, not the sampling error of the subjects'
+/// spread, and is narrower than an interval that carried both.
 struct EffectSize {
   double partial_eta2 = 0.0;
   double partial_eta2_low_95 = 0.0;
   double partial_eta2_high_95 = 0.0;
   double generalized_eta2 = 0.0;
+  double generalized_eta2_low_95 = 0.0;
+  double generalized_eta2_high_95 = 0.0;
 };
 EffectSize effectSize(const WithinSubjectsAnova& anova);
 

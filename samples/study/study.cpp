@@ -1,4 +1,5 @@
 #include "study/study.h"
+#include "study/csv_table.h"
 
 #include "sim/course.h"
 
@@ -127,66 +128,7 @@ void writeTrials(const fs::path& file, const std::vector<TrialRow>& rows) {
 
 namespace {
 
-// One trials.csv row's cells, read by column name; every refusal names the
-// file, the line and the column.
-class TrialCells {
- public:
-  TrialCells(const fs::path& file, int line, const std::map<std::string, std::size_t>& index,
-             std::vector<std::string> cells)
-      : file_(file), line_(line), index_(index), cells_(std::move(cells)) {}
-
-  [[noreturn]] void fail(const std::string& problem) const {
-    throw InputError(file_.string(), line_, "", problem);
-  }
-
-  std::string text(const std::string& column) const {
-    const auto it = index_.find(column);
-    if (it == index_.end()) return "";
-    if (it->second >= cells_.size()) fail("column '" + column + "' missing");
-    return cells_[it->second];
-  }
-
-  double number(const std::string& column) const {
-    const std::string t = text(column);
-    if (t.empty()) return 0.0;
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(t, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != t.size() || !std::isfinite(v) || std::abs(v) > kMaxTrialsCsvValue) {
-      fail("column '" + column + "': not a number within +-1e12: '" + t + "'");
-    }
-    return v;
-  }
-
-  int count(const std::string& column) const {  // a whole number of things
-    const double v = number(column);
-    if (v < 0.0 || v > 1e9 || v != std::floor(v)) {
-      fail("column '" + column + "': not a whole number in [0, 1e9]");
-    }
-    return static_cast<int>(v);
-  }
-
-  std::string name(const std::string& column) const {  // text that goes into reports
-    const std::string t = text(column);
-    if (t.size() > 200 || !isWellFormedUtf8(t, false)) {
-      fail("column '" + column +
-           "': not UTF-8 text of at most 200 bytes without control characters");
-    }
-    return t;
-  }
-
- private:
-  const fs::path& file_;
-  int line_;
-  const std::map<std::string, std::size_t>& index_;
-  std::vector<std::string> cells_;
-};
-
-TrialRow parseTrialRow(const TrialCells& c) {
+TrialRow parseTrialRow(const CsvCells& c) {
   TrialRow r;
   r.subject = c.name("subject");
   r.condition = c.name("condition");
@@ -219,38 +161,21 @@ TrialRow parseTrialRow(const TrialCells& c) {
 }  // namespace
 
 std::vector<TrialRow> readTrials(const fs::path& file) {
-  checkBoundedFile(file, kMaxTrialsCsvBytes);
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string(), 0, "", "cannot read");
-  skipByteOrderMark(in);
-  std::string line;
-  if (!std::getline(in, line)) throw InputError(file.string(), 0, "", "empty");
-  const std::vector<std::string> header = splitCsvLine(line);
-  std::map<std::string, std::size_t> index;
-  for (std::size_t i = 0; i < header.size(); ++i) {
-    if (!index.emplace(header[i], i).second) {  // which copy would count is anyone's guess
-      throw InputError(file.string(), 1, header[i], "column given twice");
-    }
-  }
-  for (const char* needed : {"subject", "condition", "practice", "completed", "average_speed",
-                             "position_error_sum", "position_error_mean"}) {
-    if (!index.count(needed)) {
-      throw InputError(file.string(), 1, "", std::string("no column '") + needed + "'");
-    }
-  }
+  CsvTable table(file, kMaxTrialsCsvBytes,
+                 {"subject", "condition", "practice", "completed", "average_speed",
+                  "position_error_sum", "position_error_mean"});
   std::vector<TrialRow> rows;
   std::set<std::string> conditions, subjects;
-  for (int number = 2; std::getline(in, line); ++number) {
-    if (line.empty()) continue;
-    rows.push_back(parseTrialRow(TrialCells(file, number, index, splitCsvLine(line))));
+  while (table.next()) {
+    rows.push_back(parseTrialRow(table.cells()));
     conditions.insert(rows.back().condition);
     subjects.insert(rows.back().subject);
     if (conditions.size() > kMaxTrialsCsvConditions) {
-      throw InputError(file.string(), number, "condition",
+      throw InputError(file.string(), table.line(), "condition",
                        "more than " + std::to_string(kMaxTrialsCsvConditions) + " conditions");
     }
     if (subjects.size() > kMaxTrialsCsvSubjects) {
-      throw InputError(file.string(), number, "subject",
+      throw InputError(file.string(), table.line(), "subject",
                        "more than " + std::to_string(kMaxTrialsCsvSubjects) + " subjects");
     }
   }

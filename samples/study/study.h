@@ -14,6 +14,7 @@
 // Thread safety: runStudy() runs modelled trials on `threads` threads, each
 // trial on one; a person's trials run one after another.
 
+#include "study/csv_table.h"
 #include "study/operator_model.h"
 #include "study/protocol.h"
 #include "study/trial.h"
@@ -45,7 +46,7 @@ struct TrialRow {
 /// What readTrials() accepts: a regular file of at most 64 MiB whose numbers
 /// are finite and within +-1e12 (so that sums over a study stay finite).
 inline constexpr std::uintmax_t kMaxTrialsCsvBytes = 64ull << 20;
-inline constexpr double kMaxTrialsCsvValue = 1e12;
+inline constexpr double kMaxTrialsCsvValue = kMaxCsvValue;  // csv_table.h
 /// And at most this many conditions and subjects (the analysis holds a
 /// subjects x conditions table per measure, and the report draws a figure
 /// per condition): 3000 conditions made spir_stats abort at 6.6 GB, 200 000

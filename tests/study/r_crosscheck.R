@@ -2,7 +2,8 @@
 # R with afex (the ANOVA, car's sphericity test and corrections, eta^2),
 # emmeans (the pairwise comparisons with the ANOVA's pooled error, which is
 # Fisher's LSD), t.test and p.adjust (paired t-tests with Holm), and pf with
-# a noncentrality for the eta^2 interval.
+# a noncentrality for the eta^2 interval; Tukey's HSD from emmeans and from
+# the studentized range integrated by R's own quadrature (integrate).
 #
 #   Rscript r_crosscheck.R TRIALS_CSV STATS_JSON
 #
@@ -41,6 +42,50 @@ lambda_for <- function(f, df1, df2, target) {
   high <- max(1, f * df1)
   while (g(high) > 0) high <- high * 2
   uniroot(g, c(0, high), tol = 1e-15)$root
+}
+
+# P(Q > q) of the studentized range, integrated from its definition by R's
+# integrate (QUADPACK), each piece to 1e-13 relative with no absolute
+# tolerance (the default abs.tol let tails of 1e-11 go 1e-8 wrong). R's
+# ptukey, which emmeans uses, is less exact: at q = 12, k = 10, df = 3 it gives
+# 0.0258059 where this integral, spir and mpmath at 25 digits give 0.02580785,
+# and its upper tail is 1 - the lower, wrong by up to 1e-11 absolute. spir's
+# p values are held to this integral at 1e-8, to emmeans at 1e-4 relative or
+# 5e-11 absolute.
+range_upper <- function(w, k) {
+  g <- function(z) {
+    a <- pnorm(z)
+    b <- pnorm(z - w)
+    c <- ifelse(z - w > 0, pnorm(z - w, lower.tail = FALSE) - pnorm(z, lower.tail = FALSE), a - b)
+    s <- 0  # a^(k-1) - c^(k-1) as b * sum a^j c^(k-2-j), without cancellation
+    for (j in 0:(k - 2)) s <- s + a^j * c^(k - 2 - j)
+    k * dnorm(z) * b * s
+  }
+  cuts <- c(-Inf, min(-9, w / 2 - 7), w / 2 - 2, w / 2, w / 2 + 2, max(9, w / 2 + 7), Inf)
+  total <- 0
+  for (i in seq_len(length(cuts) - 1)) {
+    total <- total + integrate(g, cuts[i], cuts[i + 1], rel.tol = 1e-13, abs.tol = 0,
+                               subdivisions = 1000)$value
+  }
+  total
+}
+tukey_upper <- function(q, k, df) {
+  if (!is.finite(q)) return(0)
+  h <- function(s) {
+    sapply(s, function(x) {
+      density <- dchisq(df * x * x, df) * 2 * df * x
+      if (!is.finite(x) || density == 0 || q * x > 60) 0 else density * range_upper(q * x, k)
+    })
+  }
+  peak <- sqrt(max(0, df - 1) / (df + q * q / 2))
+  width <- 1 / sqrt(df + q * q / 2)
+  cuts <- unique(c(0, max(0, peak - 20 * width), peak, peak + 20 * width, Inf))
+  total <- 0
+  for (i in seq_len(length(cuts) - 1)) {
+    total <- total + integrate(h, cuts[i], cuts[i + 1], rel.tol = 1e-12, abs.tol = 0,
+                               subdivisions = 1000)$value
+  }
+  total
 }
 
 measured <- trials[trials$practice == 0 & trials$completed == 1, ]
@@ -83,6 +128,14 @@ for (name in names(stats$measures)) {
         absolute = TRUE)
   agree(where("partial eta2 95 % high"), m$effect_size$partial_eta2_ci95[[2]],
         high / (high + n_all), absolute = TRUE)
+  # Generalized eta^2's interval: the partial bounds with the subjects' share
+  # of the error held at its observed value (stats.h).
+  share <- u["(Intercept)", "Error SS"] / u["cond", "Error SS"]
+  ges_of <- function(p) p / (p + (1 - p) * (1 + share))
+  agree(where("generalized eta2 95 % low"), m$effect_size$generalized_eta2_ci95[[1]],
+        ges_of(low / (low + n_all)), absolute = TRUE)
+  agree(where("generalized eta2 95 % high"), m$effect_size$generalized_eta2_ci95[[2]],
+        ges_of(high / (high + n_all)), absolute = TRUE)
   car_tested <- "cond" %in% rownames(s$sphericity.tests)
   if (nlevels(d$cond) > 2 && nlevels(d$id) - 1 >= nlevels(d$cond) - 1 && !car_tested) {
     # car declines when its rank check finds the error matrix near singular
@@ -146,6 +199,28 @@ for (name in names(stats$measures)) {
       failures <- failures + 1
       cat(sprintf("DIFFERS %s: spir's LSD says %s at 5 %%, emmeans' p is %.6g\n", where(label),
                   pair$lsd_05, row$p.value))
+    }
+  }
+  # Tukey's HSD on the pooled error: emmeans' "tukey" adjustment (ptukey) and
+  # the integral above.
+  tukey_pairs <- summary(pairs(emmeans(a, ~cond, model = "univariate"), adjust = "tukey"))
+  se <- sqrt(u["cond", "Error SS"] / df2 / n)
+  k_means <- nlevels(d$cond)
+  agree(where("Tukey HSD's level"), tukey_upper(m$tukey_hsd_05 / se, k_means, df2), 0.05)
+  for (pair in m$lsd$pairs) {
+    label <- paste(pair$a, "-", pair$b)
+    reference <- tukey_upper(abs(pair$difference) / se, k_means, df2)
+    if (Sys.getenv("SPIR_TUKEY_TRACE") != "") {
+      cat(sprintf("tukey q %.17g k %d df %.17g: R %.17g\n", abs(pair$difference) / se, k_means,
+                  df2, reference))
+    }
+    agree(where(paste("Tukey p", label)), pair$p_tukey, reference)
+    row <- tukey_pairs[tukey_pairs$contrast == label, ]
+    checked <- checked + 1
+    if (abs(pair$p_tukey - row$p.value) > max(1e-4 * row$p.value, 5e-11)) {
+      failures <- failures + 1
+      cat(sprintf("DIFFERS %s: spir's Tukey p %.10g, emmeans' %.10g\n", where(label),
+                  pair$p_tukey, row$p.value))
     }
   }
   holm <- p.adjust(paired_p, method = "holm")

@@ -32,5 +32,5 @@ for dir in "$@"; do
   fi
   Rscript "$here/r_crosscheck.R" "$dir/trials.csv" "$dir/stats.json" || failed=1
 done
-((failed == 0)) && echo "PASS: spir's statistics agree with R's to 1e-8 on $# studies"
+((failed == 0)) && echo "PASS: spir's statistics agree with R's on $# studies (1e-8; Tukey against ptukey at its own 1e-4)"
 exit $failed

@@ -6,14 +6,17 @@
 // computed in exact rational arithmetic from the same doubles.
 
 #include "study/stats.h"
+#include "study/studentized_range.h"
 
 #include <gtest/gtest.h>
 
+#include <boost/math/distributions/students_t.hpp>
 #include <boost/multiprecision/cpp_int.hpp>
 
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace {
@@ -191,6 +194,14 @@ TEST(Stats, SphericityAndEffectSizesMatchR) {
   EXPECT_PRED2(near, e.generalized_eta2, 0.73992159899337);
   EXPECT_NEAR(e.partial_eta2_low_95, 0.682573165014640, 1e-8);
   EXPECT_NEAR(e.partial_eta2_high_95, 0.923381290346734, 1e-8);
+  // Generalized eta^2's bounds: the partial bounds with SS_sub / SS_SxA held.
+  const double share = a.subject.ss / a.residual.ss;
+  const auto ges = [&](double p) { return p / (p + (1 - p) * (1 + share)); };
+  EXPECT_NEAR(ges(e.partial_eta2), e.generalized_eta2, 1e-12);
+  EXPECT_NEAR(e.generalized_eta2_low_95, ges(0.682573165014640), 1e-8);
+  EXPECT_NEAR(e.generalized_eta2_high_95, ges(0.923381290346734), 1e-8);
+  EXPECT_LT(e.generalized_eta2_low_95, e.generalized_eta2);
+  EXPECT_GT(e.generalized_eta2_high_95, e.generalized_eta2);
   // Cousineau-Morey half widths; R: y <- d - rowMeans(d) + mean(d),
   // qt(0.975, 5) * sqrt(4 / 3) * apply(y, 2, sd) / sqrt(6).
   const std::vector<double> half = spir::study::withinSubjectHalfWidths95(d);
@@ -244,6 +255,73 @@ TEST(Stats, PairedTestsMatchTheClosedFormAndHolm) {
   std::vector<double> p{tests[0].p, tests[1].p, tests[2].p};
   const auto h = spir::study::holmAdjust(p);
   for (std::size_t i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(tests[i].p_holm, h[i]);
+}
+
+// The studentized range against what is known of it without spir's
+// integral: with k = 2 it is sqrt(2) |t|; printed tables of q(0.05) and
+// q(0.01) (3 decimals); and values integrated by mpmath at 25 digits
+// (mp.quad of the same double integral, tests/study/r_crosscheck.R's
+// definition), which R's ptukey misses by up to 1e-4 relative.
+TEST(Stats, TheStudentizedRangeMatchesClosedFormsTablesAndAPreciseIntegral) {
+  using spir::study::studentizedRangeQuantile;
+  using spir::study::studentizedRangeUpperTail;
+  for (const double df : {1.0, 3.0, 17.0, 400.0}) {
+    for (const double q : {0.3, 2.0, 5.0, 11.0}) {
+      const double t = 2.0 * boost::math::cdf(boost::math::complement(boost::math::students_t(df),
+                                                                      q / std::sqrt(2.0)));
+      EXPECT_NEAR(studentizedRangeUpperTail(q, 2, df), t, 1e-12 * t) << q << " " << df;
+    }
+  }
+  const struct {
+    int k;
+    double df, q05, q01;
+  } table[] = {
+      {3, 10, 3.877, 5.270}, {4, 20, 3.958, 5.018}, {5, 60, 3.977, 4.818}, {10, 120, 4.560, 5.299}};
+  for (const auto& row : table) {
+    EXPECT_NEAR(studentizedRangeQuantile(0.05, row.k, row.df), row.q05, 5e-4) << row.k;
+    EXPECT_NEAR(studentizedRangeQuantile(0.01, row.k, row.df), row.q01, 5e-4) << row.k;
+  }
+  const struct {
+    double q;
+    int k;
+    double df, p;
+  } precise[] = {{8.0, 4, 21, 7.1527960948472501e-5},
+                 {20.0, 4, 21, 1.9342922041641845e-11},
+                 {12.0, 10, 3, 0.025807847059401584},
+                 {12.519015927721485, 4, 57, 1.6118635094119571e-11}};
+  for (const auto& c : precise) {
+    EXPECT_NEAR(studentizedRangeUpperTail(c.q, c.k, c.df), c.p, 1e-12 * c.p) << c.q;
+  }
+  const double q = studentizedRangeQuantile(0.05, 4, 21);
+  EXPECT_NEAR(studentizedRangeUpperTail(q, 4, 21), 0.05, 1e-13);
+  EXPECT_EQ(studentizedRangeUpperTail(0.0, 4, 21), 1.0);
+  EXPECT_EQ(studentizedRangeUpperTail(std::numeric_limits<double>::infinity(), 4, 21), 0.0);
+  EXPECT_THROW(studentizedRangeUpperTail(1.0, 1, 21), std::invalid_argument);
+  EXPECT_THROW(studentizedRangeUpperTail(1.0, 4, 0.5), std::invalid_argument);
+  EXPECT_THROW(studentizedRangeUpperTail(std::nan(""), 4, 21), std::invalid_argument);
+}
+
+// Tukey's HSD on the pooled error: the critical difference is q(0.05) times
+// sqrt(MS / n), a pair at exactly the HSD has p 0.05, and with two means it
+// is Fisher's LSD; past kMaxTukeyConditions nothing is computed.
+TEST(Stats, TukeysHsdUsesThePooledErrorAndTheRange) {
+  const std::vector<double> means{1.0, 1.5, 3.0, 3.2};
+  const auto hsd = spir::study::tukeyHsd(means, 0.8, 21.0, 8);
+  const double se = std::sqrt(0.8 / 8);
+  EXPECT_NEAR(hsd.hsd_05, spir::study::studentizedRangeQuantile(0.05, 4, 21.0) * se, 1e-12);
+  ASSERT_EQ(hsd.p.size(), 6u);
+  EXPECT_NEAR(hsd.p[0], spir::study::studentizedRangeUpperTail(0.5 / se, 4, 21.0), 1e-15);
+  const auto at = spir::study::tukeyHsd({0.0, hsd.hsd_05, hsd.hsd_05 / 2, 0.0}, 0.8, 21.0, 8);
+  EXPECT_NEAR(at.p[0], 0.05, 1e-12);
+  const auto two = spir::study::tukeyHsd({1.0, 1.5}, 0.8, 7.0, 8);
+  EXPECT_NEAR(two.hsd_05, fisherLsd({1.0, 1.5}, 0.8, 7.0, 8).lsd_05, 1e-9);
+  const auto none = spir::study::tukeyHsd({2.0, 2.0, 5.0}, 0.0, 4.0, 3);
+  EXPECT_EQ(none.p[0], 1.0);
+  EXPECT_EQ(none.p[1], 0.0);
+  const auto many = spir::study::tukeyHsd(
+      std::vector<double>(spir::study::kMaxTukeyConditions + 1, 1.0), 1.0, 30.0, 3);
+  EXPECT_TRUE(std::isnan(many.hsd_05));
+  EXPECT_TRUE(std::isnan(many.p.front()));
 }
 
 TEST(Stats, HolmStepsDownAndStaysMonotone) {
