@@ -110,7 +110,7 @@ gtest_discover_tests(spir_sample_tests DISCOVERY_TIMEOUT 60
 # results, protocols, lap measures, modelled operators, short studies.
 set(SPIR_TEST_LIBS spir_sample_study)
 spir_add_test_suite(spir_study_tests study/stats_test.cpp study/study_test.cpp
-                    study/line_endings_test.cpp)
+                    study/line_endings_test.cpp study/questionnaire_test.cpp)
 find_package(SDL2 REQUIRED)
 set(SPIR_TEST_LIBS spir_sample_input SDL2::SDL2)
 spir_add_test_suite(spir_sample_input_tests input/controls_test.cpp)
@@ -125,7 +125,7 @@ if(SPIR_BUILD_SAMPLES)
   # Four whole laps: about 20 s in Release, several minutes under ASan.
   set_tests_properties(Sample.Study.ModelledStudyEndToEnd PROPERTIES FIXTURES_SETUP study_tiny
     TIMEOUT 1200 PASS_REGULAR_EXPRESSION
-    "S2 order 2 B.*modelled operators.*Within-subjects ANOVA, 2 subjects x 2 conditions.*spir_report: .*index.html, 4 figures, 4 paths drawn, 0 logs unreadable")
+    "S2 order 2 B.*modelled operators.*Within-subjects ANOVA, 2 subjects x 2 conditions.*Modelled operators do not answer questionnaires.*spir_report: .*index.html, 8 figures, 4 paths drawn, 0 logs unreadable")
   add_test(NAME Report.RendersInHeadlessChromium
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/report_in_chromium.sh ${study}/report)
   set_tests_properties(Report.RendersInHeadlessChromium PROPERTIES FIXTURES_REQUIRED study_tiny

@@ -18,6 +18,27 @@ const char* conditionName(Condition c) {
   return "?";
 }
 
+std::vector<std::string> explain(Condition c) {
+  switch (c) {
+    case Condition::kFrontCamera:
+      return {"You see the robot's front camera as it arrives over the link:",
+              "late (about 1.2 s), and a new picture only every 0.7 s."};
+    case Condition::kExistingSpir:
+      return {"You see the robot drawn into a picture its camera took earlier,",
+              "at its latest known position. The picture changes when the robot",
+              "is 8 m from where it was taken; the robot shrinks until then."};
+    case Condition::kSpir:
+      return {"You see the robot drawn into a picture its camera took earlier.",
+              "The view zooms to keep the robot the same size, and guide lines",
+              "show the front axle's line and the wheels' coming paths."};
+    case Condition::kSpirPredict:
+      return {"As in C (zoom and guide lines), but the robot is drawn where it",
+              "is predicted to be now, from your commands; its last known",
+              "position shows as a faint ghost."};
+  }
+  return {};
+}
+
 const char* describe(Condition c) {
   switch (c) {
     case Condition::kFrontCamera:

@@ -25,6 +25,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace spir::samples {
 
@@ -43,6 +44,9 @@ const char* conditionName(Condition c);
 /// The letter and what it shows, for tables and the HUD ("C SPIR, zoom and
 /// lines").
 const char* describe(Condition c);
+/// What the condition shows, in an operator's words, a line each (the
+/// study's instruction screen and its report).
+std::vector<std::string> explain(Condition c);
 /// The condition a name ("A".."D", as written) gives; nullopt for any other.
 std::optional<Condition> conditionNamed(std::string_view name);
 /// Like conditionNamed, but throws std::invalid_argument naming the known

@@ -141,6 +141,9 @@ int runStudy(const CommandLine& c) {
   }
   if (protocol.operators == "person") {
     options.person = personAt(protocol, c.joystick, joysticks);
+    options.questionnaire = [&protocol, &joysticks](const spir::study::PlannedTrial& trial) {
+      return spir::study::askQuestionnaires(trial, protocol, joysticks ? &*joysticks : nullptr);
+    };
   } else {
     std::printf("modelled operators: a model of an operator, not people (docs/study.md)\n");
   }

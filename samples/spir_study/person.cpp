@@ -1,5 +1,7 @@
 #include "person.h"
 
+#include "study/questionnaire_screen.h"
+
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -8,32 +10,6 @@
 #include <sstream>
 
 namespace spir::study {
-
-namespace {
-
-// What the condition shows, in a person's words.
-std::vector<std::string> whatYouSee(Condition c) {
-  switch (c) {
-    case Condition::kFrontCamera:
-      return {"You see the robot's front camera as it arrives over the link:",
-              "late (about 1.2 s), and a new picture only every 0.7 s."};
-    case Condition::kExistingSpir:
-      return {"You see the robot drawn into a picture its camera took earlier,",
-              "at its latest known position. The picture changes when the robot",
-              "is 8 m from where it was taken; the robot shrinks until then."};
-    case Condition::kSpir:
-      return {"You see the robot drawn into a picture its camera took earlier.",
-              "The view zooms to keep the robot the same size, and guide lines",
-              "show the front axle's line and the wheels' coming paths."};
-    case Condition::kSpirPredict:
-      return {"As in C (zoom and guide lines), but the robot is drawn where it",
-              "is predicted to be now, from your commands; its last known",
-              "position shows as a faint ghost."};
-  }
-  return {};
-}
-
-}  // namespace
 
 PersonOperator::PersonOperator(const Protocol& protocol, Joysticks* joysticks,
                                int trials_in_session)
@@ -56,7 +32,7 @@ void PersonOperator::showInstructions(const PlannedTrial& trial) {
        << (trial.practice ? " (practice)" : "") << ": condition " << describe(trial.condition);
   lines.push_back(head.str());
   lines.push_back("");
-  for (const std::string& l : whatYouSee(trial.condition)) lines.push_back(l);
+  for (const std::string& l : explain(trial.condition)) lines.push_back(l);
   lines.push_back("");
   lines.push_back("Drive one lap of the course, counter-clockwise, keeping to the");
   lines.push_back("centre of the road, as fast as you safely can.");
@@ -118,6 +94,34 @@ DriveInputs PersonOperator::act(const Display& display) {
     return inputsFromAxes(protocol_.input, joysticks_->axes(), limits_);
   }
   return keys_.inputs();
+}
+
+std::optional<QuestionnaireAnswers> askQuestionnaires(const PlannedTrial& trial,
+                                                      const Protocol& protocol,
+                                                      Joysticks* joysticks) {
+  QuestionnaireForm form(subjectName(trial.subject), conditionName(trial.condition), trial.order);
+  StickMoves stick;
+  std::printf("questionnaires: %s after %s\n", subjectName(trial.subject).c_str(),
+              conditionName(trial.condition));
+  std::fflush(stdout);
+  while (!form.done()) {
+    cv::imshow(kStudyWindow,
+               drawQuestionnaire(form, protocol.display_width, protocol.display_height));
+    const int key = cv::waitKeyEx(30);
+    if (key >= 0 && ((key & 0xffff) == 'q' || (key & 0xffff) == 27)) return std::nullopt;
+    if (key >= 0) {
+      if (const auto input = questionnaireInputForKey(key)) form.press(*input);
+    }
+    if (joysticks && joysticks->isOpen()) {
+      joysticks->update();
+      const std::vector<double>& axes = joysticks->axes();
+      if (axes.size() >= 2) {
+        for (const QuestionnaireInput move : stick.update(axes[0], axes[1])) form.press(move);
+      }
+      if (joysticks->anyButtonPressed()) form.press(QuestionnaireInput::kConfirm);
+    }
+  }
+  return form.answers();
 }
 
 }  // namespace spir::study

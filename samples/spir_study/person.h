@@ -7,7 +7,10 @@
 #include "input/controls.h"
 #include "input/joystick.h"
 #include "study/protocol.h"
+#include "study/questionnaire.h"
 #include "study/trial.h"
+
+#include <optional>
 
 #include <string>
 
@@ -36,6 +39,13 @@ class PersonOperator : public Operator {
   bool quit_ = false;
   int last_key_ = -1;
 };
+
+/// Asks the questionnaires after `trial` (the subject's last of its
+/// condition) in the study window: keys or the controller's stick and
+/// buttons (questionnaire_screen.h). nullopt when q or Esc quits the study.
+std::optional<QuestionnaireAnswers> askQuestionnaires(const PlannedTrial& trial,
+                                                      const Protocol& protocol,
+                                                      Joysticks* joysticks);
 
 /// The window's title.
 inline constexpr const char* kStudyWindow = "spir_study";

@@ -17,6 +17,10 @@ const char* const kModelDisclaimer =
     "harness and comparing displays under stated assumptions (docs/study.md). They are not "
     "evidence about people.";
 
+const char* const kNoQuestionnairesForModels =
+    "Modelled operators do not answer questionnaires: NASA-TLX and SUS are given to people "
+    "only, so this study has none.";
+
 namespace {
 
 struct MeasureSpec {
@@ -41,38 +45,53 @@ const char* stars(double p) {
   return significanceMarks(p);
 }
 
-MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialRow>& rows) {
-  MeasureAnalysis a;
-  a.name = spec.name;
-  a.title = spec.title;
-  a.unit = spec.unit;
-  std::set<std::string> letters;
-  std::vector<std::string> subjects;  // first-seen order
-  std::map<std::string, std::map<std::string, std::vector<double>>> cells;
-  for (const TrialRow& r : rows) {
-    if (std::find(subjects.begin(), subjects.end(), r.subject) == subjects.end()) {
-      subjects.push_back(r.subject);
-    }
-    if (r.practice) continue;
-    letters.insert(r.condition);
-    if (r.outcome.lap.completed) cells[r.subject][r.condition].push_back(spec.value(r.outcome.lap));
+// Each subject's values per condition; subjects in first-seen order.
+struct Cells {
+  std::vector<std::string> subjects;
+  std::set<std::string> conditions;
+  std::map<std::string, std::map<std::string, std::vector<double>>> values;
+
+  void subject(const std::string& s) {
+    if (std::find(subjects.begin(), subjects.end(), s) == subjects.end()) subjects.push_back(s);
   }
-  a.conditions.assign(letters.begin(), letters.end());
-  for (const std::string& s : subjects) {
+};
+
+// The subjects with a value for every condition, and each one's mean per
+// condition (rows subjects, columns conditions in order).
+void tabulate(const Cells& cells, std::vector<std::string>& conditions,
+              std::vector<std::string>& included, std::vector<std::string>& dropped,
+              Eigen::MatrixXd& data) {
+  conditions.assign(cells.conditions.begin(), cells.conditions.end());
+  const auto values = [&](const std::string& s, const std::string& c) -> std::vector<double> {
+    const auto row = cells.values.find(s);
+    if (row == cells.values.end()) return {};
+    const auto cell = row->second.find(c);
+    return cell == row->second.end() ? std::vector<double>{} : cell->second;
+  };
+  for (const std::string& s : cells.subjects) {
     bool complete = true;
-    for (const std::string& c : a.conditions) complete = complete && !cells[s][c].empty();
-    (complete ? a.subjects : a.dropped).push_back(s);
+    for (const std::string& c : conditions) complete = complete && !values(s, c).empty();
+    (complete ? included : dropped).push_back(s);
   }
-  a.data.resize(static_cast<Eigen::Index>(a.subjects.size()),
-                static_cast<Eigen::Index>(a.conditions.size()));
-  for (std::size_t i = 0; i < a.subjects.size(); ++i) {
-    for (std::size_t j = 0; j < a.conditions.size(); ++j) {
-      const std::vector<double>& v = cells[a.subjects[i]][a.conditions[j]];
+  data.resize(static_cast<Eigen::Index>(included.size()),
+              static_cast<Eigen::Index>(conditions.size()));
+  for (std::size_t i = 0; i < included.size(); ++i) {
+    for (std::size_t j = 0; j < conditions.size(); ++j) {
+      const std::vector<double> v = values(included[i], conditions[j]);
       double sum = 0.0;
       for (double x : v) sum += x;
-      a.data(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = sum / v.size();
+      data(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = sum / v.size();
     }
   }
+}
+
+MeasureAnalysis analyseCells(const char* name, const char* title, const char* unit,
+                             const Cells& cells) {
+  MeasureAnalysis a;
+  a.name = name;
+  a.title = title;
+  a.unit = unit;
+  tabulate(cells, a.conditions, a.subjects, a.dropped, a.data);
   if (a.data.rows() > 0) a.summary = summarise(a.data);
   a.analysed = a.data.rows() >= 2 && a.data.cols() >= 2;
   if (a.analysed) {
@@ -93,6 +112,62 @@ MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialR
     }
   }
   return a;
+}
+
+MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialRow>& rows) {
+  Cells cells;
+  for (const TrialRow& r : rows) {
+    cells.subject(r.subject);
+    if (r.practice) continue;
+    cells.conditions.insert(r.condition);
+    if (r.outcome.lap.completed) {
+      cells.values[r.subject][r.condition].push_back(spec.value(r.outcome.lap));
+    }
+  }
+  return analyseCells(spec.name, spec.title, spec.unit, cells);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+QuestionnaireAnalysis analyseQuestionnaires(const std::vector<QuestionnaireAnswers>& answers) {
+  QuestionnaireAnalysis q;
+  q.rows = static_cast<int>(answers.size());
+  const auto cellsOf = [&](const auto& value) {
+    Cells cells;
+    for (const QuestionnaireAnswers& a : answers) {
+      cells.subject(a.subject);
+      cells.conditions.insert(a.condition);
+      cells.values[a.subject][a.condition].push_back(value(a));
+    }
+    return cells;
+  };
+  q.scores.push_back(analyseCells("tlx_raw", "NASA-TLX, raw", "0-100", cellsOf(rawTlx)));
+  q.scores.push_back(
+      analyseCells("tlx_weighted", "NASA-TLX, weighted", "0-100", cellsOf(weightedTlx)));
+  q.scores.push_back(
+      analyseCells("sus_score", "System Usability Scale", "0-100", cellsOf(susScore)));
+  for (int item = 0; item < kSusItems; ++item) {
+    ItemRankTest t;
+    t.name = "sus_" + std::to_string(item + 1);
+    t.statement = kSusStatements[item];
+    std::vector<std::string> included, dropped;
+    Eigen::MatrixXd data;
+    tabulate(cellsOf([item](const QuestionnaireAnswers& a) { return double(a.sus[item]); }),
+             t.conditions, included, dropped, data);
+    for (Eigen::Index j = 0; j < data.cols(); ++j) {
+      const Eigen::VectorXd column = data.col(j);
+      t.medians.push_back(
+          median(std::vector<double>(column.data(), column.data() + column.size())));
+    }
+    t.analysed = data.rows() >= 2 && data.cols() >= 2;
+    if (t.analysed) t.friedman = friedmanTest(data);
+    q.sus_items.push_back(t);
+  }
+  return q;
 }
 
 }  // namespace
@@ -205,6 +280,98 @@ StudyAnalysis analyse(const std::vector<TrialRow>& rows) {
   return a;
 }
 
+StudyAnalysis analyse(const std::vector<TrialRow>& rows,
+                      const std::vector<QuestionnaireAnswers>& questionnaires) {
+  StudyAnalysis a = analyse(rows);
+  a.questionnaires = analyseQuestionnaires(questionnaires);
+  return a;
+}
+
+StudyAnalysis analyseStudy(const std::filesystem::path& trials_csv) {
+  const std::vector<TrialRow> rows = readTrials(trials_csv);
+  const std::filesystem::path answers = trials_csv.parent_path() / "questionnaires.csv";
+  if (!std::filesystem::exists(answers)) return analyse(rows);
+  return analyse(rows, readQuestionnaires(answers));
+}
+
+namespace {
+
+std::string measureMarkdown(const MeasureAnalysis& a, const char* heading) {
+  std::ostringstream s;
+  s << heading << " " << a.title << " (" << a.unit << ")\n\n";
+  s << "| condition | mean | standard error | 95 % CI (within subjects) "
+       "|\n|---|---:|---:|---:|\n";
+  for (std::size_t j = 0; j < a.summary.size(); ++j) {
+    s << "| " << a.conditions[j] << " | " << formatFixed(a.summary[j].mean, 4) << " | "
+      << formatFixed(a.summary[j].standard_error, 4) << " | ";
+    if (j < a.within_half_95.size()) {
+      s << formatFixed(a.summary[j].mean - a.within_half_95[j], 4) << " to "
+        << formatFixed(a.summary[j].mean + a.within_half_95[j], 4);
+    }
+    s << " |\n";
+  }
+  s << "\n";
+  if (!a.dropped.empty()) {
+    s << "Left out (a condition without a value):";
+    for (const std::string& d : a.dropped) s << " " << d;
+    s << ".\n\n";
+  }
+  if (!a.analysed) {
+    s << "Not analysed: fewer than 2 subjects or 2 conditions with complete data.\n\n";
+    return s.str();
+  }
+  s << "Within-subjects ANOVA, " << a.anova.subjects << " subjects x " << a.anova.conditions
+    << " conditions:\n\n"
+    << anovaMarkdown(a) << sphericityMarkdown(a) << comparisonsMarkdown(a);
+  for (std::size_t i : a.disagreements) s << disagreementSentence(a, i) << "\n\n";
+  return s.str();
+}
+
+std::string questionnairesMarkdown(const StudyAnalysis& study) {
+  std::ostringstream s;
+  s << "## Questionnaires\n\n";
+  if (!study.questionnaires) {
+    s << (study.modelled ? kNoQuestionnairesForModels : "No questionnaires.csv in this study.")
+      << "\n\n";
+    return s.str();
+  }
+  const QuestionnaireAnalysis& q = *study.questionnaires;
+  s << q.rows << " questionnaires (NASA-TLX and SUS), one per subject and condition.\n\n";
+  for (const MeasureAnalysis& a : q.scores) s << measureMarkdown(a, "###");
+  s << "### SUS items (Friedman's rank test)\n\n| item | statement |";
+  if (!q.sus_items.empty()) {
+    for (const std::string& c : q.sus_items.front().conditions) s << " median " << c << " |";
+  }
+  s << " chi^2 | df | p |\n|---|---|";
+  if (!q.sus_items.empty()) {
+    for (std::size_t j = 0; j < q.sus_items.front().conditions.size(); ++j) s << "---:|";
+  }
+  s << "---:|---:|---:|\n";
+  for (const ItemRankTest& t : q.sus_items) {
+    s << "| " << t.name << " | " << t.statement << " |";
+    for (double m : t.medians) s << " " << formatFixed(m, 1) << " |";
+    if (t.analysed) {
+      s << " " << formatFixed(t.friedman.chi2, 3) << " | " << t.friedman.df << " | "
+        << pText(t.friedman.p) << stars(t.friedman.p) << " |\n";
+    } else {
+      s << " | | |\n";
+    }
+  }
+  return s.str() + "\n";
+}
+
+}  // namespace
+
+std::string disagreementSentence(const MeasureAnalysis& a, std::size_t pair) {
+  const PairDifference& d = a.lsd.pairs[pair];
+  std::ostringstream s;
+  s << "Fisher's LSD and Holm's paired t-tests disagree on " << a.conditions[d.a] << " - "
+    << a.conditions[d.b] << ": the LSD calls the difference "
+    << (d.at_05 ? "significant" : "not significant") << " at 5 %, Holm's p is "
+    << pText(a.paired[pair].p_holm) << ".";
+  return s.str();
+}
+
 std::string toMarkdown(const StudyAnalysis& study) {
   std::ostringstream s;
   s << "# Study statistics\n\n";
@@ -212,40 +379,8 @@ std::string toMarkdown(const StudyAnalysis& study) {
   s << study.trials << " trials: " << study.practice << " practice, " << study.incomplete
     << " measured trials without a completed lap (not analysed). Each cell is a subject's mean "
        "over its completed trials of a condition.\n\n";
-  for (const MeasureAnalysis& a : study.measures) {
-    s << "## " << a.title << " (" << a.unit << ")\n\n";
-    s << "| condition | mean | standard error | 95 % CI (within subjects) "
-         "|\n|---|---:|---:|---:|\n";
-    for (std::size_t j = 0; j < a.summary.size(); ++j) {
-      s << "| " << a.conditions[j] << " | " << formatFixed(a.summary[j].mean, 4) << " | "
-        << formatFixed(a.summary[j].standard_error, 4) << " | ";
-      if (j < a.within_half_95.size()) {
-        s << formatFixed(a.summary[j].mean - a.within_half_95[j], 4) << " to "
-          << formatFixed(a.summary[j].mean + a.within_half_95[j], 4);
-      }
-      s << " |\n";
-    }
-    s << "\n";
-    if (!a.dropped.empty()) {
-      s << "Left out (a condition without a completed lap):";
-      for (const std::string& d : a.dropped) s << " " << d;
-      s << ".\n\n";
-    }
-    if (!a.analysed) {
-      s << "Not analysed: fewer than 2 subjects or 2 conditions with complete data.\n\n";
-      continue;
-    }
-    s << "Within-subjects ANOVA, " << a.anova.subjects << " subjects x " << a.anova.conditions
-      << " conditions:\n\n"
-      << anovaMarkdown(a) << sphericityMarkdown(a) << comparisonsMarkdown(a);
-    for (std::size_t i : a.disagreements) {
-      const PairDifference& d = a.lsd.pairs[i];
-      s << "Fisher's LSD and Holm's paired t-tests disagree on " << a.conditions[d.a] << " - "
-        << a.conditions[d.b] << ": the LSD calls the difference "
-        << (d.at_05 ? "significant" : "not significant") << " at 5 %, Holm's p is "
-        << pText(a.paired[i].p_holm) << ".\n\n";
-    }
-  }
+  for (const MeasureAnalysis& a : study.measures) s << measureMarkdown(a, "##");
+  s << questionnairesMarkdown(study);
   return s.str();
 }
 
@@ -306,6 +441,56 @@ void addTestsJson(const MeasureAnalysis& a, nlohmann::json& m) {
 
 }  // namespace
 
+namespace {
+
+nlohmann::json measureJson(const MeasureAnalysis& a) {
+  using nlohmann::json;
+  json m{{"title", a.title},       {"unit", a.unit},       {"conditions", a.conditions},
+         {"subjects", a.subjects}, {"dropped", a.dropped}, {"analysed", a.analysed}};
+  json summary = json::array();
+  for (std::size_t j = 0; j < a.summary.size(); ++j) {
+    json c{{"condition", a.conditions[j]},
+           {"mean", a.summary[j].mean},
+           {"standard_error", a.summary[j].standard_error}};
+    if (j < a.within_half_95.size()) c["within_ci95_half_width"] = jsonValue(a.within_half_95[j]);
+    summary.push_back(c);
+  }
+  m["summary"] = summary;
+  json data = json::array();
+  for (Eigen::Index i = 0; i < a.data.rows(); ++i) {
+    json r = json::array();
+    for (Eigen::Index j = 0; j < a.data.cols(); ++j) r.push_back(a.data(i, j));
+    data.push_back(r);
+  }
+  m["data"] = data;
+  if (a.analysed) addTestsJson(a, m);
+  return m;
+}
+
+nlohmann::json questionnairesJson(const QuestionnaireAnalysis& q) {
+  using nlohmann::json;
+  json out{{"rows", q.rows}};
+  for (const MeasureAnalysis& a : q.scores) out["scores"][a.name] = measureJson(a);
+  json items = json::array();
+  for (const ItemRankTest& t : q.sus_items) {
+    json item{{"name", t.name},
+              {"statement", t.statement},
+              {"conditions", t.conditions},
+              {"medians", t.medians},
+              {"analysed", t.analysed}};
+    if (t.analysed) {
+      item["friedman"] = {{"chi2", jsonValue(t.friedman.chi2)},
+                          {"df", t.friedman.df},
+                          {"p", jsonValue(t.friedman.p)}};
+    }
+    items.push_back(item);
+  }
+  out["sus_items"] = items;
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json toJson(const StudyAnalysis& study) {
   using nlohmann::json;
   json out{{"trials", study.trials},
@@ -313,27 +498,11 @@ nlohmann::json toJson(const StudyAnalysis& study) {
            {"incomplete", study.incomplete},
            {"modelled_operators", study.modelled}};
   if (study.modelled) out["disclaimer"] = kModelDisclaimer;
-  for (const MeasureAnalysis& a : study.measures) {
-    json m{{"title", a.title},       {"unit", a.unit},       {"conditions", a.conditions},
-           {"subjects", a.subjects}, {"dropped", a.dropped}, {"analysed", a.analysed}};
-    json summary = json::array();
-    for (std::size_t j = 0; j < a.summary.size(); ++j) {
-      json c{{"condition", a.conditions[j]},
-             {"mean", a.summary[j].mean},
-             {"standard_error", a.summary[j].standard_error}};
-      if (j < a.within_half_95.size()) c["within_ci95_half_width"] = jsonValue(a.within_half_95[j]);
-      summary.push_back(c);
-    }
-    m["summary"] = summary;
-    json data = json::array();
-    for (Eigen::Index i = 0; i < a.data.rows(); ++i) {
-      json r = json::array();
-      for (Eigen::Index j = 0; j < a.data.cols(); ++j) r.push_back(a.data(i, j));
-      data.push_back(r);
-    }
-    m["data"] = data;
-    if (a.analysed) addTestsJson(a, m);
-    out["measures"][a.name] = m;
+  for (const MeasureAnalysis& a : study.measures) out["measures"][a.name] = measureJson(a);
+  if (study.questionnaires) {
+    out["questionnaires"] = questionnairesJson(*study.questionnaires);
+  } else if (study.modelled) {
+    out["questionnaires"] = kNoQuestionnairesForModels;
   }
   return out;
 }

@@ -7,11 +7,14 @@
 // spir_stats and the report. A subject missing a condition (no completed trial of it) is left out
 // of that measure's analysis, and listed.
 
+#include "study/questionnaire.h"
 #include "study/stats.h"
 #include "study/study.h"
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +48,27 @@ struct MeasureAnalysis {
   std::vector<std::size_t> disagreements;
 };
 
+/// One SUS item's answers, subjects x conditions, tested with Friedman's
+/// rank test (the answers are ordinal).
+struct ItemRankTest {
+  std::string name;       ///< "sus_3"
+  std::string statement;  ///< as the form showed it
+  std::vector<std::string> conditions;
+  std::vector<double> medians;  ///< per condition
+  bool analysed = false;        ///< at least 2 subjects with every condition
+  FriedmanTest friedman;
+};
+
+/// The questionnaires (questionnaire.h), per subject and condition: the
+/// scores by the lap measures' analysis, and every SUS item by Friedman's.
+/// A subject without an answer for every condition is left out, as for the
+/// lap measures.
+struct QuestionnaireAnalysis {
+  int rows = 0;
+  std::vector<MeasureAnalysis> scores;  ///< tlx_raw, tlx_weighted, sus_score
+  std::vector<ItemRankTest> sus_items;  ///< sus_1 .. sus_10
+};
+
 struct StudyAnalysis {
   int trials = 0;         ///< rows read
   int practice = 0;       ///< practice rows (not analysed)
@@ -52,6 +76,8 @@ struct StudyAnalysis {
   bool modelled = false;  ///< any row by a modelled operator
   std::vector<MeasureAnalysis>
       measures;  ///< average_speed, position_error_mean, position_error_sum
+  /// From questionnaires.csv, when the study has one (people's studies).
+  std::optional<QuestionnaireAnalysis> questionnaires;
 };
 
 /// One measure's planning figures as a sentence: the subjects a study would
@@ -60,6 +86,11 @@ struct StudyAnalysis {
 std::string powerSentence(const MeasureAnalysis& analysis);
 
 StudyAnalysis analyse(const std::vector<TrialRow>& rows);
+StudyAnalysis analyse(const std::vector<TrialRow>& rows,
+                      const std::vector<QuestionnaireAnswers>& questionnaires);
+/// A study's trials.csv, and the questionnaires.csv beside it when there is
+/// one (readTrials, readQuestionnaires: their errors pass through).
+StudyAnalysis analyseStudy(const std::filesystem::path& trials_csv);
 std::string toMarkdown(const StudyAnalysis& analysis);
 nlohmann::json toJson(const StudyAnalysis& analysis);
 
@@ -70,5 +101,11 @@ const char* significanceMarks(double p);
 
 /// The sentence every output of modelled operators carries.
 extern const char* const kModelDisclaimer;
+/// What a modelled study says in place of questionnaires.
+extern const char* const kNoQuestionnairesForModels;
+
+/// Where Fisher's LSD at 5 % and Holm's p at 5 % disagree on a pair (an
+/// index into `paired`), the sentence that says so.
+std::string disagreementSentence(const MeasureAnalysis& analysis, std::size_t pair);
 
 }  // namespace spir::study

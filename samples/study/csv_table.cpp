@@ -78,7 +78,8 @@ CsvTable::CsvTable(fs::path file, std::uintmax_t max_bytes,
     }
   }
   for (const std::string& needed : required) {
-    if (!index_.count(needed)) throw InputError(file_.string(), 1, "", "no column '" + needed + "'");
+    if (!index_.count(needed))
+      throw InputError(file_.string(), 1, "", "no column '" + needed + "'");
   }
 }
 

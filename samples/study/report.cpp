@@ -3,6 +3,7 @@
 
 #include <spir/log/log.h>
 #include <spir/util/file.h>
+#include "replay/conditions.h"
 #include "sim/course.h"
 #include "study/analysis.h"
 
@@ -97,12 +98,22 @@ double niceStep(double range, int ticks) {
   return 10.0 * power;
 }
 
-// The paper's figure: a bar per condition at its mean, a whisker of one
-// standard error either way, the axis from zero.
+// A condition's whisker: the 95 % within-subject interval's half width
+// (Cousineau-Morey), which suits the repeated-measures design; the standard
+// error where the measure was not analysed.
+double whisker(const MeasureAnalysis& a, std::size_t j) {
+  return j < a.within_half_95.size() ? a.within_half_95[j] : a.summary[j].standard_error;
+}
+
+// The paper's figure: a bar per condition at its mean, the axis from zero,
+// with whiskers of the 95 % within-subject interval (the paper's showed the
+// between-subject standard error, which hides a within-subject effect).
 std::string barChart(const MeasureAnalysis& a) {
   const double width = 480, height = 320, left = 64, right = 16, top = 40, bottom = 48;
   double high = 0.0;
-  for (const ConditionSummary& s : a.summary) high = std::max(high, s.mean + s.standard_error);
+  for (std::size_t j = 0; j < a.summary.size(); ++j) {
+    high = std::max(high, a.summary[j].mean + whisker(a, j));
+  }
   if (!(high > 0.0)) high = 1.0;
   const double step = niceStep(high, 5);
   const double axis_top = std::ceil(high / step) * step;
@@ -130,8 +141,7 @@ std::string barChart(const MeasureAnalysis& a) {
     const double bar = slot * 0.5;
     s << "<rect class=\"bar\" x=\"" << x - bar / 2 << "\" y=\"" << y(c.mean) << "\" width=\"" << bar
       << "\" height=\"" << y(0) - y(c.mean) << "\" fill=\"#7a9cc6\"/>\n";
-    const double lo = y(std::max(0.0, c.mean - c.standard_error)),
-                 hi = y(c.mean + c.standard_error);
+    const double lo = y(std::max(0.0, c.mean - whisker(a, j))), hi = y(c.mean + whisker(a, j));
     s << "<path d=\"M" << x << " " << lo << "V" << hi << "M" << x - 8 << " " << lo << "h16M"
       << x - 8 << " " << hi << "h16\" stroke=\"black\" fill=\"none\"/>\n";
     s << "<text x=\"" << x << "\" y=\"" << height - bottom + 18
@@ -140,8 +150,67 @@ std::string barChart(const MeasureAnalysis& a) {
   s << "<line x1=\"" << left << "\" x2=\"" << width - right << "\" y1=\"" << y(0) << "\" y2=\""
     << y(0) << "\" stroke=\"black\"/>\n";
   s << "<text x=\"" << width / 2 << "\" y=\"" << height - 10
-    << "\" text-anchor=\"middle\" font-size=\"11\">mean and standard error over subjects</text>\n";
+    << "\" text-anchor=\"middle\" font-size=\"11\">"
+    << (a.within_half_95.empty() ? "mean and standard error over subjects"
+                                 : "mean and 95 % within-subject CI (Cousineau-Morey)")
+    << "</text>\n";
   s << "</svg>\n";
+  return s.str();
+}
+
+// One line per subject across the conditions (each point the subject's
+// mean), for the within-subject pattern the means hide.
+std::string perSubjectChart(const MeasureAnalysis& a) {
+  const double width = 480, height = 320, left = 64, right = 90, top = 40, bottom = 48;
+  const double plot_w = width - left - right, plot_h = height - top - bottom;
+  double low = 0.0, high = 0.0;
+  if (a.data.size() > 0) {
+    low = a.data.minCoeff();
+    high = a.data.maxCoeff();
+  }
+  if (!(high > low)) high = low + 1.0;
+  const double step = niceStep(high - low, 5);
+  const double axis_low = std::floor(low / step) * step, axis_high = std::ceil(high / step) * step;
+  const auto y = [&](double v) {
+    return top + plot_h * (1.0 - (v - axis_low) / (axis_high - axis_low));
+  };
+  const std::size_t k = a.conditions.size();
+  const auto x = [&](std::size_t j) {
+    return left + plot_w * (j + 0.5) / std::max<std::size_t>(1, k);
+  };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
+  s << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  s << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">"
+    << escape(a.title) << ", per subject</text>\n";
+  for (double v = axis_low; v <= axis_high + step * 1e-6; v += step) {
+    s << "<line x1=\"" << left << "\" x2=\"" << left + plot_w << "\" y1=\"" << y(v) << "\" y2=\""
+      << y(v) << "\" stroke=\"#ddd\"/>\n";
+    s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
+      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1)
+      << "</text>\n";
+  }
+  for (std::size_t j = 0; j < k; ++j) {
+    s << "<text x=\"" << x(j) << "\" y=\"" << height - bottom + 18
+      << "\" text-anchor=\"middle\" font-size=\"13\">" << escape(a.conditions[j]) << "</text>\n";
+  }
+  for (Eigen::Index i = 0; i < a.data.rows(); ++i) {
+    const char* colour = kPalette[i % 8];
+    s << "<polyline class=\"subject\" fill=\"none\" stroke=\"" << colour
+      << "\" stroke-width=\"1.5\" points=\"";
+    for (Eigen::Index j = 0; j < a.data.cols(); ++j) {
+      s << (j ? " " : "") << formatFixed(x(j), 1) << "," << formatFixed(y(a.data(i, j)), 1);
+    }
+    s << "\"/>\n";
+    if (i < 16) {
+      s << "<text x=\"" << left + plot_w + 8 << "\" y=\"" << top + 14 * i + 10
+        << "\" font-size=\"11\" fill=\"" << colour << "\">" << escape(a.subjects[i]) << "</text>\n";
+    }
+  }
+  s << "<text x=\"" << width / 2 << "\" y=\"" << height - 10
+    << "\" text-anchor=\"middle\" font-size=\"11\">each line one subject's means ("
+    << escape(a.unit) << ")</text>\n</svg>\n";
   return s.str();
 }
 
@@ -216,14 +285,81 @@ std::string pText(double p) {
   return formatP(p);
 }
 
+std::string range(double low, double high, int decimals) {
+  if (std::isnan(low) || std::isnan(high)) return "";
+  return formatFixed(low, decimals) + " to " + formatFixed(high, decimals);
+}
+
+std::string meansHtml(const MeasureAnalysis& a) {
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t j = 0; j < a.summary.size(); ++j) {
+    const double half = j < a.within_half_95.size() ? a.within_half_95[j] : std::nan("");
+    rows.push_back({a.conditions[j], formatFixed(a.summary[j].mean, 4),
+                    formatFixed(a.summary[j].standard_error, 4),
+                    range(a.summary[j].mean - half, a.summary[j].mean + half, 4)});
+  }
+  return htmlTable({"condition", "mean", "standard error", "95 % CI (within subjects)"}, rows);
+}
+
+std::string sphericityHtml(const MeasureAnalysis& a) {
+  const Sphericity& p = a.sphericity;
+  const EffectSize& e = a.effect;
+  std::ostringstream s;
+  if (a.anova.conditions > 2) {
+    s << htmlTable({"Mauchly's W", "p", "GG epsilon", "p (GG)", "HF epsilon", "p (HF)"},
+                   {{formatFixed(p.mauchly_w, 4), pText(p.mauchly_p), formatFixed(p.gg_epsilon, 4),
+                     pText(p.gg_p) + stars(p.gg_p), formatFixed(p.hf_epsilon, 4),
+                     pText(p.hf_p) + stars(p.hf_p)}});
+    if (std::isnan(p.gg_epsilon)) {
+      s << "<p>Sphericity not tested: fewer subjects than conditions.</p>\n";
+    }
+  } else {
+    s << "<p>Two conditions: sphericity holds, nothing to correct.</p>\n";
+  }
+  s << htmlTable(
+      {"partial eta squared", "95 % CI", "generalized eta squared", "95 % CI"},
+      {{formatFixed(e.partial_eta2, 3), range(e.partial_eta2_low_95, e.partial_eta2_high_95, 3),
+        formatFixed(e.generalized_eta2, 3),
+        range(e.generalized_eta2_low_95, e.generalized_eta2_high_95, 3)}});
+  s << "<p>Generalized eta squared's interval holds the subjects' spread at its observed value. "
+    << escape(powerSentence(a).insert(0, "Planning: ")) << "</p>\n";
+  return s.str();
+}
+
+std::string pairsHtml(const MeasureAnalysis& a) {
+  std::vector<std::vector<std::string>> pairs;
+  for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
+    const PairDifference& d = a.lsd.pairs[i];
+    const PairedTest& p = a.paired[i];
+    const double tukey = a.tukey.p[i];
+    pairs.push_back({a.conditions[d.a] + " - " + a.conditions[d.b], formatFixed(d.difference, 4),
+                     formatFixed(p.t, 3), formatFixed(p.df, 0), pText(p.p),
+                     pText(p.p_holm) + stars(p.p_holm), pText(tukey) + stars(tukey),
+                     d.at_01   ? "** (1 %)"
+                     : d.at_05 ? "* (5 %)"
+                               : "n.s."});
+  }
+  std::ostringstream s;
+  s << "<p>Pairs: paired t-tests with Holm's correction are the default; Tukey's HSD uses the "
+       "ANOVA's pooled error; Fisher's LSD is the paper's test (LSD "
+    << formatFixed(a.lsd.lsd_05, 4) << " " << escape(a.unit) << " at 5 %).</p>\n";
+  s << htmlTable({"pair", "difference", "paired t", "df", "p", "p (Holm)", "p (Tukey)", "LSD"},
+                 pairs);
+  for (std::size_t i : a.disagreements) {
+    s << "<p class=\"disagree\">" << escape(disagreementSentence(a, i)) << "</p>\n";
+  }
+  return s.str();
+}
+
 std::string analysisHtml(const MeasureAnalysis& a) {
   std::ostringstream s;
   s << "<h3>" << escape(a.title) << " (" << escape(a.unit) << ")</h3>\n";
   if (!a.dropped.empty()) {
     std::string list;
     for (const std::string& d : a.dropped) list += " " + d;
-    s << "<p>Left out (a condition without a completed lap):" << escape(list) << ".</p>\n";
+    s << "<p>Left out (a condition without a value):" << escape(list) << ".</p>\n";
   }
+  s << meansHtml(a);
   if (!a.analysed) return s.str() + "<p>Not analysed: too few complete subjects.</p>\n";
   const WithinSubjectsAnova& t = a.anova;
   const auto r = [&](const char* name, const AnovaRow& row, bool f) {
@@ -239,20 +375,65 @@ std::string analysisHtml(const MeasureAnalysis& a) {
                   r("SxA (residual)", t.residual, false), r("Total", t.total, false)});
   s << "<p>Critical F(" << t.condition.df << ", " << t.residual.df
     << ") = " << formatFixed(t.f_critical_05, 2) << " at 5 %, " << formatFixed(t.f_critical_01, 2)
-    << " at 1 %. Fisher's LSD = " << formatFixed(a.lsd.lsd_05, 4) << " at 5 %, "
-    << formatFixed(a.lsd.lsd_01, 4) << " at 1 % (" << escape(a.unit) << ").</p>\n";
-  std::vector<std::vector<std::string>> pairs;
-  for (std::size_t i = 0; i < a.lsd.pairs.size(); ++i) {
-    const PairDifference& d = a.lsd.pairs[i];
-    const PairedTest& p = a.paired[i];
-    pairs.push_back({a.conditions[d.a] + " - " + a.conditions[d.b], formatFixed(d.difference, 4),
-                     d.at_01   ? "** (1 %)"
-                     : d.at_05 ? "* (5 %)"
-                               : "n.s.",
-                     formatFixed(p.t, 3), formatFixed(p.df, 0), pText(p.p),
-                     pText(p.p_holm) + stars(p.p_holm)});
+    << " at 1 %.</p>\n";
+  return s.str() + sphericityHtml(a) + pairsHtml(a);
+}
+
+// What each condition is, with the still the study saved of it (stills/,
+// copied beside the page).
+std::string conditionsHtml(const std::vector<std::string>& conditions,
+                           const std::vector<std::string>& stills) {
+  std::ostringstream s;
+  s << "<h2>Conditions</h2>\n";
+  for (const std::string& name : conditions) {
+    s << "<div class=\"condition\">";
+    const std::string file = "still_" + name + ".png";
+    if (std::find(stills.begin(), stills.end(), file) != stills.end()) {
+      s << "<img class=\"still\" src=\"" << escape(fileUrl(file)) << "\" alt=\"condition "
+        << escape(name) << "\">";
+    }
+    const std::optional<samples::Condition> c = samples::conditionNamed(name);
+    if (c) {
+      s << "<p><strong>" << escape(samples::describe(*c)) << "</strong> (link "
+        << samples::paperLink(*c) << ")<br>";
+      for (const std::string& line : samples::explain(*c)) s << escape(line) << " ";
+      s << "</p>";
+    } else {
+      s << "<p><strong>" << escape(name) << "</strong>: not one of spir's conditions A-D.</p>";
+    }
+    s << "</div>\n";
   }
-  s << htmlTable({"pair", "difference", "LSD", "paired t", "df", "p", "p (Holm)"}, pairs);
+  return s.str();
+}
+
+std::string questionnairesHtml(const StudyAnalysis& analysis) {
+  std::ostringstream s;
+  s << "<h2>Questionnaires</h2>\n";
+  if (!analysis.questionnaires) {
+    s << "<p>"
+      << (analysis.modelled ? kNoQuestionnairesForModels : "No questionnaires.csv in this study.")
+      << "</p>\n";
+    return s.str();
+  }
+  const QuestionnaireAnalysis& q = *analysis.questionnaires;
+  s << "<p>" << q.rows << " questionnaires: NASA-TLX (raw and weighted by the 15 pairwise "
+    << "comparisons) and SUS, after each subject's last trial of each condition.</p>\n";
+  for (const MeasureAnalysis& a : q.scores) s << analysisHtml(a);
+  std::vector<std::string> header{"item", "statement"};
+  if (!q.sus_items.empty()) {
+    for (const std::string& c : q.sus_items.front().conditions) header.push_back("median " + c);
+  }
+  for (const char* h : {"Friedman chi^2", "df", "p"}) header.push_back(h);
+  std::vector<std::vector<std::string>> rows;
+  for (const ItemRankTest& t : q.sus_items) {
+    std::vector<std::string> row{t.name, t.statement};
+    for (double m : t.medians) row.push_back(formatFixed(m, 1));
+    row.push_back(t.analysed ? formatFixed(t.friedman.chi2, 3) : "");
+    row.push_back(t.analysed ? formatFixed(t.friedman.df, 0) : "");
+    row.push_back(t.analysed ? pText(t.friedman.p) + stars(t.friedman.p) : "");
+    rows.push_back(row);
+  }
+  s << "<h3>SUS items (Friedman's rank test)</h3>\n" << htmlTable(header, rows);
   return s.str();
 }
 
@@ -261,7 +442,9 @@ const char* const kStyle =
     "table{border-collapse:collapse;margin:.5em 0 1em}td,th{border:1px solid #ccc;"
     "padding:2px 8px;text-align:right}th{background:#f2f2f2}"
     ".model{background:#fff3cd;border:1px solid #e0c060;padding:.6em 1em}"
-    "pre{background:#f6f6f6;padding:.6em}figure{display:inline-block;margin:.5em}";
+    "pre{background:#f6f6f6;padding:.6em}figure{display:inline-block;margin:.5em}"
+    ".condition{display:flex;gap:1em;align-items:center;margin:.5em 0}"
+    ".still{width:240px;border:1px solid #999}.disagree{color:#8a4b00}";
 
 // The study's subjects and conditions (conditions sorted), and each
 // condition's paths from the measured trials' logs (5 Hz of the 50 Hz states).
@@ -298,16 +481,33 @@ StudyPaths readPaths(const fs::path& study, const std::vector<TrialRow>& rows,
   return p;
 }
 
-// The SVG figures: a bar chart per measure, then a path map per condition.
+// A still the study saved (stills/A.png), copied beside the page as
+// still_A.png; only for conditions A-D, whose names are safe file names.
+// Held to the side files' budget.
+void copyStills(const fs::path& study, const fs::path& out,
+                const std::vector<std::string>& conditions, std::vector<std::string>& figures) {
+  for (const std::string& c : conditions) {
+    const fs::path still = study / "stills" / (c + ".png");
+    if (!samples::conditionNamed(c) || !fs::is_regular_file(still)) continue;
+    const std::string file = "still_" + c + ".png";
+    writeFileAtomically(out / file, readBoundedFile(still, 8 * kMaxSideFileBytes));
+    figures.push_back(file);
+  }
+}
+
+// The figures: a bar chart and a per-subject chart per measure, then a path
+// map per condition, and the stills.
 std::vector<std::string> writeFigures(const fs::path& study, const fs::path& out,
                                       const std::vector<TrialRow>& rows,
                                       const StudyAnalysis& analysis, ReportSummary& summary) {
   std::vector<std::string> figures;
   for (const MeasureAnalysis& a : analysis.measures) {
     if (a.name == "position_error_sum" || a.summary.empty()) continue;
-    const std::string file = a.name == "average_speed" ? "speed.svg" : "position_error.svg";
-    writeFileAtomically(out / file, barChart(a));
-    figures.push_back(file);
+    const std::string file = a.name == "average_speed" ? "speed" : "position_error";
+    writeFileAtomically(out / (file + ".svg"), barChart(a));
+    writeFileAtomically(out / (file + "_subjects.svg"), perSubjectChart(a));
+    figures.push_back(file + ".svg");
+    figures.push_back(file + "_subjects.svg");
   }
   const samples::Course course = samples::Course::drivingSchool();
   StudyPaths paths = readPaths(study, rows, summary);
@@ -317,12 +517,17 @@ std::vector<std::string> writeFigures(const fs::path& study, const fs::path& out
     writeFileAtomically(out / file, pathMap(course, c, paths.by_condition[c], paths.subjects));
     figures.push_back(file);
   }
+  copyStills(study, out, paths.conditions, figures);
   return figures;
 }
 
-void figureTags(std::ostringstream& h, const std::vector<std::string>& figures, bool paths) {
+// The <img> of each figure whose name starts with `prefix` (the bar and
+// per-subject charts: any but "paths_" and "still_", for an empty prefix).
+void figureTags(std::ostringstream& h, const std::vector<std::string>& figures,
+                const std::string& prefix) {
   for (const std::string& f : figures) {
-    if ((f.rfind("paths_", 0) == 0) != paths) continue;
+    const bool other = f.rfind("paths_", 0) != 0 && f.rfind("still_", 0) != 0;
+    if (prefix.empty() ? !other : f.rfind(prefix, 0) != 0) continue;
     h << "<figure><img src=\"" << escape(fileUrl(f)) << "\" alt=\"" << escape(f)
       << "\"></figure>\n";
   }
@@ -364,16 +569,27 @@ std::string reportPage(const fs::path& study, const std::vector<TrialRow>& rows,
                        const ReportSummary& summary) {
   std::ostringstream h;
   pageOpening(h, analysis, figures.size());
+  std::vector<std::string> conditions;
+  for (const MeasureAnalysis& a : analysis.measures) {
+    for (const std::string& c : a.conditions) {
+      if (std::find(conditions.begin(), conditions.end(), c) == conditions.end()) {
+        conditions.push_back(c);
+      }
+    }
+  }
+  std::sort(conditions.begin(), conditions.end());
+  h << conditionsHtml(conditions, figures);
   h << "<h2>Average speed and position error</h2>\n";
-  figureTags(h, figures, false);
+  figureTags(h, figures, "");
   h << "<h2>Statistics</h2>\n";
   for (const MeasureAnalysis& a : analysis.measures) h << analysisHtml(a);
+  h << questionnairesHtml(analysis);
   h << "<h2>Paths by condition</h2>\n";
   if (summary.paths_missing > 0) {
     h << "<p>" << summary.paths_missing << " trials' logs could not be read; their paths are "
       << "not drawn.</p>\n";
   }
-  figureTags(h, figures, true);
+  figureTags(h, figures, "paths_");
   h << "<h2>Protocol</h2>\n<pre>" << escape(readText(study / "protocol.yaml")) << "</pre>\n";
   h << "<h2>Trials, in the counterbalanced order</h2>\n" << trialsTable(rows);
   if (fs::exists(study / "operators.csv")) {
@@ -393,7 +609,7 @@ std::string reportPage(const fs::path& study, const std::vector<TrialRow>& rows,
 ReportSummary writeReport(const fs::path& study, fs::path out) {
   if (out.empty()) out = study / "report";
   const std::vector<TrialRow> rows = readTrials(study / "trials.csv");
-  const StudyAnalysis analysis = analyse(rows);
+  const StudyAnalysis analysis = analyseStudy(study / "trials.csv");
   fs::create_directories(out);
   ReportSummary summary;
   summary.page = out / "index.html";

@@ -367,6 +367,37 @@ std::vector<double> withinSubjectHalfWidths95(const Eigen::MatrixXd& data) {
   return half;
 }
 
+FriedmanTest friedmanTest(const Eigen::MatrixXd& data) {
+  const int n = static_cast<int>(data.rows());
+  const int k = static_cast<int>(data.cols());
+  checkShape(n, k);
+  if (!data.allFinite()) throw std::invalid_argument("Friedman data must be finite");
+  Eigen::VectorXd rank_sums = Eigen::VectorXd::Zero(k);
+  double ties = 0.0;  // sum of t^3 - t over every row's tie groups
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < k; ++j) {
+      int below = 0, equal = 0;
+      for (int other = 0; other < k; ++other) {
+        below += data(i, other) < data(i, j);
+        equal += data(i, other) == data(i, j);
+      }
+      rank_sums(j) += below + (equal + 1) / 2.0;
+      ties += double(equal) * equal - 1.0;  // each of a group of t adds (t^3 - t) / t
+    }
+  }
+  FriedmanTest f;
+  f.df = k - 1.0;
+  const double expected = n * (k + 1) / 2.0;
+  const double denominator = double(n) * k * (k + 1) - ties / (k - 1.0);
+  if (!(denominator > 0.0)) {
+    f.chi2 = f.p = kNaN;
+    return f;
+  }
+  f.chi2 = 12.0 * (rank_sums.array() - expected).square().sum() / denominator;
+  f.p = chiSquaredUpperTail(f.chi2, f.df);
+  return f;
+}
+
 std::vector<ConditionSummary> summarise(const Eigen::MatrixXd& data) {
   std::vector<ConditionSummary> out;
   const double n = static_cast<double>(data.rows());

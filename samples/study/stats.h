@@ -170,6 +170,19 @@ int subjectsForPower(double partial_eta2, int conditions, double alpha, double p
 /// design (between-subject errors hide the within-subject effect).
 std::vector<double> withinSubjectHalfWidths95(const Eigen::MatrixXd& data);
 
+/// Friedman's rank test of the conditions (for ordinal answers, such as
+/// one SUS item): each subject's values ranked across the conditions (ties
+/// share the mean rank), chi^2 = 12 sum_j (R_j - n (k + 1) / 2)^2 divided by
+/// n k (k + 1) - sum(t^3 - t) / (k - 1) over every row's tie groups t, as R's
+/// friedman.test computes it, with p from chi^2(k - 1). Everything tied in
+/// every row: chi^2 and p NaN.
+struct FriedmanTest {
+  double chi2 = 0.0;
+  double df = 0.0;
+  double p = 0.0;
+};
+FriedmanTest friedmanTest(const Eigen::MatrixXd& data);
+
 /// Column means and standard errors (sd / sqrt(n)) of data.
 struct ConditionSummary {
   double mean = 0.0;

@@ -120,9 +120,8 @@ double studentizedRangeQuantile(double alpha, int k, double df) {
   while (excess(high) > 0.0) high *= 2.0;
   boost::math::tools::eps_tolerance<double> tolerance(45);
   std::uintmax_t iterations = 100;
-  const auto [low_end, high_end] =
-      boost::math::tools::toms748_solve(excess, 0.0, high, 1.0 - alpha, excess(high), tolerance,
-                                        iterations);
+  const auto [low_end, high_end] = boost::math::tools::toms748_solve(
+      excess, 0.0, high, 1.0 - alpha, excess(high), tolerance, iterations);
   return 0.5 * (low_end + high_end);
 }
 

@@ -255,6 +255,8 @@ class StudyRunner {
     TrialSettings s = base_;
     const std::string name = trialLogName(t);
     s.log = o_.out / "logs" / name;
+    if (firstOfItsCondition(i))
+      s.still = o_.out / "stills" / (conditionName(t.condition) + std::string(".png"));
     TrialRow row;
     row.subject = subjectName(t.subject);
     row.condition = conditionName(t.condition);
@@ -274,6 +276,45 @@ class StudyRunner {
     writeTrials(o_.out / "trials.csv", done_);  // kept current, for a long session
     if (o_.on_trial) o_.on_trial(t, row);
     if (row.outcome.quit) stop_ = true;
+    if (!stop_ && person_ && o_.questionnaire && lastOfItsCondition(i)) ask(t);
+  }
+
+  // The study's first measured trial of this condition (in plan order): its
+  // still shows the condition in the report.
+  bool firstOfItsCondition(std::size_t i) const {
+    const PlannedTrial& t = plan_[i];
+    if (t.practice) return false;
+    for (std::size_t j = 0; j < i; ++j) {
+      if (!plan_[j].practice && plan_[j].condition == t.condition) return false;
+    }
+    return true;
+  }
+
+  // No later measured trial of the subject has this trial's condition.
+  bool lastOfItsCondition(std::size_t i) const {
+    const PlannedTrial& t = plan_[i];
+    if (t.practice) return false;
+    for (std::size_t j = i + 1; j < plan_.size(); ++j) {
+      const PlannedTrial& later = plan_[j];
+      if (later.subject == t.subject && !later.practice && later.condition == t.condition) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Called with mutex_ held (a person's trials run on one thread).
+  void ask(const PlannedTrial& t) {
+    std::optional<QuestionnaireAnswers> answers = o_.questionnaire(t);
+    if (!answers) {
+      stop_ = true;
+      return;
+    }
+    if (const std::string problem = answersProblem(*answers); !problem.empty()) {
+      throw std::logic_error("questionnaire: " + problem);
+    }
+    answers_.push_back(*answers);
+    writeQuestionnaires(o_.out / "questionnaires.csv", answers_);
   }
 
   const Protocol& protocol_;
@@ -286,6 +327,7 @@ class StudyRunner {
   std::vector<TrialRow> rows_;
   std::mutex mutex_;  // rows_, done_, trials.csv and the callback
   std::vector<TrialRow> done_;
+  std::vector<QuestionnaireAnswers> answers_;
   std::atomic<std::size_t> next_{0};
   std::atomic<bool> stop_{false};
   std::exception_ptr failure_;
@@ -307,6 +349,7 @@ std::vector<TrialRow> runStudy(const Protocol& protocol, const StudyOptions& o) 
   };
   if (claimOutput(o.out, o.force, "--out", "a study", is_study)) fs::remove_all(o.out);
   fs::create_directories(o.out / "logs");
+  fs::create_directories(o.out / "stills");
   const std::vector<PlannedTrial> plan = planStudy(protocol);
   writeFileAtomically(o.out / "protocol.yaml", toYaml(protocol));
   writeFileAtomically(o.out / "order.csv", orderCsv(plan));

@@ -8,6 +8,9 @@
 //   trials.csv         one row per trial (kTrialsCsvColumns; lap.h defines
 //                      the measures; `operator` says "model" or "person")
 //   operators.csv      modelled operators only: each subject's parameters
+//   questionnaires.csv a person's NASA-TLX and SUS per condition (questionnaire.h)
+//   stills/A.png ...   what each condition showed 20 s into the study's first
+//                      measured trial of it (at the frames' render size)
 //   logs/S1_03_C/      each trial's session log (log.h: the images that
 //                      arrived, the robot's true states, the commands)
 //
@@ -17,12 +20,14 @@
 #include "study/csv_table.h"
 #include "study/operator_model.h"
 #include "study/protocol.h"
+#include "study/questionnaire.h"
 #include "study/trial.h"
 
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -72,6 +77,12 @@ struct StudyOptions {
   /// A person's operator for a subject (spir_study's SDL/keyboard input);
   /// required when the protocol says operators: person.
   std::function<std::unique_ptr<Operator>(int subject)> person;
+  /// A person's questionnaires (questionnaire.h), asked after the subject's
+  /// last measured trial of each condition unless that trial was quit;
+  /// nullopt when the person quit instead of answering (the study ends).
+  /// Each answer is appended to questionnaires.csv at once. Unset, or
+  /// modelled operators: none are asked.
+  std::function<std::optional<QuestionnaireAnswers>(const PlannedTrial&)> questionnaire;
   /// Called after each trial (from the thread that ran it, serialised).
   std::function<void(const PlannedTrial&, const TrialRow&)> on_trial;
 };

@@ -10,6 +10,9 @@
 
 #include <spir/engine/jpeg.h>
 #include <spir/log/link_model.h>
+#include <spir/util/file.h>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -106,6 +109,7 @@ class TrialRun {
   void offerCameraFrame(const RobotState& state);
   void deliver(double now);
   void displayFrame(double now);
+  void writeStill();
   void writeDisplayRow(const Display& d, const DriveInputs& answer);
 
   const PlannedTrial& trial_;
@@ -127,6 +131,7 @@ class TrialRun {
   samples::InFlight<RobotState> poses_;
   samples::InFlight<ImageMessage> images_;
   bool pixels_ = false;
+  bool still_written_ = false;
   cv::Mat frame_;
   cv::Mat camera_frame_;
   DriveInputs inputs_;
@@ -210,7 +215,7 @@ TrialOutcome TrialRun::run() {
   }
   wall_start_ = std::chrono::steady_clock::now();  // the pace starts now
   openLog();
-  pixels_ = op_.wantsPixels();
+  pixels_ = op_.wantsPixels() || (!s_.still.empty() && !engine_);
   frame_.create(s_.render_height, s_.render_width, CV_8UC3);
   frame_.setTo(cv::Scalar::all(0));
   const double dt = plant_.period();
@@ -231,6 +236,13 @@ TrialOutcome TrialRun::run() {
   out_.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
   return out_;
+}
+
+void TrialRun::writeStill() {
+  std::vector<std::uint8_t> png;
+  if (!cv::imencode(".png", frame_, png)) throw std::runtime_error("cannot encode the still");
+  writeFileAtomically(s_.still, std::string(png.begin(), png.end()));
+  still_written_ = true;
 }
 
 // The robot side of tick n: the command due (25 Hz), the plant's step, its
@@ -318,6 +330,7 @@ void TrialRun::displayFrame(double now) {
     display.stale = !screen_.stamp || now - toSeconds(*screen_.stamp) > StaleLimits{}.image_after;
   }
   if (pixels_) display.image = &frame_;
+  if (!s_.still.empty() && !still_written_ && now + 1e-9 >= s_.still_at) writeStill();
   ++out_.frames;
   inputs_ = op_.act(display);
   writeDisplayRow(display, inputs_);

@@ -87,6 +87,11 @@ struct TrialSettings {
   double display_rate = 30.0;  ///< Hz
   RunPace pace = RunPace::kAsFastAsPossible;
   std::filesystem::path log;  ///< the session log (and display.csv) to write; empty: none
+  /// A PNG of the first display frame at or after `still_at` (s) as the
+  /// operator saw it, at the render size; empty: none. For A the received
+  /// images are then decoded whatever the operator wants.
+  std::filesystem::path still;
+  double still_at = 20.0;
   bool log_images = true;
 };
 

@@ -89,11 +89,9 @@ tukey_upper <- function(q, k, df) {
 }
 
 measured <- trials[trials$practice == 0 & trials$completed == 1, ]
-for (name in names(stats$measures)) {
-  m <- stats$measures[[name]]
-  if (!isTRUE(m$analysed)) next
-  d <- data.frame(id = factor(measured$subject), cond = factor(measured$condition),
-                  y = measured[[name]])
+# One measure's figures (m, from stats.json) against R's on the data d
+# (id, cond, y: one row per trial or answer).
+check_measure <- function(name, m, d) {
   # A subject without every condition is left out, as spir leaves it out.
   complete <- names(which(tapply(d$cond, d$id, function(x) length(unique(x))) ==
                           nlevels(droplevels(d$cond))))
@@ -194,9 +192,9 @@ for (name in names(stats$measures)) {
     label <- paste(pair$a, "-", pair$b)
     row <- lsd_pairs[lsd_pairs$contrast == label, ]
     agree(where(paste("difference", label)), pair$difference, row$estimate)
-    checked <- checked + 1
+    checked <<- checked + 1
     if (isTRUE(pair$lsd_05) != (row$p.value < 0.05)) {
-      failures <- failures + 1
+      failures <<- failures + 1
       cat(sprintf("DIFFERS %s: spir's LSD says %s at 5 %%, emmeans' p is %.6g\n", where(label),
                   pair$lsd_05, row$p.value))
     }
@@ -216,9 +214,9 @@ for (name in names(stats$measures)) {
     }
     agree(where(paste("Tukey p", label)), pair$p_tukey, reference)
     row <- tukey_pairs[tukey_pairs$contrast == label, ]
-    checked <- checked + 1
+    checked <<- checked + 1
     if (abs(pair$p_tukey - row$p.value) > max(1e-4 * row$p.value, 5e-11)) {
-      failures <- failures + 1
+      failures <<- failures + 1
       cat(sprintf("DIFFERS %s: spir's Tukey p %.10g, emmeans' %.10g\n", where(label),
                   pair$p_tukey, row$p.value))
     }
@@ -227,6 +225,49 @@ for (name in names(stats$measures)) {
   for (i in seq_along(m$lsd$pairs)) {
     pair <- m$lsd$pairs[[i]]
     agree(where(paste("Holm p", pair$a, "-", pair$b)), pair$p_holm, holm[[i]])
+  }
+}
+
+for (name in names(stats$measures)) {
+  m <- stats$measures[[name]]
+  if (!isTRUE(m$analysed)) next
+  check_measure(name, m, data.frame(id = factor(measured$subject),
+                                    cond = factor(measured$condition), y = measured[[name]]))
+}
+
+# The questionnaires, when the study has them: the scores recomputed here by
+# their published rules, through the same checks; each SUS item by
+# friedman.test.
+answers_file <- file.path(dirname(args[1]), "questionnaires.csv")
+if (file.exists(answers_file)) {
+  q <- read.csv(answers_file, stringsAsFactors = FALSE)
+  scales <- c("mental", "physical", "temporal", "performance", "effort", "frustration")
+  tlx <- as.matrix(q[, paste0("tlx_", scales)])
+  weights <- as.matrix(q[, paste0("weight_", scales)])
+  sus <- as.matrix(q[, paste0("sus_", 1:10)])
+  odd <- c(1, 3, 5, 7, 9)
+  scores <- list(tlx_raw = rowMeans(tlx), tlx_weighted = rowSums(tlx * weights) / 15,
+                 sus_score = 2.5 * (rowSums(sus[, odd] - 1) + rowSums(5 - sus[, -odd])))
+  for (name in names(scores)) {
+    m <- stats$questionnaires$scores[[name]]
+    checked <- checked + 1
+    if (is.null(m)) {
+      failures <- failures + 1
+      cat(sprintf("DIFFERS questionnaire %s: not in stats.json\n", name))
+      next
+    }
+    if (!isTRUE(m$analysed)) next
+    check_measure(paste("questionnaire", name), m,
+                  data.frame(id = factor(q$subject), cond = factor(q$condition), y = scores[[name]]))
+  }
+  for (item in stats$questionnaires$sus_items) {
+    if (!isTRUE(item$analysed)) next
+    wide <- tapply(q[[item$name]], list(q$subject, q$condition), mean)
+    wide <- wide[complete.cases(wide), unlist(item$conditions), drop = FALSE]
+    f <- suppressWarnings(friedman.test(wide))
+    agree(paste("questionnaire", item$name, "Friedman chi^2"), item$friedman$chi2,
+          unname(f$statistic))
+    agree(paste("questionnaire", item$name, "Friedman p"), item$friedman$p, f$p.value)
   }
 }
 cat(sprintf("r_crosscheck %s: %d figures, %d differ\n", basename(dirname(args[2])), checked,
