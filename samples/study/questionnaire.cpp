@@ -1,10 +1,12 @@
 #include "study/questionnaire.h"
 #include "study/csv_table.h"
+#include "study/study.h"
 
 #include <spir/util/csv.h>
 #include <spir/util/file.h>
 
 #include <numeric>
+#include <set>
 #include <sstream>
 
 namespace spir::study {
@@ -14,8 +16,7 @@ namespace fs = std::filesystem;
 const std::array<const char*, kTlxScales> kTlxScaleNames = {
     "mental", "physical", "temporal", "performance", "effort", "frustration"};
 const std::array<const char*, kTlxScales> kTlxScaleTitles = {
-    "Mental demand", "Physical demand", "Temporal demand",
-    "Performance",   "Effort",          "Frustration"};
+    "Mental demand", "Physical demand", "Temporal demand", "Performance", "Effort", "Frustration"};
 const std::array<const char*, kSusItems> kSusStatements = {
     "I think that I would like to use this display frequently.",
     "I found the display unnecessarily complex.",
@@ -56,8 +57,8 @@ double susScore(const QuestionnaireAnswers& a) {
 std::string answersProblem(const QuestionnaireAnswers& a) {
   for (int i = 0; i < kTlxScales; ++i) {
     if (a.tlx[i] < 0 || a.tlx[i] > 100 || a.tlx[i] % 5 != 0) {
-      return std::string("tlx_") + kTlxScaleNames[i] + " must be a multiple of 5 in [0, 100], got " +
-             std::to_string(a.tlx[i]);
+      return std::string("tlx_") + kTlxScaleNames[i] +
+             " must be a multiple of 5 in [0, 100], got " + std::to_string(a.tlx[i]);
     }
     if (a.weights[i] < 0 || a.weights[i] > kTlxScales - 1) {
       return std::string("weight_") + kTlxScaleNames[i] + " must lie in [0, 5], got " +
@@ -70,7 +71,8 @@ std::string answersProblem(const QuestionnaireAnswers& a) {
   }
   for (int i = 0; i < kSusItems; ++i) {
     if (a.sus[i] < 1 || a.sus[i] > 5) {
-      return "sus_" + std::to_string(i + 1) + " must lie in [1, 5], got " + std::to_string(a.sus[i]);
+      return "sus_" + std::to_string(i + 1) + " must lie in [1, 5], got " +
+             std::to_string(a.sus[i]);
     }
   }
   return "";
@@ -106,10 +108,11 @@ void writeQuestionnaires(const fs::path& file, const std::vector<QuestionnaireAn
 }
 
 std::vector<QuestionnaireAnswers> readQuestionnaires(const fs::path& file) {
-  std::vector<std::string> required(kQuestionnaireColumns.begin(),
-                                    kQuestionnaireColumns.end() - 3);
+  std::vector<std::string> required(kQuestionnaireColumns.begin(), kQuestionnaireColumns.end() - 3);
   CsvTable table(file, kMaxQuestionnaireBytes, required);
   std::vector<QuestionnaireAnswers> rows;
+  std::set<std::pair<std::string, std::string>> seen;  // subject, condition
+  std::set<std::string> subjects, conditions;
   while (table.next()) {
     if (rows.size() == kMaxQuestionnaireRows) {
       table.cells().fail("more than " + std::to_string(kMaxQuestionnaireRows) + " rows");
@@ -135,10 +138,14 @@ std::vector<QuestionnaireAnswers> readQuestionnaires(const fs::path& file) {
                std::to_string(value) + ")");
       }
     }
-    for (const QuestionnaireAnswers& earlier : rows) {
-      if (earlier.subject == a.subject && earlier.condition == a.condition) {
-        c.fail("a second row for subject '" + a.subject + "' and condition '" + a.condition + "'");
-      }
+    if (!seen.emplace(a.subject, a.condition).second) {
+      c.fail("a second row for subject '" + a.subject + "' and condition '" + a.condition + "'");
+    }
+    subjects.insert(a.subject);
+    conditions.insert(a.condition);
+    if (conditions.size() > kMaxTrialsCsvConditions || subjects.size() > kMaxTrialsCsvSubjects) {
+      c.fail("more than " + std::to_string(kMaxTrialsCsvConditions) + " conditions or " +
+             std::to_string(kMaxTrialsCsvSubjects) + " subjects");
     }
     rows.push_back(a);
   }

@@ -40,8 +40,8 @@ std::array<std::pair<int, int>, kTlxPairs> tlxPairs();
 struct QuestionnaireAnswers {
   std::string subject;
   std::string condition;
-  int after_order = 0;  ///< the trial (order.csv's order) after which it was answered
-  std::array<int, kTlxScales> tlx{};      ///< ratings 0..100, multiples of 5
+  int after_order = 0;                ///< the trial (order.csv's order) after which it was answered
+  std::array<int, kTlxScales> tlx{};  ///< ratings 0..100, multiples of 5
   std::array<int, kTlxScales> weights{};  ///< times chosen, 0..5, summing to 15
   std::array<int, kSusItems> sus{};       ///< 1..5
 };
@@ -60,7 +60,8 @@ std::string answersProblem(const QuestionnaireAnswers& a);
 /// checked on reading).
 extern const std::vector<std::string> kQuestionnaireColumns;
 
-/// At most this many rows and bytes (one row per subject and condition).
+/// At most this many rows and bytes (one row per subject and condition), and
+/// trials.csv's bounds on subjects and conditions (study.h).
 inline constexpr std::size_t kMaxQuestionnaireRows = 64 * 10000;
 inline constexpr std::uintmax_t kMaxQuestionnaireBytes = 64ull << 20;
 

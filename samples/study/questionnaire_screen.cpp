@@ -38,8 +38,10 @@ std::vector<QuestionnaireInput> StickMoves::update(double x, double y) {
   std::vector<QuestionnaireInput> moves;
   const auto side = [](double v) { return v > 0.5 ? 1 : v < -0.5 ? -1 : 0; };
   const int sx = side(x), sy = side(y);
-  if (sx != x_ && sx != 0) moves.push_back(sx > 0 ? QuestionnaireInput::kRight : QuestionnaireInput::kLeft);
-  if (sy != y_ && sy != 0) moves.push_back(sy > 0 ? QuestionnaireInput::kDown : QuestionnaireInput::kUp);
+  if (sx != x_ && sx != 0)
+    moves.push_back(sx > 0 ? QuestionnaireInput::kRight : QuestionnaireInput::kLeft);
+  if (sy != y_ && sy != 0)
+    moves.push_back(sy > 0 ? QuestionnaireInput::kDown : QuestionnaireInput::kUp);
   x_ = sx;
   y_ = sy;
   return moves;
@@ -55,8 +57,8 @@ struct Pen {
   double scale;
   void text(const std::string& s, double x, double y, const cv::Scalar& colour,
             double size = 0.7) const {
-    cv::putText(image, s, {int(x * scale), int(y * scale)}, cv::FONT_HERSHEY_SIMPLEX,
-                size * scale, colour, std::max(1, int(1.6 * scale)), cv::LINE_AA);
+    cv::putText(image, s, {int(x * scale), int(y * scale)}, cv::FONT_HERSHEY_SIMPLEX, size * scale,
+                colour, std::max(1, int(1.6 * scale)), cv::LINE_AA);
   }
   void box(double x, double y, double w, double h, const cv::Scalar& colour, bool fill) const {
     cv::rectangle(image, cv::Rect(int(x * scale), int(y * scale), int(w * scale), int(h * scale)),
@@ -65,8 +67,7 @@ struct Pen {
 };
 
 void drawRatings(const Pen& pen, const QuestionnaireAnswers& a, int row) {
-  pen.text("NASA-TLX: how much did each contribute to this condition's workload?", 40, 110,
-           kText);
+  pen.text("NASA-TLX: how much did each contribute to this condition's workload?", 40, 110, kText);
   for (int i = 0; i < kTlxScales; ++i) {
     const double y = 170 + 62 * i;
     pen.text(kTlxScaleTitles[i], 60, y, i == row ? kChosen : kText);

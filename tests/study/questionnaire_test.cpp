@@ -2,9 +2,10 @@
 // form answered by scripted keys, questionnaires.csv written, read back and
 // refused when hostile, Friedman's test against R, and the analysis of the
 // scores beside the lap measures.
-#include "study/analysis.h"
 #include "study/questionnaire.h"
+#include "study/analysis.h"
 #include "study/questionnaire_screen.h"
+#include "study/study.h"
 #include "test_support.h"
 
 #include <spir/util/file.h>
@@ -61,7 +62,7 @@ TEST(Questionnaire, TheFormIsAnsweredByMovesAlone) {
   QuestionnaireForm form("S2", "D", 9);
   EXPECT_EQ(form.page(), QuestionnaireForm::Page::kRatings);
   for (int i = 0; i < 30; ++i) form.press(In::kRight);  // mental to 100, no further
-  form.press(In::kUp);                                   // wraps to frustration
+  form.press(In::kUp);                                  // wraps to frustration
   for (int i = 0; i < 30; ++i) form.press(In::kLeft);   // to 0, no further
   form.press(In::kConfirm);
   ASSERT_EQ(form.page(), QuestionnaireForm::Page::kComparison);
@@ -127,8 +128,8 @@ TEST(Questionnaire, TheCsvRoundTripsAndRefusesWhatItCannotTake) {
   EXPECT_EQ(back[1].weights, example("S1", "C").weights);
   const std::string text = readBoundedFile(file, 1 << 20);
   const std::string header = text.substr(0, text.find('\n') + 1);
-  const std::string row = text.substr(header.size(), text.find('\n', header.size()) + 1 -
-                                                         header.size());
+  const std::string row =
+      text.substr(header.size(), text.find('\n', header.size()) + 1 - header.size());
   const auto join = [](std::string a, const std::string& b) { return a.append(b); };
   const auto refusal = [&](const std::string& content) {
     writeFileAtomically(file, content);
@@ -141,24 +142,36 @@ TEST(Questionnaire, TheCsvRoundTripsAndRefusesWhatItCannotTake) {
   };
   // With a BOM and CRLF it reads the same.
   std::string crlf;
-  for (const char c : join(header, row)) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  for (const char c : join(header, row))
+    crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
   writeFileAtomically(file, join("\xEF\xBB\xBF", crlf));
   EXPECT_EQ(readQuestionnaires(file).at(0).tlx, example("S1", "A").tlx);
-  EXPECT_NE(refusal(join(join("subject,subject,", header.substr(8)), row)).find("column given twice"),
-            std::string::npos);
+  EXPECT_NE(
+      refusal(join(join("subject,subject,", header.substr(8)), row)).find("column given twice"),
+      std::string::npos);
   std::string wrong = row;
   wrong.replace(wrong.find(",60,"), 4, ",61,");
-  EXPECT_NE(refusal(join(header, wrong)).find("tlx_mental must be a multiple of 5"), std::string::npos);
+  EXPECT_NE(refusal(join(header, wrong)).find("tlx_mental must be a multiple of 5"),
+            std::string::npos);
   wrong = row;
   wrong.replace(wrong.rfind(",52.5"), 5, ",99");
   EXPECT_NE(refusal(join(header, wrong)).find("'sus_score' is not what the answers give"),
             std::string::npos);
-  EXPECT_NE(refusal(join(join(header, row), row)).find("a second row for subject 'S1'"), std::string::npos);
+  EXPECT_NE(refusal(join(join(header, row), row)).find("a second row for subject 'S1'"),
+            std::string::npos);
   wrong = row;
   wrong.replace(0, 2, "<b>\x01");
   EXPECT_NE(refusal(join(header, wrong)).find("not UTF-8 text"), std::string::npos);
   EXPECT_NE(refusal("subject,condition\nS1,A\n").find("no column 'after_order'"),
             std::string::npos);
+  // As many subjects as trials.csv may hold, and one more.
+  std::string many = header;
+  for (std::size_t i = 0; i <= kMaxTrialsCsvSubjects; ++i) {
+    std::string line = row;
+    line.replace(0, 2, std::to_string(i));
+    many += line;
+  }
+  EXPECT_NE(refusal(many).find("more than 64 conditions or 10000 subjects"), std::string::npos);
   std::string huge(kMaxQuestionnaireBytes + 1, '\n');
   EXPECT_NE(refusal(join(header, huge)).find("-byte limit"), std::string::npos);
   fs::remove_all(dir);

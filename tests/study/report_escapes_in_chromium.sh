@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Puts markup in every text field spir_report writes into its page (subject,
-# condition and operator names in trials.csv, protocol.yaml, operators.csv),
+# condition and operator names in trials.csv, protocol.yaml, operators.csv,
+# a subject's name in questionnaires.csv),
 # writes the report of a copy of a study, and loads it in headless Chromium:
 # the DOM must hold every piece of markup as text (no element made from it,
 # no script run from it), and every figure, the oddly named path maps
@@ -33,6 +34,15 @@ awk -F, -v OFS=, -v s="$subject" -v c="$condition_b" -v d="$condition_c" -v o="$
     print }' "$study/trials.csv" >"$out/trials.csv"
 printf '# <script id="inj_protocol">document.title="pwned"</script>\n' >>"$out/protocol.yaml"
 printf 'x,<iframe id="inj_operators" srcdoc="&lt;b&gt;"></iframe>\n' >>"$out/operators.csv"
+# A person's answers: one subject with both conditions, one (with markup in
+# its name) with one only, whom the report lists as left out.
+answer='50,50,50,50,50,50,5,4,3,2,1,0,3,3,3,3,3,3,3,3,3,3'
+{
+  echo 'subject,condition,after_order,tlx_mental,tlx_physical,tlx_temporal,tlx_performance,tlx_effort,tlx_frustration,weight_mental,weight_physical,weight_temporal,weight_performance,weight_effort,weight_frustration,sus_1,sus_2,sus_3,sus_4,sus_5,sus_6,sus_7,sus_8,sus_9,sus_10'
+  echo "S2,X,1,$answer"
+  echo "S2,Y,2,$answer"
+  echo "S<i id=inj_answers>9</i>,X,1,$answer"
+} >"$out/questionnaires.csv"
 grep -q 'inj_condition' "$out/trials.csv" || { echo "FAIL: the study has no condition B to rename"; exit 1; }
 
 "$report" "$out" | tee "$out/report.log"
@@ -42,7 +52,7 @@ dom=$(timeout 120 "$browser" "${flags[@]}" --dump-dom "file://$(cd "$out/report"
 printf '%s\n' "$dom" >"$out/dom.html"
 
 fail=0
-for id in inj_subject inj_condition inj_operator inj_protocol inj_operators; do
+for id in inj_subject inj_condition inj_operator inj_protocol inj_operators inj_answers; do
   # An element would be serialised with its attribute quoted: id="...".
   if grep -q "id=\"$id\"" <<<"$dom" && ! grep -q "&lt;[a-z]* id=\"$id\"" <<<"$dom"; then
     echo "FAIL: '$id' became an element in the page"
