@@ -44,6 +44,11 @@ std::string pText(double p) {
 const char* stars(double p) {
   return significanceMarks(p);
 }
+// "p = 0.0032" or "p < 0.0001".
+std::string pIs(double p) {
+  const std::string text = formatP(p);
+  return text.rfind('<', 0) == 0 ? "p " + text : "p = " + text;
+}
 
 // Each subject's values per condition; subjects in first-seen order.
 struct Cells {
@@ -196,12 +201,12 @@ std::string sphericityMarkdown(const MeasureAnalysis& a) {
     out << "Sphericity: not tested, fewer subjects than conditions (the contrasts' covariance "
            "is singular).\n\n";
   } else if (a.anova.conditions > 2) {
-    out << "Sphericity: Mauchly's W = " << formatFixed(s.mauchly_w, 4) << ", p = "
-        << (std::isnan(s.mauchly_p) ? std::string("n/a (a singular covariance)")
-                                    : pText(s.mauchly_p))
-        << ". Greenhouse-Geisser epsilon " << formatFixed(s.gg_epsilon, 4)
-        << " (p = " << pText(s.gg_p) << stars(s.gg_p) << "), Huynh-Feldt epsilon "
-        << formatFixed(s.hf_epsilon, 4) << " (p = " << pText(s.hf_p) << stars(s.hf_p) << ").\n\n";
+    out << "Sphericity: Mauchly's W = " << formatFixed(s.mauchly_w, 4) << ", "
+        << (std::isnan(s.mauchly_p) ? std::string("p n/a (a singular covariance)")
+                                    : pIs(s.mauchly_p))
+        << ". Greenhouse-Geisser epsilon " << formatFixed(s.gg_epsilon, 4) << " ("
+        << pIs(s.gg_p) << stars(s.gg_p) << "), Huynh-Feldt epsilon "
+        << formatFixed(s.hf_epsilon, 4) << " (" << pIs(s.hf_p) << stars(s.hf_p) << ").\n\n";
   }
   out << "Effect size: partial eta squared " << formatFixed(e.partial_eta2, 3) << " (95 % CI "
       << formatFixed(e.partial_eta2_low_95, 3) << " to " << formatFixed(e.partial_eta2_high_95, 3)
