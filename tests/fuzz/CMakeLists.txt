@@ -4,7 +4,7 @@
 # once crashed it, kept in the corpus, is a regression test.
 set(SPIR_FUZZ_TARGETS camera_info frames_csv jpeg_ingest kitti link_scenario live_cdr
                       live_description live_messages log_reader mcap mesh report robot_description
-                      state_ingest study_protocol trials_csv urdf web_client)
+                      questionnaires_csv state_ingest study_protocol trials_csv urdf web_client)
 set(SPIR_FUZZ_TARGETS ${SPIR_FUZZ_TARGETS} PARENT_SCOPE)
 foreach(name IN LISTS SPIR_FUZZ_TARGETS)
   set(target spir_fuzz_${name})

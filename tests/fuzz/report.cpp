@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 const std::set<std::string> kTags = {
     "!DOCTYPE", "html",   "head",  "meta", "title",    "style", "body",   "h1",     "h2",  "h3",
     "p",        "strong", "table", "tr",   "th",       "td",    "pre",    "figure", "img", "script",
-    "svg",      "rect",   "line",  "text", "polyline", "path",  "circle", "g"};
+    "svg",      "rect",   "line",  "text", "polyline", "path",  "circle", "g",      "div", "br"};
 
 void checkMarkup(const fs::path& file, const std::string& text, int& scripts) {
   for (std::size_t at = text.find('<'); at != std::string::npos; at = text.find('<', at + 1)) {

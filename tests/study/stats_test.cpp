@@ -260,8 +260,8 @@ TEST(Stats, PairedTestsMatchTheClosedFormAndHolm) {
 // The studentized range against what is known of it without spir's
 // integral: with k = 2 it is sqrt(2) |t|; printed tables of q(0.05) and
 // q(0.01) (3 decimals); and values integrated by mpmath at 25 digits
-// (mp.quad of the same double integral, tests/study/r_crosscheck.R's
-// definition), which R's ptukey misses by up to 1e-4 relative.
+// (tests/study/tukey_reference.py, the same double integral), which R's
+// ptukey misses by up to 1e-4 relative.
 TEST(Stats, TheStudentizedRangeMatchesClosedFormsTablesAndAPreciseIntegral) {
   using spir::study::studentizedRangeQuantile;
   using spir::study::studentizedRangeUpperTail;
