@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -132,7 +133,9 @@ MeasureAnalysis analyseMeasure(const MeasureSpec& spec, const std::vector<TrialR
   return analyseCells(spec.name, spec.title, spec.unit, cells);
 }
 
+// NaN for no values (no subject answered every condition).
 double median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
@@ -204,9 +207,9 @@ std::string sphericityMarkdown(const MeasureAnalysis& a) {
     out << "Sphericity: Mauchly's W = " << formatFixed(s.mauchly_w, 4) << ", "
         << (std::isnan(s.mauchly_p) ? std::string("p n/a (a singular covariance)")
                                     : pIs(s.mauchly_p))
-        << ". Greenhouse-Geisser epsilon " << formatFixed(s.gg_epsilon, 4) << " ("
-        << pIs(s.gg_p) << stars(s.gg_p) << "), Huynh-Feldt epsilon "
-        << formatFixed(s.hf_epsilon, 4) << " (" << pIs(s.hf_p) << stars(s.hf_p) << ").\n\n";
+        << ". Greenhouse-Geisser epsilon " << formatFixed(s.gg_epsilon, 4) << " (" << pIs(s.gg_p)
+        << stars(s.gg_p) << "), Huynh-Feldt epsilon " << formatFixed(s.hf_epsilon, 4) << " ("
+        << pIs(s.hf_p) << stars(s.hf_p) << ").\n\n";
   }
   out << "Effect size: partial eta squared " << formatFixed(e.partial_eta2, 3) << " (95 % CI "
       << formatFixed(e.partial_eta2_low_95, 3) << " to " << formatFixed(e.partial_eta2_high_95, 3)
