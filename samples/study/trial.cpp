@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -239,8 +240,14 @@ TrialOutcome TrialRun::run() {
 }
 
 void TrialRun::writeStill() {
+  // OpenCV 4.6's imencode is not safe from two threads at once (TSan: its
+  // codec lookup races), and modelled trials run in parallel.
+  static std::mutex encoding;
   std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", frame_, png)) throw std::runtime_error("cannot encode the still");
+  {
+    std::lock_guard lock(encoding);
+    if (!cv::imencode(".png", frame_, png)) throw std::runtime_error("cannot encode the still");
+  }
   writeFileAtomically(s_.still, std::string(png.begin(), png.end()));
   still_written_ = true;
 }
