@@ -35,7 +35,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::exception& e) {
     spir::fuzz::fail(std::string("accepted answers do not analyse: ") + e.what());
   }
-  for (const QuestionnaireAnswers& a : rows) {  // cells with commas or line breaks cannot be written back
+  for (const QuestionnaireAnswers& a :
+       rows) {  // cells with commas or line breaks cannot be written back
     for (const std::string* cell : {&a.subject, &a.condition}) {
       if (cell->find_first_of(",\r\n") != std::string::npos) return 0;
     }
