@@ -21,16 +21,30 @@
 #include <fstream>
 #include <iterator>
 #include <set>
+#include <system_error>
+#include <vector>
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace spir::study;
 
+// The folders scratch() made, removed when the test process ends (they
+// used to be left in the temporary directory, a dozen per run).
+struct ScratchFolders {
+  std::vector<fs::path> made;
+  ~ScratchFolders() {
+    std::error_code ignored;
+    for (const fs::path& dir : made) fs::remove_all(dir, ignored);
+  }
+};
+
 fs::path scratch(const std::string& name) {
+  static ScratchFolders folders;
   const fs::path dir = spir::test::scratchPath("spir_study_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
+  folders.made.push_back(dir);
   return dir;
 }
 
