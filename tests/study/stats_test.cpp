@@ -287,7 +287,7 @@ TEST(Stats, TheStudentizedRangeMatchesClosedFormsTablesAndAPreciseIntegral) {
     double df, p;
   } precise[] = {{8.0, 4, 21, 7.1527960948472501e-5},
                  {20.0, 4, 21, 1.9342922041641845e-11},
-                 {12.0, 10, 3, 0.025807847059401584},
+                 {12.0, 10, 3, 0.025807847059401637},
                  {12.519015927721485, 4, 57, 1.6118635094119571e-11}};
   for (const auto& c : precise) {
     EXPECT_NEAR(studentizedRangeUpperTail(c.q, c.k, c.df), c.p, 1e-12 * c.p) << c.q;
