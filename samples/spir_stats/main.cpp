@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
   try {
     const fs::path csv = fs::is_directory(input) ? fs::path(input) / "trials.csv" : fs::path(input);
     const fs::path dir = out.empty() ? csv.parent_path() : fs::path(out);
-    const spir::study::StudyAnalysis analysis = spir::study::analyseStudy(csv);
+    const spir::study::StudyAnalysis analysis =
+        spir::study::analyseStudy(spir::study::readTrials(csv), csv.parent_path());
     const std::string markdown = spir::study::toMarkdown(analysis);
     if (!dir.empty()) fs::create_directories(dir);
     // Each file whole or not at all: a failed write (no permission, the

@@ -68,11 +68,13 @@ void tabulate(const Cells& cells, std::vector<std::string>& conditions,
               std::vector<std::string>& included, std::vector<std::string>& dropped,
               Eigen::MatrixXd& data) {
   conditions.assign(cells.conditions.begin(), cells.conditions.end());
-  const auto values = [&](const std::string& s, const std::string& c) -> std::vector<double> {
+  static const std::vector<double> kNone;
+  const auto values = [&](const std::string& s,
+                          const std::string& c) -> const std::vector<double>& {
     const auto row = cells.values.find(s);
-    if (row == cells.values.end()) return {};
+    if (row == cells.values.end()) return kNone;
     const auto cell = row->second.find(c);
-    return cell == row->second.end() ? std::vector<double>{} : cell->second;
+    return cell == row->second.end() ? kNone : cell->second;
   };
   for (const std::string& s : cells.subjects) {
     bool complete = true;
@@ -83,7 +85,7 @@ void tabulate(const Cells& cells, std::vector<std::string>& conditions,
               static_cast<Eigen::Index>(conditions.size()));
   for (std::size_t i = 0; i < included.size(); ++i) {
     for (std::size_t j = 0; j < conditions.size(); ++j) {
-      const std::vector<double> v = values(included[i], conditions[j]);
+      const std::vector<double>& v = values(included[i], conditions[j]);
       double sum = 0.0;
       for (double x : v) sum += x;
       data(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = sum / v.size();
@@ -295,9 +297,8 @@ StudyAnalysis analyse(const std::vector<TrialRow>& rows,
   return a;
 }
 
-StudyAnalysis analyseStudy(const std::filesystem::path& trials_csv) {
-  const std::vector<TrialRow> rows = readTrials(trials_csv);
-  const std::filesystem::path answers = trials_csv.parent_path() / "questionnaires.csv";
+StudyAnalysis analyseStudy(const std::vector<TrialRow>& rows, const std::filesystem::path& folder) {
+  const std::filesystem::path answers = folder / "questionnaires.csv";
   if (!std::filesystem::exists(answers)) return analyse(rows);
   return analyse(rows, readQuestionnaires(answers));
 }

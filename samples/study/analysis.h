@@ -88,9 +88,9 @@ std::string powerSentence(const MeasureAnalysis& analysis);
 StudyAnalysis analyse(const std::vector<TrialRow>& rows);
 StudyAnalysis analyse(const std::vector<TrialRow>& rows,
                       const std::vector<QuestionnaireAnswers>& questionnaires);
-/// A study's trials.csv, and the questionnaires.csv beside it when there is
-/// one (readTrials, readQuestionnaires: their errors pass through).
-StudyAnalysis analyseStudy(const std::filesystem::path& trials_csv);
+/// A study's trials.csv rows, with `folder`'s questionnaires.csv when it has
+/// one (readQuestionnaires' errors pass through).
+StudyAnalysis analyseStudy(const std::vector<TrialRow>& rows, const std::filesystem::path& folder);
 std::string toMarkdown(const StudyAnalysis& analysis);
 nlohmann::json toJson(const StudyAnalysis& analysis);
 

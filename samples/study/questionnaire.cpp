@@ -112,11 +112,8 @@ std::vector<QuestionnaireAnswers> readQuestionnaires(const fs::path& file) {
   CsvTable table(file, kMaxQuestionnaireBytes, required);
   std::vector<QuestionnaireAnswers> rows;
   std::set<std::pair<std::string, std::string>> seen;  // subject, condition
-  std::set<std::string> subjects, conditions;
+  StudyNames names;
   while (table.next()) {
-    if (rows.size() == kMaxQuestionnaireRows) {
-      table.cells().fail("more than " + std::to_string(kMaxQuestionnaireRows) + " rows");
-    }
     const CsvCells c = table.cells();
     QuestionnaireAnswers a;
     a.subject = c.name("subject");
@@ -141,12 +138,7 @@ std::vector<QuestionnaireAnswers> readQuestionnaires(const fs::path& file) {
     if (!seen.emplace(a.subject, a.condition).second) {
       c.fail("a second row for subject '" + a.subject + "' and condition '" + a.condition + "'");
     }
-    subjects.insert(a.subject);
-    conditions.insert(a.condition);
-    if (conditions.size() > kMaxTrialsCsvConditions || subjects.size() > kMaxTrialsCsvSubjects) {
-      c.fail("more than " + std::to_string(kMaxTrialsCsvConditions) + " conditions or " +
-             std::to_string(kMaxTrialsCsvSubjects) + " subjects");
-    }
+    names.add(table, a.subject, a.condition);
     rows.push_back(a);
   }
   return rows;

@@ -60,9 +60,9 @@ std::string answersProblem(const QuestionnaireAnswers& a);
 /// checked on reading).
 extern const std::vector<std::string> kQuestionnaireColumns;
 
-/// At most this many rows and bytes (one row per subject and condition), and
-/// trials.csv's bounds on subjects and conditions (study.h).
-inline constexpr std::size_t kMaxQuestionnaireRows = 64 * 10000;
+/// At most this many bytes, and trials.csv's bounds on subjects and
+/// conditions (study.h's StudyNames); with one row per subject and condition,
+/// that bounds the rows too.
 inline constexpr std::uintmax_t kMaxQuestionnaireBytes = 64ull << 20;
 
 /// Writes atomically (a temporary name, then renamed). Throws

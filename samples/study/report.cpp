@@ -98,6 +98,34 @@ double niceStep(double range, int ticks) {
   return 10.0 * power;
 }
 
+// An SVG document's opening at its size, with a background filling it.
+std::string svgOpening(double width, double height, const char* fill) {
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n"
+    << "<rect width=\"100%\" height=\"100%\" fill=\"" << fill << "\"/>\n";
+  return s.str();
+}
+
+// A chart's title over its middle, and a grid line with its value at every
+// `step` from `from` to `to`, between x = left and x = right; `y` maps a
+// value to its row.
+template <typename Y>
+std::string chartTitleAndGrid(const std::string& title, double width, double left, double right,
+                              double from, double to, double step, const Y& y) {
+  std::ostringstream s;
+  s << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">"
+    << escape(title) << "</text>\n";
+  for (double v = from; v <= to + step * 1e-6; v += step) {
+    s << "<line x1=\"" << left << "\" x2=\"" << right << "\" y1=\"" << y(v) << "\" y2=\"" << y(v)
+      << "\" stroke=\"#ddd\"/>\n";
+    s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
+      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1)
+      << "</text>\n";
+  }
+  return s.str();
+}
+
 // A condition's whisker: the 95 % within-subject interval's half width
 // (Cousineau-Morey), which suits the repeated-measures design; the standard
 // error where the measure was not analysed.
@@ -120,18 +148,8 @@ std::string barChart(const MeasureAnalysis& a) {
   const double plot_w = width - left - right, plot_h = height - top - bottom;
   const auto y = [&](double v) { return top + plot_h * (1.0 - v / axis_top); };
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
-  s << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  s << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">"
-    << escape(a.title) << "</text>\n";
-  for (double v = 0.0; v <= axis_top + 1e-9; v += step) {
-    s << "<line x1=\"" << left << "\" x2=\"" << width - right << "\" y1=\"" << y(v) << "\" y2=\""
-      << y(v) << "\" stroke=\"#ddd\"/>\n";
-    s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
-      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1)
-      << "</text>\n";
-  }
+  s << svgOpening(width, height, "white");
+  s << chartTitleAndGrid(a.title, width, left, width - right, 0.0, axis_top, step, y);
   s << "<text x=\"16\" y=\"" << top + plot_h / 2 << "\" font-size=\"12\" text-anchor=\"middle\" "
     << "transform=\"rotate(-90 16 " << top + plot_h / 2 << ")\">" << escape(a.unit) << "</text>\n";
   const double slot = plot_w / std::max<std::size_t>(1, a.summary.size());
@@ -179,18 +197,9 @@ std::string perSubjectChart(const MeasureAnalysis& a) {
     return left + plot_w * (j + 0.5) / std::max<std::size_t>(1, k);
   };
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
-  s << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  s << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">"
-    << escape(a.title) << ", per subject</text>\n";
-  for (double v = axis_low; v <= axis_high + step * 1e-6; v += step) {
-    s << "<line x1=\"" << left << "\" x2=\"" << left + plot_w << "\" y1=\"" << y(v) << "\" y2=\""
-      << y(v) << "\" stroke=\"#ddd\"/>\n";
-    s << "<text x=\"" << left - 6 << "\" y=\"" << y(v) + 4
-      << "\" text-anchor=\"end\" font-size=\"12\">" << formatFixed(v, step < 0.1 ? 2 : 1)
-      << "</text>\n";
-  }
+  s << svgOpening(width, height, "white");
+  s << chartTitleAndGrid(a.title + ", per subject", width, left, left + plot_w, axis_low, axis_high,
+                         step, y);
   for (std::size_t j = 0; j < k; ++j) {
     s << "<text x=\"" << x(j) << "\" y=\"" << height - bottom + 18
       << "\" text-anchor=\"middle\" font-size=\"13\">" << escape(a.conditions[j]) << "</text>\n";
@@ -238,9 +247,7 @@ std::string pathMap(const samples::Course& course, const std::string& condition,
     return d.str();
   };
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
-  s << "<rect width=\"100%\" height=\"100%\" fill=\"#e8f0e0\"/>\n";
+  s << svgOpening(width, height, "#e8f0e0");
   s << "<text x=\"" << margin << "\" y=\"20\" font-size=\"15\">Condition " << escape(condition)
     << ": every trial's path (the robot's true position)</text>\n";
   s << "<polyline points=\"" << polyline(course.centreLine(), true)
@@ -569,16 +576,8 @@ std::string reportPage(const fs::path& study, const std::vector<TrialRow>& rows,
                        const ReportSummary& summary) {
   std::ostringstream h;
   pageOpening(h, analysis, figures.size());
-  std::vector<std::string> conditions;
-  for (const MeasureAnalysis& a : analysis.measures) {
-    for (const std::string& c : a.conditions) {
-      if (std::find(conditions.begin(), conditions.end(), c) == conditions.end()) {
-        conditions.push_back(c);
-      }
-    }
-  }
-  std::sort(conditions.begin(), conditions.end());
-  h << conditionsHtml(conditions, figures);
+  // Every measure has the same conditions (those of the measured trials), sorted.
+  h << conditionsHtml(analysis.measures.front().conditions, figures);
   h << "<h2>Average speed and position error</h2>\n";
   figureTags(h, figures, "");
   h << "<h2>Statistics</h2>\n";
@@ -609,7 +608,7 @@ std::string reportPage(const fs::path& study, const std::vector<TrialRow>& rows,
 ReportSummary writeReport(const fs::path& study, fs::path out) {
   if (out.empty()) out = study / "report";
   const std::vector<TrialRow> rows = readTrials(study / "trials.csv");
-  const StudyAnalysis analysis = analyseStudy(study / "trials.csv");
+  const StudyAnalysis analysis = analyseStudy(rows, study);
   fs::create_directories(out);
   ReportSummary summary;
   summary.page = out / "index.html";

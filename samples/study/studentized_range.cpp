@@ -62,13 +62,13 @@ double rangeIntegrand(double z, double w, int k) {
 // P(W > w), the range of k standard normals above w > 0. The integrand's
 // mass lies within 9 of 0 (phi) and, far in the tail, within 7 of w / 2
 // (phi(z) Phi(z - w) ~ exp(-(z - w/2)^2 - w^2/4)): a composite 20-point
-// Gauss-Legendre rule on half-unit panels over both covers it to about
-// 1e-15 relative.
+// Gauss-Legendre rule on unit panels over both covers it to about 1e-15
+// relative.
 double rangeUpperTail(double w, int k) {
   if (w > 60.0) return 0.0;  // below 1e-390: beyond double
   const double from = std::min(-9.0, w / 2.0 - 7.0);
   const double to = std::max(9.0, w / 2.0 + 7.0);
-  const int panels = static_cast<int>(std::ceil((to - from) / 1.0));
+  const int panels = static_cast<int>(std::ceil(to - from));
   return compositeGauss([&](double z) { return rangeIntegrand(z, w, k); }, from, to, panels);
 }
 
@@ -117,11 +117,12 @@ double studentizedRangeQuantile(double alpha, int k, double df) {
   }
   const auto excess = [&](double q) { return studentizedRangeUpperTail(q, k, df) - alpha; };
   double high = 4.0;
-  while (excess(high) > 0.0) high *= 2.0;
+  double at_high = excess(high);  // each evaluation is a double integral
+  while (at_high > 0.0) at_high = excess(high *= 2.0);
   boost::math::tools::eps_tolerance<double> tolerance(45);
   std::uintmax_t iterations = 100;
   const auto [low_end, high_end] = boost::math::tools::toms748_solve(
-      excess, 0.0, high, 1.0 - alpha, excess(high), tolerance, iterations);
+      excess, 0.0, high, 1.0 - alpha, at_high, tolerance, iterations);
   return 0.5 * (low_end + high_end);
 }
 

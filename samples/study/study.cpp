@@ -160,24 +160,29 @@ TrialRow parseTrialRow(const CsvCells& c) {
 
 }  // namespace
 
+void StudyNames::add(const CsvTable& table, const std::string& subject,
+                     const std::string& condition) {
+  conditions_.insert(condition);
+  subjects_.insert(subject);
+  if (conditions_.size() > kMaxTrialsCsvConditions) {
+    throw InputError(table.file().string(), table.line(), "condition",
+                     "more than " + std::to_string(kMaxTrialsCsvConditions) + " conditions");
+  }
+  if (subjects_.size() > kMaxTrialsCsvSubjects) {
+    throw InputError(table.file().string(), table.line(), "subject",
+                     "more than " + std::to_string(kMaxTrialsCsvSubjects) + " subjects");
+  }
+}
+
 std::vector<TrialRow> readTrials(const fs::path& file) {
   CsvTable table(file, kMaxTrialsCsvBytes,
                  {"subject", "condition", "practice", "completed", "average_speed",
                   "position_error_sum", "position_error_mean"});
   std::vector<TrialRow> rows;
-  std::set<std::string> conditions, subjects;
+  StudyNames names;
   while (table.next()) {
     rows.push_back(parseTrialRow(table.cells()));
-    conditions.insert(rows.back().condition);
-    subjects.insert(rows.back().subject);
-    if (conditions.size() > kMaxTrialsCsvConditions) {
-      throw InputError(file.string(), table.line(), "condition",
-                       "more than " + std::to_string(kMaxTrialsCsvConditions) + " conditions");
-    }
-    if (subjects.size() > kMaxTrialsCsvSubjects) {
-      throw InputError(file.string(), table.line(), "subject",
-                       "more than " + std::to_string(kMaxTrialsCsvSubjects) + " subjects");
-    }
+    names.add(table, rows.back().subject, rows.back().condition);
   }
   return rows;
 }
@@ -216,7 +221,22 @@ class StudyRunner {
         person_(protocol.operators == "person"),
         course_(samples::Course::drivingSchool()),
         base_(baseTrialSettings(protocol, o, person_)),
-        rows_(plan.size()) {}
+        rows_(plan.size()),
+        first_of_condition_(plan.size(), false),
+        last_of_condition_(plan.size(), false) {
+    // The study's first measured trial of each condition (its still shows
+    // the condition in the report), and each subject's last of each (the
+    // questionnaires follow it), in plan order.
+    std::set<Condition> seen;
+    std::set<std::pair<int, Condition>> seen_after;
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      const PlannedTrial& t = plan[i];
+      first_of_condition_[i] = !t.practice && seen.insert(t.condition).second;
+      const PlannedTrial& back = plan[plan.size() - 1 - i];
+      last_of_condition_[plan.size() - 1 - i] =
+          !back.practice && seen_after.emplace(back.subject, back.condition).second;
+    }
+  }
 
   std::vector<TrialRow> run() {
     const int threads = person_ ? 1 : std::clamp(o_.threads, 1, 64);
@@ -255,7 +275,7 @@ class StudyRunner {
     TrialSettings s = base_;
     const std::string name = trialLogName(t);
     s.log = o_.out / "logs" / name;
-    if (firstOfItsCondition(i))
+    if (first_of_condition_[i])
       s.still = o_.out / "stills" / (conditionName(t.condition) + std::string(".png"));
     TrialRow row;
     row.subject = subjectName(t.subject);
@@ -276,31 +296,7 @@ class StudyRunner {
     writeTrials(o_.out / "trials.csv", done_);  // kept current, for a long session
     if (o_.on_trial) o_.on_trial(t, row);
     if (row.outcome.quit) stop_ = true;
-    if (!stop_ && person_ && o_.questionnaire && lastOfItsCondition(i)) ask(t);
-  }
-
-  // The study's first measured trial of this condition (in plan order): its
-  // still shows the condition in the report.
-  bool firstOfItsCondition(std::size_t i) const {
-    const PlannedTrial& t = plan_[i];
-    if (t.practice) return false;
-    for (std::size_t j = 0; j < i; ++j) {
-      if (!plan_[j].practice && plan_[j].condition == t.condition) return false;
-    }
-    return true;
-  }
-
-  // No later measured trial of the subject has this trial's condition.
-  bool lastOfItsCondition(std::size_t i) const {
-    const PlannedTrial& t = plan_[i];
-    if (t.practice) return false;
-    for (std::size_t j = i + 1; j < plan_.size(); ++j) {
-      const PlannedTrial& later = plan_[j];
-      if (later.subject == t.subject && !later.practice && later.condition == t.condition) {
-        return false;
-      }
-    }
-    return true;
+    if (!stop_ && person_ && o_.questionnaire && last_of_condition_[i]) ask(t);
   }
 
   // Called with mutex_ held (a person's trials run on one thread).
@@ -325,6 +321,8 @@ class StudyRunner {
   const samples::Course course_;
   const TrialSettings base_;
   std::vector<TrialRow> rows_;
+  std::vector<bool> first_of_condition_;
+  std::vector<bool> last_of_condition_;
   std::mutex mutex_;  // rows_, done_, trials.csv and the callback
   std::vector<TrialRow> done_;
   std::vector<QuestionnaireAnswers> answers_;

@@ -28,6 +28,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,18 @@ inline constexpr double kMaxTrialsCsvValue = kMaxCsvValue;  // csv_table.h
 /// subjects kept spir_report busy past 120 s.
 inline constexpr std::size_t kMaxTrialsCsvConditions = 64;
 inline constexpr std::size_t kMaxTrialsCsvSubjects = 10000;
+
+/// The subjects and conditions a study's CSV file names (trials.csv,
+/// questionnaires.csv), counted as its rows are read: add() refuses, with an
+/// InputError at the row and keyed by the column, the row that names one
+/// condition or subject beyond the bounds above.
+class StudyNames {
+ public:
+  void add(const CsvTable& table, const std::string& subject, const std::string& condition);
+
+ private:
+  std::set<std::string> subjects_, conditions_;
+};
 
 /// Reads trials.csv by column name (extra columns ignored). Throws
 /// std::runtime_error naming the file, line and column of a problem.

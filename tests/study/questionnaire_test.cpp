@@ -171,7 +171,7 @@ TEST(Questionnaire, TheCsvRoundTripsAndRefusesWhatItCannotTake) {
     line.replace(0, 2, std::to_string(i));
     many += line;
   }
-  EXPECT_NE(refusal(many).find("more than 64 conditions or 10000 subjects"), std::string::npos);
+  EXPECT_NE(refusal(many).find("subject: more than 10000 subjects"), std::string::npos);
   std::string huge(kMaxQuestionnaireBytes + 1, '\n');
   EXPECT_NE(refusal(join(header, huge)).find("-byte limit"), std::string::npos);
   fs::remove_all(dir);
