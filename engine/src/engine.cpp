@@ -75,6 +75,7 @@ Engine::Engine(EngineSettings settings, RobotModel model)
       view_(makeView(settings_.view, settings_.robot)),
       clock_offset_s_(settings_.clock.robotMinusStation().count()),
       caster_(std::move(model)),
+      outline_R_(outlinePoints(caster_.model())),
       compositor_(settings_.compositor),
       work_(std::make_unique<FrameWork>()) {
   if (!(settings_.uplink_delay.count() >= 0.0 && settings_.uplink_delay.count() <= 60.0)) {
@@ -173,14 +174,14 @@ namespace {
 // plan(): the record's past camera sees the robot at its drawn pose (and the
 // ghost at the received one); the zoom, where the robot's origin falls, and
 // whether the ghost is far enough off to draw.
-void placeRobot(const RobotDescription& robot, const ViewSettings& view,
-                const PastImageRecord& record, FrameWork& work) {
+void placeRobot(const RobotDescription& robot, std::span<const Eigen::Vector3d> outline_R,
+                const ViewSettings& view, const PastImageRecord& record, FrameWork& work) {
   FrameInfo& info = work.info;
   const Pose3 camera_T_world = info.world_T_camera.inverse();
   work.camera_T_robot = camera_T_world * work.drawn.world_T_robot;
   work.camera_T_ghost = camera_T_world * work.latest.world_T_robot;
   info.zoom = computeZoom(record.camera, work.camera_T_robot, robot.body, robot.height(), view.zoom,
-                          work.width(), work.height());
+                          work.width(), work.height(), outline_R);
   info.origin_px = info.zoom->output.project(work.camera_T_robot.translation());
   const GhostSettings& ghost = view.ghost;
   const Pose3 offset = work.latest.world_T_robot.inverse() * work.drawn.world_T_robot;
@@ -235,7 +236,7 @@ void Engine::plan(StationTime now, FrameWork& work) {
   info.selection = selection.kind;
   work.command = view.settings.prediction.mode == PredictionMode::kCommands ? commands_.newest()
                                                                             : std::nullopt;
-  placeRobot(settings_.robot, view.settings, record, work);
+  placeRobot(settings_.robot, outline_R_, view.settings, record, work);
   fillHud(now, robot_now, selection, work);
 }
 
@@ -251,6 +252,7 @@ void Engine::fillHud(StationTime now, RobotTime robot_now, const Selection& sele
   hud.newest_image_age = newest ? (robot_now - newest->stamp).count() : 0.0;
   if (newest) info.newest_image_stamp = newest->stamp;
   hud.zoom = info.zoom->s;
+  hud.padded = info.zoom->padded;
   hud.link.assign(work.view->settings.link_label);
   hud.fallback = selection.fallback();
   hud.predicted = info.prediction != PredictionMode::kOff;

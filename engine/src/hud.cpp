@@ -10,13 +10,15 @@ bool isStale(const HudInfo& hud, const StaleLimits& limits) {
 
 void writeHudText(const HudInfo& hud, const StaleLimits& limits, HudText& text) {
   char status[160];
+  // Past the image's edge the view is padding, not a wider photograph.
+  const char* padded = hud.padded ? " (padded)" : "";
   if (hud.predicted) {
     std::snprintf(status, sizeof status,
-                  "background %.1f s old   pose %.2f s old, predicted +%.2f s   zoom %.2fx",
-                  hud.background_age, hud.pose_age, hud.prediction_horizon, hud.zoom);
+                  "background %.1f s old   pose %.2f s old, predicted +%.2f s   zoom %.2fx%s",
+                  hud.background_age, hud.pose_age, hud.prediction_horizon, hud.zoom, padded);
   } else {
-    std::snprintf(status, sizeof status, "background %.1f s old   pose %.2f s old   zoom %.2fx",
-                  hud.background_age, hud.pose_age, hud.zoom);
+    std::snprintf(status, sizeof status, "background %.1f s old   pose %.2f s old   zoom %.2fx%s",
+                  hud.background_age, hud.pose_age, hud.zoom, padded);
   }
   text.status.assign(status);
   text.label.assign(hud.link);

@@ -144,7 +144,26 @@ Selection InViewPolicy::select(const SelectionRequest& request) const {
     return {best, request.current && best->id == *request.current ? SelectionKind::kKept
                                                                   : SelectionKind::kSwitched};
   }
-  return fallbackToNewest(request.store);
+  return fallback(request);
+}
+
+Selection InViewPolicy::fallback(const SelectionRequest& request) const {
+  // Nothing qualifies (the drive's first seconds, say, with every camera
+  // right at the robot). The background on screen stays, flagged, while
+  // the whole robot is in front of it and it stands farther from the robot
+  // than the newest record: the zoom then widens the view past the image
+  // less than the newer, nearer camera would need.
+  Selection newest = fallbackToNewest(request.store);
+  if (!request.current || !newest.record || newest.record->id == *request.current) return newest;
+  const RecordPtr current = request.store.find(*request.current);
+  if (!current) return newest;
+  const RobotInView kept = robotInView(*current, request.world_T_robot, body_, options_.margin_px);
+  const RobotInView next =
+      robotInView(*newest.record, request.world_T_robot, body_, options_.margin_px);
+  if (kept.in_front && kept.ground_distance > next.ground_distance) {
+    return {current, SelectionKind::kFallback};
+  }
+  return newest;
 }
 
 }  // namespace spir

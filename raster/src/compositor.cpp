@@ -21,6 +21,16 @@ inline cv::Vec3b over(const cv::Vec3b& top, float alpha, const cv::Vec3b& under)
 
 }  // namespace
 
+const char* toString(Padding padding) {
+  switch (padding) {
+    case Padding::kColour:
+      return "colour";
+    case Padding::kEdge:
+      return "edge";
+  }
+  return "unknown";
+}
+
 void paintHud(const HudText& hud, cv::Mat& image) {
   const double scale = std::max(0.4, image.rows / 900.0);
   const int thickness = std::max(1, static_cast<int>(scale * 1.5));
@@ -84,7 +94,8 @@ void Compositor::resample(const cv::Mat& background, const PixelRect& crop, cv::
   if (out.empty() || out.type() != CV_8UC3) {
     throw std::invalid_argument("Compositor: resample needs a sized CV_8UC3 output");
   }
-  detail::resampleBilinear(background, crop, settings_.border, out);
+  detail::resampleBilinear(background, crop, settings_.border, out,
+                           settings_.padding == Padding::kEdge);
 }
 
 namespace {

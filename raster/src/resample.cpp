@@ -93,10 +93,11 @@ void vertical(const std::uint8_t* __restrict top, const std::uint8_t* __restrict
 // padded row index (source row + 1) that lines[k] holds, -1 for none.
 class RowPiece {
  public:
-  RowPiece(const cv::Mat& src, const cv::Vec3b& border, const std::vector<Tap>& columns,
-           Scratch& scratch)
+  RowPiece(const cv::Mat& src, const cv::Vec3b& border, bool replicate,
+           const std::vector<Tap>& columns, Scratch& scratch)
       : src_(src),
         border_(border),
+        replicate_(replicate),
         columns_(columns),
         w_(src.cols),
         h_(src.rows),
@@ -128,7 +129,12 @@ class RowPiece {
   // Interpolates padded row `r` (0 and h + 1 are border) horizontally.
   void horizontal(int r, std::uint8_t* line) {
     const std::uint8_t* p = padded_.data();
-    if (r == 0 || r == h_ + 1) {
+    if (replicate_) {
+      const int row = std::clamp(r - 1, 0, h_ - 1);
+      std::memcpy(&padded_[3], src_.ptr<std::uint8_t>(row), static_cast<std::size_t>(w_) * 3);
+      std::memcpy(&padded_[0], &padded_[3], 3);
+      std::memcpy(&padded_[static_cast<std::size_t>(w_ + 1) * 3], &padded_[static_cast<std::size_t>(w_) * 3], 3);
+    } else if (r == 0 || r == h_ + 1) {
       for (int x = 1; x <= w_; ++x) {
         std::memcpy(&padded_[static_cast<std::size_t>(x) * 3], border_.val, 3);
       }
@@ -162,6 +168,7 @@ class RowPiece {
 
   const cv::Mat& src_;
   const cv::Vec3b& border_;
+  const bool replicate_;
   const std::vector<Tap>& columns_;
   const int w_;
   const int h_;
@@ -174,7 +181,7 @@ class RowPiece {
 }  // namespace
 
 void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b& border,
-                      cv::Mat& out) {
+                      cv::Mat& out, bool replicate) {
   const int W = out.cols;
   const int H = out.rows;
   const double sx = crop.width / W;
@@ -188,7 +195,7 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const std::vector<Tap>& columns = column_taps;  // what the pieces read
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
     thread_local Scratch scratch;
-    RowPiece(src, border, columns, scratch).rows(range.begin(), range.end(), crop.y, sy, out);
+    RowPiece(src, border, replicate, columns, scratch).rows(range.begin(), range.end(), crop.y, sy, out);
   });
 }
 

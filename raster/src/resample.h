@@ -9,7 +9,8 @@
 // 1/256 pixel step); both passes round to 8 bits, so that the vertical blend
 // runs in 16-bit lanes, and a result is within one level of exact bilinear
 // interpolation. Taps past the image read the border colour, as
-// cv::BORDER_CONSTANT does.
+// cv::BORDER_CONSTANT does, or (replicate) the nearest edge pixel, as
+// cv::BORDER_REPLICATE does.
 
 #include "spir/raster/camera.h"
 
@@ -22,6 +23,6 @@ namespace spir::detail {
 /// pixel coordinates with pixel centres on integers. src: CV_8UC3; out:
 /// CV_8UC3 of the output size (not src). Rows run in parallel (TBB).
 void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b& border,
-                      cv::Mat& out);
+                      cv::Mat& out, bool replicate = false);
 
 }  // namespace spir::detail

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <optional>
 
@@ -365,6 +366,43 @@ std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, do
   std::vector<Eigen::Isometry3d> transforms;
   steeredPartTransforms(model, front_left, front_right, transforms);
   return transforms;
+}
+
+std::vector<Eigen::Vector3d> outlinePoints(const RobotModel& model, int directions) {
+  directions = std::max(1, directions);
+  // The Fibonacci lattice: z evenly spaced, longitude by the golden angle.
+  std::vector<Eigen::Vector3f> lattice(static_cast<std::size_t>(directions));
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < directions; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / directions;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    lattice[static_cast<std::size_t>(i)] =
+        Eigen::Vector3d(r * std::cos(golden * i), r * std::sin(golden * i), z).cast<float>();
+  }
+  // The search runs in float; the points found are placed in double, as the
+  // ray caster places the parts.
+  std::vector<float> best(lattice.size(), -std::numeric_limits<float>::infinity());
+  std::vector<std::pair<const RobotPart*, const Eigen::Vector3f*>> support(lattice.size());
+  for (const RobotPart& part : model.parts) {
+    const Eigen::Affine3f robot_T_part = part.robot_T_part.cast<float>();
+    for (const Eigen::Vector3f& local : model.meshes[part.mesh].positions) {
+      const Eigen::Vector3f p = robot_T_part * local;
+      for (std::size_t k = 0; k < lattice.size(); ++k) {
+        const float along = lattice[k].dot(p);
+        if (along > best[k]) {
+          best[k] = along;
+          support[k] = {&part, &local};
+        }
+      }
+    }
+  }
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& [part, local] : support) {
+    if (!part) continue;  // a model without vertices
+    const Eigen::Vector3d p = part->robot_T_part * local->cast<double>();
+    if (std::find(points.begin(), points.end(), p) == points.end()) points.push_back(p);
+  }
+  return points;
 }
 
 }  // namespace spir

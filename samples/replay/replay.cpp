@@ -136,6 +136,7 @@ RunCondition conditionFor(Condition which, const ReplayOptions& o) {
     if (which != Condition::kExistingSpir) {
       if (o.selection) c.view.selection = *o.selection;
       if (o.zoom) c.view.zoom.mode = *o.zoom;
+      if (o.zoom_min) c.view.zoom.s_min = *o.zoom_min;
       if (o.prediction) c.view.prediction.mode = *o.prediction;
       if (o.ghost) c.view.ghost.enabled = *o.ghost;
     }
@@ -173,6 +174,7 @@ class Run {
       settings.view.link_label = condition.label;
       settings.clock = player_.link().clock;
       settings.uplink_delay = player_.link().command_delay;
+      settings.compositor.padding = options.padding;
       // The model the log carries (a recording's URDF), unless --robot names one.
       const bool log_model = log.model && options.robot.empty();
       engine_ = std::make_unique<Engine>(settings, log_model ? *log.model : robotModelFor(robot));
@@ -424,6 +426,9 @@ void checkOptions(const ReplayOptions& o) {
   if (o.stills_every < 0) throw std::invalid_argument("--stills must be >= 0");
   if (!(o.distance_threshold > 0.0 && o.distance_threshold <= 1e4)) {
     throw std::invalid_argument("--threshold must lie in (0, 10000] m");
+  }
+  if (o.zoom_min && !(*o.zoom_min >= kMinReplayZoom && *o.zoom_min <= 1.0)) {
+    throw std::invalid_argument("--zoom-min must lie in [0.01, 1]");
   }
 }
 

@@ -50,11 +50,15 @@ void FrameMetrics::writeTo(nlohmann::json& s) const {
   s["robot_height"] = {
       {"cv", heights_.cv()},
       {"mean_px", heights_.meanPx()},
+      {"median_px", heights_.medianPx()},
+      {"max_over_median", heights_.maxOverMedian()},
+      {"min_over_median", heights_.minOverMedian()},
       {"frames", heights_.frames()},
       {"switch_jump_mean", heights_.meanSwitchJump()},
       {"note",
        "bbox height over frames where the robot is drawn and not cut by the border; "
-       "switch_jump_mean: mean |change| / height where the background switched"}};
+       "max_over_median and min_over_median: the tallest and shortest such frame against "
+       "the median; switch_jump_mean: mean |change| / height where the background switched"}};
   s["background"] = {{"switches", switches_},
                      {"fallback_frames", fallbacks_},
                      {"mean_age_s", shown_ > 0 ? age_sum_ / static_cast<double>(shown_) : 0.0}};

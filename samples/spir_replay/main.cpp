@@ -4,7 +4,7 @@
 //   spir_replay --log DIR --out DIR [--condition A|B|C|D] [--link PRESET|FILE.yaml]
 //               [--side-by-side] [--video FILE.mp4] [--stills N] [--size WxH] [--fps N]
 //               [--robot FILE] [--selection in-view|distance] [--zoom robot-centred|paper|off]
-//               [--threshold D] [--seed N]
+//               [--zoom-min S] [--padding colour|edge] [--threshold D] [--seed N]
 //
 // Without --log it replays the embedded default scenario: it simulates one
 // lap of the driving-school course into DIR/log first.
@@ -67,6 +67,7 @@ void printSummary(const std::string& name, const nlohmann::json& s) {
 struct CommandLine {
   spir::samples::ReplayOptions o;
   std::string log, out, size = "1280x720", selection, zoom, video, robot, prediction, ghost, link;
+  std::string padding;
   std::string condition = "C", preset;
   std::vector<std::string> topics;
   int threads = 0;
@@ -109,6 +110,14 @@ void addOptions(CLI::App& app, CommandLine& c) {
       ->check(CLI::IsMember({"in-view", "distance"}));
   app.add_option("--zoom", c.zoom, "SPIR's zoom: robot-centred, paper or off")
       ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
+  app.add_option("--zoom-min", o.zoom_min,
+                 "SPIR's smallest zoom factor, [0.01, 1]: below 1 the view widens past the image "
+                 "to keep the robot's size (default 0.02; 1: never, the paper's rule)")
+      ->check(CLI::Range(0.01, 1.0));
+  app.add_option("--padding", c.padding,
+                 "what fills the view past the image: colour (grey, default) or edge (the "
+                 "image's outermost pixels stretched)")
+      ->check(CLI::IsMember({"colour", "edge"}));
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1e4));
@@ -149,6 +158,7 @@ bool resolveOptions(CommandLine& c) {
              : c.zoom == "off" ? spir::ZoomMode::kOff
                                : spir::ZoomMode::kRobotCentred;
   }
+  if (c.padding == "edge") o.padding = spir::Padding::kEdge;
   if (!c.prediction.empty()) o.prediction = spir::predictionModeFromString(c.prediction);
   if (!c.ghost.empty()) o.ghost = c.ghost == "on";
   o.out = c.out;

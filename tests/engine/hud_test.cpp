@@ -36,6 +36,15 @@ TEST(Hud, TextSaysTheAgesZoomPredictionAndWarnings) {
   EXPECT_EQ(text.alarm, "STALE");
   EXPECT_EQ(text.warning, "robot may be out of view");
   EXPECT_EQ(text.notice, "2 stamps refused");
+  // A view widened past the image says so.
+  hud.zoom = 0.4;
+  hud.padded = true;
+  writeHudText(hud, {}, text);
+  EXPECT_EQ(text.status,
+            "background 5.5 s old   pose 3.00 s old, predicted +0.52 s   zoom 0.40x (padded)");
+  hud.predicted = false;
+  writeHudText(hud, {}, text);
+  EXPECT_EQ(text.status, "background 5.5 s old   pose 3.00 s old   zoom 0.40x (padded)");
 }
 
 }  // namespace

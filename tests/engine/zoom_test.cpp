@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace spir {
 namespace {
@@ -71,14 +72,20 @@ TEST(Zoom, PaperModeCropsAboutTheImageCentre) {
   EXPECT_NEAR((bottom->y() - top->y()) / 480.0, 0.25, 1e-9);
 }
 
-TEST(Zoom, FactorIsClampedToOneAndSMax) {
-  const ZoomSettings settings{ZoomMode::kPaper, 0.25, 2.0, true};
+TEST(Zoom, FactorIsClampedToSMinAndSMax) {
+  ZoomSettings settings{ZoomMode::kPaper, 0.25, 2.0, true};
+  settings.s_min = 1.0;  // the paper's rule: never past the image
   const Zoom far = computeZoom(camera(), robotAhead(30.0), kBody, kHeight, settings, 640, 480);
   EXPECT_DOUBLE_EQ(far.s, 2.0);
   EXPECT_TRUE(far.clamped);
   const Zoom near = computeZoom(camera(), robotAhead(1.0), kBody, kHeight, settings, 640, 480);
   EXPECT_DOUBLE_EQ(near.s, 1.0);
   EXPECT_TRUE(near.clamped);
+  EXPECT_FALSE(near.padded);
+  settings.s_min = 0.5;
+  const Zoom closer = computeZoom(camera(), robotAhead(0.5), kBody, kHeight, settings, 640, 480);
+  EXPECT_DOUBLE_EQ(closer.s, 0.5);
+  EXPECT_TRUE(closer.clamped);
   // Behind the camera: no zoom, flagged.
   Pose3 behind = robotAhead(5.0);
   behind.translation().z() = -5.0;
@@ -86,6 +93,62 @@ TEST(Zoom, FactorIsClampedToOneAndSMax) {
   EXPECT_DOUBLE_EQ(back.s, 1.0);
   EXPECT_TRUE(back.clamped);
   EXPECT_DOUBLE_EQ(back.d, 0.0);
+}
+
+// Too close for the image's own field of view: the view widens past the
+// image (s < 1, padded) and the robot keeps k of the view's height; paper
+// mode stays centred, robot-centred keeps the whole image inside the crop.
+TEST(Zoom, BelowOneWidensPastTheImageAndKeepsTheHeight) {
+  for (const ZoomMode mode : {ZoomMode::kPaper, ZoomMode::kRobotCentred}) {
+    const ZoomSettings settings{mode, 0.25, 4.0, true};
+    Pose3 near = robotAhead(1.2);
+    near.translation().x() += 0.2;  // a little right of the axis
+    const Zoom zoom = computeZoom(camera(), near, kBody, kHeight, settings, 640, 480);
+    EXPECT_LT(zoom.s, 1.0) << toString(mode);
+    EXPECT_GT(zoom.s, settings.s_min);
+    EXPECT_FALSE(zoom.clamped);
+    EXPECT_TRUE(zoom.padded);
+    EXPECT_NEAR(zoom.crop.width, 640.0 / zoom.s, 1e-9);
+    EXPECT_LE(zoom.crop.x, -0.5);
+    EXPECT_GE(zoom.crop.x + zoom.crop.width, 639.5);
+    EXPECT_LE(zoom.crop.y, -0.5);
+    EXPECT_GE(zoom.crop.y + zoom.crop.height, 479.5);
+    // The apparent distance makes the box's projected height k of the view.
+    EXPECT_NEAR(screenHeight(zoom, near) / 480.0, 0.25, 1e-9) << toString(mode);
+  }
+  // A crop inside the image is not padded, however near its edge.
+  const Zoom inside = computeZoom(camera(), robotAhead(6.0), kBody, kHeight, {}, 640, 480);
+  EXPECT_GT(inside.s, 1.0);
+  EXPECT_FALSE(inside.padded);
+}
+
+// Given an outline, the zoom holds the outline's projected height at k of
+// the view (the box is then only the fallback).
+TEST(Zoom, OutlineSetsTheApparentDistance) {
+  const ZoomSettings settings{ZoomMode::kPaper, 0.25, 8.0, true};
+  // A lower, narrower shape inside the box: a ridge along the body.
+  const std::vector<Eigen::Vector3d> outline = {{-0.3, 0.0, 0.0}, {1.3, 0.0, 0.0},
+                                                {0.5, -0.2, 0.35}, {0.5, 0.2, 0.35}};
+  for (const double depth : {1.5, 3.0, 9.0}) {
+    const Pose3 at = robotAhead(depth);
+    const Zoom zoom = computeZoom(camera(), at, kBody, kHeight, settings, 640, 480, outline);
+    double lo = 1e18;
+    double hi = -1e18;
+    for (const Eigen::Vector3d& p : outline) {
+      const Eigen::Vector2d px = *zoom.output.project(at * p);
+      lo = std::min(lo, px.y());
+      hi = std::max(hi, px.y());
+    }
+    EXPECT_NEAR((hi - lo) / 480.0, 0.25, 1e-9) << depth << " m";
+    const Zoom boxed = computeZoom(camera(), at, kBody, kHeight, settings, 640, 480);
+    EXPECT_GT(zoom.s, boxed.s) << depth << " m";  // the ridge looks smaller: more zoom
+  }
+  // An outline point behind the camera: the box decides, as without one.
+  std::vector<Eigen::Vector3d> behind = outline;
+  behind.push_back({-50.0, 0.0, 0.0});
+  const Pose3 at = robotAhead(3.0);
+  EXPECT_DOUBLE_EQ(computeZoom(camera(), at, kBody, kHeight, settings, 640, 480, behind).s,
+                   computeZoom(camera(), at, kBody, kHeight, settings, 640, 480).s);
 }
 
 TEST(Zoom, OffModeIsTheUnzoomedView) {
@@ -206,6 +269,11 @@ TEST(Zoom, RejectsBadSettings) {
   EXPECT_THROW(computeZoom(camera(), robotAhead(6), kBody, kHeight,
                            {ZoomMode::kPaper, 0.25, 0.5, true}, 640, 480),
                std::invalid_argument);
+  for (const double s_min : {0.0, -0.5, 1.5, std::nan("")}) {
+    ZoomSettings bad;
+    bad.s_min = s_min;
+    EXPECT_THROW(validate(bad), std::invalid_argument) << s_min;
+  }
   EXPECT_THROW(computeZoom(camera(), robotAhead(6), kBody, 0.0, {}, 640, 480),
                std::invalid_argument);
   EXPECT_THROW(computeZoom(camera(), robotAhead(6), kBody, kHeight, {}, 0, 480),
@@ -246,6 +314,22 @@ TEST(HeightSteadiness, CoefficientOfVariationAndSwitchJumps) {
   // that were not measured (the robot cut by the border) do not hide it.
   jumpy.add(10.0, 12);
   EXPECT_EQ(jumpy.switches(), 10u);
+}
+
+TEST(HeightSteadiness, MedianAndExtremesAgainstIt) {
+  HeightSteadiness none;
+  EXPECT_EQ(none.medianPx(), 0.0);
+  EXPECT_EQ(none.maxOverMedian(), 0.0);
+  HeightSteadiness odd;
+  for (const double h : {50.0, 40.0, 65.0, 40.0, 45.0}) odd.add(h, 1);
+  EXPECT_DOUBLE_EQ(odd.medianPx(), 45.0);
+  EXPECT_DOUBLE_EQ(odd.maxOverMedian(), 65.0 / 45.0);
+  EXPECT_DOUBLE_EQ(odd.minOverMedian(), 40.0 / 45.0);
+  HeightSteadiness even;
+  for (const double h : {10.0, 30.0, 20.0, 40.0}) even.add(h, 1);
+  even.add(-1.0, 1);  // not a measurement
+  EXPECT_DOUBLE_EQ(even.medianPx(), 25.0);
+  EXPECT_DOUBLE_EQ(even.maxOverMedian(), 1.6);
 }
 
 }  // namespace

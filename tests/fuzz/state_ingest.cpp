@@ -50,6 +50,7 @@ ViewSettings viewFrom(fuzz::Bytes& in) {
   if (pick & 64) {
     view.zoom.k = in.number();
     view.zoom.s_max = in.number();
+    view.zoom.s_min = in.number();
     view.distance_threshold = in.number();
     view.prediction.max_horizon = Seconds(in.number());
   }

@@ -60,6 +60,33 @@ TEST(Compositor, CropsPastTheImageArePaddedWithTheBorderColour) {
   EXPECT_EQ(out.at<cv::Vec3b>(100, 310), cv::Vec3b(1, 2, 3));
 }
 
+// Padding::kEdge: past the image, each output pixel shows the image's
+// nearest edge pixel (cv::BORDER_REPLICATE), on every side and corner.
+TEST(Compositor, EdgePaddingStretchesTheImagesOutermostPixels) {
+  cv::Mat background(48, 64, CV_8UC3);
+  cv::randu(background, 0, 256);
+  CompositorSettings settings;
+  settings.padding = Padding::kEdge;
+  EXPECT_STREQ(toString(settings.padding), "edge");
+  const Compositor compositor(settings);
+  cv::Mat out(96, 128, CV_8UC3);
+  const PixelRect crop{-32.5, -24.5, 128.0, 96.0};  // the image, widened twice about its centre
+  compositor.resample(background, crop, out);
+  cv::Mat expected;
+  cv::copyMakeBorder(background, expected, 24, 24, 32, 32, cv::BORDER_REPLICATE);
+  int worst = 0;
+  for (int y = 0; y < out.rows; ++y) {
+    for (int x = 0; x < out.cols; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        worst = std::max(worst, std::abs(out.at<cv::Vec3b>(y, x)[c] - expected.at<cv::Vec3b>(y, x)[c]));
+      }
+    }
+  }
+  EXPECT_LE(worst, 1) << "a one-to-one crop, within a level";
+  EXPECT_EQ(out.at<cv::Vec3b>(0, 0), background.at<cv::Vec3b>(0, 0));
+  EXPECT_EQ(out.at<cv::Vec3b>(95, 127), background.at<cv::Vec3b>(47, 63));
+}
+
 // Exact bilinear interpolation in double precision, border colour past the
 // image: what the fixed-point resample must match within a level.
 cv::Vec3b bilinearReference(const cv::Mat& src, double u, double v, const cv::Vec3b& border) {

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <random>
 
 namespace spir {
 namespace {
@@ -526,6 +527,72 @@ TEST(RobotModel, HuskyUrdfLoadsWholeWithTheRightGeometry) {
   EXPECT_GT(b.max().z(), 0.35);
   EXPECT_LT(b.max().z(), 0.6);
   EXPECT_GT(b.sizes().x(), b.sizes().z());
+}
+
+// The projected extent of a model's outline against that of every vertex,
+// from cameras all around it at 0.8 to 20 m: the worst difference in rows
+// and columns, over the vertices' extent.
+double worstOutlineShortfall(const RobotModel& model) {
+  const std::vector<Eigen::Vector3d> outline = outlinePoints(model);
+  EXPECT_GT(outline.size(), 7u);
+  EXPECT_LE(outline.size(), 512u);
+  const CameraModel camera = CameraModel::fromVerticalFov(640, 480, 1.0);
+  const Eigen::Vector3d centre = model.bounds().center();
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double worst = 0.0;
+  for (int view = 0; view < 200; ++view) {
+    const double yaw = 2.0 * M_PI * unit(random);
+    const double range = 0.8 + 19.2 * unit(random) * unit(random);
+    const double height = 0.2 + 2.0 * unit(random);
+    const Eigen::Vector3d eye = centre + Eigen::Vector3d(range * std::cos(yaw), range * std::sin(yaw), height);
+    // Optical z towards the model's centre, x to the right, y down.
+    const Eigen::Vector3d z = (centre - eye).normalized();
+    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+    const Eigen::Vector3d y = z.cross(x);
+    Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();
+    world_T_camera.linear() << x, y, z;
+    world_T_camera.translation() = eye;
+    const Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
+    Eigen::AlignedBox2d all;
+    bool in_front = true;
+    for (const RobotPart& part : model.parts) {
+      for (const Eigen::Vector3f& v : model.meshes[part.mesh].positions) {
+        const auto p = camera.project(camera_T_world * (part.robot_T_part * v.cast<double>()));
+        if (!p) in_front = false;
+        if (p) all.extend(*p);
+      }
+    }
+    if (!in_front) continue;
+    Eigen::AlignedBox2d hull;
+    for (const Eigen::Vector3d& v : outline) hull.extend(*camera.project(camera_T_world * v));
+    EXPECT_TRUE(all.contains(hull.min()) && all.contains(hull.max()));  // outline points are vertices
+    const Eigen::Vector2d size = all.sizes();
+    worst = std::max({worst, (size.y() - hull.sizes().y()) / size.y(),
+                      (size.x() - hull.sizes().x()) / size.x()});
+  }
+  return worst;
+}
+
+TEST(RobotModel, OutlineSpansWhatEveryVertexSpans) {
+  const double worst = worstOutlineShortfall(defaultRobotModel());
+  std::printf("default UGV: the outline's extent falls short of the vertices' by at most %.4f %%\n",
+              100.0 * worst);
+  EXPECT_LT(worst, 0.005);
+  // A model without vertices has no outline.
+  RobotModel empty;
+  EXPECT_TRUE(outlinePoints(empty).empty());
+}
+
+TEST(RobotModel, HuskyOutlineSpansWhatEveryVertexSpans) {
+  SPIR_REQUIRE_SHARED_DATA("husky/urdf/husky.urdf");
+  const auto husky = test::sharedData() / "husky";
+  UrdfOptions options;
+  options.packages = {{"husky_description", husky}};
+  const double worst = worstOutlineShortfall(loadUrdfModel(husky / "urdf/husky.urdf", options));
+  std::printf("Husky: the outline's extent falls short of the vertices' by at most %.4f %%\n",
+              100.0 * worst);
+  EXPECT_LT(worst, 0.005);
 }
 
 TEST(RobotModel, UrdfErrorsNameTheFileAndLink) {

@@ -43,7 +43,13 @@ expect 1 "--size '30000x30000'" \
 expect 2 "--model-render '99999x9'" \
   "$bin/spir_study/spir_study" --protocol "$root/tests/data/study_tiny.yaml" --out s \
   --model-render 99999x9
-[[ ! -e big && ! -e long ]] || { echo "FAIL: a refused run left output"; failures=$((failures + 1)); }
+expect nonzero "--zoom-min: Value 0 not in range" \
+  "$bin/spir_replay/spir_replay" --log none --out z --zoom-min 0
+expect nonzero "--zoom-min must lie in \[0.01, 1\]" \
+  "$bin/spir_replay/spir_replay" --log none --out z --zoom-min nan
+expect nonzero "--padding: mirror not in" \
+  "$bin/spir_replay/spir_replay" --log none --out z --padding mirror
+[[ ! -e big && ! -e long && ! -e z ]] || { echo "FAIL: a refused run left output"; failures=$((failures + 1)); }
 
 # A window without a display: said, not a Qt abort.
 expect 2 "no display to open a window on" env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM \

@@ -636,5 +636,41 @@ TEST_F(Replay, BrokenLogFailsWithFileAndLine) {
   }
 }
 
+// The zoom's promise over the default lap (the embedded scenario, the
+// paper's link, condition C): at the paper's 640x480 and at 16:9 sizes the
+// robot's drawn height over frames where it is drawn whole has a CV of at
+// most 0.05 and no frame shows it over 1.3 times its median height. Near
+// the lap's start every camera is right at the robot, and the view widens
+// past the image (zoom below 1). At 10 display frames a second (spir_replay's
+// 30 gives CV 0.0015 to 0.002 and max / median 1.00 to 1.01).
+TEST(ReplayLap, TheRobotKeepsItsHeightAtEverySize) {
+  const fs::path dir = test::scratchPath("spir_replay_lap");
+  fs::remove_all(dir);
+  Simulator(SimSettings{}).writeLog(dir / "log");
+  for (const auto& [w, h] : {std::pair{640, 480}, {1280, 720}, {1920, 1080}}) {
+    ReplayOptions o;
+    o.log = dir / "log";
+    o.out = dir / (std::to_string(w) + "x" + std::to_string(h));
+    o.width = w;
+    o.height = h;
+    o.fps = 10.0;
+    const nlohmann::json height = runReplay(o)["robot_height"];
+    std::printf("%dx%d: height CV %.4f, max / median %.3f, min / median %.3f over %d frames\n", w, h,
+                height["cv"].get<double>(), height["max_over_median"].get<double>(),
+                height["min_over_median"].get<double>(), height["frames"].get<int>());
+    EXPECT_GT(height["frames"].get<int>(), 2000) << w << "x" << h;
+    EXPECT_LE(height["cv"].get<double>(), 0.05) << w << "x" << h;
+    EXPECT_LE(height["max_over_median"].get<double>(), 1.3) << w << "x" << h;
+    EXPECT_NEAR(height["median_px"].get<double>(), 0.25 * h, 0.01 * h) << "k = 0.25 of the view";
+    // The view did widen past the image somewhere (else the test shows nothing new).
+    double least = 1.0;
+    for (const auto& row : readFramesCsv(o.out / "frames.csv")) {
+      if (!row.at("zoom").empty()) least = std::min(least, std::stod(row.at("zoom")));
+    }
+    EXPECT_LT(least, 0.5) << w << "x" << h;
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace spir::samples

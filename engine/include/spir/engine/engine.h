@@ -213,6 +213,7 @@ class Engine {
   std::shared_ptr<const EngineView> view_;
   std::atomic<double> clock_offset_s_;  // robot minus station, s (setClockOffset)
   RayCaster caster_;
+  std::vector<Eigen::Vector3d> outline_R_;  // the model's support points (the zoom's d)
   Compositor compositor_;
   // Serial-stage state.
   std::optional<RecordId> current_;

@@ -27,6 +27,7 @@ struct HudInfo {
   double prediction_horizon = 0.0;
   bool predicted = false;
   std::string notice = {};  ///< a warning line above the bottom (e.g. refused stamps); empty: none
+  bool padded = false;      ///< the view runs past the image (Zoom::padded): "(padded)"
 };
 
 /// When the data counts as stopped.

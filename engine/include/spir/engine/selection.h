@@ -86,6 +86,9 @@ class DistanceThresholdPolicy final : public SelectionPolicy {
 /// worse than the best by more than the hysteresis. Candidates come from the
 /// store's grid index around the ideal viewpoint (widened to max_distance
 /// around the robot when none there qualifies), never from a full scan.
+/// When none qualifies, the fallback keeps the background on screen while
+/// the whole robot is in front of it and it is farther from the robot than
+/// the newest record (less zoom below 1 needed); else it is the newest.
 class InViewPolicy final : public SelectionPolicy {
  public:
   struct Options {
@@ -109,6 +112,8 @@ class InViewPolicy final : public SelectionPolicy {
                              RobotTime now) const;
 
  private:
+  Selection fallback(const SelectionRequest& request) const;
+
   Eigen::AlignedBox3d body_;
   Options options_;
 };

@@ -67,8 +67,17 @@ struct GhostLook {
 /// grows to cover them. Pure on its arguments; one thread per `robot`.
 void mergeGhost(const RobotLayer& ghost, int downscale, const GhostLook& look, RobotLayer& robot);
 
+/// What fills the output where the zoom's crop runs past the image (a zoom
+/// below 1, or a robot-centred crop let past the edges).
+enum class Padding {
+  kColour,  ///< the `border` colour: plainly not image
+  kEdge,    ///< the image's outermost pixels, stretched outwards
+};
+const char* toString(Padding padding);
+
 struct CompositorSettings {
-  cv::Vec3b border{48, 48, 48};  ///< where the crop runs past the image (BGR)
+  cv::Vec3b border{48, 48, 48};  ///< BGR; kColour's colour (a neutral dark grey)
+  Padding padding = Padding::kColour;
 };
 
 class Compositor {

@@ -98,6 +98,17 @@ std::vector<std::string> urdfPackageNames(const std::string& xml);
 /// naming the file. It never blocks on a FIFO or reads a device.
 std::string readUrdfText(const std::filesystem::path& path, std::uintmax_t max_bytes);
 
+/// The model's outline at rest, in R (metres): for each of `directions`
+/// directions spread evenly over the sphere (a Fibonacci lattice), the
+/// vertex of any part farthest along it, each vertex once. Any view that has
+/// the whole model in front of it sees the model's extent as nearly that of
+/// these points: at 512 directions, over 200 views from 0.8 to 20 m, within
+/// 0.06 % of the vertices' extent for the default UGV and 0.33 % for the
+/// Husky (RobotModel.*OutlineSpansWhatEveryVertexSpans). Costs one pass over
+/// every vertex per direction, once (about a tenth of a second for the
+/// 134k-triangle Husky). Pure and thread-safe; directions below 1 count as 1.
+std::vector<Eigen::Vector3d> outlinePoints(const RobotModel& model, int directions = 512);
+
 /// Part transforms for one frame: every part at rest, front wheels turned
 /// about their vertical axes by the given angles (radians, left positive).
 std::vector<Eigen::Isometry3d> steeredPartTransforms(const RobotModel& model, double front_left,
