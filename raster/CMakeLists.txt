@@ -8,6 +8,7 @@ spir_add_library(raster
   src/camera.cpp
   src/colour.cpp
   src/compositor.cpp
+  src/contact_shadow.cpp
   src/lines.cpp
   src/mesh.cpp
   src/resample.cpp

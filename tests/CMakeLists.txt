@@ -44,6 +44,7 @@ spir_add_test_suite(spir_raster_tests
   raster/camera_test.cpp
   raster/colour_test.cpp
   raster/compositor_test.cpp
+  raster/contact_shadow_test.cpp
   raster/lines_test.cpp
   raster/mesh_test.cpp
   raster/ray_caster_test.cpp

@@ -45,6 +45,9 @@ std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
   validate(view.axle_style);
   validate(view.path_style);
   validate(view.shading);
+  if (!(view.shadow >= 0.0f && view.shadow <= 1.0f)) {
+    throw std::invalid_argument("ViewSettings.shadow: must lie in [0, 1]");
+  }
   auto out = std::make_shared<EngineView>();
   out->settings = view;
   out->policy = makePolicy(view, robot);  // throws for inconsistent selection options
@@ -75,6 +78,7 @@ Engine::Engine(EngineSettings settings, RobotModel model)
       view_(makeView(settings_.view, settings_.robot)),
       clock_offset_s_(settings_.clock.robotMinusStation().count()),
       caster_(std::move(model)),
+      shadow_(caster_),
       outline_R_(outlinePoints(caster_.model())),
       compositor_(settings_.compositor),
       work_(std::make_unique<FrameWork>()) {
@@ -324,6 +328,10 @@ void Engine::finish(FrameWork& work) const {
   cv::Mat& frame = work.bgr();
   if (!work.waiting) {
     const ViewSettings& view = work.view->settings;
+    // The shadow darkens the background; the robot goes over it.
+    if (view.shadow > 0.0f) {
+      shadow_.apply(info.zoom->output, work.camera_T_robot.inverse(), view.shadow, frame);
+    }
     work.line_layer.clear(frame.cols, frame.rows);
     if (view.guide_lines) drawGuideLines(work);
     measureRobot(work.robot_layer, info);  // the drawn robot only, before the ghost joins it

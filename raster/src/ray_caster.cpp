@@ -4,6 +4,7 @@
 #include "spir/raster/colour.h"
 
 #include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
 #include <tbb/blocked_range2d.h>
 #include "spir/util/parallel.h"
 
@@ -721,6 +722,60 @@ void RayCasterTesting::provokeDeviceError(const RayCaster& caster) {
   // through the device's error function and returns no geometry.
   RTCGeometry geometry = rtcNewGeometry(caster.impl_->device, static_cast<RTCGeometryType>(0x7fff));
   if (geometry) rtcReleaseGeometry(geometry);
+}
+
+namespace {
+
+// `n` directions over the upper hemisphere with density cos(theta) / pi:
+// a stratified disc (Fibonacci spiral, equal areas) lifted onto it.
+std::vector<Eigen::Vector3f> cosineHemisphere(int n) {
+  std::vector<Eigen::Vector3f> directions;
+  directions.reserve(static_cast<std::size_t>(n));
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double r = std::sqrt((i + 0.5) / n);  // equal-area rings of the unit disc
+    const double phi = golden * i;
+    const double x = r * std::cos(phi);
+    const double y = r * std::sin(phi);
+    directions.emplace_back(static_cast<float>(x), static_cast<float>(y),
+                            static_cast<float>(std::sqrt(std::max(0.0, 1.0 - r * r))));
+  }
+  return directions;
+}
+
+}  // namespace
+
+std::vector<float> RayCaster::skyOcclusion(const std::vector<Eigen::Vector3d>& points_R,
+                                           int rays) const {
+  const Impl& m = *impl_;
+  const std::vector<Eigen::Vector3f> sky = cosineHemisphere(std::max(1, rays));
+  std::vector<float> hidden(points_R.size(), 0.0f);
+  detail::parallelFor(tbb::blocked_range<std::size_t>(0, points_R.size(), 64),
+              [&](const tbb::blocked_range<std::size_t>& range) {
+                RTCIntersectContext context;
+                rtcInitIntersectContext(&context);
+                for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                  const Eigen::Vector3f p = points_R[i].cast<float>();
+                  int blocked = 0;
+                  for (const Eigen::Vector3f& d : sky) {
+                    RTCRay ray{};
+                    ray.org_x = p.x();
+                    ray.org_y = p.y();
+                    ray.org_z = p.z();
+                    ray.dir_x = d.x();
+                    ray.dir_y = d.y();
+                    ray.dir_z = d.z();
+                    ray.tnear = 1e-4f;
+                    ray.tfar = std::numeric_limits<float>::infinity();
+                    ray.mask = 0xFFFFFFFFu;
+                    rtcOccluded1(m.top, &context, &ray);
+                    blocked += ray.tfar < 0.0f;  // Embree sets -inf on a hit
+                  }
+                  hidden[i] = static_cast<float>(blocked) / static_cast<float>(sky.size());
+                }
+              });
+  m.throwIfError("casting occlusion rays");
+  return hidden;
 }
 
 }  // namespace spir

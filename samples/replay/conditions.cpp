@@ -75,6 +75,7 @@ ViewSettings conditionView(Condition c) {
     v.selection = SelectionRule::kDistanceThreshold;
     v.zoom.mode = ZoomMode::kOff;
     v.guide_lines = false;
+    v.shadow = 0.0f;  // as SPIR existed: the robot over the picture, nothing added
     return v;
   }
   v.selection = SelectionRule::kInView;

@@ -137,6 +137,7 @@ RunCondition conditionFor(Condition which, const ReplayOptions& o) {
       if (o.selection) c.view.selection = *o.selection;
       if (o.zoom) c.view.zoom.mode = *o.zoom;
       if (o.zoom_min) c.view.zoom.s_min = *o.zoom_min;
+      if (o.shadow) c.view.shadow = *o.shadow;
       if (o.prediction) c.view.prediction.mode = *o.prediction;
       if (o.ghost) c.view.ghost.enabled = *o.ghost;
     }
@@ -429,6 +430,9 @@ void checkOptions(const ReplayOptions& o) {
   }
   if (o.zoom_min && !(*o.zoom_min >= kMinReplayZoom && *o.zoom_min <= 1.0)) {
     throw std::invalid_argument("--zoom-min must lie in [0.01, 1]");
+  }
+  if (o.shadow && !(*o.shadow >= 0.0f && *o.shadow <= 1.0f)) {
+    throw std::invalid_argument("--shadow must lie in [0, 1]");
   }
 }
 

@@ -49,6 +49,10 @@ expect nonzero "--zoom-min must lie in \[0.01, 1\]" \
   "$bin/spir_replay/spir_replay" --log none --out z --zoom-min nan
 expect nonzero "--padding: mirror not in" \
   "$bin/spir_replay/spir_replay" --log none --out z --padding mirror
+expect nonzero "--shadow must lie in \[0, 1\]" \
+  "$bin/spir_replay/spir_replay" --log none --out z --shadow nan
+expect nonzero "--shadow: Value 2 not in range" \
+  "$bin/spir_replay/spir_replay" --log none --out z --shadow 2
 [[ ! -e big && ! -e long && ! -e z ]] || { echo "FAIL: a refused run left output"; failures=$((failures + 1)); }
 
 # A window without a display: said, not a Qt abort.

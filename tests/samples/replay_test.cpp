@@ -9,6 +9,7 @@
 #include "test_support.h"
 
 #include <spir/engine/config.h>
+#include <spir/engine/robot_file.h>
 #include <spir/log/link_scenario.h>
 #include <spir/raster/compositor.h>
 
@@ -189,6 +190,74 @@ TEST_F(Replay, RobotMaskOverlapsTheTrueThirdPersonView) {
   EXPECT_GE(worst, 0.95) << "IoU, worst over " << compared << " frames";
   std::printf("robot mask IoU against the true third-person render: worst %.4f over %d frames\n",
               worst, compared);
+}
+
+// The contact shadow against the simulator's truth, over an ideal link
+// (the drawn robot is the true one): frames with the shadow and without
+// differ only where the true camera's ray meets the ground within the
+// shadow's reach of the true robot's footprint, and the ground right beside
+// the footprint, where the robot hides most of the sky, is darker.
+TEST_F(Replay, ShadowDarkensOnlyTheGroundUnderTheTrueRobot) {
+  ReplayOptions lit = options(Condition::kSpir, "ideal", "_shadow");
+  lit.fps = 2.0;
+  ReplayOptions plain = lit;
+  plain.out += "_plain";
+  plain.shadow = 0.0f;
+  std::map<int, cv::Mat> plain_frames;
+  runReplay(plain, [&](const ReplayFrame& f) {
+    if (f.info && f.info->has_background) plain_frames[f.frame] = f.image->clone();
+  });
+  const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
+  const Eigen::AlignedBox3d bounds = robotModelFor(sim_->robot()).bounds();
+  const Eigen::AlignedBox2d footprint(bounds.min().head<2>(), bounds.max().head<2>());
+  const double reach = bounds.max().z() - bounds.min().z();  // ContactShadowSettings' default
+  int frames = 0;
+  long changed = 0;
+  long beside = 0;
+  double beside_ratio = 0.0;
+  cv::Mat truth_image, truth_mask;
+  runReplay(lit, [&](const ReplayFrame& f) {
+    if (!f.info || !f.info->has_background || f.info->robot_pixels < 400) return;
+    const cv::Mat& before = plain_frames.at(f.frame);
+    const CameraModel& camera = f.info->zoom->output;
+    const Pose3 world_T_camera = sim_->truthAt(f.info->record_stamp).world_T_robot * robot_T_camera;
+    const Pose3 robot_T_world = sim_->truthAt(f.info->pose_stamp).world_T_robot.inverse();
+    sim_->renderThirdPerson(camera, world_T_camera, sim_->truthAt(f.info->pose_stamp), truth_image,
+                            &truth_mask);
+    cv::dilate(truth_mask, truth_mask, cv::Mat(), cv::Point(-1, -1), 2);
+    ++frames;
+    for (int y = 0; y < before.rows; ++y) {
+      for (int x = 0; x < before.cols; ++x) {
+        // Where the true camera's ray through the pixel meets the ground, in the true R.
+        const Eigen::Vector3d ray_W = world_T_camera.linear() * camera.unproject({x, y});
+        const Eigen::Vector3d eye = world_T_camera.translation();
+        const bool ground = ray_W.z() < 0.0;
+        const Eigen::Vector3d at_R = robot_T_world * (eye - eye.z() / ray_W.z() * ray_W);
+        const Eigen::Vector2d g = at_R.head<2>();
+        const double outside = (g - g.cwiseMax(footprint.min()).cwiseMin(footprint.max())).norm();
+        const cv::Vec3b a = before.at<cv::Vec3b>(y, x);
+        const cv::Vec3b b = f.image->at<cv::Vec3b>(y, x);
+        if (a != b) {
+          ++changed;
+          EXPECT_TRUE(ground && outside < reach + 0.01)
+              << "frame " << f.frame << " pixel " << x << "," << y << ": " << outside << " m out";
+        }
+        if (ground && outside > 0.0 && outside < 0.05 && !truth_mask.at<std::uint8_t>(y, x) &&
+            a[0] + a[1] + a[2] > 60) {
+          ++beside;
+          beside_ratio += static_cast<double>(b[0] + b[1] + b[2]) / (a[0] + a[1] + a[2]);
+        }
+      }
+    }
+  });
+  EXPECT_GT(frames, 30);
+  EXPECT_GT(changed, 1000);
+  ASSERT_GT(beside, 100);
+  beside_ratio /= static_cast<double>(beside);
+  std::printf("shadow: %ld pixels changed over %d frames; ground within 5 cm of the footprint "
+              "keeps %.2f of its brightness (%ld pixels)\n",
+              changed, frames, beside_ratio, beside);
+  EXPECT_LT(beside_ratio, 0.8);
 }
 
 TEST_F(Replay, ZoomSteadiesTheRobotAgainstExistingSpir) {

@@ -35,6 +35,7 @@
 #include "spir/engine/time.h"
 #include "spir/engine/zoom.h"
 #include "spir/raster/compositor.h"
+#include "spir/raster/contact_shadow.h"
 #include "spir/raster/lines.h"
 #include "spir/raster/ray_caster.h"
 #include "spir/raster/robot_model.h"
@@ -83,6 +84,10 @@ struct ViewSettings {
   bool hud = true;
   ShadingSettings shading;
   std::string link_label;  ///< shown in the HUD (e.g. the link preset)
+  /// The soft contact shadow under the drawn robot (spir/raster/
+  /// contact_shadow.h): how much the ground darkens where the robot hides
+  /// all of the sky, [0, 1]; 0: no shadow.
+  float shadow = 0.8f;
 };
 
 struct EngineSettings {
@@ -213,6 +218,7 @@ class Engine {
   std::shared_ptr<const EngineView> view_;
   std::atomic<double> clock_offset_s_;  // robot minus station, s (setClockOffset)
   RayCaster caster_;
+  ContactShadow shadow_;                    // measured once, for the model at rest
   std::vector<Eigen::Vector3d> outline_R_;  // the model's support points (the zoom's d)
   Compositor compositor_;
   // Serial-stage state.

@@ -104,6 +104,14 @@ class RayCaster {
   RenderStats render(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
                      const ShadingSettings& shading, RobotLayer& out) const;
 
+  /// For each point (in R, metres), the share of a sky-like light the model
+  /// hides from it: `rays` directions over the upper hemisphere (about R's
+  /// +z), cosine-weighted and stratified, the same for every point, each
+  /// tested with an Embree occlusion ray against the parts as last set.
+  /// Returns values in [0, 1] in the points' order; points in parallel
+  /// (TBB). Same thread rules as render(). rays >= 1.
+  std::vector<float> skyOcclusion(const std::vector<Eigen::Vector3d>& points_R, int rays) const;
+
  private:
   friend struct RayCasterTesting;
   struct Impl;

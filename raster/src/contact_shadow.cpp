@@ -1,0 +1,129 @@
+#include "spir/raster/contact_shadow.h"
+
+#include "spir/util/parallel.h"
+
+#include <tbb/blocked_range.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+namespace spir {
+
+namespace {
+
+// 1 inside the footprint and out to two thirds of the margin, 0 at its
+// edge, smooth in between.
+float fade(double outside, double reach) {
+  const double t = std::clamp((outside - reach * 2.0 / 3.0) / (reach / 3.0), 0.0, 1.0);
+  return static_cast<float>(1.0 - t * t * (3.0 - 2.0 * t));
+}
+
+}  // namespace
+
+ContactShadow::ContactShadow(const RayCaster& caster, const ContactShadowSettings& settings) {
+  if (!(settings.cell >= 0.005 && settings.cell <= 1.0) || settings.rays < 1) {
+    throw std::invalid_argument("ContactShadowSettings: cell in [0.005, 1] m and rays >= 1");
+  }
+  const Eigen::AlignedBox3d bounds = caster.model().bounds();
+  const double reach =
+      settings.reach > 0.0 ? settings.reach : std::max(0.2, bounds.max().z() - bounds.min().z());
+  const Eigen::AlignedBox2d footprint(bounds.min().head<2>(), bounds.max().head<2>());
+  cell_ = settings.cell;
+  const Eigen::Vector2d lo = footprint.min() - Eigen::Vector2d::Constant(reach);
+  const int nx = static_cast<int>(std::ceil((footprint.sizes().x() + 2 * reach) / cell_)) + 1;
+  const int ny = static_cast<int>(std::ceil((footprint.sizes().y() + 2 * reach) / cell_)) + 1;
+  area_ = Eigen::AlignedBox2d(lo, lo + cell_ * Eigen::Vector2d(nx - 1, ny - 1));
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny));
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) points.emplace_back(lo.x() + i * cell_, lo.y() + j * cell_, 0.0);
+  }
+  const std::vector<float> hidden = caster.skyOcclusion(points, settings.rays);
+  grid_.create(ny, nx, CV_32FC1);
+  for (int j = 0; j < ny; ++j) {
+    float* row = grid_.ptr<float>(j);
+    for (int i = 0; i < nx; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) +
+                            static_cast<std::size_t>(i);
+      const Eigen::Vector2d p = points[k].head<2>();
+      const double outside = (p - p.cwiseMax(footprint.min()).cwiseMin(footprint.max())).norm();
+      row[i] = hidden[k] * fade(outside, reach);
+    }
+  }
+}
+
+float ContactShadow::hiddenAt(double x, double y) const {
+  if (grid_.empty()) return 0.0f;
+  const double u = (x - area_.min().x()) / cell_;
+  const double v = (y - area_.min().y()) / cell_;
+  if (!(u >= 0.0 && v >= 0.0 && u < grid_.cols - 1 && v < grid_.rows - 1)) return 0.0f;
+  const int i = static_cast<int>(u);
+  const int j = static_cast<int>(v);
+  const float a = static_cast<float>(u - i);
+  const float b = static_cast<float>(v - j);
+  const float* r0 = grid_.ptr<float>(j) + i;
+  const float* r1 = grid_.ptr<float>(j + 1) + i;
+  return (r0[0] * (1 - a) + r0[1] * a) * (1 - b) + (r1[0] * (1 - a) + r1[1] * a) * b;
+}
+
+cv::Rect ContactShadow::screenBounds(const CameraModel& camera,
+                                     const Eigen::Isometry3d& camera_T_robot) const {
+  const cv::Rect image(0, 0, camera.width(), camera.height());
+  Eigen::AlignedBox2d pixels;
+  for (const auto corner : {Eigen::AlignedBox2d::BottomLeft, Eigen::AlignedBox2d::BottomRight,
+                            Eigen::AlignedBox2d::TopLeft, Eigen::AlignedBox2d::TopRight}) {
+    const Eigen::Vector2d g = area_.corner(corner);
+    const auto p = camera.project(camera_T_robot * Eigen::Vector3d(g.x(), g.y(), 0.0));
+    if (!p) return image;  // part of the grid behind the camera: every pixel may see it
+    pixels.extend(*p);
+  }
+  if (!camera.distortion().isZero()) return image;  // a distorted edge may bend outwards
+  const int x0 = std::max(0, static_cast<int>(std::floor(pixels.min().x())) - 1);
+  const int y0 = std::max(0, static_cast<int>(std::floor(pixels.min().y())) - 1);
+  const int x1 = std::min(camera.width(), static_cast<int>(std::ceil(pixels.max().x())) + 2);
+  const int y1 = std::min(camera.height(), static_cast<int>(std::ceil(pixels.max().y())) + 2);
+  if (x1 <= x0 || y1 <= y0) return {};
+  return cv::Rect(x0, y0, x1 - x0, y1 - y0);
+}
+
+cv::Rect ContactShadow::apply(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
+                              float strength, cv::Mat& image) const {
+  if (grid_.empty() || !(strength > 0.0f)) return {};
+  if (image.type() != CV_8UC3 || image.cols != camera.width() || image.rows != camera.height()) {
+    throw std::invalid_argument("ContactShadow::apply: the image must be CV_8UC3 of the camera's size");
+  }
+  strength = std::min(strength, 1.0f);
+  const Eigen::Vector3d origin = robot_T_camera.translation();
+  if (!(origin.z() > 0.0)) return {};  // a camera on or under the ground sees no shadow
+  const cv::Rect bounds = screenBounds(camera, robot_T_camera.inverse());
+  if (bounds.empty()) return {};
+  const Eigen::Matrix3d rotation = robot_T_camera.linear();
+  const bool pinhole = camera.distortion().isZero();
+  constexpr float kLeast = 1.0f / 512.0f;  // darkening below half a level is skipped
+  detail::parallelFor(tbb::blocked_range<int>(bounds.y, bounds.y + bounds.height, 8),
+                      [&](const tbb::blocked_range<int>& rows) {
+    const Eigen::Vector3d step = rotation.col(0) / camera.fx();
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      std::uint8_t* px = image.ptr<std::uint8_t>(y);
+      Eigen::Vector3d dir = rotation * Eigen::Vector3d((bounds.x - camera.cx()) / camera.fx(),
+                                                       (y - camera.cy()) / camera.fy(), 1.0);
+      for (int x = bounds.x; x < bounds.x + bounds.width; ++x, dir += step) {
+        const Eigen::Vector3d d =
+            pinhole ? dir : rotation * camera.unproject(Eigen::Vector2d(x, y));
+        if (!(d.z() < 0.0)) continue;  // at or above the horizon
+        const double t = -origin.z() / d.z();
+        const float hidden = hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
+        const float dark = strength * hidden;
+        if (dark < kLeast) continue;
+        const float keep = 1.0f - dark;
+        std::uint8_t* p = px + 3 * x;
+        for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] * keep + 0.5f);
+      }
+    }
+  });
+  return bounds;
+}
+
+}  // namespace spir
