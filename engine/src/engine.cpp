@@ -44,6 +44,8 @@ std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
   validate(view.lines);
   validate(view.axle_style);
   validate(view.path_style);
+  validate(view.committed_style);
+  validate(view.mark_style);
   validate(view.shading);
   if (!(view.shadow >= 0.0f && view.shadow <= 1.0f)) {
     throw std::invalid_argument("ViewSettings.shadow: must lie in [0, 1]");
@@ -364,12 +366,18 @@ void Engine::drawGuideLines(FrameWork& work) const {
       state.steering = wanted.steering;
     }
   }
-  work.polylines.clear();
-  computeGuideLines(settings_.robot.kinematics, state, view.lines, work.guide_lines);
-  for (const GuideLine& line : work.guide_lines.lines) {
-    work.polylines.push_back({line.points_R, line.kind == GuideKind::kAxleExtension
-                                                 ? view.axle_style
-                                                 : view.path_style});
+  GuideLineSettings lines = view.lines;
+  lines.committed_seconds = settings_.uplink_delay.count();
+  computeGuideLines(settings_.robot.kinematics, state, lines, work.guide_lines);
+  work.polylines.resize(work.guide_lines.lines.size());
+  for (std::size_t i = 0; i < work.guide_lines.lines.size(); ++i) {
+    const GuideLine& line = work.guide_lines.lines[i];
+    Polyline3& drawn = work.polylines[i];
+    drawn.points.assign(line.points_R.begin(), line.points_R.end());
+    drawn.style = line.kind == GuideKind::kAxleExtension ? view.axle_style
+                  : line.kind == GuideKind::kWheelPath   ? view.path_style
+                  : line.kind == GuideKind::kCommitted   ? view.committed_style
+                                                         : view.mark_style;
   }
   drawLines(work.info.zoom->output, work.camera_T_robot, work.polylines, work.line_layer);
 }

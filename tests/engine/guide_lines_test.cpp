@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace spir {
@@ -188,6 +189,50 @@ TEST(GuideLines, VeryLargeRadiiStayBoundedAndTightCurvesStaySmooth) {
   for (const GuideLine& l : tight.lines) EXPECT_LE(l.points_R.size(), settings.max_points);
   EXPECT_THROW(computeGuideLines(ackermann(), state(1, 0), {.max_points = 1}),
                std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace spir
+
+namespace spir {
+namespace {
+
+TEST(GuideLines, MarksEveryMetreOrSecondAndNoneAtRest) {
+  const Kinematics k = defaultRobotDescription().kinematics;
+  RobotState s;
+  s.speed = 2.0;
+  GuideLineSettings settings;
+  settings.horizon_metres = 5.0;
+  settings.marks = MarkSpacing::kMetres;
+  const auto count = [](const GuideLines& g, GuideKind kind) {
+    return std::count_if(g.lines.begin(), g.lines.end(),
+                         [&](const GuideLine& l) { return l.kind == kind; });
+  };
+  GuideLines g = computeGuideLines(k, s, settings);
+  EXPECT_EQ(count(g, GuideKind::kMark), 2 * 5);  // 1..5 m, two front wheels
+  EXPECT_EQ(count(g, GuideKind::kCommitted), 0);
+  settings.marks = MarkSpacing::kSeconds;  // 2 m a second: at 2 and 4 m
+  settings.committed_seconds = 0.5;
+  g = computeGuideLines(k, s, settings);
+  EXPECT_EQ(count(g, GuideKind::kMark), 2 * 2);
+  ASSERT_EQ(count(g, GuideKind::kCommitted), 2);
+  for (const GuideLine& l : g.lines) {
+    if (l.kind == GuideKind::kCommitted) {
+      EXPECT_DOUBLE_EQ(l.travel, 1.0);
+    }
+    if (l.kind == GuideKind::kMark) {
+      EXPECT_NEAR((l.points_R.front() - l.points_R.back()).norm(), settings.mark_length, 1e-12);
+    }
+  }
+  s.speed = 0.0;  // at rest: no time to mark, nothing committed
+  g = computeGuideLines(k, s, settings);
+  EXPECT_EQ(count(g, GuideKind::kMark), 0);
+  EXPECT_EQ(count(g, GuideKind::kCommitted), 0);
+  settings.mark_every = 0.0;
+  EXPECT_THROW(validate(settings), std::invalid_argument);
+  settings.mark_every = 1.0;
+  settings.committed_seconds = std::nan("");
+  EXPECT_THROW(validate(settings), std::invalid_argument);
 }
 
 }  // namespace

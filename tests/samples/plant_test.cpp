@@ -7,11 +7,13 @@
 #include "replay/replay.h"
 #include "sim/simulator.h"
 
+#include <spir/engine/guide_lines.h>
 #include <spir/engine/prediction.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 namespace spir::samples {
@@ -108,6 +110,68 @@ TEST(Plant, CommandsBeatDeadReckoningForStepInputs) {
 }
 
 // `spir_sim --speed 1e20` aborted in Embree.
+// The guide lines' time marks against the plant: each kMark's centre lies
+// where the simulated robot's wheel is once the mark's time has passed at
+// the held speed and steering, and the kCommitted start ends where the
+// wheel is when a command sent now arrives; both within a pixel, projected
+// through a 1280x720 view from 5 m behind and 2.5 m above the start.
+void checkMarksAgainstThePlant(const RobotDescription& robot, const RobotState& start) {
+  GuideLineSettings settings;
+  settings.horizon_seconds = 6.0;
+  settings.committed_seconds = 0.6;
+  const GuideLines lines = computeGuideLines(robot.kinematics, start, settings);
+  const CameraModel camera = CameraModel::fromVerticalFov(1280, 720, M_PI / 3.0);
+  const Pose3 world_T_camera = poseFromXyzRpy({-5.0, 0.0, 2.5}, {0.0, 0.35, 0.0}) * bodyToOptical();
+  const auto pixel = [&](const Eigen::Vector3d& w) {
+    return *camera.project(world_T_camera.inverse() * w);
+  };
+  RobotPlant plant(robot, Disturbance{}, start, CommandTiming{});
+  const double speed = std::abs(start.speed);
+  int marks = 0;
+  int committed = 0;
+  double worst = 0.0;
+  for (const GuideLine& line : lines.lines) {
+    if (line.kind != GuideKind::kMark && line.kind != GuideKind::kCommitted) continue;
+    const double t = line.travel / speed;
+    RobotPlant at(robot, Disturbance{}, start, CommandTiming{});
+    const long ticks = std::lround(t / at.period());
+    ASSERT_NEAR(ticks * at.period(), t, 1e-9) << "the mark falls on a controller tick";
+    for (long k = 0; k < ticks; ++k) at.step();
+    const Eigen::Vector2d wheel = wheelPosition(robot.kinematics, line.wheel);
+    const Eigen::Vector3d truth = at.state().world_T_robot * Eigen::Vector3d(wheel.x(), wheel.y(), 0.0);
+    const Eigen::Vector3d drawn = line.kind == GuideKind::kMark
+                                      ? 0.5 * (line.points_R.front() + line.points_R.back())
+                                      : line.points_R.back();
+    const double px = (pixel(start.world_T_robot * drawn) - pixel(truth)).norm();
+    worst = std::max(worst, px);
+    EXPECT_LT(px, 1.0) << (line.kind == GuideKind::kMark ? "mark" : "committed end") << " at "
+                       << t << " s";
+    (line.kind == GuideKind::kMark ? marks : committed) += 1;
+  }
+  EXPECT_EQ(marks, 2 * 6);  // 6 s at 1 s a mark, two front wheels
+  EXPECT_EQ(committed, 2);
+  std::printf("%s: %d marks and %d committed ends, worst %.3f px from the plant's wheels\n",
+              robot.name.c_str(), marks, committed, worst);
+}
+
+TEST(Plant, PathMarksLandWhereThePlantsWheelsAreAtThoseTimes) {
+  RobotDescription ackermann = defaultRobotDescription();
+  RobotState start;
+  start.world_T_robot = planarPose(0.0, 0.0, 0.0);
+  start.speed = 1.0;
+  start.steering = 0.12;
+  checkMarksAgainstThePlant(ackermann, start);
+
+  RobotDescription skid = defaultRobotDescription();
+  skid.name = "skid-steer";
+  skid.kinematics.type = DriveType::kSkidSteer;
+  RobotState turning;
+  turning.world_T_robot = planarPose(0.0, 0.0, 0.0);
+  turning.speed = 0.8;
+  turning.yaw_rate = -0.2;
+  checkMarksAgainstThePlant(skid, turning);
+}
+
 TEST(Plant, SimulatorRefusesAnAbsurdSpeed) {
   SimSettings s = sim(Disturbance{});
   s.speed = 1e20;

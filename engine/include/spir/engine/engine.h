@@ -76,6 +76,11 @@ struct ViewSettings {
   GuideLineSettings lines;
   LineStyle axle_style{{0, 220, 255}, 3.0f, LinePattern::kSolid, 0.5f, 0.3f, 1.0f};
   LineStyle path_style{{255, 200, 0}, 3.0f, LinePattern::kDashed, 0.5f, 0.3f, 1.0f};
+  /// The start of the paths the robot drives before a command sent now
+  /// reaches it (EngineSettings::uplink_delay at its speed): solid, red.
+  LineStyle committed_style{{40, 40, 235}, 5.0f, LinePattern::kSolid, 0.5f, 0.3f, 1.0f};
+  /// The marks across the paths every lines.mark_every seconds (or metres).
+  LineStyle mark_style{{255, 255, 255}, 3.0f, LinePattern::kSolid, 0.5f, 0.3f, 1.0f};
   /// kOff is the paper's view. With kCommands the guide lines follow the
   /// operator's newest command (what the operator is asking for now) from the
   /// predicted pose; otherwise the drawn state's own speed and steering.

@@ -25,6 +25,19 @@ namespace spir {
 enum class GuideKind {
   kAxleExtension,  ///< (a) through the wheel centre along its axle, to the centre
   kWheelPath,      ///< (b) the predicted path of a wheel's contact point
+  /// The start of a wheel path the robot drives before a command sent now
+  /// can reach it: |speed| x committed_seconds metres of R's origin travel.
+  kCommitted,
+  /// A mark across a wheel path where the wheel will be after each
+  /// mark_every seconds of travel at the current speed (or metres).
+  kMark,
+};
+
+/// How the wheel paths are marked.
+enum class MarkSpacing {
+  kNone,
+  kSeconds,  ///< every mark_every s at the current speed (none at rest)
+  kMetres,   ///< every mark_every m of R's origin travel
 };
 
 enum class Wheel { kFrontLeft, kFrontRight, kRearLeft, kRearRight };
@@ -33,6 +46,9 @@ struct GuideLine {
   GuideKind kind;
   Wheel wheel;
   std::vector<Eigen::Vector3d> points_R;  ///< polyline on the ground, frame R
+  /// m R's origin travels along its path to this line's end (kCommitted) or
+  /// to this mark (kMark, whose centre is where the wheel then is); 0 else.
+  double travel = 0.0;
 };
 
 struct GuideLineSettings {
@@ -49,6 +65,14 @@ struct GuideLineSettings {
   double tolerance = 0.005;           ///< m, largest chord-to-curve deviation
   double max_segment = 0.5;           ///< m, longest segment (for clipping and distortion)
   std::size_t max_points = 256;       ///< per line, >= 2
+  MarkSpacing marks = MarkSpacing::kSeconds;
+  double mark_every = 1.0;   ///< s or m between marks, > 0
+  double mark_length = 0.3;  ///< m, a mark's length across its path, > 0
+  std::size_t max_marks = 32;  ///< per path; marks stop at the horizon or here
+  /// s, the command delay (the engine sets its EngineSettings::uplink_delay
+  /// here): what the robot drives before a command sent now arrives is drawn
+  /// as kCommitted; 0: none.
+  double committed_seconds = 0.0;
 };
 
 struct GuideLines {
@@ -65,7 +89,12 @@ Eigen::Vector2d wheelPosition(const Kinematics& kinematics, Wheel wheel);
 /// tolerances and lengths not positive, or negative minimums).
 void validate(const GuideLineSettings& settings);
 
-/// Both front-axle extensions and the front (optionally rear) wheel paths.
+/// Both front-axle extensions and the front (optionally rear) wheel paths;
+/// then, per path, its kCommitted start (when committed_seconds x |speed| >
+/// 0) and its kMarks. Lines come in that order: axles, paths, committed,
+/// marks. The robot is taken to hold its speed and steering (or yaw rate):
+/// a wheel after travel s is its rest position turned about the centre of
+/// rotation by the angle R's origin turns over s.
 /// Throws std::invalid_argument for inconsistent settings.
 GuideLines computeGuideLines(const Kinematics& kinematics, const RobotState& state,
                              const GuideLineSettings& settings);
