@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -49,6 +50,9 @@ std::shared_ptr<const EngineView> makeView(const ViewSettings& view,
   validate(view.shading);
   if (!(view.shadow >= 0.0f && view.shadow <= 1.0f)) {
     throw std::invalid_argument("ViewSettings.shadow: must lie in [0, 1]");
+  }
+  if (!(view.inset_width >= 0.05 && view.inset_width <= 0.9)) {
+    throw std::invalid_argument("ViewSettings.inset_width: must lie in [0.05, 0.9]");
   }
   auto out = std::make_shared<EngineView>();
   out->settings = view;
@@ -294,6 +298,13 @@ bool Engine::fetch(FrameWork& work) const {
     // A decode on a cache miss happens here, off the serial stages.
     work.background = records_.decoded(work.info.record_id);
     if (!work.background) work.waiting = "waiting for images";
+    work.inset.reset();
+    if (work.view->settings.inset) {
+      if (const RecordPtr newest = records_.newest()) {
+        work.inset = records_.decoded(newest->id);
+        work.inset_stamp = newest->stamp;
+      }
+    }
   }
   if (!work.waiting) return true;
   // Nothing to show yet: a plain screen that says what is missing.
@@ -343,6 +354,7 @@ void Engine::finish(FrameWork& work) const {
     }
     compositor_.overlay(&work.robot_layer, &work.line_layer, view.hud ? &work.hud_text : nullptr,
                         frame);
+    if (work.inset) drawInset(work);
   }
   if (work.target && work.target->type() == CV_8UC4) {
     cv::cvtColor(frame, *work.target, cv::COLOR_BGR2BGRA);
@@ -350,6 +362,31 @@ void Engine::finish(FrameWork& work) const {
   info.render_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - work.started)
           .count();
+}
+
+void Engine::drawInset(FrameWork& work) const {
+  // The newest image, letterboxed into the bottom-right corner above the
+  // HUD's bottom lines, in a white frame, with its age at the display time.
+  cv::Mat& frame = work.bgr();
+  const cv::Mat& image = *work.inset;
+  const int w = std::max(8, static_cast<int>(work.view->settings.inset_width * frame.cols));
+  const int h = std::max(8, w * image.rows / std::max(1, image.cols));
+  const int margin = std::max(4, frame.rows / 60);
+  const int bottom = frame.rows - margin - frame.rows / 8;  // above the alarm and warning lines
+  const cv::Rect box(frame.cols - margin - w, bottom - h, w, h);
+  if (box.x < 2 || box.y < 2) return;  // no room at this size
+  cv::Mat inside = frame(box);
+  compositor_.resample(image, {-0.5, -0.5, static_cast<double>(image.cols),
+                               static_cast<double>(image.rows)},
+                       inside);
+  cv::rectangle(frame, box + cv::Point(-2, -2) + cv::Size(3, 3), cv::Scalar(255, 255, 255), 2);
+  char label[48];
+  const double age = toSeconds(clockOffset().toRobot(work.info.t)) - toSeconds(work.inset_stamp);
+  std::snprintf(label, sizeof label, "newest image %.1f s old", age);
+  const double scale = std::max(0.35, frame.rows / 1800.0);
+  cv::putText(frame, label, {box.x + 4, box.y + box.height - 6}, cv::FONT_HERSHEY_SIMPLEX, scale,
+              cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  work.info.inset = box;
 }
 
 void Engine::drawGuideLines(FrameWork& work) const {

@@ -34,6 +34,8 @@ struct FrameWork {
   HudText hud_text;  // hud worded, for the compositor
   // prepare()
   DecodedImage background;
+  DecodedImage inset;  ///< the newest record's image, when the view has an inset
+  RobotTime inset_stamp;
   // cast() and finish()
   RobotLayer robot_layer;
   RobotLayer ghost_layer;  ///< at 1/downscale resolution, when info.ghost_drawn

@@ -138,6 +138,7 @@ RunCondition conditionFor(Condition which, const ReplayOptions& o) {
       if (o.zoom) c.view.zoom.mode = *o.zoom;
       if (o.zoom_min) c.view.zoom.s_min = *o.zoom_min;
       if (o.shadow) c.view.shadow = *o.shadow;
+      c.view.inset = o.inset;
       if (o.prediction) c.view.prediction.mode = *o.prediction;
       if (o.ghost) c.view.ghost.enabled = *o.ghost;
     }

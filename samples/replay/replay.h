@@ -71,6 +71,7 @@ struct ReplayOptions {
   std::optional<double> zoom_min;  ///< overrides C's and D's ZoomSettings::s_min, [kMinReplayZoom, 1]
   Padding padding = Padding::kColour;        ///< what fills a view past the image
   std::optional<float> shadow;               ///< overrides C's and D's ViewSettings::shadow, [0, 1]
+  bool inset = false;                        ///< C's and D's picture-in-picture (ViewSettings::inset)
   std::optional<PredictionMode> prediction;  ///< overrides C's and D's prediction
   std::optional<bool> ghost;                 ///< overrides C's and D's ghost
   double distance_threshold = 8.0;           ///< m, the distance rule's D

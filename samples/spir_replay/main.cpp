@@ -4,7 +4,7 @@
 //   spir_replay --log DIR --out DIR [--condition A|B|C|D] [--link PRESET|FILE.yaml]
 //               [--side-by-side] [--video FILE.mp4] [--stills N] [--size WxH] [--fps N]
 //               [--robot FILE] [--selection in-view|distance] [--zoom robot-centred|paper|off]
-//               [--zoom-min S] [--padding colour|edge] [--shadow S] [--threshold D] [--seed N]
+//               [--zoom-min S] [--padding colour|edge] [--shadow S] [--inset] [--threshold D] [--seed N]
 //
 // Without --log it replays the embedded default scenario: it simulates one
 // lap of the driving-school course into DIR/log first.
@@ -122,6 +122,8 @@ void addOptions(CLI::App& app, CommandLine& c) {
                  "SPIR's contact shadow: how much the ground under the robot darkens, [0, 1] "
                  "(default 0.8; 0: none)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--inset", o.inset,
+               "SPIR with picture-in-picture: the newest image (what A shows) in a corner");
   app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1e4));

@@ -84,6 +84,45 @@ TEST(Engine, DrawsTheRobotWhereThePastCameraSeesIt) {
 
 // The paper's zoom through the whole engine: as the robot drives away from a
 // fixed background, its drawn height stays put with zoom and shrinks without.
+// Picture-in-picture: the newest image, not the background, framed in the
+// bottom-right corner; off, the frame has no inset.
+TEST(Engine, InsetShowsTheNewestImage) {
+  EngineSettings s = settings(ZoomMode::kPaper);
+  s.view.inset = true;
+  Engine engine(s, defaultRobotModel());
+  for (int i = 0; i <= 300; ++i) engine.pushState(stateAt(i * 0.02));
+  const RobotDescription& robot = engine.settings().robot;
+  cv::Mat newest(480, 640, CV_8UC3, cv::Scalar(10, 200, 30));
+  ASSERT_TRUE(
+      engine.pushImage({robotTime(1.0), frameJpeg(), kCamera, robot.robot_T_camera, std::nullopt})
+          .ok());
+  cv::Mat out(720, 1280, CV_8UC3);
+  engine.renderFrame(stationTime(5.0), out);  // the first image becomes the background
+  ASSERT_TRUE(engine
+                  .pushImage({robotTime(5.5), encodeJpeg(newest, 95), kCamera, robot.robot_T_camera,
+                              std::nullopt})
+                  .ok());
+  FrameInfo info = engine.renderFrame(stationTime(6.0), out);
+  ASSERT_TRUE(info.has_background);
+  EXPECT_DOUBLE_EQ(toSeconds(info.record_stamp), 1.0);  // the background stays the first
+  ASSERT_FALSE(info.inset.empty());
+  EXPECT_NEAR(info.inset.width, 0.3 * 1280, 1.0);
+  EXPECT_NEAR(info.inset.height, info.inset.width * 480.0 / 640.0, 1.0);
+  EXPECT_GT(info.inset.x + info.inset.width, 1200);
+  EXPECT_GT(info.inset.y + info.inset.height, 540);
+  const cv::Vec3b middle = out.at<cv::Vec3b>(info.inset.y + info.inset.height / 3,
+                                              info.inset.x + info.inset.width / 2);
+  EXPECT_NEAR(middle[1], 200, 4);
+  EXPECT_NEAR(middle[0], 10, 4);
+  ViewSettings off = engine.view();
+  off.inset = false;
+  engine.setView(off);
+  info = engine.renderFrame(stationTime(6.0), out);
+  EXPECT_TRUE(info.inset.empty());
+  off.inset_width = 0.0;
+  EXPECT_THROW(engine.setView(off), std::invalid_argument);
+}
+
 TEST(Engine, ZoomKeepsTheDrawnRobotHeight) {
   for (ZoomMode mode : {ZoomMode::kPaper, ZoomMode::kOff}) {
     EngineSettings s = settings(mode);

@@ -93,6 +93,12 @@ struct ViewSettings {
   /// contact_shadow.h): how much the ground darkens where the robot hides
   /// all of the sky, [0, 1]; 0: no shadow.
   float shadow = 0.8f;
+  /// Picture-in-picture: the newest received image (what the front camera
+  /// condition shows) as an inset in the bottom-right corner, `inset_width`
+  /// of the output's width, framed, with its age. Off by default and in the
+  /// paper's conditions.
+  bool inset = false;
+  double inset_width = 0.3;  ///< share of the output's width, [0.05, 0.9]
 };
 
 struct EngineSettings {
@@ -123,6 +129,7 @@ struct FrameInfo {
   SelectionKind selection = SelectionKind::kNone;
   std::optional<Zoom> zoom;                  ///< present when has_background
   std::optional<Eigen::Vector2d> origin_px;  ///< R's origin in the output image
+  cv::Rect inset;                            ///< where the inset was drawn; empty: none
   cv::Rect robot_bbox;   ///< bounding box of the robot's drawn pixels (alpha > 0.5)
   int robot_pixels = 0;  ///< pixels with alpha > 0.5
   /// The HUD's STALE: the newest pose or the newest image older than its
@@ -210,6 +217,7 @@ class Engine {
   void fillHud(StationTime now, RobotTime robot_now, const Selection& selection,
                FrameWork& work);                                       // plan()
   void noticeFarFuture(StationTime now, HudInfo& hud);                 // plan()
+  void drawInset(FrameWork& work) const;
   void drawGuideLines(FrameWork& work) const;                          // finish()
   static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()
 
