@@ -58,7 +58,8 @@ std::optional<spir::RobotModel> model(int which) {
 // 640x480 images at 10 Hz. Null (and the benchmark skipped) without the model.
 std::unique_ptr<spir::Engine> drivingEngine(
     benchmark::State& state, int which, bool antialias,
-    spir::PredictionMode prediction = spir::PredictionMode::kOff, bool ghost = false) {
+    spir::PredictionMode prediction = spir::PredictionMode::kOff, bool ghost = false,
+    double uplink_delay = 0.5) {
   std::optional<spir::RobotModel> robot_model = model(which);
   if (!robot_model) {
     state.SkipWithError("../shared/data/husky is absent: Husky benchmark skipped");
@@ -70,7 +71,7 @@ std::unique_ptr<spir::Engine> drivingEngine(
   settings.view.shading.antialias = antialias;
   settings.view.prediction.mode = prediction;
   settings.view.ghost.enabled = ghost;
-  settings.uplink_delay = spir::Seconds(0.5);
+  settings.uplink_delay = spir::Seconds(uplink_delay);
   auto engine = std::make_unique<spir::Engine>(settings, std::move(*robot_model));
   const spir::RobotDescription& robot = engine->settings().robot;
   const auto pose = [](double t) {
@@ -154,6 +155,39 @@ BENCHMARK(BM_EngineFrameView)
     ->ArgsProduct({{0, 1}, {0, 1, 2}, {0}})
     ->ArgsProduct({{0, 1}, {2}, {1}})
     ->ArgNames({"model", "prediction", "ghost"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// What each element of "the view keeps its promise" costs a frame, side by
+// side in one run: 1280x720, AA, 2 threads, 0.6 s past the newest state
+// with an uplink delay of 0.5 s (0 where the committed start is not
+// drawn). Args: model (0 UGV, 1 Husky), element:
+// 0 none of them, 1 the contact shadow, 2 the time marks and the committed
+// path start, 3 the inset, 4 all three.
+void BM_EngineFrameElements(benchmark::State& state) {
+  const int element = static_cast<int>(state.range(1));
+  const bool lines = element == 2 || element == 4;  // the committed start needs a delay
+  const std::unique_ptr<spir::Engine> engine =
+      drivingEngine(state, static_cast<int>(state.range(0)), true, spir::PredictionMode::kOff,
+                    false, lines ? 0.5 : 0.0);
+  if (!engine) return;
+  spir::ViewSettings view = engine->view();
+  view.shadow = element == 1 || element == 4 ? 0.8f : 0.0f;
+  view.lines.marks = lines ? spir::MarkSpacing::kSeconds : spir::MarkSpacing::kNone;
+  view.inset = element == 3 || element == 4;
+  engine->setView(view);
+  cv::Mat out(720, 1280, CV_8UC3);
+  spir::FrameInfo info = engine->renderFrame(spir::stationTime(20.6), out);  // warm-up
+  for (auto _ : state) {
+    info = engine->renderFrame(spir::stationTime(20.6), out);
+    benchmark::DoNotOptimize(out.data);
+  }
+  if (!info.has_background) state.SkipWithError("no background selected");
+  rateCounters(state, static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_EngineFrameElements)
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3, 4}})
+    ->ArgNames({"model", "element"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

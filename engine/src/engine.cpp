@@ -9,9 +9,9 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cstdio>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
@@ -343,7 +343,9 @@ void Engine::finish(FrameWork& work) const {
     const ViewSettings& view = work.view->settings;
     // The shadow darkens the background; the robot goes over it.
     if (view.shadow > 0.0f) {
-      shadow_.apply(info.zoom->output, work.camera_T_robot.inverse(), view.shadow, frame);
+      const cv::Mat* cover =
+          work.robot_layer.alpha.size() == frame.size() ? &work.robot_layer.alpha : nullptr;
+      shadow_.apply(info.zoom->output, work.camera_T_robot.inverse(), view.shadow, frame, cover);
     }
     work.line_layer.clear(frame.cols, frame.rows);
     if (view.guide_lines) drawGuideLines(work);
@@ -376,9 +378,9 @@ void Engine::drawInset(FrameWork& work) const {
   const cv::Rect box(frame.cols - margin - w, bottom - h, w, h);
   if (box.x < 2 || box.y < 2) return;  // no room at this size
   cv::Mat inside = frame(box);
-  compositor_.resample(image, {-0.5, -0.5, static_cast<double>(image.cols),
-                               static_cast<double>(image.rows)},
-                       inside);
+  compositor_.resample(
+      image, {-0.5, -0.5, static_cast<double>(image.cols), static_cast<double>(image.rows)},
+      inside);
   cv::rectangle(frame, box + cv::Point(-2, -2) + cv::Size(3, 3), cv::Scalar(255, 255, 255), 2);
   char label[48];
   const double age = toSeconds(clockOffset().toRobot(work.info.t)) - toSeconds(work.inset_stamp);

@@ -120,7 +120,8 @@ void addTimeOnPaths(const Kinematics& kinematics, const RobotState& state,
                                                                   : 0.0;
   std::size_t marks = 0;
   if (spacing > 1e-6) {
-    marks = std::min(settings.max_marks, static_cast<std::size_t>(std::floor(length / spacing + 1e-9)));
+    marks =
+        std::min(settings.max_marks, static_cast<std::size_t>(std::floor(length / spacing + 1e-9)));
   }
   std::size_t next = 2 + paths;
   out.lines.resize(next + (committed > 0.0 ? paths : 0) + paths * marks);

@@ -175,7 +175,8 @@ double HeightSteadiness::medianPx() const {
                    sorted.end());
   const double upper = sorted[half];
   if (sorted.size() % 2 == 1) return upper;
-  const double lower = *std::max_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(half));
+  const double lower =
+      *std::max_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(half));
   return 0.5 * (lower + upper);
 }
 

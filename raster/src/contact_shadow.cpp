@@ -45,8 +45,8 @@ ContactShadow::ContactShadow(const RayCaster& caster, const ContactShadowSetting
   for (int j = 0; j < ny; ++j) {
     float* row = grid_.ptr<float>(j);
     for (int i = 0; i < nx; ++i) {
-      const std::size_t k = static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) +
-                            static_cast<std::size_t>(i);
+      const std::size_t k =
+          static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(i);
       const Eigen::Vector2d p = points[k].head<2>();
       const double outside = (p - p.cwiseMax(footprint.min()).cwiseMin(footprint.max())).norm();
       row[i] = hidden[k] * fade(outside, reach);
@@ -89,11 +89,13 @@ cv::Rect ContactShadow::screenBounds(const CameraModel& camera,
 }
 
 cv::Rect ContactShadow::apply(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
-                              float strength, cv::Mat& image) const {
+                              float strength, cv::Mat& image, const cv::Mat* cover) const {
   if (grid_.empty() || !(strength > 0.0f)) return {};
   if (image.type() != CV_8UC3 || image.cols != camera.width() || image.rows != camera.height()) {
-    throw std::invalid_argument("ContactShadow::apply: the image must be CV_8UC3 of the camera's size");
+    throw std::invalid_argument(
+        "ContactShadow::apply: the image must be CV_8UC3 of the camera's size");
   }
+  if (cover && (cover->type() != CV_32FC1 || cover->size() != image.size())) cover = nullptr;
   strength = std::min(strength, 1.0f);
   const Eigen::Vector3d origin = robot_T_camera.translation();
   if (!(origin.z() > 0.0)) return {};  // a camera on or under the ground sees no shadow
@@ -102,27 +104,30 @@ cv::Rect ContactShadow::apply(const CameraModel& camera, const Eigen::Isometry3d
   const Eigen::Matrix3d rotation = robot_T_camera.linear();
   const bool pinhole = camera.distortion().isZero();
   constexpr float kLeast = 1.0f / 512.0f;  // darkening below half a level is skipped
-  detail::parallelFor(tbb::blocked_range<int>(bounds.y, bounds.y + bounds.height, 8),
-                      [&](const tbb::blocked_range<int>& rows) {
-    const Eigen::Vector3d step = rotation.col(0) / camera.fx();
-    for (int y = rows.begin(); y < rows.end(); ++y) {
-      std::uint8_t* px = image.ptr<std::uint8_t>(y);
-      Eigen::Vector3d dir = rotation * Eigen::Vector3d((bounds.x - camera.cx()) / camera.fx(),
-                                                       (y - camera.cy()) / camera.fy(), 1.0);
-      for (int x = bounds.x; x < bounds.x + bounds.width; ++x, dir += step) {
-        const Eigen::Vector3d d =
-            pinhole ? dir : rotation * camera.unproject(Eigen::Vector2d(x, y));
-        if (!(d.z() < 0.0)) continue;  // at or above the horizon
-        const double t = -origin.z() / d.z();
-        const float hidden = hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
-        const float dark = strength * hidden;
-        if (dark < kLeast) continue;
-        const float keep = 1.0f - dark;
-        std::uint8_t* p = px + 3 * x;
-        for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] * keep + 0.5f);
-      }
-    }
-  });
+  detail::parallelFor(
+      tbb::blocked_range<int>(bounds.y, bounds.y + bounds.height, 8),
+      [&](const tbb::blocked_range<int>& rows) {
+        const Eigen::Vector3d step = rotation.col(0) / camera.fx();
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+          std::uint8_t* px = image.ptr<std::uint8_t>(y);
+          const float* covered = cover ? cover->ptr<float>(y) : nullptr;
+          Eigen::Vector3d dir = rotation * Eigen::Vector3d((bounds.x - camera.cx()) / camera.fx(),
+                                                           (y - camera.cy()) / camera.fy(), 1.0);
+          for (int x = bounds.x; x < bounds.x + bounds.width; ++x, dir += step) {
+            if (covered && covered[x] >= 1.0f) continue;
+            const Eigen::Vector3d d =
+                pinhole ? dir : rotation * camera.unproject(Eigen::Vector2d(x, y));
+            if (!(d.z() < 0.0)) continue;  // at or above the horizon
+            const double t = -origin.z() / d.z();
+            const float hidden = hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
+            const float dark = strength * hidden;
+            if (dark < kLeast) continue;
+            const float keep = 1.0f - dark;
+            std::uint8_t* p = px + 3 * x;
+            for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] * keep + 0.5f);
+          }
+        }
+      });
   return bounds;
 }
 

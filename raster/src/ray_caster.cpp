@@ -751,29 +751,29 @@ std::vector<float> RayCaster::skyOcclusion(const std::vector<Eigen::Vector3d>& p
   const std::vector<Eigen::Vector3f> sky = cosineHemisphere(std::max(1, rays));
   std::vector<float> hidden(points_R.size(), 0.0f);
   detail::parallelFor(tbb::blocked_range<std::size_t>(0, points_R.size(), 64),
-              [&](const tbb::blocked_range<std::size_t>& range) {
-                RTCIntersectContext context;
-                rtcInitIntersectContext(&context);
-                for (std::size_t i = range.begin(); i < range.end(); ++i) {
-                  const Eigen::Vector3f p = points_R[i].cast<float>();
-                  int blocked = 0;
-                  for (const Eigen::Vector3f& d : sky) {
-                    RTCRay ray{};
-                    ray.org_x = p.x();
-                    ray.org_y = p.y();
-                    ray.org_z = p.z();
-                    ray.dir_x = d.x();
-                    ray.dir_y = d.y();
-                    ray.dir_z = d.z();
-                    ray.tnear = 1e-4f;
-                    ray.tfar = std::numeric_limits<float>::infinity();
-                    ray.mask = 0xFFFFFFFFu;
-                    rtcOccluded1(m.top, &context, &ray);
-                    blocked += ray.tfar < 0.0f;  // Embree sets -inf on a hit
-                  }
-                  hidden[i] = static_cast<float>(blocked) / static_cast<float>(sky.size());
-                }
-              });
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        RTCIntersectContext context;
+                        rtcInitIntersectContext(&context);
+                        for (std::size_t i = range.begin(); i < range.end(); ++i) {
+                          const Eigen::Vector3f p = points_R[i].cast<float>();
+                          int blocked = 0;
+                          for (const Eigen::Vector3f& d : sky) {
+                            RTCRay ray{};
+                            ray.org_x = p.x();
+                            ray.org_y = p.y();
+                            ray.org_z = p.z();
+                            ray.dir_x = d.x();
+                            ray.dir_y = d.y();
+                            ray.dir_z = d.z();
+                            ray.tnear = 1e-4f;
+                            ray.tfar = std::numeric_limits<float>::infinity();
+                            ray.mask = 0xFFFFFFFFu;
+                            rtcOccluded1(m.top, &context, &ray);
+                            blocked += ray.tfar < 0.0f;  // Embree sets -inf on a hit
+                          }
+                          hidden[i] = static_cast<float>(blocked) / static_cast<float>(sky.size());
+                        }
+                      });
   m.throwIfError("casting occlusion rays");
   return hidden;
 }

@@ -133,7 +133,8 @@ class RowPiece {
       const int row = std::clamp(r - 1, 0, h_ - 1);
       std::memcpy(&padded_[3], src_.ptr<std::uint8_t>(row), static_cast<std::size_t>(w_) * 3);
       std::memcpy(&padded_[0], &padded_[3], 3);
-      std::memcpy(&padded_[static_cast<std::size_t>(w_ + 1) * 3], &padded_[static_cast<std::size_t>(w_) * 3], 3);
+      std::memcpy(&padded_[static_cast<std::size_t>(w_ + 1) * 3],
+                  &padded_[static_cast<std::size_t>(w_) * 3], 3);
     } else if (r == 0 || r == h_ + 1) {
       for (int x = 1; x <= w_; ++x) {
         std::memcpy(&padded_[static_cast<std::size_t>(x) * 3], border_.val, 3);
@@ -195,7 +196,8 @@ void resampleBilinear(const cv::Mat& src, const PixelRect& crop, const cv::Vec3b
   const std::vector<Tap>& columns = column_taps;  // what the pieces read
   parallelFor(tbb::blocked_range<int>(0, H, 32), [&](const tbb::blocked_range<int>& range) {
     thread_local Scratch scratch;
-    RowPiece(src, border, replicate, columns, scratch).rows(range.begin(), range.end(), crop.y, sy, out);
+    RowPiece(src, border, replicate, columns, scratch)
+        .rows(range.begin(), range.end(), crop.y, sy, out);
   });
 }
 

@@ -50,7 +50,7 @@ inline constexpr int kMinReplaySize = 16;    ///< px, each side
 inline constexpr int kMaxReplaySize = 8192;  ///< px, each side
 inline constexpr double kMinReplayFps = 0.01;
 inline constexpr double kMaxReplayFps = 1000.0;
-inline constexpr double kMinReplayZoom = 0.01;  ///< the smallest --zoom-min
+inline constexpr double kMinReplayZoom = 0.01;       ///< the smallest --zoom-min
 inline constexpr int kMaxReplayFrames = 10'000'000;  ///< frames of one replay (span x fps)
 
 struct ReplayOptions {
@@ -66,12 +66,13 @@ struct ReplayOptions {
   /// A robot description to draw instead of the log's (model, body box,
   /// kinematics); the camera mount stays the log's, where the images were taken.
   std::filesystem::path robot;
-  std::optional<SelectionRule> selection;    ///< overrides C's and D's rule (not B's)
-  std::optional<ZoomMode> zoom;              ///< overrides C's and D's zoom (not B's)
-  std::optional<double> zoom_min;  ///< overrides C's and D's ZoomSettings::s_min, [kMinReplayZoom, 1]
-  Padding padding = Padding::kColour;        ///< what fills a view past the image
-  std::optional<float> shadow;               ///< overrides C's and D's ViewSettings::shadow, [0, 1]
-  bool inset = false;                        ///< C's and D's picture-in-picture (ViewSettings::inset)
+  std::optional<SelectionRule> selection;  ///< overrides C's and D's rule (not B's)
+  std::optional<ZoomMode> zoom;            ///< overrides C's and D's zoom (not B's)
+  std::optional<double>
+      zoom_min;  ///< overrides C's and D's ZoomSettings::s_min, [kMinReplayZoom, 1]
+  Padding padding = Padding::kColour;  ///< what fills a view past the image
+  std::optional<float> shadow;         ///< overrides C's and D's ViewSettings::shadow, [0, 1]
+  bool inset = false;                  ///< C's and D's picture-in-picture (ViewSettings::inset)
   std::optional<PredictionMode> prediction;  ///< overrides C's and D's prediction
   std::optional<bool> ghost;                 ///< overrides C's and D's ghost
   double distance_threshold = 8.0;           ///< m, the distance rule's D

@@ -4,7 +4,8 @@
 //   spir_replay --log DIR --out DIR [--condition A|B|C|D] [--link PRESET|FILE.yaml]
 //               [--side-by-side] [--video FILE.mp4] [--stills N] [--size WxH] [--fps N]
 //               [--robot FILE] [--selection in-view|distance] [--zoom robot-centred|paper|off]
-//               [--zoom-min S] [--padding colour|edge] [--shadow S] [--inset] [--threshold D] [--seed N]
+//               [--zoom-min S] [--padding colour|edge] [--shadow S] [--inset] [--threshold D]
+//               [--seed N]
 //
 // Without --log it replays the embedded default scenario: it simulates one
 // lap of the driving-school course into DIR/log first.

@@ -110,8 +110,8 @@ TEST(Engine, InsetShowsTheNewestImage) {
   EXPECT_NEAR(info.inset.height, info.inset.width * 480.0 / 640.0, 1.0);
   EXPECT_GT(info.inset.x + info.inset.width, 1200);
   EXPECT_GT(info.inset.y + info.inset.height, 540);
-  const cv::Vec3b middle = out.at<cv::Vec3b>(info.inset.y + info.inset.height / 3,
-                                              info.inset.x + info.inset.width / 2);
+  const cv::Vec3b middle =
+      out.at<cv::Vec3b>(info.inset.y + info.inset.height / 3, info.inset.x + info.inset.width / 2);
   EXPECT_NEAR(middle[1], 200, 4);
   EXPECT_NEAR(middle[0], 10, 4);
   ViewSettings off = engine.view();

@@ -127,8 +127,8 @@ TEST(Zoom, BelowOneWidensPastTheImageAndKeepsTheHeight) {
 TEST(Zoom, OutlineSetsTheApparentDistance) {
   const ZoomSettings settings{ZoomMode::kPaper, 0.25, 8.0, true};
   // A lower, narrower shape inside the box: a ridge along the body.
-  const std::vector<Eigen::Vector3d> outline = {{-0.3, 0.0, 0.0}, {1.3, 0.0, 0.0},
-                                                {0.5, -0.2, 0.35}, {0.5, 0.2, 0.35}};
+  const std::vector<Eigen::Vector3d> outline = {
+      {-0.3, 0.0, 0.0}, {1.3, 0.0, 0.0}, {0.5, -0.2, 0.35}, {0.5, 0.2, 0.35}};
   for (const double depth : {1.5, 3.0, 9.0}) {
     const Pose3 at = robotAhead(depth);
     const Zoom zoom = computeZoom(camera(), at, kBody, kHeight, settings, 640, 480, outline);

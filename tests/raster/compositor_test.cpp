@@ -78,7 +78,8 @@ TEST(Compositor, EdgePaddingStretchesTheImagesOutermostPixels) {
   for (int y = 0; y < out.rows; ++y) {
     for (int x = 0; x < out.cols; ++x) {
       for (int c = 0; c < 3; ++c) {
-        worst = std::max(worst, std::abs(out.at<cv::Vec3b>(y, x)[c] - expected.at<cv::Vec3b>(y, x)[c]));
+        worst =
+            std::max(worst, std::abs(out.at<cv::Vec3b>(y, x)[c] - expected.at<cv::Vec3b>(y, x)[c]));
       }
     }
   }

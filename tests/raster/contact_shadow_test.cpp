@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -77,9 +77,10 @@ TEST(ContactShadow, MatchesADirectOcclusionImageAndTouchesNothingElse) {
     std::sort(errors.begin(), errors.end());
     const double mean = sum / static_cast<double>(points.size());
     const double p99 = errors[errors.size() * 99 / 100];
-    std::printf("yaw %.1f: against 1024 direct rays a pixel, mean %.2f, p99 %.1f and worst %.1f "
-                "levels of 200 over %zu pixels (darkest %.2f hidden)\n",
-                yaw, mean, p99, errors.back(), points.size(), darkest);
+    std::printf(
+        "yaw %.1f: against 1024 direct rays a pixel, mean %.2f, p99 %.1f and worst %.1f "
+        "levels of 200 over %zu pixels (darkest %.2f hidden)\n",
+        yaw, mean, p99, errors.back(), points.size(), darkest);
     // The grid blurs the step where a tyre meets the ground (inside it the
     // whole sky is hidden) over a cell: the worst pixels are there.
     EXPECT_LT(mean, 2.5);
@@ -91,9 +92,9 @@ TEST(ContactShadow, MatchesADirectOcclusionImageAndTouchesNothingElse) {
 TEST(ContactShadow, NoShadowAndBadSettings) {
   const ContactShadow none;
   cv::Mat image(40, 40, CV_8UC3, cv::Scalar(9, 9, 9));
-  EXPECT_TRUE(none.apply(CameraModel::fromVerticalFov(40, 40, 1.0), lookingAtTheRobot(0.0), 1.0f,
-                         image)
-                  .empty());
+  EXPECT_TRUE(
+      none.apply(CameraModel::fromVerticalFov(40, 40, 1.0), lookingAtTheRobot(0.0), 1.0f, image)
+          .empty());
   EXPECT_EQ(none.hiddenAt(0.0, 0.0), 0.0f);
   const RayCaster caster(defaultRobotModel());
   EXPECT_THROW(ContactShadow(caster, {0.0, 0.0, 48}), std::invalid_argument);
@@ -105,9 +106,9 @@ TEST(ContactShadow, NoShadowAndBadSettings) {
   Eigen::Isometry3d below = lookingAtTheRobot(0.0);
   below.translation().z() = -1.0;
   EXPECT_TRUE(shadow.apply(CameraModel::fromVerticalFov(40, 40, 1.0), below, 1.0f, image).empty());
-  EXPECT_THROW(shadow.apply(CameraModel::fromVerticalFov(64, 40, 1.0), lookingAtTheRobot(0.0), 1.0f,
-                            image),
-               std::invalid_argument);
+  EXPECT_THROW(
+      shadow.apply(CameraModel::fromVerticalFov(64, 40, 1.0), lookingAtTheRobot(0.0), 1.0f, image),
+      std::invalid_argument);
 }
 
 }  // namespace

@@ -545,7 +545,8 @@ double worstOutlineShortfall(const RobotModel& model) {
     const double yaw = 2.0 * M_PI * unit(random);
     const double range = 0.8 + 19.2 * unit(random) * unit(random);
     const double height = 0.2 + 2.0 * unit(random);
-    const Eigen::Vector3d eye = centre + Eigen::Vector3d(range * std::cos(yaw), range * std::sin(yaw), height);
+    const Eigen::Vector3d eye =
+        centre + Eigen::Vector3d(range * std::cos(yaw), range * std::sin(yaw), height);
     // Optical z towards the model's centre, x to the right, y down.
     const Eigen::Vector3d z = (centre - eye).normalized();
     const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
@@ -566,7 +567,8 @@ double worstOutlineShortfall(const RobotModel& model) {
     if (!in_front) continue;
     Eigen::AlignedBox2d hull;
     for (const Eigen::Vector3d& v : outline) hull.extend(*camera.project(camera_T_world * v));
-    EXPECT_TRUE(all.contains(hull.min()) && all.contains(hull.max()));  // outline points are vertices
+    EXPECT_TRUE(all.contains(hull.min()) &&
+                all.contains(hull.max()));  // outline points are vertices
     const Eigen::Vector2d size = all.sizes();
     worst = std::max({worst, (size.y() - hull.sizes().y()) / size.y(),
                       (size.x() - hull.sizes().x()) / size.x()});

@@ -138,14 +138,15 @@ void checkMarksAgainstThePlant(const RobotDescription& robot, const RobotState& 
     ASSERT_NEAR(ticks * at.period(), t, 1e-9) << "the mark falls on a controller tick";
     for (long k = 0; k < ticks; ++k) at.step();
     const Eigen::Vector2d wheel = wheelPosition(robot.kinematics, line.wheel);
-    const Eigen::Vector3d truth = at.state().world_T_robot * Eigen::Vector3d(wheel.x(), wheel.y(), 0.0);
+    const Eigen::Vector3d truth =
+        at.state().world_T_robot * Eigen::Vector3d(wheel.x(), wheel.y(), 0.0);
     const Eigen::Vector3d drawn = line.kind == GuideKind::kMark
                                       ? 0.5 * (line.points_R.front() + line.points_R.back())
                                       : line.points_R.back();
     const double px = (pixel(start.world_T_robot * drawn) - pixel(truth)).norm();
     worst = std::max(worst, px);
-    EXPECT_LT(px, 1.0) << (line.kind == GuideKind::kMark ? "mark" : "committed end") << " at "
-                       << t << " s";
+    EXPECT_LT(px, 1.0) << (line.kind == GuideKind::kMark ? "mark" : "committed end") << " at " << t
+                       << " s";
     (line.kind == GuideKind::kMark ? marks : committed) += 1;
   }
   EXPECT_EQ(marks, 2 * 6);  // 6 s at 1 s a mark, two front wheels

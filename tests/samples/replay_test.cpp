@@ -254,9 +254,10 @@ TEST_F(Replay, ShadowDarkensOnlyTheGroundUnderTheTrueRobot) {
   EXPECT_GT(changed, 1000);
   ASSERT_GT(beside, 100);
   beside_ratio /= static_cast<double>(beside);
-  std::printf("shadow: %ld pixels changed over %d frames; ground within 5 cm of the footprint "
-              "keeps %.2f of its brightness (%ld pixels)\n",
-              changed, frames, beside_ratio, beside);
+  std::printf(
+      "shadow: %ld pixels changed over %d frames; ground within 5 cm of the footprint "
+      "keeps %.2f of its brightness (%ld pixels)\n",
+      changed, frames, beside_ratio, beside);
   EXPECT_LT(beside_ratio, 0.8);
 }
 
@@ -724,8 +725,8 @@ TEST(ReplayLap, TheRobotKeepsItsHeightAtEverySize) {
     o.height = h;
     o.fps = 10.0;
     const nlohmann::json height = runReplay(o)["robot_height"];
-    std::printf("%dx%d: height CV %.4f, max / median %.3f, min / median %.3f over %d frames\n", w, h,
-                height["cv"].get<double>(), height["max_over_median"].get<double>(),
+    std::printf("%dx%d: height CV %.4f, max / median %.3f, min / median %.3f over %d frames\n", w,
+                h, height["cv"].get<double>(), height["max_over_median"].get<double>(),
                 height["min_over_median"].get<double>(), height["frames"].get<int>());
     EXPECT_GT(height["frames"].get<int>(), 2000) << w << "x" << h;
     EXPECT_LE(height["cv"].get<double>(), 0.05) << w << "x" << h;

@@ -215,8 +215,8 @@ class Engine {
   RobotState predictNow(const EngineView& view, const RobotState& latest, RobotTime robot_now,
                         const ClockOffset& clock);
   void fillHud(StationTime now, RobotTime robot_now, const Selection& selection,
-               FrameWork& work);                                       // plan()
-  void noticeFarFuture(StationTime now, HudInfo& hud);                 // plan()
+               FrameWork& work);                        // plan()
+  void noticeFarFuture(StationTime now, HudInfo& hud);  // plan()
   void drawInset(FrameWork& work) const;
   void drawGuideLines(FrameWork& work) const;                          // finish()
   static void measureRobot(const RobotLayer& layer, FrameInfo& info);  // finish()

@@ -66,8 +66,8 @@ struct GuideLineSettings {
   double max_segment = 0.5;           ///< m, longest segment (for clipping and distortion)
   std::size_t max_points = 256;       ///< per line, >= 2
   MarkSpacing marks = MarkSpacing::kSeconds;
-  double mark_every = 1.0;   ///< s or m between marks, > 0
-  double mark_length = 0.3;  ///< m, a mark's length across its path, > 0
+  double mark_every = 1.0;     ///< s or m between marks, > 0
+  double mark_length = 0.3;    ///< m, a mark's length across its path, > 0
   std::size_t max_marks = 32;  ///< per path; marks stop at the horizon or here
   /// s, the command delay (the engine sets its EngineSettings::uplink_delay
   /// here): what the robot drives before a command sent now arrives is drawn

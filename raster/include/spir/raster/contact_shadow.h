@@ -48,9 +48,11 @@ class ContactShadow {
   /// Darkens `image` (CV_8UC3, the camera's size) where the camera's rays
   /// meet the ground under the robot: pixel * (1 - strength * hidden).
   /// robot_T_camera places the camera (frame C) in R. strength in [0, 1].
-  /// Returns the pixels it may have changed (empty when none).
-  cv::Rect apply(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera,
-                 float strength, cv::Mat& image) const;
+  /// Returns the pixels it may have changed (empty when none). cover
+  /// (optional, CV_32FC1 of the image's size, e.g. RobotLayer::alpha): pixels
+  /// it covers wholly (>= 1) are skipped, as the robot hides them anyway.
+  cv::Rect apply(const CameraModel& camera, const Eigen::Isometry3d& robot_T_camera, float strength,
+                 cv::Mat& image, const cv::Mat* cover = nullptr) const;
 
   /// The hidden share at a ground point (x, y) of R, bilinear; 0 off the grid.
   float hiddenAt(double x, double y) const;
