@@ -131,6 +131,19 @@ BENCHMARK(BM_EngineFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// 1280x720 frames 0.6 s past the newest state (its pose 0.6 s old, as on
+// the paper's link), one after another; the last frame's info.
+spir::FrameInfo timeViewFrames(benchmark::State& state, spir::Engine& engine) {
+  cv::Mat out(720, 1280, CV_8UC3);
+  spir::FrameInfo info = engine.renderFrame(spir::stationTime(20.6), out);  // warm-up
+  for (auto _ : state) {
+    info = engine.renderFrame(spir::stationTime(20.6), out);
+    benchmark::DoNotOptimize(out.data);
+  }
+  if (!info.has_background) state.SkipWithError("no background selected");
+  return info;
+}
+
 // What prediction and the ghost add to a frame, side by side in one run.
 // Args: model, prediction (0 off, 1 dead reckoning, 2 commands), ghost. At
 // 1280x720 with AA on 2 threads, 0.6 s past the newest state (its pose is
@@ -140,13 +153,7 @@ void BM_EngineFrameView(benchmark::State& state) {
   const std::unique_ptr<spir::Engine> engine =
       drivingEngine(state, static_cast<int>(state.range(0)), true, mode, state.range(2) != 0);
   if (!engine) return;
-  cv::Mat out(720, 1280, CV_8UC3);
-  spir::FrameInfo info = engine->renderFrame(spir::stationTime(20.6), out);  // warm-up
-  for (auto _ : state) {
-    info = engine->renderFrame(spir::stationTime(20.6), out);
-    benchmark::DoNotOptimize(out.data);
-  }
-  if (!info.has_background) state.SkipWithError("no background selected");
+  const spir::FrameInfo info = timeViewFrames(state, *engine);
   if (state.range(2) != 0 && !info.ghost_drawn) state.SkipWithError("no ghost drawn");
   rateCounters(state, static_cast<double>(state.iterations()));
   state.counters["horizon_s"] = info.horizon.count();
@@ -176,13 +183,7 @@ void BM_EngineFrameElements(benchmark::State& state) {
   view.lines.marks = lines ? spir::MarkSpacing::kSeconds : spir::MarkSpacing::kNone;
   view.inset = element == 3 || element == 4;
   engine->setView(view);
-  cv::Mat out(720, 1280, CV_8UC3);
-  spir::FrameInfo info = engine->renderFrame(spir::stationTime(20.6), out);  // warm-up
-  for (auto _ : state) {
-    info = engine->renderFrame(spir::stationTime(20.6), out);
-    benchmark::DoNotOptimize(out.data);
-  }
-  if (!info.has_background) state.SkipWithError("no background selected");
+  const spir::FrameInfo info = timeViewFrames(state, *engine);
   rateCounters(state, static_cast<double>(state.iterations()));
 }
 BENCHMARK(BM_EngineFrameElements)
