@@ -183,7 +183,7 @@ void BM_EngineFrameElements(benchmark::State& state) {
   view.lines.marks = lines ? spir::MarkSpacing::kSeconds : spir::MarkSpacing::kNone;
   view.inset = element == 3 || element == 4;
   engine->setView(view);
-  const spir::FrameInfo info = timeViewFrames(state, *engine);
+  timeViewFrames(state, *engine);
   rateCounters(state, static_cast<double>(state.iterations()));
 }
 BENCHMARK(BM_EngineFrameElements)

@@ -4,7 +4,11 @@
 
 #include <tbb/blocked_range.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
+#include <array>
+#include <optional>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -12,6 +16,9 @@
 namespace spir {
 
 namespace {
+
+constexpr float kLeast = 1.0f / 512.0f;  // darkening below half a level is skipped
+constexpr int kBlock = 8;                // pixels a side of a block culled at once
 
 // 1 inside the footprint and out to two thirds of the margin, 0 at its
 // edge, smooth in between.
@@ -28,7 +35,8 @@ ContactShadow::ContactShadow(const RayCaster& caster, const ContactShadowSetting
   }
   const Eigen::AlignedBox3d bounds = caster.model().bounds();
   const double reach =
-      settings.reach > 0.0 ? settings.reach : std::max(0.2, bounds.max().z() - bounds.min().z());
+      settings.reach > 0.0 ? settings.reach
+                           : std::max(0.2, 0.5 * (bounds.max().z() - bounds.min().z()));
   const Eigen::AlignedBox2d footprint(bounds.min().head<2>(), bounds.max().head<2>());
   cell_ = settings.cell;
   const Eigen::Vector2d lo = footprint.min() - Eigen::Vector2d::Constant(reach);
@@ -52,6 +60,26 @@ ContactShadow::ContactShadow(const RayCaster& caster, const ContactShadowSetting
       row[i] = hidden[k] * fade(outside, reach);
     }
   }
+  // Cells that can darken a pixel by half a level, summed for block culling.
+  cv::Mat shaded = grid_ >= kLeast;
+  cv::integral(shaded / 255, shaded_sum_, CV_32S);
+}
+
+bool ContactShadow::mayDarken(const std::array<std::optional<Eigen::Vector2d>, 4>& corners) const {
+  Eigen::AlignedBox2d cells;
+  for (const auto& c : corners) {
+    if (!c) return true;  // the block reaches the horizon: no quad to bound it
+    cells.extend(*c);
+  }
+  // The cells the quad's bilinear lookups read: one more on each side.
+  const int i0 = std::max(0, static_cast<int>(std::floor(cells.min().x())));
+  const int j0 = std::max(0, static_cast<int>(std::floor(cells.min().y())));
+  const int i1 = std::min(grid_.cols - 1, static_cast<int>(std::floor(cells.max().x())) + 1);
+  const int j1 = std::min(grid_.rows - 1, static_cast<int>(std::floor(cells.max().y())) + 1);
+  if (i1 < i0 || j1 < j0) return false;  // wholly off the grid
+  const int sum = shaded_sum_.at<int>(j1 + 1, i1 + 1) - shaded_sum_.at<int>(j0, i1 + 1) -
+                  shaded_sum_.at<int>(j1 + 1, i0) + shaded_sum_.at<int>(j0, i0);
+  return sum > 0;
 }
 
 float ContactShadow::hiddenAt(double x, double y) const {
@@ -103,31 +131,53 @@ cv::Rect ContactShadow::apply(const CameraModel& camera, const Eigen::Isometry3d
   if (bounds.empty()) return {};
   const Eigen::Matrix3d rotation = robot_T_camera.linear();
   const bool pinhole = camera.distortion().isZero();
-  constexpr float kLeast = 1.0f / 512.0f;  // darkening below half a level is skipped
-  detail::parallelFor(
-      tbb::blocked_range<int>(bounds.y, bounds.y + bounds.height, 8),
-      [&](const tbb::blocked_range<int>& rows) {
-        const Eigen::Vector3d step = rotation.col(0) / camera.fx();
-        for (int y = rows.begin(); y < rows.end(); ++y) {
+  // The ground point a pixel's ray meets, in grid cells; empty at or above
+  // the horizon.
+  const auto cellAt = [&](const Eigen::Vector3d& d) -> std::optional<Eigen::Vector2d> {
+    if (!(d.z() < 0.0)) return std::nullopt;
+    const double t = -origin.z() / d.z();
+    return Eigen::Vector2d((origin.x() + t * d.x() - area_.min().x()) / cell_,
+                           (origin.y() + t * d.y() - area_.min().y()) / cell_);
+  };
+  const auto ray = [&](int x, int y) -> Eigen::Vector3d {
+    if (!pinhole) return rotation * camera.unproject(Eigen::Vector2d(x, y));
+    return rotation * Eigen::Vector3d((x - camera.cx()) / camera.fx(), (y - camera.cy()) / camera.fy(), 1.0);
+  };
+  const int blocks_x = (bounds.width + kBlock - 1) / kBlock;
+  const int blocks_y = (bounds.height + kBlock - 1) / kBlock;
+  detail::parallelFor(tbb::blocked_range<int>(0, blocks_y, 1), [&](const tbb::blocked_range<int>& by) {
+    const Eigen::Vector3d step = rotation.col(0) / camera.fx();
+    for (int b = by.begin(); b < by.end(); ++b) {
+      const int y0 = bounds.y + b * kBlock;
+      const int y1 = std::min(y0 + kBlock, bounds.y + bounds.height);
+      for (int a = 0; a < blocks_x; ++a) {
+        const int x0 = bounds.x + a * kBlock;
+        const int x1 = std::min(x0 + kBlock, bounds.x + bounds.width);
+        // A pinhole maps the block onto a convex quad of the ground: when
+        // its corners' cells hold no shadow, nor does any pixel inside.
+        if (pinhole && !mayDarken({cellAt(ray(x0, y0)), cellAt(ray(x1 - 1, y0)),
+                                   cellAt(ray(x0, y1 - 1)), cellAt(ray(x1 - 1, y1 - 1))})) {
+          continue;
+        }
+        for (int y = y0; y < y1; ++y) {
           std::uint8_t* px = image.ptr<std::uint8_t>(y);
           const float* covered = cover ? cover->ptr<float>(y) : nullptr;
-          Eigen::Vector3d dir = rotation * Eigen::Vector3d((bounds.x - camera.cx()) / camera.fx(),
-                                                           (y - camera.cy()) / camera.fy(), 1.0);
-          for (int x = bounds.x; x < bounds.x + bounds.width; ++x, dir += step) {
+          Eigen::Vector3d dir = ray(x0, y);
+          for (int x = x0; x < x1; ++x, dir += step) {
             if (covered && covered[x] >= 1.0f) continue;
-            const Eigen::Vector3d d =
-                pinhole ? dir : rotation * camera.unproject(Eigen::Vector2d(x, y));
+            const Eigen::Vector3d d = pinhole ? dir : ray(x, y);
             if (!(d.z() < 0.0)) continue;  // at or above the horizon
             const double t = -origin.z() / d.z();
-            const float hidden = hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
-            const float dark = strength * hidden;
+            const float dark = strength * hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
             if (dark < kLeast) continue;
             const float keep = 1.0f - dark;
             std::uint8_t* p = px + 3 * x;
             for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] * keep + 0.5f);
           }
         }
-      });
+      }
+    }
+  });
   return bounds;
 }
 

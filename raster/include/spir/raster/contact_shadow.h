@@ -26,11 +26,14 @@
 #include <Eigen/Geometry>
 #include <opencv2/core/mat.hpp>
 
+#include <array>
+#include <optional>
+
 namespace spir {
 
 struct ContactShadowSettings {
   double cell = 0.03;  ///< m, the grid's spacing
-  /// m, the margin around the footprint; <= 0: the model's height, at least 0.2 m
+  /// m, the margin around the footprint; <= 0: half the model's height, at least 0.2 m
   double reach = 0.0;
   int rays = 48;  ///< occlusion rays a grid point, >= 1
 };
@@ -63,10 +66,14 @@ class ContactShadow {
 
  private:
   cv::Rect screenBounds(const CameraModel& camera, const Eigen::Isometry3d& camera_T_robot) const;
+  // Whether any grid cell the ground quad with these corners (in cells;
+  // empty at or above the horizon) reads can darken a pixel.
+  bool mayDarken(const std::array<std::optional<Eigen::Vector2d>, 4>& corners) const;
 
   Eigen::AlignedBox2d area_;
   double cell_ = 0.0;
   cv::Mat grid_;
+  cv::Mat shaded_sum_;  // CV_32SC1 summed-area table of cells that can darken
 };
 
 }  // namespace spir
