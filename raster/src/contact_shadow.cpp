@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <array>
-#include <optional>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -19,6 +19,13 @@ namespace {
 
 constexpr float kLeast = 1.0f / 512.0f;  // darkening below half a level is skipped
 constexpr int kBlock = 8;                // pixels a side of a block culled at once
+
+// The ray through pixel (x, y), in R.
+Eigen::Vector3d pixelRay(const CameraModel& camera, const Eigen::Matrix3d& rotation, int x, int y) {
+  if (!camera.distortion().isZero()) return rotation * camera.unproject(Eigen::Vector2d(x, y));
+  return rotation *
+         Eigen::Vector3d((x - camera.cx()) / camera.fx(), (y - camera.cy()) / camera.fy(), 1.0);
+}
 
 // 1 inside the footprint and out to two thirds of the margin, 0 at its
 // edge, smooth in between.
@@ -34,8 +41,8 @@ ContactShadow::ContactShadow(const RayCaster& caster, const ContactShadowSetting
     throw std::invalid_argument("ContactShadowSettings: cell in [0.005, 1] m and rays >= 1");
   }
   const Eigen::AlignedBox3d bounds = caster.model().bounds();
-  const double reach =
-      settings.reach > 0.0 ? settings.reach
+  const double reach = settings.reach > 0.0
+                           ? settings.reach
                            : std::max(0.2, 0.5 * (bounds.max().z() - bounds.min().z()));
   const Eigen::AlignedBox2d footprint(bounds.min().head<2>(), bounds.max().head<2>());
   cell_ = settings.cell;
@@ -139,14 +146,11 @@ cv::Rect ContactShadow::apply(const CameraModel& camera, const Eigen::Isometry3d
     return Eigen::Vector2d((origin.x() + t * d.x() - area_.min().x()) / cell_,
                            (origin.y() + t * d.y() - area_.min().y()) / cell_);
   };
-  const auto ray = [&](int x, int y) -> Eigen::Vector3d {
-    if (!pinhole) return rotation * camera.unproject(Eigen::Vector2d(x, y));
-    return rotation * Eigen::Vector3d((x - camera.cx()) / camera.fx(), (y - camera.cy()) / camera.fy(), 1.0);
-  };
+  const auto ray = [&](int x, int y) { return pixelRay(camera, rotation, x, y); };
   const int blocks_x = (bounds.width + kBlock - 1) / kBlock;
   const int blocks_y = (bounds.height + kBlock - 1) / kBlock;
-  detail::parallelFor(tbb::blocked_range<int>(0, blocks_y, 1), [&](const tbb::blocked_range<int>& by) {
-    const Eigen::Vector3d step = rotation.col(0) / camera.fx();
+  detail::parallelFor(tbb::blocked_range<int>(0, blocks_y, 1), [&](const tbb::blocked_range<int>&
+                                                                       by) {
     for (int b = by.begin(); b < by.end(); ++b) {
       const int y0 = bounds.y + b * kBlock;
       const int y1 = std::min(y0 + kBlock, bounds.y + bounds.height);
@@ -159,26 +163,34 @@ cv::Rect ContactShadow::apply(const CameraModel& camera, const Eigen::Isometry3d
                                    cellAt(ray(x0, y1 - 1)), cellAt(ray(x1 - 1, y1 - 1))})) {
           continue;
         }
-        for (int y = y0; y < y1; ++y) {
-          std::uint8_t* px = image.ptr<std::uint8_t>(y);
-          const float* covered = cover ? cover->ptr<float>(y) : nullptr;
-          Eigen::Vector3d dir = ray(x0, y);
-          for (int x = x0; x < x1; ++x, dir += step) {
-            if (covered && covered[x] >= 1.0f) continue;
-            const Eigen::Vector3d d = pinhole ? dir : ray(x, y);
-            if (!(d.z() < 0.0)) continue;  // at or above the horizon
-            const double t = -origin.z() / d.z();
-            const float dark = strength * hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
-            if (dark < kLeast) continue;
-            const float keep = 1.0f - dark;
-            std::uint8_t* p = px + 3 * x;
-            for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] * keep + 0.5f);
-          }
-        }
+        shadeBlock(camera, rotation, origin, strength, {x0, y0, x1 - x0, y1 - y0}, cover, image);
       }
     }
   });
   return bounds;
+}
+
+void ContactShadow::shadeBlock(const CameraModel& camera, const Eigen::Matrix3d& rotation,
+                               const Eigen::Vector3d& origin, float strength, const cv::Rect& block,
+                               const cv::Mat* cover, cv::Mat& image) const {
+  const bool pinhole = camera.distortion().isZero();
+  const Eigen::Vector3d step = rotation.col(0) / camera.fx();
+  for (int y = block.y; y < block.y + block.height; ++y) {
+    std::uint8_t* px = image.ptr<std::uint8_t>(y);
+    const float* covered = cover ? cover->ptr<float>(y) : nullptr;
+    Eigen::Vector3d dir = pixelRay(camera, rotation, block.x, y);
+    for (int x = block.x; x < block.x + block.width; ++x, dir += step) {
+      if (covered && covered[x] >= 1.0f) continue;
+      const Eigen::Vector3d d = pinhole ? dir : pixelRay(camera, rotation, x, y);
+      if (!(d.z() < 0.0)) continue;  // at or above the horizon
+      const double t = -origin.z() / d.z();
+      const float dark = strength * hiddenAt(origin.x() + t * d.x(), origin.y() + t * d.y());
+      if (dark < kLeast) continue;
+      const float keep = 1.0f - dark;
+      std::uint8_t* p = px + 3 * x;
+      for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] * keep + 0.5f);
+    }
+  }
 }
 
 }  // namespace spir

@@ -74,6 +74,33 @@ struct CommandLine {
   int threads = 0;
 };
 
+// What C and D show: the background rule, the zoom and what it pads with,
+// the shadow, the inset.
+void addViewOptions(CLI::App& app, CommandLine& c) {
+  spir::samples::ReplayOptions& o = c.o;
+  app.add_option("--selection", c.selection, "SPIR's background rule: in-view or distance")
+      ->check(CLI::IsMember({"in-view", "distance"}));
+  app.add_option("--zoom", c.zoom, "SPIR's zoom: robot-centred, paper or off")
+      ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
+  app.add_option("--zoom-min", o.zoom_min,
+                 "SPIR's smallest zoom factor, [0.01, 1]: below 1 the view widens past the image "
+                 "to keep the robot's size (default 0.02; 1: never, the paper's rule)")
+      ->check(CLI::Range(0.01, 1.0));
+  app.add_option("--padding", c.padding,
+                 "what fills the view past the image: colour (grey, default) or edge (the "
+                 "image's outermost pixels stretched)")
+      ->check(CLI::IsMember({"colour", "edge"}));
+  app.add_option("--shadow", o.shadow,
+                 "SPIR's contact shadow: how much the ground under the robot darkens, [0, 1] "
+                 "(default 0.8; 0: none)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--inset", o.inset,
+               "SPIR with picture-in-picture: the newest image (what A shows) in a corner");
+  app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1e4));
+}
+
 void addOptions(CLI::App& app, CommandLine& c) {
   spir::samples::ReplayOptions& o = c.o;
   app.add_option("--log", c.log,
@@ -107,27 +134,7 @@ void addOptions(CLI::App& app, CommandLine& c) {
   app.add_option(
       "--robot", c.robot,
       "the robot to draw instead of the log's: a description YAML, a URDF or a mesh file");
-  app.add_option("--selection", c.selection, "SPIR's background rule: in-view or distance")
-      ->check(CLI::IsMember({"in-view", "distance"}));
-  app.add_option("--zoom", c.zoom, "SPIR's zoom: robot-centred, paper or off")
-      ->check(CLI::IsMember({"robot-centred", "paper", "off"}));
-  app.add_option("--zoom-min", o.zoom_min,
-                 "SPIR's smallest zoom factor, [0.01, 1]: below 1 the view widens past the image "
-                 "to keep the robot's size (default 0.02; 1: never, the paper's rule)")
-      ->check(CLI::Range(0.01, 1.0));
-  app.add_option("--padding", c.padding,
-                 "what fills the view past the image: colour (grey, default) or edge (the "
-                 "image's outermost pixels stretched)")
-      ->check(CLI::IsMember({"colour", "edge"}));
-  app.add_option("--shadow", o.shadow,
-                 "SPIR's contact shadow: how much the ground under the robot darkens, [0, 1] "
-                 "(default 0.8; 0: none)")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_flag("--inset", o.inset,
-               "SPIR with picture-in-picture: the newest image (what A shows) in a corner");
-  app.add_option("--threshold", o.distance_threshold, "the distance rule's D, m, [0.01, 10000]")
-      ->capture_default_str()
-      ->check(CLI::Range(0.01, 1e4));
+  addViewOptions(app, c);
   app.add_option("--seed", o.seed, "the link model's seed")->capture_default_str();
   app.add_option("--link", c.link,
                  "a link preset (paper-spir, paper-front, ideal) or a link scenario YAML "

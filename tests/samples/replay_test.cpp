@@ -210,7 +210,8 @@ TEST_F(Replay, ShadowDarkensOnlyTheGroundUnderTheTrueRobot) {
   const Pose3 robot_T_camera = sim_->robot().robot_T_camera;
   const Eigen::AlignedBox3d bounds = robotModelFor(sim_->robot()).bounds();
   const Eigen::AlignedBox2d footprint(bounds.min().head<2>(), bounds.max().head<2>());
-  const double reach = std::max(0.2, 0.5 * (bounds.max().z() - bounds.min().z()));  // ContactShadowSettings' default
+  const double reach =
+      std::max(0.2, 0.5 * (bounds.max().z() - bounds.min().z()));  // ContactShadowSettings' default
   int frames = 0;
   long changed = 0;
   long beside = 0;

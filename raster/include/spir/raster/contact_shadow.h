@@ -69,6 +69,10 @@ class ContactShadow {
   // Whether any grid cell the ground quad with these corners (in cells;
   // empty at or above the horizon) reads can darken a pixel.
   bool mayDarken(const std::array<std::optional<Eigen::Vector2d>, 4>& corners) const;
+  // Darkens the pixels of one block (rotation and origin: robot_T_camera's).
+  void shadeBlock(const CameraModel& camera, const Eigen::Matrix3d& rotation,
+                  const Eigen::Vector3d& origin, float strength, const cv::Rect& block,
+                  const cv::Mat* cover, cv::Mat& image) const;
 
   Eigen::AlignedBox2d area_;
   double cell_ = 0.0;
