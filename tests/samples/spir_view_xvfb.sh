@@ -68,8 +68,17 @@ grep -q "key 'z': condition C, zoom off, lines off" "$out/view.log" || { echo "F
 grep -q "key 'g': condition C, zoom off, lines off, prediction commands, ghost on" "$out/view.log" || { echo "FAIL: p/g toggles"; exit 1; }
 grep -q "^spir_view: [0-9]* window frames, [1-9][0-9]* SPIR frames rendered" "$out/view.log" || { echo "FAIL: no exit summary with the frames the FrameSource rendered"; exit 1; }
 # A drawn scene, not a blank window: the 640x480 window on a black screen.
+# The first SPIR frame is often of a robot standing at the camera that took
+# the only image yet: the zoom then goes far below 1 (0.07x) and most of the
+# view is grey padding around the robot at its target size (stddev 26.7 on
+# the 1024x768 screen, where one grey filling the window would give about
+# 23). So the full scene is checked on plain.png, the same condition with
+# the zoom off (37 to 60 for the other shots), the first frame only for not
+# being black; that it is a picture of its own is the diff below.
 stddev=$(awk '/spir.png/ {print $NF}' "$out/stats.txt")
-awk -v s="$stddev" 'BEGIN {exit !(s > 30)}' || { echo "FAIL: screenshot stddev $stddev"; exit 1; }
+awk -v s="$stddev" 'BEGIN {exit !(s > 15)}' || { echo "FAIL: screenshot stddev $stddev"; exit 1; }
+plain=$(awk '/plain.png/ {print $NF}' "$out/stats.txt")
+awk -v s="$plain" 'BEGIN {exit !(s > 30)}' || { echo "FAIL: zoom-off screenshot stddev $plain"; exit 1; }
 # The condition key changes the camera: the front view is another picture.
 diff=$("$shot" --diff "$out/spir.png" "$out/front.png" | awk '{print $NF}')
 echo "spir.png vs front.png: mean abs diff $diff"
