@@ -206,6 +206,7 @@ void Engine::plan(StationTime now, FrameWork& work) {
   work.info = FrameInfo{};
   work.info.t = now;
   work.record.reset();
+  work.newest.reset();
   work.background.reset();
   work.waiting = nullptr;
   work.view = currentView();
@@ -258,7 +259,7 @@ void Engine::fillHud(StationTime now, RobotTime robot_now, const Selection& sele
   // buffer from frame to frame instead of reallocating it.
   hud.background_age = (robot_now - work.record->stamp).count();
   hud.pose_age = (robot_now - work.latest.stamp).count();
-  const RecordPtr newest = records_.newest();
+  const RecordPtr& newest = work.newest = records_.newest();
   hud.newest_image_age = newest ? (robot_now - newest->stamp).count() : 0.0;
   if (newest) info.newest_image_stamp = newest->stamp;
   hud.zoom = info.zoom->s;
@@ -299,11 +300,10 @@ bool Engine::fetch(FrameWork& work) const {
     work.background = records_.decoded(work.info.record_id);
     if (!work.background) work.waiting = "waiting for images";
     work.inset.reset();
-    if (work.view->settings.inset) {
-      if (const RecordPtr newest = records_.newest()) {
-        work.inset = records_.decoded(newest->id);
-        work.inset_stamp = newest->stamp;
-      }
+    if (work.view->settings.inset && work.newest) {
+      // The newest record plan() saw, as the HUD's ages are.
+      work.inset = records_.decoded(work.newest->id);
+      work.inset_stamp = work.newest->stamp;
     }
   }
   if (!work.waiting) return true;

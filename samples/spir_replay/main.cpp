@@ -85,7 +85,7 @@ void addViewOptions(CLI::App& app, CommandLine& c) {
   app.add_option("--zoom-min", o.zoom_min,
                  "SPIR's smallest zoom factor, [0.01, 1]: below 1 the view widens past the image "
                  "to keep the robot's size (default 0.02; 1: never, the paper's rule)")
-      ->check(CLI::Range(0.01, 1.0));
+      ->check(CLI::Range(spir::samples::kMinReplayZoom, 1.0));
   app.add_option("--padding", c.padding,
                  "what fills the view past the image: colour (grey, default) or edge (the "
                  "image's outermost pixels stretched)")
