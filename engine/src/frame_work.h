@@ -25,7 +25,7 @@ struct FrameWork {
   const char* waiting = nullptr;           ///< the waiting screen's text, or null
   std::shared_ptr<const EngineView> view;  ///< the view this frame uses, throughout
   RecordPtr record;
-  RecordPtr newest;  ///< the newest stored record at plan() (the HUD's, the inset's)
+  RecordPtr newest;   ///< the newest stored record at plan() (the HUD's, the inset's)
   RobotState latest;  ///< the newest received state
   RobotState drawn;   ///< the state the robot is drawn at (predicted, or latest)
   std::optional<OperatorCommand> command;  ///< the newest command, for the lines
